@@ -1,0 +1,333 @@
+//! Generates the Rust types of the interfaces from their `.msg` / `.srv` files, so those files are
+//! the one source of truth. `msg/` and `srv/` are this package's own; `ros/<package>/msg/` holds the
+//! standard ROS 2 messages we use (same fields, same order, so they are wire-compatible).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+const OWN_PACKAGE: &str = "packing_msgs";
+
+struct Field {
+    ty: String,
+    name: String,
+}
+
+struct Constant {
+    ty: String,
+    name: String,
+    value: String,
+}
+
+struct Definition {
+    package: String,
+    name: String,
+    text: String,
+    fields: Vec<Field>,
+    constants: Vec<Constant>,
+}
+
+fn main() {
+    let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
+    println!("cargo:rerun-if-changed=msg");
+    println!("cargo:rerun-if-changed=srv");
+    println!("cargo:rerun-if-changed=ros");
+
+    let mut messages: BTreeMap<String, Definition> = BTreeMap::new();
+    for package_dir in sorted_dirs(&root.join("ros")) {
+        let package = package_dir
+            .file_name()
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .to_string();
+        for file in sorted_files(&package_dir.join("msg"), "msg") {
+            let def = parse_file(&package, &file, &read(&file));
+            messages.insert(full_name(&def.package, &def.name), def);
+        }
+    }
+    for file in sorted_files(&root.join("msg"), "msg") {
+        let def = parse_file(OWN_PACKAGE, &file, &read(&file));
+        messages.insert(full_name(&def.package, &def.name), def);
+    }
+    let mut services = Vec::new();
+    for file in sorted_files(&root.join("srv"), "srv") {
+        let text = read(&file);
+        let name = stem(&file);
+        let (request, response) = text
+            .split_once("\n---")
+            .unwrap_or_else(|| panic!("{}: a service needs a `---` line", file.display()));
+        let mut request = parse_file(OWN_PACKAGE, &file, request);
+        request.name = format!("{name}Request");
+        let mut response = parse_file(OWN_PACKAGE, &file, response);
+        response.name = format!("{name}Response");
+        services.push((name, request, response));
+    }
+
+    let mut out = String::new();
+    let mut by_package: BTreeMap<&str, Vec<&Definition>> = BTreeMap::new();
+    for def in messages.values() {
+        by_package
+            .entry(def.package.as_str())
+            .or_default()
+            .push(def);
+    }
+    for (package, defs) in &by_package {
+        let module = module_of(package);
+        writeln!(out, "pub mod {module} {{").unwrap();
+        for def in defs {
+            let definition = full_definition(def, &messages);
+            emit_struct(&mut out, def, Some(&definition));
+        }
+        writeln!(out, "}}").unwrap();
+    }
+    writeln!(out, "pub mod srv {{").unwrap();
+    for (name, request, response) in &services {
+        emit_struct(&mut out, request, None);
+        emit_struct(&mut out, response, None);
+        writeln!(
+            out,
+            "/// The `{OWN_PACKAGE}/srv/{name}` service.\npub struct {name};\n\
+             impl crate::RosService for {name} {{\n  type Request = {name}Request;\n  \
+             type Response = {name}Response;\n  const PACKAGE: &'static str = \"{OWN_PACKAGE}\";\n  \
+             const NAME: &'static str = \"{name}\";\n}}"
+        )
+        .unwrap();
+    }
+    writeln!(out, "}}").unwrap();
+
+    let out_dir = PathBuf::from(std::env::var("OUT_DIR").unwrap());
+    std::fs::write(out_dir.join("generated.rs"), out).unwrap();
+}
+
+fn read(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn stem(path: &Path) -> String {
+    path.file_stem().unwrap().to_str().unwrap().to_string()
+}
+
+fn sorted_dirs(dir: &Path) -> Vec<PathBuf> {
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_dir())
+        .collect();
+    dirs.sort();
+    dirs
+}
+
+fn sorted_files(dir: &Path, ext: &str) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == ext))
+        .collect();
+    files.sort();
+    files
+}
+
+fn full_name(package: &str, name: &str) -> String {
+    format!("{package}/{name}")
+}
+
+/// The Rust module a ROS package's messages live in.
+fn module_of(package: &str) -> &str {
+    if package == OWN_PACKAGE {
+        "msg"
+    } else {
+        package
+    }
+}
+
+fn parse_file(package: &str, file: &Path, text: &str) -> Definition {
+    let mut fields = Vec::new();
+    let mut constants = Vec::new();
+    for (number, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap().trim();
+        if line.is_empty() {
+            continue;
+        }
+        let fail = || -> ! { panic!("{}:{}: no field name: `{raw}`", file.display(), number + 1) };
+        let (ty, rest) = line
+            .split_once(char::is_whitespace)
+            .unwrap_or_else(|| fail());
+        let rest = rest.trim();
+        if let Some((name, value)) = rest.split_once('=') {
+            constants.push(Constant {
+                ty: ty.to_string(),
+                name: name.trim().to_string(),
+                value: value.trim().to_string(),
+            });
+        } else {
+            // `TYPE NAME [DEFAULT]`: defaults do not change the wire format.
+            let name = rest.split_whitespace().next().unwrap_or_else(|| fail());
+            fields.push(Field {
+                ty: resolve(package, ty),
+                name: name.to_string(),
+            });
+        }
+    }
+    Definition {
+        package: package.to_string(),
+        name: stem(file),
+        text: text.trim_start_matches('\n').to_string(),
+        fields,
+        constants,
+    }
+}
+
+/// Qualifies a nested message type with its package: `Pose` inside geometry_msgs is `geometry_msgs/Pose`.
+fn resolve(package: &str, ty: &str) -> String {
+    let (base, array) = split_array(ty);
+    if primitive(base).is_some() || base.contains('/') {
+        ty.to_string()
+    } else {
+        format!("{package}/{base}{array}")
+    }
+}
+
+fn split_array(ty: &str) -> (&str, &str) {
+    match ty.find('[') {
+        Some(i) => (&ty[..i], &ty[i..]),
+        None => (ty, ""),
+    }
+}
+
+fn primitive(base: &str) -> Option<&'static str> {
+    let base = base.split("<=").next().unwrap();
+    Some(match base {
+        "bool" => "bool",
+        "byte" | "char" | "uint8" => "u8",
+        "int8" => "i8",
+        "int16" => "i16",
+        "uint16" => "u16",
+        "int32" => "i32",
+        "uint32" => "u32",
+        "int64" => "i64",
+        "uint64" => "u64",
+        "float32" => "f32",
+        "float64" => "f64",
+        "string" => "String",
+        _ => return None,
+    })
+}
+
+fn rust_type(ty: &str) -> String {
+    let (base, array) = split_array(ty);
+    let element = match primitive(base) {
+        Some(p) => p.to_string(),
+        None => {
+            let (package, name) = base.split_once('/').unwrap();
+            format!("crate::{}::{name}", module_of(package))
+        }
+    };
+    let inner = array.trim_start_matches('[').trim_end_matches(']');
+    match array {
+        "" => element,
+        _ if inner.is_empty() || inner.starts_with("<=") => format!("Vec<{element}>"),
+        _ => format!("[{element}; {inner}]"),
+    }
+}
+
+fn rust_ident(name: &str) -> String {
+    const KEYWORDS: &[&str] = &[
+        "type", "match", "move", "ref", "loop", "box", "mod", "use", "fn",
+    ];
+    if KEYWORDS.contains(&name) {
+        format!("r#{name}")
+    } else {
+        name.to_string()
+    }
+}
+
+/// The definition with its dependencies appended, as rosbag2 stores `ros2msg` schemas.
+fn full_definition(def: &Definition, all: &BTreeMap<String, Definition>) -> String {
+    let mut order = Vec::new();
+    collect_dependencies(def, all, &mut order);
+    let mut text = def.text.clone();
+    for dependency in order {
+        let dep = &all[&dependency];
+        let _ = write!(
+            text,
+            "\n================================================================================\nMSG: {}\n{}",
+            dependency, dep.text
+        );
+    }
+    text
+}
+
+fn collect_dependencies(
+    def: &Definition,
+    all: &BTreeMap<String, Definition>,
+    order: &mut Vec<String>,
+) {
+    for field in &def.fields {
+        let (base, _) = split_array(&field.ty);
+        if primitive(base).is_some() || order.iter().any(|o| o == base) {
+            continue;
+        }
+        let dep = all.get(base).unwrap_or_else(|| {
+            panic!(
+                "{}/{}: field `{}` has unknown type {base}",
+                def.package, def.name, field.name
+            )
+        });
+        order.push(base.to_string());
+        collect_dependencies(dep, all, order);
+    }
+}
+
+fn emit_struct(out: &mut String, def: &Definition, definition: Option<&str>) {
+    let big_array = def.fields.iter().any(|f| {
+        let (_, array) = split_array(&f.ty);
+        array
+            .trim_matches(['[', ']'])
+            .parse::<usize>()
+            .is_ok_and(|n| n > 32)
+    });
+    assert!(
+        !big_array,
+        "{}: fixed arrays over 32 elements are not supported",
+        def.name
+    );
+    writeln!(
+        out,
+        "/// `{}/{}`.\n#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]\n\
+         pub struct {} {{",
+        def.package, def.name, def.name
+    )
+    .unwrap();
+    for field in &def.fields {
+        writeln!(
+            out,
+            "  pub {}: {},",
+            rust_ident(&field.name),
+            rust_type(&field.ty)
+        )
+        .unwrap();
+    }
+    writeln!(out, "}}\nimpl ros2_client::Message for {} {{}}", def.name).unwrap();
+    if !def.constants.is_empty() {
+        writeln!(out, "impl {} {{", def.name).unwrap();
+        for c in &def.constants {
+            let (ty, value) = match primitive(&c.ty) {
+                Some("String") => ("&'static str".to_string(), format!("{:?}", c.value)),
+                Some(p) => (p.to_string(), c.value.clone()),
+                None => panic!("{}: constant {} must be a primitive", def.name, c.name),
+            };
+            writeln!(out, "  pub const {}: {ty} = {value};", c.name).unwrap();
+        }
+        writeln!(out, "}}").unwrap();
+    }
+    if let Some(definition) = definition {
+        writeln!(
+            out,
+            "impl crate::RosMessage for {} {{\n  const PACKAGE: &'static str = {:?};\n  \
+             const NAME: &'static str = {:?};\n  const DEFINITION: &'static str = {:?};\n}}",
+            def.name, def.package, def.name, definition
+        )
+        .unwrap();
+    }
+}

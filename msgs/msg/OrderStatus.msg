@@ -1,0 +1,11 @@
+# Where an order stands; published on /order_status by every node that moves it on.
+uint8 ACCEPTED=1
+uint8 REJECTED=2
+uint8 PLANNED=3
+uint8 EXECUTING=4
+uint8 DONE=5
+uint8 FAILED=6
+builtin_interfaces/Time stamp
+string order_id
+uint8 state
+string reason

@@ -1,0 +1,110 @@
+//! Rust types of the `packing_msgs` ROS 2 interfaces and of the standard ROS 2 messages the cell
+//! uses, generated at build time from the `.msg` / `.srv` files beside this crate (see `build.rs`).
+//!
+//! Own messages are in [`msg`], services in [`srv`]; standard ones keep their ROS package name
+//! ([`geometry_msgs::Pose`], [`builtin_interfaces::Time`], ...). Field order follows the files, so
+//! the plain CDR that ros2-client writes is what any ROS 2 node expects.
+
+include!(concat!(env!("OUT_DIR"), "/generated.rs"));
+
+/// A message type as ROS 2 names it, with its full definition text (the `ros2msg` schema).
+pub trait RosMessage: ros2_client::Message + Clone + Send + 'static {
+    const PACKAGE: &'static str;
+    const NAME: &'static str;
+    /// The `.msg` text followed by every dependency, as rosbag2 stores it.
+    const DEFINITION: &'static str;
+
+    fn type_name() -> ros2_client::MessageTypeName {
+        ros2_client::MessageTypeName::new(Self::PACKAGE, Self::NAME)
+    }
+    /// `package/msg/Name`, as `ros2 topic info` and rosbag2 print it.
+    fn ros_name() -> String {
+        format!("{}/msg/{}", Self::PACKAGE, Self::NAME)
+    }
+}
+
+/// A service type: its request and response messages.
+pub trait RosService {
+    type Request: ros2_client::Message + Clone + Send + 'static;
+    type Response: ros2_client::Message + Clone + Send + 'static;
+    const PACKAGE: &'static str;
+    const NAME: &'static str;
+
+    fn type_name() -> ros2_client::ServiceTypeName {
+        ros2_client::ServiceTypeName::new(Self::PACKAGE, Self::NAME)
+    }
+}
+
+impl builtin_interfaces::Time {
+    /// Wall-clock time now.
+    pub fn now() -> Self {
+        let since_epoch = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap_or_default();
+        Self::from_nanos(since_epoch.as_nanos() as i64)
+    }
+
+    pub fn from_nanos(nanos: i64) -> Self {
+        Self {
+            sec: nanos.div_euclid(1_000_000_000) as i32,
+            nanosec: nanos.rem_euclid(1_000_000_000) as u32,
+        }
+    }
+
+    pub fn as_nanos(&self) -> i64 {
+        self.sec as i64 * 1_000_000_000 + self.nanosec as i64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn own_messages_follow_the_files() {
+        let status = msg::OrderStatus {
+            state: msg::OrderStatus::REJECTED,
+            ..Default::default()
+        };
+        assert_eq!(status.state, 2);
+        assert_eq!(msg::OrderStatus::FAILED, 6);
+        assert_eq!(
+            <msg::Order as RosMessage>::ros_name(),
+            "packing_msgs/msg/Order"
+        );
+        assert!(msg::Order::DEFINITION.starts_with("# An order to pack"));
+    }
+
+    #[test]
+    fn definitions_carry_their_dependencies_once() {
+        let tf = tf2_msgs::TFMessage::DEFINITION;
+        for dependency in [
+            "MSG: geometry_msgs/TransformStamped",
+            "MSG: std_msgs/Header",
+            "MSG: builtin_interfaces/Time",
+            "MSG: geometry_msgs/Transform",
+            "MSG: geometry_msgs/Vector3",
+            "MSG: geometry_msgs/Quaternion",
+        ] {
+            let line = format!("{dependency}\n");
+            assert_eq!(tf.matches(&line).count(), 1, "{dependency} in\n{tf}");
+        }
+    }
+
+    #[test]
+    fn services_name_their_parts() {
+        let request = srv::NextObjectRequest {
+            order_id: "o1".into(),
+            placed: vec!["004 sugar box".into()],
+        };
+        assert_eq!(request.placed.len(), 1);
+        assert_eq!(<srv::NextObject as RosService>::NAME, "NextObject");
+    }
+
+    #[test]
+    fn time_round_trips_through_nanoseconds() {
+        let t = builtin_interfaces::Time::from_nanos(-1);
+        assert_eq!((t.sec, t.nanosec), (-1, 999_999_999));
+        assert_eq!(t.as_nanos(), -1);
+    }
+}

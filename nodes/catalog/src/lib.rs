@@ -1,0 +1,237 @@
+//! The object catalog: what the cell knows about each grocery object and about the box.
+//!
+//! Loaded from `config/catalog.yaml` (built into the binary as the default, so the cell runs
+//! anywhere). Lookup accepts what people type: `004 sugar box`, `sugar box`, `Sugar_Box`.
+
+use serde::Deserialize;
+use std::path::Path;
+
+/// The catalog shipped with the cell.
+pub const BUILTIN_YAML: &str = include_str!("../../../config/catalog.yaml");
+
+#[derive(Debug, thiserror::Error)]
+pub enum CatalogError {
+    #[error("cannot read catalog {path}: {source}")]
+    Read {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("catalog {origin} is not valid: {message}")]
+    Invalid { origin: String, message: String },
+}
+
+/// Collision primitive; its dimensions follow from the object's upright `size`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Shape {
+    Box,
+    Cylinder,
+    Sphere,
+    Capsule,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+pub struct ObjectSpec {
+    /// Canonical name, exactly as in BoxED (`004 sugar box`).
+    pub name: String,
+    /// Upright bounding box [x, y, z] in metres, z up.
+    pub size: [f64; 3],
+    pub mass: f64,
+    pub shape: Shape,
+    /// Most weight (N) that may rest on this object; `None` for robust items.
+    #[serde(default)]
+    pub load_limit: Option<f64>,
+    /// True where the size was estimated rather than measured.
+    #[serde(default)]
+    pub estimated: bool,
+}
+
+impl ObjectSpec {
+    pub fn volume(&self) -> f64 {
+        self.size.iter().product()
+    }
+    pub fn is_fragile(&self) -> bool {
+        self.load_limit.is_some()
+    }
+    /// Name without the numeric prefix: `sugar box`.
+    pub fn short_name(&self) -> &str {
+        self.name
+            .split_once(' ')
+            .map_or(&self.name, |(_, rest)| rest)
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+pub struct BoxSpec {
+    /// Inner size [x, y, z] in metres.
+    pub inner: [f64; 3],
+    pub wall: f64,
+    pub floor: f64,
+}
+
+impl BoxSpec {
+    pub fn volume(&self) -> f64 {
+        self.inner.iter().product()
+    }
+}
+
+#[derive(Debug, Clone, Copy, Deserialize)]
+pub struct Material {
+    pub friction: f64,
+    pub restitution: f64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+pub struct Catalog {
+    pub version: u32,
+    #[serde(rename = "box")]
+    pub box_spec: BoxSpec,
+    pub table_height: f64,
+    pub material: Material,
+    pub gripper_friction: f64,
+    pub objects: Vec<ObjectSpec>,
+}
+
+impl Catalog {
+    pub fn builtin() -> Catalog {
+        Self::from_yaml(BUILTIN_YAML, "built-in catalog").expect("the built-in catalog is valid")
+    }
+
+    pub fn load(path: &Path) -> Result<Catalog, CatalogError> {
+        let text = std::fs::read_to_string(path).map_err(|source| CatalogError::Read {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Self::from_yaml(&text, &path.display().to_string())
+    }
+
+    pub fn from_yaml(text: &str, origin: &str) -> Result<Catalog, CatalogError> {
+        let invalid = |message: String| CatalogError::Invalid {
+            origin: origin.into(),
+            message,
+        };
+        let catalog: Catalog = serde_yaml::from_str(text).map_err(|e| invalid(e.to_string()))?;
+        for object in &catalog.objects {
+            if object.size.iter().any(|s| !(*s > 0.0)) || !(object.mass > 0.0) {
+                return Err(invalid(format!(
+                    "{}: size and mass must be positive",
+                    object.name
+                )));
+            }
+        }
+        for (i, object) in catalog.objects.iter().enumerate() {
+            if catalog.objects[..i]
+                .iter()
+                .any(|o| normalize(&o.name) == normalize(&object.name))
+            {
+                return Err(invalid(format!("{} is listed twice", object.name)));
+            }
+        }
+        Ok(catalog)
+    }
+
+    pub fn get(&self, canonical_name: &str) -> Option<&ObjectSpec> {
+        self.objects.iter().find(|o| o.name == canonical_name)
+    }
+
+    /// Finds an object by what a person typed: full or short name, any case, `_` for space.
+    pub fn lookup(&self, typed: &str) -> Option<&ObjectSpec> {
+        let key = normalize(typed);
+        if key.is_empty() {
+            return None;
+        }
+        self.objects
+            .iter()
+            .find(|o| normalize(&o.name) == key || normalize(o.short_name()) == key)
+    }
+
+    /// The catalog name closest to what was typed, for "did you mean" hints.
+    pub fn closest(&self, typed: &str) -> Option<&ObjectSpec> {
+        let key: Vec<char> = normalize(typed).chars().take(64).collect();
+        self.objects.iter().min_by_key(|o| {
+            let full = edit_distance(&key, &normalize(&o.name).chars().collect::<Vec<_>>());
+            let short = edit_distance(&key, &normalize(o.short_name()).chars().collect::<Vec<_>>());
+            full.min(short)
+        })
+    }
+}
+
+/// Lower case, `_`/`-` as spaces, runs of spaces collapsed.
+fn normalize(name: &str) -> String {
+    name.to_lowercase()
+        .replace(['_', '-'], " ")
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn edit_distance(a: &[char], b: &[char]) -> usize {
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.iter().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let substitution = diagonal + usize::from(ca != cb);
+            diagonal = row[j + 1];
+            row[j + 1] = substitution.min(row[j] + 1).min(row[j + 1] + 1);
+        }
+    }
+    row[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_catalog_has_the_24_boxed_objects() {
+        let catalog = Catalog::builtin();
+        assert_eq!(catalog.objects.len(), 24);
+        assert_eq!(catalog.box_spec.inner, [0.346, 0.228, 0.165]);
+        assert!(catalog.get("100 half egg carton").unwrap().estimated);
+        for fragile in [
+            "101 bread",
+            "012 strawberry",
+            "100 half egg carton",
+            "011 banana",
+        ] {
+            assert!(catalog.get(fragile).unwrap().is_fragile(), "{fragile}");
+        }
+    }
+
+    #[test]
+    fn lookup_accepts_what_people_type() {
+        let catalog = Catalog::builtin();
+        for typed in [
+            "004 sugar box",
+            "sugar box",
+            "sugar_box",
+            "SUGAR BOX",
+            " Sugar  Box ",
+        ] {
+            assert_eq!(
+                catalog.lookup(typed).unwrap().name,
+                "004 sugar box",
+                "{typed}"
+            );
+        }
+        assert!(catalog.lookup("sugar").is_none());
+        assert!(catalog.lookup("").is_none());
+    }
+
+    #[test]
+    fn closest_name_suggests_a_fix_for_typos() {
+        let catalog = Catalog::builtin();
+        assert_eq!(catalog.closest("suger box").unwrap().name, "004 sugar box");
+        assert_eq!(
+            catalog.closest("tooth paste").unwrap().name,
+            "103 toothpaste"
+        );
+    }
+
+    #[test]
+    fn invalid_catalogs_are_reported() {
+        let err = Catalog::from_yaml("version: 1", "test").unwrap_err();
+        assert!(err.to_string().contains("test"), "{err}");
+    }
+}

@@ -1,0 +1,15 @@
+//! What every node of the packing cell shares, so each node's `main` is only its own wiring:
+//! the ROS command line and parameters, the ROS DDS environment, QoS profiles, logging to
+//! stderr and `/rosout`, and clean shutdown.
+
+pub mod args;
+pub mod dds_env;
+pub mod logger;
+pub mod node;
+pub mod params;
+pub mod qos;
+pub mod shutdown;
+
+pub use node::{service_mapping, CellNode};
+pub use params::ParamValue;
+pub use shutdown::run_until_shutdown;

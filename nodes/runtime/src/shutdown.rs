@@ -1,0 +1,33 @@
+//! Clean shutdown on SIGINT / SIGTERM, as a future a node's main loop can race against.
+
+use signal_hook::consts::{SIGINT, SIGTERM};
+use std::future::Future;
+
+/// Resolves when the process gets SIGINT or SIGTERM. Call once, early in `main`.
+pub fn shutdown_signal() -> anyhow::Result<impl Future<Output = ()>> {
+    let (sender, receiver) = smol::channel::bounded::<()>(1);
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM])?;
+    std::thread::Builder::new()
+        .name("signals".into())
+        .spawn(move || {
+            if signals.forever().next().is_some() {
+                let _ = sender.try_send(());
+            }
+        })?;
+    Ok(async move {
+        let _ = receiver.recv().await;
+    })
+}
+
+/// Runs `work` until it ends or a shutdown signal arrives.
+pub fn run_until_shutdown<F: Future>(work: F) -> anyhow::Result<Option<F::Output>> {
+    let shutdown = shutdown_signal()?;
+    Ok(smol::block_on(async {
+        futures::pin_mut!(work);
+        futures::pin_mut!(shutdown);
+        match futures::future::select(work, shutdown).await {
+            futures::future::Either::Left((output, _)) => Some(output),
+            futures::future::Either::Right(_) => None,
+        }
+    }))
+}
