@@ -1,0 +1,69 @@
+//! The order intake node: `/orders` in; `/order_status` and `/orders/accepted` out.
+
+use cell_runtime::{qos, run_until_shutdown, CellNode, ParamValue};
+use futures::StreamExt;
+use intake::{Intake, Verdict};
+use packing_msgs::msg::{Order, OrderStatus};
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("[intake] ERROR {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> anyhow::Result<()> {
+    let mut cell = CellNode::start(
+        "intake",
+        &[
+            ("catalog", ParamValue::String(String::new())),
+            ("max_items", ParamValue::Integer(200)),
+        ],
+    )?;
+    let catalog = match cell.param_str("catalog").as_str() {
+        "" => catalog::Catalog::builtin(),
+        path => catalog::Catalog::load(path.as_ref())?,
+    };
+    let object_count = catalog.objects.len();
+    let max_items = cell.param_i64("max_items").unwrap_or(200).max(1) as usize;
+    let mut intake = Intake::new(catalog, max_items);
+
+    let orders = cell.subscription::<Order>("orders", &qos::reliable(1000))?;
+    let statuses = cell.publisher::<OrderStatus>("order_status", &qos::latched(100))?;
+    let accepted = cell.publisher::<Order>("orders/accepted", &qos::latched(100))?;
+    let log = &cell.logger;
+    log.info(&format!(
+        "ready: {object_count} catalog objects, at most {max_items} items an order"
+    ));
+
+    let work = orders.async_stream().for_each(|sample| {
+        match sample {
+            Ok((order, _)) => {
+                let verdict = intake.handle(&order);
+                let id = intake::shown(&order.order_id);
+                match &verdict {
+                    Verdict::Accepted(canonical) => {
+                        log.info(&format!("accepted {id}: {} items", canonical.items.len()));
+                        if let Err(e) = accepted.publish(canonical.clone()) {
+                            log.error(&format!("could not republish {id}: {e:?}"));
+                        }
+                    }
+                    Verdict::Rejected(reason) => log.warn(&format!("rejected {id}: {reason}")),
+                }
+                if let Err(e) = statuses.publish(verdict.status(&order.order_id)) {
+                    log.error(&format!("could not publish the status of {id}: {e:?}"));
+                }
+            }
+            // A sample that is not an Order (bad CDR, invalid UTF-8) has no id to answer to.
+            Err(e) => log.warn(&format!("dropped a malformed /orders sample: {e:?}")),
+        }
+        futures::future::ready(())
+    });
+    run_until_shutdown(work)?;
+    log.info("shutting down");
+    Ok(())
+}

@@ -1,0 +1,262 @@
+//! Harness for the cell's end-to-end tests: each test runs in a private network namespace (only
+//! loopback, so no DDS traffic leaves the machine and tests do not hear each other), starts node
+//! binaries as real processes, and talks to them over DDS like any ROS 2 peer would.
+
+use cell_runtime::CellNode;
+use ros2_client::{Publisher, Subscription};
+use std::io::{BufRead, BufReader};
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+const INSIDE: &str = "PACKING_TEST_NETNS";
+
+/// Runs the calling test in its own network namespace. Returns true inside it (go on with the
+/// test); outside, it re-runs this one test there, asserts it passed, and returns false.
+pub fn isolated(test_name: &str) -> bool {
+    if std::env::var_os(INSIDE).is_some() {
+        bring_up_loopback();
+        return true;
+    }
+    let exe = std::env::current_exe().unwrap();
+    // As root a network namespace is enough; others need a user namespace too.
+    let unshare_flags = if unsafe { libc::geteuid() } == 0 {
+        "-n"
+    } else {
+        "-rn"
+    };
+    let output = Command::new("unshare")
+        .arg(unshare_flags)
+        .arg(&exe)
+        .args([test_name, "--exact", "--nocapture", "--test-threads", "1"])
+        .env(INSIDE, "1")
+        .output()
+        .expect("`unshare` (util-linux) runs each DDS test in a private network namespace");
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        output.status.success() && stdout.contains("1 passed"),
+        "{test_name} failed in its network namespace ({}):\n{stdout}\n{stderr}",
+        output.status
+    );
+    false
+}
+
+/// `ip link set lo up; ip link set lo multicast on`, without needing iproute2.
+fn bring_up_loopback() {
+    unsafe {
+        let socket = libc::socket(libc::AF_INET, libc::SOCK_DGRAM, 0);
+        assert!(socket >= 0, "no socket for ioctl");
+        let mut request: libc::ifreq = std::mem::zeroed();
+        for (dst, src) in request.ifr_name.iter_mut().zip(b"lo\0") {
+            *dst = *src as libc::c_char;
+        }
+        assert_eq!(
+            libc::ioctl(socket, libc::SIOCGIFFLAGS, &mut request),
+            0,
+            "cannot read lo flags"
+        );
+        request.ifr_ifru.ifru_flags |= (libc::IFF_UP | libc::IFF_MULTICAST) as libc::c_short;
+        assert_eq!(
+            libc::ioctl(socket, libc::SIOCSIFFLAGS, &request),
+            0,
+            "cannot bring lo up"
+        );
+        libc::close(socket);
+    }
+}
+
+/// The workspace root (where `target/`, `config/` and `.venv/` are).
+pub fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+/// A binary of the workspace, built in the same profile as this test.
+pub fn binary(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let path = exe.parent().unwrap().parent().unwrap().join(name);
+    assert!(
+        path.exists(),
+        "{} is not built: run `cargo build --release --workspace --bins` first (tests/run.sh does)",
+        path.display()
+    );
+    path
+}
+
+/// A node binary running as a child process; its stderr is kept, and it is stopped on drop.
+pub struct NodeProcess {
+    pub name: String,
+    child: Child,
+    log: Arc<Mutex<Vec<String>>>,
+}
+
+impl NodeProcess {
+    pub fn start(binary_name: &str, args: &[&str]) -> NodeProcess {
+        let mut child = Command::new(binary(binary_name))
+            .args(args)
+            .current_dir(workspace_root())
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {binary_name}: {e}"));
+        let log = Arc::new(Mutex::new(Vec::new()));
+        let stderr = child.stderr.take().unwrap();
+        let lines = log.clone();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stderr).lines().map_while(Result::ok) {
+                lines.lock().unwrap().push(line);
+            }
+        });
+        NodeProcess {
+            name: binary_name.to_string(),
+            child,
+            log,
+        }
+    }
+
+    /// Waits until the node logged a line containing `text`.
+    pub fn wait_for_log(&self, text: &str, timeout: Duration) -> bool {
+        let deadline = Instant::now() + timeout;
+        while Instant::now() < deadline {
+            if self.log_lines().iter().any(|l| l.contains(text)) {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        false
+    }
+
+    pub fn log_lines(&self) -> Vec<String> {
+        self.log.lock().unwrap().clone()
+    }
+
+    pub fn is_running(&mut self) -> bool {
+        self.child.try_wait().unwrap().is_none()
+    }
+
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// SIGKILL: the crash case.
+    pub fn kill_hard(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+
+    /// SIGTERM, then waits for a clean exit; returns the exit code.
+    pub fn stop(&mut self) -> Option<i32> {
+        unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while Instant::now() < deadline {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                return status.code();
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        self.kill_hard();
+        None
+    }
+}
+
+impl Drop for NodeProcess {
+    fn drop(&mut self) {
+        if self.is_running() {
+            self.stop();
+        }
+        if std::thread::panicking() {
+            eprintln!(
+                "--- log of {} ---\n{}",
+                self.name,
+                self.log_lines().join("\n")
+            );
+        }
+    }
+}
+
+/// The test's own ROS 2 node.
+pub fn test_peer(name: &str) -> CellNode {
+    CellNode::start_with_args(name, &[], Vec::<String>::new()).expect("test peer node starts")
+}
+
+/// Waits until the publisher has matched a subscriber (DDS discovery done).
+pub fn wait_for_subscriber<T: serde::Serialize>(
+    peer: &CellNode,
+    publisher: &Publisher<T>,
+    timeout: Duration,
+) {
+    let matched = smol::block_on(async {
+        smol::future::or(
+            async {
+                publisher.wait_for_subscription(&peer.node).await;
+                true
+            },
+            async {
+                smol::Timer::after(timeout).await;
+                false
+            },
+        )
+        .await
+    });
+    assert!(matched, "no subscriber matched within {timeout:?}");
+}
+
+/// Takes samples until `wanted` says yes (returns that sample) or `timeout` passes (None).
+pub fn receive_until<T: serde::de::DeserializeOwned + 'static>(
+    subscription: &Subscription<T>,
+    timeout: Duration,
+    mut wanted: impl FnMut(&T) -> bool,
+) -> Option<T> {
+    let deadline = Instant::now() + timeout;
+    smol::block_on(async {
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return None;
+            }
+            let next = smol::future::or(async { Some(subscription.async_take().await) }, async {
+                smol::Timer::after(left).await;
+                None
+            })
+            .await;
+            match next {
+                Some(Ok((sample, _))) if wanted(&sample) => return Some(sample),
+                Some(_) => {}
+                None => return None,
+            }
+        }
+    })
+}
+
+/// Everything that arrives within `window`.
+pub fn receive_all<T: serde::de::DeserializeOwned + 'static>(
+    subscription: &Subscription<T>,
+    window: Duration,
+) -> Vec<T> {
+    let mut all = Vec::new();
+    let deadline = Instant::now() + window;
+    while let Some(sample) = receive_until(
+        subscription,
+        deadline.saturating_duration_since(Instant::now()),
+        |_| true,
+    ) {
+        all.push(sample);
+    }
+    all
+}
+
+/// The Python of the test venv (`tests/setup_python.sh` makes it), for peers no one here wrote.
+pub fn python() -> PathBuf {
+    let python = workspace_root().join(".venv/bin/python");
+    assert!(
+        python.exists(),
+        "{} is missing: run tests/setup_python.sh (tests/run.sh does) to install cyclonedds, rosbags and mcap",
+        python.display()
+    );
+    python
+}
