@@ -1,0 +1,771 @@
+//! The learned models as one value ([`Model`]), their training ([`train`]), planning with them
+//! ([`Model::plan`]) and their versioned JSON file format.
+//!
+//! # File format (`format: "packing-sequence-model"`, `version: 1`)
+//! ```text
+//! {
+//!   "format": "packing-sequence-model", "version": 1,
+//!   "params":   { support_threshold, beam_width, chunk, max_levels, choice: {l2_pref, l2_progress,
+//!                 l2_previous, max_iter} },
+//!   "training": { source, sequences, participants, items },
+//!   "states":   ["start", "002 masterchef can", ...],          // chain states, start first
+//!   "objects":  [{ name, sequences, items, mean_position }],   // per object, sorted by name
+//!   "pairs":    [{ from, to, count, support, probability }],   // the kept chain transitions
+//!   "choice":   { same, objects: [{ name, pref, progress, progress2 }],
+//!                 previous: [{ from, to, weight }] }            // weights with |w| >= 1e-6
+//! }
+//! ```
+//! `mean_position` is the mean of position / (length - 1) over the object's items (0 = packed
+//! first); it orders the `frequency` baseline and the search fallback. A reader rejects another
+//! `format` or a newer `version`.
+
+use crate::beam::{self, Ctx, Search, Stepper};
+use crate::chain::{count_pairs, Catalog, Chain, LevelScratch, Pair, START};
+use crate::choice::{ChoiceModel, ChoiceParams};
+use crate::dataset::Demonstration;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+pub const FORMAT: &str = "packing-sequence-model";
+pub const VERSION: u32 = 1;
+
+/// Every constant of training and planning.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrainParams {
+    /// Keep a pair when (sequences containing it) / (sequences) >= this. Paper: 0.032.
+    pub support_threshold: f64,
+    /// Beam width. Paper: 5.
+    pub beam_width: usize,
+    /// Beam-3's chunk length.
+    pub chunk: usize,
+    /// Deepest transition level searched.
+    pub max_levels: usize,
+    pub choice: ChoiceParams,
+}
+
+impl Default for TrainParams {
+    fn default() -> Self {
+        TrainParams {
+            support_threshold: 0.032,
+            beam_width: 5,
+            chunk: 3,
+            max_levels: 64,
+            choice: ChoiceParams::default(),
+        }
+    }
+}
+
+/// What the model was trained on.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrainingSummary {
+    /// Free text, e.g. `BoxED (228 scenes)`.
+    pub source: String,
+    pub sequences: usize,
+    pub participants: usize,
+    pub items: usize,
+}
+
+/// Per-object statistics of the training set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectStats {
+    pub name: String,
+    /// Sequences that contain it.
+    pub sequences: usize,
+    /// Items (copies) in all sequences.
+    pub items: usize,
+    pub mean_position: f64,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error("{path}: cannot read or write: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: malformed model file: {source}")]
+    Json {
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+    #[error("{path}: {what}")]
+    Invalid { path: PathBuf, what: String },
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    #[error("unknown method {method:?}; known: {known}")]
+    UnknownMethod { method: String, known: String },
+}
+
+/// A planned rest of an order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub objects: Vec<String>,
+    /// The model's probability of each step (0 for objects appended by the fallback).
+    pub scores: Vec<f64>,
+}
+
+/// Everything `train` learned. (De)serialises as the file format above.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "ModelFile", into = "ModelFile")]
+pub struct Model {
+    pub params: TrainParams,
+    pub training: TrainingSummary,
+    pub catalog: Catalog,
+    pub objects: Vec<ObjectStats>,
+    pub pairs: Vec<Pair>,
+    pub chain: Chain,
+    pub choice: ChoiceModel,
+    /// Object indices by mean position, then name.
+    pub fallback: Vec<usize>,
+}
+
+/// The planning methods, in the order `methods()` lists them.
+pub const METHODS: [&str; 5] = ["greedy", "beamN", "beam3", "choice", "frequency"];
+
+/// Trains every model on demonstrations (from the BoxED loader or from bags).
+pub fn train(sequences: &[Demonstration], params: &TrainParams) -> Model {
+    let catalog = Catalog::new(
+        sequences
+            .iter()
+            .flat_map(|d| d.objects.iter().cloned())
+            .collect(),
+    );
+    let n = catalog.len();
+    let seqs: Vec<Vec<usize>> = sequences
+        .iter()
+        .map(|d| {
+            d.objects
+                .iter()
+                .filter_map(|o| catalog.get(o))
+                .collect::<Vec<_>>()
+        })
+        .filter(|s: &Vec<usize>| !s.is_empty())
+        .collect();
+    let kept = count_pairs(&seqs, n, params.support_threshold);
+    let chain = Chain::from_weights(
+        n + 1,
+        &kept
+            .iter()
+            .map(|&(f, t, c)| (f, t, c as f64))
+            .collect::<Vec<_>>(),
+    );
+    let name = |s: usize| {
+        if s == START {
+            "start".to_string()
+        } else {
+            catalog.names[s - 1].clone()
+        }
+    };
+    let n_seq = seqs.len().max(1) as f64;
+    let pairs = kept
+        .iter()
+        .map(|&(f, t, c)| Pair {
+            from: name(f),
+            to: name(t),
+            count: c,
+            support: c as f64 / n_seq,
+            probability: chain.prob(f, t),
+        })
+        .collect();
+    let mut stats: Vec<ObjectStats> = catalog
+        .names
+        .iter()
+        .map(|nm| ObjectStats {
+            name: nm.clone(),
+            sequences: 0,
+            items: 0,
+            mean_position: 0.0,
+        })
+        .collect();
+    for s in &seqs {
+        let mut seen = BTreeSet::new();
+        for (t, &o) in s.iter().enumerate() {
+            let pos = if s.len() > 1 {
+                t as f64 / (s.len() - 1) as f64
+            } else {
+                0.5
+            };
+            stats[o].items += 1;
+            stats[o].mean_position += pos;
+            if seen.insert(o) {
+                stats[o].sequences += 1;
+            }
+        }
+    }
+    for st in &mut stats {
+        st.mean_position /= st.items.max(1) as f64;
+    }
+    let choice = ChoiceModel::fit(&seqs, n, &params.choice);
+    let participants: BTreeSet<&str> = sequences.iter().map(|d| d.participant.as_str()).collect();
+    let training = TrainingSummary {
+        source: String::new(),
+        sequences: seqs.len(),
+        participants: participants.len(),
+        items: seqs.iter().map(Vec::len).sum(),
+    };
+    let fallback = fallback_order(&stats);
+    Model {
+        params: *params,
+        training,
+        catalog,
+        objects: stats,
+        pairs,
+        chain,
+        choice,
+        fallback,
+    }
+}
+
+fn fallback_order(stats: &[ObjectStats]) -> Vec<usize> {
+    let mut f: Vec<usize> = (0..stats.len()).collect();
+    f.sort_by(|&a, &b| {
+        stats[a]
+            .mean_position
+            .total_cmp(&stats[b].mean_position)
+            .then_with(|| stats[a].name.cmp(&stats[b].name))
+    });
+    f
+}
+
+struct ChainStepper<'a> {
+    chain: &'a Chain,
+    max_levels: usize,
+    scratch: LevelScratch,
+}
+
+impl Stepper for ChainStepper<'_> {
+    fn step(&mut self, ctx: &Ctx, out: &mut Vec<(usize, f64)>) {
+        self.chain.first_level(
+            ctx.last,
+            ctx.remaining,
+            self.max_levels,
+            &mut self.scratch,
+            out,
+        );
+    }
+}
+
+/// Fallback-order stepper: the `frequency` baseline as a degenerate search.
+struct OrderStepper<'a>(&'a [usize]);
+
+impl Stepper for OrderStepper<'_> {
+    fn step(&mut self, ctx: &Ctx, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        if let Some(&o) = self.0.iter().find(|&&o| ctx.remaining[o] > 0) {
+            out.push((o, 1.0));
+        }
+    }
+}
+
+impl Model {
+    /// The default model: `config/model.json`, trained on the shared BoxED scenes, embedded.
+    pub fn builtin() -> Model {
+        serde_json::from_str(include_str!("../../../config/model.json"))
+            .expect("config/model.json is a valid model (checked by a unit test)")
+    }
+
+    pub fn load(path: &Path) -> Result<Model, ModelError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_json(&text).map_err(|e| match e {
+            ModelError::Json { source, .. } => ModelError::Json {
+                path: path.to_path_buf(),
+                source,
+            },
+            other => other,
+        })
+    }
+
+    /// Parses a model file's text (errors carry an empty path).
+    pub fn from_json(text: &str) -> Result<Model, ModelError> {
+        serde_json::from_str(text).map_err(|source| ModelError::Json {
+            path: PathBuf::new(),
+            source,
+        })
+    }
+
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default() + "\n"
+    }
+
+    pub fn save(&self, path: &Path) -> Result<(), ModelError> {
+        std::fs::write(path, self.to_json()).map_err(|source| ModelError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
+    }
+
+    pub fn methods(&self) -> Vec<String> {
+        METHODS.iter().map(|m| m.to_string()).collect()
+    }
+
+    fn check_method(method: &str) -> Result<(), PlanError> {
+        if METHODS.contains(&method) {
+            Ok(())
+        } else {
+            Err(PlanError::UnknownMethod {
+                method: method.to_string(),
+                known: METHODS.join(", "),
+            })
+        }
+    }
+
+    /// (history states, remaining counts, unknown remaining names in input order).
+    fn encode(
+        &self,
+        placed: &[String],
+        remaining: &[String],
+    ) -> (Vec<usize>, Vec<u32>, Vec<String>) {
+        let history = placed
+            .iter()
+            .map(|p| self.catalog.get(p).map_or(START, |i| i + 1))
+            .collect();
+        let mut counts = vec![0u32; self.catalog.len()];
+        let mut unknown = Vec::new();
+        for r in remaining {
+            match self.catalog.get(r) {
+                Some(i) => counts[i] += 1,
+                None => unknown.push(r.clone()),
+            }
+        }
+        (history, counts, unknown)
+    }
+
+    /// Plans the rest of an order. `placed` = what is already in the box, in order (may be
+    /// empty); `remaining` = items still to pack (canonical names, repeats = copies).
+    /// Deterministic; `plan(m, &[], items)` is the full plan; for `beam3` the chunk position
+    /// continues from `placed.len()`. Objects the model never saw are appended last, in the
+    /// order given, with score 0.
+    pub fn plan(
+        &self,
+        method: &str,
+        placed: &[String],
+        remaining: &[String],
+    ) -> Result<Plan, PlanError> {
+        Self::check_method(method)?;
+        let (history, counts, unknown) = self.encode(placed, remaining);
+        let (idx, scores) = self.plan_indices(method, &history, &counts);
+        let mut objects: Vec<String> = idx.iter().map(|&i| self.catalog.names[i].clone()).collect();
+        let mut scores = scores;
+        for u in unknown {
+            objects.push(u);
+            scores.push(0.0);
+        }
+        Ok(Plan { objects, scores })
+    }
+
+    /// [`Model::plan`] on catalog indices.
+    pub fn plan_indices(
+        &self,
+        method: &str,
+        history: &[usize],
+        counts: &[u32],
+    ) -> (Vec<usize>, Vec<f64>) {
+        let w = self.params.beam_width;
+        let (search, mut stepper): (Search, Box<dyn Stepper + '_>) = match method {
+            "greedy" | "beamN" | "beam3" => (
+                Search {
+                    width: if method == "greedy" { 1 } else { w },
+                    chunk: (method == "beam3").then_some(self.params.chunk),
+                },
+                Box::new(ChainStepper {
+                    chain: &self.chain,
+                    max_levels: self.params.max_levels,
+                    scratch: LevelScratch::default(),
+                }),
+            ),
+            "choice" => (
+                Search {
+                    width: w,
+                    chunk: None,
+                },
+                Box::new(&self.choice),
+            ),
+            _ => (
+                Search {
+                    width: 1,
+                    chunk: None,
+                },
+                Box::new(OrderStepper(&self.fallback)),
+            ),
+        };
+        beam::plan(stepper.as_mut(), search, history, counts, &self.fallback)
+    }
+
+    /// The method's probabilities for the next object (distinct objects left, best first, ties
+    /// by name), or `None` for a method without probabilities (`frequency`). For the chain
+    /// methods these are the first level's probabilities renormalised over what is left (empty
+    /// when no level reaches anything left); Beam-3 starts from `start` at a chunk boundary.
+    pub fn next(
+        &self,
+        method: &str,
+        placed: &[String],
+        remaining: &[String],
+    ) -> Result<Option<Vec<(String, f64)>>, PlanError> {
+        Self::check_method(method)?;
+        let (history, counts, _) = self.encode(placed, remaining);
+        Ok(self.next_indices(method, &history, &counts).map(|d| {
+            d.into_iter()
+                .map(|(o, p)| (self.catalog.names[o].clone(), p))
+                .collect()
+        }))
+    }
+
+    /// [`Model::next`] on catalog indices.
+    pub fn next_indices(
+        &self,
+        method: &str,
+        history: &[usize],
+        counts: &[u32],
+    ) -> Option<Vec<(usize, f64)>> {
+        let total = history.len() + counts.iter().map(|&c| c as usize).sum::<usize>();
+        let mut last = history.last().copied().unwrap_or(START);
+        let last2 = if history.len() >= 2 {
+            history[history.len() - 2]
+        } else {
+            START
+        };
+        if method == "beam3" && history.len() % self.params.chunk.max(1) == 0 {
+            last = START;
+        }
+        let ctx = Ctx {
+            last,
+            last2,
+            placed: history.len(),
+            total,
+            remaining: counts,
+        };
+        let mut out = Vec::new();
+        match method {
+            "greedy" | "beamN" | "beam3" => {
+                self.chain.first_level(
+                    last,
+                    counts,
+                    self.params.max_levels,
+                    &mut LevelScratch::default(),
+                    &mut out,
+                );
+                let z: f64 = out.iter().map(|e| e.1).sum();
+                out.iter_mut().for_each(|e| e.1 /= z);
+            }
+            "choice" => self.choice.distribution(&ctx, &mut out),
+            _ => return None,
+        }
+        out.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        Some(out)
+    }
+}
+
+// ---- file format -------------------------------------------------------------------------------
+
+#[derive(Serialize, Deserialize)]
+struct ModelFile {
+    format: String,
+    version: u32,
+    params: TrainParams,
+    training: TrainingSummary,
+    states: Vec<String>,
+    objects: Vec<ObjectStats>,
+    pairs: Vec<Pair>,
+    choice: ChoiceFile,
+}
+
+#[derive(Serialize, Deserialize)]
+struct ChoiceFile {
+    same: f64,
+    objects: Vec<ChoiceObject>,
+    previous: Vec<Weight>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct ChoiceObject {
+    name: String,
+    pref: f64,
+    progress: f64,
+    progress2: f64,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Weight {
+    from: String,
+    to: String,
+    weight: f64,
+}
+
+fn round(x: f64) -> f64 {
+    // Nine significant digits keep the file readable and diffs small.
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let s = format!("{x:.8e}");
+    s.parse().unwrap_or(x)
+}
+
+impl From<Model> for ModelFile {
+    fn from(m: Model) -> ModelFile {
+        let n = m.catalog.len();
+        let state_name = |s: usize| {
+            if s == START {
+                "start".to_string()
+            } else {
+                m.catalog.names[s - 1].clone()
+            }
+        };
+        let mut previous = Vec::new();
+        for s in 0..=n {
+            for o in 0..n {
+                let w = m.choice.prev[s * n + o];
+                if w.abs() >= 1e-6 {
+                    previous.push(Weight {
+                        from: state_name(s),
+                        to: m.catalog.names[o].clone(),
+                        weight: round(w),
+                    });
+                }
+            }
+        }
+        ModelFile {
+            format: FORMAT.into(),
+            version: VERSION,
+            params: m.params,
+            training: m.training.clone(),
+            states: (0..=n).map(state_name).collect(),
+            objects: m
+                .objects
+                .iter()
+                .map(|o| ObjectStats {
+                    mean_position: round(o.mean_position),
+                    ..o.clone()
+                })
+                .collect(),
+            pairs: m
+                .pairs
+                .iter()
+                .map(|p| Pair {
+                    support: round(p.support),
+                    probability: round(p.probability),
+                    ..p.clone()
+                })
+                .collect(),
+            choice: ChoiceFile {
+                same: round(m.choice.same),
+                objects: (0..n)
+                    .map(|o| ChoiceObject {
+                        name: m.catalog.names[o].clone(),
+                        pref: round(m.choice.pref[o]),
+                        progress: round(m.choice.prog[o]),
+                        progress2: round(m.choice.prog2[o]),
+                    })
+                    .collect(),
+                previous,
+            },
+        }
+    }
+}
+
+impl TryFrom<ModelFile> for Model {
+    type Error = String;
+    fn try_from(f: ModelFile) -> Result<Model, String> {
+        if f.format != FORMAT {
+            return Err(format!("format is {:?}, expected {FORMAT:?}", f.format));
+        }
+        if f.version > VERSION {
+            return Err(format!(
+                "version {} is newer than this reader ({VERSION})",
+                f.version
+            ));
+        }
+        if f.states.first().map(String::as_str) != Some("start") {
+            return Err("states must begin with \"start\"".into());
+        }
+        let catalog = Catalog::new(f.states[1..].to_vec());
+        if catalog.len() + 1 != f.states.len() {
+            return Err("states repeat a name".into());
+        }
+        let n = catalog.len();
+        let state = |name: &str, what: &str| -> Result<usize, String> {
+            if name == "start" {
+                Ok(START)
+            } else {
+                catalog
+                    .get(name)
+                    .map(|i| i + 1)
+                    .ok_or_else(|| format!("{what}: {name:?} is not a state"))
+            }
+        };
+        let object = |name: &str, what: &str| -> Result<usize, String> {
+            catalog
+                .get(name)
+                .ok_or_else(|| format!("{what}: {name:?} is not an object"))
+        };
+        let mut weights = Vec::with_capacity(f.pairs.len());
+        for p in &f.pairs {
+            let from = state(&p.from, "pairs")?;
+            let to = state(&p.to, "pairs")?;
+            if to == START || !(p.probability.is_finite() && p.probability >= 0.0) {
+                return Err(format!("pairs: {} -> {} is invalid", p.from, p.to));
+            }
+            weights.push((from, to, p.probability));
+        }
+        let chain = Chain::from_weights(n + 1, &weights);
+        let mut choice = ChoiceModel::zeros(n);
+        choice.same = f.choice.same;
+        for o in &f.choice.objects {
+            let i = object(&o.name, "choice.objects")?;
+            choice.pref[i] = o.pref;
+            choice.prog[i] = o.progress;
+            choice.prog2[i] = o.progress2;
+        }
+        for w in &f.choice.previous {
+            let s = state(&w.from, "choice.previous")?;
+            let o = object(&w.to, "choice.previous")?;
+            choice.prev[s * n + o] = w.weight;
+        }
+        let mut objects = vec![None; n];
+        for o in f.objects {
+            let i = object(&o.name, "objects")?;
+            objects[i] = Some(o);
+        }
+        let objects: Vec<ObjectStats> = objects
+            .into_iter()
+            .enumerate()
+            .map(|(i, o)| {
+                o.unwrap_or(ObjectStats {
+                    name: catalog.names[i].clone(),
+                    sequences: 0,
+                    items: 0,
+                    mean_position: 0.5,
+                })
+            })
+            .collect();
+        let fallback = fallback_order(&objects);
+        Ok(Model {
+            params: f.params,
+            training: f.training,
+            catalog,
+            objects,
+            pairs: f.pairs,
+            chain,
+            choice,
+            fallback,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn demo(p: &str, objs: &[&str]) -> Demonstration {
+        Demonstration {
+            participant: p.into(),
+            scene: format!("{p}_s1"),
+            objects: objs.iter().map(|s| s.to_string()).collect(),
+        }
+    }
+
+    fn strings(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    fn toy() -> Model {
+        let demos = vec![
+            demo("p1", &["box", "can", "can", "plum"]),
+            demo("p2", &["box", "can", "plum"]),
+            demo("p3", &["box", "plum", "can"]),
+            demo("p4", &["can", "box", "plum"]),
+        ];
+        train(&demos, &TrainParams::default())
+    }
+
+    #[test]
+    fn trains_plans_and_round_trips() {
+        let m = toy();
+        assert_eq!(m.training.sequences, 4);
+        assert_eq!(m.training.items, 13);
+        assert!(m
+            .pairs
+            .iter()
+            .any(|p| p.from == "start" && p.to == "box" && p.count == 3));
+        for method in m.methods() {
+            let p = m
+                .plan(
+                    &method,
+                    &[],
+                    &strings(&["plum", "can", "box", "can", "mystery"]),
+                )
+                .unwrap();
+            assert_eq!(p.objects.len(), 5, "{method}");
+            assert_eq!(p.objects[4], "mystery");
+            let mut sorted = p.objects.clone();
+            sorted.sort();
+            assert_eq!(sorted, strings(&["box", "can", "can", "mystery", "plum"]));
+            assert_eq!(p.scores.len(), 5);
+        }
+        let p = m
+            .plan("beamN", &[], &strings(&["plum", "can", "box"]))
+            .unwrap();
+        // box (0.75), plum (0.5), can (1.0) beats box, can (0.5), plum (0.5).
+        assert_eq!(p.objects, strings(&["box", "plum", "can"]));
+        let rest = m
+            .plan("beam3", &strings(&["box"]), &strings(&["plum", "can"]))
+            .unwrap();
+        assert_eq!(rest.objects, strings(&["plum", "can"]));
+        assert!(matches!(
+            m.plan("nope", &[], &[]),
+            Err(PlanError::UnknownMethod { .. })
+        ));
+        let text = m.to_json();
+        let back = Model::from_json(&text).unwrap();
+        assert_eq!(back.to_json(), text);
+        assert_eq!(
+            back.plan("choice", &[], &strings(&["plum", "can", "box"]))
+                .unwrap()
+                .objects,
+            m.plan("choice", &[], &strings(&["plum", "can", "box"]))
+                .unwrap()
+                .objects
+        );
+        let next = m
+            .next("greedy", &strings(&["box"]), &strings(&["plum", "can"]))
+            .unwrap()
+            .unwrap();
+        assert!((next.iter().map(|e| e.1).sum::<f64>() - 1.0).abs() < 1e-9);
+        assert!(m
+            .next("frequency", &[], &strings(&["can"]))
+            .unwrap()
+            .is_none());
+    }
+
+    #[test]
+    fn rejects_other_formats_and_bad_names() {
+        let text = toy().to_json();
+        let e = Model::from_json(&text.replace(FORMAT, "other")).unwrap_err();
+        assert!(e.to_string().contains("format"), "{e}");
+        let e = Model::from_json(&text.replace("\"version\": 1", "\"version\": 99")).unwrap_err();
+        assert!(e.to_string().contains("newer"), "{e}");
+        let e =
+            Model::from_json(&text.replacen("\"to\": \"can\"", "\"to\": \"pear\"", 1)).unwrap_err();
+        assert!(e.to_string().contains("pear"), "{e}");
+        let dir = std::env::temp_dir().join(format!("seq_model_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("m.json");
+        std::fs::write(&path, "{").unwrap();
+        let e = Model::load(&path).unwrap_err();
+        assert!(e.to_string().contains("m.json"), "{e}");
+        toy().save(&path).unwrap();
+        assert_eq!(Model::load(&path).unwrap().to_json(), text);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn builtin_model_loads() {
+        let m = Model::builtin();
+        assert_eq!(m.methods().len(), METHODS.len());
+    }
+}

@@ -1,0 +1,221 @@
+//! Draws the learned chain as the paper's figure does: objects as nodes, layered from the objects
+//! packed first (top) to those packed last (bottom), kept transitions as arrows labelled with
+//! their probability. Plain SVG text, no dependencies.
+//!
+//! Layers: `start` alone on top, then the objects sorted by mean position in training, cut into
+//! rows of `per_row`. Within a row, nodes are ordered by the probability-weighted mean x of their
+//! predecessors in the rows above (fewer crossings), then by mean position. Arrows below
+//! `min_prob` are left out; self-loops are drawn as a small loop beside the node.
+
+use crate::chain::START;
+use crate::model_file::Model;
+use std::fmt::Write;
+
+#[derive(Debug, Clone, Copy)]
+pub struct SvgOptions {
+    pub min_prob: f64,
+    pub per_row: usize,
+}
+
+impl Default for SvgOptions {
+    fn default() -> Self {
+        SvgOptions {
+            min_prob: 0.1,
+            per_row: 4,
+        }
+    }
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// The label of a state: the object name without its catalog number.
+fn label(name: &str) -> &str {
+    match name.split_once(' ') {
+        Some((num, rest)) if num.chars().all(|c| c.is_ascii_digit()) => rest,
+        _ => name,
+    }
+}
+
+/// Renders the model's chain.
+pub fn chain_svg(model: &Model, opt: &SvgOptions) -> String {
+    let n = model.catalog.len();
+    let per_row = opt.per_row.max(1);
+    let (node_w, node_h, col_w, row_h, margin) = (150.0, 34.0, 230.0, 150.0, 60.0);
+    let mut order: Vec<usize> = model.fallback.clone(); // by mean position
+    order.retain(|&o| o < n);
+    let rows: Vec<Vec<usize>> = std::iter::once(vec![START])
+        .chain(
+            order
+                .chunks(per_row)
+                .map(|c| c.iter().map(|&o| o + 1).collect()),
+        )
+        .collect();
+    let width = margin * 2.0 + col_w * per_row as f64;
+    let height = margin * 2.0 + row_h * (rows.len() - 1) as f64 + node_h;
+    // positions
+    let mut pos = vec![(0.0f64, 0.0f64); n + 1];
+    let mut placed = vec![false; n + 1];
+    for (r, row) in rows.iter().enumerate() {
+        let mut row = row.clone();
+        if r > 0 {
+            let bary = |s: usize| {
+                let (mut wsum, mut xsum) = (0.0, 0.0);
+                for f in 0..=n {
+                    if placed[f] {
+                        let p = model.chain.prob(f, s);
+                        wsum += p;
+                        xsum += p * pos[f].0;
+                    }
+                }
+                if wsum > 0.0 {
+                    xsum / wsum
+                } else {
+                    width / 2.0
+                }
+            };
+            let mut keyed: Vec<(f64, usize, usize)> = row
+                .iter()
+                .enumerate()
+                .map(|(i, &s)| (bary(s), i, s))
+                .collect();
+            keyed.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            row = keyed.into_iter().map(|k| k.2).collect();
+        }
+        let k = row.len() as f64;
+        for (i, &s) in row.iter().enumerate() {
+            let x = width / 2.0 + (i as f64 - (k - 1.0) / 2.0) * col_w;
+            let y = margin + r as f64 * row_h + node_h / 2.0;
+            pos[s] = (x, y);
+            placed[s] = true;
+        }
+    }
+    let name = |s: usize| {
+        if s == START {
+            "start".to_string()
+        } else {
+            label(&model.catalog.names[s - 1]).to_string()
+        }
+    };
+    let mut svg = String::new();
+    let _ = writeln!(
+        svg,
+        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.0} {height:.0}" font-family="sans-serif">
+<defs><marker id="arrow" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="7" markerHeight="7" orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z" fill="#444"/></marker></defs>
+<rect width="100%" height="100%" fill="white"/>
+<text x="{:.0}" y="24" text-anchor="middle" font-size="15">Packing order chain: {} pairs kept (support &gt;= {}), arrows with probability &gt;= {}</text>"##,
+        width / 2.0,
+        model.chain.n_pairs(),
+        model.params.support_threshold,
+        opt.min_prob
+    );
+    let mut labels = String::new();
+    for f in 0..=n {
+        for (t, p) in model.chain.out(f) {
+            if p < opt.min_prob || !placed[f] || !placed[t] {
+                continue;
+            }
+            let (x1, y1) = pos[f];
+            let (x2, y2) = pos[t];
+            let sw = 0.6 + 3.5 * p;
+            let op = 0.35 + 0.65 * p;
+            if f == t {
+                let (cx, cy) = (x1 + node_w / 2.0, y1);
+                let _ = writeln!(
+                    svg,
+                    r##"<path d="M{:.1},{:.1} C{:.1},{:.1} {:.1},{:.1} {:.1},{:.1}" fill="none" stroke="#444" stroke-opacity="{op:.2}" stroke-width="{sw:.2}" marker-end="url(#arrow)"/>"##,
+                    cx - 10.0,
+                    cy - node_h / 2.0,
+                    cx + 30.0,
+                    cy - 45.0,
+                    cx + 40.0,
+                    cy + 10.0,
+                    cx,
+                    cy + 4.0
+                );
+                let _ = writeln!(
+                    labels,
+                    r##"<text x="{:.1}" y="{:.1}" font-size="11" fill="#a00">{p:.2}</text>"##,
+                    cx + 30.0,
+                    cy - 22.0
+                );
+                continue;
+            }
+            // Leave and enter at the node borders; curve sideways so opposite arrows separate.
+            let (dx, dy) = (x2 - x1, y2 - y1);
+            let len = (dx * dx + dy * dy).sqrt().max(1e-6);
+            let clip = |dxu: f64, dyu: f64| {
+                let tx = if dxu.abs() > 1e-9 {
+                    (node_w / 2.0) / dxu.abs()
+                } else {
+                    f64::INFINITY
+                };
+                let ty = if dyu.abs() > 1e-9 {
+                    (node_h / 2.0) / dyu.abs()
+                } else {
+                    f64::INFINITY
+                };
+                tx.min(ty)
+            };
+            let (ux, uy) = (dx / len, dy / len);
+            let c = clip(ux, uy) + 2.0;
+            let (sx, sy) = (x1 + ux * c, y1 + uy * c);
+            let (ex, ey) = (x2 - ux * c, y2 - uy * c);
+            let bend = 0.12 * len.min(400.0);
+            let (mx, my) = ((sx + ex) / 2.0 - uy * bend, (sy + ey) / 2.0 + ux * bend);
+            let _ = writeln!(
+                svg,
+                r##"<path d="M{sx:.1},{sy:.1} Q{mx:.1},{my:.1} {ex:.1},{ey:.1}" fill="none" stroke="#444" stroke-opacity="{op:.2}" stroke-width="{sw:.2}" marker-end="url(#arrow)"/>"##
+            );
+            // Label on the curve at t = 0.5.
+            let (lx, ly) = (
+                0.25 * sx + 0.5 * mx + 0.25 * ex,
+                0.25 * sy + 0.5 * my + 0.25 * ey,
+            );
+            let _ = writeln!(
+                labels,
+                r##"<text x="{lx:.1}" y="{ly:.1}" font-size="11" text-anchor="middle" fill="#a00" stroke="white" stroke-width="3" paint-order="stroke">{p:.2}</text>"##
+            );
+        }
+    }
+    svg += &labels;
+    for s in 0..=n {
+        if !placed[s] {
+            continue;
+        }
+        let (x, y) = pos[s];
+        let fill = if s == START { "#ffe7a8" } else { "#d8e8ff" };
+        let _ = writeln!(
+            svg,
+            r##"<rect x="{:.1}" y="{:.1}" width="{node_w}" height="{node_h}" rx="10" fill="{fill}" stroke="#246"/><text x="{x:.1}" y="{:.1}" text-anchor="middle" font-size="13">{}</text>"##,
+            x - node_w / 2.0,
+            y - node_h / 2.0,
+            y + 4.5,
+            esc(&name(s))
+        );
+    }
+    svg += "</svg>\n";
+    svg
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn draws_every_object_and_strong_arrow() {
+        let m = Model::builtin();
+        let svg = chain_svg(&m, &SvgOptions::default());
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+        assert_eq!(svg.matches("<rect x=").count(), m.catalog.len() + 1);
+        let strong = (0..=m.catalog.len())
+            .flat_map(|f| m.chain.out(f).map(|e| e.1).collect::<Vec<_>>())
+            .filter(|&p| p >= 0.1)
+            .count();
+        assert_eq!(svg.matches("marker-end").count(), strong);
+        assert_eq!(label("003 cracker box"), "cracker box");
+    }
+}
