@@ -16,7 +16,8 @@ const INSIDE: &str = "PACKING_TEST_NETNS";
 /// test); outside, it re-runs this one test there, asserts it passed, and returns false.
 pub fn isolated(test_name: &str) -> bool {
     if std::env::var_os(INSIDE).is_some() {
-        bring_up_loopback();
+        cell_runtime::netns::bring_up_loopback()
+            .expect("loopback comes up in the test's network namespace");
         return true;
     }
     let exe = std::env::current_exe().unwrap();
@@ -43,30 +44,6 @@ pub fn isolated(test_name: &str) -> bool {
     false
 }
 
-/// `ip link set lo up; ip link set lo multicast on`, without needing iproute2.
-fn bring_up_loopback() {
-    unsafe {
-        let socket = libc::socket(libc::AF_INET, libc::SOCK_DGRAM, 0);
-        assert!(socket >= 0, "no socket for ioctl");
-        let mut request: libc::ifreq = std::mem::zeroed();
-        for (dst, src) in request.ifr_name.iter_mut().zip(b"lo\0") {
-            *dst = *src as libc::c_char;
-        }
-        assert_eq!(
-            libc::ioctl(socket, libc::SIOCGIFFLAGS, &mut request),
-            0,
-            "cannot read lo flags"
-        );
-        request.ifr_ifru.ifru_flags |= (libc::IFF_UP | libc::IFF_MULTICAST) as libc::c_short;
-        assert_eq!(
-            libc::ioctl(socket, libc::SIOCSIFFLAGS, &request),
-            0,
-            "cannot bring lo up"
-        );
-        libc::close(socket);
-    }
-}
-
 /// The workspace root (where `target/`, `config/` and `.venv/` are).
 pub fn workspace_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -77,8 +54,15 @@ pub fn workspace_root() -> PathBuf {
 
 /// A binary of the workspace, built in the same profile as this test.
 pub fn binary(name: &str) -> PathBuf {
+    // Tests live in target/release/deps, bench binaries in target/release.
     let exe = std::env::current_exe().unwrap();
-    let path = exe.parent().unwrap().parent().unwrap().join(name);
+    let dir = exe.parent().unwrap();
+    let dir = if dir.ends_with("deps") {
+        dir.parent().unwrap()
+    } else {
+        dir
+    };
+    let path = dir.join(name);
     assert!(
         path.exists(),
         "{} is not built: run `cargo build --release --workspace --bins` first (tests/run.sh does)",

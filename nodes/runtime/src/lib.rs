@@ -5,6 +5,7 @@
 pub mod args;
 pub mod dds_env;
 pub mod logger;
+pub mod netns;
 pub mod node;
 pub mod params;
 pub mod qos;

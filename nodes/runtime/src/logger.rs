@@ -5,6 +5,8 @@ use ros2_client::{log::LogLevel, rosout::RosoutRaw, NodeLoggingHandle};
 pub struct Logger {
     name: String,
     handle: NodeLoggingHandle,
+    /// Off under the launch script, which prefixes every line with the node's name itself.
+    prefix: bool,
 }
 
 impl Logger {
@@ -12,11 +14,16 @@ impl Logger {
         Self {
             name: name.to_string(),
             handle,
+            prefix: std::env::var_os("PACKING_LAUNCHED").is_none(),
         }
     }
 
     fn log(&self, level: LogLevel, label: &str, message: &str) {
-        eprintln!("[{}] {label} {message}", self.name);
+        if self.prefix {
+            eprintln!("[{}] {label} {message}", self.name);
+        } else {
+            eprintln!("{label} {message}");
+        }
         self.handle.rosout_raw(
             ros2_client::builtin_interfaces::Time::now(),
             level,

@@ -1,0 +1,5 @@
+# Parameters of the order intake node (launch_scripts/cell.sh passes this file).
+intake:
+  ros__parameters:
+    catalog: ""        # path of a catalog YAML; "" = the built-in config/catalog.yaml
+    max_items: 200     # larger orders are rejected
