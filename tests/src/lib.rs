@@ -44,6 +44,37 @@ pub fn isolated(test_name: &str) -> bool {
     false
 }
 
+/// For bench binaries: re-runs the whole process in a private network namespace (once), so the
+/// rest of `main` runs there.
+pub fn enter_private_network() {
+    if std::env::var_os(INSIDE).is_some() {
+        cell_runtime::netns::bring_up_loopback()
+            .expect("loopback comes up in the network namespace");
+        return;
+    }
+    let unshare_flags = if unsafe { libc::geteuid() } == 0 {
+        "-n"
+    } else {
+        "-rn"
+    };
+    let status = Command::new("unshare")
+        .arg(unshare_flags)
+        .arg(std::env::current_exe().unwrap())
+        .args(std::env::args().skip(1))
+        .env(INSIDE, "1")
+        .status()
+        .expect("`unshare` (util-linux) runs the bench in a private network namespace");
+    std::process::exit(status.code().unwrap_or(1));
+}
+
+/// Median and 99th percentile, in microseconds.
+pub fn percentiles_us(samples: &mut [Duration]) -> (f64, f64) {
+    samples.sort();
+    let at =
+        |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize].as_secs_f64() * 1e6;
+    (at(0.5), at(0.99))
+}
+
 /// The workspace root (where `target/`, `config/` and `.venv/` are).
 pub fn workspace_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
