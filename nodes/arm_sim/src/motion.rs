@@ -1,0 +1,281 @@
+//! Moving the arm: Cartesian paths for the tool-centre point, followed step by step with rapier's
+//! multibody inverse kinematics.
+//!
+//! Each physics step, [`track`] solves the IK for the path's pose at the next step, seeded with the
+//! arm's current joints (damping 0.05), and commands the joints' velocities so that the kinematic
+//! multibody reaches the solution at the end of the step; the fingers are driven to their opening
+//! the same way. Paths are [`Move`]s: straight lines (approach, lift, descend) or arcs around the
+//! arm's base axis (transfers), so the wrist never sweeps over the base, with a smooth
+//! (zero-velocity ends) time law.
+
+use crate::cell::Cell;
+use crate::convert;
+use rapier3d::dynamics::InverseKinematicsOption;
+use rapier3d::math::{Pose, Real, Rotation, Vector};
+use rapier3d::prelude::JointAxesMask;
+
+/// Joint seed for the home pose: upper arm up, forearm forward, wrist turned so the tool points
+/// down (wrist 2 at -pi/2 keeps the wrist away from its singularity).
+pub const HOME_SEED: [f64; 6] = [0.0, 0.0, 1.9, -0.33, -std::f64::consts::FRAC_PI_2, 0.0];
+/// Widest finger opening (m, each finger; the URDF limit).
+pub const FINGER_MAX: f64 = 0.075;
+
+/// Tool orientation pointing straight down with the jaws closing along `yaw` + 90 degrees
+/// (tool y axis at bearing `yaw` + pi/2 ... i.e. the jaw line is perpendicular to `yaw`).
+pub fn tool_down(yaw: f64) -> Rotation {
+    Rotation::from_rotation_z(yaw as Real) * Rotation::from_rotation_x(std::f32::consts::PI)
+}
+
+/// Speed limits of the time law.
+#[derive(Debug, Clone, Copy)]
+pub struct Speeds {
+    /// Tool-centre-point speed (m/s), on average over a move.
+    pub linear: f64,
+    /// Tool rotation speed (rad/s), on average.
+    pub angular: f64,
+}
+
+impl Default for Speeds {
+    fn default() -> Self {
+        Speeds {
+            linear: 0.5,
+            angular: 1.5,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PathKind {
+    Line,
+    /// Cylindrical interpolation (radius, bearing, height) around the vertical axis through `axis`.
+    Arc {
+        axis: Vector,
+    },
+}
+
+/// One tool-centre-point move.
+#[derive(Debug, Clone)]
+pub struct Move {
+    pub from: Pose,
+    pub to: Pose,
+    pub kind: PathKind,
+    pub duration: f64,
+}
+
+impl Move {
+    pub fn new(from: Pose, to: Pose, kind: PathKind, speeds: Speeds) -> Move {
+        let length = match kind {
+            PathKind::Line => (to.translation - from.translation).length() as f64,
+            PathKind::Arc { axis } => {
+                let (r0, a0, z0) = cylindrical(from.translation, axis);
+                let (r1, a1, z1) = cylindrical(to.translation, axis);
+                let da = wrap(a1 - a0);
+                ((r1 - r0).powi(2) + (0.5 * (r0 + r1) * da).powi(2) + (z1 - z0).powi(2)).sqrt()
+            }
+        };
+        let angle = from.rotation.angle_between(to.rotation) as f64;
+        let duration = (length / speeds.linear)
+            .max(angle / speeds.angular)
+            .max(0.15);
+        Move {
+            from,
+            to,
+            kind,
+            duration,
+        }
+    }
+
+    /// Pose at time `t` from the start (clamped to the ends).
+    pub fn at(&self, t: f64) -> Pose {
+        let s = (t / self.duration).clamp(0.0, 1.0);
+        let s = s * s * (3.0 - 2.0 * s);
+        let rotation = self.from.rotation.slerp(self.to.rotation, s as Real);
+        let translation = match self.kind {
+            PathKind::Line => self.from.translation.lerp(self.to.translation, s as Real),
+            PathKind::Arc { axis } => {
+                let (r0, a0, z0) = cylindrical(self.from.translation, axis);
+                let (r1, a1, z1) = cylindrical(self.to.translation, axis);
+                let r = r0 + (r1 - r0) * s;
+                let a = a0 + wrap(a1 - a0) * s;
+                let z = z0 + (z1 - z0) * s;
+                Vector::new(
+                    axis.x + (r * a.cos()) as Real,
+                    axis.y + (r * a.sin()) as Real,
+                    z as Real,
+                )
+            }
+        };
+        Pose::from_parts(translation, rotation)
+    }
+}
+
+fn cylindrical(p: Vector, axis: Vector) -> (f64, f64, f64) {
+    let d = p - axis;
+    (
+        ((d.x * d.x + d.y * d.y) as f64).sqrt(),
+        (d.y as f64).atan2(d.x as f64),
+        p.z as f64,
+    )
+}
+
+fn wrap(a: f64) -> f64 {
+    let tau = 2.0 * std::f64::consts::PI;
+    (a + std::f64::consts::PI).rem_euclid(tau) - std::f64::consts::PI
+}
+
+fn ik_options() -> InverseKinematicsOption {
+    InverseKinematicsOption {
+        damping: 0.05,
+        max_iters: 12,
+        constrained_axes: JointAxesMask::all(),
+        epsilon_linear: 1.0e-5,
+        epsilon_angular: 1.0e-4,
+    }
+}
+
+/// Pose of the tool-centre point in the world.
+pub fn tcp_pose(cell: &Cell) -> Pose {
+    cell.body_pose(cell.arm.tcp_body)
+}
+
+/// Current joint values, in the order of `cell.arm.joints`.
+pub fn joint_positions(cell: &Cell) -> Vec<f64> {
+    let mb = cell
+        .world
+        .multibody_joints
+        .get_multibody(cell.arm.multibody)
+        .expect("arm multibody");
+    cell.arm
+        .joints
+        .iter()
+        .map(|j| {
+            mb.link(j.link_id)
+                .map_or(0.0, |l| l.joint.coords()[j.coord] as f64)
+        })
+        .collect()
+}
+
+/// Sets the joints directly (no physics step), e.g. for the initial pose; `q` in `arm.joints` order.
+pub fn set_joint_positions(cell: &mut Cell, q: &[f64]) {
+    let current = joint_positions(cell);
+    let mb = cell
+        .world
+        .multibody_joints
+        .get_multibody_mut(cell.arm.multibody)
+        .expect("arm multibody");
+    let mut disp = convert::dvector_zeros(mb.ndofs());
+    for (j, (target, now)) in cell.arm.joints.iter().zip(q.iter().zip(current)) {
+        disp[j.dof] = (target - now) as Real;
+    }
+    mb.apply_displacements(disp.as_slice());
+    mb.forward_kinematics(&cell.world.bodies, false);
+    mb.update_rigid_bodies(&mut cell.world.bodies, true);
+}
+
+/// Solves the IK for `target` from the current joints and jumps there (no physics step).
+/// Returns the remaining position error (m).
+pub fn jump_to(cell: &mut Cell, target: &Pose, rounds: usize) -> f64 {
+    for _ in 0..rounds {
+        let mb = cell
+            .world
+            .multibody_joints
+            .get_multibody_mut(cell.arm.multibody)
+            .expect("arm multibody");
+        let mut disp = convert::dvector_zeros(mb.ndofs());
+        let fingers: Vec<usize> = cell
+            .arm
+            .joints
+            .iter()
+            .filter(|j| j.is_finger)
+            .map(|j| j.link_id)
+            .collect();
+        mb.inverse_kinematics(
+            &cell.world.bodies,
+            cell.arm.tcp_link,
+            &ik_options(),
+            target,
+            |l| !fingers.contains(&l.link_id()),
+            &mut disp,
+        );
+        mb.apply_displacements(disp.as_slice());
+        mb.forward_kinematics(&cell.world.bodies, false);
+        mb.update_rigid_bodies(&mut cell.world.bodies, true);
+    }
+    (tcp_pose(cell).translation - target.translation).length() as f64
+}
+
+/// Puts the arm in its home pose (tool down, above the table in front of the base). Returns the pose.
+pub fn go_home(cell: &mut Cell) -> Pose {
+    let mut q = HOME_SEED.to_vec();
+    q.extend([0.04, 0.04]);
+    set_joint_positions(cell, &q);
+    let home = home_pose(cell);
+    jump_to(cell, &home, 60);
+    home
+}
+
+/// The home tool pose: 0.35 m in front of the base, 0.3 m above the table, tool down.
+pub fn home_pose(cell: &Cell) -> Pose {
+    let m = cell.arm.mount.translation;
+    Pose::from_parts(m + Vector::new(0.35, 0.0, 0.30), tool_down(0.0))
+}
+
+/// Commands one physics step of tracking: solves the IK for `target` (the path pose at the end of
+/// the coming step) seeded from the current joints, and sets the joint velocities that get there in
+/// one step. `finger` is each finger's target opening (m), clamped to the URDF range. Returns the
+/// position error the IK could not remove (m).
+pub fn track(cell: &mut Cell, target: &Pose, finger: f64) -> f64 {
+    let dt = cell.dt as Real;
+    let q = joint_positions(cell);
+    let fingers: Vec<usize> = cell
+        .arm
+        .joints
+        .iter()
+        .filter(|j| j.is_finger)
+        .map(|j| j.link_id)
+        .collect();
+    let mb = cell
+        .world
+        .multibody_joints
+        .get_multibody_mut(cell.arm.multibody)
+        .expect("arm multibody");
+    let mut disp = convert::dvector_zeros(mb.ndofs());
+    mb.inverse_kinematics(
+        &cell.world.bodies,
+        cell.arm.tcp_link,
+        &ik_options(),
+        target,
+        |l| !fingers.contains(&l.link_id()),
+        &mut disp,
+    );
+    let reached = {
+        let branch = mb.kinematic_branch(cell.arm.tcp_link);
+        mb.forward_kinematics_single_branch(
+            &cell.world.bodies,
+            &branch,
+            Some(disp.as_slice()),
+            None,
+        )
+    };
+    let finger = finger.clamp(0.0, FINGER_MAX);
+    let mut vel = mb.generalized_velocity_mut();
+    vel.fill(0.0);
+    for (j, now) in cell.arm.joints.iter().zip(q) {
+        vel[j.dof] = if j.is_finger {
+            (finger - now) as Real / dt
+        } else {
+            disp[j.dof] / dt
+        };
+    }
+    (reached.translation - target.translation).length() as f64
+}
+
+/// Stops the arm (zero joint velocities).
+pub fn hold(cell: &mut Cell) {
+    let mb = cell
+        .world
+        .multibody_joints
+        .get_multibody_mut(cell.arm.multibody)
+        .expect("arm multibody");
+    mb.generalized_velocity_mut().fill(0.0);
+}

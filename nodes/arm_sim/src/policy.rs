@@ -1,0 +1,45 @@
+//! Packing-order policies for tests and the bench, and the `next_object` callback that plays an
+//! order back.
+//!
+//! `random` shuffles the items with a seed; `heuristic` is a stand-in for a learnt sequence: large
+//! and heavy things first, fragile things last (lightest fragile last of all).
+
+use catalog::Catalog;
+use rand::{seq::SliceRandom, SeedableRng};
+
+/// Items in a seeded random order.
+pub fn random(items: &[String], seed: u64) -> Vec<String> {
+    let mut out = items.to_vec();
+    out.shuffle(&mut rand::rngs::StdRng::seed_from_u64(seed));
+    out
+}
+
+/// Robust before fragile; among each, larger first, then heavier.
+pub fn heuristic(catalog: &Catalog, items: &[String]) -> Vec<String> {
+    let mut out = items.to_vec();
+    let key = |name: &String| {
+        catalog
+            .lookup(name)
+            .map_or((true, 0.0, 0.0), |s| (s.is_fragile(), -s.volume(), -s.mass))
+    };
+    out.sort_by(|a, b| {
+        key(a)
+            .partial_cmp(&key(b))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    out
+}
+
+/// A `next_object` callback that answers `sequence` in order, skipping what is already placed
+/// (counting copies), and `None` at the end.
+pub fn scripted(sequence: Vec<String>) -> impl FnMut(&[String]) -> Result<Option<String>, String> {
+    move |placed: &[String]| {
+        let mut left = sequence.clone();
+        for p in placed {
+            if let Some(k) = left.iter().position(|s| s == p) {
+                left.remove(k);
+            }
+        }
+        Ok(left.into_iter().next())
+    }
+}
