@@ -275,3 +275,44 @@ pub fn python() -> PathBuf {
     );
     python
 }
+
+/// Calls a service and waits at most `timeout` for the answer.
+pub fn call<Req, Resp>(
+    client: &ros2_client::Client<Req, Resp>,
+    request: Req,
+    timeout: Duration,
+) -> Option<Resp>
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    smol::block_on(smol::future::or(
+        async { client.async_call_service(request).await.ok() },
+        async {
+            smol::Timer::after(timeout).await;
+            None
+        },
+    ))
+}
+
+/// Waits until a service server is matched.
+pub fn wait_for_service<Req, Resp>(
+    peer: &CellNode,
+    client: &ros2_client::Client<Req, Resp>,
+    timeout: Duration,
+) where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    let matched = smol::block_on(smol::future::or(
+        async {
+            client.wait_for_service(&peer.node).await;
+            true
+        },
+        async {
+            smol::Timer::after(timeout).await;
+            false
+        },
+    ));
+    assert!(matched, "no service server matched within {timeout:?}");
+}

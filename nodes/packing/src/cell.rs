@@ -27,7 +27,10 @@ pub struct OrderArgs {
 
 /// The terminal states: nothing more will happen to the order.
 fn is_final(state: u8) -> bool {
-    matches!(state, OrderStatus::REJECTED | OrderStatus::DONE | OrderStatus::FAILED)
+    matches!(
+        state,
+        OrderStatus::REJECTED | OrderStatus::DONE | OrderStatus::FAILED
+    )
 }
 
 pub fn state_name(state: u8) -> &'static str {
@@ -44,7 +47,15 @@ pub fn state_name(state: u8) -> &'static str {
 
 pub fn peer(namespace: &str) -> anyhow::Result<CellNode> {
     let name = format!("packing_cli_{}", std::process::id());
-    CellNode::start_with_args(&name, &[], ["--ros-args".into(), "-r".into(), format!("__ns:={namespace}")])
+    CellNode::start_with_args(
+        &name,
+        &[],
+        [
+            "--ros-args".into(),
+            "-r".into(),
+            format!("__ns:={namespace}"),
+        ],
+    )
 }
 
 pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
@@ -53,7 +64,9 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
     let statuses = cell.subscription::<OrderStatus>("order_status", &qos::latched(100))?;
     let sequences = cell.subscription::<PackingSequence>("packing_sequence", &qos::latched(100))?;
     let placements = cell.subscription::<PlacementResult>("placements", &qos::reliable(200))?;
-    let id = args.id.unwrap_or_else(|| format!("order-{}", Time::now().as_nanos() / 1_000_000));
+    let id = args
+        .id
+        .unwrap_or_else(|| format!("order-{}", Time::now().as_nanos() / 1_000_000));
     let deadline = Instant::now() + Duration::from_secs_f64(args.timeout);
 
     let matched = smol::block_on(smol::future::or(
@@ -67,11 +80,20 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
         },
     ));
     if !matched {
-        anyhow::bail!("no intake node listens on {} (is the cell running?)", cell_runtime::args::resolve_name(&args.namespace, "orders"));
+        anyhow::bail!(
+            "no intake node listens on {} (is the cell running?)",
+            cell_runtime::args::resolve_name(&args.namespace, "orders")
+        );
     }
-    let order = Order { stamp: Time::now(), order_id: id.clone(), items: args.items };
+    let order = Order {
+        stamp: Time::now(),
+        order_id: id.clone(),
+        items: args.items,
+    };
     println!("order {id}: {} items", order.items.len());
-    orders.publish(order).map_err(|e| anyhow::anyhow!("cannot publish the order: {e:?}"))?;
+    orders
+        .publish(order)
+        .map_err(|e| anyhow::anyhow!("cannot publish the order: {e:?}"))?;
 
     let mut last_event = Instant::now();
     let mut final_state = None;
@@ -80,7 +102,11 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
         let mut progressed = false;
         while let Ok(Some((status, _))) = statuses.take() {
             if status.order_id == id {
-                let reason = if status.reason.is_empty() { String::new() } else { format!(": {}", status.reason) };
+                let reason = if status.reason.is_empty() {
+                    String::new()
+                } else {
+                    format!(": {}", status.reason)
+                };
                 println!("status {}{reason}", state_name(status.state));
                 heard = true;
                 progressed = true;
@@ -104,8 +130,16 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
         while let Ok(Some((placement, _))) = placements.take() {
             if placement.order_id == id {
                 let p = &placement.pose.position;
-                let place = if placement.in_box { "in the box" } else { "NOT in the box" };
-                let note = if placement.note.is_empty() { String::new() } else { format!(" ({})", placement.note) };
+                let place = if placement.in_box {
+                    "in the box"
+                } else {
+                    "NOT in the box"
+                };
+                let note = if placement.note.is_empty() {
+                    String::new()
+                } else {
+                    format!(" ({})", placement.note)
+                };
                 println!(
                     "placed {} {}: ({:.3}, {:.3}, {:.3}) {place}{note}",
                     placement.index + 1,
@@ -132,4 +166,63 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
         }
         _ => std::process::ExitCode::SUCCESS,
     })
+}
+
+#[derive(clap::Args)]
+pub struct NextArgs {
+    /// The order to ask about.
+    order_id: String,
+    /// What has been packed so far, in order.
+    placed: Vec<String>,
+    #[arg(long, default_value = "/")]
+    namespace: String,
+    /// Service mapping of the planner: enhanced (Fast DDS style) or cyclone.
+    #[arg(long, default_value = "enhanced")]
+    service_mapping: String,
+    #[arg(long, default_value_t = 10.0)]
+    timeout: f64,
+}
+
+/// `packing next ORDER_ID [PLACED...]`: calls `/next_object` and prints the answer.
+pub fn next(args: NextArgs) -> anyhow::Result<std::process::ExitCode> {
+    use packing_msgs::srv::{NextObject, NextObjectRequest};
+    let mut cell = peer(&args.namespace)?;
+    let client = cell.client::<NextObject>(
+        "next_object",
+        cell_runtime::service_mapping(&args.service_mapping)?,
+    )?;
+    let timeout = Duration::from_secs_f64(args.timeout);
+    let request = NextObjectRequest {
+        order_id: args.order_id,
+        placed: args.placed,
+    };
+    let answer = smol::block_on(smol::future::or(
+        async {
+            client.wait_for_service(&cell.node).await;
+            Some(client.async_call_service(request).await)
+        },
+        async {
+            smol::Timer::after(timeout).await;
+            None
+        },
+    ));
+    let answer = match answer {
+        None => anyhow::bail!(
+            "no answer from /next_object within {} s (is the planner running?)",
+            args.timeout
+        ),
+        Some(Err(e)) => anyhow::bail!("/next_object call failed: {e:?}"),
+        Some(Ok(answer)) => answer,
+    };
+    if !answer.ok {
+        println!("error: {}", answer.error);
+        return Ok(std::process::ExitCode::from(1));
+    }
+    if answer.done {
+        println!("done: nothing left to pack");
+    } else {
+        println!("next: {}", answer.object);
+        println!("then: {}", answer.remaining.join(", "));
+    }
+    Ok(std::process::ExitCode::SUCCESS)
 }

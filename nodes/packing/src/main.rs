@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod cell;
 mod learn;
 
 #[derive(Parser)]
@@ -20,12 +21,23 @@ enum Command {
     Eval(learn::EvalArgs),
     /// Draw the learned chain.
     Chain(learn::ChainArgs),
+    /// Publish an order to a running cell and follow it until it is done.
+    Order(cell::OrderArgs),
+    /// Ask the planner's /next_object what to pack next, given what is packed.
+    Next(cell::NextArgs),
+    /// Bring up loopback (with multicast) in a fresh network namespace; used by the launch scripts.
+    #[command(hide = true)]
+    LoopbackUp,
 }
 
-fn main() -> anyhow::Result<()> {
+fn main() -> anyhow::Result<std::process::ExitCode> {
+    let ok = |result: anyhow::Result<()>| result.map(|()| std::process::ExitCode::SUCCESS);
     match Cli::parse().command {
-        Command::Train(a) => learn::train(a),
-        Command::Eval(a) => learn::eval(a),
-        Command::Chain(a) => learn::chain(a),
+        Command::Order(a) => cell::order(a),
+        Command::Next(a) => cell::next(a),
+        Command::LoopbackUp => ok(cell_runtime::netns::bring_up_loopback().map_err(Into::into)),
+        Command::Train(a) => ok(learn::train(a)),
+        Command::Eval(a) => ok(learn::eval(a)),
+        Command::Chain(a) => ok(learn::chain(a)),
     }
 }

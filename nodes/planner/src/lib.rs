@@ -1,0 +1,263 @@
+//! The sequence planner's logic, free of DDS: plans each accepted order with the learned model
+//! and answers "what next?" from what has actually been placed.
+//!
+//! `next_object` is a function of the stored order and the request alone: while execution
+//! follows the published sequence the answers follow it too; once it deviates, the rest is
+//! re-planned from the last placed object and what remains. Same request, same answer, also
+//! after a restart.
+
+pub mod store;
+
+use packing_msgs::builtin_interfaces::Time;
+use packing_msgs::msg::{Order, PackingSequence};
+use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};
+use sequence::Model;
+use store::{OrderStore, StoredOrder};
+
+pub struct Planner {
+    model: Model,
+    method: String,
+    catalog: catalog::Catalog,
+    store: OrderStore,
+}
+
+/// What became of an accepted order.
+#[derive(Debug)]
+pub enum Planned {
+    New(PackingSequence),
+    /// Already planned before (a redelivery after a restart): nothing new to publish.
+    Known,
+}
+
+impl Planner {
+    pub fn new(model: Model, method: &str, store: OrderStore) -> anyhow::Result<Planner> {
+        if !model.methods().iter().any(|m| m == method) {
+            anyhow::bail!(
+                "method `{method}` is not one of: {}",
+                model.methods().join(", ")
+            );
+        }
+        Ok(Planner {
+            model,
+            method: method.to_string(),
+            catalog: catalog::Catalog::builtin(),
+            store,
+        })
+    }
+
+    pub fn order_count(&self) -> usize {
+        self.store.len()
+    }
+
+    pub fn plan_order(&mut self, order: &Order) -> anyhow::Result<Planned> {
+        if self.store.get(&order.order_id).is_some() {
+            return Ok(Planned::Known);
+        }
+        let plan = self.model.plan(&self.method, &[], &order.items)?;
+        let stored = StoredOrder {
+            order_id: order.order_id.clone(),
+            items: order.items.clone(),
+            method: self.method.clone(),
+            objects: plan.objects,
+            scores: plan.scores,
+        };
+        self.store.insert(stored.clone())?;
+        Ok(Planned::New(PackingSequence {
+            stamp: Time::now(),
+            order_id: stored.order_id,
+            method: stored.method,
+            objects: stored.objects,
+            scores: stored.scores,
+        }))
+    }
+
+    pub fn next_object(&self, request: &NextObjectRequest) -> NextObjectResponse {
+        match self.answer(request) {
+            Ok(response) => response,
+            Err(error) => NextObjectResponse {
+                ok: false,
+                error,
+                ..Default::default()
+            },
+        }
+    }
+
+    fn answer(&self, request: &NextObjectRequest) -> Result<NextObjectResponse, String> {
+        let order = self.store.get(&request.order_id).ok_or_else(|| {
+            format!(
+                "unknown order {:?}: it was never accepted and planned here",
+                request.order_id
+            )
+        })?;
+        let mut placed = Vec::with_capacity(request.placed.len());
+        for typed in &request.placed {
+            let name = self
+                .catalog
+                .lookup(typed)
+                .map_or(typed.as_str(), |o| o.name.as_str());
+            placed.push(name.to_string());
+        }
+        let mut remaining = order.items.clone();
+        for name in &placed {
+            match remaining.iter().position(|r| r == name) {
+                Some(i) => {
+                    remaining.remove(i);
+                }
+                None if order.items.contains(name) => {
+                    let ordered = order.items.iter().filter(|i| *i == name).count();
+                    return Err(format!(
+                        "placed lists {name:?} more often than the {ordered} ordered"
+                    ));
+                }
+                None => {
+                    return Err(format!(
+                        "placed item {name:?} is not in order {:?}",
+                        order.order_id
+                    ))
+                }
+            }
+        }
+        if remaining.is_empty() {
+            return Ok(NextObjectResponse {
+                ok: true,
+                done: true,
+                ..Default::default()
+            });
+        }
+        let rest = if order.objects.starts_with(&placed) {
+            order.objects[placed.len()..].to_vec()
+        } else {
+            self.model
+                .plan(&order.method, &placed, &remaining)
+                .map_err(|e| e.to_string())?
+                .objects
+        };
+        Ok(NextObjectResponse {
+            ok: true,
+            error: String::new(),
+            object: rest[0].clone(),
+            done: false,
+            remaining: rest[1..].to_vec(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn planner(dir: &std::path::Path) -> Planner {
+        let (store, _) = OrderStore::open(dir).unwrap();
+        Planner::new(Model::builtin(), "beam3", store).unwrap()
+    }
+
+    fn order(id: &str, items: &[&str]) -> Order {
+        Order {
+            order_id: id.into(),
+            items: items.iter().map(|s| s.to_string()).collect(),
+            ..Default::default()
+        }
+    }
+
+    fn ask(planner: &Planner, id: &str, placed: &[String]) -> NextObjectResponse {
+        planner.next_object(&NextObjectRequest {
+            order_id: id.into(),
+            placed: placed.to_vec(),
+        })
+    }
+
+    const ITEMS: [&str; 6] = [
+        "101 bread",
+        "003 cracker box",
+        "013 apple",
+        "013 apple",
+        "004 sugar box",
+        "007 tuna fish can",
+    ];
+
+    #[test]
+    fn following_the_plan_returns_the_plan_then_done() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut planner = planner(dir.path());
+        let Planned::New(sequence) = planner.plan_order(&order("o1", &ITEMS)).unwrap() else {
+            panic!()
+        };
+        assert_eq!(sequence.objects.len(), ITEMS.len());
+        assert_eq!(sequence.scores.len(), ITEMS.len());
+        let mut placed = Vec::new();
+        for expected in &sequence.objects {
+            let answer = ask(&planner, "o1", &placed);
+            assert!(answer.ok, "{answer:?}");
+            assert_eq!(&answer.object, expected);
+            assert_eq!(answer.remaining, sequence.objects[placed.len() + 1..]);
+            placed.push(answer.object);
+        }
+        let done = ask(&planner, "o1", &placed);
+        assert!(done.ok && done.done && done.object.is_empty(), "{done:?}");
+    }
+
+    #[test]
+    fn a_deviation_replans_what_remains() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut planner = planner(dir.path());
+        let Planned::New(sequence) = planner.plan_order(&order("o1", &ITEMS)).unwrap() else {
+            panic!()
+        };
+        // Someone packed the last planned object first.
+        let deviated = vec![sequence.objects.last().unwrap().clone()];
+        let answer = ask(&planner, "o1", &deviated);
+        assert!(answer.ok, "{answer:?}");
+        let mut rest = vec![answer.object.clone()];
+        rest.extend(answer.remaining.clone());
+        let mut expected: Vec<String> = sequence.objects[..sequence.objects.len() - 1].to_vec();
+        expected.sort();
+        rest.sort();
+        assert_eq!(rest, expected);
+        assert_eq!(
+            ask(&planner, "o1", &deviated),
+            answer,
+            "same request, same answer"
+        );
+    }
+
+    #[test]
+    fn bad_requests_say_why() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut planner = planner(dir.path());
+        planner.plan_order(&order("o1", &ITEMS)).unwrap();
+        let unknown = ask(&planner, "nope", &[]);
+        assert!(
+            !unknown.ok && unknown.error.contains("unknown order"),
+            "{unknown:?}"
+        );
+        let foreign = ask(&planner, "o1", &["058 golf ball".into()]);
+        assert!(
+            !foreign.ok && foreign.error.contains("not in order"),
+            "{foreign:?}"
+        );
+        let apples = vec!["apple".to_string(); 3];
+        let too_many = ask(&planner, "o1", &apples);
+        assert!(
+            !too_many.ok && too_many.error.contains("more often than the 2 ordered"),
+            "{too_many:?}"
+        );
+    }
+
+    #[test]
+    fn orders_survive_a_restart() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut first = planner(dir.path());
+        let Planned::New(sequence) = first.plan_order(&order("o1", &ITEMS)).unwrap() else {
+            panic!()
+        };
+        let placed = sequence.objects[..2].to_vec();
+        let before = ask(&first, "o1", &placed);
+        drop(first);
+        let mut second = planner(dir.path());
+        assert_eq!(ask(&second, "o1", &placed), before);
+        assert!(matches!(
+            second.plan_order(&order("o1", &ITEMS)).unwrap(),
+            Planned::Known
+        ));
+    }
+}

@@ -1,0 +1,135 @@
+//! The sequence planner node: `/orders/accepted` in; `/packing_sequence` and `/order_status`
+//! (PLANNED) out; serves `/next_object`.
+
+use cell_runtime::{qos, run_until_shutdown, service_mapping, CellNode, ParamValue};
+use futures::StreamExt;
+use packing_msgs::msg::{Order, OrderStatus, PackingSequence};
+use packing_msgs::srv::NextObject;
+use planner::{store::OrderStore, Planned, Planner};
+use std::cell::RefCell;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("[planner] ERROR {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn default_state_dir() -> String {
+    let home = std::env::var("HOME").unwrap_or_else(|_| ".".into());
+    format!("{home}/.ros/packing_cell/planner")
+}
+
+fn run() -> anyhow::Result<()> {
+    let text = |s: &str| ParamValue::String(s.into());
+    let mut cell = CellNode::start(
+        "planner",
+        &[
+            ("model", text("")),
+            ("method", text("beam3")),
+            ("beam_width", ParamValue::Integer(5)),
+            ("chunk_length", ParamValue::Integer(3)),
+            ("state_dir", text(&default_state_dir())),
+            ("service_mapping", text("enhanced")),
+        ],
+    )?;
+    let mut model = match cell.param_str("model").as_str() {
+        "" => sequence::Model::builtin(),
+        path => sequence::Model::load(path.as_ref())?,
+    };
+    model.params.beam_width = cell.param_i64("beam_width").unwrap_or(5).max(1) as usize;
+    model.params.chunk = cell.param_i64("chunk_length").unwrap_or(3).max(1) as usize;
+    let state_dir = PathBuf::from(cell.param_str("state_dir"));
+    let (store, skipped) = OrderStore::open(&state_dir)?;
+    for line in &skipped {
+        cell.logger.warn(&format!("state: skipped {line}"));
+    }
+    let method = cell.param_str("method");
+    let planner = RefCell::new(Planner::new(model, &method, store)?);
+
+    let accepted = cell.subscription::<Order>("orders/accepted", &qos::latched(100))?;
+    let sequences = cell.publisher::<PackingSequence>("packing_sequence", &qos::latched(100))?;
+    let statuses = cell.publisher::<OrderStatus>("order_status", &qos::latched(100))?;
+    let server = cell.server::<NextObject>(
+        "next_object",
+        service_mapping(&cell.param_str("service_mapping"))?,
+    )?;
+    let log = &cell.logger;
+    log.info(&format!(
+        "ready: method {method}, {} orders restored from {}",
+        planner.borrow().order_count(),
+        state_dir.display()
+    ));
+
+    let plan_orders = accepted.async_stream().for_each(|sample| {
+        match sample {
+            Ok((order, _)) => match planner.borrow_mut().plan_order(&order) {
+                Ok(Planned::New(sequence)) => {
+                    log.info(&format!(
+                        "planned {:?}: {}",
+                        order.order_id,
+                        sequence.objects.join(", ")
+                    ));
+                    let status = OrderStatus {
+                        stamp: sequence.stamp.clone(),
+                        order_id: order.order_id.clone(),
+                        state: OrderStatus::PLANNED,
+                        reason: String::new(),
+                    };
+                    if let Err(e) = sequences.publish(sequence) {
+                        log.error(&format!(
+                            "could not publish the sequence of {:?}: {e:?}",
+                            order.order_id
+                        ));
+                    }
+                    if let Err(e) = statuses.publish(status) {
+                        log.error(&format!(
+                            "could not publish the status of {:?}: {e:?}",
+                            order.order_id
+                        ));
+                    }
+                }
+                Ok(Planned::Known) => {}
+                Err(e) => {
+                    log.error(&format!("cannot plan {:?}: {e:#}", order.order_id));
+                    let failed = OrderStatus {
+                        stamp: packing_msgs::builtin_interfaces::Time::now(),
+                        order_id: order.order_id.clone(),
+                        state: OrderStatus::FAILED,
+                        reason: format!("planner: {e:#}"),
+                    };
+                    let _ = statuses.publish(failed);
+                }
+            },
+            Err(e) => log.warn(&format!(
+                "dropped a malformed /orders/accepted sample: {e:?}"
+            )),
+        }
+        futures::future::ready(())
+    });
+    let answer_requests = server.receive_request_stream().for_each(|request| async {
+        match request {
+            Ok((id, request)) => {
+                let response = planner.borrow().next_object(&request);
+                if !response.ok {
+                    log.warn(&format!(
+                        "next_object {:?}: {}",
+                        request.order_id, response.error
+                    ));
+                }
+                if let Err(e) = server.async_send_response(id, response).await {
+                    log.error(&format!("could not answer next_object: {e:?}"));
+                }
+            }
+            Err(e) => log.warn(&format!("dropped a malformed /next_object request: {e:?}")),
+        }
+    });
+    run_until_shutdown(futures::future::join(plan_orders, answer_requests))?;
+    log.info("shutting down");
+    Ok(())
+}
