@@ -28,6 +28,8 @@ pub struct Ctx<'a> {
     pub total: usize,
     /// Copies left per object index.
     pub remaining: &'a [u32],
+    /// Copies already packed per object index (the whole order so far).
+    pub packed: &'a [u32],
 }
 
 /// A next-step model: fills `out` with (object index, probability > 0) over objects with
@@ -50,6 +52,7 @@ struct Beam {
     probs: Vec<f64>,
     logp: f64,
     counts: Vec<u32>,
+    packed: Vec<u32>,
     last: usize,
     last2: usize,
     frozen: bool,
@@ -77,6 +80,12 @@ pub fn plan(
     let total_left: usize = remaining.iter().map(|&c| c as usize).sum();
     let total = history.len() + total_left;
     let mut counts = remaining.to_vec();
+    let mut packed = vec![0u32; remaining.len()];
+    for &h in history {
+        if h != START && h - 1 < packed.len() {
+            packed[h - 1] += 1;
+        }
+    }
     let mut seq = Vec::with_capacity(total_left);
     let mut probs = Vec::with_capacity(total_left);
     let mut last = history.last().copied().unwrap_or(START);
@@ -100,9 +109,12 @@ pub fn plan(
             }
             None => left,
         };
-        let (s, p, grew) = search_chunk(stepper, width, steps, last, last2, placed, total, &counts);
+        let (s, p, grew) = search_chunk(
+            stepper, width, steps, last, last2, placed, total, &counts, &packed,
+        );
         for &o in &s {
             counts[o] -= 1;
+            packed[o] += 1;
         }
         left -= s.len();
         if let Some(&o) = s.last() {
@@ -129,10 +141,12 @@ pub fn plan(
                     history.len() + seq.len(),
                     total,
                     &counts,
+                    &packed,
                 );
                 if !s2.is_empty() {
                     for &o in &s2 {
                         counts[o] -= 1;
+                        packed[o] += 1;
                     }
                     left -= s2.len();
                     last2 = if s2.len() >= 2 {
@@ -171,12 +185,14 @@ fn search_chunk(
     placed: usize,
     total: usize,
     counts: &[u32],
+    packed: &[u32],
 ) -> (Vec<usize>, Vec<f64>, bool) {
     let mut beams = vec![Beam {
         seq: Vec::with_capacity(steps),
         probs: Vec::with_capacity(steps),
         logp: 0.0,
         counts: counts.to_vec(),
+        packed: packed.to_vec(),
         last,
         last2,
         frozen: false,
@@ -198,6 +214,7 @@ fn search_chunk(
                 placed: placed + b.seq.len(),
                 total,
                 remaining: &b.counts,
+                packed: &b.packed,
             };
             stepper.step(&ctx, &mut dist);
             dist.retain(|&(o, p)| p > 0.0 && b.counts[o] > 0);
@@ -226,6 +243,7 @@ fn search_chunk(
                 probs: parent.probs.clone(),
                 logp: lp,
                 counts: parent.counts.clone(),
+                packed: parent.packed.clone(),
                 last: o + 1,
                 last2: parent.last,
                 frozen: false,
@@ -233,6 +251,7 @@ fn search_chunk(
             b.seq.push(o);
             b.probs.push(p);
             b.counts[o] -= 1;
+            b.packed[o] += 1;
             next.push(b);
         }
         // Beams that cannot grow only fill places the growing ones leave.

@@ -10,8 +10,9 @@
 //!   object is matched to the k-th copy, pairs of the same object are ignored; mean over scenes.
 //! - `first`: the plan's first object is the human's.
 //! - `top1`, `top3`: teacher forcing. At every step with at least two distinct objects left, the
-//!   true prefix is given and the method ranks what remains: its planned next object first, then
-//!   the rest by its next-step probabilities (then its plan order). Pooled over steps.
+//!   true prefix is given and the method ranks what remains: the searches and baselines put the
+//!   first object of their plan first, then the rest by their next-step probabilities (then plan
+//!   order); the choice model ranks by its next-step distribution. Pooled over steps.
 //! - `loglik`: mean log-probability of the true next object over the same steps. Chain methods
 //!   are smoothed as 0.95 chain + 0.05 uniform over the distinct objects left (the chain gives
 //!   zero to many true steps); the choice model is mixed 0.999 / 0.001 only to stay finite for
@@ -264,8 +265,12 @@ fn evaluate_split(
                         r.push(o.clone());
                     }
                 };
-                if let Some(first) = rest.first() {
-                    push(first, &mut ranking);
+                // A choice model answers "what next" with its distribution; the searches (and
+                // the baselines) with the first object of their plan.
+                if method != "choice" {
+                    if let Some(first) = rest.first() {
+                        push(first, &mut ranking);
+                    }
                 }
                 if method != "random" {
                     if let Some(dist) = &dist {

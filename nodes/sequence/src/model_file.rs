@@ -6,13 +6,16 @@
 //! {
 //!   "format": "packing-sequence-model", "version": 1,
 //!   "params":   { support_threshold, beam_width, chunk, max_levels, choice: {l2_pref, l2_progress,
-//!                 l2_previous, max_iter} },
+//!                 l2_previous, l2_previous2, l2_before, max_iter} },
 //!   "training": { source, sequences, participants, items },
 //!   "states":   ["start", "002 masterchef can", ...],          // chain states, start first
 //!   "objects":  [{ name, sequences, items, mean_position }],   // per object, sorted by name
 //!   "pairs":    [{ from, to, count, support, probability }],   // the kept chain transitions
-//!   "choice":   { same, objects: [{ name, pref, progress, progress2 }],
-//!                 previous: [{ from, to, weight }] }            // weights with |w| >= 1e-6
+//!   "choice":   { shared: {same, copies, rank, first}, objects: [{ name, pref, progress, progress2 }],
+//!                 previous: [{ from, to, weight }],             // weights with |w| >= 1e-6
+//!                 previous2: [{ from, to, weight }],            // `from` = two steps back
+//!                 before: [{ from, to, weight }],               // `from` raised while `to` is left
+//!                 after: [{ from, to, weight }] }               // `to` raised once `from` is packed
 //! }
 //! ```
 //! `mean_position` is the mean of position / (length - 1) over the object's items (0 = packed
@@ -24,7 +27,7 @@ use crate::chain::{count_pairs, Catalog, Chain, LevelScratch, Pair, START};
 use crate::choice::{ChoiceModel, ChoiceParams};
 use crate::dataset::Demonstration;
 use serde::{Deserialize, Serialize};
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 pub const FORMAT: &str = "packing-sequence-model";
@@ -198,7 +201,8 @@ pub fn train(sequences: &[Demonstration], params: &TrainParams) -> Model {
     for st in &mut stats {
         st.mean_position /= st.items.max(1) as f64;
     }
-    let choice = ChoiceModel::fit(&seqs, n, &params.choice);
+    let key: Vec<f64> = stats.iter().map(|s| s.mean_position).collect();
+    let choice = ChoiceModel::fit(&seqs, n, &key, &params.choice);
     let participants: BTreeSet<&str> = sequences.iter().map(|d| d.participant.as_str()).collect();
     let training = TrainingSummary {
         source: String::new(),
@@ -433,12 +437,19 @@ impl Model {
         if method == "beam3" && history.len() % self.params.chunk.max(1) == 0 {
             last = START;
         }
+        let mut packed = vec![0u32; counts.len()];
+        for &h in history {
+            if h != START && h - 1 < packed.len() {
+                packed[h - 1] += 1;
+            }
+        }
         let ctx = Ctx {
             last,
             last2,
             placed: history.len(),
             total,
             remaining: counts,
+            packed: &packed,
         };
         let mut out = Vec::new();
         match method {
@@ -477,9 +488,15 @@ struct ModelFile {
 
 #[derive(Serialize, Deserialize)]
 struct ChoiceFile {
-    same: f64,
+    /// `same`, `copies`, `rank`, `first`.
+    shared: BTreeMap<String, f64>,
     objects: Vec<ChoiceObject>,
     previous: Vec<Weight>,
+    previous2: Vec<Weight>,
+    /// `from` raises its own utility while `to` is still to pack.
+    before: Vec<Weight>,
+    /// `to` is raised once `from` is packed.
+    after: Vec<Weight>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -516,19 +533,42 @@ impl From<Model> for ModelFile {
                 m.catalog.names[s - 1].clone()
             }
         };
-        let mut previous = Vec::new();
-        for s in 0..=n {
-            for o in 0..n {
-                let w = m.choice.prev[s * n + o];
-                if w.abs() >= 1e-6 {
-                    previous.push(Weight {
-                        from: state_name(s),
-                        to: m.catalog.names[o].clone(),
-                        weight: round(w),
-                    });
+        let sparse = |mat: &[f64]| {
+            let mut out = Vec::new();
+            for s in 0..=n {
+                for o in 0..n {
+                    let w = mat[s * n + o];
+                    if w.abs() >= 1e-6 {
+                        out.push(Weight {
+                            from: state_name(s),
+                            to: m.catalog.names[o].clone(),
+                            weight: round(w),
+                        });
+                    }
                 }
             }
-        }
+            out
+        };
+        let previous = sparse(&m.choice.prev);
+        let previous2 = sparse(&m.choice.prev2);
+        let square = |mat: &[f64]| {
+            let mut out = Vec::new();
+            for a in 0..n {
+                for b in 0..n {
+                    let w = mat[a * n + b];
+                    if w.abs() >= 1e-6 {
+                        out.push(Weight {
+                            from: m.catalog.names[a].clone(),
+                            to: m.catalog.names[b].clone(),
+                            weight: round(w),
+                        });
+                    }
+                }
+            }
+            out
+        };
+        let before = square(&m.choice.before);
+        let after = square(&m.choice.after);
         ModelFile {
             format: FORMAT.into(),
             version: VERSION,
@@ -553,7 +593,11 @@ impl From<Model> for ModelFile {
                 })
                 .collect(),
             choice: ChoiceFile {
-                same: round(m.choice.same),
+                shared: crate::choice::SHARED
+                    .iter()
+                    .zip(m.choice.shared)
+                    .map(|(k, v)| (k.to_string(), round(v)))
+                    .collect(),
                 objects: (0..n)
                     .map(|o| ChoiceObject {
                         name: m.catalog.names[o].clone(),
@@ -563,6 +607,9 @@ impl From<Model> for ModelFile {
                     })
                     .collect(),
                 previous,
+                previous2,
+                before,
+                after,
             },
         }
     }
@@ -614,7 +661,9 @@ impl TryFrom<ModelFile> for Model {
         }
         let chain = Chain::from_weights(n + 1, &weights);
         let mut choice = ChoiceModel::zeros(n);
-        choice.same = f.choice.same;
+        for (i, k) in crate::choice::SHARED.iter().enumerate() {
+            choice.shared[i] = f.choice.shared.get(*k).copied().unwrap_or(0.0);
+        }
         for o in &f.choice.objects {
             let i = object(&o.name, "choice.objects")?;
             choice.pref[i] = o.pref;
@@ -625,6 +674,21 @@ impl TryFrom<ModelFile> for Model {
             let s = state(&w.from, "choice.previous")?;
             let o = object(&w.to, "choice.previous")?;
             choice.prev[s * n + o] = w.weight;
+        }
+        for w in &f.choice.previous2 {
+            let s = state(&w.from, "choice.previous2")?;
+            let o = object(&w.to, "choice.previous2")?;
+            choice.prev2[s * n + o] = w.weight;
+        }
+        for w in &f.choice.before {
+            let a = object(&w.from, "choice.before")?;
+            let b = object(&w.to, "choice.before")?;
+            choice.before[a * n + b] = w.weight;
+        }
+        for w in &f.choice.after {
+            let a = object(&w.from, "choice.after")?;
+            let b = object(&w.to, "choice.after")?;
+            choice.after[a * n + b] = w.weight;
         }
         let mut objects = vec![None; n];
         for o in f.objects {
@@ -643,6 +707,7 @@ impl TryFrom<ModelFile> for Model {
                 })
             })
             .collect();
+        choice.key = objects.iter().map(|o| o.mean_position).collect();
         let fallback = fallback_order(&objects);
         Ok(Model {
             params: f.params,
