@@ -3,7 +3,8 @@
 //!
 //! The arm is one kinematic multibody (its joints follow the IK exactly, forces do not move it).
 //! Its colliders are members of [`groups::ARM`] and touch nothing: objects are held by a fixed joint
-//! (see [`crate::grasp`]), so the arm cannot knock over what stands on the table. Objects collide with
+//! (see [`crate::grasp`]), so the arm cannot knock over what stands on the table. A held object
+//! touches other objects but not the box or the table. Objects collide with
 //! each other, the table and the box. Objects are primitives from the catalog, or convex hulls of the
 //! BoxED meshes (<= 64 points, scaled to the catalog size) when a mesh folder is given.
 //!

@@ -174,6 +174,8 @@ struct Run<'a> {
     placed: Vec<usize>,
     book: placement::LoadBook,
     finger: f64,
+    /// The object held and its pose in the TCP frame.
+    held: Option<(usize, Pose)>,
 }
 
 impl<'a> Run<'a> {
@@ -191,6 +193,7 @@ impl<'a> Run<'a> {
             placed: Vec::new(),
             book: placement::LoadBook::default(),
             finger: 0.04,
+            held: None,
         };
         run.observe();
         run
@@ -250,6 +253,25 @@ impl<'a> Run<'a> {
             }
             let target = mv.at(k as f64 * self.cell.dt);
             self.step_to(&target);
+            if let (Some((o, rel)), true) = (self.held, std::env::var_os("ARM_SIM_DEBUG").is_some())
+            {
+                let want = motion::tcp_pose(&self.cell) * rel;
+                let have = self.cell.object_pose(o);
+                let a = want.rotation.angle_between(have.rotation);
+                if a > 0.02 {
+                    let contacts: Vec<String> = self
+                        .cell
+                        .world
+                        .narrow_phase
+                        .contact_pairs_with(self.cell.objects[o].collider)
+                        .filter(|p| p.has_any_active_contact())
+                        .map(|p| format!("{:?}-{:?}", p.collider1, p.collider2))
+                        .collect();
+                    eprintln!(
+                        "  {what} step {k}/{n}: held off by {a:.3} rad, contacts {contacts:?}"
+                    );
+                }
+            }
             let actual =
                 (motion::tcp_pose(&self.cell).translation - target.translation).length() as f64;
             worst = worst.max(actual);
@@ -374,13 +396,14 @@ impl<'a> Run<'a> {
         self.finger = plan.closed;
         self.wait(0.1);
         let (joint, obj_in_tcp) = grasp::attach(&mut self.cell, i);
+        self.held = Some((i, obj_in_tcp));
         self.move_to(above_pick, PathKind::Line, &id)?;
 
         // Where to? The box has settled while the arm was away.
         let place = match placement::choose(&self.cell, i, &self.placed, &self.book) {
             Ok(p) => p,
             Err(reason) => {
-                grasp::release(&mut self.cell, joint);
+                grasp::release(&mut self.cell, i, joint);
                 return Err(reason);
             }
         };
@@ -403,7 +426,17 @@ impl<'a> Run<'a> {
             Some(self.cell.objects[i].collider),
         )?;
         let held = self.cell.object_pose(i);
-        grasp::release(&mut self.cell, joint);
+        if std::env::var_os("ARM_SIM_DEBUG").is_some() {
+            let b = &self.cell.world.bodies[self.cell.objects[i].body];
+            eprintln!(
+                "release {id}: linvel {:?} angvel {:?} tcp err {:?}",
+                b.linvel(),
+                b.angvel(),
+                (motion::tcp_pose(&self.cell).translation - tcp_place.translation)
+            );
+        }
+        grasp::release(&mut self.cell, i, joint);
+        self.held = None;
         self.finger = plan.open;
         self.wait(0.05);
         if std::env::var_os("ARM_SIM_DEBUG").is_some() {

@@ -5,7 +5,7 @@
 //! to the object's width for the picture, but do not collide (see [`crate::cell`]). Held with a
 //! fixed joint, an object slips well under a millimetre while carried.
 
-use crate::cell::Cell;
+use crate::cell::{groups, Cell};
 use crate::convert;
 use crate::motion::{tool_down, FINGER_MAX};
 use rapier3d::math::{Pose, Real, Vector};
@@ -73,12 +73,31 @@ pub fn attach(cell: &mut Cell, i: usize) -> (ImpulseJointHandle, Pose) {
         .world
         .impulse_joints
         .insert(cell.arm.tcp_body, cell.objects[i].body, joint, true);
+    set_touches_static(cell, i, false);
     (h, obj_in_tcp)
 }
 
-/// Lets go.
-pub fn release(cell: &mut Cell, joint: ImpulseJointHandle) {
+/// Lets go of object `i`.
+pub fn release(cell: &mut Cell, i: usize, joint: ImpulseJointHandle) {
     cell.world.impulse_joints.remove(joint, true);
+    set_touches_static(cell, i, true);
+}
+
+/// While held, an object touches other objects but not the box or the table: lowered 3 mm from a
+/// wall, its bottom edge would catch the wall's top edge (speculative contacts) and twist it out of
+/// the gripper's hold. The placement is planned inside the walls, and the descent is vertical.
+fn set_touches_static(cell: &mut Cell, i: usize, touches: bool) {
+    let filter = if touches {
+        groups::OBJECT | groups::STATIC
+    } else {
+        groups::OBJECT
+    };
+    let c = &mut cell.world.colliders[cell.objects[i].collider];
+    c.set_collision_groups(InteractionGroups::new(
+        groups::OBJECT,
+        filter,
+        InteractionTestMode::And,
+    ));
 }
 
 /// Tool yaw of a TCP pose pointing down.

@@ -1,0 +1,328 @@
+//! Headless benchmarks of the arm simulation (release build):
+//!
+//! 1. a 20-object episode at 240 Hz: wall time and times real time (primitives, and hulls when the
+//!    mesh folder exists);
+//! 2. step time with the arm, the box and 20 hull objects (the same episode with hulls);
+//! 3. the packing outcome of N orders drawn like BoxED scenes (random objects, copies allowed, whose
+//!    bounding volumes sum to 70-90% of the box) for each order policy: share of objects in the box,
+//!    of orders completed, and of fragile objects loaded beyond their limit.
+//!
+//! `cargo run --release -p arm_sim --bin arm_bench -- --help`
+
+use arm_sim::episode::{run_order, EpisodeConfig, EpisodeOutcome, NoObserver, OrderOutcome};
+use arm_sim::policy;
+use catalog::Catalog;
+use clap::Parser;
+use rand::{seq::SliceRandom, Rng, SeedableRng};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(
+    about = "Benchmarks of the arm simulation: episode speed, step time, packing outcome by order policy"
+)]
+struct Args {
+    /// BoxED mesh folder for the hull benchmarks (default: ../shared/boxed/meshes next to the workspace).
+    #[arg(long)]
+    meshes: Option<PathBuf>,
+    /// Number of orders for the packing outcome.
+    #[arg(long, default_value_t = 50)]
+    orders: usize,
+    /// Order policies to compare: random, heuristic (large first, fragile last), beam3 (the
+    /// `sequence` crate's built-in model, asked after every placement like /next_object).
+    #[arg(long, value_delimiter = ',', default_value = "random,heuristic,beam3")]
+    policy: Vec<String>,
+    /// Seed of the order draw and the table layouts.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Physics rate (Hz).
+    #[arg(long, default_value_t = 240.0)]
+    rate: f64,
+    /// Skip the speed benchmarks (1, 2).
+    #[arg(long)]
+    skip_speed: bool,
+    /// Skip the packing outcome (3).
+    #[arg(long)]
+    skip_packing: bool,
+}
+
+fn main() -> anyhow::Result<()> {
+    let args = Args::parse();
+    let catalog = Catalog::builtin();
+    let meshes = args.meshes.clone().unwrap_or_else(|| {
+        PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../../shared/boxed/meshes"
+        ))
+    });
+    let meshes = meshes.is_dir().then_some(meshes);
+    let mut config = EpisodeConfig::default();
+    config.cell.dt = 1.0 / args.rate;
+    config.cell.seed = args.seed;
+
+    if !args.skip_speed {
+        let items = twenty_items();
+        println!("== 20-object episode at {} Hz ==", args.rate);
+        let prim = timed_episode(&config, &catalog, &items);
+        report_speed("primitives", &prim);
+        match &meshes {
+            Some(dir) => {
+                let mut hull_config = config.clone();
+                hull_config.cell.mesh_dir = Some(dir.clone());
+                let hull = timed_episode(&hull_config, &catalog, &items);
+                report_speed("hulls", &hull);
+                println!("== step time, arm + box + 20 hull objects ==");
+                println!(
+                    "mean step {:.1} us over {} steps (whole step: IK, physics, load monitor; hulls from {})",
+                    hull.1 * 1e6 / hull.0.steps as f64,
+                    hull.0.steps,
+                    dir.display()
+                );
+            }
+            None => println!("hulls: no mesh folder (pass --meshes DIR); step time measured with primitives only"),
+        }
+    }
+
+    if !args.skip_packing {
+        let orders = draw_orders(&catalog, args.orders, args.seed);
+        let mean_items =
+            orders.iter().map(|o| o.len()).sum::<usize>() as f64 / orders.len().max(1) as f64;
+        println!(
+            "== packing outcome: {} orders like BoxED scenes (70-90% of the box volume, {:.1} objects on average) ==",
+            orders.len(),
+            mean_items
+        );
+        println!(
+            "{:<10} {:>8} {:>10} {:>13} {:>15} {:>9}",
+            "policy", "in box", "completed", "fragile over", "orders w/ over", "wall s"
+        );
+        // The sequence crate is young: a built-in model that does not load skips beam3, not the bench.
+        let model = if args.policy.iter().any(|p| p == "beam3") {
+            let hook = std::panic::take_hook();
+            std::panic::set_hook(Box::new(|_| {}));
+            let m = std::panic::catch_unwind(sequence::Model::builtin).ok();
+            std::panic::set_hook(hook);
+            m
+        } else {
+            None
+        };
+        for name in &args.policy {
+            if name == "beam3" && model.is_none() {
+                println!("{name:<10} skipped: sequence::Model::builtin() does not load (config/model.json vs the sequence crate)");
+                continue;
+            }
+            let start = Instant::now();
+            let mut stats = Stats::default();
+            for (k, items) in orders.iter().enumerate() {
+                let mut cfg = config.clone();
+                cfg.cell.seed = args.seed.wrapping_add(k as u64);
+                let out = match name.as_str() {
+                    "random" => {
+                        let order = policy::random(
+                            items,
+                            args.seed.wrapping_mul(31).wrapping_add(k as u64),
+                        );
+                        run_order(
+                            &cfg,
+                            &catalog,
+                            &format!("o{k}"),
+                            items,
+                            policy::scripted(order),
+                            &mut NoObserver,
+                        )
+                    }
+                    "heuristic" => {
+                        let order = policy::heuristic(&catalog, items);
+                        run_order(
+                            &cfg,
+                            &catalog,
+                            &format!("o{k}"),
+                            items,
+                            policy::scripted(order),
+                            &mut NoObserver,
+                        )
+                    }
+                    "beam3" => {
+                        let next = |placed: &[String]| {
+                            let mut left = items.clone();
+                            for p in placed {
+                                if let Some(i) = left.iter().position(|x| x == p) {
+                                    left.remove(i);
+                                }
+                            }
+                            if left.is_empty() {
+                                return Ok(None);
+                            }
+                            let model = model.as_ref().expect("checked above");
+                            let plan = model
+                                .plan("beam3", placed, &left)
+                                .map_err(|e| e.to_string())?;
+                            Ok(plan.objects.into_iter().next())
+                        };
+                        run_order(
+                            &cfg,
+                            &catalog,
+                            &format!("o{k}"),
+                            items,
+                            next,
+                            &mut NoObserver,
+                        )
+                    }
+                    other => anyhow::bail!("unknown policy `{other}` (random, heuristic, beam3)"),
+                };
+                stats.add(&out);
+            }
+            println!(
+                "{:<10} {:>7.1}% {:>9.1}% {:>12.1}% {:>14.1}% {:>9.1}",
+                name,
+                100.0 * stats.in_box as f64 / stats.objects.max(1) as f64,
+                100.0 * stats.done as f64 / stats.orders.max(1) as f64,
+                100.0 * stats.fragile_over as f64 / stats.fragile.max(1) as f64,
+                100.0 * stats.orders_over as f64 / stats.orders.max(1) as f64,
+                start.elapsed().as_secs_f64()
+            );
+            let mut reasons: Vec<(String, usize)> = Vec::new();
+            for r in &stats.reasons {
+                let key = if r.contains("box full") {
+                    "box full".to_string()
+                } else if r.contains("cannot reach") {
+                    "unreachable".to_string()
+                } else {
+                    r.clone()
+                };
+                match reasons.iter_mut().find(|(k, _)| *k == key) {
+                    Some(e) => e.1 += 1,
+                    None => reasons.push((key, 1)),
+                }
+            }
+            if !reasons.is_empty() {
+                let text: Vec<String> = reasons.iter().map(|(k, n)| format!("{k}: {n}")).collect();
+                println!("{:<10} failures: {}", "", text.join(", "));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[derive(Default)]
+struct Stats {
+    orders: usize,
+    done: usize,
+    objects: usize,
+    in_box: usize,
+    fragile: usize,
+    fragile_over: usize,
+    orders_over: usize,
+    reasons: Vec<String>,
+}
+
+impl Stats {
+    fn add(&mut self, out: &EpisodeOutcome) {
+        self.orders += 1;
+        match &out.outcome {
+            OrderOutcome::Done => self.done += 1,
+            OrderOutcome::Failed(r) => self.reasons.push(r.clone()),
+        }
+        self.objects += out.objects.len();
+        self.in_box += out.objects.iter().filter(|o| o.in_box).count();
+        self.fragile += out.fragile.len();
+        let over = out.violations().len();
+        self.fragile_over += over;
+        self.orders_over += (over > 0) as usize;
+    }
+}
+
+/// 20 small and medium objects that fit the box together (about 60% of its volume).
+fn twenty_items() -> Vec<String> {
+    [
+        "005 tomato soup can",
+        "002 masterchef can",
+        "010 potted meat can",
+        "008 pudding box",
+        "007 tuna fish can",
+        "007 tuna fish can",
+        "103 toothpaste",
+        "102 toothbrush",
+        "014 lemon",
+        "014 lemon",
+        "017 orange",
+        "013 apple",
+        "015 peach",
+        "057 racquetball",
+        "058 golf ball",
+        "058 golf ball",
+        "018 plum",
+        "018 plum",
+        "012 strawberry",
+        "012 strawberry",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}
+
+fn timed_episode(
+    config: &EpisodeConfig,
+    catalog: &Catalog,
+    items: &[String],
+) -> (EpisodeOutcome, f64) {
+    let order = policy::heuristic(catalog, items);
+    let start = Instant::now();
+    let out = run_order(
+        config,
+        catalog,
+        "bench",
+        items,
+        policy::scripted(order),
+        &mut NoObserver,
+    );
+    (out, start.elapsed().as_secs_f64())
+}
+
+fn report_speed(what: &str, (out, wall): &(EpisodeOutcome, f64)) {
+    let in_box = out.objects.iter().filter(|o| o.in_box).count();
+    println!(
+        "{what}: {:.1} s simulated in {:.2} s wall = {:.1}x real time ({} steps, {:.1} us/step); {} of {} objects in the box, {}",
+        out.sim_time,
+        wall,
+        out.sim_time / wall,
+        out.steps,
+        wall * 1e6 / out.steps as f64,
+        in_box,
+        out.objects.len(),
+        match &out.outcome {
+            OrderOutcome::Done => "done".to_string(),
+            OrderOutcome::Failed(r) => format!("failed: {r}"),
+        }
+    );
+}
+
+/// Orders like BoxED scenes: objects drawn at random (up to 3 copies of one), until their bounding
+/// volumes reach a target drawn in 70-90% of the box volume; an object that would pass 90% is skipped.
+fn draw_orders(catalog: &Catalog, n: usize, seed: u64) -> Vec<Vec<String>> {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ 0x5eed_0bde);
+    let box_volume = catalog.box_spec.volume();
+    let mut orders = Vec::with_capacity(n);
+    while orders.len() < n {
+        let target = rng.random_range(0.7..0.9) * box_volume;
+        let mut pool: Vec<&catalog::ObjectSpec> =
+            catalog.objects.iter().flat_map(|o| [o, o, o]).collect();
+        pool.shuffle(&mut rng);
+        let mut items = Vec::new();
+        let mut volume = 0.0;
+        for o in pool {
+            if volume >= target {
+                break;
+            }
+            if volume + o.volume() > 0.9 * box_volume {
+                continue;
+            }
+            volume += o.volume();
+            items.push(o.name.clone());
+        }
+        if volume >= 0.7 * box_volume {
+            orders.push(items);
+        }
+    }
+    orders
+}
