@@ -1,0 +1,33 @@
+//! The VR rig as topic streams: BoxED scenes replayed as the headset, hand controller and demo
+//! events would have been streamed, in ROS frames.
+//!
+//! - [`frame`]: the Unity (left-handed, Y up) to ROS (REP 103) conversion, in one place.
+//! - [`schedule`]: one scene as a timed list of messages ([`schedule::replay`]), the pace.
+//!
+//! The node (`main.rs`) only loads scenes, waits, and publishes.
+
+pub mod frame;
+pub mod schedule;
+
+/// The shared BoxED scenes for tests (`$BOXED_DATASET`, else beside the workspace); None, with a
+/// message, when they are absent.
+#[cfg(test)]
+pub(crate) fn shared_dataset() -> Option<std::path::PathBuf> {
+    let d = std::env::var_os("BOXED_DATASET")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| {
+            std::path::PathBuf::from(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/../../../shared/boxed/Dataset"
+            ))
+        });
+    if d.is_dir() {
+        Some(d)
+    } else {
+        eprintln!(
+            "skipped: BoxED dataset not found at {} (set BOXED_DATASET)",
+            d.display()
+        );
+        None
+    }
+}

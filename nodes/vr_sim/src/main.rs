@@ -1,0 +1,301 @@
+//! The VR stream simulator node: replays BoxED scenes on `/vr/*` and `/demo/*` (see the
+//! `schedule` module), at real time, N times faster, or as fast as possible with `/clock`.
+//! With `wait_for_recorder`, it paces itself on `recorder/status` (a bounded window of messages
+//! in flight, and each scene acknowledged whole before the next), so nothing is lost to DDS
+//! history limits under bursts.
+
+use anyhow::{anyhow, Context as _, Result};
+use cell_runtime::{qos, run_until_shutdown, CellNode, ParamValue};
+use futures::StreamExt;
+use packing_msgs::builtin_interfaces::Time;
+use packing_msgs::geometry_msgs::PoseStamped;
+use packing_msgs::msg::{DemoEvent, DemoScene, RecorderStatus};
+use packing_msgs::rosgraph_msgs::Clock;
+use packing_msgs::std_msgs::Bool;
+use ros2_client::Publisher;
+use sequence::dataset::{load_scene, LoadOptions};
+use std::cell::RefCell;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+use vr_sim::schedule::{self, Item, Pace};
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("[vr_sim] ERROR {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+struct Outputs {
+    headset: Publisher<PoseStamped>,
+    controller: Publisher<PoseStamped>,
+    grip: Publisher<Bool>,
+    scene: Publisher<DemoScene>,
+    pick: Publisher<DemoEvent>,
+    place: Publisher<DemoEvent>,
+    clock: Publisher<Clock>,
+}
+
+struct Settings {
+    pace: Pace,
+    clock: bool,
+    wait_for_recorder: bool,
+    window: u64,
+    gap_ns: u64,
+    timeout: Duration,
+}
+
+fn run() -> Result<()> {
+    let mut cell = CellNode::start(
+        "vr_sim",
+        &[
+            ("dataset", ParamValue::String(String::new())),
+            ("scenes", ParamValue::String(String::new())),
+            ("rate", ParamValue::String("1".into())),
+            ("clock", ParamValue::Boolean(true)),
+            ("wait_for_recorder", ParamValue::Boolean(false)),
+            ("window", ParamValue::Integer(1000)),
+            ("wait_for_subscribers", ParamValue::Boolean(false)),
+            ("scene_gap", ParamValue::Double(1.0)),
+            ("timeout", ParamValue::Double(30.0)),
+        ],
+    )?;
+    let dataset = match cell.param_str("dataset") {
+        d if !d.is_empty() => PathBuf::from(d),
+        _ => std::env::var_os("BOXED_DATASET")
+            .map(PathBuf::from)
+            .ok_or_else(|| anyhow!("no dataset: set the `dataset` parameter or BOXED_DATASET"))?,
+    };
+    let mut names: Vec<String> = cell
+        .param_str("scenes")
+        .split([',', ' '])
+        .filter(|s| !s.is_empty())
+        .map(String::from)
+        .collect();
+    names.extend(cell.args.iter().cloned());
+    let settings = Settings {
+        pace: cell
+            .param_str("rate")
+            .parse()
+            .map_err(|e: String| anyhow!(e))?,
+        clock: cell.param_bool("clock").unwrap_or(true),
+        wait_for_recorder: cell.param_bool("wait_for_recorder").unwrap_or(false),
+        window: cell.param_i64("window").unwrap_or(1000).max(1) as u64,
+        gap_ns: (cell.param_f64("scene_gap").unwrap_or(1.0).max(0.0) * 1e9) as u64,
+        timeout: Duration::from_secs_f64(cell.param_f64("timeout").unwrap_or(30.0).max(0.1)),
+    };
+    let wait_for_subscribers = cell.param_bool("wait_for_subscribers").unwrap_or(false);
+    let dirs = schedule::scene_dirs(&dataset, &names)
+        .with_context(|| format!("cannot list scenes in {}", dataset.display()))?;
+
+    let stream = qos::reliable(5000);
+    let outputs = Outputs {
+        headset: cell.publisher(schedule::HEADSET, &stream)?,
+        controller: cell.publisher(schedule::CONTROLLER, &stream)?,
+        grip: cell.publisher(schedule::GRIP, &stream)?,
+        scene: cell.publisher(schedule::SCENE, &qos::reliable(100))?,
+        pick: cell.publisher(schedule::PICK, &stream)?,
+        place: cell.publisher(schedule::PLACE, &stream)?,
+        clock: cell.publisher("/clock", &qos::reliable(100))?,
+    };
+    let status_sub =
+        cell.subscription::<RecorderStatus>("/recorder/status", &qos::reliable(100))?;
+    let status: RefCell<Option<RecorderStatus>> = RefCell::new(None);
+    let log = &cell.logger;
+    log.info(&format!(
+        "ready: {} scenes from {}, rate {:?}",
+        dirs.len(),
+        dataset.display(),
+        settings.pace
+    ));
+
+    let follow = status_sub.async_stream().for_each(|s| {
+        if let Ok((s, _)) = s {
+            *status.borrow_mut() = Some(s);
+        }
+        futures::future::ready(())
+    });
+    let work = async {
+        if wait_for_subscribers || settings.wait_for_recorder {
+            let matched = within(settings.timeout, async {
+                outputs.scene.wait_for_subscription(&cell.node).await;
+                outputs.place.wait_for_subscription(&cell.node).await;
+                outputs.pick.wait_for_subscription(&cell.node).await;
+                outputs.grip.wait_for_subscription(&cell.node).await;
+                outputs.controller.wait_for_subscription(&cell.node).await;
+                outputs.headset.wait_for_subscription(&cell.node).await;
+            })
+            .await;
+            if !matched {
+                log.warn("no subscriber on every stream yet; replaying anyway");
+            }
+        }
+        if settings.wait_for_recorder
+            && !wait_until(settings.timeout, || {
+                status.borrow().as_ref().is_some_and(|s| s.recording)
+            })
+            .await
+        {
+            log.warn("the recorder is not recording; replaying anyway");
+        }
+        replay_all(&dirs, &outputs, &settings, &status, log).await
+    };
+    let result = run_until_shutdown(async {
+        futures::pin_mut!(work);
+        futures::pin_mut!(follow);
+        match futures::future::select(work, follow).await {
+            futures::future::Either::Left((r, _)) => r,
+            futures::future::Either::Right(_) => Err(anyhow!("recorder status stream ended")),
+        }
+    })?;
+    match result {
+        None => log.info("interrupted"),
+        Some(r) => r?,
+    }
+    Ok(())
+}
+
+async fn replay_all(
+    dirs: &[PathBuf],
+    out: &Outputs,
+    settings: &Settings,
+    status: &RefCell<Option<RecorderStatus>>,
+    log: &cell_runtime::logger::Logger,
+) -> Result<()> {
+    let started = Instant::now();
+    let mut sim_base = Time::now().as_nanos();
+    let (mut replayed, mut skipped, mut total) = (0usize, 0usize, 0u64);
+    for dir in dirs {
+        let name = dir
+            .file_name()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
+        let scene = match load_scene(dir, LoadOptions { trajectories: true }) {
+            Ok(s) => s,
+            Err(e) => {
+                log.warn(&format!("skipping scene {name}: {e}"));
+                skipped += 1;
+                continue;
+            }
+        };
+        let base = match settings.pace {
+            Pace::AsFastAsPossible => sim_base,
+            Pace::Speed(_) => Time::now().as_nanos(),
+        };
+        let replay = schedule::replay(&scene, base);
+        let id = replay.scene.scene_id.clone();
+        let received = || {
+            status
+                .borrow()
+                .as_ref()
+                .filter(|s| s.scene_id == id)
+                .map_or(0, |s| s.scene_received as u64)
+        };
+        let scene_start = Instant::now();
+        publish(&out.scene, replay.scene.clone(), log);
+        let mut sent = 0u64;
+        let mut pacing = settings.wait_for_recorder;
+        let mut last_clock = None;
+        for item in replay.items {
+            if let Some(due) = settings.pace.due(item.t) {
+                let at = scene_start + Duration::from_nanos(due);
+                if at > Instant::now() {
+                    smol::Timer::at(at).await;
+                }
+            } else if settings.clock && last_clock != Some(item.t) {
+                publish(
+                    &out.clock,
+                    Clock {
+                        clock: Time::from_nanos(base + item.t as i64),
+                    },
+                    log,
+                );
+                last_clock = Some(item.t);
+            }
+            if pacing
+                && sent >= received() + settings.window
+                && !wait_until(settings.timeout, || sent < received() + settings.window).await
+            {
+                log.warn(&format!(
+                    "{id}: the recorder acknowledged {} of {sent} messages for {:?}; no longer pacing on it",
+                    received(),
+                    settings.timeout
+                ));
+                pacing = false;
+            }
+            match item.item {
+                Item::Headset(m) => publish(&out.headset, m, log),
+                Item::Controller(m) => publish(&out.controller, m, log),
+                Item::Grip(m) => publish(&out.grip, m, log),
+                Item::Pick(m) => publish(&out.pick, m, log),
+                Item::Place(m) => publish(&out.place, m, log),
+            }
+            sent += 1;
+        }
+        if settings.wait_for_recorder {
+            let complete = wait_until(settings.timeout, || received() >= sent).await;
+            if !complete {
+                log.warn(&format!(
+                    "{id}: the recorder has {} of {sent} messages after {:?}",
+                    received(),
+                    settings.timeout
+                ));
+            }
+        }
+        total += sent + 1;
+        replayed += 1;
+        log.info(&format!("replayed {id}: {} messages", sent + 1));
+        sim_base = base + (replay.duration + settings.gap_ns) as i64;
+        if let Some(due) = settings.pace.due(settings.gap_ns) {
+            smol::Timer::after(Duration::from_nanos(due)).await;
+        }
+    }
+    log.info(&format!(
+        "done: {replayed} scenes replayed, {skipped} skipped, {total} messages in {:.1} s",
+        started.elapsed().as_secs_f64()
+    ));
+    if replayed == 0 {
+        return Err(anyhow!("no scene could be replayed"));
+    }
+    Ok(())
+}
+
+fn publish<T: serde::Serialize + std::fmt::Debug>(
+    publisher: &Publisher<T>,
+    m: T,
+    log: &cell_runtime::logger::Logger,
+) {
+    if let Err(e) = publisher.publish(m) {
+        log.error(&format!("could not publish: {e:?}"));
+    }
+}
+
+async fn within(timeout: Duration, f: impl std::future::Future<Output = ()>) -> bool {
+    smol::future::or(
+        async {
+            f.await;
+            true
+        },
+        async {
+            smol::Timer::after(timeout).await;
+            false
+        },
+    )
+    .await
+}
+
+async fn wait_until(timeout: Duration, condition: impl Fn() -> bool) -> bool {
+    let deadline = Instant::now() + timeout;
+    while !condition() {
+        if Instant::now() >= deadline {
+            return false;
+        }
+        smol::Timer::after(Duration::from_micros(500)).await;
+    }
+    true
+}
