@@ -7,8 +7,9 @@
 //! 2. Candidates: the object in its rest orientation at yaw 0 or 90 degrees (box frame), its footprint
 //!    slid over the floor in 1 cm steps inside the walls. It would rest at the highest cell under its
 //!    footprint; candidates whose top would stand above the rim are dropped (box full).
-//! 3. Cost: lowest first, then the far side of the box (away from the arm) first, then one side
-//!    (left, +y) first, as people pack; poorly supported spots cost extra.
+//! 3. Cost: snug first (least mean gap left under the object), then low, then the far side of the
+//!    box (away from the arm) first, then one side (left, +y) first, as people pack; poorly
+//!    supported spots cost extra (weights `W_*`).
 //! 4. Loads: the new object's weight is shared among the objects under it (by supporting cells) and
 //!    passed down through what supports them; a candidate is safe if every fragile object stays below
 //!    [`SAFETY`] of its load limit. Unsafe candidates are used only when there is no safe one (the
@@ -28,6 +29,14 @@ pub const STEP: f64 = 0.005;
 pub const SAFETY: f64 = 0.6;
 /// Gap left between an object's footprint and the walls (m).
 pub const WALL_GAP: f64 = 0.003;
+/// Cost weights: mean gap (m) left under the object, resting height (m), far side first and
+/// left side first (0..1 across the box), unsupported share of the underside.
+pub const W_GAP: f64 = 1.0;
+pub const W_BASE: f64 = 0.3;
+pub const W_FAR: f64 = 0.02;
+pub const W_SIDE: f64 = 0.005;
+pub const W_SUPPORT: f64 = 0.03;
+
 /// Least share of the footprint that must rest on something (off the floor).
 pub const MIN_SUPPORT: f64 = 0.3;
 /// How far above its resting height an object is released (m).
@@ -331,8 +340,10 @@ pub fn choose(
                 let mut touching = 0usize;
                 let mut owners: Vec<(usize, f64)> = Vec::new();
                 let (mut slo, mut shi) = ([f64::MAX; 2], [f64::MIN; 2]);
+                let mut gap = 0.0;
                 for smp in &profile.samples {
                     let k = index(smp);
+                    gap += base + smp.b - map.height[k];
                     if map.height[k] - smp.b >= base - 0.004 {
                         touching += 1;
                         slo = [slo[0].min(smp.dx), slo[1].min(smp.dy)];
@@ -374,7 +385,8 @@ pub fn choose(
                 }
                 let far = (x1 - x) / (2.0 * hx);
                 let side = (y1 - y) / (2.0 * hy);
-                let cost = base + 0.04 * far + 0.01 * side + 0.03 * (1.0 - support);
+                let gap = gap / profile.samples.len() as f64;
+                let cost = W_GAP * gap + W_BASE * base + W_FAR * far + W_SIDE * side + W_SUPPORT * (1.0 - support);
                 candidates.push(Candidate {
                     cost,
                     yaw,
