@@ -28,8 +28,20 @@ pub struct Ctx<'a> {
     pub total: usize,
     /// Copies left per object index.
     pub remaining: &'a [u32],
-    /// Copies already packed per object index (the whole order so far).
-    pub packed: &'a [u32],
+    /// Copies left per object index when this search began ...
+    pub start_remaining: &'a [u32],
+    /// ... and copies packed then: see [`Ctx::packed`].
+    pub start_packed: &'a [u32],
+}
+
+impl Ctx<'_> {
+    /// Copies of object `j` packed so far in the whole order.
+    #[inline]
+    pub fn packed(&self, j: usize) -> u32 {
+        let base = self.start_packed.get(j).copied().unwrap_or(0);
+        let before = self.start_remaining.get(j).copied().unwrap_or(0);
+        base + before.saturating_sub(self.remaining.get(j).copied().unwrap_or(0))
+    }
 }
 
 /// A next-step model: fills `out` with (object index, probability > 0) over objects with
@@ -46,13 +58,12 @@ pub struct Search {
     pub chunk: Option<usize>,
 }
 
-#[derive(Clone)]
+#[derive(Clone, Default)]
 struct Beam {
     seq: Vec<usize>,
     probs: Vec<f64>,
     logp: f64,
     counts: Vec<u32>,
-    packed: Vec<u32>,
     last: usize,
     last2: usize,
     frozen: bool,
@@ -174,7 +185,8 @@ pub fn plan(
 }
 
 /// One beam search of up to `steps` objects. Returns the best beam's objects and step
-/// probabilities, and whether it made all `steps` steps.
+/// probabilities, and whether it made all `steps` steps. Beams are recycled between steps, so a
+/// search allocates only at its first steps.
 #[allow(clippy::too_many_arguments)]
 fn search_chunk(
     stepper: &mut dyn Stepper,
@@ -192,17 +204,19 @@ fn search_chunk(
         probs: Vec::with_capacity(steps),
         logp: 0.0,
         counts: counts.to_vec(),
-        packed: packed.to_vec(),
         last,
         last2,
         frozen: false,
     }];
+    let mut next: Vec<Beam> = Vec::with_capacity(width);
+    let mut spare: Vec<Beam> = Vec::with_capacity(width);
     let mut dist = Vec::new();
     // (parent, object, probability, new log-probability)
     let mut children: Vec<(usize, usize, f64, f64)> = Vec::new();
+    let mut frozen: Vec<usize> = Vec::new();
     for _ in 0..steps {
         children.clear();
-        let mut frozen: Vec<usize> = Vec::new();
+        frozen.clear();
         for (bi, b) in beams.iter_mut().enumerate() {
             if b.frozen {
                 frozen.push(bi);
@@ -214,7 +228,8 @@ fn search_chunk(
                 placed: placed + b.seq.len(),
                 total,
                 remaining: &b.counts,
-                packed: &b.packed,
+                start_remaining: counts,
+                start_packed: packed,
             };
             stepper.step(&ctx, &mut dist);
             dist.retain(|&(o, p)| p > 0.0 && b.counts[o] > 0);
@@ -229,40 +244,43 @@ fn search_chunk(
         if children.is_empty() {
             break;
         }
-        children.sort_by(|a, b| {
+        let by_rank = |a: &(usize, usize, f64, f64), b: &(usize, usize, f64, f64)| {
             b.3.partial_cmp(&a.3)
                 .unwrap_or(Ordering::Equal)
                 .then_with(|| beams[a.0].seq.cmp(&beams[b.0].seq))
                 .then(a.1.cmp(&b.1))
-        });
-        let mut next: Vec<Beam> = Vec::with_capacity(width);
-        for &(bi, o, p, lp) in children.iter().take(width) {
+        };
+        if children.len() > width {
+            children.select_nth_unstable_by(width - 1, by_rank);
+            children.truncate(width);
+        }
+        children.sort_unstable_by(by_rank);
+        next.clear();
+        for &(bi, o, p, lp) in children.iter() {
             let parent = &beams[bi];
-            let mut b = Beam {
-                seq: parent.seq.clone(),
-                probs: parent.probs.clone(),
-                logp: lp,
-                counts: parent.counts.clone(),
-                packed: parent.packed.clone(),
-                last: o + 1,
-                last2: parent.last,
-                frozen: false,
-            };
+            let mut b = spare.pop().unwrap_or_default();
+            b.seq.clone_from(&parent.seq);
+            b.probs.clone_from(&parent.probs);
+            b.counts.clone_from(&parent.counts);
+            b.logp = lp;
+            b.last = o + 1;
+            b.last2 = parent.last;
+            b.frozen = false;
             b.seq.push(o);
             b.probs.push(p);
             b.counts[o] -= 1;
-            b.packed[o] += 1;
             next.push(b);
         }
         // Beams that cannot grow only fill places the growing ones leave.
         frozen.sort_by(|&a, &b| cmp_beams(&beams[a], &beams[b]));
-        for bi in frozen {
+        for &bi in &frozen {
             if next.len() >= width {
                 break;
             }
-            next.push(beams[bi].clone());
+            next.push(std::mem::take(&mut beams[bi]));
         }
-        beams = next;
+        std::mem::swap(&mut beams, &mut next);
+        spare.append(&mut next);
     }
     beams.sort_by(cmp_beams);
     let best = beams.swap_remove(0);

@@ -232,9 +232,7 @@ impl ChoiceModel {
         };
         let mut alts = Vec::with_capacity(ctx.remaining.len().min(64));
         alternatives(ctx.remaining, &self.key, self.n, &mut alts);
-        let packed: Vec<usize> = (0..self.n.min(ctx.packed.len()))
-            .filter(|&j| ctx.packed[j] > 0)
-            .collect();
+        let packed: Vec<usize> = (0..self.n).filter(|&j| ctx.packed(j) > 0).collect();
         let mut us = Vec::with_capacity(alts.len());
         self.utilities(ctx.last, ctx.last2, x, &alts, &packed, &mut us);
         let mut max = f64::NEG_INFINITY;
@@ -399,7 +397,8 @@ mod tests {
             placed: 0,
             total: 4,
             remaining: &rem,
-            packed: &[],
+            start_remaining: &[],
+            start_packed: &[],
         };
         m.distribution(&ctx, &mut out);
         assert!((out.iter().map(|e| e.1).sum::<f64>() - 1.0).abs() < 1e-12);
@@ -411,7 +410,8 @@ mod tests {
             placed: 2,
             total: 4,
             remaining: &rem,
-            packed: &[],
+            start_remaining: &[],
+            start_packed: &[],
         };
         m.distribution(&ctx, &mut out);
         assert!(out[0].1 > 0.8, "{out:?}");

@@ -449,7 +449,8 @@ impl Model {
             placed: history.len(),
             total,
             remaining: counts,
-            packed: &packed,
+            start_remaining: counts,
+            start_packed: &packed,
         };
         let mut out = Vec::new();
         match method {
