@@ -1,11 +1,13 @@
 //! Benchmarks of the cell across processes over DDS (release build, private network namespace):
-//!   cargo run --release -p cell_tests --bin cell_bench -- [intake] [--orders N]
+//!   cargo run --release -p cell_tests --bin cell_bench -- [intake] [planner] [--orders N]
 //! Build the node binaries first: cargo build --release --workspace --bins
 
 use cell_runtime::qos;
 use cell_tests::*;
 use packing_msgs::builtin_interfaces::Time;
-use packing_msgs::msg::{Order, OrderStatus};
+use packing_msgs::msg::{Order, OrderStatus, PackingSequence};
+use packing_msgs::srv::{NextObject, NextObjectRequest};
+use ros2_client::ServiceMapping;
 use std::time::{Duration, Instant};
 
 fn main() {
@@ -22,6 +24,9 @@ fn main() {
         .any(|a| !a.starts_with("--") && a.parse::<usize>().is_err());
     if all || args.iter().any(|a| a == "intake") {
         intake(count);
+    }
+    if all || args.iter().any(|a| a == "planner") {
+        planner(count);
     }
 }
 
@@ -84,4 +89,110 @@ fn intake(count: usize) {
     }
     let rate = answered as f64 / started.elapsed().as_secs_f64();
     println!("intake: sustained {rate:.0} orders/s ({answered} orders, {window} in flight)");
+}
+
+fn resident_mb(pid: u32) -> f64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
+    let kb: f64 = status
+        .lines()
+        .find(|l| l.starts_with("VmRSS:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.0);
+    kb / 1024.0
+}
+
+/// Order published -> sequence received; `/next_object` round trips; memory with `count`
+/// stored orders; restart time with them.
+fn planner(count: usize) {
+    let state = tempfile::tempdir().unwrap();
+    let state_param = format!("state_dir:={}", state.path().display());
+    let start = || {
+        let started = Instant::now();
+        let planner = NodeProcess::start("planner", &["--ros-args", "-p", &state_param]);
+        assert!(planner.wait_for_log("ready", Duration::from_secs(30)));
+        (planner, started.elapsed())
+    };
+    let (planner, _) = start();
+    let intake = NodeProcess::start("intake", &[]);
+    assert!(intake.wait_for_log("ready", Duration::from_secs(20)));
+    let mut peer = test_peer("planner_bench");
+    let orders = peer
+        .publisher::<Order>("orders", &qos::reliable(1000))
+        .unwrap();
+    let sequences = peer
+        .subscription::<PackingSequence>("packing_sequence", &qos::reliable(1000))
+        .unwrap();
+    let next = peer
+        .client::<NextObject>("next_object", ServiceMapping::Enhanced)
+        .unwrap();
+    wait_for_subscriber(&peer, &orders, Duration::from_secs(20));
+    wait_for_service(&peer, &next, Duration::from_secs(20));
+    std::thread::sleep(Duration::from_millis(300));
+
+    let items: Vec<String> = [
+        "101 bread",
+        "003 cracker box",
+        "013 apple",
+        "013 apple",
+        "004 sugar box",
+        "007 tuna fish can",
+        "008 pudding box",
+        "011 banana",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let mut latencies = Vec::with_capacity(count);
+    let mut last_plan = Vec::new();
+    for i in 0..count {
+        let id = format!("seq-{i}");
+        let sent = Instant::now();
+        orders
+            .publish(Order {
+                stamp: Time::now(),
+                order_id: id.clone(),
+                items: items.clone(),
+            })
+            .unwrap();
+        last_plan = receive_until(&sequences, Duration::from_secs(5), |s| s.order_id == id)
+            .expect("sequence")
+            .objects;
+        latencies.push(sent.elapsed());
+    }
+    let (p50, p99) = percentiles_us(&mut latencies);
+    println!("planner: order published -> sequence received over {count} orders (via intake): p50 {p50:.0} us, p99 {p99:.0} us");
+
+    let mut round_trips = Vec::with_capacity(count);
+    let last_id = format!("seq-{}", count - 1);
+    for i in 0..count {
+        let placed = last_plan[..i % last_plan.len()].to_vec();
+        let sent = Instant::now();
+        let answer = call(
+            &next,
+            NextObjectRequest {
+                order_id: last_id.clone(),
+                placed,
+            },
+            Duration::from_secs(5),
+        )
+        .expect("answer");
+        round_trips.push(sent.elapsed());
+        assert!(answer.ok);
+    }
+    let (p50, p99) = percentiles_us(&mut round_trips);
+    println!(
+        "planner: /next_object round trip over {count} calls: p50 {p50:.0} us, p99 {p99:.0} us"
+    );
+    println!(
+        "planner: resident memory with {count} stored orders: {:.1} MB",
+        resident_mb(planner.pid())
+    );
+    drop(planner);
+    let (restarted, took) = start();
+    println!(
+        "planner: restart with {count} stored orders: {:.0} ms to ready ({:.1} MB resident)",
+        took.as_secs_f64() * 1e3,
+        resident_mb(restarted.pid())
+    );
 }
