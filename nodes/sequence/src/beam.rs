@@ -32,6 +32,24 @@ pub struct Ctx<'a> {
     pub start_remaining: &'a [u32],
     /// ... and copies packed then: see [`Ctx::packed`].
     pub start_packed: &'a [u32],
+    /// A hash of the `remaining` multiset ([`item_hash`] summed): equal sets, equal keys, so a
+    /// step model may memoise on (`last`, `set_key`).
+    pub set_key: u64,
+}
+
+/// The hash of one item of object `o` (splitmix64); a multiset's key is the wrapping sum.
+#[inline]
+pub fn item_hash(o: usize) -> u64 {
+    let mut z = (o as u64).wrapping_add(0x9e3779b97f4a7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
+    z ^ (z >> 31)
+}
+
+fn set_key(counts: &[u32]) -> u64 {
+    counts.iter().enumerate().fold(0u64, |k, (o, &c)| {
+        k.wrapping_add(item_hash(o).wrapping_mul(c as u64))
+    })
 }
 
 impl Ctx<'_> {
@@ -64,6 +82,7 @@ struct Beam {
     probs: Vec<f64>,
     logp: f64,
     counts: Vec<u32>,
+    key: u64,
     last: usize,
     last2: usize,
     frozen: bool,
@@ -204,6 +223,7 @@ fn search_chunk(
         probs: Vec::with_capacity(steps),
         logp: 0.0,
         counts: counts.to_vec(),
+        key: set_key(counts),
         last,
         last2,
         frozen: false,
@@ -230,6 +250,7 @@ fn search_chunk(
                 remaining: &b.counts,
                 start_remaining: counts,
                 start_packed: packed,
+                set_key: b.key,
             };
             stepper.step(&ctx, &mut dist);
             dist.retain(|&(o, p)| p > 0.0 && b.counts[o] > 0);
@@ -269,6 +290,7 @@ fn search_chunk(
             b.seq.push(o);
             b.probs.push(p);
             b.counts[o] -= 1;
+            b.key = parent.key.wrapping_sub(item_hash(o));
             next.push(b);
         }
         // Beams that cannot grow only fill places the growing ones leave.

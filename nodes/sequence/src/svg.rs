@@ -54,7 +54,7 @@ pub fn chain_svg(model: &Model, opt: &SvgOptions) -> String {
                 .map(|c| c.iter().map(|&o| o + 1).collect()),
         )
         .collect();
-    let width = margin * 2.0 + col_w * per_row as f64;
+    let width = margin * 2.0 + col_w * (per_row as f64 + 0.5);
     let height = margin * 2.0 + row_h * (rows.len() - 1) as f64 + node_h;
     // positions
     let mut pos = vec![(0.0f64, 0.0f64); n + 1];
@@ -87,7 +87,16 @@ pub fn chain_svg(model: &Model, opt: &SvgOptions) -> String {
         }
         let k = row.len() as f64;
         for (i, &s) in row.iter().enumerate() {
-            let x = width / 2.0 + (i as f64 - (k - 1.0) / 2.0) * col_w;
+            // Odd rows shift by a quarter column so arrows between rows do not run vertically
+            // through the nodes in between.
+            let stagger = if r % 2 == 1 {
+                -col_w / 4.0
+            } else {
+                col_w / 4.0
+            };
+            let x = width / 2.0
+                + (i as f64 - (k - 1.0) / 2.0) * col_w
+                + if r > 0 { stagger } else { 0.0 };
             let y = margin + r as f64 * row_h + node_h / 2.0;
             pos[s] = (x, y);
             placed[s] = true;
@@ -164,7 +173,12 @@ pub fn chain_svg(model: &Model, opt: &SvgOptions) -> String {
             let c = clip(ux, uy) + 2.0;
             let (sx, sy) = (x1 + ux * c, y1 + uy * c);
             let (ex, ey) = (x2 - ux * c, y2 - uy * c);
-            let bend = 0.12 * len.min(400.0);
+            // Arrows within a row arc well clear of the nodes between their ends.
+            let bend = if dy.abs() < 1.0 {
+                0.25 * len.min(700.0)
+            } else {
+                0.12 * len.min(400.0)
+            };
             let (mx, my) = ((sx + ex) / 2.0 - uy * bend, (sy + ey) / 2.0 + ux * bend);
             let _ = writeln!(
                 svg,

@@ -42,8 +42,9 @@ fn peak_since(base: usize) -> f64 {
     (PEAK.load(Relaxed).saturating_sub(base)) as f64 / 1e6
 }
 
-/// Median seconds of `runs` calls.
-fn median<F: FnMut()>(runs: usize, mut f: F) -> f64 {
+/// Median and minimum seconds of `runs` calls (the minimum shows the cost without
+/// interference from other processes on a shared machine).
+fn timed<F: FnMut()>(runs: usize, mut f: F) -> (f64, f64) {
     let mut t: Vec<f64> = (0..runs)
         .map(|_| {
             let s = Instant::now();
@@ -52,7 +53,11 @@ fn median<F: FnMut()>(runs: usize, mut f: F) -> f64 {
         })
         .collect();
     t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
+    (t[t.len() / 2], t[0])
+}
+
+fn median<F: FnMut()>(runs: usize, f: F) -> f64 {
+    timed(runs, f).0
 }
 
 fn dataset_dir() -> Option<PathBuf> {
@@ -134,17 +139,22 @@ fn main() {
     let items: Vec<String> = model.catalog.names.clone();
     let counts = counts_of(&model, &items);
     println!(
-        "\none {}-object order (plan_indices / plan with names):",
+        "\none {}-object order: median (min) of plan_indices, median of plan with names:",
         items.len()
     );
     for m in ["greedy", "beam3", "beamN", "choice"] {
-        let t = median(2001, || {
+        let (t, tmin) = timed(5001, || {
             std::hint::black_box(model.plan_indices(m, &[], &counts));
         });
         let t2 = median(2001, || {
             std::hint::black_box(model.plan(m, &[], &items).unwrap());
         });
-        println!("  {m:<7} {:7.1} us   {:7.1} us", t * 1e6, t2 * 1e6);
+        println!(
+            "  {m:<7} {:7.1} us ({:5.1})   {:7.1} us",
+            t * 1e6,
+            tmin * 1e6,
+            t2 * 1e6
+        );
     }
 
     println!("\nsynthetic catalogs (random-walk demonstrations, 8 successors; support 0.005):");
