@@ -126,8 +126,7 @@ pub struct CellObject {
     pub shape: SharedShape,
     pub shape_local: Pose,
     /// Orientation on the table and in the box (before yaw), relative to the catalog's upright:
-    /// robust boxes stand on their long edge, fragile ones lie flat (see [`box_rest`]), everything
-    /// else stands as in the catalog.
+    /// boxes lie on their largest face (see [`box_rest`]), everything else stands as in the catalog.
     pub rest: Rotation,
     /// True when the shape is a hull from a mesh.
     pub from_mesh: bool,
@@ -599,8 +598,7 @@ fn make_object(
         },
     };
     let rest = match spec.shape {
-        Shape::Box if spec.is_fragile() => box_rest(sx, sy, sz, 0.0),
-        Shape::Box => box_rest(sx, sy, sz, catalog.box_spec.inner[2] as Real),
+        Shape::Box => box_rest(sx, sy, sz),
         _ => Rotation::IDENTITY,
     };
     // rapier has no rolling resistance: without angular damping a plum rolls across the box for
@@ -640,22 +638,16 @@ fn make_object(
     }
 }
 
-/// Rest orientation of a box-shaped object: standing on its long edge like a book on a shelf
-/// (middle side vertical) when that fits under the rim, else lying on its largest face. Books pack
-/// densely side by side, as people stand cereal boxes in a bag. Fragile boxes (bread, eggs,
-/// banana) always lie flat: they go on top.
-fn box_rest(sx: Real, sy: Real, sz: Real, depth: Real) -> Rotation {
-    let mut dims = [(sx, 0usize), (sy, 1), (sz, 2)];
-    dims.sort_by(|a, b| a.0.partial_cmp(&b.0).unwrap());
-    let up = if dims[1].0 <= depth + 0.004 {
-        dims[1].1
+/// Rest orientation of a box-shaped object: lying on its largest face (smallest side vertical).
+/// Standing robust boxes on their long edge "like books" was tried: it filled the box less
+/// (heuristic order, 10 BoxED-like orders: 49% of the box volume against 54% lying flat).
+fn box_rest(sx: Real, sy: Real, sz: Real) -> Rotation {
+    if sz <= sx && sz <= sy {
+        Rotation::IDENTITY
+    } else if sx <= sy {
+        Rotation::from_rotation_y(std::f32::consts::FRAC_PI_2)
     } else {
-        dims[0].1
-    };
-    match up {
-        0 => Rotation::from_rotation_y(std::f32::consts::FRAC_PI_2),
-        1 => Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2),
-        _ => Rotation::IDENTITY,
+        Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2)
     }
 }
 

@@ -386,7 +386,11 @@ pub fn choose(
                 let far = (x1 - x) / (2.0 * hx);
                 let side = (y1 - y) / (2.0 * hy);
                 let gap = gap / profile.samples.len() as f64;
-                let cost = W_GAP * gap + W_BASE * base + W_FAR * far + W_SIDE * side + W_SUPPORT * (1.0 - support);
+                let cost = W_GAP * gap
+                    + W_BASE * base
+                    + W_FAR * far
+                    + W_SIDE * side
+                    + W_SUPPORT * (1.0 - support);
                 candidates.push(Candidate {
                     cost,
                     yaw,

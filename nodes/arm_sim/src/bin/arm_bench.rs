@@ -93,8 +93,14 @@ fn main() -> anyhow::Result<()> {
             mean_items
         );
         println!(
-            "{:<10} {:>8} {:>10} {:>13} {:>15} {:>9}",
-            "policy", "in box", "completed", "fragile over", "orders w/ over", "wall s"
+            "{:<10} {:>8} {:>11} {:>10} {:>13} {:>15} {:>9}",
+            "policy",
+            "in box",
+            "box filled",
+            "completed",
+            "fragile over",
+            "orders w/ over",
+            "wall s"
         );
         // The sequence crate is young: a built-in model that does not load skips beam3, not the bench.
         let model = if args.policy.iter().any(|p| p == "beam3") {
@@ -170,12 +176,14 @@ fn main() -> anyhow::Result<()> {
                     }
                     other => anyhow::bail!("unknown policy `{other}` (random, heuristic, beam3)"),
                 };
-                stats.add(&out);
+                stats.add(&out, &catalog);
             }
             println!(
-                "{:<10} {:>7.1}% {:>9.1}% {:>12.1}% {:>14.1}% {:>9.1}",
+                "{:<10} {:>7.1}% {:>10.1}% {:>9.1}% {:>12.1}% {:>14.1}% {:>9.1}",
                 name,
                 100.0 * stats.in_box as f64 / stats.objects.max(1) as f64,
+                100.0 * stats.volume_in_box
+                    / (stats.orders.max(1) as f64 * catalog.box_spec.volume()),
                 100.0 * stats.done as f64 / stats.orders.max(1) as f64,
                 100.0 * stats.fragile_over as f64 / stats.fragile.max(1) as f64,
                 100.0 * stats.orders_over as f64 / stats.orders.max(1) as f64,
@@ -213,11 +221,19 @@ struct Stats {
     fragile: usize,
     fragile_over: usize,
     orders_over: usize,
+    /// Sum of the bounding volumes (m^3) of the objects that ended in the box.
+    volume_in_box: f64,
     reasons: Vec<String>,
 }
 
 impl Stats {
-    fn add(&mut self, out: &EpisodeOutcome) {
+    fn add(&mut self, out: &EpisodeOutcome, catalog: &Catalog) {
+        self.volume_in_box += out
+            .objects
+            .iter()
+            .filter(|o| o.in_box)
+            .filter_map(|o| catalog.get(&o.name).map(|s| s.volume()))
+            .sum::<f64>();
         self.orders += 1;
         match &out.outcome {
             OrderOutcome::Done => self.done += 1,
