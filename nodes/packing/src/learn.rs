@@ -42,7 +42,7 @@ pub struct TrainArgs {
     /// BoxED dataset folder.
     #[arg(long, conflicts_with = "bags")]
     dataset: Option<PathBuf>,
-    /// Folder of recorded bags (arrives with the recorder).
+    /// Folder of recorded bags (rebuilt from /demo/scene and /demo/place).
     #[arg(long)]
     bags: Option<PathBuf>,
     /// Model file to write (JSON).
@@ -55,10 +55,9 @@ pub struct TrainArgs {
 
 pub fn train(a: TrainArgs) -> Result<()> {
     let (demos, source) = if let Some(b) = &a.bags {
-        bail!(
-            "reading demonstrations from bags ({}) is not available yet: it arrives with the recorder",
-            b.display()
-        );
+        let demos = crate::bag::demonstrations_from_bags(b)?;
+        let n = demos.len();
+        (demos, format!("bags ({n} scenes)"))
     } else {
         let dir = dataset_dir(a.dataset.as_deref())?;
         let demos = load(&dir)?;

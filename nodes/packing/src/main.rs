@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod bag;
 mod cell;
 mod learn;
 
@@ -25,6 +26,8 @@ enum Command {
     Order(cell::OrderArgs),
     /// Ask the planner's /next_object what to pack next, given what is packed.
     Next(cell::NextArgs),
+    /// Inspect or repair recorded bags (rosbag2, MCAP).
+    Bag(bag::BagArgs),
     /// Bring up loopback (with multicast) in a fresh network namespace; used by the launch scripts.
     #[command(hide = true)]
     LoopbackUp,
@@ -36,6 +39,7 @@ fn main() -> anyhow::Result<std::process::ExitCode> {
         Command::Order(a) => cell::order(a),
         Command::Next(a) => cell::next(a),
         Command::LoopbackUp => ok(cell_runtime::netns::bring_up_loopback().map_err(Into::into)),
+        Command::Bag(a) => ok(bag::run(a)),
         Command::Train(a) => ok(learn::train(a)),
         Command::Eval(a) => ok(learn::eval(a)),
         Command::Chain(a) => ok(learn::chain(a)),
