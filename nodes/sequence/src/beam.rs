@@ -32,24 +32,6 @@ pub struct Ctx<'a> {
     pub start_remaining: &'a [u32],
     /// ... and copies packed then: see [`Ctx::packed`].
     pub start_packed: &'a [u32],
-    /// A hash of the `remaining` multiset ([`item_hash`] summed): equal sets, equal keys, so a
-    /// step model may memoise on (`last`, `set_key`).
-    pub set_key: u64,
-}
-
-/// The hash of one item of object `o` (splitmix64); a multiset's key is the wrapping sum.
-#[inline]
-pub fn item_hash(o: usize) -> u64 {
-    let mut z = (o as u64).wrapping_add(0x9e3779b97f4a7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
-    z ^ (z >> 31)
-}
-
-fn set_key(counts: &[u32]) -> u64 {
-    counts.iter().enumerate().fold(0u64, |k, (o, &c)| {
-        k.wrapping_add(item_hash(o).wrapping_mul(c as u64))
-    })
 }
 
 impl Ctx<'_> {
@@ -63,7 +45,7 @@ impl Ctx<'_> {
 }
 
 /// A next-step model: fills `out` with (object index, probability > 0) over objects with
-/// `remaining > 0`, sorted by index; empty when it offers nothing.
+/// `remaining > 0`, in any deterministic order; empty when it offers nothing.
 pub trait Stepper {
     fn step(&mut self, ctx: &Ctx, out: &mut Vec<(usize, f64)>);
 }
@@ -82,7 +64,6 @@ struct Beam {
     probs: Vec<f64>,
     logp: f64,
     counts: Vec<u32>,
-    key: u64,
     last: usize,
     last2: usize,
     frozen: bool,
@@ -126,6 +107,7 @@ pub fn plan(
     };
     let width = search.width.max(1);
     let mut left = total_left;
+    let mut pool = Pool::default();
     while left > 0 {
         let placed = history.len() + seq.len();
         let steps = match search.chunk {
@@ -140,7 +122,7 @@ pub fn plan(
             None => left,
         };
         let (s, p, grew) = search_chunk(
-            stepper, width, steps, last, last2, placed, total, &counts, &packed,
+            &mut pool, stepper, width, steps, last, last2, placed, total, &counts, &packed,
         );
         for &o in &s {
             counts[o] -= 1;
@@ -163,6 +145,7 @@ pub fn plan(
             let chunked_retry = search.chunk.is_some() && !restarted_from_start && left > 0;
             if chunked_retry {
                 let (s2, p2, _) = search_chunk(
+                    &mut pool,
                     stepper,
                     width,
                     search.chunk.unwrap_or(1).min(left),
@@ -208,6 +191,7 @@ pub fn plan(
 /// search allocates only at its first steps.
 #[allow(clippy::too_many_arguments)]
 fn search_chunk(
+    pool: &mut Pool,
     stepper: &mut dyn Stepper,
     width: usize,
     steps: usize,
@@ -218,22 +202,26 @@ fn search_chunk(
     counts: &[u32],
     packed: &[u32],
 ) -> (Vec<usize>, Vec<f64>, bool) {
-    let mut beams = vec![Beam {
-        seq: Vec::with_capacity(steps),
-        probs: Vec::with_capacity(steps),
-        logp: 0.0,
-        counts: counts.to_vec(),
-        key: set_key(counts),
-        last,
-        last2,
-        frozen: false,
-    }];
-    let mut next: Vec<Beam> = Vec::with_capacity(width);
-    let mut spare: Vec<Beam> = Vec::with_capacity(width);
-    let mut dist = Vec::new();
-    // (parent, object, probability, new log-probability)
-    let mut children: Vec<(usize, usize, f64, f64)> = Vec::new();
-    let mut frozen: Vec<usize> = Vec::new();
+    let Pool {
+        beams,
+        next,
+        spare,
+        dist,
+        children,
+        frozen,
+    } = pool;
+    spare.append(beams);
+    spare.append(next);
+    let mut first = spare.pop().unwrap_or_default();
+    first.seq.clear();
+    first.probs.clear();
+    first.counts.clear();
+    first.counts.extend_from_slice(counts);
+    first.logp = 0.0;
+    first.last = last;
+    first.last2 = last2;
+    first.frozen = false;
+    beams.push(first);
     for _ in 0..steps {
         children.clear();
         frozen.clear();
@@ -250,15 +238,14 @@ fn search_chunk(
                 remaining: &b.counts,
                 start_remaining: counts,
                 start_packed: packed,
-                set_key: b.key,
             };
-            stepper.step(&ctx, &mut dist);
+            stepper.step(&ctx, dist);
             dist.retain(|&(o, p)| p > 0.0 && b.counts[o] > 0);
             if dist.is_empty() {
                 b.frozen = true;
                 frozen.push(bi);
             }
-            for &(o, p) in &dist {
+            for &(o, p) in dist.iter() {
                 children.push((bi, o, p, b.logp + p.ln()));
             }
         }
@@ -290,24 +277,35 @@ fn search_chunk(
             b.seq.push(o);
             b.probs.push(p);
             b.counts[o] -= 1;
-            b.key = parent.key.wrapping_sub(item_hash(o));
             next.push(b);
         }
         // Beams that cannot grow only fill places the growing ones leave.
         frozen.sort_by(|&a, &b| cmp_beams(&beams[a], &beams[b]));
-        for &bi in &frozen {
+        for &bi in frozen.iter() {
             if next.len() >= width {
                 break;
             }
             next.push(std::mem::take(&mut beams[bi]));
         }
-        std::mem::swap(&mut beams, &mut next);
-        spare.append(&mut next);
+        std::mem::swap(beams, next);
+        spare.append(next);
     }
     beams.sort_by(cmp_beams);
-    let best = beams.swap_remove(0);
+    let best = &beams[0];
     let grew = best.seq.len() == steps;
-    (best.seq, best.probs, grew)
+    (best.seq.clone(), best.probs.clone(), grew)
+}
+
+/// Buffers reused by every search step and chunk of one plan.
+#[derive(Default)]
+struct Pool {
+    beams: Vec<Beam>,
+    next: Vec<Beam>,
+    spare: Vec<Beam>,
+    dist: Vec<(usize, f64)>,
+    /// (parent, object, probability, new log-probability)
+    children: Vec<(usize, usize, f64, f64)>,
+    frozen: Vec<usize>,
 }
 
 #[cfg(test)]

@@ -14,7 +14,8 @@
 //! that level) and flows on through every other state (objects not in the order, or already
 //! packed), so the probability of an offered object is the sum over paths through objects that
 //! are not left to pack. A self-loop only carries mass while another copy remains. The first
-//! level that offers anything is returned. The cost is the number of transitions touched,
+//! level that offers anything is returned; the search stops early once a level reaches no state
+//! it has not reached before (then no later level can offer anything either). The cost is the number of transitions touched,
 //! typically a handful; memory is O(kept pairs) for the chain plus O(states) of scratch.
 
 use serde::{Deserialize, Serialize};
@@ -162,8 +163,8 @@ impl Chain {
 
     /// The first transition level from state `from` that offers any object still to pack
     /// (`remaining[o] > 0` for object o, i.e. state o + 1). Fills `out` with (object, k-step
-    /// probability) sorted by object and returns the level (1-based), or 0 if no level up to
-    /// `max_levels` offers anything. See the module doc for how mass flows.
+    /// probability) in a deterministic order (not sorted) and returns the level (1-based), or 0
+    /// if no level up to `max_levels` offers anything. See the module doc for how mass flows.
     pub fn first_level(
         &self,
         from: usize,
@@ -182,14 +183,19 @@ impl Chain {
             next_list,
             offered,
             offered_list,
+            seen,
+            seen_list,
         } = scratch;
         cur_list.clear();
         cur_list.push(from);
         cur[from] = 1.0;
+        seen[from] = true;
+        seen_list.push(from);
         let mut level = 0;
         let mut found = 0;
         while !cur_list.is_empty() && level < max_levels {
             level += 1;
+            let seen_before = seen_list.len();
             for &u in cur_list.iter() {
                 let m = cur[u];
                 cur[u] = 0.0;
@@ -205,6 +211,10 @@ impl Chain {
                     } else {
                         if next[t] == 0.0 {
                             next_list.push(t);
+                            if !seen[t] {
+                                seen[t] = true;
+                                seen_list.push(t);
+                            }
                         }
                         next[t] += m * p;
                     }
@@ -217,7 +227,15 @@ impl Chain {
                 found = level;
                 break;
             }
+            if seen_list.len() == seen_before {
+                // No new state: later levels only revisit these, so nothing left is reachable.
+                break;
+            }
         }
+        for &u in seen_list.iter() {
+            seen[u] = false;
+        }
+        seen_list.clear();
         for &u in cur_list.iter() {
             cur[u] = 0.0;
         }
@@ -227,7 +245,6 @@ impl Chain {
             offered[t] = 0.0;
         }
         offered_list.clear();
-        out.sort_unstable_by_key(|e| e.0);
         found
     }
 
@@ -271,6 +288,8 @@ pub struct LevelScratch {
     next_list: Vec<usize>,
     offered: Vec<f64>,
     offered_list: Vec<usize>,
+    seen: Vec<bool>,
+    seen_list: Vec<usize>,
 }
 
 impl LevelScratch {
@@ -279,6 +298,7 @@ impl LevelScratch {
             self.cur.resize(n, 0.0);
             self.next.resize(n, 0.0);
             self.offered.resize(n, 0.0);
+            self.seen.resize(n, false);
         }
     }
 }
@@ -330,6 +350,7 @@ mod tests {
         // Only c and d left: level 2 from start, c = 0.5 + 0.25, d = 0.25.
         let rem = [0, 0, 1, 1];
         assert_eq!(chain.first_level(START, &rem, 10, &mut sc, &mut out), 2);
+        out.sort_by_key(|e| e.0);
         assert_eq!(out, vec![(2, 0.75), (3, 0.25)]);
         // Matches the dense 2-step probabilities where no path passes a remaining object.
         let dense = chain.dense_levels(2);

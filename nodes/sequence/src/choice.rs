@@ -399,7 +399,6 @@ mod tests {
             remaining: &rem,
             start_remaining: &[],
             start_packed: &[],
-            set_key: 0,
         };
         m.distribution(&ctx, &mut out);
         assert!((out.iter().map(|e| e.1).sum::<f64>() - 1.0).abs() < 1e-12);
@@ -413,7 +412,6 @@ mod tests {
             remaining: &rem,
             start_remaining: &[],
             start_packed: &[],
-            set_key: 0,
         };
         m.distribution(&ctx, &mut out);
         assert!(out[0].1 > 0.8, "{out:?}");

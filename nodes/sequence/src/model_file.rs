@@ -27,7 +27,7 @@ use crate::chain::{count_pairs, Catalog, Chain, LevelScratch, Pair, START};
 use crate::choice::{ChoiceModel, ChoiceParams};
 use crate::dataset::Demonstration;
 use serde::{Deserialize, Serialize};
-use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 pub const FORMAT: &str = "packing-sequence-model";
@@ -234,23 +234,15 @@ fn fallback_order(stats: &[ObjectStats]) -> Vec<usize> {
     f
 }
 
-/// The chain as a step model. The first level depends only on the last state and the set left,
-/// so answers are memoised on (last, set key) for the length of one plan: beams that are
-/// permutations of each other ask the same question.
+/// The chain as a step model.
 struct ChainStepper<'a> {
     chain: &'a Chain,
     max_levels: usize,
     scratch: LevelScratch,
-    memo: HashMap<(usize, u64), Vec<(usize, f64)>>,
 }
 
 impl Stepper for ChainStepper<'_> {
     fn step(&mut self, ctx: &Ctx, out: &mut Vec<(usize, f64)>) {
-        if let Some(v) = self.memo.get(&(ctx.last, ctx.set_key)) {
-            out.clear();
-            out.extend_from_slice(v);
-            return;
-        }
         self.chain.first_level(
             ctx.last,
             ctx.remaining,
@@ -258,7 +250,6 @@ impl Stepper for ChainStepper<'_> {
             &mut self.scratch,
             out,
         );
-        self.memo.insert((ctx.last, ctx.set_key), out.clone());
     }
 }
 
@@ -391,7 +382,6 @@ impl Model {
                     chain: &self.chain,
                     max_levels: self.params.max_levels,
                     scratch: LevelScratch::default(),
-                    memo: HashMap::new(),
                 }),
             ),
             "choice" => (
@@ -462,7 +452,6 @@ impl Model {
             remaining: counts,
             start_remaining: counts,
             start_packed: &packed,
-            set_key: 0,
         };
         let mut out = Vec::new();
         match method {
