@@ -51,7 +51,7 @@ def with_rosbags(paths):
             for c in reader.connections:
                 types.update(get_types_from_msg(c.msgdef.data, c.msgtype))
             store.register(types)
-            for c, _, raw in reader.messages():
+            for c, _, raw in reader.messages():  # file order, as written
                 emit('rosbags', c.topic, c.msgtype, store.deserialize_cdr(raw, c.msgtype))
 
 
@@ -62,7 +62,7 @@ def with_mcap(paths):
         with open(path, 'rb') as f:
             reader = NonSeekingReader(f, decoder_factories=[DecoderFactory()])
             try:
-                for schema, channel, _, m in reader.iter_decoded_messages():
+                for schema, channel, _, m in reader.iter_decoded_messages(log_time_order=False):
                     emit('mcap', channel.topic, schema.name, m)
             except Exception as e:  # a torn end after a crash: say so, keep what came before
                 print(f'{path}: stopped at {type(e).__name__}: {e}', file=sys.stderr)
