@@ -23,15 +23,15 @@ use std::path::{Path, PathBuf};
 /// What went wrong while reading a dataset, always with the file concerned.
 #[derive(Debug, thiserror::Error)]
 pub enum DatasetError {
-    #[error("{path}: cannot read: {source}")]
+    #[error("{path}: cannot read: {error}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
-    #[error("{path}: malformed JSON: {source}")]
+    #[error("{path}: malformed JSON: {error}")]
     Json {
         path: PathBuf,
-        source: serde_json::Error,
+        error: serde_json::Error,
     },
     #[error("{path}: {what}")]
     Invalid { path: PathBuf, what: String },
@@ -196,13 +196,13 @@ struct RawSample {
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, DatasetError> {
-    let bytes = std::fs::read(path).map_err(|source| DatasetError::Io {
+    let bytes = std::fs::read(path).map_err(|error| DatasetError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
-    serde_json::from_slice(&bytes).map_err(|source| DatasetError::Json {
+    serde_json::from_slice(&bytes).map_err(|error| DatasetError::Json {
         path: path.to_path_buf(),
-        source,
+        error,
     })
 }
 
@@ -337,15 +337,15 @@ pub fn load_scene(dir: &Path, options: LoadOptions) -> Result<Scene, DatasetErro
 /// Reads every `p<P>_s<S>` folder of a dataset, sorted by participant then scene. Other entries
 /// are ignored. Scenes are read on two threads.
 pub fn load_dataset(dir: &Path, options: LoadOptions) -> Result<Vec<Scene>, DatasetError> {
-    let entries = std::fs::read_dir(dir).map_err(|source| DatasetError::Io {
+    let entries = std::fs::read_dir(dir).map_err(|error| DatasetError::Io {
         path: dir.to_path_buf(),
-        source,
+        error,
     })?;
     let mut dirs = Vec::new();
     for e in entries {
-        let e = e.map_err(|source| DatasetError::Io {
+        let e = e.map_err(|error| DatasetError::Io {
             path: dir.to_path_buf(),
-            source,
+            error,
         })?;
         let name = e.file_name();
         if let Some(key) = name.to_str().and_then(parse_scene_dir) {

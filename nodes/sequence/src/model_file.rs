@@ -82,15 +82,15 @@ pub struct ObjectStats {
 
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
-    #[error("{path}: cannot read or write: {source}")]
+    #[error("{path}: cannot read or write: {error}")]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
-    #[error("{path}: malformed model file: {source}")]
+    #[error("{path}: malformed model file: {error}")]
     Json {
         path: PathBuf,
-        source: serde_json::Error,
+        error: serde_json::Error,
     },
     #[error("{path}: {what}")]
     Invalid { path: PathBuf, what: String },
@@ -273,14 +273,14 @@ impl Model {
     }
 
     pub fn load(path: &Path) -> Result<Model, ModelError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| ModelError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         Self::from_json(&text).map_err(|e| match e {
-            ModelError::Json { source, .. } => ModelError::Json {
+            ModelError::Json { error, .. } => ModelError::Json {
                 path: path.to_path_buf(),
-                source,
+                error,
             },
             other => other,
         })
@@ -288,9 +288,9 @@ impl Model {
 
     /// Parses a model file's text (errors carry an empty path).
     pub fn from_json(text: &str) -> Result<Model, ModelError> {
-        serde_json::from_str(text).map_err(|source| ModelError::Json {
+        serde_json::from_str(text).map_err(|error| ModelError::Json {
             path: PathBuf::new(),
-            source,
+            error,
         })
     }
 
@@ -299,9 +299,9 @@ impl Model {
     }
 
     pub fn save(&self, path: &Path) -> Result<(), ModelError> {
-        std::fs::write(path, self.to_json()).map_err(|source| ModelError::Io {
+        std::fs::write(path, self.to_json()).map_err(|error| ModelError::Io {
             path: path.to_path_buf(),
-            source,
+            error,
         })
     }
 
