@@ -552,6 +552,35 @@ mod tests {
     }
 
     #[test]
+    fn cross_validation_reports_every_method_and_metric() {
+        let demos = crate::synth::demonstrations(8, 60, 10, 2, 3);
+        let mut cfg = EvalConfig {
+            folds: 3,
+            ..EvalConfig::default()
+        };
+        cfg.params.choice.max_iter = 50;
+        let r = cross_validate(&demos, &cfg);
+        let j = r.to_json();
+        assert_eq!(j["folds"], 3);
+        for m in EVAL_METHODS {
+            for k in METRICS {
+                let v = &j["methods"][m][k];
+                if m == "frequency" && k == "loglik" {
+                    assert!(v.is_null());
+                } else {
+                    assert_eq!(v.as_array().map(Vec::len), Some(2), "{m} {k}: {v}");
+                }
+            }
+        }
+        // The walks have structure: the chain and the choice model beat random.
+        let tau = |m: &str| j["methods"][m]["top1"][0].as_f64().unwrap();
+        assert!(tau("choice") > tau("random") && tau("greedy") > tau("random"));
+        assert!(r.table().lines().count() == 1 + EVAL_METHODS.len());
+        let t = train_test(&demos[..40], &demos[40..], &cfg).to_json();
+        assert_eq!(t["folds"], 1);
+    }
+
+    #[test]
     fn c2st_tells_reversed_orders_apart_but_not_copies() {
         let real: Vec<Vec<String>> = (0..40)
             .map(|i| {
