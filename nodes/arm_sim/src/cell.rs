@@ -28,6 +28,24 @@ pub mod groups {
     pub const ARM: Group = Group::GROUP_3;
 }
 
+/// The `/tf` frame of an object id: `004 sugar box #2` -> `004_sugar_box_2` (tf2 frame ids should
+/// not contain spaces or `#`).
+pub fn tf_frame_id(id: &str) -> String {
+    let mut out = String::with_capacity(id.len());
+    for c in id.chars() {
+        match c {
+            'a'..='z' | 'A'..='Z' | '0'..='9' | '_' => out.push(c),
+            '#' => {}
+            _ => {
+                if !out.ends_with('_') {
+                    out.push('_');
+                }
+            }
+        }
+    }
+    out.trim_matches('_').to_string()
+}
+
 /// Angular damping of objects (1/s), and of round ones (spheres, capsules), standing in for the
 /// rolling resistance rapier does not model.
 pub const ANGULAR_DAMPING: Real = 0.5;
