@@ -53,7 +53,7 @@ impl Default for ChoiceParams {
             l2_previous: 2.0,
             l2_previous2: 5.0,
             l2_before: 20.0,
-            max_iter: 400,
+            max_iter: 200,
         }
     }
 }
