@@ -7,6 +7,14 @@ use packing_msgs::msg::{DemoEvent, DemoScene};
 use packing_msgs::std_msgs::Header;
 use std::path::PathBuf;
 
+/// Removes a test's scratch folder when the test ends (passed or not).
+struct Cleanup(PathBuf);
+impl Drop for Cleanup {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("bag_test_{}_{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -45,6 +53,7 @@ fn what_is_written_is_read_back_with_every_compression() {
         ("lz4", Compression::Lz4),
     ] {
         let dir = tmp(name).join("bag");
+        let _cleanup = Cleanup(dir.parent().unwrap().to_path_buf());
         let options = WriterOptions {
             compression,
             chunk_size: 4096,
@@ -98,6 +107,7 @@ fn what_is_written_is_read_back_with_every_compression() {
 #[test]
 fn splits_by_size_and_by_duration() {
     let dir = tmp("split_size").join("s");
+    let _c1 = Cleanup(dir.parent().unwrap().to_path_buf());
     let summary = write_poses(
         &dir,
         3000,
@@ -119,6 +129,7 @@ fn splits_by_size_and_by_duration() {
     );
 
     let dir = tmp("split_time").join("t");
+    let _c2 = Cleanup(dir.parent().unwrap().to_path_buf());
     // 1 ms apart, 250 ms per file: 4 files for 1000 messages.
     let summary = write_poses(
         &dir,
@@ -137,6 +148,7 @@ fn splits_by_size_and_by_duration() {
 #[test]
 fn a_killed_writer_leaves_its_flushed_chunks_and_repair_restores_the_bag() {
     let dir = tmp("crash").join("c");
+    let _cleanup = Cleanup(dir.parent().unwrap().to_path_buf());
     let mut w = BagWriter::create(&dir, WriterOptions::default()).unwrap();
     let t = w.add_topic(TopicSpec::of::<PoseStamped>("/p", ""));
     for i in 0..300 {
@@ -200,6 +212,7 @@ fn place(scene: &str, object: &str, id: &str) -> DemoEvent {
 #[test]
 fn demonstrations_come_back_from_bags_in_dataset_order() {
     let root = tmp("demos");
+    let _cleanup = Cleanup(root.clone());
     let write = |name: &str, scenes: &[(&str, &[(&str, &str)])]| {
         let mut w = BagWriter::create(&root.join(name), WriterOptions::default()).unwrap();
         let s = w.add_topic(TopicSpec::of::<DemoScene>(demos::SCENE_TOPIC, ""));
@@ -254,5 +267,7 @@ fn demonstrations_come_back_from_bags_in_dataset_order() {
             ("p10", "p10_s2", vec!["004 sugar box", "018 plum"]),
         ]
     );
-    assert!(demonstrations_from_bags(&tmp("empty")).is_err());
+    let empty = tmp("empty");
+    let _c2 = Cleanup(empty.clone());
+    assert!(demonstrations_from_bags(&empty).is_err());
 }

@@ -149,7 +149,11 @@ impl McapFile {
             // One worker per chunk is enough here: two cores are shared by the whole cell.
             .compression_threads(0)
             // zstd level 1: about the ratio of the default level 3 on bag data, and faster.
-            .compression_level(if options.compression == Compression::Zstd { 1 } else { 0 })
+            .compression_level(if options.compression == Compression::Zstd {
+                1
+            } else {
+                0
+            })
             .create(Counted {
                 inner: BufWriter::with_capacity(1 << 20, file),
                 position: 0,
