@@ -403,7 +403,12 @@ impl<'a> Run<'a> {
         let place = match placement::choose(&self.cell, i, &self.placed, &self.book) {
             Ok(p) => p,
             Err(reason) => {
+                // Put it back where it was, then report.
+                let _ = self.move_to(plan.tcp, PathKind::Line, &id);
                 grasp::release(&mut self.cell, i, joint);
+                self.held = None;
+                self.finger = plan.open;
+                let _ = self.move_to(above_pick, PathKind::Line, &id);
                 return Err(reason);
             }
         };
