@@ -7,7 +7,7 @@
 //!    bounding volumes sum to 70-90% of the box) for each order policy: share of objects in the box,
 //!    of orders completed, and of fragile objects loaded beyond their limit.
 //!
-//! `cargo run --release -p arm_sim --bin arm_bench -- --help`
+//! `cargo run --release -p arm_sim --features beam3 --bin arm_bench -- --help`
 
 use arm_sim::episode::{run_order, EpisodeConfig, EpisodeOutcome, NoObserver, OrderOutcome};
 use arm_sim::policy;
@@ -29,7 +29,8 @@ struct Args {
     #[arg(long, default_value_t = 50)]
     orders: usize,
     /// Order policies to compare: random, heuristic (large first, fragile last), beam3 (the
-    /// `sequence` crate's built-in model, asked after every placement like /next_object).
+    /// `sequence` crate's built-in model, asked after every placement like /next_object; needs
+    /// `--features beam3`).
     #[arg(long, value_delimiter = ',', default_value = "random,heuristic,beam3")]
     policy: Vec<String>,
     /// Seed of the order draw and the table layouts.
@@ -102,19 +103,10 @@ fn main() -> anyhow::Result<()> {
             "orders w/ over",
             "wall s"
         );
-        // The sequence crate is young: a built-in model that does not load skips beam3, not the bench.
-        let model = if args.policy.iter().any(|p| p == "beam3") {
-            let hook = std::panic::take_hook();
-            std::panic::set_hook(Box::new(|_| {}));
-            let m = std::panic::catch_unwind(sequence::Model::builtin).ok();
-            std::panic::set_hook(hook);
-            m
-        } else {
-            None
-        };
+        let model = beam3::load(&args.policy);
         for name in &args.policy {
             if name == "beam3" && model.is_none() {
-                println!("{name:<10} skipped: sequence::Model::builtin() does not load (config/model.json vs the sequence crate)");
+                println!("{name:<10} skipped: {}", beam3::UNAVAILABLE);
                 continue;
             }
             let start = Instant::now();
@@ -159,11 +151,7 @@ fn main() -> anyhow::Result<()> {
                             if left.is_empty() {
                                 return Ok(None);
                             }
-                            let model = model.as_ref().expect("checked above");
-                            let plan = model
-                                .plan("beam3", placed, &left)
-                                .map_err(|e| e.to_string())?;
-                            Ok(plan.objects.into_iter().next())
+                            beam3::next(model.as_ref().expect("checked above"), placed, &left)
                         };
                         run_order(
                             &cfg,
@@ -210,6 +198,53 @@ fn main() -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The Beam-3 policy from the `sequence` crate, when built with `--features beam3`.
+#[cfg(feature = "beam3")]
+mod beam3 {
+    pub const UNAVAILABLE: &str =
+        "sequence::Model::builtin() does not load (config/model.json vs the sequence crate)";
+    pub type Model = sequence::Model;
+
+    /// The built-in model, if beam3 is asked for and it loads (the crate is young: a model file
+    /// that does not match skips beam3, not the bench).
+    pub fn load(policies: &[String]) -> Option<Model> {
+        if !policies.iter().any(|p| p == "beam3") {
+            return None;
+        }
+        let hook = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let m = std::panic::catch_unwind(sequence::Model::builtin).ok();
+        std::panic::set_hook(hook);
+        m
+    }
+
+    pub fn next(
+        model: &Model,
+        placed: &[String],
+        left: &[String],
+    ) -> Result<Option<String>, String> {
+        let plan = model
+            .plan("beam3", placed, left)
+            .map_err(|e| e.to_string())?;
+        Ok(plan.objects.into_iter().next())
+    }
+}
+
+#[cfg(not(feature = "beam3"))]
+mod beam3 {
+    pub const UNAVAILABLE: &str =
+        "built without the `beam3` feature (cargo build --release -p arm_sim --features beam3)";
+    pub enum Model {}
+
+    pub fn load(_: &[String]) -> Option<Model> {
+        None
+    }
+
+    pub fn next(model: &Model, _: &[String], _: &[String]) -> Result<Option<String>, String> {
+        match *model {}
+    }
 }
 
 #[derive(Default)]
@@ -297,8 +332,14 @@ fn timed_episode(
 
 fn report_speed(what: &str, (out, wall): &(EpisodeOutcome, f64)) {
     let in_box = out.objects.iter().filter(|o| o.in_box).count();
+    let outside: Vec<&str> = out
+        .objects
+        .iter()
+        .filter(|o| !o.in_box)
+        .map(|o| o.object.as_str())
+        .collect();
     println!(
-        "{what}: {:.1} s simulated in {:.2} s wall = {:.1}x real time ({} steps, {:.1} us/step); {} of {} objects in the box, {}",
+        "{what}: {:.1} s simulated in {:.2} s wall = {:.1}x real time ({} steps, {:.1} us/step); {} of {} objects in the box{}, {}",
         out.sim_time,
         wall,
         out.sim_time / wall,
@@ -306,6 +347,7 @@ fn report_speed(what: &str, (out, wall): &(EpisodeOutcome, f64)) {
         wall * 1e6 / out.steps as f64,
         in_box,
         out.objects.len(),
+        if outside.is_empty() { String::new() } else { format!(" (outside: {})", outside.join(", ")) },
         match &out.outcome {
             OrderOutcome::Done => "done".to_string(),
             OrderOutcome::Failed(r) => format!("failed: {r}"),
