@@ -74,9 +74,14 @@ fn main() -> anyhow::Result<()> {
                 report_speed("hulls", &hull);
                 println!("== step time, arm + box + 20 hull objects ==");
                 println!(
-                    "mean step {:.1} us over {} steps (whole step: IK, physics, load monitor; hulls from {})",
+                    "episode: mean step {:.1} us over {} steps (whole step: IK, physics, load monitor, placement searches)",
                     hull.1 * 1e6 / hull.0.steps as f64,
-                    hull.0.steps,
+                    hull.0.steps
+                );
+                let (physics, pile) = pile_step_time(&hull_config, &catalog, &items);
+                println!(
+                    "pile: mean physics step {:.1} us over 2400 steps with 20 hulls dropped into the box ({pile} resting in it at the end); hulls from {}",
+                    physics * 1e6,
                     dir.display()
                 );
             }
@@ -310,6 +315,38 @@ fn twenty_items() -> Vec<String> {
     .iter()
     .map(|s| s.to_string())
     .collect()
+}
+
+/// Physics step time (s) with the arm and 20 objects dropped in a heap into the box: 10 s at the
+/// configured rate, timing `world.step()` alone. Returns it and how many objects rest in the box.
+fn pile_step_time(config: &EpisodeConfig, catalog: &Catalog, items: &[String]) -> (f64, usize) {
+    use arm_sim::cell::{Cell, Layout};
+    use rapier3d::math::{Pose, Real, Vector};
+    let mut cfg = config.cell.clone();
+    cfg.layout = Layout::Auto;
+    let mut cell = Cell::new(&cfg, catalog, items).expect("the bench items fit on the table");
+    arm_sim::motion::go_home(&mut cell);
+    let b = cell.box_frame.translation;
+    for i in 0..cell.objects.len() {
+        let (col, row, layer) = (i % 3, (i / 3) % 2, i / 6);
+        let p = Vector::new(
+            -0.1 + 0.1 * col as Real,
+            -0.05 + 0.1 * row as Real,
+            0.06 + 0.09 * layer as Real,
+        );
+        let rot = cell.objects[i].rest;
+        cell.world.bodies[cell.objects[i].body].set_position(Pose::from_parts(b + p, rot), true);
+    }
+    let steps = 2400;
+    let start = Instant::now();
+    for _ in 0..steps {
+        cell.world.step();
+    }
+    let per_step = start.elapsed().as_secs_f64() / steps as f64;
+    let in_box = (0..cell.objects.len())
+        .filter(|&i| arm_sim::placement::in_box(&cell, i))
+        .count();
+    (per_step, in_box)
 }
 
 fn timed_episode(
