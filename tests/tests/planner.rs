@@ -77,16 +77,16 @@ impl Cell {
             .unwrap_or_else(|| panic!("no sequence for {id}"))
     }
 
+    /// `/next_object` is idempotent, so a call that gets no answer (a server that just
+    /// restarted may not have matched our request writer yet) is simply sent again.
     fn ask(&self, id: &str, placed: &[String]) -> NextObjectResponse {
-        call(
-            &self.next,
-            NextObjectRequest {
-                order_id: id.into(),
-                placed: placed.to_vec(),
-            },
-            WAIT,
-        )
-        .unwrap_or_else(|| panic!("no answer from /next_object for {id} {placed:?}"))
+        let request = NextObjectRequest {
+            order_id: id.into(),
+            placed: placed.to_vec(),
+        };
+        (0..10)
+            .find_map(|_| call(&self.next, request.clone(), Duration::from_secs(2)))
+            .unwrap_or_else(|| panic!("no answer from /next_object for {id} {placed:?}"))
     }
 
     /// Follows the plan to the end through /next_object.
@@ -281,9 +281,10 @@ fn the_demo_runs_the_cell_and_prints_the_sequence() {
     if !isolated("the_demo_runs_the_cell_and_prints_the_sequence") {
         return;
     }
+    let home = tempfile::tempdir().unwrap();
     let output = std::process::Command::new(workspace_root().join("launch_scripts/demo.sh"))
         .env("PACKING_NETNS", "1")
-        .env("HOME", tempfile::tempdir().unwrap().path())
+        .env("HOME", home.path())
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&output.stdout);
@@ -297,4 +298,87 @@ fn the_demo_runs_the_cell_and_prints_the_sequence() {
         "{stdout}"
     );
     assert!(stdout.contains("planner | INFO ready"), "{stdout}");
+}
+
+#[test]
+fn parameters_are_visible_and_settable_through_the_parameter_services() {
+    if !isolated("parameters_are_visible_and_settable_through_the_parameter_services") {
+        return;
+    }
+    use ros2_client::rcl_interfaces::*;
+    use ros2_client::{Name, Parameter, ParameterValue, ServiceTypeName};
+    let mut cell = Cell::start();
+    let qos = cell_runtime::qos::service();
+    let service = |name: &str| Name::new("/planner", name).unwrap();
+    let list = cell
+        .peer
+        .node
+        .create_client::<ListParametersRequest, ListParametersResponse>(
+            ServiceMapping::Enhanced,
+            &service("list_parameters"),
+            &ServiceTypeName::new("rcl_interfaces", "ListParameters"),
+            qos.clone(),
+            qos.clone(),
+        )
+        .unwrap();
+    let set = cell
+        .peer
+        .node
+        .create_client::<SetParametersRequest, SetParametersResponse>(
+            ServiceMapping::Enhanced,
+            &service("set_parameters"),
+            &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
+            qos.clone(),
+            qos,
+        )
+        .unwrap();
+    wait_for_service(&cell.peer, &list, WAIT);
+    wait_for_service(&cell.peer, &set, WAIT);
+    let names = call(
+        &list,
+        ListParametersRequest {
+            prefixes: vec![],
+            depth: 0,
+        },
+        WAIT,
+    )
+    .expect("list")
+    .result
+    .names;
+    for expected in [
+        "method",
+        "beam_width",
+        "chunk_length",
+        "model",
+        "state_dir",
+        "service_mapping",
+    ] {
+        assert!(
+            names.iter().any(|n| n == expected),
+            "{expected} not in {names:?}"
+        );
+    }
+    let set_method = |method: &str| {
+        let parameter = Parameter {
+            name: "method".into(),
+            value: ParameterValue::String(method.into()),
+        };
+        call(
+            &set,
+            SetParametersRequest {
+                parameter: vec![parameter.into()],
+            },
+            WAIT,
+        )
+        .expect("set")
+        .results
+        .remove(0)
+    };
+    let refused = set_method("astrology");
+    assert!(
+        !refused.successful && refused.reason.contains("must be one of"),
+        "{refused:?}"
+    );
+    assert!(set_method("choice").successful);
+    assert_eq!(cell.sequence_of("p-choice", &ITEMS).method, "choice");
 }

@@ -45,6 +45,29 @@ impl Planner {
         })
     }
 
+    /// Changes how new orders are planned (orders already planned keep their method).
+    pub fn configure(
+        &mut self,
+        method: &str,
+        beam_width: usize,
+        chunk_length: usize,
+    ) -> anyhow::Result<()> {
+        if !self.model.methods().iter().any(|m| m == method) {
+            anyhow::bail!(
+                "method `{method}` is not one of: {}",
+                self.model.methods().join(", ")
+            );
+        }
+        self.method = method.to_string();
+        self.model.params.beam_width = beam_width.max(1);
+        self.model.params.chunk = chunk_length.max(1);
+        Ok(())
+    }
+
+    pub fn method(&self) -> &str {
+        &self.method
+    }
+
     pub fn order_count(&self) -> usize {
         self.store.len()
     }

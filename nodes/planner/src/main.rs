@@ -25,9 +25,45 @@ fn default_state_dir() -> String {
     format!("{home}/.ros/packing_cell/planner")
 }
 
+/// Checks parameter values, at start and when set through the parameter services.
+fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
+    match (name, value) {
+        ("method", ParamValue::String(m))
+            if sequence::model_file::METHODS.contains(&m.as_str()) =>
+        {
+            Ok(())
+        }
+        ("method", _) => Err(format!(
+            "must be one of: {}",
+            sequence::model_file::METHODS.join(", ")
+        )),
+        ("beam_width" | "chunk_length", ParamValue::Integer(n)) if (1..=64).contains(n) => Ok(()),
+        ("beam_width" | "chunk_length", _) => Err("must be an integer from 1 to 64".into()),
+        ("service_mapping", ParamValue::String(m)) if m == "enhanced" || m == "cyclone" => Ok(()),
+        ("service_mapping", _) => Err("must be enhanced or cyclone".into()),
+        ("model" | "state_dir", ParamValue::String(_)) => Ok(()),
+        (_, _) => Err("must be a string".into()),
+    }
+}
+
+/// Method, beam width and chunk length are read for every order, so setting them at run time
+/// (`ros2 param set /planner method choice`) changes how the next order is planned.
+fn configure(cell: &CellNode, planner: &mut Planner) -> anyhow::Result<()> {
+    let method = cell.param_str("method");
+    let width = cell.param_i64("beam_width").unwrap_or(5) as usize;
+    let chunk = cell.param_i64("chunk_length").unwrap_or(3) as usize;
+    planner.configure(&method, width, chunk)
+}
+
+fn plan(cell: &CellNode, planner: &RefCell<Planner>, order: &Order) -> anyhow::Result<Planned> {
+    let mut planner = planner.borrow_mut();
+    configure(cell, &mut planner)?;
+    planner.plan_order(order)
+}
+
 fn run() -> anyhow::Result<()> {
     let text = |s: &str| ParamValue::String(s.into());
-    let mut cell = CellNode::start(
+    let mut cell = CellNode::start_validated(
         "planner",
         &[
             ("model", text("")),
@@ -37,20 +73,19 @@ fn run() -> anyhow::Result<()> {
             ("state_dir", text(&default_state_dir())),
             ("service_mapping", text("enhanced")),
         ],
+        validate,
     )?;
-    let mut model = match cell.param_str("model").as_str() {
+    let model = match cell.param_str("model").as_str() {
         "" => sequence::Model::builtin(),
         path => sequence::Model::load(path.as_ref())?,
     };
-    model.params.beam_width = cell.param_i64("beam_width").unwrap_or(5).max(1) as usize;
-    model.params.chunk = cell.param_i64("chunk_length").unwrap_or(3).max(1) as usize;
     let state_dir = PathBuf::from(cell.param_str("state_dir"));
     let (store, skipped) = OrderStore::open(&state_dir)?;
     for line in &skipped {
         cell.logger.warn(&format!("state: skipped {line}"));
     }
-    let method = cell.param_str("method");
-    let planner = RefCell::new(Planner::new(model, &method, store)?);
+    let planner = RefCell::new(Planner::new(model, &cell.param_str("method"), store)?);
+    configure(&cell, &mut planner.borrow_mut())?;
 
     let accepted = cell.subscription::<Order>("orders/accepted", &qos::latched(100))?;
     let sequences = cell.publisher::<PackingSequence>("packing_sequence", &qos::latched(100))?;
@@ -61,14 +96,15 @@ fn run() -> anyhow::Result<()> {
     )?;
     let log = &cell.logger;
     log.info(&format!(
-        "ready: method {method}, {} orders restored from {}",
+        "ready: method {}, {} orders restored from {}",
+        planner.borrow().method(),
         planner.borrow().order_count(),
         state_dir.display()
     ));
 
     let plan_orders = accepted.async_stream().for_each(|sample| {
         match sample {
-            Ok((order, _)) => match planner.borrow_mut().plan_order(&order) {
+            Ok((order, _)) => match plan(&cell, &planner, &order) {
                 Ok(Planned::New(sequence)) => {
                     log.info(&format!(
                         "planned {:?}: {}",

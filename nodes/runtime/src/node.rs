@@ -12,6 +12,8 @@ use ros2_client::{
     ServiceMapping, Subscription,
 };
 
+type Validator = dyn Fn(&str, &ParamValue) -> Result<(), String> + Send + Sync;
+
 pub struct CellNode {
     pub node: Node,
     pub namespace: String,
@@ -30,10 +32,34 @@ impl CellNode {
         Self::start_with_args(default_name, defaults, std::env::args().skip(1))
     }
 
+    /// Like [`CellNode::start`], with a check that every parameter value, also one set at run
+    /// time through the parameter services, must pass.
+    pub fn start_validated(
+        default_name: &str,
+        defaults: &[(&str, ParamValue)],
+        validator: impl Fn(&str, &ParamValue) -> Result<(), String> + Send + Sync + 'static,
+    ) -> anyhow::Result<CellNode> {
+        Self::start_full(
+            default_name,
+            defaults,
+            std::env::args().skip(1),
+            Some(Box::new(validator)),
+        )
+    }
+
     pub fn start_with_args(
         default_name: &str,
         defaults: &[(&str, ParamValue)],
         args: impl IntoIterator<Item = String>,
+    ) -> anyhow::Result<CellNode> {
+        Self::start_full(default_name, defaults, args, None)
+    }
+
+    fn start_full(
+        default_name: &str,
+        defaults: &[(&str, ParamValue)],
+        args: impl IntoIterator<Item = String>,
+        validator: Option<Box<Validator>>,
     ) -> anyhow::Result<CellNode> {
         let ros_args = parse_ros_args(args).map_err(|e| anyhow!(e))?;
         let name = ros_args
@@ -80,6 +106,12 @@ impl CellNode {
                 "{name} has no parameter `{unknown}` (it has: {})",
                 known.join(", ")
             ));
+        }
+        if let Some(validator) = validator {
+            for (key, value) in &values {
+                validator(key, value).map_err(|e| anyhow!("parameter `{key}`: {e}"))?;
+            }
+            options = options.parameter_validator(validator);
         }
 
         let environment = DdsEnvironment::from_env().map_err(|e| anyhow!(e))?;
