@@ -46,6 +46,9 @@ pub fn tf_frame_id(id: &str) -> String {
     out.trim_matches('_').to_string()
 }
 
+/// Relative motion (m) after which rapier recomputes a pair's contacts instead of reusing them.
+pub const CONTACT_RECYCLE_DISTANCE: Real = 0.005;
+
 /// Angular damping of objects (1/s), and of round ones (spheres, capsules), standing in for the
 /// rolling resistance rapier does not model.
 pub const ANGULAR_DAMPING: Real = 0.5;
@@ -198,6 +201,12 @@ impl Cell {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         world.integration_parameters.dt = config.dt as Real;
+        // Contact recycling reuses a pair's contacts until the pair has moved 5 cm (default): a
+        // tuna-can hull landing on one edge kept its stale contacts while it tipped flat and sank
+        // 1.5 cm into the box floor. 5 mm keeps most of the speed-up without that.
+        world
+            .integration_parameters
+            .normalized_contact_recycle_distance = CONTACT_RECYCLE_DISTANCE;
 
         let (frames, box_colliders) = load_cell_urdf(&mut world, &config.urdf_dir, catalog)?;
         let arm = load_arm(&mut world, &config.urdf_dir, frames.mount)?;

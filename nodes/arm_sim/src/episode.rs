@@ -365,6 +365,20 @@ impl<'a> Run<'a> {
     fn pick_and_place(&mut self, i: usize, axis: Vector) -> Result<(), String> {
         let id = self.cell.objects[i].id.clone();
         if std::env::var_os("ARM_SIM_DEBUG").is_some() {
+            for &k in &self.placed {
+                let lo = self.cell.objects[k]
+                    .shape
+                    .compute_aabb(&self.cell.shape_pose(k))
+                    .mins
+                    .z
+                    - self.cell.box_frame.translation.z;
+                if lo < -0.003 {
+                    eprintln!(
+                        "  below the floor: {} lowest point {lo:.4}",
+                        self.cell.objects[k].id
+                    );
+                }
+            }
             for k in 0..self.cell.objects.len() {
                 if !self.placed.contains(&k) {
                     eprintln!(
@@ -690,5 +704,68 @@ mod tests {
         let rate = (times.len() - 1) as f64 / (times.last().unwrap() - times[0]);
         assert!((rate - 50.0).abs() < 1.0, "rate {rate}");
         assert!(frames >= 2 + 12 + 1, "frames {frames}");
+    }
+}
+
+#[cfg(test)]
+mod hull_tests {
+    use super::*;
+
+    /// 20 objects as convex hulls of the BoxED meshes (skipped when the meshes are absent): all end
+    /// in the box. Guards against hulls sinking into the floor (rapier's contact recycling).
+    #[test]
+    fn twenty_hull_objects_end_in_the_box() {
+        let dir =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/boxed/meshes");
+        if !dir.is_dir() {
+            eprintln!("skipped: no BoxED meshes at {}", dir.display());
+            return;
+        }
+        let catalog = Catalog::builtin();
+        let mut config = EpisodeConfig::default();
+        config.cell.seed = 1;
+        config.cell.mesh_dir = Some(dir);
+        let items: Vec<String> = [
+            "005 tomato soup can",
+            "002 masterchef can",
+            "010 potted meat can",
+            "008 pudding box",
+            "007 tuna fish can",
+            "007 tuna fish can",
+            "103 toothpaste",
+            "102 toothbrush",
+            "014 lemon",
+            "014 lemon",
+            "017 orange",
+            "013 apple",
+            "015 peach",
+            "057 racquetball",
+            "058 golf ball",
+            "058 golf ball",
+            "018 plum",
+            "018 plum",
+            "012 strawberry",
+            "012 strawberry",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        let order = crate::policy::heuristic(&catalog, &items);
+        let out = run_order(
+            &config,
+            &catalog,
+            "hulls",
+            &items,
+            crate::policy::scripted(order),
+            &mut NoObserver,
+        );
+        assert_eq!(out.outcome, OrderOutcome::Done);
+        let outside: Vec<&str> = out
+            .objects
+            .iter()
+            .filter(|o| !o.in_box)
+            .map(|o| o.object.as_str())
+            .collect();
+        assert!(outside.is_empty(), "outside the box: {outside:?}");
     }
 }

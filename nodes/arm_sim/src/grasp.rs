@@ -87,17 +87,17 @@ pub fn release(cell: &mut Cell, i: usize, joint: ImpulseJointHandle) {
 /// wall, its bottom edge would catch the wall's top edge (speculative contacts) and twist it out of
 /// the gripper's hold. The placement is planned inside the walls, and the descent is vertical.
 fn set_touches_static(cell: &mut Cell, i: usize, touches: bool) {
-    let filter = if touches {
+    let c = &mut cell.world.colliders[cell.objects[i].collider];
+    c.set_collision_groups(groups_of(touches));
+}
+
+fn groups_of(touches_static: bool) -> InteractionGroups {
+    let filter = if touches_static {
         groups::OBJECT | groups::STATIC
     } else {
         groups::OBJECT
     };
-    let c = &mut cell.world.colliders[cell.objects[i].collider];
-    c.set_collision_groups(InteractionGroups::new(
-        groups::OBJECT,
-        filter,
-        InteractionTestMode::And,
-    ));
+    InteractionGroups::new(groups::OBJECT, filter, InteractionTestMode::And)
 }
 
 /// Tool yaw of a TCP pose pointing down.
@@ -105,8 +105,9 @@ pub fn tool_yaw(tcp: &Pose) -> f64 {
     convert::yaw(tcp.rotation)
 }
 
-/// True when collider `c` touches something under it (contact closer than 1 mm with a mostly
-/// vertical normal, more than ~17 degrees from horizontal): the held object has landed. Side contacts with walls or neighbours do not count.
+/// True when collider `c` touches something under it (contact closer than 1 mm with a normal more
+/// than ~17 degrees from horizontal): the held object has landed. Side contacts with walls or
+/// neighbours do not count.
 pub fn rests_on_something(cell: &Cell, c: ColliderHandle) -> bool {
     cell.world.narrow_phase.contact_pairs_with(c).any(|pair| {
         pair.manifolds()
