@@ -4,6 +4,9 @@
 #   /orders -> intake -> /orders/accepted -> planner -> /packing_sequence -> arm_sim
 #                                               '------ /next_object (srv) ----'
 #
+# Demonstrations are recorded apart from the cell, by launch_scripts/record_demos.sh:
+#   vr_sim -> /vr/*, /demo/* -> recorder -> bags -> packing train --bags
+#
 # Usage: launch_scripts/cell.sh [NAMESPACE]     e.g. launch_scripts/cell.sh /cell1
 # Every log line is prefixed with its node's name; Ctrl-C (or SIGTERM) stops every node.
 # Nodes whose binary is not built are skipped. Build with: cargo build --release --workspace --bins

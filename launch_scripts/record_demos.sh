@@ -7,7 +7,7 @@
 #
 # Environment: BOXED_DATASET (the dataset folder; default ../shared/boxed/Dataset beside the
 # workspace), RATE (max = as fast as possible, the default; 1 = real time; 10 = ten times
-# faster), BIN_DIR (where the binaries are; default target/release).
+# faster), PACKING_BIN (where the binaries are; default target/release).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 if [ $# -lt 1 ]; then
@@ -15,18 +15,13 @@ if [ $# -lt 1 ]; then
   exit 2
 fi
 
-if [ -z "${RECORD_DEMOS_INSIDE:-}" ]; then
-  export RECORD_DEMOS_INSIDE=1
-  if [ "$(id -u)" -eq 0 ]; then flags=-n; else flags=-rn; fi
-  exec unshare "$flags" "$0" "$@"
+if [ -z "${PACKING_NETNS:-}" ]; then
+  exec "$root/launch_scripts/netns.sh" "$0" "$@"
 fi
-# Inside the namespace: only loopback, which DDS needs up and multicast-capable.
-ip link set lo up
-ip link set lo multicast on
 
 out="$1"
 shift
-bin="${BIN_DIR:-$root/target/release}"
+bin="${PACKING_BIN:-$root/target/release}"
 dataset="${BOXED_DATASET:-$root/../shared/boxed/Dataset}"
 rate="${RATE:-max}"
 scenes="$*"
