@@ -1,225 +1,387 @@
 //! The better model: a conditional-logit choice model of "what next, given what is packed and
-//! what is left".
+//! what is left", built on counts (sufficient statistics) of the training orders.
 //!
 //! At each step the person chooses among the distinct objects still to pack, with probability
-//! proportional to `exp(u(o))`:
+//! proportional to `exp(w . f(o))`, where the features `f(o)` are smoothed log-frequencies read
+//! from count tables ([`FEATURES`]):
 //!
 //! ```text
-//! u(o) = pref[o] + prog[o] * P1(x) + prog2[o] * P2(x)          per-object preference and drift
-//!      + same * [o == last] + copies * ln(left[o])              copies
-//!      + rank * r(o) + first * [r(o) == 0]                      where o stands among what is left
-//!      + prev[last][o] + prev2[last2][o]                        previous objects
-//!      + sum over other objects j left of before[o][j]          o tends to precede j
-//!      + sum over objects j packed of after[j][o]               o tends to follow j
+//! pair_mean  mean over the other objects j left of ln((n[o<j] + a) / (n[j<o] + a))
+//! pair_sum   the same summed (how strongly o precedes everything still left)
+//! pair_done  mean over the objects j packed of ln((n[j<o] + a) / (n[o<j] + a))
+//! next       ln(c[last -> o] + b q(o))          the chain's transition, smoothed
+//! next2      ln(c[last2 -> o] + b q(o))         two steps back
+//! pos        ln((h[o][bin(x)] + g / B) / (items(o) + g))    where in the order o is packed
+//! same       [o == last]     copies  ln(copies of o left)
+//! rank       o's rank among what is left by mean position, in [0, 1]    first  [rank == 0]
 //! ```
 //!
-//! `x` = objects packed / order size (progress, 0 at the start), P1 and P2 the Legendre
-//! polynomials of `2x - 1`; `last` is the previous object
-//! (or `start`), `last2` the one before it; `left[o]` the copies of o still to pack; `r(o)` is o's
-//! rank among the distinct objects left when sorted by mean position in training, scaled to
-//! [0, 1] (0 = the one people usually pack earliest). `prev`/`prev2` carry the chain's information
-//! as smooth weights instead of a thresholded probability. Unlike the chain the model never gives
-//! zero probability to a possible next object, and it only normalises over what is really left.
-//!
-//! Fitted by maximum likelihood with an L2 penalty per group (a Gaussian prior) by L-BFGS; the
-//! problem is convex, so the fit is unique and deterministic.
+//! `n[o<j]` = training orders in which o's first copy precedes j's; `c[s -> o]` = transitions;
+//! `q(o)` = o's share of all items; `h[o][b]` = o's items at progress bin b of `B` (progress
+//! `x` = objects packed / order size). Training counts the tables (linear in the data) and fits
+//! the few weights `w` by Newton's method on the conditional log-likelihood (convex, L2 penalty,
+//! deterministic). While fitting, each training order's features are computed from the tables
+//! **without that order's own counts** (leave-one-order-out), so the weights are fitted on
+//! features that behave like those of an unseen order. The model never gives zero probability to
+//! a possible next object, and it only normalises over what is really left.
 
 use crate::beam::{Ctx, Stepper};
 use serde::{Deserialize, Serialize};
 
-/// Regularisation of the choice model (penalty `0.5 * l2 * w^2` per weight, in log-likelihood
-/// units summed over training steps).
+/// Smoothing and fitting constants.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ChoiceParams {
-    /// Per-object preference and the shared weights.
-    pub l2_pref: f64,
-    /// Per-object drift with progress.
-    pub l2_progress: f64,
-    /// Previous-object term.
-    pub l2_previous: f64,
-    /// Second-previous-object term.
-    pub l2_previous2: f64,
-    /// Pairwise precedence terms (`before`, `after`).
-    pub l2_before: f64,
-    /// L-BFGS iterations; 0 skips fitting (all weights zero: uniform over what is left).
+    /// Pseudo-count `a` of each direction of a pair.
+    pub pair_prior: f64,
+    /// Pseudo-count `b` of a transition row (spread by item share).
+    pub next_prior: f64,
+    /// Pseudo-count `g` of an object's position histogram (spread evenly over the bins).
+    pub pos_prior: f64,
+    /// Pseudo-count of the choice-rate tables (spread by the object's overall rate).
+    pub rate_prior: f64,
+    /// Progress bins `B` of the position histogram.
+    pub bins: usize,
+    /// L2 penalty on the weights (`0.5 * l2 * |w|^2`, log-likelihood units).
+    pub l2: f64,
+    /// Newton iterations; 0 skips fitting (all weights zero: uniform over what is left).
     pub max_iter: usize,
 }
 
 impl Default for ChoiceParams {
     fn default() -> Self {
         ChoiceParams {
-            l2_pref: 0.1,
-            l2_progress: 0.3,
-            l2_previous: 2.0,
-            l2_previous2: 5.0,
-            l2_before: 20.0,
-            max_iter: 200,
+            pair_prior: 1.0,
+            next_prior: 2.0,
+            pos_prior: 2.0,
+            rate_prior: 5.0,
+            bins: 5,
+            l2: 1.0,
+            max_iter: 20,
         }
     }
 }
 
-/// Shared weights, in parameter order.
-pub const SHARED: [&str; 4] = ["same", "copies", "rank", "first"];
+/// Feature names, in weight order.
+pub const FEATURES: [&str; 15] = [
+    "pair_mean",
+    "pair_sum",
+    "pair_done",
+    "next",
+    "next2",
+    "pos",
+    "same",
+    "copies",
+    "rank",
+    "first",
+    "rate",
+    "rate_pos",
+    "rate_packed",
+    "rate_left",
+    "rate_last",
+];
+pub const D: usize = FEATURES.len();
 
-/// Fitted weights over a catalog of `n` objects (object `i` = chain state `i + 1`).
+/// Count tables over a catalog of `n` objects (object `i` = chain state `i + 1`) and the fitted
+/// weights.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChoiceModel {
     pub n: usize,
-    pub pref: Vec<f64>,
-    pub prog: Vec<f64>,
-    pub prog2: Vec<f64>,
-    /// `same, copies, rank, first` (see [`SHARED`]).
-    pub shared: [f64; 4],
-    /// `(n + 1) x n`, row = previous state (0 = start).
-    pub prev: Vec<f64>,
-    /// `(n + 1) x n`, row = the state before the previous one (0 = none).
-    pub prev2: Vec<f64>,
-    /// `n x n`: `before[o * n + j]` raises o while j is still to pack.
-    pub before: Vec<f64>,
-    /// `n x n`: `after[j * n + o]` raises o once j is packed.
-    pub after: Vec<f64>,
-    /// Mean position of each object in training (fixed, not fitted): orders `r(o)`.
+    pub params: ChoiceParams,
+    /// `n x n`: `prec[o * n + j]` = orders in which o's first copy comes before j's.
+    pub prec: Vec<u32>,
+    /// `(n + 1) x n`: transitions from state s (0 = start) to object o.
+    pub next: Vec<u32>,
+    /// `(n + 1) x n`: state two steps back (0 = start / none) to object o.
+    pub next2: Vec<u32>,
+    /// `n x bins`: items of o packed at each progress bin.
+    pub pos: Vec<u32>,
+    /// Items of each object.
+    pub items: Vec<u32>,
+    /// Choice steps (at least two distinct objects left): `[available, chosen]` counts of o
+    /// per progress bin (`n x bins`), ...
+    pub rate_pos: Vec<[u32; 2]>,
+    /// ... with j already packed (`rate_packed[j * n + o]`), ...
+    pub rate_packed: Vec<[u32; 2]>,
+    /// ... and with j (another object) still left (`rate_left[j * n + o]`).
+    pub rate_left: Vec<[u32; 2]>,
+    /// ... and right after state s (`rate_last[s * n + o]`, s = 0: start).
+    pub rate_last: Vec<[u32; 2]>,
+    pub weights: [f64; D],
+    /// Mean position of each object in training (orders `rank`).
     pub key: Vec<f64>,
+    cache: Cache,
 }
 
-/// Progress basis: Legendre polynomials P1, P2 of `2x - 1` (orthogonal, well conditioned).
+/// Logs of the smoothed tables, derived from the counts.
+#[derive(Debug, Clone, PartialEq, Default)]
+struct Cache {
+    pair: Vec<f64>,
+    next: Vec<f64>,
+    next2: Vec<f64>,
+    pos: Vec<f64>,
+    q: Vec<f64>,
+    rate: Vec<f64>,
+    rate_pos: Vec<f64>,
+    rate_packed: Vec<f64>,
+    rate_left: Vec<f64>,
+    rate_last: Vec<f64>,
+}
+
 #[inline]
-pub fn basis(x: f64) -> (f64, f64) {
-    let t = 2.0 * x - 1.0;
-    (t, 1.5 * t * t - 0.5)
+fn bin_of(x: f64, bins: usize) -> usize {
+    ((x * bins as f64) as usize).min(bins.saturating_sub(1))
 }
 
-/// One alternative at one step: the parameter-free features.
-#[derive(Debug, Clone, Copy)]
-struct Alt {
-    o: usize,
-    ln_left: f64,
-    rank: f64,
-    first: f64,
-}
-
-struct Step {
-    packed: std::ops::Range<usize>,
+/// The state of a step, as the features see it.
+struct StepView<'a> {
     last: usize,
     last2: usize,
     x: f64,
-    chosen: usize,
-    alts: std::ops::Range<usize>,
+    /// Distinct objects left (sorted by index) and their copies left.
+    alts: &'a [(usize, u32)],
+    /// Rank in [0, 1] of each alternative (same order as `alts`).
+    ranks: &'a [f64],
+    /// Distinct objects packed.
+    packed: &'a [usize],
 }
 
-/// Fills `alts` with the alternatives for `remaining` (ranks by `key`, then index).
-fn alternatives(remaining: &[u32], key: &[f64], n: usize, alts: &mut Vec<Alt>) {
-    let start = alts.len();
-    for (o, &c) in remaining.iter().enumerate().take(n) {
-        if c > 0 {
-            alts.push(Alt {
-                o,
-                ln_left: (c as f64).ln(),
-                rank: 0.0,
-                first: 0.0,
-            });
-        }
-    }
-    let block = &mut alts[start..];
-    let k = block.len();
+/// Ranks of `alts` by `key`, then index, scaled to [0, 1].
+fn ranks(alts: &[(usize, u32)], key: &[f64], out: &mut Vec<f64>) {
+    let k = alts.len();
+    out.clear();
+    out.resize(k, 0.0);
     let mut order: Vec<usize> = (0..k).collect();
     order.sort_by(|&a, &b| {
-        key[block[a].o]
-            .total_cmp(&key[block[b].o])
-            .then(block[a].o.cmp(&block[b].o))
+        key[alts[a].0]
+            .total_cmp(&key[alts[b].0])
+            .then(alts[a].0.cmp(&alts[b].0))
     });
     for (r, &i) in order.iter().enumerate() {
-        block[i].rank = if k > 1 {
+        out[i] = if k > 1 {
             r as f64 / (k - 1) as f64
         } else {
             0.0
         };
-        block[i].first = (r == 0) as u8 as f64;
     }
 }
 
+#[inline]
+fn add(c: &mut u32, sign: i32) {
+    *c = c.wrapping_add_signed(sign);
+}
+
 impl ChoiceModel {
-    pub fn zeros(n: usize) -> ChoiceModel {
-        ChoiceModel {
+    pub fn zeros(n: usize, params: &ChoiceParams) -> ChoiceModel {
+        let bins = params.bins.max(1);
+        let mut m = ChoiceModel {
             n,
-            pref: vec![0.0; n],
-            prog: vec![0.0; n],
-            prog2: vec![0.0; n],
-            shared: [0.0; 4],
-            prev: vec![0.0; (n + 1) * n],
-            prev2: vec![0.0; (n + 1) * n],
-            before: vec![0.0; n * n],
-            after: vec![0.0; n * n],
+            params: *params,
+            prec: vec![0; n * n],
+            next: vec![0; (n + 1) * n],
+            next2: vec![0; (n + 1) * n],
+            pos: vec![0; n * bins],
+            items: vec![0; n],
+            rate_pos: vec![[0; 2]; n * bins],
+            rate_packed: vec![[0; 2]; n * n],
+            rate_left: vec![[0; 2]; n * n],
+            rate_last: vec![[0; 2]; (n + 1) * n],
+            weights: [0.0; D],
             key: vec![0.5; n],
-        }
+            cache: Cache::default(),
+        };
+        m.refresh();
+        m
     }
 
-    // Parameter vector layout: pref | prog | prog2 | shared | prev | prev2 | before | after.
-    fn offsets(n: usize) -> [usize; 9] {
-        let m = (n + 1) * n;
-        let b = 3 * n + 4 + 2 * m;
-        [
-            0,
-            n,
-            2 * n,
-            3 * n,
-            3 * n + 4,
-            3 * n + 4 + m,
-            b,
-            b + n * n,
-            b + 2 * n * n,
-        ]
-    }
-
-    fn from_vec(n: usize, v: &[f64], key: &[f64]) -> ChoiceModel {
-        let o = Self::offsets(n);
-        ChoiceModel {
-            n,
-            pref: v[o[0]..o[1]].to_vec(),
-            prog: v[o[1]..o[2]].to_vec(),
-            prog2: v[o[2]..o[3]].to_vec(),
-            shared: [v[o[3]], v[o[3] + 1], v[o[3] + 2], v[o[3] + 3]],
-            prev: v[o[4]..o[5]].to_vec(),
-            prev2: v[o[5]..o[6]].to_vec(),
-            before: v[o[6]..o[7]].to_vec(),
-            after: v[o[7]..o[8]].to_vec(),
-            key: key.to_vec(),
-        }
-    }
-
-    /// Utility of each alternative (into `u`).
-    fn utilities(
-        &self,
-        last: usize,
-        last2: usize,
-        x: f64,
-        alts: &[Alt],
-        packed: &[usize],
-        u: &mut Vec<f64>,
-    ) {
-        u.clear();
+    /// Adds (`sign` = 1) or takes out (-1) one order's counts.
+    fn count(&mut self, seq: &[usize], sign: i32) {
         let n = self.n;
-        for a in alts {
-            let row = &self.before[a.o * n..(a.o + 1) * n];
-            let before: f64 = alts.iter().filter(|b| b.o != a.o).map(|b| row[b.o]).sum();
-            let after: f64 = packed.iter().map(|&j| self.after[j * n + a.o]).sum();
-            u.push(self.utility(last, last2, x, a) + before + after);
+        let bins = self.params.bins.max(1);
+        let mut first = vec![usize::MAX; n];
+        let mut left = vec![0u32; n];
+        for (t, &o) in seq.iter().enumerate() {
+            left[o] += 1;
+            if first[o] == usize::MAX {
+                first[o] = t;
+            }
         }
+        let present: Vec<usize> = (0..n).filter(|&o| first[o] != usize::MAX).collect();
+        for &o in &present {
+            for &j in &present {
+                if first[o] < first[j] {
+                    add(&mut self.prec[o * n + j], sign);
+                }
+            }
+        }
+        let (mut last, mut last2) = (0, 0);
+        let len = seq.len() as f64;
+        let mut packed: Vec<usize> = Vec::new();
+        for (t, &o) in seq.iter().enumerate() {
+            let b = bin_of(t as f64 / len, bins);
+            add(&mut self.next[last * n + o], sign);
+            add(&mut self.next2[last2 * n + o], sign);
+            add(&mut self.pos[o * bins + b], sign);
+            add(&mut self.items[o], sign);
+            let alts = present.iter().filter(|&&a| left[a] > 0).count();
+            if alts >= 2 {
+                for &a in present.iter().filter(|&&a| left[a] > 0) {
+                    let chosen = (a == o) as i32 * sign;
+                    let e = &mut self.rate_pos[a * bins + b];
+                    add(&mut e[0], sign);
+                    add(&mut e[1], chosen);
+                    let e = &mut self.rate_last[last * n + a];
+                    add(&mut e[0], sign);
+                    add(&mut e[1], chosen);
+                    for &j in &packed {
+                        let e = &mut self.rate_packed[j * n + a];
+                        add(&mut e[0], sign);
+                        add(&mut e[1], chosen);
+                    }
+                    for &j in present.iter().filter(|&&j| left[j] > 0 && j != a) {
+                        let e = &mut self.rate_left[j * n + a];
+                        add(&mut e[0], sign);
+                        add(&mut e[1], chosen);
+                    }
+                }
+            }
+            left[o] -= 1;
+            if !packed.contains(&o) {
+                packed.push(o);
+            }
+            last2 = last;
+            last = o + 1;
+        }
+    }
+
+    /// Overall share of items and the smoothed choice rate of each object.
+    fn shares(&self) -> (Vec<f64>, Vec<f64>) {
+        let n = self.n;
+        let bins = self.params.bins.max(1);
+        let total: f64 = self.items.iter().map(|&c| c as f64).sum::<f64>().max(1.0);
+        let q = self.items.iter().map(|&c| c as f64 / total).collect();
+        let (mut av, mut ch) = (0.0, 0.0);
+        for e in &self.rate_pos {
+            av += e[0] as f64;
+            ch += e[1] as f64;
+        }
+        let rho = if av > 0.0 { ch / av } else { 0.5 };
+        let g = self.params.rate_prior;
+        let rate = (0..n)
+            .map(|o| {
+                let (mut a, mut c) = (0.0, 0.0);
+                for e in &self.rate_pos[o * bins..(o + 1) * bins] {
+                    a += e[0] as f64;
+                    c += e[1] as f64;
+                }
+                (c + g * rho) / (a + g)
+            })
+            .collect();
+        (q, rate)
     }
 
     #[inline]
-    fn utility(&self, last: usize, last2: usize, x: f64, a: &Alt) -> f64 {
-        let o = a.o;
-        let same = if o + 1 == last { self.shared[0] } else { 0.0 };
-        self.pref[o]
-            + self.prog[o] * basis(x).0
-            + self.prog2[o] * basis(x).1
-            + same
-            + self.shared[1] * a.ln_left
-            + self.shared[2] * a.rank
-            + self.shared[3] * a.first
-            + self.prev[last * self.n + o]
-            + self.prev2[last2 * self.n + o]
+    fn rate_log(&self, e: [u32; 2], rate: f64) -> f64 {
+        let g = self.params.rate_prior;
+        ((e[1] as f64 + g * rate) / (e[0] as f64 + g) / rate).ln()
+    }
+
+    /// Recomputes the log tables after the counts or the params changed.
+    pub fn refresh(&mut self) {
+        let n = self.n;
+        let p = self.params;
+        let bins = p.bins.max(1);
+        let (q, rate) = self.shares();
+        let a = p.pair_prior;
+        let mut pair = vec![0.0; n * n];
+        for o in 0..n {
+            for j in 0..n {
+                pair[o * n + j] =
+                    ((self.prec[o * n + j] as f64 + a) / (self.prec[j * n + o] as f64 + a)).ln();
+            }
+        }
+        let row = |t: &[u32]| -> Vec<f64> {
+            (0..(n + 1) * n)
+                .map(|i| (t[i] as f64 + p.next_prior * q[i % n.max(1)]).ln())
+                .collect()
+        };
+        let next = row(&self.next);
+        let next2 = row(&self.next2);
+        let mut pos = vec![0.0; n * bins];
+        let mut rate_pos = vec![0.0; n * bins];
+        for o in 0..n {
+            for b in 0..bins {
+                pos[o * bins + b] = ((self.pos[o * bins + b] as f64 + p.pos_prior / bins as f64)
+                    / (self.items[o] as f64 + p.pos_prior))
+                    .ln();
+                rate_pos[o * bins + b] = self.rate_log(self.rate_pos[o * bins + b], rate[o]);
+            }
+        }
+        let pairs = |t: &[[u32; 2]]| -> Vec<f64> {
+            (0..n * n)
+                .map(|i| self.rate_log(t[i], rate[i % n.max(1)]))
+                .collect()
+        };
+        let rate_packed = pairs(&self.rate_packed);
+        let rate_left = pairs(&self.rate_left);
+        let rate_last = (0..(n + 1) * n)
+            .map(|i| self.rate_log(self.rate_last[i], rate[i % n.max(1)]))
+            .collect();
+        self.cache = Cache {
+            pair,
+            next,
+            next2,
+            pos,
+            rate: rate.iter().map(|r| r.ln()).collect(),
+            rate_pos,
+            rate_packed,
+            rate_left,
+            rate_last,
+            q,
+        };
+    }
+
+    /// Features of every alternative (into `out`), from the cached log tables.
+    fn features(&self, v: &StepView, out: &mut Vec<[f64; D]>) {
+        let n = self.n;
+        let c = &self.cache;
+        let bins = self.params.bins.max(1);
+        let b = bin_of(v.x, bins);
+        let k = v.alts.len();
+        let np = v.packed.len().max(1) as f64;
+        for (i, &(o, left)) in v.alts.iter().enumerate() {
+            let row = &c.pair[o * n..(o + 1) * n];
+            let (mut s, mut rl) = (0.0, 0.0);
+            for &(j, _) in v.alts {
+                if j != o {
+                    s += row[j];
+                    rl += c.rate_left[j * n + o];
+                }
+            }
+            let (mut done, mut rp) = (0.0, 0.0);
+            for &j in v.packed {
+                done += c.pair[j * n + o];
+                rp += c.rate_packed[j * n + o];
+            }
+            let km = (k.max(2) - 1) as f64;
+            let f = [
+                s / km,
+                s,
+                done / np,
+                c.next[v.last * n + o],
+                c.next2[v.last2 * n + o],
+                c.pos[o * bins + b],
+                (o + 1 == v.last) as u8 as f64,
+                (left as f64).ln(),
+                v.ranks[i],
+                (v.ranks[i] == 0.0) as u8 as f64,
+                c.rate[o],
+                c.rate_pos[o * bins + b],
+                rp / np,
+                rl / km,
+                c.rate_last[v.last * n + o],
+            ];
+            out.push(f);
+        }
     }
 
     /// The next-object distribution over distinct objects with `remaining > 0`, sorted by index.
@@ -230,140 +392,242 @@ impl ChoiceModel {
         } else {
             0.0
         };
-        let mut alts = Vec::with_capacity(ctx.remaining.len().min(64));
-        alternatives(ctx.remaining, &self.key, self.n, &mut alts);
+        let alts: Vec<(usize, u32)> = ctx
+            .remaining
+            .iter()
+            .enumerate()
+            .take(self.n)
+            .filter(|e| *e.1 > 0)
+            .map(|(o, &c)| (o, c))
+            .collect();
+        let mut rk = Vec::with_capacity(alts.len());
+        ranks(&alts, &self.key, &mut rk);
         let packed: Vec<usize> = (0..self.n).filter(|&j| ctx.packed(j) > 0).collect();
-        let mut us = Vec::with_capacity(alts.len());
-        self.utilities(ctx.last, ctx.last2, x, &alts, &packed, &mut us);
-        let mut max = f64::NEG_INFINITY;
-        for (a, &u) in alts.iter().zip(&us) {
-            max = max.max(u);
-            out.push((a.o, u));
-        }
-        let mut z = 0.0;
-        for e in out.iter_mut() {
-            e.1 = (e.1 - max).exp();
-            z += e.1;
-        }
-        for e in out.iter_mut() {
-            e.1 /= z;
-        }
+        let v = StepView {
+            last: ctx.last,
+            last2: ctx.last2,
+            x,
+            alts: &alts,
+            ranks: &rk,
+            packed: &packed,
+        };
+        let mut fs = Vec::with_capacity(alts.len());
+        self.features(&v, &mut fs);
+        let mut us: Vec<f64> = fs
+            .iter()
+            .map(|f| f.iter().zip(&self.weights).map(|(a, b)| a * b).sum())
+            .collect();
+        softmax(&mut us);
+        out.extend(alts.iter().zip(&us).map(|(a, &p)| (a.0, p)));
     }
 
-    /// Fits the model to sequences of object indices (< n); `key` = mean position per object.
+    /// Counts the tables and fits the weights on sequences of object indices (< n); `key` =
+    /// mean position per object.
     pub fn fit(
         sequences: &[Vec<usize>],
         n: usize,
         key: &[f64],
         params: &ChoiceParams,
     ) -> ChoiceModel {
+        let mut m = ChoiceModel::zeros(n, params);
+        m.key = key.to_vec();
         if params.max_iter == 0 {
-            return ChoiceModel {
-                key: key.to_vec(),
-                ..Self::zeros(n)
-            };
+            return m;
         }
-        let mut steps = Vec::new();
-        let mut alts: Vec<Alt> = Vec::new();
-        let mut packed_at: Vec<usize> = Vec::new();
-        let mut counts = vec![0u32; n];
         for seq in sequences {
+            m.count(seq, 1);
+        }
+        // Features of every training step with at least two distinct objects left, from the
+        // tables without the step's own order.
+        let mut feats: Vec<[f64; D]> = Vec::new();
+        let mut steps: Vec<(usize, usize)> = Vec::new(); // (start in feats, chosen offset)
+        let mut counts = vec![0u32; n];
+        let mut alts = Vec::new();
+        let mut rk = Vec::new();
+        let mut packed = Vec::new();
+        for seq in sequences {
+            m.count(seq, -1);
+            m.refresh();
             counts.iter_mut().for_each(|c| *c = 0);
             for &o in seq {
                 counts[o] += 1;
             }
+            packed.clear();
             let (mut last, mut last2) = (0, 0);
             for (t, &o) in seq.iter().enumerate() {
-                let start = alts.len();
-                alternatives(&counts, key, n, &mut alts);
-                if alts.len() - start >= 2 {
-                    let p0 = packed_at.len();
-                    let mut ps: Vec<usize> = seq[..t].to_vec();
-                    ps.sort_unstable();
-                    ps.dedup();
-                    packed_at.extend(ps);
-                    steps.push(Step {
-                        packed: p0..packed_at.len(),
+                alts.clear();
+                alts.extend(
+                    counts
+                        .iter()
+                        .enumerate()
+                        .filter(|e| *e.1 > 0)
+                        .map(|(o, &c)| (o, c)),
+                );
+                if alts.len() >= 2 {
+                    ranks(&alts, key, &mut rk);
+                    let v = StepView {
                         last,
                         last2,
                         x: t as f64 / seq.len() as f64,
-                        chosen: o,
-                        alts: start..alts.len(),
-                    });
-                } else {
-                    alts.truncate(start);
+                        alts: &alts,
+                        ranks: &rk,
+                        packed: &packed,
+                    };
+                    let start = feats.len();
+                    m.features(&v, &mut feats);
+                    let chosen = alts.iter().position(|a| a.0 == o).unwrap_or(0);
+                    steps.push((start, chosen));
                 }
                 counts[o] -= 1;
+                if !packed.contains(&o) {
+                    packed.push(o);
+                }
                 last2 = last;
                 last = o + 1;
             }
+            m.count(seq, 1);
         }
-        let off = Self::offsets(n);
-        let np = off[8];
-        let mut probs = Vec::new();
-        let objective = |v: &[f64], g: &mut [f64]| -> f64 {
-            let m = Self::from_vec(n, v, key);
-            g.iter_mut().for_each(|x| *x = 0.0);
-            let mut nll = 0.0;
-            for s in &steps {
-                let block = &alts[s.alts.clone()];
-                let pk = &packed_at[s.packed.clone()];
-                m.utilities(s.last, s.last2, s.x, block, pk, &mut probs);
-                let max = probs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                let mut z = 0.0;
-                for p in probs.iter_mut() {
-                    *p = (*p - max).exp();
-                    z += *p;
-                }
-                for (k, a) in block.iter().enumerate() {
-                    let o = a.o;
-                    let p = probs[k] / z;
-                    let mut d = p;
-                    if o == s.chosen {
-                        d -= 1.0;
-                        nll -= p.ln();
-                    }
-                    g[off[0] + o] += d;
-                    let (b1, b2) = basis(s.x);
-                    g[off[1] + o] += d * b1;
-                    g[off[2] + o] += d * b2;
-                    if o + 1 == s.last {
-                        g[off[3]] += d;
-                    }
-                    g[off[3] + 1] += d * a.ln_left;
-                    g[off[3] + 2] += d * a.rank;
-                    g[off[3] + 3] += d * a.first;
-                    g[off[4] + s.last * n + o] += d;
-                    g[off[5] + s.last2 * n + o] += d;
-                    for b in block {
-                        if b.o != o {
-                            g[off[6] + o * n + b.o] += d;
-                        }
-                    }
-                    for &j in pk {
-                        g[off[7] + j * n + o] += d;
-                    }
-                }
-            }
-            let groups = [
-                (off[0]..off[1], params.l2_pref),
-                (off[1]..off[3], params.l2_progress),
-                (off[3]..off[4], params.l2_pref),
-                (off[4]..off[5], params.l2_previous),
-                (off[5]..off[6], params.l2_previous2),
-                (off[6]..off[8], params.l2_before),
-            ];
-            for (r, l) in groups {
-                for i in r {
-                    nll += 0.5 * l * v[i] * v[i];
-                    g[i] += l * v[i];
-                }
-            }
-            nll
-        };
-        let v = crate::optim::lbfgs(objective, vec![0.0; np], params.max_iter, 1e-7);
-        Self::from_vec(n, &v, key)
+        m.refresh();
+        steps.push((feats.len(), 0));
+        m.weights = newton(&feats, &steps, params.l2, params.max_iter);
+        m
     }
+}
+
+fn softmax(u: &mut [f64]) {
+    let max = u.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mut z = 0.0;
+    for p in u.iter_mut() {
+        *p = (*p - max).exp();
+        z += *p;
+    }
+    for p in u.iter_mut() {
+        *p /= z;
+    }
+}
+
+/// Penalised negative log-likelihood, gradient and Hessian of the conditional logit.
+fn nll(
+    feats: &[[f64; D]],
+    steps: &[(usize, usize)],
+    w: &[f64; D],
+    l2: f64,
+    grad: Option<(&mut [f64; D], &mut [[f64; D]; D])>,
+) -> f64 {
+    let mut f = 0.5 * l2 * w.iter().map(|x| x * x).sum::<f64>();
+    let mut gh = grad;
+    if let Some((g, h)) = gh.as_mut() {
+        for i in 0..D {
+            g[i] = l2 * w[i];
+            h[i] = [0.0; D];
+            h[i][i] = l2;
+        }
+    }
+    let mut p = Vec::new();
+    for s in steps.windows(2) {
+        let (a, chosen) = s[0];
+        let block = &feats[a..s[1].0];
+        p.clear();
+        p.extend(
+            block
+                .iter()
+                .map(|x| x.iter().zip(w).map(|(a, b)| a * b).sum::<f64>()),
+        );
+        softmax(&mut p);
+        f -= p[chosen].max(1e-300).ln();
+        if let Some((g, h)) = gh.as_mut() {
+            let mut mean = [0.0; D];
+            for (x, &pk) in block.iter().zip(&p) {
+                for i in 0..D {
+                    mean[i] += pk * x[i];
+                }
+            }
+            for i in 0..D {
+                g[i] += mean[i] - block[chosen][i];
+            }
+            for (x, &pk) in block.iter().zip(&p) {
+                for i in 0..D {
+                    let di = pk * (x[i] - mean[i]);
+                    for j in i..D {
+                        h[i][j] += di * (x[j] - mean[j]);
+                    }
+                }
+            }
+        }
+    }
+    if let Some((_, h)) = gh.as_mut() {
+        for i in 0..D {
+            for j in 0..i {
+                h[i][j] = h[j][i];
+            }
+        }
+    }
+    f
+}
+
+/// Solves `h x = g` (symmetric positive definite) by Cholesky.
+fn solve(h: &[[f64; D]; D], g: &[f64; D]) -> [f64; D] {
+    let mut l = [[0.0; D]; D];
+    for i in 0..D {
+        for j in 0..=i {
+            let mut s = h[i][j];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            if i == j {
+                l[i][i] = s.max(1e-12).sqrt();
+            } else {
+                l[i][j] = s / l[j][j];
+            }
+        }
+    }
+    let mut y = [0.0; D];
+    for i in 0..D {
+        let mut s = g[i];
+        for k in 0..i {
+            s -= l[i][k] * y[k];
+        }
+        y[i] = s / l[i][i];
+    }
+    let mut x = [0.0; D];
+    for i in (0..D).rev() {
+        let mut s = y[i];
+        for k in i + 1..D {
+            s -= l[k][i] * x[k];
+        }
+        x[i] = s / l[i][i];
+    }
+    x
+}
+
+/// Newton's method with backtracking on the convex penalised likelihood.
+fn newton(feats: &[[f64; D]], steps: &[(usize, usize)], l2: f64, max_iter: usize) -> [f64; D] {
+    let mut w = [0.0; D];
+    let mut g = [0.0; D];
+    let mut h = [[0.0; D]; D];
+    let mut f = nll(feats, steps, &w, l2, Some((&mut g, &mut h)));
+    for _ in 0..max_iter {
+        let d = solve(&h, &g);
+        let decrement: f64 = d.iter().zip(&g).map(|(a, b)| a * b).sum();
+        if decrement < 1e-9 * (1.0 + f.abs()) {
+            break;
+        }
+        let mut t = 1.0;
+        loop {
+            let mut wn = w;
+            for i in 0..D {
+                wn[i] -= t * d[i];
+            }
+            let fnew = nll(feats, steps, &wn, l2, None);
+            if fnew <= f - 1e-4 * t * decrement || t < 1e-6 {
+                w = wn;
+                break;
+            }
+            t *= 0.5;
+        }
+        f = nll(feats, steps, &w, l2, Some((&mut g, &mut h)));
+    }
+    w
 }
 
 impl Stepper for &ChoiceModel {

@@ -30,7 +30,17 @@ use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 /// Method keys in report order.
-pub const EVAL_METHODS: [&str; 6] = ["random", "frequency", "greedy", "beamN", "beam3", "choice"];
+pub const EVAL_METHODS: [&str; 9] = [
+    "random",
+    "frequency",
+    "greedy",
+    "beamN",
+    "beam3",
+    "choice",
+    "choice_sample",
+    "choice_mean",
+    "choice_medoid",
+];
 /// Metric keys in report order.
 pub const METRICS: [&str; 6] = ["tau", "first", "top1", "top3", "loglik", "c2st"];
 
@@ -267,7 +277,7 @@ fn evaluate_split(
                 };
                 // A choice model answers "what next" with its distribution; the searches (and
                 // the baselines) with the first object of their plan.
-                if method != "choice" {
+                if !method.starts_with("choice") {
                     if let Some(first) = rest.first() {
                         push(first, &mut ranking);
                     }

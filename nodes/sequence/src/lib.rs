@@ -88,6 +88,14 @@ mod shared_dataset_tests {
         assert_eq!(b.pairs.len(), m.pairs.len());
         assert_eq!(b.training.sequences, 228);
         let items: Vec<String> = demos[0].objects.clone();
+        let c = demos[0].objects[..3].to_vec();
+        let (db, dm) = (
+            b.next("choice", &c, &items[3..]).unwrap().unwrap(),
+            m.next("choice", &c, &items[3..]).unwrap().unwrap(),
+        );
+        for (x, y) in db.iter().zip(&dm) {
+            assert!(x.0 == y.0 && (x.1 - y.1).abs() < 1e-6, "{db:?} {dm:?}");
+        }
         for method in b.methods() {
             assert_eq!(
                 b.plan(&method, &[], &items).unwrap().objects,

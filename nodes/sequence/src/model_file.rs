@@ -31,7 +31,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 pub const FORMAT: &str = "packing-sequence-model";
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// Every constant of training and planning.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -126,7 +126,16 @@ pub struct Model {
 }
 
 /// The planning methods, in the order `methods()` lists them.
-pub const METHODS: [&str; 5] = ["greedy", "beamN", "beam3", "choice", "frequency"];
+pub const METHODS: [&str; 8] = [
+    "greedy",
+    "beamN",
+    "beam3",
+    "choice",
+    "choice_sample",
+    "choice_mean",
+    "choice_medoid",
+    "frequency",
+];
 
 /// Trains every model on demonstrations (from the BoxED loader or from bags).
 pub fn train(sequences: &[Demonstration], params: &TrainParams) -> Model {
@@ -221,6 +230,22 @@ pub fn train(sequences: &[Demonstration], params: &TrainParams) -> Model {
         choice,
         fallback,
     }
+}
+
+/// Orders drawn by `choice_mean` and `choice_medoid`.
+pub const SAMPLES: u64 = 16;
+
+/// A generator seeded by the planning input, so that plans stay deterministic.
+fn seeded(history: &[usize], counts: &[u32], salt: u64) -> rand::rngs::StdRng {
+    use rand::SeedableRng;
+    let mut h: u64 = 0xcbf29ce484222325 ^ salt.wrapping_mul(0x9e3779b97f4a7c15);
+    for &x in history.iter().chain(&[usize::MAX]) {
+        h = (h ^ x as u64).wrapping_mul(0x100000001b3);
+    }
+    for &c in counts {
+        h = (h ^ c as u64).wrapping_mul(0x100000001b3);
+    }
+    rand::rngs::StdRng::seed_from_u64(h)
 }
 
 fn fallback_order(stats: &[ObjectStats]) -> Vec<usize> {
@@ -372,6 +397,14 @@ impl Model {
         counts: &[u32],
     ) -> (Vec<usize>, Vec<f64>) {
         let w = self.params.beam_width;
+        match method {
+            "choice_sample" => {
+                return self.sample_order(history, counts, &mut seeded(history, counts, 0))
+            }
+            "choice_mean" => return self.mode_then(history, counts, Model::mean_order),
+            "choice_medoid" => return self.mode_then(history, counts, Model::medoid_order),
+            _ => {}
+        }
         let (search, mut stepper): (Search, Box<dyn Stepper + '_>) = match method {
             "greedy" | "beamN" | "beam3" => (
                 Search {
@@ -400,6 +433,159 @@ impl Model {
             ),
         };
         beam::plan(stepper.as_mut(), search, history, counts, &self.fallback)
+    }
+
+    /// One order drawn from the choice model (the rest after `history`).
+    fn sample_order(
+        &self,
+        history: &[usize],
+        counts: &[u32],
+        rng: &mut rand::rngs::StdRng,
+    ) -> (Vec<usize>, Vec<f64>) {
+        use rand::Rng;
+        let n = counts.len();
+        let mut packed = vec![0u32; n];
+        for &h in history {
+            if h != START && h - 1 < n {
+                packed[h - 1] += 1;
+            }
+        }
+        let left: usize = counts.iter().map(|&c| c as usize).sum();
+        let total = history.len() + left;
+        let mut rem = counts.to_vec();
+        let mut last = history.last().copied().unwrap_or(START);
+        let mut last2 = if history.len() >= 2 {
+            history[history.len() - 2]
+        } else {
+            START
+        };
+        let (mut seq, mut probs) = (Vec::with_capacity(left), Vec::with_capacity(left));
+        let mut dist = Vec::new();
+        for t in 0..left {
+            let ctx = Ctx {
+                last,
+                last2,
+                placed: history.len() + t,
+                total,
+                remaining: &rem,
+                start_remaining: counts,
+                start_packed: &packed,
+            };
+            self.choice.distribution(&ctx, &mut dist);
+            if dist.is_empty() {
+                break;
+            }
+            let mut r = rng.random::<f64>();
+            let mut k = 0;
+            while k + 1 < dist.len() && r >= dist[k].1 {
+                r -= dist[k].1;
+                k += 1;
+            }
+            let (o, p) = dist[k];
+            seq.push(o);
+            probs.push(p);
+            rem[o] -= 1;
+            last2 = last;
+            last = o + 1;
+        }
+        (seq, probs)
+    }
+
+    fn samples(&self, history: &[usize], counts: &[u32]) -> Vec<Vec<usize>> {
+        (0..SAMPLES)
+            .map(|i| {
+                self.sample_order(history, counts, &mut seeded(history, counts, i))
+                    .0
+            })
+            .collect()
+    }
+
+    /// Items sorted by their mean position over samples (k-th copy to k-th copy).
+    fn mean_order(&self, history: &[usize], counts: &[u32]) -> (Vec<usize>, Vec<f64>) {
+        let samples = self.samples(history, counts);
+        let mut sum: BTreeMap<(usize, usize), f64> = BTreeMap::new();
+        for s in &samples {
+            let mut seen = vec![0usize; counts.len()];
+            for (t, &o) in s.iter().enumerate() {
+                *sum.entry((o, seen[o])).or_insert(0.0) += t as f64;
+                seen[o] += 1;
+            }
+        }
+        let mut items: Vec<((usize, usize), f64)> = sum.into_iter().collect();
+        items.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        let seq: Vec<usize> = items.iter().map(|e| e.0 .0).collect();
+        let probs = vec![0.0; seq.len()];
+        (seq, probs)
+    }
+
+    /// The sample that agrees most with the others on who comes first.
+    /// The most likely next object, then `rest` after it (so the plan starts where the choice
+    /// model is most sure).
+    fn mode_then(
+        &self,
+        history: &[usize],
+        counts: &[u32],
+        rest: fn(&Model, &[usize], &[u32]) -> (Vec<usize>, Vec<f64>),
+    ) -> (Vec<usize>, Vec<f64>) {
+        if counts.iter().filter(|&&c| c > 0).count() >= 2 {
+            if let Some(d) = self.next_indices("choice", history, counts) {
+                let o = d[0].0;
+                let mut h = history.to_vec();
+                h.push(o + 1);
+                let mut c = counts.to_vec();
+                c[o] -= 1;
+                let (mut seq, mut probs) = rest(self, &h, &c);
+                seq.insert(0, o);
+                probs.insert(0, d[0].1);
+                return (seq, probs);
+            }
+        }
+        rest(self, history, counts)
+    }
+
+    fn medoid_order(&self, history: &[usize], counts: &[u32]) -> (Vec<usize>, Vec<f64>) {
+        let samples = self.samples(history, counts);
+        let n = counts.len();
+        let firsts: Vec<Vec<usize>> = samples
+            .iter()
+            .map(|s| {
+                let mut f = vec![usize::MAX; n];
+                for (t, &o) in s.iter().enumerate() {
+                    if f[o] == usize::MAX {
+                        f[o] = t;
+                    }
+                }
+                f
+            })
+            .collect();
+        let objs: Vec<usize> = (0..n).filter(|&o| counts[o] > 0).collect();
+        let mut m = vec![0.0; n * n];
+        for f in &firsts {
+            for &i in &objs {
+                for &j in &objs {
+                    if f[i] < f[j] {
+                        m[i * n + j] += 1.0;
+                    }
+                }
+            }
+        }
+        let mut best = (f64::NEG_INFINITY, 0);
+        for (k, f) in firsts.iter().enumerate() {
+            let mut score = 0.0;
+            for &i in &objs {
+                for &j in &objs {
+                    if f[i] < f[j] {
+                        score += m[i * n + j];
+                    }
+                }
+            }
+            if score > best.0 {
+                best = (score, k);
+            }
+        }
+        let seq = samples.into_iter().nth(best.1).unwrap_or_default();
+        let probs = vec![0.0; seq.len()];
+        (seq, probs)
     }
 
     /// The method's probabilities for the next object (distinct objects left, best first, ties
@@ -466,7 +652,7 @@ impl Model {
                 let z: f64 = out.iter().map(|e| e.1).sum();
                 out.iter_mut().for_each(|e| e.1 /= z);
             }
-            "choice" => self.choice.distribution(&ctx, &mut out),
+            m if m.starts_with("choice") => self.choice.distribution(&ctx, &mut out),
             _ => return None,
         }
         out.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
@@ -490,30 +676,51 @@ struct ModelFile {
 
 #[derive(Serialize, Deserialize)]
 struct ChoiceFile {
-    /// `same`, `copies`, `rank`, `first`.
-    shared: BTreeMap<String, f64>,
-    objects: Vec<ChoiceObject>,
-    previous: Vec<Weight>,
-    previous2: Vec<Weight>,
-    /// `from` raises its own utility while `to` is still to pack.
-    before: Vec<Weight>,
-    /// `to` is raised once `from` is packed.
-    after: Vec<Weight>,
+    /// One weight per feature (see `choice::FEATURES`).
+    weights: BTreeMap<String, f64>,
+    /// Orders in which `from`'s first copy precedes `to`'s (non-zero counts only).
+    precedes: Vec<Count>,
+    /// Transitions `from -> to` (`from` may be `start`).
+    next: Vec<Count>,
+    /// `from` two steps before `to` (`start` = none).
+    next2: Vec<Count>,
+    /// Per object, its items at each progress bin.
+    positions: Vec<Positions>,
+    /// Choice steps: per object and progress bin, `[available, chosen]`.
+    rate_pos: Vec<RatePos>,
+    /// Choice steps with `from` already packed: `to` available / chosen.
+    rate_packed: Vec<Rate>,
+    /// Choice steps with `from` still left: `to` available / chosen.
+    rate_left: Vec<Rate>,
+    /// Choice steps right after `from` (`start` first): `to` available / chosen.
+    rate_last: Vec<Rate>,
 }
 
 #[derive(Serialize, Deserialize)]
-struct ChoiceObject {
+struct RatePos {
     name: String,
-    pref: f64,
-    progress: f64,
-    progress2: f64,
+    bins: Vec<[u32; 2]>,
 }
 
 #[derive(Serialize, Deserialize)]
-struct Weight {
+struct Rate {
     from: String,
     to: String,
-    weight: f64,
+    available: u32,
+    chosen: u32,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Count {
+    from: String,
+    to: String,
+    count: u32,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Positions {
+    name: String,
+    bins: Vec<u32>,
 }
 
 fn round(x: f64) -> f64 {
@@ -535,42 +742,66 @@ impl From<Model> for ModelFile {
                 m.catalog.names[s - 1].clone()
             }
         };
-        let sparse = |mat: &[f64]| {
+        let table = |t: &[u32], rows: usize, from: &dyn Fn(usize) -> String| {
             let mut out = Vec::new();
-            for s in 0..=n {
+            for r in 0..rows {
                 for o in 0..n {
-                    let w = mat[s * n + o];
-                    if w.abs() >= 1e-6 {
-                        out.push(Weight {
-                            from: state_name(s),
+                    let c = t[r * n + o];
+                    if c > 0 {
+                        out.push(Count {
+                            from: from(r),
                             to: m.catalog.names[o].clone(),
-                            weight: round(w),
+                            count: c,
                         });
                     }
                 }
             }
             out
         };
-        let previous = sparse(&m.choice.prev);
-        let previous2 = sparse(&m.choice.prev2);
-        let square = |mat: &[f64]| {
+        let c = &m.choice;
+        let bins = c.params.bins.max(1);
+        let rates = |t: &[[u32; 2]], rows: usize, from: &dyn Fn(usize) -> String| {
             let mut out = Vec::new();
-            for a in 0..n {
-                for b in 0..n {
-                    let w = mat[a * n + b];
-                    if w.abs() >= 1e-6 {
-                        out.push(Weight {
-                            from: m.catalog.names[a].clone(),
-                            to: m.catalog.names[b].clone(),
-                            weight: round(w),
+            for r in 0..rows {
+                for o in 0..n {
+                    let [available, chosen] = t[r * n + o];
+                    if available > 0 {
+                        out.push(Rate {
+                            from: from(r),
+                            to: m.catalog.names[o].clone(),
+                            available,
+                            chosen,
                         });
                     }
                 }
             }
             out
         };
-        let before = square(&m.choice.before);
-        let after = square(&m.choice.after);
+        let choice = ChoiceFile {
+            weights: crate::choice::FEATURES
+                .iter()
+                .zip(c.weights)
+                .map(|(k, v)| (k.to_string(), round(v)))
+                .collect(),
+            precedes: table(&c.prec, n, &|r| m.catalog.names[r].clone()),
+            next: table(&c.next, n + 1, &state_name),
+            next2: table(&c.next2, n + 1, &state_name),
+            positions: (0..n)
+                .map(|o| Positions {
+                    name: m.catalog.names[o].clone(),
+                    bins: c.pos[o * bins..(o + 1) * bins].to_vec(),
+                })
+                .collect(),
+            rate_pos: (0..n)
+                .map(|o| RatePos {
+                    name: m.catalog.names[o].clone(),
+                    bins: c.rate_pos[o * bins..(o + 1) * bins].to_vec(),
+                })
+                .collect(),
+            rate_packed: rates(&c.rate_packed, n, &|r| m.catalog.names[r].clone()),
+            rate_left: rates(&c.rate_left, n, &|r| m.catalog.names[r].clone()),
+            rate_last: rates(&c.rate_last, n + 1, &state_name),
+        };
         ModelFile {
             format: FORMAT.into(),
             version: VERSION,
@@ -594,25 +825,7 @@ impl From<Model> for ModelFile {
                     ..p.clone()
                 })
                 .collect(),
-            choice: ChoiceFile {
-                shared: crate::choice::SHARED
-                    .iter()
-                    .zip(m.choice.shared)
-                    .map(|(k, v)| (k.to_string(), round(v)))
-                    .collect(),
-                objects: (0..n)
-                    .map(|o| ChoiceObject {
-                        name: m.catalog.names[o].clone(),
-                        pref: round(m.choice.pref[o]),
-                        progress: round(m.choice.prog[o]),
-                        progress2: round(m.choice.prog2[o]),
-                    })
-                    .collect(),
-                previous,
-                previous2,
-                before,
-                after,
-            },
+            choice,
         }
     }
 }
@@ -662,35 +875,72 @@ impl TryFrom<ModelFile> for Model {
             weights.push((from, to, p.probability));
         }
         let chain = Chain::from_weights(n + 1, &weights);
-        let mut choice = ChoiceModel::zeros(n);
-        for (i, k) in crate::choice::SHARED.iter().enumerate() {
-            choice.shared[i] = f.choice.shared.get(*k).copied().unwrap_or(0.0);
+        let mut choice = ChoiceModel::zeros(n, &f.params.choice);
+        let bins = f.params.choice.bins.max(1);
+        for (i, k) in crate::choice::FEATURES.iter().enumerate() {
+            choice.weights[i] = f.choice.weights.get(*k).copied().unwrap_or(0.0);
         }
-        for o in &f.choice.objects {
-            let i = object(&o.name, "choice.objects")?;
-            choice.pref[i] = o.pref;
-            choice.prog[i] = o.progress;
-            choice.prog2[i] = o.progress2;
+        for c in &f.choice.precedes {
+            let a = object(&c.from, "choice.precedes")?;
+            let b = object(&c.to, "choice.precedes")?;
+            choice.prec[a * n + b] = c.count;
         }
-        for w in &f.choice.previous {
-            let s = state(&w.from, "choice.previous")?;
-            let o = object(&w.to, "choice.previous")?;
-            choice.prev[s * n + o] = w.weight;
+        for (t, what) in [
+            (&f.choice.next, "choice.next"),
+            (&f.choice.next2, "choice.next2"),
+        ] {
+            for c in t {
+                let s = state(&c.from, what)?;
+                let o = object(&c.to, what)?;
+                if what == "choice.next" {
+                    choice.next[s * n + o] = c.count;
+                } else {
+                    choice.next2[s * n + o] = c.count;
+                }
+            }
         }
-        for w in &f.choice.previous2 {
-            let s = state(&w.from, "choice.previous2")?;
-            let o = object(&w.to, "choice.previous2")?;
-            choice.prev2[s * n + o] = w.weight;
+        for p in &f.choice.positions {
+            let o = object(&p.name, "choice.positions")?;
+            if p.bins.len() != bins {
+                return Err(format!(
+                    "choice.positions: {:?} has {} bins, params say {bins}",
+                    p.name,
+                    p.bins.len()
+                ));
+            }
+            choice.pos[o * bins..(o + 1) * bins].copy_from_slice(&p.bins);
+            choice.items[o] = p.bins.iter().sum();
         }
-        for w in &f.choice.before {
-            let a = object(&w.from, "choice.before")?;
-            let b = object(&w.to, "choice.before")?;
-            choice.before[a * n + b] = w.weight;
+        for p in &f.choice.rate_pos {
+            let o = object(&p.name, "choice.rate_pos")?;
+            if p.bins.len() != bins {
+                return Err(format!(
+                    "choice.rate_pos: {:?} has {} bins",
+                    p.name,
+                    p.bins.len()
+                ));
+            }
+            choice.rate_pos[o * bins..(o + 1) * bins].copy_from_slice(&p.bins);
         }
-        for w in &f.choice.after {
-            let a = object(&w.from, "choice.after")?;
-            let b = object(&w.to, "choice.after")?;
-            choice.after[a * n + b] = w.weight;
+        for (t, what) in [
+            (&f.choice.rate_packed, "choice.rate_packed"),
+            (&f.choice.rate_left, "choice.rate_left"),
+        ] {
+            for r in t {
+                let a = object(&r.from, what)?;
+                let b = object(&r.to, what)?;
+                let e = [r.available, r.chosen];
+                if what == "choice.rate_packed" {
+                    choice.rate_packed[a * n + b] = e;
+                } else {
+                    choice.rate_left[a * n + b] = e;
+                }
+            }
+        }
+        for r in &f.choice.rate_last {
+            let s = state(&r.from, "choice.rate_last")?;
+            let o = object(&r.to, "choice.rate_last")?;
+            choice.rate_last[s * n + o] = [r.available, r.chosen];
         }
         let mut objects = vec![None; n];
         for o in f.objects {
@@ -710,6 +960,7 @@ impl TryFrom<ModelFile> for Model {
             })
             .collect();
         choice.key = objects.iter().map(|o| o.mean_position).collect();
+        choice.refresh();
         let fallback = fallback_order(&objects);
         Ok(Model {
             params: f.params,
@@ -814,7 +1065,7 @@ mod tests {
         let text = toy().to_json();
         let e = Model::from_json(&text.replace(FORMAT, "other")).unwrap_err();
         assert!(e.to_string().contains("format"), "{e}");
-        let e = Model::from_json(&text.replace("\"version\": 1", "\"version\": 99")).unwrap_err();
+        let e = Model::from_json(&text.replace("\"version\": 2", "\"version\": 99")).unwrap_err();
         assert!(e.to_string().contains("newer"), "{e}");
         let e =
             Model::from_json(&text.replacen("\"to\": \"can\"", "\"to\": \"pear\"", 1)).unwrap_err();

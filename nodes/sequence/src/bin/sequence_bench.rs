@@ -142,7 +142,14 @@ fn main() {
         "\none {}-object order: median (min) of plan_indices, median of plan with names:",
         items.len()
     );
-    for m in ["greedy", "beam3", "beamN", "choice"] {
+    for m in [
+        "greedy",
+        "beam3",
+        "beamN",
+        "choice",
+        "choice_mean",
+        "choice_medoid",
+    ] {
         let (t, tmin) = timed(5001, || {
             std::hint::black_box(model.plan_indices(m, &[], &counts));
         });
