@@ -3,7 +3,8 @@
 //! human-likeness.
 //!
 //! Methods: `random` (a seeded shuffle), `frequency` (mean normalised position in training),
-//! `greedy`, `beamN`, `beam3` (the paper's chain), `choice` (the choice model, beam width 5).
+//! `greedy`, `beamN`, `beam3` (the paper's chain), `choice` (the choice model, beam width 5),
+//! `choice_sample`, `choice_mean`, `choice_medoid` (plans drawn from the choice model).
 //!
 //! Metrics, per fold (then mean +- sample sd over folds):
 //! - `tau`: Kendall tau between the method's full plan and the human order; the k-th copy of an

@@ -1,21 +1,20 @@
 //! The learned models as one value ([`Model`]), their training ([`train`]), planning with them
 //! ([`Model::plan`]) and their versioned JSON file format.
 //!
-//! # File format (`format: "packing-sequence-model"`, `version: 1`)
+//! # File format (`format: "packing-sequence-model"`, `version: 2`)
 //! ```text
 //! {
-//!   "format": "packing-sequence-model", "version": 1,
-//!   "params":   { support_threshold, beam_width, chunk, max_levels, choice: {l2_pref, l2_progress,
-//!                 l2_previous, l2_previous2, l2_before, max_iter} },
+//!   "format": "packing-sequence-model", "version": 2,
+//!   "params":   { support_threshold, beam_width, chunk, max_levels, choice: {pair_prior,
+//!                 next_prior, pos_prior, rate_prior, bins, l2, max_iter} },
 //!   "training": { source, sequences, participants, items },
 //!   "states":   ["start", "002 masterchef can", ...],          // chain states, start first
 //!   "objects":  [{ name, sequences, items, mean_position }],   // per object, sorted by name
 //!   "pairs":    [{ from, to, count, support, probability }],   // the kept chain transitions
-//!   "choice":   { shared: {same, copies, rank, first}, objects: [{ name, pref, progress, progress2 }],
-//!                 previous: [{ from, to, weight }],             // weights with |w| >= 1e-6
-//!                 previous2: [{ from, to, weight }],            // `from` = two steps back
-//!                 before: [{ from, to, weight }],               // `from` raised while `to` is left
-//!                 after: [{ from, to, weight }] }               // `to` raised once `from` is packed
+//!   "choice":   { weights: { <feature>: w },                   // see choice::FEATURES
+//!                 precedes, next, next2: [{ from, to, count }],
+//!                 positions: [{ name, bins }], rate_pos: [{ name, bins: [[available, chosen]] }],
+//!                 rate_packed, rate_left, rate_last: [{ from, to, available, chosen }] }
 //! }
 //! ```
 //! `mean_position` is the mean of position / (length - 1) over the object's items (0 = packed
