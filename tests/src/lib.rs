@@ -295,6 +295,26 @@ where
     ))
 }
 
+/// Calls an idempotent service until it answers: a request sent before the server has matched
+/// our writer (just started, or restarted) is lost, and sending it again is harmless.
+pub fn call_until_answered<Req, Resp>(
+    client: &ros2_client::Client<Req, Resp>,
+    request: Req,
+    timeout: Duration,
+) -> Option<Resp>
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    let deadline = Instant::now() + timeout;
+    while Instant::now() < deadline {
+        if let Some(answer) = call(client, request.clone(), Duration::from_secs(2)) {
+            return Some(answer);
+        }
+    }
+    None
+}
+
 /// Waits until a service server is matched.
 pub fn wait_for_service<Req, Resp>(
     peer: &CellNode,
@@ -315,4 +335,28 @@ pub fn wait_for_service<Req, Resp>(
         },
     ));
     assert!(matched, "no service server matched within {timeout:?}");
+}
+
+/// Runs a command to the end, asserts it succeeded (showing its output if not), returns stdout.
+pub fn run_ok(command: &mut Command) -> String {
+    let output = command
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run {command:?}: {e}"));
+    let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
+    assert!(
+        output.status.success(),
+        "{command:?} failed ({}):\n{stdout}\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    stdout
+}
+
+/// The Cyclone DDS (Python) peer: publishes an order on `rt/orders`, prints what comes back.
+pub fn cyclone_order(args: &[&str]) -> String {
+    run_ok(
+        Command::new(python())
+            .arg(workspace_root().join("tests/python/cyclone_order.py"))
+            .args(args),
+    )
 }

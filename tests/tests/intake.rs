@@ -260,25 +260,14 @@ fn a_cyclone_dds_peer_orders_and_hears_back() {
     }
     let _intake = NodeProcess::start("intake", &[]);
     assert!(_intake.wait_for_log("ready", WAIT));
-    let script = workspace_root().join("tests/python/cyclone_order.py");
-    let output = std::process::Command::new(python())
-        .arg(script)
-        .args([
-            "--order-id",
-            "cyclone-1",
-            "--timeout",
-            "20",
-            "sugar box",
-            "apple",
-        ])
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(
-        output.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let stdout = cyclone_order(&[
+        "--order-id",
+        "cyclone-1",
+        "--timeout",
+        "20",
+        "sugar box",
+        "apple",
+    ]);
     assert!(stdout.contains("status cyclone-1 ACCEPTED"), "{stdout}");
 }
 

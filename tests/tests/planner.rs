@@ -77,15 +77,12 @@ impl Cell {
             .unwrap_or_else(|| panic!("no sequence for {id}"))
     }
 
-    /// `/next_object` is idempotent, so a call that gets no answer (a server that just
-    /// restarted may not have matched our request writer yet) is simply sent again.
     fn ask(&self, id: &str, placed: &[String]) -> NextObjectResponse {
         let request = NextObjectRequest {
             order_id: id.into(),
             placed: placed.to_vec(),
         };
-        (0..10)
-            .find_map(|_| call(&self.next, request.clone(), Duration::from_secs(2)))
+        call_until_answered(&self.next, request, WAIT)
             .unwrap_or_else(|| panic!("no answer from /next_object for {id} {placed:?}"))
     }
 
@@ -117,7 +114,7 @@ fn an_order_goes_in_its_sequence_comes_out_and_next_object_follows_it() {
         (peer, sub)
     };
     let sequence = cell.sequence_of("p-1", &ITEMS);
-    assert_eq!(sequence.method, "beam3");
+    assert_eq!(sequence.method, "choice_medoid");
     assert_eq!(sequence.objects.len(), ITEMS.len());
     assert_eq!(sequence.scores.len(), ITEMS.len());
     assert!(receive_until(&statuses.1, WAIT, |s| s.order_id == "p-1"
@@ -253,27 +250,20 @@ fn a_cyclone_dds_peer_gets_the_packing_sequence() {
         return;
     }
     let _cell = Cell::start();
-    let output = std::process::Command::new(python())
-        .arg(workspace_root().join("tests/python/cyclone_order.py"))
-        .args([
-            "--order-id",
-            "cyclone-seq",
-            "--sequence",
-            "--timeout",
-            "20",
-            "sugar box",
-            "apple",
-            "bread",
-        ])
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&output.stdout);
+    let stdout = cyclone_order(&[
+        "--order-id",
+        "cyclone-seq",
+        "--sequence",
+        "--timeout",
+        "20",
+        "sugar box",
+        "apple",
+        "bread",
+    ]);
     assert!(
-        output.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&output.stderr)
+        stdout.contains("sequence cyclone-seq choice_medoid: "),
+        "{stdout}"
     );
-    assert!(stdout.contains("sequence cyclone-seq beam3: "), "{stdout}");
 }
 
 #[test]
@@ -282,19 +272,13 @@ fn the_demo_runs_the_cell_and_prints_the_sequence() {
         return;
     }
     let home = tempfile::tempdir().unwrap();
-    let output = std::process::Command::new(workspace_root().join("launch_scripts/demo.sh"))
-        .env("PACKING_NETNS", "1")
-        .env("HOME", home.path())
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&output.stdout);
-    assert!(
-        output.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&output.stderr)
+    let stdout = run_ok(
+        std::process::Command::new(workspace_root().join("launch_scripts/demo.sh"))
+            .env("PACKING_NETNS", "1")
+            .env("HOME", home.path()),
     );
     assert!(
-        stdout.contains("status ACCEPTED") && stdout.contains("sequence beam3: "),
+        stdout.contains("status ACCEPTED") && stdout.contains("sequence choice_medoid: "),
         "{stdout}"
     );
     assert!(stdout.contains("planner | INFO ready"), "{stdout}");
@@ -306,35 +290,19 @@ fn parameters_are_visible_and_settable_through_the_parameter_services() {
         return;
     }
     use ros2_client::rcl_interfaces::*;
-    use ros2_client::{Name, Parameter, ParameterValue, ServiceTypeName};
+    use ros2_client::{Parameter, ParameterValue};
     let mut cell = Cell::start();
-    let qos = cell_runtime::qos::service();
-    let service = |name: &str| Name::new("/planner", name).unwrap();
-    let list = cell
-        .peer
-        .node
-        .create_client::<ListParametersRequest, ListParametersResponse>(
-            ServiceMapping::Enhanced,
-            &service("list_parameters"),
-            &ServiceTypeName::new("rcl_interfaces", "ListParameters"),
-            qos.clone(),
-            qos.clone(),
-        )
-        .unwrap();
-    let set = cell
-        .peer
-        .node
-        .create_client::<SetParametersRequest, SetParametersResponse>(
-            ServiceMapping::Enhanced,
-            &service("set_parameters"),
-            &ServiceTypeName::new("rcl_interfaces", "SetParameters"),
-            qos.clone(),
-            qos,
-        )
-        .unwrap();
-    wait_for_service(&cell.peer, &list, WAIT);
-    wait_for_service(&cell.peer, &set, WAIT);
-    let names = call(
+    let list = parameter_client::<ListParametersRequest, ListParametersResponse>(
+        &mut cell,
+        "list_parameters",
+        "ListParameters",
+    );
+    let set = parameter_client::<SetParametersRequest, SetParametersResponse>(
+        &mut cell,
+        "set_parameters",
+        "SetParameters",
+    );
+    let names = call_until_answered(
         &list,
         ListParametersRequest {
             prefixes: vec![],
@@ -363,7 +331,7 @@ fn parameters_are_visible_and_settable_through_the_parameter_services() {
             name: "method".into(),
             value: ParameterValue::String(method.into()),
         };
-        call(
+        call_until_answered(
             &set,
             SetParametersRequest {
                 parameter: vec![parameter.into()],
@@ -381,4 +349,23 @@ fn parameters_are_visible_and_settable_through_the_parameter_services() {
     );
     assert!(set_method("choice").successful);
     assert_eq!(cell.sequence_of("p-choice", &ITEMS).method, "choice");
+}
+
+/// A client of one of the planner's `rcl_interfaces` parameter services.
+fn parameter_client<Req, Resp>(cell: &mut Cell, service: &str, type_name: &str) -> Client<Req, Resp>
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    let qos = qos::service();
+    cell.peer
+        .node
+        .create_client::<Req, Resp>(
+            ServiceMapping::Enhanced,
+            &ros2_client::Name::new("/planner", service).unwrap(),
+            &ros2_client::ServiceTypeName::new("rcl_interfaces", type_name),
+            qos.clone(),
+            qos,
+        )
+        .unwrap()
 }

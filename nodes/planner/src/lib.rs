@@ -170,8 +170,12 @@ mod tests {
     use super::*;
 
     fn planner(dir: &std::path::Path) -> Planner {
+        planner_with(dir, "beam3")
+    }
+
+    fn planner_with(dir: &std::path::Path, method: &str) -> Planner {
         let (store, _) = OrderStore::open(dir).unwrap();
-        Planner::new(Model::builtin(), "beam3", store).unwrap()
+        Planner::new(Model::builtin(), method, store).unwrap()
     }
 
     fn order(id: &str, items: &[&str]) -> Order {
@@ -217,6 +221,26 @@ mod tests {
         }
         let done = ask(&planner, "o1", &placed);
         assert!(done.ok && done.done && done.object.is_empty(), "{done:?}");
+    }
+
+    #[test]
+    fn every_method_replans_deviations_the_same_way_twice() {
+        for method in Model::builtin().methods() {
+            let dir = tempfile::tempdir().unwrap();
+            let mut planner = planner_with(dir.path(), &method);
+            let Planned::New(sequence) = planner.plan_order(&order("o1", &ITEMS)).unwrap() else {
+                panic!()
+            };
+            let deviated = vec![sequence.objects[1].clone()];
+            let answer = ask(&planner, "o1", &deviated);
+            assert!(answer.ok, "{method}: {answer:?}");
+            assert_eq!(answer.remaining.len(), ITEMS.len() - 2, "{method}");
+            assert_eq!(
+                ask(&planner, "o1", &deviated),
+                answer,
+                "{method}: same request, same answer"
+            );
+        }
     }
 
     #[test]

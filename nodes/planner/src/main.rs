@@ -67,7 +67,7 @@ fn run() -> anyhow::Result<()> {
         "planner",
         &[
             ("model", text("")),
-            ("method", text("beam3")),
+            ("method", text("choice_medoid")),
             ("beam_width", ParamValue::Integer(5)),
             ("chunk_length", ParamValue::Integer(3)),
             ("state_dir", text(&default_state_dir())),
