@@ -442,6 +442,38 @@ impl Model {
         rng: &mut rand::rngs::StdRng,
     ) -> (Vec<usize>, Vec<f64>) {
         use rand::Rng;
+        self.walk_choice(history, counts, |dist| {
+            let mut r = rng.random::<f64>();
+            let mut k = 0;
+            while k + 1 < dist.len() && r >= dist[k].1 {
+                r -= dist[k].1;
+                k += 1;
+            }
+            Some(k)
+        })
+    }
+
+    /// The choice model's probability of each step of `seq` (the rest after `history`), so that
+    /// plans made by sorting samples still carry the model's probabilities.
+    fn choice_scores(&self, history: &[usize], counts: &[u32], seq: &[usize]) -> Vec<f64> {
+        let mut next = seq.iter();
+        let (_, probs) = self.walk_choice(history, counts, |dist| {
+            let o = *next.next()?;
+            dist.iter().position(|&(d, _)| d == o)
+        });
+        let mut probs = probs;
+        probs.resize(seq.len(), 0.0);
+        probs
+    }
+
+    /// Walks the choice model from `history`: at each step `pick` chooses an index into the
+    /// distribution over what is left (None stops). Returns the objects and their probabilities.
+    fn walk_choice(
+        &self,
+        history: &[usize],
+        counts: &[u32],
+        mut pick: impl FnMut(&[(usize, f64)]) -> Option<usize>,
+    ) -> (Vec<usize>, Vec<f64>) {
         let n = counts.len();
         let mut packed = vec![0u32; n];
         for &h in history {
@@ -471,15 +503,9 @@ impl Model {
                 start_packed: &packed,
             };
             self.choice.distribution(&ctx, &mut dist);
-            if dist.is_empty() {
+            let Some(k) = (if dist.is_empty() { None } else { pick(&dist) }) else {
                 break;
-            }
-            let mut r = rng.random::<f64>();
-            let mut k = 0;
-            while k + 1 < dist.len() && r >= dist[k].1 {
-                r -= dist[k].1;
-                k += 1;
-            }
+            };
             let (o, p) = dist[k];
             seq.push(o);
             probs.push(p);
@@ -513,7 +539,7 @@ impl Model {
         let mut items: Vec<((usize, usize), f64)> = sum.into_iter().collect();
         items.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         let seq: Vec<usize> = items.iter().map(|e| e.0 .0).collect();
-        let probs = vec![0.0; seq.len()];
+        let probs = self.choice_scores(history, counts, &seq);
         (seq, probs)
     }
 
@@ -583,7 +609,7 @@ impl Model {
             }
         }
         let seq = samples.into_iter().nth(best.1).unwrap_or_default();
-        let probs = vec![0.0; seq.len()];
+        let probs = self.choice_scores(history, counts, &seq);
         (seq, probs)
     }
 
@@ -1078,6 +1104,30 @@ mod tests {
         toy().save(&path).unwrap();
         assert_eq!(Model::load(&path).unwrap().to_json(), text);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn choice_plans_carry_the_model_probability_of_every_step() {
+        let m = Model::builtin();
+        let items: Vec<String> = [
+            "003 cracker box",
+            "004 sugar box",
+            "013 apple",
+            "013 apple",
+            "101 bread",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        for method in ["choice", "choice_sample", "choice_mean", "choice_medoid"] {
+            let plan = m.plan(method, &[], &items).unwrap();
+            assert_eq!(plan.scores.len(), items.len(), "{method}");
+            assert!(
+                plan.scores.iter().all(|p| *p > 0.0 && *p <= 1.0),
+                "{method}: {:?}",
+                plan.scores
+            );
+        }
     }
 
     #[test]
