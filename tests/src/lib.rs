@@ -111,8 +111,15 @@ pub struct NodeProcess {
 
 impl NodeProcess {
     pub fn start(binary_name: &str, args: &[&str]) -> NodeProcess {
-        let mut child = Command::new(binary(binary_name))
-            .args(args)
+        let mut command = Command::new(binary(binary_name));
+        command.args(args);
+        Self::start_command(binary_name, command)
+    }
+
+    /// Any command (e.g. the launch script), watched the same way.
+    pub fn start_command(name: &str, mut command: Command) -> NodeProcess {
+        let binary_name = name;
+        let mut child = command
             .current_dir(workspace_root())
             .stdin(Stdio::null())
             .stdout(Stdio::null())

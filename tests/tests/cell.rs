@@ -1,0 +1,155 @@
+//! The whole cell as the launch script starts it (intake, planner, arm simulation as separate
+//! processes), packing orders end to end over DDS.
+
+use cell_runtime::qos;
+use cell_tests::*;
+use packing_msgs::builtin_interfaces::Time;
+use packing_msgs::msg::{Order, OrderStatus, PlacementResult};
+use std::time::Duration;
+
+const WAIT: Duration = Duration::from_secs(30);
+/// An order's whole execution, in simulated physics at full speed.
+const EXECUTION: Duration = Duration::from_secs(240);
+
+struct Cell {
+    _launch: NodeProcess,
+    _home: tempfile::TempDir,
+    _peer: cell_runtime::CellNode,
+    orders: ros2_client::Publisher<Order>,
+    statuses: ros2_client::Subscription<OrderStatus>,
+    placements: ros2_client::Subscription<PlacementResult>,
+}
+
+impl Cell {
+    fn launch() -> Cell {
+        let home = tempfile::tempdir().unwrap();
+        let mut script =
+            std::process::Command::new(workspace_root().join("launch_scripts/cell.sh"));
+        script.env("HOME", home.path());
+        let launch = NodeProcess::start_command("cell.sh", script);
+        for node in ["intake", "planner", "arm_sim"] {
+            assert!(
+                launch.wait_for_log(&format!("{node} | INFO ready"), WAIT),
+                "{node} did not start"
+            );
+        }
+        let mut peer = test_peer("cell_test");
+        let orders = peer
+            .publisher::<Order>("orders", &qos::reliable(10))
+            .unwrap();
+        let statuses = peer
+            .subscription::<OrderStatus>("order_status", &qos::latched(100))
+            .unwrap();
+        let placements = peer
+            .subscription::<PlacementResult>("placements", &qos::reliable(500))
+            .unwrap();
+        wait_for_subscriber(&peer, &orders, WAIT);
+        Cell {
+            _launch: launch,
+            _home: home,
+            _peer: peer,
+            orders,
+            statuses,
+            placements,
+        }
+    }
+
+    /// Sends an order and waits for its end: the final status and its placements.
+    fn pack(&self, id: &str, items: &[&str]) -> (OrderStatus, Vec<PlacementResult>) {
+        let order = Order {
+            stamp: Time::now(),
+            order_id: id.into(),
+            items: items.iter().map(|s| s.to_string()).collect(),
+        };
+        self.orders.publish(order).unwrap();
+        let end = receive_until(&self.statuses, EXECUTION, |s| {
+            s.order_id == id
+                && matches!(
+                    s.state,
+                    OrderStatus::DONE | OrderStatus::FAILED | OrderStatus::REJECTED
+                )
+        })
+        .unwrap_or_else(|| panic!("{id} did not end"));
+        let mut placements = Vec::new();
+        while placements.len() < items.len() {
+            match receive_until(&self.placements, WAIT, |p| p.order_id == id) {
+                Some(p) => placements.push(p),
+                None => break,
+            }
+        }
+        (end, placements)
+    }
+}
+
+const TEN: [&str; 10] = [
+    "sugar box",
+    "tomato soup can",
+    "tuna fish can",
+    "pudding box",
+    "apple",
+    "lemon",
+    "orange",
+    "plum",
+    "golf ball",
+    "toothpaste",
+];
+
+#[test]
+fn ten_objects_are_packed_into_the_box_without_overloading_anything_fragile() {
+    if !isolated("ten_objects_are_packed_into_the_box_without_overloading_anything_fragile") {
+        return;
+    }
+    let cell = Cell::launch();
+    let (end, placements) = cell.pack("ten", &TEN);
+    assert_eq!(end.state, OrderStatus::DONE, "{end:?}");
+    assert_eq!(placements.len(), TEN.len(), "{placements:?}");
+    for p in &placements {
+        assert!(p.in_box, "{} is not in the box: {p:?}", p.object);
+        for ((below, load), limit) in p.fragile_below.iter().zip(&p.peak_load).zip(&p.load_limit) {
+            assert!(
+                load <= limit,
+                "{} loads {below} with {load:.2} N > {limit} N",
+                p.object
+            );
+        }
+    }
+}
+
+#[test]
+fn an_order_that_cannot_be_packed_fails_with_a_reason_and_the_next_one_is_packed() {
+    if !isolated("an_order_that_cannot_be_packed_fails_with_a_reason_and_the_next_one_is_packed") {
+        return;
+    }
+    let cell = Cell::launch();
+    let too_much = [
+        "bleach cleanser",
+        "bleach cleanser",
+        "cracker box",
+        "cracker box",
+        "mustard bottle",
+    ];
+    let (end, _) = cell.pack("too-much", &too_much);
+    assert_eq!(end.state, OrderStatus::FAILED, "{end:?}");
+    assert!(!end.reason.is_empty(), "{end:?}");
+    let (next, placements) = cell.pack("after", &["apple", "tuna fish can", "sugar box"]);
+    assert_eq!(next.state, OrderStatus::DONE, "{next:?}");
+    assert!(placements.iter().all(|p| p.in_box), "{placements:?}");
+}
+
+#[test]
+fn the_same_order_twice_ends_in_identical_poses() {
+    if !isolated("the_same_order_twice_ends_in_identical_poses") {
+        return;
+    }
+    let cell = Cell::launch();
+    let items = ["cracker box", "tuna fish can", "apple", "bread"];
+    let (first_end, first) = cell.pack("same-1", &items);
+    let (second_end, second) = cell.pack("same-2", &items);
+    assert_eq!(first_end.state, second_end.state);
+    let poses = |ps: &[PlacementResult]| {
+        ps.iter()
+            .map(|p| (p.object.clone(), p.pose.clone()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(poses(&first), poses(&second));
+}
