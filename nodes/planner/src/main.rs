@@ -105,6 +105,7 @@ fn run() -> anyhow::Result<()> {
     let plan_orders = accepted.async_stream().for_each(|sample| {
         match sample {
             Ok((order, _)) => match plan(&cell, &planner, &order) {
+                // PLANNED goes out before the sequence: the executor starts on the sequence.
                 Ok(Planned::New(sequence)) => {
                     log.info(&format!(
                         "planned {:?}: {}",
@@ -117,15 +118,15 @@ fn run() -> anyhow::Result<()> {
                         state: OrderStatus::PLANNED,
                         reason: String::new(),
                     };
-                    if let Err(e) = sequences.publish(sequence) {
-                        log.error(&format!(
-                            "could not publish the sequence of {:?}: {e:?}",
-                            order.order_id
-                        ));
-                    }
                     if let Err(e) = statuses.publish(status) {
                         log.error(&format!(
                             "could not publish the status of {:?}: {e:?}",
+                            order.order_id
+                        ));
+                    }
+                    if let Err(e) = sequences.publish(sequence) {
+                        log.error(&format!(
+                            "could not publish the sequence of {:?}: {e:?}",
                             order.order_id
                         ));
                     }
