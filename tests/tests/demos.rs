@@ -12,18 +12,7 @@ use vr_sim::schedule::{self, Item};
 const WAIT: Duration = Duration::from_secs(60);
 
 fn dataset_dir() -> Option<PathBuf> {
-    let d = std::env::var_os("BOXED_DATASET")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace_root().join("../shared/boxed/Dataset"));
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!(
-            "skipped: no BoxED dataset at {} (set BOXED_DATASET)",
-            d.display()
-        );
-        None
-    }
+    sequence::dataset::shared_for_tests()
 }
 
 fn scratch(name: &str) -> PathBuf {

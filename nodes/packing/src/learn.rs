@@ -5,31 +5,15 @@ use anyhow::{bail, Context, Result};
 use sequence::{dataset, eval, svg, Demonstration, Model, TrainParams};
 use std::path::{Path, PathBuf};
 
-/// The dataset folder: `--dataset`, else `$BOXED_DATASET`, else `../shared/boxed/Dataset` from
-/// the current directory, else the same beside this workspace.
+/// The dataset folder: `--dataset`, else [`dataset::default_dir`].
 pub fn dataset_dir(arg: Option<&Path>) -> Result<PathBuf> {
-    if let Some(d) = arg {
-        return Ok(d.to_path_buf());
+    match arg {
+        Some(d) => Ok(d.to_path_buf()),
+        None => dataset::default_dir().context(
+            "no BoxED dataset: give --dataset DIR or set BOXED_DATASET (looked in ../shared/boxed/Dataset \
+             and beside the workspace)",
+        ),
     }
-    if let Some(d) = std::env::var_os("BOXED_DATASET") {
-        return Ok(PathBuf::from(d));
-    }
-    let candidates = [
-        PathBuf::from("../shared/boxed/Dataset"),
-        PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/boxed/Dataset"
-        )),
-    ];
-    for c in &candidates {
-        if c.is_dir() {
-            return Ok(c.clone());
-        }
-    }
-    bail!(
-        "no BoxED dataset: give --dataset DIR or set BOXED_DATASET (looked in ../shared/boxed/Dataset \
-         and beside the workspace)"
-    )
 }
 
 fn load(dir: &Path) -> Result<Vec<Demonstration>> {

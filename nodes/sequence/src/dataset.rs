@@ -16,6 +16,35 @@
 //! Every failure is a [`DatasetError`] that names the file and what is wrong; nothing panics on
 //! bad input.
 
+/// Where the BoxED dataset is when nobody says: `$BOXED_DATASET`, else `../shared/boxed/Dataset`
+/// from the current directory, else the same beside this workspace.
+pub fn default_dir() -> Option<std::path::PathBuf> {
+    if let Some(d) = std::env::var_os("BOXED_DATASET") {
+        return Some(d.into());
+    }
+    [
+        std::path::PathBuf::from("../shared/boxed/Dataset"),
+        std::path::PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../../shared/boxed/Dataset"
+        )),
+    ]
+    .into_iter()
+    .find(|p| p.is_dir())
+}
+
+/// For tests and benches on the shared scenes: the default folder, or None after saying plainly
+/// that it is absent.
+pub fn shared_for_tests() -> Option<std::path::PathBuf> {
+    let found = default_dir().filter(|d| d.is_dir());
+    if found.is_none() {
+        eprintln!(
+            "skipped: no BoxED dataset (set BOXED_DATASET, or put it at ../shared/boxed/Dataset)"
+        );
+    }
+    found
+}
+
 use serde::Deserialize;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};

@@ -34,23 +34,7 @@ mod shared_dataset_tests {
     use std::path::PathBuf;
 
     pub fn shared_dataset() -> Option<PathBuf> {
-        let d = std::env::var_os("BOXED_DATASET")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| {
-                PathBuf::from(concat!(
-                    env!("CARGO_MANIFEST_DIR"),
-                    "/../../../shared/boxed/Dataset"
-                ))
-            });
-        if d.is_dir() {
-            Some(d)
-        } else {
-            eprintln!(
-                "skipped: BoxED dataset not found at {} (set BOXED_DATASET)",
-                d.display()
-            );
-            None
-        }
+        crate::dataset::shared_for_tests()
     }
 
     #[test]

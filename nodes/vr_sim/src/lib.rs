@@ -13,21 +13,5 @@ pub mod schedule;
 /// message, when they are absent.
 #[cfg(test)]
 pub(crate) fn shared_dataset() -> Option<std::path::PathBuf> {
-    let d = std::env::var_os("BOXED_DATASET")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| {
-            std::path::PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../../shared/boxed/Dataset"
-            ))
-        });
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!(
-            "skipped: BoxED dataset not found at {} (set BOXED_DATASET)",
-            d.display()
-        );
-        None
-    }
+    sequence::dataset::shared_for_tests()
 }

@@ -66,9 +66,9 @@ fn run() -> Result<()> {
     )?;
     let dataset = match cell.param_str("dataset") {
         d if !d.is_empty() => PathBuf::from(d),
-        _ => std::env::var_os("BOXED_DATASET")
-            .map(PathBuf::from)
-            .ok_or_else(|| anyhow!("no dataset: set the `dataset` parameter or BOXED_DATASET"))?,
+        _ => sequence::dataset::default_dir().ok_or_else(|| {
+            anyhow!("no dataset: set the `dataset` parameter or BOXED_DATASET (looked in ../shared/boxed/Dataset)")
+        })?,
     };
     let mut names: Vec<String> = cell
         .param_str("scenes")

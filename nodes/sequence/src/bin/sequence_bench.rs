@@ -62,21 +62,10 @@ fn median<F: FnMut()>(runs: usize, f: F) -> f64 {
 
 fn dataset_dir() -> Option<PathBuf> {
     let args: Vec<String> = std::env::args().collect();
-    if let Some(i) = args.iter().position(|a| a == "--dataset") {
-        return args.get(i + 1).map(PathBuf::from);
+    match args.iter().position(|a| a == "--dataset") {
+        Some(i) => args.get(i + 1).map(PathBuf::from),
+        None => sequence::dataset::default_dir(),
     }
-    if let Some(d) = std::env::var_os("BOXED_DATASET") {
-        return Some(d.into());
-    }
-    [
-        PathBuf::from("../shared/boxed/Dataset"),
-        PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/boxed/Dataset"
-        )),
-    ]
-    .into_iter()
-    .find(|p| p.is_dir())
 }
 
 fn counts_of(model: &Model, items: &[String]) -> Vec<u32> {
