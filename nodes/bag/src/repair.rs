@@ -3,9 +3,7 @@
 //! summary and footer (through a temporary file, renamed over the original); then
 //! `metadata.yaml` is rebuilt from what the files actually hold.
 
-use crate::metadata::{
-    FileInfo, Nanoseconds, NanosecondsSinceEpoch, TopicMetadata, TopicWithCount,
-};
+use crate::metadata::{FileInfo, Nanoseconds, NanosecondsSinceEpoch};
 use crate::reader::{read_file, storage_files, FileRead};
 use crate::writer::{metadata_for, McapFile, TopicSpec, WriterOptions};
 use anyhow::{bail, Context as _, Result};
@@ -78,15 +76,7 @@ pub fn repair(dir: &Path) -> Result<RepairReport> {
     }
     let topics_meta = topics
         .iter()
-        .map(|(spec, count)| TopicWithCount {
-            topic_metadata: TopicMetadata {
-                name: spec.name.clone(),
-                type_name: spec.type_name.clone(),
-                serialization_format: "cdr".into(),
-                offered_qos_profiles: spec.qos.clone(),
-            },
-            message_count: *count,
-        })
+        .map(|(spec, count)| spec.with_count(*count))
         .collect();
     let meta = metadata_for(topics_meta, infos);
     meta.write(dir)?;

@@ -374,15 +374,7 @@ impl BagWriter {
         let topics = self
             .topics
             .iter()
-            .map(|(spec, count)| TopicWithCount {
-                topic_metadata: TopicMetadata {
-                    name: spec.name.clone(),
-                    type_name: spec.type_name.clone(),
-                    serialization_format: "cdr".into(),
-                    offered_qos_profiles: spec.qos.clone(),
-                },
-                message_count: *count,
-            })
+            .map(|(spec, count)| spec.with_count(*count))
             .collect();
         metadata_for(topics, self.closed.clone())
     }
@@ -410,6 +402,21 @@ impl BagWriter {
 }
 
 /// `metadata.yaml` contents for these topics and files.
+impl TopicSpec {
+    /// The topic as `metadata.yaml` lists it, with how many messages it holds.
+    pub(crate) fn with_count(&self, count: u64) -> TopicWithCount {
+        TopicWithCount {
+            topic_metadata: TopicMetadata {
+                name: self.name.clone(),
+                type_name: self.type_name.clone(),
+                serialization_format: "cdr".into(),
+                offered_qos_profiles: self.qos.clone(),
+            },
+            message_count: count,
+        }
+    }
+}
+
 pub(crate) fn metadata_for(topics: Vec<TopicWithCount>, files: Vec<FileInfo>) -> MetadataFile {
     let with_messages: Vec<&FileInfo> = files.iter().filter(|f| f.message_count > 0).collect();
     let start = with_messages

@@ -17,28 +17,37 @@ pub const DEFAULT_TOPICS: &str =
     "/demo/scene,/demo/pick,/demo/place,/vr/headset/pose,/vr/controller/pose,/vr/controller/grip";
 pub const SCENE_TOPIC: &str = "/demo/scene";
 
+/// Calls `$apply!(T, ...)` with every message type the recorder can record: the one list of
+/// them (used for definitions here and for subscriptions in the node).
+#[macro_export]
+macro_rules! with_known_types {
+    ($apply:ident) => {
+        $apply!(
+            packing_msgs::geometry_msgs::PoseStamped,
+            packing_msgs::std_msgs::Bool,
+            packing_msgs::msg::DemoScene,
+            packing_msgs::msg::DemoEvent,
+            packing_msgs::msg::RecorderStatus,
+            packing_msgs::msg::Order,
+            packing_msgs::msg::OrderStatus,
+            packing_msgs::msg::PackingSequence,
+            packing_msgs::msg::PlacementResult,
+            packing_msgs::rosgraph_msgs::Clock,
+            packing_msgs::sensor_msgs::JointState,
+            packing_msgs::tf2_msgs::TFMessage
+        )
+    };
+}
+
 /// The message types the recorder can subscribe to, by `package/msg/Name`.
 pub fn definition_of(type_name: &str) -> Option<&'static str> {
-    use packing_msgs::*;
+    use packing_msgs::RosMessage;
     macro_rules! pick {
         ($($t:ty),*) => {
             $( if type_name == <$t>::ros_name() { return Some(<$t as RosMessage>::DEFINITION); } )*
         };
     }
-    pick!(
-        geometry_msgs::PoseStamped,
-        std_msgs::Bool,
-        msg::DemoScene,
-        msg::DemoEvent,
-        msg::RecorderStatus,
-        msg::Order,
-        msg::OrderStatus,
-        msg::PackingSequence,
-        msg::PlacementResult,
-        rosgraph_msgs::Clock,
-        sensor_msgs::JointState,
-        tf2_msgs::TFMessage
-    );
+    with_known_types!(pick);
     None
 }
 

@@ -52,7 +52,7 @@ impl<T: packing_msgs::RosMessage + serde::Serialize + serde::de::DeserializeOwne
 }
 
 fn subscribe(cell: &mut CellNode, spec: &TopicSpec) -> Result<Box<dyn Source>> {
-    use packing_msgs::*;
+    use packing_msgs::RosMessage;
     let q = qos::reliable(5000);
     macro_rules! by_type {
         ($($t:ty),*) => {
@@ -61,20 +61,7 @@ fn subscribe(cell: &mut CellNode, spec: &TopicSpec) -> Result<Box<dyn Source>> {
             } )*
         };
     }
-    by_type!(
-        geometry_msgs::PoseStamped,
-        std_msgs::Bool,
-        msg::DemoScene,
-        msg::DemoEvent,
-        msg::RecorderStatus,
-        msg::Order,
-        msg::OrderStatus,
-        msg::PackingSequence,
-        msg::PlacementResult,
-        rosgraph_msgs::Clock,
-        sensor_msgs::JointState,
-        tf2_msgs::TFMessage
-    );
+    recorder::with_known_types!(by_type);
     Err(anyhow!(
         "{}: cannot subscribe to type {}",
         spec.name,
