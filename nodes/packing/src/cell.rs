@@ -75,7 +75,7 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
             true
         },
         async {
-            smol::Timer::after(Duration::from_secs(10)).await;
+            smol::Timer::after(Duration::from_secs_f64(args.timeout.min(10.0))).await;
             false
         },
     ));
