@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The demo: builds the cell, starts it in a private network namespace, sends one sample order
 # with `packing order`, prints what comes back, stops the cell and exits with the order's result.
-#   launch_scripts/demo.sh [ITEM...]       (default: a typical BoxED-like grocery order)
+#   launch_scripts/demo.sh [ITEM...]       (default: a ten-item grocery order)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${PACKING_BIN:-$root/target/release}"
@@ -12,7 +12,8 @@ fi
 
 items=("$@")
 if [ ${#items[@]} -eq 0 ]; then
-  items=("cracker box" "sugar box" "tomato soup can" "tuna fish can" "pudding box" "apple" "banana" "bread")
+  items=("sugar box" "tomato soup can" "tuna fish can" "pudding box" "apple" "lemon" "orange" "plum"
+    "golf ball" "toothpaste")
 fi
 
 log="$(mktemp)"
