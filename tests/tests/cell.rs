@@ -153,3 +153,26 @@ fn the_same_order_twice_ends_in_identical_poses() {
     };
     assert_eq!(poses(&first), poses(&second));
 }
+
+#[test]
+fn the_demo_packs_its_order_and_prints_where_everything_went() {
+    if !isolated("the_demo_packs_its_order_and_prints_where_everything_went") {
+        return;
+    }
+    let home = tempfile::tempdir().unwrap();
+    let stdout = run_ok(
+        std::process::Command::new(workspace_root().join("launch_scripts/demo.sh"))
+            .env("PACKING_NETNS", "1")
+            .env("HOME", home.path()),
+    );
+    for line in [
+        "status ACCEPTED",
+        "status PLANNED",
+        "sequence choice_medoid: ",
+        "status DONE",
+        "planner | INFO ready",
+    ] {
+        assert!(stdout.contains(line), "no `{line}` in\n{stdout}");
+    }
+    assert_eq!(stdout.matches(") in the box").count(), 10, "{stdout}");
+}

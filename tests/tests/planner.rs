@@ -267,24 +267,6 @@ fn a_cyclone_dds_peer_gets_the_packing_sequence() {
 }
 
 #[test]
-fn the_demo_runs_the_cell_and_prints_the_sequence() {
-    if !isolated("the_demo_runs_the_cell_and_prints_the_sequence") {
-        return;
-    }
-    let home = tempfile::tempdir().unwrap();
-    let stdout = run_ok(
-        std::process::Command::new(workspace_root().join("launch_scripts/demo.sh"))
-            .env("PACKING_NETNS", "1")
-            .env("HOME", home.path()),
-    );
-    assert!(
-        stdout.contains("status ACCEPTED") && stdout.contains("sequence choice_medoid: "),
-        "{stdout}"
-    );
-    assert!(stdout.contains("planner | INFO ready"), "{stdout}");
-}
-
-#[test]
 fn parameters_are_visible_and_settable_through_the_parameter_services() {
     if !isolated("parameters_are_visible_and_settable_through_the_parameter_services") {
         return;
