@@ -45,6 +45,9 @@ struct Args {
     /// Skip the packing outcome (3).
     #[arg(long)]
     skip_packing: bool,
+    /// Print every order's outcome (objects in the box, box volume filled, reason).
+    #[arg(long)]
+    verbose: bool,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -169,6 +172,23 @@ fn main() -> anyhow::Result<()> {
                     }
                     other => anyhow::bail!("unknown policy `{other}` (random, heuristic, beam3)"),
                 };
+                if args.verbose {
+                    let in_box = out.objects.iter().filter(|o| o.in_box).count();
+                    let filled: f64 = out
+                        .objects
+                        .iter()
+                        .filter(|o| o.in_box)
+                        .filter_map(|o| catalog.get(&o.name).map(|s| s.volume()))
+                        .sum();
+                    println!(
+                        "  {name} o{k}: {in_box}/{} in box, {:.0}% filled, {:?}",
+                        out.objects.len(),
+                        100.0 * filled / catalog.box_spec.volume(),
+                        out.outcome
+                    );
+                    let packed: Vec<&str> = out.objects.iter().map(|o| o.object.as_str()).collect();
+                    println!("    {}", packed.join(", "));
+                }
                 stats.add(&out, &catalog);
             }
             println!(
