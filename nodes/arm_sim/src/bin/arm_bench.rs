@@ -7,7 +7,7 @@
 //!    bounding volumes sum to 70-90% of the box) for each order policy: share of objects in the box,
 //!    of orders completed, and of fragile objects loaded beyond their limit.
 //!
-//! `cargo run --release -p arm_sim --features beam3 --bin arm_bench -- --help`
+//! `cargo run --release -p arm_sim --bin arm_bench -- --help`
 
 use arm_sim::episode::{run_order, EpisodeConfig, EpisodeOutcome, NoObserver, OrderOutcome};
 use arm_sim::policy;
@@ -29,8 +29,7 @@ struct Args {
     #[arg(long, default_value_t = 50)]
     orders: usize,
     /// Order policies to compare: random, heuristic (large first, fragile last), beam3 (the
-    /// `sequence` crate's built-in model, asked after every placement like /next_object; needs
-    /// `--features beam3`).
+    /// `sequence` crate's built-in model, asked after every placement like /next_object).
     #[arg(long, value_delimiter = ',', default_value = "random,heuristic,beam3")]
     policy: Vec<String>,
     /// Seed of the order draw and the table layouts.
@@ -113,10 +112,6 @@ fn main() -> anyhow::Result<()> {
         );
         let model = beam3::load(&args.policy);
         for name in &args.policy {
-            if name == "beam3" && model.is_none() {
-                println!("{name:<10} skipped: {}", beam3::UNAVAILABLE);
-                continue;
-            }
             let start = Instant::now();
             let mut stats = Stats::default();
             for (k, items) in orders.iter().enumerate() {
@@ -159,7 +154,11 @@ fn main() -> anyhow::Result<()> {
                             if left.is_empty() {
                                 return Ok(None);
                             }
-                            beam3::next(model.as_ref().expect("checked above"), placed, &left)
+                            beam3::next(
+                                model.as_ref().expect("loaded when beam3 is asked for"),
+                                placed,
+                                &left,
+                            )
                         };
                         run_order(
                             &cfg,
@@ -225,24 +224,15 @@ fn main() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The Beam-3 policy from the `sequence` crate, when built with `--features beam3`.
-#[cfg(feature = "beam3")]
+/// The Beam-3 policy: the paper's method from the `sequence` crate's built-in model.
 mod beam3 {
-    pub const UNAVAILABLE: &str =
-        "sequence::Model::builtin() does not load (config/model.json vs the sequence crate)";
     pub type Model = sequence::Model;
 
-    /// The built-in model, if beam3 is asked for and it loads (the crate is young: a model file
-    /// that does not match skips beam3, not the bench).
     pub fn load(policies: &[String]) -> Option<Model> {
-        if !policies.iter().any(|p| p == "beam3") {
-            return None;
-        }
-        let hook = std::panic::take_hook();
-        std::panic::set_hook(Box::new(|_| {}));
-        let m = std::panic::catch_unwind(sequence::Model::builtin).ok();
-        std::panic::set_hook(hook);
-        m
+        policies
+            .iter()
+            .any(|p| p == "beam3")
+            .then(sequence::Model::builtin)
     }
 
     pub fn next(
@@ -254,21 +244,6 @@ mod beam3 {
             .plan("beam3", placed, left)
             .map_err(|e| e.to_string())?;
         Ok(plan.objects.into_iter().next())
-    }
-}
-
-#[cfg(not(feature = "beam3"))]
-mod beam3 {
-    pub const UNAVAILABLE: &str =
-        "built without the `beam3` feature (cargo build --release -p arm_sim --features beam3)";
-    pub enum Model {}
-
-    pub fn load(_: &[String]) -> Option<Model> {
-        None
-    }
-
-    pub fn next(model: &Model, _: &[String], _: &[String]) -> Result<Option<String>, String> {
-        match *model {}
     }
 }
 
