@@ -14,6 +14,11 @@
 //! pos        ln((h[o][bin(x)] + g / B) / (items(o) + g))    where in the order o is packed
 //! same       [o == last]     copies  ln(copies of o left)
 //! rank       o's rank among what is left by mean position, in [0, 1]    first  [rank == 0]
+//! rate, rate_pos, rate_packed, rate_left, rate_last    choice rates (see `ChoiceModel`)
+//! rate_last_pos  rate right after the last object, in the first / second half of the order
+//! pair_min   min(0, min over the others j left of ln((n[o<j] + a) / (n[j<o] + a)))
+//!            (the strongest "j usually comes before o" among what is left)
+//! rate_left_max  max(0, max over the others j left of o's rate given j left)
 //! ```
 //!
 //! `n[o<j]` = training orders in which o's first copy precedes j's; `c[s -> o]` = transitions;
@@ -62,7 +67,7 @@ impl Default for ChoiceParams {
 }
 
 /// Feature names, in weight order.
-pub const FEATURES: [&str; 15] = [
+pub const FEATURES: [&str; 18] = [
     "pair_mean",
     "pair_sum",
     "pair_done",
@@ -78,6 +83,9 @@ pub const FEATURES: [&str; 15] = [
     "rate_packed",
     "rate_left",
     "rate_last",
+    "rate_last_pos",
+    "pair_min",
+    "rate_left_max",
 ];
 pub const D: usize = FEATURES.len();
 
@@ -106,6 +114,9 @@ pub struct ChoiceModel {
     pub rate_left: Vec<[u32; 2]>,
     /// ... and right after state s (`rate_last[s * n + o]`, s = 0: start).
     pub rate_last: Vec<[u32; 2]>,
+    /// ... right after state s in the first (h = 0) or second (h = 1) half of the order
+    /// (`rate_last_pos[(h * (n + 1) + s) * n + o]`).
+    pub rate_last_pos: Vec<[u32; 2]>,
     pub weights: [f64; D],
     /// Mean position of each object in training (orders `rank`).
     pub key: Vec<f64>,
@@ -125,6 +136,7 @@ struct Cache {
     rate_packed: Vec<f64>,
     rate_left: Vec<f64>,
     rate_last: Vec<f64>,
+    rate_last_pos: Vec<f64>,
 }
 
 #[inline]
@@ -165,6 +177,12 @@ fn ranks(alts: &[(usize, u32)], key: &[f64], out: &mut Vec<f64>) {
     }
 }
 
+/// Which half of the order progress `x` is in (0 or 1).
+#[inline]
+fn half(x: f64) -> usize {
+    (x >= 0.5) as usize
+}
+
 #[inline]
 fn add(c: &mut u32, sign: i32) {
     *c = c.wrapping_add_signed(sign);
@@ -185,6 +203,7 @@ impl ChoiceModel {
             rate_packed: vec![[0; 2]; n * n],
             rate_left: vec![[0; 2]; n * n],
             rate_last: vec![[0; 2]; (n + 1) * n],
+            rate_last_pos: vec![[0; 2]; 2 * (n + 1) * n],
             weights: [0.0; D],
             key: vec![0.5; n],
             cache: Cache::default(),
@@ -230,6 +249,10 @@ impl ChoiceModel {
                     add(&mut e[0], sign);
                     add(&mut e[1], chosen);
                     let e = &mut self.rate_last[last * n + a];
+                    add(&mut e[0], sign);
+                    add(&mut e[1], chosen);
+                    let h = half(t as f64 / len);
+                    let e = &mut self.rate_last_pos[(h * (n + 1) + last) * n + a];
                     add(&mut e[0], sign);
                     add(&mut e[1], chosen);
                     for &j in &packed {
@@ -326,7 +349,11 @@ impl ChoiceModel {
         let rate_last = (0..(n + 1) * n)
             .map(|i| self.rate_log(self.rate_last[i], rate[i % n.max(1)]))
             .collect();
+        let rate_last_pos = (0..2 * (n + 1) * n)
+            .map(|i| self.rate_log(self.rate_last_pos[i], rate[i % n.max(1)]))
+            .collect();
         self.cache = Cache {
+            rate_last_pos,
             pair,
             next,
             next2,
@@ -351,10 +378,13 @@ impl ChoiceModel {
         for (i, &(o, left)) in v.alts.iter().enumerate() {
             let row = &c.pair[o * n..(o + 1) * n];
             let (mut s, mut rl) = (0.0, 0.0);
+            let (mut pmin, mut rlmax) = (0.0f64, 0.0f64);
             for &(j, _) in v.alts {
                 if j != o {
                     s += row[j];
                     rl += c.rate_left[j * n + o];
+                    pmin = pmin.min(row[j]);
+                    rlmax = rlmax.max(c.rate_left[j * n + o]);
                 }
             }
             let (mut done, mut rp) = (0.0, 0.0);
@@ -379,6 +409,9 @@ impl ChoiceModel {
                 rp / np,
                 rl / km,
                 c.rate_last[v.last * n + o],
+                c.rate_last_pos[(half(v.x) * (n + 1) + v.last) * n + o],
+                pmin,
+                rlmax,
             ];
             out.push(f);
         }

@@ -1,10 +1,10 @@
 //! The learned models as one value ([`Model`]), their training ([`train`]), planning with them
 //! ([`Model::plan`]) and their versioned JSON file format.
 //!
-//! # File format (`format: "packing-sequence-model"`, `version: 2`)
+//! # File format (`format: "packing-sequence-model"`, `version: 3`)
 //! ```text
 //! {
-//!   "format": "packing-sequence-model", "version": 2,
+//!   "format": "packing-sequence-model", "version": 3,
 //!   "params":   { support_threshold, beam_width, chunk, max_levels, choice: {pair_prior,
 //!                 next_prior, pos_prior, rate_prior, bins, l2, max_iter} },
 //!   "training": { source, sequences, participants, items },
@@ -14,9 +14,12 @@
 //!   "choice":   { weights: { <feature>: w },                   // see choice::FEATURES
 //!                 precedes, next, next2: [{ from, to, count }],
 //!                 positions: [{ name, bins }], rate_pos: [{ name, bins: [[available, chosen]] }],
-//!                 rate_packed, rate_left, rate_last: [{ from, to, available, chosen }] }
+//!                 rate_packed, rate_left, rate_last: [{ from, to, available, chosen }],
+//!                 rate_last_pos: [first half, second half: [{ from, to, available, chosen }]] }
 //! }
 //! ```
+//! Version 3 added `rate_last_pos` and three weights; a version-2 file still loads (the
+//! table is empty and the new weights are 0, which is exactly the version-2 model).
 //! `mean_position` is the mean of position / (length - 1) over the object's items (0 = packed
 //! first); it orders the `frequency` baseline and the search fallback. A reader rejects another
 //! `format` or a newer `version`.
@@ -30,7 +33,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 pub const FORMAT: &str = "packing-sequence-model";
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 
 /// Every constant of training and planning.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -719,6 +722,9 @@ struct ChoiceFile {
     rate_left: Vec<Rate>,
     /// Choice steps right after `from` (`start` first): `to` available / chosen.
     rate_last: Vec<Rate>,
+    /// As `rate_last`, in the first and the second half of the order (version 3).
+    #[serde(default)]
+    rate_last_pos: Vec<Vec<Rate>>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -826,6 +832,11 @@ impl From<Model> for ModelFile {
             rate_packed: rates(&c.rate_packed, n, &|r| m.catalog.names[r].clone()),
             rate_left: rates(&c.rate_left, n, &|r| m.catalog.names[r].clone()),
             rate_last: rates(&c.rate_last, n + 1, &state_name),
+            rate_last_pos: c
+                .rate_last_pos
+                .chunks((n + 1) * n)
+                .map(|t| rates(t, n + 1, &state_name))
+                .collect(),
         };
         ModelFile {
             format: FORMAT.into(),
@@ -967,6 +978,16 @@ impl TryFrom<ModelFile> for Model {
             let o = object(&r.to, "choice.rate_last")?;
             choice.rate_last[s * n + o] = [r.available, r.chosen];
         }
+        if f.choice.rate_last_pos.len() > 2 {
+            return Err("choice.rate_last_pos: more than two halves".into());
+        }
+        for (h, t) in f.choice.rate_last_pos.iter().enumerate() {
+            for r in t {
+                let s = state(&r.from, "choice.rate_last_pos")?;
+                let o = object(&r.to, "choice.rate_last_pos")?;
+                choice.rate_last_pos[(h * (n + 1) + s) * n + o] = [r.available, r.chosen];
+            }
+        }
         let mut objects = vec![None; n];
         for o in f.objects {
             let i = object(&o.name, "objects")?;
@@ -1086,11 +1107,29 @@ mod tests {
     }
 
     #[test]
+    fn reads_version_2_files() {
+        // A version-2 file has no `rate_last_pos` and no weights for the version-3 features:
+        // it loads, and those weights are 0.
+        let mut v: serde_json::Value = serde_json::from_str(&toy().to_json()).unwrap();
+        v["version"] = 2.into();
+        let c = v["choice"].as_object_mut().unwrap();
+        c.remove("rate_last_pos");
+        let w = c["weights"].as_object_mut().unwrap();
+        for k in ["rate_last_pos", "pair_min", "rate_left_max"] {
+            w.remove(k);
+        }
+        let m = Model::from_json(&v.to_string()).unwrap();
+        let d = crate::choice::D;
+        assert!(m.choice.weights[d - 3..].iter().all(|&x| x == 0.0));
+        assert!(m.choice.rate_last_pos.iter().all(|e| *e == [0, 0]));
+    }
+
+    #[test]
     fn rejects_other_formats_and_bad_names() {
         let text = toy().to_json();
         let e = Model::from_json(&text.replace(FORMAT, "other")).unwrap_err();
         assert!(e.to_string().contains("format"), "{e}");
-        let e = Model::from_json(&text.replace("\"version\": 2", "\"version\": 99")).unwrap_err();
+        let e = Model::from_json(&text.replace("\"version\": 3", "\"version\": 99")).unwrap_err();
         assert!(e.to_string().contains("newer"), "{e}");
         let e =
             Model::from_json(&text.replacen("\"to\": \"can\"", "\"to\": \"pear\"", 1)).unwrap_err();
