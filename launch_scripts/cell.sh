@@ -12,7 +12,7 @@
 # Nodes whose binary is not built are skipped. Build with: cargo build --release --workspace --bins
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-bin="${PACKING_BIN:-$root/target/release}"
+bin="${PACKING_BIN:-${CARGO_TARGET_DIR:-$root/target}/release}"
 namespace="${1:-/}"
 
 # name, then extra ROS arguments

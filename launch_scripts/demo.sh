@@ -4,7 +4,7 @@
 #   launch_scripts/demo.sh [ITEM...]       (default: a ten-item grocery order)
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-bin="${PACKING_BIN:-$root/target/release}"
+bin="${PACKING_BIN:-${CARGO_TARGET_DIR:-$root/target}/release}"
 if [ -z "${PACKING_NETNS:-}" ]; then
   (cd "$root" && cargo build --release --workspace --bins)
   exec "$root/launch_scripts/netns.sh" "$0" "$@"

@@ -3,7 +3,7 @@
 # discovery works and no traffic leaves the machine:  launch_scripts/netns.sh COMMAND [ARGS...]
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-bin="${PACKING_BIN:-$root/target/release}"
+bin="${PACKING_BIN:-${CARGO_TARGET_DIR:-$root/target}/release}"
 if [ -z "${PACKING_NETNS:-}" ]; then
   flags=-rn
   [ "$(id -u)" = 0 ] && flags=-n

@@ -21,7 +21,7 @@ fi
 
 out="$1"
 shift
-bin="${PACKING_BIN:-$root/target/release}"
+bin="${PACKING_BIN:-${CARGO_TARGET_DIR:-$root/target}/release}"
 dataset="${BOXED_DATASET:-$root/../shared/boxed/Dataset}"
 rate="${RATE:-max}"
 scenes="$*"

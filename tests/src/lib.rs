@@ -83,9 +83,9 @@ pub fn workspace_root() -> PathBuf {
         .to_path_buf()
 }
 
-/// A binary of the workspace, built in the same profile as this test.
-pub fn binary(name: &str) -> PathBuf {
-    // Tests live in target/release/deps, bench binaries in target/release.
+/// Where the workspace's binaries are: beside this test's profile (tests live in
+/// target/release/deps, bench binaries in target/release). Scripts get it as `PACKING_BIN`.
+pub fn bin_dir() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
     let dir = exe.parent().unwrap();
     let dir = if dir.ends_with("deps") {
@@ -93,7 +93,12 @@ pub fn binary(name: &str) -> PathBuf {
     } else {
         dir
     };
-    let path = dir.join(name);
+    dir.to_path_buf()
+}
+
+/// A binary of the workspace, built in the same profile as this test.
+pub fn binary(name: &str) -> PathBuf {
+    let path = bin_dir().join(name);
     assert!(
         path.exists(),
         "{} is not built: run `cargo build --release --workspace --bins` first (tests/run.sh does)",

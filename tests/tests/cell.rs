@@ -25,7 +25,9 @@ impl Cell {
         let home = tempfile::tempdir().unwrap();
         let mut script =
             std::process::Command::new(workspace_root().join("launch_scripts/cell.sh"));
-        script.env("HOME", home.path());
+        script
+            .env("HOME", home.path())
+            .env("PACKING_BIN", bin_dir());
         let launch = NodeProcess::start_command("cell.sh", script);
         for node in ["intake", "planner", "arm_sim"] {
             assert!(
@@ -163,6 +165,7 @@ fn the_demo_packs_its_order_and_prints_where_everything_went() {
     let stdout = run_ok(
         std::process::Command::new(workspace_root().join("launch_scripts/demo.sh"))
             .env("PACKING_NETNS", "1")
+            .env("PACKING_BIN", bin_dir())
             .env("HOME", home.path()),
     );
     for line in [

@@ -378,11 +378,10 @@ fn all_shared_scenes_recorded_as_bags_train_the_json_model() {
     // record_demos.sh makes its own network namespace.
     let Some(data) = dataset_dir() else { return };
     let out = scratch("all");
-    let bin_dir = binary("vr_sim").parent().unwrap().to_path_buf();
     let started = Instant::now();
     let run = Command::new(workspace_root().join("launch_scripts/record_demos.sh"))
         .arg(&out)
-        .env("PACKING_BIN", &bin_dir)
+        .env("PACKING_BIN", bin_dir())
         .env("BOXED_DATASET", &data)
         .output()
         .unwrap();
