@@ -20,18 +20,8 @@ pub fn isolated(test_name: &str) -> bool {
             .expect("loopback comes up in the test's network namespace");
         return true;
     }
-    let exe = std::env::current_exe().unwrap();
-    // As root a network namespace is enough; others need a user namespace too.
-    let unshare_flags = if unsafe { libc::geteuid() } == 0 {
-        "-n"
-    } else {
-        "-rn"
-    };
-    let output = Command::new("unshare")
-        .arg(unshare_flags)
-        .arg(&exe)
+    let output = this_process_in_private_network()
         .args([test_name, "--exact", "--nocapture", "--test-threads", "1"])
-        .env(INSIDE, "1")
         .output()
         .expect("`unshare` (util-linux) runs each DDS test in a private network namespace");
     let stdout = String::from_utf8_lossy(&output.stdout);
@@ -44,6 +34,22 @@ pub fn isolated(test_name: &str) -> bool {
     false
 }
 
+/// This executable again, in a new network namespace (as root a network namespace is enough;
+/// others need a user namespace too).
+fn this_process_in_private_network() -> Command {
+    let flags = if unsafe { libc::geteuid() } == 0 {
+        "-n"
+    } else {
+        "-rn"
+    };
+    let mut command = Command::new("unshare");
+    command
+        .arg(flags)
+        .arg(std::env::current_exe().unwrap())
+        .env(INSIDE, "1");
+    command
+}
+
 /// For bench binaries: re-runs the whole process in a private network namespace (once), so the
 /// rest of `main` runs there.
 pub fn enter_private_network() {
@@ -52,16 +58,8 @@ pub fn enter_private_network() {
             .expect("loopback comes up in the network namespace");
         return;
     }
-    let unshare_flags = if unsafe { libc::geteuid() } == 0 {
-        "-n"
-    } else {
-        "-rn"
-    };
-    let status = Command::new("unshare")
-        .arg(unshare_flags)
-        .arg(std::env::current_exe().unwrap())
+    let status = this_process_in_private_network()
         .args(std::env::args().skip(1))
-        .env(INSIDE, "1")
         .status()
         .expect("`unshare` (util-linux) runs the bench in a private network namespace");
     std::process::exit(status.code().unwrap_or(1));

@@ -725,31 +725,7 @@ mod hull_tests {
         let mut config = EpisodeConfig::default();
         config.cell.seed = 1;
         config.cell.mesh_dir = Some(dir);
-        let items: Vec<String> = [
-            "005 tomato soup can",
-            "002 masterchef can",
-            "010 potted meat can",
-            "008 pudding box",
-            "007 tuna fish can",
-            "007 tuna fish can",
-            "103 toothpaste",
-            "102 toothbrush",
-            "014 lemon",
-            "014 lemon",
-            "017 orange",
-            "013 apple",
-            "015 peach",
-            "057 racquetball",
-            "058 golf ball",
-            "058 golf ball",
-            "018 plum",
-            "018 plum",
-            "012 strawberry",
-            "012 strawberry",
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+        let items = crate::policy::twenty_small_items();
         let order = crate::policy::heuristic(&catalog, &items);
         let out = run_order(
             &config,

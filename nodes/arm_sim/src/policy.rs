@@ -43,3 +43,33 @@ pub fn scripted(sequence: Vec<String>) -> impl FnMut(&[String]) -> Result<Option
         Ok(left.into_iter().next())
     }
 }
+
+/// 20 small and medium objects that fit the box together (about 60% of its volume): the bench's
+/// and the hull test's episode.
+pub fn twenty_small_items() -> Vec<String> {
+    [
+        "005 tomato soup can",
+        "002 masterchef can",
+        "010 potted meat can",
+        "008 pudding box",
+        "007 tuna fish can",
+        "007 tuna fish can",
+        "103 toothpaste",
+        "102 toothbrush",
+        "014 lemon",
+        "014 lemon",
+        "017 orange",
+        "013 apple",
+        "015 peach",
+        "057 racquetball",
+        "058 golf ball",
+        "058 golf ball",
+        "018 plum",
+        "018 plum",
+        "012 strawberry",
+        "012 strawberry",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}

@@ -64,7 +64,7 @@ fn main() -> anyhow::Result<()> {
     config.cell.seed = args.seed;
 
     if !args.skip_speed {
-        let items = twenty_items();
+        let items = arm_sim::policy::twenty_small_items();
         println!("== 20-object episode at {} Hz ==", args.rate);
         let prim = timed_episode(&config, &catalog, &items);
         report_speed("primitives", &prim);
@@ -281,35 +281,6 @@ impl Stats {
         self.fragile_over += over;
         self.orders_over += (over > 0) as usize;
     }
-}
-
-/// 20 small and medium objects that fit the box together (about 60% of its volume).
-fn twenty_items() -> Vec<String> {
-    [
-        "005 tomato soup can",
-        "002 masterchef can",
-        "010 potted meat can",
-        "008 pudding box",
-        "007 tuna fish can",
-        "007 tuna fish can",
-        "103 toothpaste",
-        "102 toothbrush",
-        "014 lemon",
-        "014 lemon",
-        "017 orange",
-        "013 apple",
-        "015 peach",
-        "057 racquetball",
-        "058 golf ball",
-        "058 golf ball",
-        "018 plum",
-        "018 plum",
-        "012 strawberry",
-        "012 strawberry",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect()
 }
 
 /// Physics step time (s) with the arm and 20 objects dropped in a heap into the box: 10 s at the
