@@ -179,3 +179,63 @@ fn the_demo_packs_its_order_and_prints_where_everything_went() {
     }
     assert_eq!(stdout.matches(") in the box").count(), 10, "{stdout}");
 }
+
+#[test]
+fn a_planner_killed_mid_order_is_restarted_and_the_order_still_completes() {
+    if !isolated("a_planner_killed_mid_order_is_restarted_and_the_order_still_completes") {
+        return;
+    }
+    let state = tempfile::tempdir().unwrap();
+    let state_param = format!("state_dir:={}", state.path().display());
+    let start_planner = || {
+        let planner = NodeProcess::start("planner", &["--ros-args", "-p", &state_param]);
+        assert!(planner.wait_for_log("ready", WAIT), "planner did not start");
+        planner
+    };
+    let _intake = NodeProcess::start("intake", &[]);
+    let mut planner = start_planner();
+    let arm = NodeProcess::start("arm_sim", &[]);
+    assert!(arm.wait_for_log("ready", WAIT), "arm_sim did not start");
+    let mut peer = test_peer("crash_test");
+    let orders = peer
+        .publisher::<Order>("orders", &qos::reliable(10))
+        .unwrap();
+    let statuses = peer
+        .subscription::<OrderStatus>("order_status", &qos::latched(100))
+        .unwrap();
+    let placements = peer
+        .subscription::<PlacementResult>("placements", &qos::reliable(500))
+        .unwrap();
+    wait_for_subscriber(&peer, &orders, WAIT);
+    let items: Vec<String> = TEN.iter().map(|s| s.to_string()).collect();
+    orders
+        .publish(Order {
+            stamp: Time::now(),
+            order_id: "crash".into(),
+            items,
+        })
+        .unwrap();
+    assert!(receive_until(&statuses, WAIT, |s| s.order_id == "crash"
+        && s.state == OrderStatus::EXECUTING)
+    .is_some());
+    // Mid-order: the arm asks /next_object before each of the ten picks.
+    std::thread::sleep(Duration::from_millis(100));
+    planner.kill_hard();
+    std::thread::sleep(Duration::from_millis(500));
+    let _planner = start_planner();
+    let end = receive_until(&statuses, EXECUTION, |s| {
+        s.order_id == "crash" && matches!(s.state, OrderStatus::DONE | OrderStatus::FAILED)
+    })
+    .expect("the order ends");
+    assert_eq!(
+        end.state,
+        OrderStatus::DONE,
+        "{end:?}\n{}",
+        arm.log_lines().join("\n")
+    );
+    let placed: Vec<PlacementResult> = (0..TEN.len())
+        .filter_map(|_| receive_until(&placements, WAIT, |p| p.order_id == "crash"))
+        .collect();
+    assert_eq!(placed.len(), TEN.len());
+    assert!(placed.iter().all(|p| p.in_box), "{placed:?}");
+}

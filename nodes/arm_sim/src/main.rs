@@ -129,16 +129,25 @@ fn run() -> anyhow::Result<()> {
 
         let ask = |placed: &[String]| -> Result<Option<String>, String> {
             let request = NextObjectRequest { order_id: seq.order_id.clone(), placed: placed.to_vec() };
-            let answer = smol::block_on(smol::future::or(
-                async {
-                    next_object.wait_for_service(node).await;
-                    Some(next_object.async_call_service(request).await)
-                },
-                async {
-                    smol::Timer::after(timeout).await;
-                    None
-                },
-            ));
+            // The answer is idempotent: a request lost to a planner that just (re)started is sent
+            // again every second until `timeout`.
+            let deadline = Instant::now() + timeout;
+            let answer = loop {
+                let attempt = deadline.saturating_duration_since(Instant::now()).min(Duration::from_secs(1));
+                let answer = smol::block_on(smol::future::or(
+                    async {
+                        next_object.wait_for_service(node).await;
+                        Some(next_object.async_call_service(request.clone()).await)
+                    },
+                    async {
+                        smol::Timer::after(attempt).await;
+                        None
+                    },
+                ));
+                if answer.is_some() || Instant::now() >= deadline {
+                    break answer;
+                }
+            };
             match answer {
                 None => Err(format!("no answer from /next_object within {} s", timeout.as_secs_f64())),
                 Some(Err(e)) => Err(format!("/next_object call failed: {e:?}")),
