@@ -209,25 +209,21 @@ pub fn test_peer(name: &str) -> CellNode {
     CellNode::start_with_args(name, &[], Vec::<String>::new()).expect("test peer node starts")
 }
 
+/// Runs `work` for at most `timeout`: its output, or None.
+pub fn within<T>(timeout: Duration, work: impl std::future::Future<Output = T>) -> Option<T> {
+    smol::block_on(smol::future::or(async { Some(work.await) }, async {
+        smol::Timer::after(timeout).await;
+        None
+    }))
+}
+
 /// Waits until the publisher has matched a subscriber (DDS discovery done).
 pub fn wait_for_subscriber<T: serde::Serialize>(
     peer: &CellNode,
     publisher: &Publisher<T>,
     timeout: Duration,
 ) {
-    let matched = smol::block_on(async {
-        smol::future::or(
-            async {
-                publisher.wait_for_subscription(&peer.node).await;
-                true
-            },
-            async {
-                smol::Timer::after(timeout).await;
-                false
-            },
-        )
-        .await
-    });
+    let matched = within(timeout, publisher.wait_for_subscription(&peer.node)).is_some();
     assert!(matched, "no subscriber matched within {timeout:?}");
 }
 
@@ -296,13 +292,7 @@ where
     Req: ros2_client::Message + Clone + 'static,
     Resp: ros2_client::Message + 'static,
 {
-    smol::block_on(smol::future::or(
-        async { client.async_call_service(request).await.ok() },
-        async {
-            smol::Timer::after(timeout).await;
-            None
-        },
-    ))
+    within(timeout, client.async_call_service(request)).and_then(Result::ok)
 }
 
 /// Calls an idempotent service until it answers: a request sent before the server has matched
@@ -334,16 +324,7 @@ pub fn wait_for_service<Req, Resp>(
     Req: ros2_client::Message + Clone + 'static,
     Resp: ros2_client::Message + 'static,
 {
-    let matched = smol::block_on(smol::future::or(
-        async {
-            client.wait_for_service(&peer.node).await;
-            true
-        },
-        async {
-            smol::Timer::after(timeout).await;
-            false
-        },
-    ));
+    let matched = within(timeout, client.wait_for_service(&peer.node)).is_some();
     assert!(matched, "no service server matched within {timeout:?}");
 }
 

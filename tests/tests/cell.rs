@@ -11,13 +11,19 @@ const WAIT: Duration = Duration::from_secs(30);
 /// An order's whole execution, in simulated physics at full speed.
 const EXECUTION: Duration = Duration::from_secs(240);
 
-struct Cell {
-    _launch: NodeProcess,
-    _home: tempfile::TempDir,
+/// The test's side of the cell: it sends orders and hears what becomes of them.
+struct Customer {
     _peer: cell_runtime::CellNode,
     orders: ros2_client::Publisher<Order>,
     statuses: ros2_client::Subscription<OrderStatus>,
     placements: ros2_client::Subscription<PlacementResult>,
+}
+
+/// The cell as the launch script starts it, and a customer.
+struct Cell {
+    _launch: NodeProcess,
+    _home: tempfile::TempDir,
+    customer: Customer,
 }
 
 impl Cell {
@@ -35,6 +41,20 @@ impl Cell {
                 "{node} did not start"
             );
         }
+        Cell {
+            _launch: launch,
+            _home: home,
+            customer: Customer::new(),
+        }
+    }
+
+    fn pack(&self, id: &str, items: &[&str]) -> (OrderStatus, Vec<PlacementResult>) {
+        self.customer.pack(id, items)
+    }
+}
+
+impl Customer {
+    fn new() -> Customer {
         let mut peer = test_peer("cell_test");
         let orders = peer
             .publisher::<Order>("orders", &qos::reliable(10))
@@ -46,9 +66,7 @@ impl Cell {
             .subscription::<PlacementResult>("placements", &qos::reliable(500))
             .unwrap();
         wait_for_subscriber(&peer, &orders, WAIT);
-        Cell {
-            _launch: launch,
-            _home: home,
+        Customer {
             _peer: peer,
             orders,
             statuses,
@@ -56,14 +74,17 @@ impl Cell {
         }
     }
 
-    /// Sends an order and waits for its end: the final status and its placements.
-    fn pack(&self, id: &str, items: &[&str]) -> (OrderStatus, Vec<PlacementResult>) {
+    fn send(&self, id: &str, items: &[&str]) {
         let order = Order {
             stamp: Time::now(),
             order_id: id.into(),
             items: items.iter().map(|s| s.to_string()).collect(),
         };
         self.orders.publish(order).unwrap();
+    }
+
+    /// Waits for the end of an order: its final status and its placements.
+    fn end_of(&self, id: &str, item_count: usize) -> (OrderStatus, Vec<PlacementResult>) {
         let end = receive_until(&self.statuses, EXECUTION, |s| {
             s.order_id == id
                 && matches!(
@@ -72,14 +93,16 @@ impl Cell {
                 )
         })
         .unwrap_or_else(|| panic!("{id} did not end"));
-        let mut placements = Vec::new();
-        while placements.len() < items.len() {
-            match receive_until(&self.placements, WAIT, |p| p.order_id == id) {
-                Some(p) => placements.push(p),
-                None => break,
-            }
-        }
+        let placements = (0..item_count)
+            .map_while(|_| receive_until(&self.placements, WAIT, |p| p.order_id == id))
+            .collect();
         (end, placements)
+    }
+
+    /// Sends an order and waits for its end.
+    fn pack(&self, id: &str, items: &[&str]) -> (OrderStatus, Vec<PlacementResult>) {
+        self.send(id, items);
+        self.end_of(id, items.len())
     }
 }
 
@@ -196,46 +219,25 @@ fn a_planner_killed_mid_order_is_restarted_and_the_order_still_completes() {
     let mut planner = start_planner();
     let arm = NodeProcess::start("arm_sim", &[]);
     assert!(arm.wait_for_log("ready", WAIT), "arm_sim did not start");
-    let mut peer = test_peer("crash_test");
-    let orders = peer
-        .publisher::<Order>("orders", &qos::reliable(10))
-        .unwrap();
-    let statuses = peer
-        .subscription::<OrderStatus>("order_status", &qos::latched(100))
-        .unwrap();
-    let placements = peer
-        .subscription::<PlacementResult>("placements", &qos::reliable(500))
-        .unwrap();
-    wait_for_subscriber(&peer, &orders, WAIT);
-    let items: Vec<String> = TEN.iter().map(|s| s.to_string()).collect();
-    orders
-        .publish(Order {
-            stamp: Time::now(),
-            order_id: "crash".into(),
-            items,
-        })
-        .unwrap();
-    assert!(receive_until(&statuses, WAIT, |s| s.order_id == "crash"
-        && s.state == OrderStatus::EXECUTING)
-    .is_some());
+    let customer = Customer::new();
+    customer.send("crash", &TEN);
+    assert!(
+        receive_until(&customer.statuses, WAIT, |s| s.order_id == "crash"
+            && s.state == OrderStatus::EXECUTING)
+        .is_some()
+    );
     // Mid-order: the arm asks /next_object before each of the ten picks.
     std::thread::sleep(Duration::from_millis(100));
     planner.kill_hard();
     std::thread::sleep(Duration::from_millis(500));
     let _planner = start_planner();
-    let end = receive_until(&statuses, EXECUTION, |s| {
-        s.order_id == "crash" && matches!(s.state, OrderStatus::DONE | OrderStatus::FAILED)
-    })
-    .expect("the order ends");
+    let (end, placed) = customer.end_of("crash", TEN.len());
     assert_eq!(
         end.state,
         OrderStatus::DONE,
         "{end:?}\n{}",
         arm.log_lines().join("\n")
     );
-    let placed: Vec<PlacementResult> = (0..TEN.len())
-        .filter_map(|_| receive_until(&placements, WAIT, |p| p.order_id == "crash"))
-        .collect();
     assert_eq!(placed.len(), TEN.len());
     assert!(placed.iter().all(|p| p.in_box), "{placed:?}");
 }
