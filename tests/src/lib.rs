@@ -119,6 +119,25 @@ impl NodeProcess {
         Self::start_command(binary_name, command)
     }
 
+    /// A node with ROS parameters (`key:=value`, given as `--ros-args -p ...`).
+    pub fn with_params(binary_name: &str, params: &[&str]) -> NodeProcess {
+        let mut args = vec!["--ros-args"];
+        for param in params {
+            args.extend(["-p", param]);
+        }
+        Self::start(binary_name, &args)
+    }
+
+    /// A node with parameters, once it has said it is ready.
+    pub fn ready(binary_name: &str, params: &[&str]) -> NodeProcess {
+        let node = Self::with_params(binary_name, params);
+        assert!(
+            node.wait_for_log("ready", Duration::from_secs(30)),
+            "{binary_name} did not start"
+        );
+        node
+    }
+
     /// Any command (e.g. the launch script), watched the same way.
     pub fn start_command(name: &str, mut command: Command) -> NodeProcess {
         let binary_name = name;
@@ -202,6 +221,11 @@ impl Drop for NodeProcess {
             );
         }
     }
+}
+
+/// The planner, keeping its orders in `state_dir`, once ready.
+pub fn start_planner(state_dir: &std::path::Path) -> NodeProcess {
+    NodeProcess::ready("planner", &[&format!("state_dir:={}", state_dir.display())])
 }
 
 /// The test's own ROS 2 node.

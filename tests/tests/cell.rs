@@ -209,14 +209,8 @@ fn a_planner_killed_mid_order_is_restarted_and_the_order_still_completes() {
         return;
     }
     let state = tempfile::tempdir().unwrap();
-    let state_param = format!("state_dir:={}", state.path().display());
-    let start_planner = || {
-        let planner = NodeProcess::start("planner", &["--ros-args", "-p", &state_param]);
-        assert!(planner.wait_for_log("ready", WAIT), "planner did not start");
-        planner
-    };
     let _intake = NodeProcess::start("intake", &[]);
-    let mut planner = start_planner();
+    let mut planner = start_planner(state.path());
     let arm = NodeProcess::start("arm_sim", &[]);
     assert!(arm.wait_for_log("ready", WAIT), "arm_sim did not start");
     let customer = Customer::new();
@@ -230,7 +224,7 @@ fn a_planner_killed_mid_order_is_restarted_and_the_order_still_completes() {
     std::thread::sleep(Duration::from_millis(100));
     planner.kill_hard();
     std::thread::sleep(Duration::from_millis(500));
-    let _planner = start_planner();
+    let _planner = start_planner(state.path());
     let (end, placed) = customer.end_of("crash", TEN.len());
     assert_eq!(
         end.state,

@@ -209,33 +209,20 @@ fn replayed_scenes_read_back_with_rosbags_and_mcap() {
     let Some(data) = dataset_dir() else { return };
     let out = scratch("readback");
     let scenes = ["p10_s1", "p1_s1"];
-    let mut recorder = NodeProcess::start(
+    let mut recorder = NodeProcess::ready(
         "recorder",
         &[
-            "--ros-args",
-            "-p",
             &format!("output:={}", out.display()),
-            "-p",
             "per_scene:=true",
-            "-p",
             "compression:=lz4",
         ],
     );
-    assert!(
-        recorder.wait_for_log("ready", WAIT),
-        "recorder did not start"
-    );
-    let mut vr = NodeProcess::start(
+    let mut vr = NodeProcess::with_params(
         "vr_sim",
         &[
-            "--ros-args",
-            "-p",
             &format!("dataset:={}", data.display()),
-            "-p",
             &format!("scenes:={}", scenes.join(",")),
-            "-p",
             "rate:=max",
-            "-p",
             "wait_for_recorder:=true",
         ],
     );
@@ -290,33 +277,20 @@ fn a_killed_recorder_keeps_its_flushed_chunks_and_repair_restores_the_bag() {
     }
     let Some(data) = dataset_dir() else { return };
     let out = scratch("killed").join("bag");
-    let mut recorder = NodeProcess::start(
+    let mut recorder = NodeProcess::ready(
         "recorder",
         &[
-            "--ros-args",
-            "-p",
             &format!("output:={}", out.display()),
-            "-p",
             "flush_period_s:=0.2",
-            "-p",
             "chunk_size_kb:=64",
         ],
     );
-    assert!(
-        recorder.wait_for_log("ready", WAIT),
-        "recorder did not start"
-    );
-    let _vr = NodeProcess::start(
+    let _vr = NodeProcess::with_params(
         "vr_sim",
         &[
-            "--ros-args",
-            "-p",
             &format!("dataset:={}", data.display()),
-            "-p",
             "scenes:=p10_s1",
-            "-p",
             "rate:=20",
-            "-p",
             "wait_for_recorder:=true",
         ],
     );

@@ -30,13 +30,6 @@ struct Cell {
     next: Client<NextObjectRequest, NextObjectResponse>,
 }
 
-fn start_planner(state: &std::path::Path) -> NodeProcess {
-    let state_param = format!("state_dir:={}", state.display());
-    let planner = NodeProcess::start("planner", &["--ros-args", "-p", &state_param]);
-    assert!(planner.wait_for_log("ready", WAIT), "planner did not start");
-    planner
-}
-
 impl Cell {
     fn start() -> Cell {
         let intake = NodeProcess::start("intake", &[]);

@@ -135,6 +135,17 @@ pub struct Arm {
     pub mount: Pose,
 }
 
+impl Arm {
+    /// Multibody link ids of the finger joints (kept out of the arm's IK).
+    pub fn finger_links(&self) -> Vec<usize> {
+        self.joints
+            .iter()
+            .filter(|j| j.is_finger)
+            .map(|j| j.link_id)
+            .collect()
+    }
+}
+
 /// One object of the order.
 #[derive(Debug, Clone)]
 pub struct CellObject {

@@ -86,6 +86,15 @@ pub struct EpisodeOutcome {
 }
 
 impl EpisodeOutcome {
+    /// Ids of the objects that did not end in the box.
+    pub fn outside_box(&self) -> Vec<&str> {
+        self.objects
+            .iter()
+            .filter(|o| !o.in_box)
+            .map(|o| o.object.as_str())
+            .collect()
+    }
+
     /// Fragile objects whose peak load exceeded their limit.
     pub fn violations(&self) -> Vec<&FragileLoad> {
         self.fragile
@@ -736,12 +745,7 @@ mod hull_tests {
             &mut NoObserver,
         );
         assert_eq!(out.outcome, OrderOutcome::Done);
-        let outside: Vec<&str> = out
-            .objects
-            .iter()
-            .filter(|o| !o.in_box)
-            .map(|o| o.object.as_str())
-            .collect();
+        let outside = out.outside_box();
         assert!(outside.is_empty(), "outside the box: {outside:?}");
     }
 }

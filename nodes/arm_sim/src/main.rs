@@ -236,16 +236,17 @@ fn pose(p: &FramePose) -> geometry_msgs::Pose {
 }
 
 fn transform(p: &FramePose) -> geometry_msgs::Transform {
-    let [x, y, z] = p.position;
-    let [qx, qy, qz, qw] = p.orientation;
+    let geometry_msgs::Pose {
+        position,
+        orientation,
+    } = pose(p);
     geometry_msgs::Transform {
-        translation: geometry_msgs::Vector3 { x, y, z },
-        rotation: geometry_msgs::Quaternion {
-            x: qx,
-            y: qy,
-            z: qz,
-            w: qw,
+        translation: geometry_msgs::Vector3 {
+            x: position.x,
+            y: position.y,
+            z: position.z,
         },
+        rotation: orientation,
     }
 }
 

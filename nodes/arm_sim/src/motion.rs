@@ -182,13 +182,7 @@ pub fn jump_to(cell: &mut Cell, target: &Pose, rounds: usize) -> f64 {
             .get_multibody_mut(cell.arm.multibody)
             .expect("arm multibody");
         let mut disp = convert::dvector_zeros(mb.ndofs());
-        let fingers: Vec<usize> = cell
-            .arm
-            .joints
-            .iter()
-            .filter(|j| j.is_finger)
-            .map(|j| j.link_id)
-            .collect();
+        let fingers = cell.arm.finger_links();
         mb.inverse_kinematics(
             &cell.world.bodies,
             cell.arm.tcp_link,
@@ -227,13 +221,7 @@ pub fn home_pose(cell: &Cell) -> Pose {
 pub fn track(cell: &mut Cell, target: &Pose, finger: f64) -> f64 {
     let dt = cell.dt as Real;
     let q = joint_positions(cell);
-    let fingers: Vec<usize> = cell
-        .arm
-        .joints
-        .iter()
-        .filter(|j| j.is_finger)
-        .map(|j| j.link_id)
-        .collect();
+    let fingers = cell.arm.finger_links();
     let mb = cell
         .world
         .multibody_joints

@@ -65,6 +65,26 @@ pub struct FileInfo {
     pub message_count: u64,
 }
 
+impl FileInfo {
+    /// The entry of the MCAP file at `path` holding `count` messages logged from `first` to `last` (ns).
+    pub fn new(path: &Path, first: u64, last: u64, count: u64) -> FileInfo {
+        FileInfo {
+            path: path
+                .file_name()
+                .unwrap_or_default()
+                .to_string_lossy()
+                .into_owned(),
+            starting_time: NanosecondsSinceEpoch {
+                nanoseconds_since_epoch: first,
+            },
+            duration: Nanoseconds {
+                nanoseconds: last.saturating_sub(first),
+            },
+            message_count: count,
+        }
+    }
+}
+
 impl MetadataFile {
     pub fn read(dir: &Path) -> anyhow::Result<MetadataFile> {
         let path = dir.join(METADATA_FILE);

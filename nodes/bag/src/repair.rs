@@ -3,7 +3,7 @@
 //! summary and footer (through a temporary file, renamed over the original); then
 //! `metadata.yaml` is rebuilt from what the files actually hold.
 
-use crate::metadata::{FileInfo, Nanoseconds, NanosecondsSinceEpoch};
+use crate::metadata::FileInfo;
 use crate::reader::{read_file, storage_files, FileRead};
 use crate::writer::{metadata_for, McapFile, TopicSpec, WriterOptions};
 use anyhow::{bail, Context as _, Result};
@@ -104,21 +104,7 @@ impl OrDefault for Option<TopicSpec> {
 fn file_info(read: &FileRead) -> FileInfo {
     let first = read.messages.iter().map(|m| m.log_time).min().unwrap_or(0);
     let last = read.messages.iter().map(|m| m.log_time).max().unwrap_or(0);
-    FileInfo {
-        path: read
-            .path
-            .file_name()
-            .unwrap_or_default()
-            .to_string_lossy()
-            .into_owned(),
-        starting_time: NanosecondsSinceEpoch {
-            nanoseconds_since_epoch: first,
-        },
-        duration: Nanoseconds {
-            nanoseconds: last - first,
-        },
-        message_count: read.messages.len() as u64,
-    }
+    FileInfo::new(&read.path, first, last, read.messages.len() as u64)
 }
 
 /// Writes what was recovered to `<file>.repair`, then renames it over the original.

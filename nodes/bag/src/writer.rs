@@ -237,21 +237,8 @@ impl McapFile {
         inner.flush()?;
         let file = inner.inner.into_inner().map_err(|e| anyhow!("{e}"))?;
         file.sync_data().ok();
-        Ok(FileInfo {
-            path: self
-                .path
-                .file_name()
-                .unwrap_or_default()
-                .to_string_lossy()
-                .into_owned(),
-            starting_time: NanosecondsSinceEpoch {
-                nanoseconds_since_epoch: self.first.unwrap_or(0),
-            },
-            duration: Nanoseconds {
-                nanoseconds: self.last.saturating_sub(self.first.unwrap_or(0)),
-            },
-            message_count: self.count,
-        })
+        let first = self.first.unwrap_or(0);
+        Ok(FileInfo::new(&self.path, first, self.last, self.count))
     }
 }
 

@@ -106,11 +106,9 @@ fn resident_mb(pid: u32) -> f64 {
 /// stored orders; restart time with them.
 fn planner(count: usize) {
     let state = tempfile::tempdir().unwrap();
-    let state_param = format!("state_dir:={}", state.path().display());
     let start = || {
         let started = Instant::now();
-        let planner = NodeProcess::start("planner", &["--ros-args", "-p", &state_param]);
-        assert!(planner.wait_for_log("ready", Duration::from_secs(30)));
+        let planner = start_planner(state.path());
         (planner, started.elapsed())
     };
     let (planner, _) = start();

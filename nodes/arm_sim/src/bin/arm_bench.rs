@@ -118,22 +118,12 @@ fn main() -> anyhow::Result<()> {
                 let mut cfg = config.clone();
                 cfg.cell.seed = args.seed.wrapping_add(k as u64);
                 let out = match name.as_str() {
-                    "random" => {
-                        let order = policy::random(
-                            items,
-                            args.seed.wrapping_mul(31).wrapping_add(k as u64),
-                        );
-                        run_order(
-                            &cfg,
-                            &catalog,
-                            &format!("o{k}"),
-                            items,
-                            policy::scripted(order),
-                            &mut NoObserver,
-                        )
-                    }
-                    "heuristic" => {
-                        let order = policy::heuristic(&catalog, items);
+                    "random" | "heuristic" => {
+                        let order = if name == "random" {
+                            policy::random(items, args.seed.wrapping_mul(31).wrapping_add(k as u64))
+                        } else {
+                            policy::heuristic(&catalog, items)
+                        };
                         run_order(
                             &cfg,
                             &catalog,
@@ -335,12 +325,7 @@ fn timed_episode(
 
 fn report_speed(what: &str, (out, wall): &(EpisodeOutcome, f64)) {
     let in_box = out.objects.iter().filter(|o| o.in_box).count();
-    let outside: Vec<&str> = out
-        .objects
-        .iter()
-        .filter(|o| !o.in_box)
-        .map(|o| o.object.as_str())
-        .collect();
+    let outside = out.outside_box();
     println!(
         "{what}: {:.1} s simulated in {:.2} s wall = {:.1}x real time ({} steps, {:.1} us/step); {} of {} objects in the box{}, {}",
         out.sim_time,
