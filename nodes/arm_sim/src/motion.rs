@@ -175,27 +175,40 @@ pub fn set_joint_positions(cell: &mut Cell, q: &[f64]) {
 /// Solves the IK for `target` from the current joints and jumps there (no physics step).
 /// Returns the remaining position error (m).
 pub fn jump_to(cell: &mut Cell, target: &Pose, rounds: usize) -> f64 {
+    let fingers = cell.arm.finger_links();
     for _ in 0..rounds {
         let mb = cell
             .world
             .multibody_joints
             .get_multibody_mut(cell.arm.multibody)
             .expect("arm multibody");
-        let mut disp = convert::dvector_zeros(mb.ndofs());
-        let fingers = cell.arm.finger_links();
-        mb.inverse_kinematics(
-            &cell.world.bodies,
-            cell.arm.tcp_link,
-            &ik_options(),
-            target,
-            |l| !fingers.contains(&l.link_id()),
-            &mut disp,
-        );
+        let disp = ik_displacement(mb, &cell.world.bodies, cell.arm.tcp_link, &fingers, target);
         mb.apply_displacements(disp.as_slice());
         mb.forward_kinematics(&cell.world.bodies, false);
         mb.update_rigid_bodies(&mut cell.world.bodies, true);
     }
     (tcp_pose(cell).translation - target.translation).length() as f64
+}
+
+/// One damped IK solve for the tool-centre point from the current joints, the fingers held still:
+/// the joint displacement that reaches `target`.
+fn ik_displacement(
+    mb: &mut rapier3d::dynamics::Multibody,
+    bodies: &rapier3d::dynamics::RigidBodySet,
+    tcp_link: usize,
+    fingers: &[usize],
+    target: &Pose,
+) -> rapier3d::na::DVector<Real> {
+    let mut disp = convert::dvector_zeros(mb.ndofs());
+    mb.inverse_kinematics(
+        bodies,
+        tcp_link,
+        &ik_options(),
+        target,
+        |l| !fingers.contains(&l.link_id()),
+        &mut disp,
+    );
+    disp
 }
 
 /// Puts the arm in its home pose (tool down, above the table in front of the base). Returns the pose.
@@ -227,15 +240,7 @@ pub fn track(cell: &mut Cell, target: &Pose, finger: f64) -> f64 {
         .multibody_joints
         .get_multibody_mut(cell.arm.multibody)
         .expect("arm multibody");
-    let mut disp = convert::dvector_zeros(mb.ndofs());
-    mb.inverse_kinematics(
-        &cell.world.bodies,
-        cell.arm.tcp_link,
-        &ik_options(),
-        target,
-        |l| !fingers.contains(&l.link_id()),
-        &mut disp,
-    );
+    let disp = ik_displacement(mb, &cell.world.bodies, cell.arm.tcp_link, &fingers, target);
     let reached = {
         let branch = mb.kinematic_branch(cell.arm.tcp_link);
         mb.forward_kinematics_single_branch(
