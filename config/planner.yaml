@@ -7,3 +7,4 @@ planner:
     chunk_length: 3           # Beam-3's chunk
     # state_dir: ~/.ros/packing_cell/planner by default; orders and plans survive restarts there
     service_mapping: enhanced # enhanced (Fast DDS style) | cyclone (rmw_cyclonedds style)
+    busy_poll_us: 1000        # stay awake this long after each request (0 = always sleep): halves /next_object latency

@@ -1,7 +1,7 @@
 //! The sequence planner node: `/orders/accepted` in; `/packing_sequence` and `/order_status`
 //! (PLANNED) out; serves `/next_object`.
 
-use cell_runtime::{qos, run_until_shutdown, service_mapping, CellNode, ParamValue};
+use cell_runtime::{qos, run_until_shutdown_polling, service_mapping, CellNode, ParamValue};
 use futures::StreamExt;
 use packing_msgs::msg::{Order, OrderStatus, PackingSequence};
 use packing_msgs::srv::NextObject;
@@ -9,6 +9,7 @@ use planner::{store::OrderStore, Planned, Planner};
 use std::cell::RefCell;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
 
 fn main() -> ExitCode {
     match run() {
@@ -39,6 +40,8 @@ fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
         )),
         ("beam_width" | "chunk_length", ParamValue::Integer(n)) if (1..=64).contains(n) => Ok(()),
         ("beam_width" | "chunk_length", _) => Err("must be an integer from 1 to 64".into()),
+        ("busy_poll_us", ParamValue::Integer(n)) if (0..=100_000).contains(n) => Ok(()),
+        ("busy_poll_us", _) => Err("must be an integer from 0 to 100000 (microseconds)".into()),
         ("service_mapping", ParamValue::String(m)) if m == "enhanced" || m == "cyclone" => Ok(()),
         ("service_mapping", _) => Err("must be enhanced or cyclone".into()),
         ("model" | "state_dir", ParamValue::String(_)) => Ok(()),
@@ -72,6 +75,7 @@ fn run() -> anyhow::Result<()> {
             ("chunk_length", ParamValue::Integer(3)),
             ("state_dir", text(&default_state_dir())),
             ("service_mapping", text("enhanced")),
+            ("busy_poll_us", ParamValue::Integer(1000)),
         ],
         validate,
     )?;
@@ -166,7 +170,12 @@ fn run() -> anyhow::Result<()> {
             Err(e) => log.warn(&format!("dropped a malformed /next_object request: {e:?}")),
         }
     });
-    run_until_shutdown(futures::future::join(plan_orders, answer_requests))?;
+    // Awake for a moment after each request: the executor's next call usually follows soon.
+    let busy_poll = || Duration::from_micros(cell.param_i64("busy_poll_us").unwrap_or(0) as u64);
+    run_until_shutdown_polling(
+        futures::future::join(plan_orders, answer_requests),
+        busy_poll,
+    )?;
     log.info("shutting down");
     Ok(())
 }

@@ -3,6 +3,7 @@
 //! stderr and `/rosout`, and clean shutdown.
 
 pub mod args;
+pub mod busy_poll;
 pub mod dds_env;
 pub mod logger;
 pub mod netns;
@@ -13,4 +14,4 @@ pub mod shutdown;
 
 pub use node::{service_mapping, CellNode};
 pub use params::ParamValue;
-pub use shutdown::run_until_shutdown;
+pub use shutdown::{run_until_shutdown, run_until_shutdown_polling};

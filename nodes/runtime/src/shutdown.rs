@@ -21,13 +21,24 @@ pub fn shutdown_signal() -> anyhow::Result<impl Future<Output = ()>> {
 
 /// Runs `work` until it ends or a shutdown signal arrives.
 pub fn run_until_shutdown<F: Future>(work: F) -> anyhow::Result<Option<F::Output>> {
+    run_until_shutdown_polling(work, || std::time::Duration::ZERO)
+}
+
+/// As `run_until_shutdown`, staying awake for `window()` after each wake-up (see `busy_poll`).
+pub fn run_until_shutdown_polling<F: Future>(
+    work: F,
+    window: impl Fn() -> std::time::Duration,
+) -> anyhow::Result<Option<F::Output>> {
     let shutdown = shutdown_signal()?;
-    Ok(smol::block_on(async {
-        futures::pin_mut!(work);
-        futures::pin_mut!(shutdown);
-        match futures::future::select(work, shutdown).await {
-            futures::future::Either::Left((output, _)) => Some(output),
-            futures::future::Either::Right(_) => None,
-        }
-    }))
+    Ok(crate::busy_poll::block_on_busy(
+        async {
+            futures::pin_mut!(work);
+            futures::pin_mut!(shutdown);
+            match futures::future::select(work, shutdown).await {
+                futures::future::Either::Left((output, _)) => Some(output),
+                futures::future::Either::Right(_) => None,
+            }
+        },
+        window,
+    ))
 }
