@@ -12,9 +12,8 @@
 //! surface), robot links by their URDF names, objects as `<catalog name> #<k>` (k = 1, 2, ... among
 //! copies of the same object in the order, in order of appearance).
 
-use crate::convert;
+use crate::{convert, layout};
 use catalog::{Catalog, ObjectSpec, Shape};
-use rand::{seq::SliceRandom, SeedableRng};
 use rapier3d::math::{Pose, Real, Rotation, Vector};
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
@@ -68,6 +67,9 @@ pub enum Layout {
     /// Given positions (world frame, on the table; z is ignored, objects are set down on the top)
     /// and yaws, one per item in the order's item order.
     Given(Vec<([f64; 2], f64)>),
+    /// Another table's arrangement (world x, y per item, any offset and scale), mapped into the
+    /// arm's reach by [`layout::from_scene`]: a BoxED scene's table ([`crate::scene`]).
+    Scene(Vec<[f64; 2]>),
 }
 
 /// Everything that shapes a cell; `Default` is the cell of the issue (240 Hz, primitives).
@@ -305,16 +307,25 @@ impl Cell {
 
     fn lay_out(&mut self, layout: &Layout, seed: u64) -> Result<(), CellError> {
         let top = self.table_top() as Real;
-        let poses: Vec<([f64; 2], f64)> = match layout {
-            Layout::Given(p) if p.len() == self.objects.len() => p.clone(),
-            Layout::Given(p) => {
-                return Err(CellError::Invalid(format!(
-                    "the layout gives {} poses for {} objects",
-                    p.len(),
-                    self.objects.len()
-                )))
+        let footprints: Vec<layout::Footprint> = self.objects.iter().map(footprint).collect();
+        let no_room = |i: usize| CellError::TableFull(self.objects[i].id.clone());
+        let given = match layout {
+            Layout::Given(p) => Some(p.len()),
+            Layout::Scene(p) => Some(p.len()),
+            Layout::Auto => None,
+        };
+        if let Some(n) = given.filter(|&n| n != self.objects.len()) {
+            return Err(CellError::Invalid(format!(
+                "the layout gives {n} positions for {} objects",
+                self.objects.len()
+            )));
+        }
+        let poses: Vec<layout::TablePose> = match layout {
+            Layout::Given(p) => p.clone(),
+            Layout::Scene(p) => {
+                layout::from_scene(&self.table_area(), p, &footprints).map_err(no_room)?
             }
-            Layout::Auto => self.auto_layout(seed)?,
+            Layout::Auto => layout::auto(&self.table_area(), &footprints, seed).map_err(no_room)?,
         };
         for (i, (xy, yaw)) in poses.into_iter().enumerate() {
             let (mins, _) = self.objects[i].aabb_at(yaw);
@@ -332,104 +343,29 @@ impl Cell {
         Ok(())
     }
 
-    /// Greedy layout on rings around the arm: each object (in seed-shuffled order, largest first
-    /// within the shuffle's ties) takes the first free slot, checked with parry3d against the box,
-    /// the arm base and the objects already placed. Objects face the arm (yaw = bearing).
-    fn auto_layout(&self, seed: u64) -> Result<Vec<([f64; 2], f64)>, CellError> {
-        let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-        let mut order: Vec<usize> = (0..self.objects.len()).collect();
-        order.shuffle(&mut rng);
-        // Big things first so they find room; the shuffle decides among similar sizes.
-        order.sort_by(|&a, &b| {
-            let fa = footprint(&self.objects[a]);
-            let fb = footprint(&self.objects[b]);
-            fb.partial_cmp(&fa).unwrap_or(std::cmp::Ordering::Equal)
-        });
-        let base = self.arm.mount.translation;
-        let mut slots = Vec::new();
-        for ring in 0..14 {
-            let r = 0.36 + 0.025 * ring as f64;
-            let steps = (2.0 * std::f64::consts::PI * r / 0.02) as usize;
-            for s in 0..steps {
-                let a =
-                    -std::f64::consts::PI + 2.0 * std::f64::consts::PI * s as f64 / steps as f64;
-                // Keep away from behind the arm (the wrist would cross the base) and from the box.
-                if a.abs() > 2.4 || a.abs() < 0.5 {
-                    continue;
-                }
-                slots.push((r, a));
-            }
-        }
-        // Nearest the arm first, then by bearing from the front.
-        slots.sort_by(|p, q| {
-            (p.0 * 1.0 + 0.05 * p.1.abs())
-                .partial_cmp(&(q.0 + 0.05 * q.1.abs()))
-                .unwrap()
-        });
-        let box_aabb = self.box_footprint(0.04);
-        let gap: Real = 0.025;
-        let mut taken: Vec<(Pose, SharedShape)> = Vec::new();
-        let mut out = vec![([0.0; 2], 0.0); self.objects.len()];
-        for &i in &order {
-            let o = &self.objects[i];
-            let mut placed = false;
-            for &(r, a) in &slots {
-                let xy = [base.x as f64 + r * a.cos(), base.y as f64 + r * a.sin()];
-                let yaw = a;
-                let (mins, maxs) = o.aabb_at(0.0);
-                let half = (maxs - mins) * 0.5;
-                let centre_local = Rotation::from_rotation_z(yaw as Real) * ((maxs + mins) * 0.5);
-                let centre = Vector::new(xy[0] as Real, xy[1] as Real, 0.0)
-                    + Vector::new(centre_local.x, centre_local.y, 0.0);
-                let fp = SharedShape::cuboid(half.x + gap, half.y + gap, 0.05);
-                let fp_pose = Pose::from_parts(centre, Rotation::from_rotation_z(yaw as Real));
-                let hits_box = parry3d::query::intersection_test(
-                    &fp_pose,
-                    fp.as_ref(),
-                    &box_aabb.0,
-                    box_aabb.1.as_ref(),
-                )
-                .map(|r| r.intersecting)
-                .unwrap_or(true);
-                if hits_box {
-                    continue;
-                }
-                let hits = taken.iter().any(|(p, s)| {
-                    parry3d::query::intersection_test(&fp_pose, fp.as_ref(), p, s.as_ref())
-                        .map(|r| r.intersecting)
-                        .unwrap_or(true)
-                });
-                if hits {
-                    continue;
-                }
-                taken.push((fp_pose, fp));
-                out[i] = (xy, yaw);
-                placed = true;
-                break;
-            }
-            if !placed {
-                return Err(CellError::TableFull(o.id.clone()));
-            }
-        }
-        Ok(out)
-    }
-
-    /// The box's outer footprint grown by `margin`, as a flat cuboid at table level.
-    fn box_footprint(&self, margin: Real) -> (Pose, SharedShape) {
+    /// The table around the arm, for [`layout`].
+    fn table_area(&self) -> layout::TableArea {
         let b = &self.box_spec;
-        let hx = (b.inner[0] / 2.0 + b.wall) as Real + margin;
-        let hy = (b.inner[1] / 2.0 + b.wall) as Real + margin;
         let c = self.box_frame.translation;
-        (
-            Pose::from_parts(Vector::new(c.x, c.y, 0.0), self.box_frame.rotation),
-            SharedShape::cuboid(hx, hy, 0.05),
-        )
+        let ahead = self.box_frame.rotation * Vector::X;
+        let base = self.arm.mount.translation;
+        layout::TableArea {
+            base: [base.x as f64, base.y as f64],
+            box_centre: [c.x as f64, c.y as f64],
+            box_yaw: (ahead.y as f64).atan2(ahead.x as f64),
+            box_half: [b.inner[0] / 2.0 + b.wall, b.inner[1] / 2.0 + b.wall],
+        }
     }
 }
 
-fn footprint(o: &CellObject) -> f64 {
+/// Footprint at yaw 0 of an object in its rest orientation.
+fn footprint(o: &CellObject) -> layout::Footprint {
     let (mins, maxs) = o.aabb_at(0.0);
-    ((maxs.x - mins.x) * (maxs.y - mins.y)) as f64
+    let (half, centre) = ((maxs - mins) * 0.5, (maxs + mins) * 0.5);
+    layout::Footprint {
+        half: [half.x as f64, half.y as f64],
+        centre: [centre.x as f64, centre.y as f64],
+    }
 }
 
 /// Loads `cell.urdf`: every link with collision geometry becomes a fixed body; returns the frames.

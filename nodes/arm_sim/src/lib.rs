@@ -10,10 +10,12 @@ pub mod cell;
 pub mod convert;
 pub mod episode;
 pub mod grasp;
+pub mod layout;
 pub mod loads;
 pub mod motion;
 pub mod placement;
 pub mod policy;
+pub mod scene;
 
 pub use convert::FramePose;
 pub use episode::{

@@ -9,6 +9,7 @@
 
 use arm_sim::cell::tf_frame_id;
 use arm_sim::episode::{run_order, EpisodeConfig, EpisodeOutcome, OrderOutcome, Snapshot};
+use arm_sim::scene::SceneTable;
 use arm_sim::FramePose;
 use cell_runtime::{qos, run_until_shutdown, CellNode, ParamValue};
 use futures::StreamExt;
@@ -42,6 +43,7 @@ fn run() -> anyhow::Result<()> {
             ("seed", ParamValue::Integer(0)),
             ("service_mapping", ParamValue::String("enhanced".into())),
             ("next_object_timeout", ParamValue::Double(10.0)),
+            ("scene", ParamValue::String(String::new())),
         ],
     )?;
     let catalog = match cell.param_str("catalog").as_str() {
@@ -75,6 +77,19 @@ fn run() -> anyhow::Result<()> {
             .max(0.1),
     );
     let mapping = cell_runtime::service_mapping(&cell.param_str("service_mapping"))?;
+    // A BoxED scene's table replaces the automatic layout; a bad folder is reported and ignored.
+    let scene = match cell.param_str("scene") {
+        d if d.is_empty() => None,
+        d => match SceneTable::load(d.as_ref(), &catalog) {
+            Ok(t) => Some(t),
+            Err(e) => {
+                cell.logger.error(&format!(
+                    "parameter scene: {e}; laying out orders automatically instead"
+                ));
+                None
+            }
+        },
+    };
 
     let sequences =
         cell.subscription::<PackingSequence>("packing_sequence", &qos::reliable(100))?;
@@ -125,7 +140,23 @@ fn run() -> anyhow::Result<()> {
             }
         };
         status(OrderStatus::EXECUTING, String::new());
-        log.info(&format!("executing {}: {} objects", seq.order_id, seq.objects.len()));
+        let mut config = config.clone();
+        if let Some(table) = &scene {
+            match table.layout_for(&seq.objects, &catalog) {
+                Ok(layout) => config.cell.layout = layout,
+                Err(e) => {
+                    log.warn(&format!("failed {}: {e}", seq.order_id));
+                    status(OrderStatus::FAILED, e.to_string());
+                    return futures::future::ready(());
+                }
+            }
+        }
+        log.info(&format!(
+            "executing {}: {} objects, laid out {}",
+            seq.order_id,
+            seq.objects.len(),
+            scene.as_ref().map_or("automatically".to_string(), |t| format!("as on the table of {}", t.key))
+        ));
 
         let ask = |placed: &[String]| -> Result<Option<String>, String> {
             let request = NextObjectRequest { order_id: seq.order_id.clone(), placed: placed.to_vec() };

@@ -5,16 +5,20 @@
 //! 2. step time with the arm, the box and 20 hull objects (the same episode with hulls);
 //! 3. the packing outcome of N orders drawn like BoxED scenes (random objects, copies allowed, whose
 //!    bounding volumes sum to 70-90% of the box) for each order policy: share of objects in the box,
-//!    of orders completed, and of fragile objects loaded beyond their limit.
+//!    of orders completed, and of fragile objects loaded beyond their limit;
+//! 4. the same over real BoxED scenes, when the dataset is there: each scene's table objects as the
+//!    order, laid out as on its table (mapped into the arm's reach).
 //!
 //! `cargo run --release -p arm_sim --bin arm_bench -- --help`
 
+use arm_sim::cell::Layout;
 use arm_sim::episode::{run_order, EpisodeConfig, EpisodeOutcome, NoObserver, OrderOutcome};
 use arm_sim::policy;
+use arm_sim::scene::SceneTable;
 use catalog::Catalog;
 use clap::Parser;
 use rand::{seq::SliceRandom, Rng, SeedableRng};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(Parser)]
@@ -44,6 +48,13 @@ struct Args {
     /// Skip the packing outcome (3).
     #[arg(long)]
     skip_packing: bool,
+    /// BoxED dataset folder for the packing run over real scenes (default: $BOXED_DATASET, else
+    /// ../shared/boxed/Dataset); skipped when absent.
+    #[arg(long)]
+    dataset: Option<PathBuf>,
+    /// Number of BoxED scenes to pack (spread evenly over the dataset; 0: none).
+    #[arg(long, default_value_t = 50)]
+    scenes: usize,
     /// Print every order's outcome (objects in the box, box volume filled, reason).
     #[arg(long)]
     verbose: bool,
@@ -92,123 +103,173 @@ fn main() -> anyhow::Result<()> {
     }
 
     if !args.skip_packing {
-        let orders = draw_orders(&catalog, args.orders, args.seed);
-        let mean_items =
-            orders.iter().map(|o| o.len()).sum::<usize>() as f64 / orders.len().max(1) as f64;
-        println!(
-            "== packing outcome: {} orders like BoxED scenes (70-90% of the box volume, {:.1} objects on average) ==",
-            orders.len(),
-            mean_items
+        let orders: Vec<BenchOrder> = draw_orders(&catalog, args.orders, args.seed)
+            .into_iter()
+            .enumerate()
+            .map(|(k, items)| BenchOrder {
+                id: format!("o{k}"),
+                items,
+                layout: Layout::Auto,
+            })
+            .collect();
+        let title = format!(
+            "{} orders like BoxED scenes (70-90% of the box volume",
+            orders.len()
         );
+        packing_outcome(&args, &config, &catalog, &title, &orders)?;
+
+        match args.dataset.clone().or_else(sequence::dataset::default_dir) {
+            Some(dir) if args.scenes > 0 => {
+                let orders = scene_orders(&dir, args.scenes, &catalog)?;
+                let title = format!(
+                    "{} BoxED scenes from {} (their tables mapped into reach",
+                    orders.len(),
+                    dir.display()
+                );
+                packing_outcome(&args, &config, &catalog, &title, &orders)?;
+            }
+            Some(_) => {}
+            None => println!(
+                "== BoxED scenes: skipped, no dataset (pass --dataset DIR or set BOXED_DATASET) =="
+            ),
+        }
+    }
+    Ok(())
+}
+
+/// One order of a packing run: its items (on the table in this order) and how they lie there.
+struct BenchOrder {
+    id: String,
+    items: Vec<String>,
+    layout: Layout,
+}
+
+/// `n` scenes spread evenly over a BoxED dataset, each as its table's objects in its layout.
+fn scene_orders(dir: &Path, n: usize, catalog: &Catalog) -> anyhow::Result<Vec<BenchOrder>> {
+    let scenes = sequence::dataset::load_dataset(dir, Default::default())?;
+    let n = n.min(scenes.len());
+    (0..n)
+        .map(|i| {
+            let table = SceneTable::from_scene(&scenes[i * scenes.len() / n], catalog)?;
+            let items = table.items();
+            let layout = table.layout_for(&items, catalog)?;
+            Ok(BenchOrder {
+                id: table.key,
+                items,
+                layout,
+            })
+        })
+        .collect()
+}
+
+/// Packs every order with every policy and prints one line of shares per policy.
+fn packing_outcome(
+    args: &Args,
+    config: &EpisodeConfig,
+    catalog: &Catalog,
+    title: &str,
+    orders: &[BenchOrder],
+) -> anyhow::Result<()> {
+    let mean_items =
+        orders.iter().map(|o| o.items.len()).sum::<usize>() as f64 / orders.len().max(1) as f64;
+    println!("== packing outcome: {title}, {mean_items:.1} objects on average) ==");
+    println!(
+        "{:<10} {:>8} {:>11} {:>10} {:>13} {:>15} {:>9}",
+        "policy", "in box", "box filled", "completed", "fragile over", "orders w/ over", "wall s"
+    );
+    let model = beam3::load(&args.policy);
+    for name in &args.policy {
+        let start = Instant::now();
+        let mut stats = Stats::default();
+        for (k, order) in orders.iter().enumerate() {
+            let items = &order.items;
+            let mut cfg = config.clone();
+            cfg.cell.seed = args.seed.wrapping_add(k as u64);
+            cfg.cell.layout = order.layout.clone();
+            let out = match name.as_str() {
+                "random" | "heuristic" => {
+                    let sequence = if name == "random" {
+                        policy::random(items, args.seed.wrapping_mul(31).wrapping_add(k as u64))
+                    } else {
+                        policy::heuristic(catalog, items)
+                    };
+                    run_order(
+                        &cfg,
+                        catalog,
+                        &order.id,
+                        items,
+                        policy::scripted(sequence),
+                        &mut NoObserver,
+                    )
+                }
+                "beam3" => {
+                    let next = |placed: &[String]| {
+                        let mut left = items.clone();
+                        for p in placed {
+                            if let Some(i) = left.iter().position(|x| x == p) {
+                                left.remove(i);
+                            }
+                        }
+                        if left.is_empty() {
+                            return Ok(None);
+                        }
+                        beam3::next(
+                            model.as_ref().expect("loaded when beam3 is asked for"),
+                            placed,
+                            &left,
+                        )
+                    };
+                    run_order(&cfg, catalog, &order.id, items, next, &mut NoObserver)
+                }
+                other => anyhow::bail!("unknown policy `{other}` (random, heuristic, beam3)"),
+            };
+            if args.verbose {
+                let in_box = out.objects.iter().filter(|o| o.in_box).count();
+                let filled: f64 = out
+                    .objects
+                    .iter()
+                    .filter(|o| o.in_box)
+                    .filter_map(|o| catalog.get(&o.name).map(|s| s.volume()))
+                    .sum();
+                println!(
+                    "  {name} {}: {in_box}/{} in box, {:.0}% filled, {:?}",
+                    order.id,
+                    out.objects.len(),
+                    100.0 * filled / catalog.box_spec.volume(),
+                    out.outcome
+                );
+                let packed: Vec<&str> = out.objects.iter().map(|o| o.object.as_str()).collect();
+                println!("    {}", packed.join(", "));
+            }
+            stats.add(&out, catalog);
+        }
         println!(
-            "{:<10} {:>8} {:>11} {:>10} {:>13} {:>15} {:>9}",
-            "policy",
-            "in box",
-            "box filled",
-            "completed",
-            "fragile over",
-            "orders w/ over",
-            "wall s"
+            "{:<10} {:>7.1}% {:>10.1}% {:>9.1}% {:>12.1}% {:>14.1}% {:>9.1}",
+            name,
+            100.0 * stats.in_box as f64 / stats.objects.max(1) as f64,
+            100.0 * stats.volume_in_box / (stats.orders.max(1) as f64 * catalog.box_spec.volume()),
+            100.0 * stats.done as f64 / stats.orders.max(1) as f64,
+            100.0 * stats.fragile_over as f64 / stats.fragile.max(1) as f64,
+            100.0 * stats.orders_over as f64 / stats.orders.max(1) as f64,
+            start.elapsed().as_secs_f64()
         );
-        let model = beam3::load(&args.policy);
-        for name in &args.policy {
-            let start = Instant::now();
-            let mut stats = Stats::default();
-            for (k, items) in orders.iter().enumerate() {
-                let mut cfg = config.clone();
-                cfg.cell.seed = args.seed.wrapping_add(k as u64);
-                let out = match name.as_str() {
-                    "random" | "heuristic" => {
-                        let order = if name == "random" {
-                            policy::random(items, args.seed.wrapping_mul(31).wrapping_add(k as u64))
-                        } else {
-                            policy::heuristic(&catalog, items)
-                        };
-                        run_order(
-                            &cfg,
-                            &catalog,
-                            &format!("o{k}"),
-                            items,
-                            policy::scripted(order),
-                            &mut NoObserver,
-                        )
-                    }
-                    "beam3" => {
-                        let next = |placed: &[String]| {
-                            let mut left = items.clone();
-                            for p in placed {
-                                if let Some(i) = left.iter().position(|x| x == p) {
-                                    left.remove(i);
-                                }
-                            }
-                            if left.is_empty() {
-                                return Ok(None);
-                            }
-                            beam3::next(
-                                model.as_ref().expect("loaded when beam3 is asked for"),
-                                placed,
-                                &left,
-                            )
-                        };
-                        run_order(
-                            &cfg,
-                            &catalog,
-                            &format!("o{k}"),
-                            items,
-                            next,
-                            &mut NoObserver,
-                        )
-                    }
-                    other => anyhow::bail!("unknown policy `{other}` (random, heuristic, beam3)"),
-                };
-                if args.verbose {
-                    let in_box = out.objects.iter().filter(|o| o.in_box).count();
-                    let filled: f64 = out
-                        .objects
-                        .iter()
-                        .filter(|o| o.in_box)
-                        .filter_map(|o| catalog.get(&o.name).map(|s| s.volume()))
-                        .sum();
-                    println!(
-                        "  {name} o{k}: {in_box}/{} in box, {:.0}% filled, {:?}",
-                        out.objects.len(),
-                        100.0 * filled / catalog.box_spec.volume(),
-                        out.outcome
-                    );
-                    let packed: Vec<&str> = out.objects.iter().map(|o| o.object.as_str()).collect();
-                    println!("    {}", packed.join(", "));
-                }
-                stats.add(&out, &catalog);
+        let mut reasons: Vec<(String, usize)> = Vec::new();
+        for r in &stats.reasons {
+            let key = if r.contains("box full") {
+                "box full".to_string()
+            } else if r.contains("cannot reach") {
+                "unreachable".to_string()
+            } else {
+                r.clone()
+            };
+            match reasons.iter_mut().find(|(k, _)| *k == key) {
+                Some(e) => e.1 += 1,
+                None => reasons.push((key, 1)),
             }
-            println!(
-                "{:<10} {:>7.1}% {:>10.1}% {:>9.1}% {:>12.1}% {:>14.1}% {:>9.1}",
-                name,
-                100.0 * stats.in_box as f64 / stats.objects.max(1) as f64,
-                100.0 * stats.volume_in_box
-                    / (stats.orders.max(1) as f64 * catalog.box_spec.volume()),
-                100.0 * stats.done as f64 / stats.orders.max(1) as f64,
-                100.0 * stats.fragile_over as f64 / stats.fragile.max(1) as f64,
-                100.0 * stats.orders_over as f64 / stats.orders.max(1) as f64,
-                start.elapsed().as_secs_f64()
-            );
-            let mut reasons: Vec<(String, usize)> = Vec::new();
-            for r in &stats.reasons {
-                let key = if r.contains("box full") {
-                    "box full".to_string()
-                } else if r.contains("cannot reach") {
-                    "unreachable".to_string()
-                } else {
-                    r.clone()
-                };
-                match reasons.iter_mut().find(|(k, _)| *k == key) {
-                    Some(e) => e.1 += 1,
-                    None => reasons.push((key, 1)),
-                }
-            }
-            if !reasons.is_empty() {
-                let text: Vec<String> = reasons.iter().map(|(k, n)| format!("{k}: {n}")).collect();
-                println!("{:<10} failures: {}", "", text.join(", "));
-            }
+        }
+        if !reasons.is_empty() {
+            let text: Vec<String> = reasons.iter().map(|(k, n)| format!("{k}: {n}")).collect();
+            println!("{:<10} failures: {}", "", text.join(", "));
         }
     }
     Ok(())
@@ -276,7 +337,7 @@ impl Stats {
 /// Physics step time (s) with the arm and 20 objects dropped in a heap into the box: 10 s at the
 /// configured rate, timing `world.step()` alone. Returns it and how many objects rest in the box.
 fn pile_step_time(config: &EpisodeConfig, catalog: &Catalog, items: &[String]) -> (f64, usize) {
-    use arm_sim::cell::{Cell, Layout};
+    use arm_sim::cell::Cell;
     use rapier3d::math::{Pose, Real, Vector};
     let mut cfg = config.cell.clone();
     cfg.layout = Layout::Auto;
