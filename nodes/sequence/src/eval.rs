@@ -4,7 +4,7 @@
 //!
 //! Methods: `random` (a seeded shuffle), `frequency` (mean normalised position in training),
 //! `greedy`, `beamN`, `beam3` (the paper's chain), `choice` (the choice model, beam width 5),
-//! `choice_sample`, `choice_mean`, `choice_medoid` (plans drawn from the choice model).
+//! `choice_sample`, `choice_mean`, `choice_medoid` (plans drawn from the choice model), `choice_consensus`.
 //!
 //! Metrics, per fold (then mean +- sample sd over folds):
 //! - `tau`: Kendall tau between the method's full plan and the human order; the k-th copy of an
@@ -31,7 +31,7 @@ use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 /// Method keys in report order.
-pub const EVAL_METHODS: [&str; 9] = [
+pub const EVAL_METHODS: [&str; 10] = [
     "random",
     "frequency",
     "greedy",
@@ -41,6 +41,7 @@ pub const EVAL_METHODS: [&str; 9] = [
     "choice_sample",
     "choice_mean",
     "choice_medoid",
+    "choice_consensus",
 ];
 /// Metric keys in report order.
 pub const METRICS: [&str; 6] = ["tau", "first", "top1", "top3", "loglik", "c2st"];

@@ -128,7 +128,7 @@ pub struct Model {
 }
 
 /// The planning methods, in the order `methods()` lists them.
-pub const METHODS: [&str; 8] = [
+pub const METHODS: [&str; 9] = [
     "greedy",
     "beamN",
     "beam3",
@@ -136,6 +136,7 @@ pub const METHODS: [&str; 8] = [
     "choice_sample",
     "choice_mean",
     "choice_medoid",
+    "choice_consensus",
     "frequency",
 ];
 
@@ -405,6 +406,7 @@ impl Model {
             }
             "choice_mean" => return self.mode_then(history, counts, Model::mean_order),
             "choice_medoid" => return self.mode_then(history, counts, Model::medoid_order),
+            "choice_consensus" => return self.mode_then(history, counts, Model::consensus_order),
             _ => {}
         }
         let (search, mut stepper): (Search, Box<dyn Stepper + '_>) = match method {
@@ -569,6 +571,57 @@ impl Model {
             }
         }
         rest(self, history, counts)
+    }
+
+    /// The order that agrees with the most training orders on who comes first (a Kemeny order,
+    /// found by moving one object at a time from the frequency order while that gains
+    /// agreement), copies kept together. Best for Kendall tau; easy to tell from people, who
+    /// disagree with each other on many pairs.
+    fn consensus_order(&self, history: &[usize], counts: &[u32]) -> (Vec<usize>, Vec<f64>) {
+        let c = &self.choice;
+        let a = c.params.pair_prior;
+        let mut objs: Vec<usize> = self
+            .fallback
+            .iter()
+            .copied()
+            .filter(|&o| counts.get(o).is_some_and(|&k| k > 0))
+            .collect();
+        // first[i, j]: smoothed share of training orders with i's first copy before j's.
+        let first = |i: usize, j: usize| {
+            let (x, y) = (c.prec[i * c.n + j] as f64, c.prec[j * c.n + i] as f64);
+            (x + a) / (x + y + 2.0 * a)
+        };
+        loop {
+            let mut best = (1e-12, 0, 0);
+            for from in 0..objs.len() {
+                let x = objs[from];
+                let mut gain = 0.0;
+                for to in (0..from).rev() {
+                    gain += first(x, objs[to]) - first(objs[to], x);
+                    if gain > best.0 {
+                        best = (gain, from, to);
+                    }
+                }
+                gain = 0.0;
+                for to in from + 1..objs.len() {
+                    gain += first(objs[to], x) - first(x, objs[to]);
+                    if gain > best.0 {
+                        best = (gain, from, to);
+                    }
+                }
+            }
+            if best.0 <= 1e-12 {
+                break;
+            }
+            let x = objs.remove(best.1);
+            objs.insert(best.2, x);
+        }
+        let seq: Vec<usize> = objs
+            .iter()
+            .flat_map(|&o| std::iter::repeat_n(o, counts[o] as usize))
+            .collect();
+        let probs = self.choice_scores(history, counts, &seq);
+        (seq, probs)
     }
 
     fn medoid_order(&self, history: &[usize], counts: &[u32]) -> (Vec<usize>, Vec<f64>) {
@@ -1158,7 +1211,13 @@ mod tests {
         .iter()
         .map(|s| s.to_string())
         .collect();
-        for method in ["choice", "choice_sample", "choice_mean", "choice_medoid"] {
+        for method in [
+            "choice",
+            "choice_sample",
+            "choice_mean",
+            "choice_medoid",
+            "choice_consensus",
+        ] {
             let plan = m.plan(method, &[], &items).unwrap();
             assert_eq!(plan.scores.len(), items.len(), "{method}");
             assert!(
@@ -1167,6 +1226,23 @@ mod tests {
                 plan.scores
             );
         }
+    }
+
+    #[test]
+    fn consensus_follows_the_majority_of_pairs_with_copies_together() {
+        let m = toy();
+        let items = strings(&["plum", "can", "box", "can"]);
+        let plan = m.plan("choice_consensus", &[], &items).unwrap();
+        assert_eq!(plan.objects, strings(&["box", "can", "can", "plum"]));
+        // After a deviation, the consensus of what is left.
+        let rest = m
+            .plan(
+                "choice_consensus",
+                &strings(&["plum"]),
+                &strings(&["can", "box"]),
+            )
+            .unwrap();
+        assert_eq!(rest.objects, strings(&["box", "can"]));
     }
 
     #[test]

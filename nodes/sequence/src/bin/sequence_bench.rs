@@ -138,6 +138,7 @@ fn main() {
         "choice",
         "choice_mean",
         "choice_medoid",
+        "choice_consensus",
     ] {
         let (t, tmin) = timed(5001, || {
             std::hint::black_box(model.plan_indices(m, &[], &counts));
