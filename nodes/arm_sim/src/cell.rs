@@ -625,6 +625,25 @@ fn box_rest(sx: Real, sy: Real, sz: Real) -> Rotation {
     }
 }
 
+/// The other faces a robust box could lie on after a regrasp, lowest first: on its long edge
+/// (middle side up), then on end. Fragile objects and other shapes: none (fruit and cans roll).
+pub fn other_rests(o: &CellObject) -> Vec<Rotation> {
+    if o.spec.shape != Shape::Box || o.spec.is_fragile() {
+        return Vec::new();
+    }
+    let up = |axis: usize| match axis {
+        0 => Rotation::from_rotation_y(std::f32::consts::FRAC_PI_2),
+        1 => Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2),
+        _ => Rotation::IDENTITY,
+    };
+    let mut axes = [0, 1, 2];
+    axes.sort_by(|&a, &b| o.spec.size[a].total_cmp(&o.spec.size[b]));
+    axes.into_iter()
+        .map(up)
+        .filter(|r| r.angle_between(o.rest) > 1e-3)
+        .collect()
+}
+
 /// Mesh file of a catalog object in a BoxED mesh folder: the file whose name starts with the
 /// object's number (`005 Tomato Coup Can.obj` for `005 tomato soup can`). Toothbrush, toothpaste
 /// (one combined model) and the egg carton (no model) have none.
@@ -718,4 +737,29 @@ fn farthest_points(points: &[Vector], n: usize) -> Vec<Vector> {
         }
     }
     taken
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn robust_boxes_may_turn_onto_an_edge_then_an_end() {
+        let items: Vec<String> = ["003 cracker box", "011 banana", "018 plum"]
+            .map(String::from)
+            .to_vec();
+        let mut cell = Cell::new(&CellConfig::default(), &Catalog::builtin(), &items).unwrap();
+        let rests = other_rests(&cell.objects[0]);
+        assert_eq!(rests.len(), 2);
+        // Up: 7.2 cm lying flat, 16.4 cm on its edge, 21.3 cm on end.
+        let mut heights = Vec::new();
+        for rest in rests {
+            cell.objects[0].rest = rest;
+            let (lo, hi) = cell.objects[0].aabb_at(0.0);
+            heights.push(((hi.z - lo.z) * 1000.0).round());
+        }
+        assert_eq!(heights, vec![164.0, 213.0]);
+        assert!(other_rests(&cell.objects[1]).is_empty(), "fragile");
+        assert!(other_rests(&cell.objects[2]).is_empty(), "round");
+    }
 }

@@ -4,7 +4,8 @@
 //! `next_object(placed so far)` (catalog names, in packing order); `Ok(None)` ends the order. Each
 //! object is grasped from the top ([`crate::grasp`]), lifted above everything, carried on an arc around
 //! the base to above its place ([`crate::placement`]), lowered, released and left to settle while the
-//! arm fetches the next one. At the end the arm goes home and the box settles for
+//! arm fetches the next one. A robust box with no room left as it lies is put back, turned onto
+//! another face where it fits (a regrasp, modelled: see `Run::turn_over`) and picked again. At the end the arm goes home and the box settles for
 //! [`EpisodeConfig::final_settle`] seconds; then every object's final pose, whether it is in the box,
 //! and the peak load measured on each fragile object below it ([`crate::loads`]) are reported.
 //!
@@ -13,13 +14,13 @@
 //! (unreachable). A failed order never panics; the caller can go on with the next one.
 //! Same config, items and callback answers give bitwise-identical results.
 
-use crate::cell::{Cell, CellConfig, CellError};
+use crate::cell::{self, Cell, CellConfig, CellError};
 use crate::convert::{self, FramePose};
 use crate::loads::{self, FragileLoad, LoadMonitor};
 use crate::motion::{self, Move, PathKind, Speeds};
 use crate::{grasp, placement};
 use catalog::Catalog;
-use rapier3d::math::{Pose, Real, Vector};
+use rapier3d::math::{Pose, Real, Rotation, Vector};
 use rapier3d::prelude::ColliderHandle;
 
 /// What shapes an episode.
@@ -171,6 +172,9 @@ pub fn run_order(
     run.finish(order_id, outcome)
 }
 
+/// Simulated time (s) charged for turning an object onto another face (see `Run::turn_over`).
+pub const REGRASP_TIME: f64 = 5.0;
+
 /// An episode in progress.
 struct Run<'a> {
     config: &'a EpisodeConfig,
@@ -185,6 +189,8 @@ struct Run<'a> {
     finger: f64,
     /// The object held and its pose in the TCP frame.
     held: Option<(usize, Pose)>,
+    /// Objects already turned onto another face (at most once each).
+    turned: Vec<usize>,
 }
 
 impl<'a> Run<'a> {
@@ -203,6 +209,7 @@ impl<'a> Run<'a> {
             book: placement::LoadBook::default(),
             finger: 0.04,
             held: None,
+            turned: Vec::new(),
         };
         run.observe();
         run
@@ -432,6 +439,14 @@ impl<'a> Run<'a> {
                 self.held = None;
                 self.finger = plan.open;
                 let _ = self.move_to(above_pick, PathKind::Line, &id);
+                // No room as it lies: if it fits on another face, turn it over and go again.
+                if !self.turned.contains(&i) {
+                    if let Some(rest) = self.other_face(i) {
+                        self.turned.push(i);
+                        self.turn_over(i, rest);
+                        return self.pick_and_place(i, axis);
+                    }
+                }
                 return Err(reason);
             }
         };
@@ -487,6 +502,60 @@ impl<'a> Run<'a> {
         );
         self.move_to(up, PathKind::Line, "above the box")?;
         Ok(())
+    }
+
+    /// Another face object `i` could lie on and still be grasped, with room for it in the box.
+    fn other_face(&mut self, i: usize) -> Option<Rotation> {
+        let table_rest = self.cell.objects[i].rest;
+        let found = cell::other_rests(&self.cell.objects[i])
+            .into_iter()
+            .find(|&rest| {
+                self.cell.objects[i].rest = rest;
+                let (mins, maxs) = self.cell.objects[i].aabb_at(0.0);
+                let narrow = (maxs.x - mins.x).min(maxs.y - mins.y) as f64;
+                narrow <= grasp::MAX_WIDTH
+                    && placement::choose(&self.cell, i, &self.placed, &self.book).is_ok()
+            });
+        self.cell.objects[i].rest = table_rest;
+        found
+    }
+
+    /// Turns object `i` onto the face `rest` where it lies, its new footprint inside the old one.
+    /// The regrasp that would do it (tip it with a tilted tool, set it down, pick it again) is not
+    /// simulated: the object is turned in place while the arm waits [`REGRASP_TIME`].
+    fn turn_over(&mut self, i: usize, rest: Rotation) {
+        let o = &self.cell.objects[i];
+        let (lo, hi) = o.aabb_at(0.0);
+        let mut turned = o.clone();
+        turned.rest = rest;
+        let nests = |yaw: f64| {
+            let (l, h) = turned.aabb_at(yaw);
+            h.x - l.x <= hi.x - lo.x + 1e-4 && h.y - l.y <= hi.y - lo.y + 1e-4
+        };
+        let quarter = if nests(0.0) {
+            0.0
+        } else {
+            std::f64::consts::FRAC_PI_2
+        };
+        let yaw = o.table_yaw + quarter;
+        let (mins, _) = turned.aabb_at(yaw);
+        let at = self.cell.object_pose(i).translation;
+        let top = self.cell.table_top() as Real;
+        let pose = Pose::from_parts(
+            Vector::new(at.x, at.y, top - mins.z + 0.0005),
+            Rotation::from_rotation_z(yaw as Real) * rest,
+        );
+        self.cell.objects[i].rest = rest;
+        self.cell.objects[i].table_yaw = yaw;
+        let body = &mut self.cell.world.bodies[self.cell.objects[i].body];
+        body.set_position(pose, true);
+        body.set_linvel(Vector::ZERO, true);
+        body.set_angvel(Vector::ZERO, true);
+        self.wait(REGRASP_TIME);
+        // Held still that long, the arm falls asleep and would ignore its joint velocities.
+        for (_, h) in &self.cell.arm.links {
+            self.cell.world.bodies[*h].wake_up(true);
+        }
     }
 
     fn finish(mut self, order_id: &str, outcome: OrderOutcome) -> EpisodeOutcome {
@@ -631,6 +700,33 @@ mod tests {
         assert!(
             out.objects.iter().any(|o| o.placed),
             "the first items are placed"
+        );
+    }
+
+    #[test]
+    fn an_item_with_no_room_lying_flat_is_turned_onto_its_edge() {
+        // Lying flat, the pudding box (13.8 x 12.9 cm) finds no strip wide enough beside the
+        // cracker box, the bleach bottle and the mugs (seed 6); on its edge it does.
+        let items = names(&[
+            "003 cracker box",
+            "021 bleach cleanser",
+            "025 mug",
+            "025 mug",
+            "008 pudding box",
+        ]);
+        let out = run(&items, 6);
+        assert_eq!(out.outcome, OrderOutcome::Done);
+        assert!(
+            out.objects.iter().all(|o| o.in_box),
+            "{:?}",
+            out.outside_box()
+        );
+        let pudding = out.objects.iter().find(|o| o.name == "008 pudding box");
+        // The box floor is at z = 0.865 (urdf/cell.urdf); lying flat its centre would be 2 cm up.
+        let up = pudding.map_or(0.0, |o| o.pose.position[2] - 0.865);
+        assert!(
+            up > 0.05,
+            "centre {up:.3} m above the floor: not on its edge"
         );
     }
 

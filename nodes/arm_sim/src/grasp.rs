@@ -22,6 +22,9 @@ pub struct GraspPlan {
     pub open: f64,
 }
 
+/// Widest object side (m) the open jaws pass around with their approach margin.
+pub const MAX_WIDTH: f64 = 2.0 * (FINGER_MAX - 0.015);
+
 /// How deep (m) the finger tips reach below the object's top at most.
 pub const GRASP_DEPTH: f64 = 0.03;
 
