@@ -625,23 +625,30 @@ fn box_rest(sx: Real, sy: Real, sz: Real) -> Rotation {
     }
 }
 
-/// The other faces a robust box could lie on after a regrasp, lowest first: on its long edge
-/// (middle side up), then on end. Fragile objects and other shapes: none (fruit and cans roll).
+/// The other faces an object could lie on after a regrasp, lowest first. A robust box: on its long
+/// edge (middle side up), then on end. A can taller than wide: on its side (its footprint grows
+/// by less than the table layout's clearance). Fragile objects, fruit, a tuna can (it would stand
+/// on its rim) and a mug (on its handle): none.
 pub fn other_rests(o: &CellObject) -> Vec<Rotation> {
-    if o.spec.shape != Shape::Box || o.spec.is_fragile() {
-        return Vec::new();
-    }
+    let size = o.spec.size;
     let up = |axis: usize| match axis {
         0 => Rotation::from_rotation_y(std::f32::consts::FRAC_PI_2),
         1 => Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2),
         _ => Rotation::IDENTITY,
     };
-    let mut axes = [0, 1, 2];
-    axes.sort_by(|&a, &b| o.spec.size[a].total_cmp(&o.spec.size[b]));
-    axes.into_iter()
-        .map(up)
-        .filter(|r| r.angle_between(o.rest) > 1e-3)
-        .collect()
+    match o.spec.shape {
+        _ if o.spec.is_fragile() => Vec::new(),
+        Shape::Box => {
+            let mut axes = [0, 1, 2];
+            axes.sort_by(|&a, &b| size[a].total_cmp(&size[b]));
+            axes.into_iter()
+                .map(up)
+                .filter(|r| r.angle_between(o.rest) > 1e-3)
+                .collect()
+        }
+        Shape::Cylinder if size[2] > size[0].max(size[1]) => vec![up(1)],
+        _ => Vec::new(),
+    }
 }
 
 /// Mesh file of a catalog object in a BoxED mesh folder: the file whose name starts with the
@@ -744,10 +751,17 @@ mod tests {
     use super::*;
 
     #[test]
-    fn robust_boxes_may_turn_onto_an_edge_then_an_end() {
-        let items: Vec<String> = ["003 cracker box", "011 banana", "018 plum"]
-            .map(String::from)
-            .to_vec();
+    fn robust_boxes_turn_onto_an_edge_then_an_end_and_tall_cans_onto_their_side() {
+        let items: Vec<String> = [
+            "003 cracker box",
+            "011 banana",
+            "018 plum",
+            "005 tomato soup can",
+            "007 tuna fish can",
+            "025 mug",
+        ]
+        .map(String::from)
+        .to_vec();
         let mut cell = Cell::new(&CellConfig::default(), &Catalog::builtin(), &items).unwrap();
         let rests = other_rests(&cell.objects[0]);
         assert_eq!(rests.len(), 2);
@@ -761,5 +775,13 @@ mod tests {
         assert_eq!(heights, vec![164.0, 213.0]);
         assert!(other_rests(&cell.objects[1]).is_empty(), "fragile");
         assert!(other_rests(&cell.objects[2]).is_empty(), "round");
+        // The soup can lies on its side: 6.8 cm up instead of 10.2 cm.
+        let rests = other_rests(&cell.objects[3]);
+        assert_eq!(rests.len(), 1);
+        cell.objects[3].rest = rests[0];
+        let (lo, hi) = cell.objects[3].aabb_at(0.0);
+        assert!(((hi.z - lo.z) - 0.068).abs() < 1e-3, "{}", hi.z - lo.z);
+        assert!(other_rests(&cell.objects[4]).is_empty(), "on its rim");
+        assert!(other_rests(&cell.objects[5]).is_empty(), "on its handle");
     }
 }

@@ -4,10 +4,11 @@
 //! `next_object(placed so far)` (catalog names, in packing order); `Ok(None)` ends the order. Each
 //! object is grasped from the top ([`crate::grasp`]), lifted above everything, carried on an arc around
 //! the base to above its place ([`crate::placement`]), lowered, released and left to settle while the
-//! arm fetches the next one. A robust box with no room left as it lies is put back, turned onto
-//! another face where it fits (a regrasp, modelled: see `Run::turn_over`) and picked again. At the end the arm goes home and the box settles for
-//! [`EpisodeConfig::final_settle`] seconds; then every object's final pose, whether it is in the box,
-//! and the peak load measured on each fragile object below it ([`crate::loads`]) are reported.
+//! arm fetches the next one. A robust box or tall can with no room left as it lies is put back,
+//! turned onto another face where it fits (a regrasp, modelled: see `Run::turn_over`) and picked
+//! again. At the end the arm goes home and the box settles for
+//! [`EpisodeConfig::final_settle`] seconds; then every object's final pose, whether it is in the
+//! box, and the peak load measured on each fragile object below it ([`crate::loads`]) are reported.
 //!
 //! The order fails (with the reason) when an item is unknown or not on the table, when the planner
 //! callback fails, when nothing fits any more (box full), or when the arm cannot follow a path
@@ -520,7 +521,8 @@ impl<'a> Run<'a> {
         found
     }
 
-    /// Turns object `i` onto the face `rest` where it lies, its new footprint inside the old one.
+    /// Turns object `i` onto the face `rest` where it lies, its new footprint inside the old one
+    /// when it can be (a box; a lying can's sticks out by less than the table layout's clearance).
     /// The regrasp that would do it (tip it with a tilted tool, set it down, pick it again) is not
     /// simulated: the object is turned in place while the arm waits [`REGRASP_TIME`].
     fn turn_over(&mut self, i: usize, rest: Rotation) {

@@ -196,17 +196,14 @@ pub fn from_scene(
     let slots = area.slots();
     let order = largest_first(footprints, (0..scene.len()).collect());
     area.place(footprints, &order, |i| {
-        let (x, y) = {
-            let (xy, _) = area.pose_at(targets[i]);
-            (xy[0], xy[1])
-        };
-        let mut near = slots.clone();
-        let d = |s: &Slot| {
+        let (target, _) = area.pose_at(targets[i]);
+        let distance = |s: &Slot| {
             let (q, _) = area.pose_at(*s);
-            (q[0] - x).powi(2) + (q[1] - y).powi(2)
+            (q[0] - target[0]).powi(2) + (q[1] - target[1]).powi(2)
         };
-        near.sort_by(|p, q| d(p).total_cmp(&d(q)));
-        near
+        let mut nearest = slots.clone();
+        nearest.sort_by(|p, q| distance(p).total_cmp(&distance(q)));
+        nearest
     })
 }
 
