@@ -146,12 +146,14 @@ fn an_order_that_cannot_be_packed_fails_with_a_reason_and_the_next_one_is_packed
         return;
     }
     let cell = Cell::launch();
+    // 98% of the box by bounding volume: the intake accepts it, the arm runs out of room.
     let too_much = [
         "bleach cleanser",
         "bleach cleanser",
+        "bleach cleanser",
         "cracker box",
         "cracker box",
-        "mustard bottle",
+        "cracker box",
     ];
     let (end, _) = cell.pack("too-much", &too_much);
     assert_eq!(end.state, OrderStatus::FAILED, "{end:?}");
