@@ -24,25 +24,19 @@
 //!   held-out accuracy (0.5 = indistinguishable from people).
 
 use crate::dataset::Demonstration;
-use crate::model_file::{train, Model, TrainParams};
+use crate::model_file::{train, Model, TrainParams, METHODS};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
-/// Method keys in report order.
-pub const EVAL_METHODS: [&str; 10] = [
-    "random",
-    "frequency",
-    "greedy",
-    "beamN",
-    "beam3",
-    "choice",
-    "choice_sample",
-    "choice_mean",
-    "choice_medoid",
-    "choice_consensus",
-];
+/// Method keys in report order: the two baselines, then every planning method.
+pub fn eval_methods() -> impl Iterator<Item = &'static str> {
+    let planned = METHODS.into_iter();
+    ["random", "frequency"]
+        .into_iter()
+        .chain(planned.filter(|&m| m != "frequency"))
+}
 /// Metric keys in report order.
 pub const METRICS: [&str; 6] = ["tau", "first", "top1", "top3", "loglik", "c2st"];
 
@@ -92,7 +86,7 @@ impl EvalReport {
     /// `{"folds": K, "methods": {"beam3": {"tau": [mean, sd], ...}, ...}}`.
     pub fn to_json(&self) -> serde_json::Value {
         let mut methods = serde_json::Map::new();
-        for m in EVAL_METHODS {
+        for m in eval_methods() {
             let mut o = serde_json::Map::new();
             if let Some(metrics) = self.per_fold.get(m) {
                 for k in METRICS {
@@ -115,7 +109,7 @@ impl EvalReport {
             s += &format!(" {k:>15}");
         }
         s += "\n";
-        for m in EVAL_METHODS {
+        for m in eval_methods() {
             let Some(metrics) = self.per_fold.get(m) else {
                 continue;
             };
@@ -242,7 +236,7 @@ fn evaluate_split(
 ) -> BTreeMap<String, Acc> {
     let model = train(train_set, &cfg.params);
     let mut out: BTreeMap<String, Acc> = BTreeMap::new();
-    for method in EVAL_METHODS {
+    for method in eval_methods() {
         let mut rng = rand::rngs::StdRng::seed_from_u64(cfg.seed ^ ((fold as u64) << 32));
         let acc = out.entry(method.to_string()).or_default();
         let chainy = matches!(method, "greedy" | "beamN" | "beam3");
@@ -431,7 +425,7 @@ fn finish(
     per_fold: &mut BTreeMap<String, BTreeMap<String, Option<Vec<f64>>>>,
     folds: &[BTreeMap<String, Acc>],
 ) {
-    for m in EVAL_METHODS {
+    for m in eval_methods() {
         let e = per_fold.entry(m.to_string()).or_default();
         let col = |f: &dyn Fn(&Acc) -> &Vec<f64>| -> Option<Vec<f64>> {
             let v: Vec<f64> = folds
@@ -574,7 +568,7 @@ mod tests {
         let r = cross_validate(&demos, &cfg);
         let j = r.to_json();
         assert_eq!(j["folds"], 3);
-        for m in EVAL_METHODS {
+        for m in eval_methods() {
             for k in METRICS {
                 let v = &j["methods"][m][k];
                 if m == "frequency" && k == "loglik" {
@@ -587,7 +581,7 @@ mod tests {
         // The walks have structure: the chain and the choice model beat random.
         let tau = |m: &str| j["methods"][m]["top1"][0].as_f64().unwrap();
         assert!(tau("choice") > tau("random") && tau("greedy") > tau("random"));
-        assert!(r.table().lines().count() == 1 + EVAL_METHODS.len());
+        assert!(r.table().lines().count() == 1 + eval_methods().count());
         let t = train_test(&demos[..40], &demos[40..], &cfg).to_json();
         assert_eq!(t["folds"], 1);
     }
