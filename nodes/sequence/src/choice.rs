@@ -308,6 +308,12 @@ impl ChoiceModel {
         ((e[1] as f64 + g * rate) / (e[0] as f64 + g) / rate).ln()
     }
 
+    /// How much more often o's first copy came before j's than after, smoothed like `pair_mean`,
+    /// in (-1, 1): `tanh` of half the pair log-odds.
+    pub fn lead(&self, o: usize, j: usize) -> f64 {
+        (self.cache.pair[o * self.n + j] / 2.0).tanh()
+    }
+
     /// Recomputes the log tables after the counts or the params changed.
     pub fn refresh(&mut self) {
         let n = self.n;

@@ -578,33 +578,26 @@ impl Model {
     /// agreement), copies kept together. Best for Kendall tau; easy to tell from people, who
     /// disagree with each other on many pairs.
     fn consensus_order(&self, history: &[usize], counts: &[u32]) -> (Vec<usize>, Vec<f64>) {
-        let c = &self.choice;
-        let a = c.params.pair_prior;
         let mut objs: Vec<usize> = self
             .fallback
             .iter()
             .copied()
             .filter(|&o| counts.get(o).is_some_and(|&k| k > 0))
             .collect();
-        // first[i, j]: smoothed share of training orders with i's first copy before j's.
-        let first = |i: usize, j: usize| {
-            let (x, y) = (c.prec[i * c.n + j] as f64, c.prec[j * c.n + i] as f64);
-            (x + a) / (x + y + 2.0 * a)
-        };
         loop {
             let mut best = (1e-12, 0, 0);
             for from in 0..objs.len() {
                 let x = objs[from];
                 let mut gain = 0.0;
                 for to in (0..from).rev() {
-                    gain += first(x, objs[to]) - first(objs[to], x);
+                    gain += self.choice.lead(x, objs[to]);
                     if gain > best.0 {
                         best = (gain, from, to);
                     }
                 }
                 gain = 0.0;
                 for to in from + 1..objs.len() {
-                    gain += first(objs[to], x) - first(x, objs[to]);
+                    gain += self.choice.lead(objs[to], x);
                     if gain > best.0 {
                         best = (gain, from, to);
                     }
