@@ -4,8 +4,14 @@
 //! Own messages are in [`msg`], services in [`srv`]; standard ones keep their ROS package name
 //! ([`geometry_msgs::Pose`], [`builtin_interfaces::Time`], ...). Field order follows the files, so
 //! the plain CDR that ros2-client writes is what any ROS 2 node expects.
+//!
+//! [`topics`] is the graph contract (every topic and service with its type and QoS), [`qos`] the
+//! QoS profiles it is made of.
 
 include!(concat!(env!("OUT_DIR"), "/generated.rs"));
+
+pub mod qos;
+pub mod topics;
 
 /// A message type as ROS 2 names it, with its full definition text (the `ros2msg` schema).
 pub trait RosMessage: ros2_client::Message + Clone + Send + 'static {

@@ -234,12 +234,7 @@ pub fn test_peer(name: &str) -> CellNode {
 }
 
 /// Runs `work` for at most `timeout`: its output, or None.
-pub fn within<T>(timeout: Duration, work: impl std::future::Future<Output = T>) -> Option<T> {
-    smol::block_on(smol::future::or(async { Some(work.await) }, async {
-        smol::Timer::after(timeout).await;
-        None
-    }))
-}
+pub use cell_runtime::call::within;
 
 /// Waits until the publisher has matched a subscriber (DDS discovery done).
 pub fn wait_for_subscriber<T: serde::Serialize>(
@@ -322,6 +317,7 @@ where
 /// Calls an idempotent service until it answers: a request sent before the server has matched
 /// our writer (just started, or restarted) is lost, and sending it again is harmless.
 pub fn call_until_answered<Req, Resp>(
+    peer: &CellNode,
     client: &ros2_client::Client<Req, Resp>,
     request: Req,
     timeout: Duration,
@@ -330,13 +326,8 @@ where
     Req: ros2_client::Message + Clone + 'static,
     Resp: ros2_client::Message + 'static,
 {
-    let deadline = Instant::now() + timeout;
-    while Instant::now() < deadline {
-        if let Some(answer) = call(client, request.clone(), Duration::from_secs(2)) {
-            return Some(answer);
-        }
-    }
-    None
+    let retry_every = Duration::from_secs(2);
+    cell_runtime::call::call_until_answered(client, &peer.node, &request, timeout, retry_every).ok()
 }
 
 /// Waits until a service server is matched.

@@ -1,10 +1,10 @@
 //! The whole cell as the launch script starts it (intake, planner, arm simulation as separate
 //! processes), packing orders end to end over DDS.
 
-use cell_runtime::qos;
 use cell_tests::*;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::msg::{Order, OrderStatus, PlacementResult};
+use packing_msgs::topics::{self, Qos};
 use std::time::Duration;
 
 const WAIT: Duration = Duration::from_secs(30);
@@ -57,13 +57,11 @@ impl Customer {
     fn new() -> Customer {
         let mut peer = test_peer("cell_test");
         let orders = peer
-            .publisher::<Order>("orders", &qos::reliable(10))
+            .advertise(topics::ORDERS.with_qos(Qos::Reliable(10)))
             .unwrap();
-        let statuses = peer
-            .subscription::<OrderStatus>("order_status", &qos::latched(100))
-            .unwrap();
+        let statuses = peer.subscribe(topics::ORDER_STATUS).unwrap();
         let placements = peer
-            .subscription::<PlacementResult>("placements", &qos::reliable(500))
+            .subscribe(topics::PLACEMENTS.with_qos(Qos::Reliable(500)))
             .unwrap();
         wait_for_subscriber(&peer, &orders, WAIT);
         Customer {

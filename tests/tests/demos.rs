@@ -2,8 +2,8 @@
 //! readers no one here wrote (PyPI rosbags, mcap + mcap-ros2-support) read them back, a
 //! killed recorder's bag is repaired, and training from the bags equals training from JSON.
 
+use boxed::dataset::{self, LoadOptions};
 use cell_tests::*;
-use sequence::dataset::{self, LoadOptions};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -12,7 +12,7 @@ use vr_sim::schedule::{self, Item};
 const WAIT: Duration = Duration::from_secs(60);
 
 fn dataset_dir() -> Option<PathBuf> {
-    sequence::dataset::shared_for_tests()
+    boxed::dataset::shared_for_tests()
 }
 
 fn scratch(name: &str) -> PathBuf {

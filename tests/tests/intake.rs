@@ -4,6 +4,7 @@ use cell_runtime::qos;
 use cell_tests::*;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::msg::{Order, OrderStatus};
+use packing_msgs::topics::{self, Qos};
 use packing_msgs::RosMessage;
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
@@ -32,11 +33,9 @@ impl Cell {
         assert!(intake.wait_for_log("ready", WAIT), "intake did not start");
         let mut peer = test_peer("intake_test");
         let orders = peer
-            .publisher::<Order>("orders", &qos::reliable(2000))
+            .advertise(topics::ORDERS.with_qos(Qos::Reliable(2000)))
             .unwrap();
-        let statuses = peer
-            .subscription::<OrderStatus>("order_status", &qos::latched(100))
-            .unwrap();
+        let statuses = peer.subscribe(topics::ORDER_STATUS).unwrap();
         wait_for_subscriber(&peer, &orders, WAIT);
         Cell {
             _intake: intake,
@@ -66,10 +65,7 @@ fn valid_order_is_accepted_and_republished_with_canonical_names() {
         return;
     }
     let mut cell = Cell::start();
-    let accepted = cell
-        .peer
-        .subscription::<Order>("orders/accepted", &qos::latched(100))
-        .unwrap();
+    let accepted = cell.peer.subscribe(topics::ORDERS_ACCEPTED).unwrap();
     let status = cell.status_of(order(
         "o-1",
         &["sugar_box", "Cracker Box", "013 apple", "apple"],
@@ -215,10 +211,7 @@ fn a_thousand_hostile_orders_do_not_stop_the_node() {
     assert_eq!(status.state, OrderStatus::ACCEPTED, "{status:?}");
     // The 10,000-item orders were answered, not dropped silently.
     let huge = receive_all(
-        &cell
-            .peer
-            .subscription::<OrderStatus>("order_status", &qos::latched(100))
-            .unwrap(),
+        &cell.peer.subscribe(topics::ORDER_STATUS).unwrap(),
         Duration::from_secs(2),
     );
     assert!(
@@ -239,10 +232,7 @@ fn a_late_subscriber_still_gets_the_statuses() {
     for id in ["late-1", "late-2", "late-3"] {
         cell.status_of(order(id, &["pear"]));
     }
-    let late = cell
-        .peer
-        .subscription::<OrderStatus>("order_status", &qos::latched(100))
-        .unwrap();
+    let late = cell.peer.subscribe(topics::ORDER_STATUS).unwrap();
     let mut seen = Vec::new();
     let all = receive_until(&late, WAIT, |s| {
         seen.push(s.order_id.clone());

@@ -4,7 +4,8 @@ use cell_runtime::qos;
 use cell_tests::*;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::msg::{Order, OrderStatus, PackingSequence};
-use packing_msgs::srv::{NextObject, NextObjectRequest, NextObjectResponse};
+use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};
+use packing_msgs::topics::{self, Qos};
 use ros2_client::{Client, Publisher, ServiceMapping, Subscription};
 use std::time::Duration;
 
@@ -38,13 +39,11 @@ impl Cell {
         assert!(intake.wait_for_log("ready", WAIT));
         let mut peer = test_peer("planner_test");
         let orders = peer
-            .publisher::<Order>("orders", &qos::reliable(100))
+            .advertise(topics::ORDERS.with_qos(Qos::Reliable(100)))
             .unwrap();
-        let sequences = peer
-            .subscription::<PackingSequence>("packing_sequence", &qos::latched(100))
-            .unwrap();
+        let sequences = peer.subscribe(topics::PACKING_SEQUENCE).unwrap();
         let next = peer
-            .client::<NextObject>("next_object", ServiceMapping::Enhanced)
+            .client_of(topics::NEXT_OBJECT, ServiceMapping::Enhanced)
             .unwrap();
         wait_for_subscriber(&peer, &orders, WAIT);
         wait_for_service(&peer, &next, WAIT);
@@ -75,7 +74,7 @@ impl Cell {
             order_id: id.into(),
             placed: placed.to_vec(),
         };
-        call_until_answered(&self.next, request, WAIT)
+        call_until_answered(&self.peer, &self.next, request, WAIT)
             .unwrap_or_else(|| panic!("no answer from /next_object for {id} {placed:?}"))
     }
 
@@ -101,9 +100,7 @@ fn an_order_goes_in_its_sequence_comes_out_and_next_object_follows_it() {
     let cell = Cell::start();
     let statuses = {
         let mut peer = test_peer("status_watch");
-        let sub = peer
-            .subscription::<OrderStatus>("order_status", &qos::latched(100))
-            .unwrap();
+        let sub = peer.subscribe(topics::ORDER_STATUS).unwrap();
         (peer, sub)
     };
     let sequence = cell.sequence_of("p-1", &ITEMS);
@@ -278,6 +275,7 @@ fn parameters_are_visible_and_settable_through_the_parameter_services() {
         "SetParameters",
     );
     let names = call_until_answered(
+        &cell.peer,
         &list,
         ListParametersRequest {
             prefixes: vec![],
@@ -307,6 +305,7 @@ fn parameters_are_visible_and_settable_through_the_parameter_services() {
             value: ParameterValue::String(method.into()),
         };
         call_until_answered(
+            &cell.peer,
             &set,
             SetParametersRequest {
                 parameter: vec![parameter.into()],

@@ -11,11 +11,13 @@ use arm_sim::cell::tf_frame_id;
 use arm_sim::episode::{run_order, EpisodeConfig, EpisodeOutcome, OrderOutcome, Snapshot};
 use arm_sim::scene::SceneTable;
 use arm_sim::FramePose;
-use cell_runtime::{qos, run_until_shutdown, CellNode, ParamValue};
+use cell_runtime::call::{call_until_answered, CallError};
+use cell_runtime::{run_until_shutdown, CellNode, ParamValue};
 use futures::StreamExt;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::msg::{OrderStatus, PackingSequence, PlacementResult};
-use packing_msgs::srv::{NextObject, NextObjectRequest};
+use packing_msgs::srv::NextObjectRequest;
+use packing_msgs::topics::{self, Qos};
 use packing_msgs::{geometry_msgs, rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -91,15 +93,14 @@ fn run() -> anyhow::Result<()> {
         },
     };
 
-    let sequences =
-        cell.subscription::<PackingSequence>("packing_sequence", &qos::reliable(100))?;
-    let next_object = cell.client::<NextObject>("next_object", mapping)?;
-    let statuses = cell.publisher::<OrderStatus>("order_status", &qos::latched(100))?;
-    let placements = cell.publisher::<PlacementResult>("placements", &qos::reliable(1000))?;
-    let joint_states =
-        cell.publisher::<sensor_msgs::JointState>("joint_states", &qos::reliable(10))?;
-    let tf = cell.publisher::<tf2_msgs::TFMessage>("tf", &qos::reliable(100))?;
-    let clock = cell.publisher::<rosgraph_msgs::Clock>("clock", &qos::reliable(10))?;
+    // Read volatile: the executor acts on the sequences published while it runs.
+    let sequences = cell.subscribe(topics::PACKING_SEQUENCE.with_qos(Qos::Reliable(100)))?;
+    let next_object = cell.client_of(topics::NEXT_OBJECT, mapping)?;
+    let statuses = cell.advertise(topics::ORDER_STATUS)?;
+    let placements = cell.advertise(topics::PLACEMENTS)?;
+    let joint_states = cell.advertise(topics::JOINT_STATES)?;
+    let tf = cell.advertise(topics::TF)?;
+    let clock = cell.advertise(topics::CLOCK)?;
     let log = &cell.logger;
     let node = &cell.node;
     log.info(&format!(
@@ -162,29 +163,14 @@ fn run() -> anyhow::Result<()> {
             let request = NextObjectRequest { order_id: seq.order_id.clone(), placed: placed.to_vec() };
             // The answer is idempotent: a request lost to a planner that just (re)started is sent
             // again every second until `timeout`.
-            let deadline = Instant::now() + timeout;
-            let answer = loop {
-                let attempt = deadline.saturating_duration_since(Instant::now()).min(Duration::from_secs(1));
-                let answer = smol::block_on(smol::future::or(
-                    async {
-                        next_object.wait_for_service(node).await;
-                        Some(next_object.async_call_service(request.clone()).await)
-                    },
-                    async {
-                        smol::Timer::after(attempt).await;
-                        None
-                    },
-                ));
-                if answer.is_some() || Instant::now() >= deadline {
-                    break answer;
+            match call_until_answered(&next_object, node, &request, timeout, Duration::from_secs(1)) {
+                Err(CallError::Timeout(_)) => {
+                    Err(format!("no answer from /next_object within {} s", timeout.as_secs_f64()))
                 }
-            };
-            match answer {
-                None => Err(format!("no answer from /next_object within {} s", timeout.as_secs_f64())),
-                Some(Err(e)) => Err(format!("/next_object call failed: {e:?}")),
-                Some(Ok(a)) if !a.ok => Err(a.error),
-                Some(Ok(a)) if a.done || a.object.is_empty() => Ok(None),
-                Some(Ok(a)) => Ok(Some(a.object)),
+                Err(e) => Err(format!("/next_object {e}")),
+                Ok(a) if !a.ok => Err(a.error),
+                Ok(a) if a.done || a.object.is_empty() => Ok(None),
+                Ok(a) => Ok(Some(a.object)),
             }
         };
         let wall_start = Instant::now();

@@ -4,10 +4,10 @@
 //! reach ([`crate::layout::from_scene`]), is its table layout ([`SceneTable::layout_for`]).
 
 use crate::cell::Layout;
+use boxed::dataset::{self, DatasetError, LoadOptions};
+use boxed::frame::Rigid;
 use catalog::Catalog;
-use sequence::dataset::{self, DatasetError, LoadOptions};
 use std::path::Path;
-use vr_sim::frame::Rigid;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {

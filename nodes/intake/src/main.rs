@@ -1,9 +1,9 @@
 //! The order intake node: `/orders` in; `/order_status` and `/orders/accepted` out.
 
-use cell_runtime::{qos, run_until_shutdown, CellNode, ParamValue};
+use cell_runtime::{run_until_shutdown, CellNode, ParamValue};
 use futures::StreamExt;
 use intake::{Intake, Verdict};
-use packing_msgs::msg::{Order, OrderStatus};
+use packing_msgs::topics;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -32,9 +32,9 @@ fn run() -> anyhow::Result<()> {
     let max_items = cell.param_i64("max_items").unwrap_or(200).max(1) as usize;
     let mut intake = Intake::new(catalog, max_items);
 
-    let orders = cell.subscription::<Order>("orders", &qos::reliable(1000))?;
-    let statuses = cell.publisher::<OrderStatus>("order_status", &qos::latched(100))?;
-    let accepted = cell.publisher::<Order>("orders/accepted", &qos::latched(100))?;
+    let orders = cell.subscribe(topics::ORDERS)?;
+    let statuses = cell.advertise(topics::ORDER_STATUS)?;
+    let accepted = cell.advertise(topics::ORDERS_ACCEPTED)?;
     let log = &cell.logger;
     log.info(&format!(
         "ready: {object_count} catalog objects, at most {max_items} items an order"

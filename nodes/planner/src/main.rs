@@ -1,10 +1,10 @@
 //! The sequence planner node: `/orders/accepted` in; `/packing_sequence` and `/order_status`
 //! (PLANNED) out; serves `/next_object`.
 
-use cell_runtime::{qos, run_until_shutdown_polling, service_mapping, CellNode, ParamValue};
+use cell_runtime::{run_until_shutdown_polling, service_mapping, CellNode, ParamValue};
 use futures::StreamExt;
-use packing_msgs::msg::{Order, OrderStatus, PackingSequence};
-use packing_msgs::srv::NextObject;
+use packing_msgs::msg::{Order, OrderStatus};
+use packing_msgs::topics;
 use planner::{store::OrderStore, Planned, Planner};
 use std::cell::RefCell;
 use std::path::PathBuf;
@@ -91,11 +91,11 @@ fn run() -> anyhow::Result<()> {
     let planner = RefCell::new(Planner::new(model, &cell.param_str("method"), store)?);
     configure(&cell, &mut planner.borrow_mut())?;
 
-    let accepted = cell.subscription::<Order>("orders/accepted", &qos::latched(100))?;
-    let sequences = cell.publisher::<PackingSequence>("packing_sequence", &qos::latched(100))?;
-    let statuses = cell.publisher::<OrderStatus>("order_status", &qos::latched(100))?;
-    let server = cell.server::<NextObject>(
-        "next_object",
+    let accepted = cell.subscribe(topics::ORDERS_ACCEPTED)?;
+    let sequences = cell.advertise(topics::PACKING_SEQUENCE)?;
+    let statuses = cell.advertise(topics::ORDER_STATUS)?;
+    let server = cell.serve(
+        topics::NEXT_OBJECT,
         service_mapping(&cell.param_str("service_mapping"))?,
     )?;
     let log = &cell.logger;

@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 pub const DEFAULT_TOPICS: &str =
     "/demo/scene,/demo/pick,/demo/place,/vr/headset/pose,/vr/controller/pose,/vr/controller/grip";
-pub const SCENE_TOPIC: &str = "/demo/scene";
+pub const SCENE_TOPIC: &str = packing_msgs::topics::DEMO_SCENE.name;
 
 /// Calls `$apply!(T, ...)` with every message type the recorder can record: the one list of
 /// them (used for definitions here and for subscriptions in the node).

@@ -7,9 +7,8 @@ use bag::{Compression, TopicSpec, WriterOptions};
 use cell_runtime::{qos, run_until_shutdown, service_mapping, CellNode, ParamValue};
 use futures::stream::{LocalBoxStream, StreamExt};
 use packing_msgs::msg::RecorderStatus;
-use packing_msgs::srv::{
-    StartRecording, StartRecordingResponse, StopRecording, StopRecordingResponse,
-};
+use packing_msgs::srv::{StartRecordingResponse, StopRecordingResponse};
+use packing_msgs::topics;
 use recorder::{Options, Recording};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -119,9 +118,9 @@ fn run() -> Result<()> {
         .iter()
         .map(|t| subscribe(&mut cell, t))
         .collect::<Result<_>>()?;
-    let start_server = cell.server::<StartRecording>("recorder/start", mapping)?;
-    let stop_server = cell.server::<StopRecording>("recorder/stop", mapping)?;
-    let status_pub = cell.publisher::<RecorderStatus>("recorder/status", &qos::reliable(100))?;
+    let start_server = cell.serve(topics::RECORDER_START, mapping)?;
+    let stop_server = cell.serve(topics::RECORDER_STOP, mapping)?;
+    let status_pub = cell.advertise(topics::RECORDER_STATUS)?;
 
     let (commands, inbox) = mpsc::channel::<Command>();
     let (status_tx, status_rx) = smol::channel::unbounded::<RecorderStatus>();

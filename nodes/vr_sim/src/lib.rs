@@ -1,17 +1,15 @@
 //! The VR rig as topic streams: BoxED scenes replayed as the headset, hand controller and demo
-//! events would have been streamed, in ROS frames.
+//! events would have been streamed, in ROS frames (converted by `boxed::frame`).
 //!
-//! - [`frame`]: the Unity (left-handed, Y up) to ROS (REP 103) conversion, in one place.
 //! - [`schedule`]: one scene as a timed list of messages ([`schedule::replay`]), the pace.
 //!
 //! The node (`main.rs`) only loads scenes, waits, and publishes.
 
-pub mod frame;
 pub mod schedule;
 
 /// The shared BoxED scenes for tests (`$BOXED_DATASET`, else beside the workspace); None, with a
 /// message, when they are absent.
 #[cfg(test)]
 pub(crate) fn shared_dataset() -> Option<std::path::PathBuf> {
-    sequence::dataset::shared_for_tests()
+    boxed::dataset::shared_for_tests()
 }

@@ -5,15 +5,16 @@
 //! history limits under bursts.
 
 use anyhow::{anyhow, Context as _, Result};
-use cell_runtime::{qos, run_until_shutdown, CellNode, ParamValue};
+use boxed::dataset::{load_scene, LoadOptions};
+use cell_runtime::{run_until_shutdown, CellNode, ParamValue};
 use futures::StreamExt;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::geometry_msgs::PoseStamped;
 use packing_msgs::msg::{DemoEvent, DemoScene, RecorderStatus};
 use packing_msgs::rosgraph_msgs::Clock;
 use packing_msgs::std_msgs::Bool;
+use packing_msgs::topics;
 use ros2_client::Publisher;
-use sequence::dataset::{load_scene, LoadOptions};
 use std::cell::RefCell;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -66,7 +67,7 @@ fn run() -> Result<()> {
     )?;
     let dataset = match cell.param_str("dataset") {
         d if !d.is_empty() => PathBuf::from(d),
-        _ => sequence::dataset::default_dir().ok_or_else(|| {
+        _ => boxed::dataset::default_dir().ok_or_else(|| {
             anyhow!("no dataset: set the `dataset` parameter or BOXED_DATASET (looked in ../shared/boxed/Dataset)")
         })?,
     };
@@ -92,18 +93,16 @@ fn run() -> Result<()> {
     let dirs = schedule::scene_dirs(&dataset, &names)
         .with_context(|| format!("cannot list scenes in {}", dataset.display()))?;
 
-    let stream = qos::reliable(5000);
     let outputs = Outputs {
-        headset: cell.publisher(schedule::HEADSET, &stream)?,
-        controller: cell.publisher(schedule::CONTROLLER, &stream)?,
-        grip: cell.publisher(schedule::GRIP, &stream)?,
-        scene: cell.publisher(schedule::SCENE, &qos::reliable(100))?,
-        pick: cell.publisher(schedule::PICK, &stream)?,
-        place: cell.publisher(schedule::PLACE, &stream)?,
-        clock: cell.publisher("/clock", &qos::reliable(100))?,
+        headset: cell.advertise(topics::VR_HEADSET)?,
+        controller: cell.advertise(topics::VR_CONTROLLER)?,
+        grip: cell.advertise(topics::VR_GRIP)?,
+        scene: cell.advertise(topics::DEMO_SCENE)?,
+        pick: cell.advertise(topics::DEMO_PICK)?,
+        place: cell.advertise(topics::DEMO_PLACE)?,
+        clock: cell.advertise(topics::CLOCK)?,
     };
-    let status_sub =
-        cell.subscription::<RecorderStatus>("/recorder/status", &qos::reliable(100))?;
+    let status_sub = cell.subscribe(topics::RECORDER_STATUS)?;
     let status: RefCell<Option<RecorderStatus>> = RefCell::new(None);
     let log = &cell.logger;
     log.info(&format!(

@@ -11,20 +11,21 @@
 //!   trajectory of its own: its `/demo/place` comes 1 ms after the placement before it.
 //! - `/demo/scene` first, announcing how many messages each topic will carry.
 
-use crate::frame::Rigid;
+use boxed::dataset::{Placement, Scene};
+use boxed::frame::Rigid;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::geometry_msgs::PoseStamped;
 use packing_msgs::msg::{DemoEvent, DemoObject, DemoScene};
 use packing_msgs::std_msgs::{Bool, Header};
-use sequence::dataset::{Placement, Scene};
+use packing_msgs::topics;
 use std::collections::HashSet;
 
-pub const HEADSET: &str = "/vr/headset/pose";
-pub const CONTROLLER: &str = "/vr/controller/pose";
-pub const GRIP: &str = "/vr/controller/grip";
-pub const SCENE: &str = "/demo/scene";
-pub const PICK: &str = "/demo/pick";
-pub const PLACE: &str = "/demo/place";
+pub const HEADSET: &str = topics::VR_HEADSET.name;
+pub const CONTROLLER: &str = topics::VR_CONTROLLER.name;
+pub const GRIP: &str = topics::VR_GRIP.name;
+pub const SCENE: &str = topics::DEMO_SCENE.name;
+pub const PICK: &str = topics::DEMO_PICK.name;
+pub const PLACE: &str = topics::DEMO_PLACE.name;
 pub const FRAME: &str = "world";
 
 /// The topics a scene streams on after `/demo/scene`, in a fixed order.
@@ -250,7 +251,7 @@ pub fn scene_dirs(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use sequence::dataset::{self, LoadOptions};
+    use boxed::dataset::{self, LoadOptions};
 
     #[test]
     fn pace_parses() {

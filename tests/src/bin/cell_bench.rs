@@ -2,11 +2,11 @@
 //!   cargo run --release -p cell_tests --bin cell_bench -- [intake] [planner] [--orders N]
 //! Build the node binaries first: cargo build --release --workspace --bins
 
-use cell_runtime::qos;
 use cell_tests::*;
 use packing_msgs::builtin_interfaces::Time;
-use packing_msgs::msg::{Order, OrderStatus, PackingSequence};
-use packing_msgs::srv::{NextObject, NextObjectRequest};
+use packing_msgs::msg::Order;
+use packing_msgs::srv::NextObjectRequest;
+use packing_msgs::topics::{self, Qos};
 use ros2_client::ServiceMapping;
 use std::time::{Duration, Instant};
 
@@ -49,10 +49,10 @@ fn intake(count: usize) {
     assert!(intake.wait_for_log("ready", Duration::from_secs(20)));
     let mut peer = test_peer("intake_bench");
     let orders = peer
-        .publisher::<Order>("orders", &qos::reliable(1000))
+        .advertise(topics::ORDERS.with_qos(Qos::Reliable(1000)))
         .unwrap();
     let statuses = peer
-        .subscription::<OrderStatus>("order_status", &qos::reliable(1000))
+        .subscribe(topics::ORDER_STATUS.with_qos(Qos::Reliable(1000)))
         .unwrap();
     wait_for_subscriber(&peer, &orders, Duration::from_secs(20));
     std::thread::sleep(Duration::from_millis(300));
@@ -116,13 +116,13 @@ fn planner(count: usize) {
     assert!(intake.wait_for_log("ready", Duration::from_secs(20)));
     let mut peer = test_peer("planner_bench");
     let orders = peer
-        .publisher::<Order>("orders", &qos::reliable(1000))
+        .advertise(topics::ORDERS.with_qos(Qos::Reliable(1000)))
         .unwrap();
     let sequences = peer
-        .subscription::<PackingSequence>("packing_sequence", &qos::reliable(1000))
+        .subscribe(topics::PACKING_SEQUENCE.with_qos(Qos::Reliable(1000)))
         .unwrap();
     let next = peer
-        .client::<NextObject>("next_object", ServiceMapping::Enhanced)
+        .client_of(topics::NEXT_OBJECT, ServiceMapping::Enhanced)
         .unwrap();
     wait_for_subscriber(&peer, &orders, Duration::from_secs(20));
     wait_for_service(&peer, &next, Duration::from_secs(20));

@@ -118,7 +118,7 @@ fn main() -> anyhow::Result<()> {
         );
         packing_outcome(&args, &config, &catalog, &title, &orders)?;
 
-        match args.dataset.clone().or_else(sequence::dataset::default_dir) {
+        match args.dataset.clone().or_else(boxed::dataset::default_dir) {
             Some(dir) if args.scenes > 0 => {
                 let orders = scene_orders(&dir, args.scenes, &catalog)?;
                 let title = format!(
@@ -146,7 +146,7 @@ struct BenchOrder {
 
 /// `n` scenes spread evenly over a BoxED dataset, each as its table's objects in its layout.
 fn scene_orders(dir: &Path, n: usize, catalog: &Catalog) -> anyhow::Result<Vec<BenchOrder>> {
-    let scenes = sequence::dataset::load_dataset(dir, Default::default())?;
+    let scenes = boxed::dataset::load_dataset(dir, Default::default())?;
     let n = n.min(scenes.len());
     (0..n)
         .map(|i| {

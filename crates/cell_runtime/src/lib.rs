@@ -1,0 +1,20 @@
+//! What every node of the packing cell shares, so each node's `main` is only its own wiring:
+//! the ROS command line and parameters, the ROS DDS environment, QoS profiles, logging to
+//! stderr and `/rosout`, and clean shutdown.
+
+pub mod args;
+pub mod busy_poll;
+pub mod call;
+pub mod dds_env;
+pub mod logger;
+pub mod netns;
+pub mod node;
+pub mod params;
+pub mod shutdown;
+
+/// The QoS profiles, where the graph contract (`packing_msgs::topics`) defines them.
+pub use packing_msgs::qos;
+
+pub use node::{service_mapping, CellNode};
+pub use params::ParamValue;
+pub use shutdown::{run_until_shutdown, run_until_shutdown_polling};

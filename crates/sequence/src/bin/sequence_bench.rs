@@ -1,0 +1,220 @@
+//! Benchmarks of the sequence library (run with `--release`): dataset loading, training,
+//! planning one 24-object order, and planning at synthetic catalog scale with peak memory.
+//!
+//! `cargo run --release -p sequence --bin sequence_bench [-- --dataset DIR]`
+
+use boxed::dataset;
+use sequence::{synth, train, Model, TrainParams};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
+use std::time::Instant;
+
+/// Counts live heap bytes and their peak, to report the memory a plan needs.
+struct Counting;
+static LIVE: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        let p = unsafe { System.alloc(l) };
+        if !p.is_null() {
+            let now = LIVE.fetch_add(l.size(), Relaxed) + l.size();
+            PEAK.fetch_max(now, Relaxed);
+        }
+        p
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) };
+        LIVE.fetch_sub(l.size(), Relaxed);
+    }
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+fn reset_peak() -> usize {
+    let live = LIVE.load(Relaxed);
+    PEAK.store(live, Relaxed);
+    live
+}
+
+fn peak_since(base: usize) -> f64 {
+    (PEAK.load(Relaxed).saturating_sub(base)) as f64 / 1e6
+}
+
+/// Median and minimum seconds of `runs` calls (the minimum shows the cost without
+/// interference from other processes on a shared machine).
+fn timed<F: FnMut()>(runs: usize, mut f: F) -> (f64, f64) {
+    let mut t: Vec<f64> = (0..runs)
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    (t[t.len() / 2], t[0])
+}
+
+fn median<F: FnMut()>(runs: usize, f: F) -> f64 {
+    timed(runs, f).0
+}
+
+fn dataset_dir() -> Option<PathBuf> {
+    let args: Vec<String> = std::env::args().collect();
+    match args.iter().position(|a| a == "--dataset") {
+        Some(i) => args.get(i + 1).map(PathBuf::from),
+        None => boxed::dataset::default_dir(),
+    }
+}
+
+fn counts_of(model: &Model, items: &[String]) -> Vec<u32> {
+    let mut c = vec![0u32; model.catalog.len()];
+    for i in items {
+        if let Some(k) = model.catalog.get(i) {
+            c[k] += 1;
+        }
+    }
+    c
+}
+
+fn main() {
+    println!("sequence_bench (release build expected; medians)");
+    let model = if let Some(dir) = dataset_dir() {
+        let t = median(5, || {
+            dataset::load_dataset(&dir, dataset::LoadOptions::default()).unwrap();
+        });
+        let scenes = dataset::load_dataset(&dir, dataset::LoadOptions::default()).unwrap();
+        println!(
+            "load {} scenes without trajectories: {:.1} ms",
+            scenes.len(),
+            t * 1e3
+        );
+        let t = median(3, || {
+            dataset::load_dataset(&dir, dataset::LoadOptions { trajectories: true }).unwrap();
+        });
+        println!(
+            "load {} scenes with trajectories:    {:.0} ms",
+            scenes.len(),
+            t * 1e3
+        );
+        let demos: Vec<_> = scenes.iter().map(|s| s.demonstration()).collect();
+        let chain_only = TrainParams {
+            choice: sequence::ChoiceParams {
+                max_iter: 0,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let t = median(11, || {
+            train(&demos, &chain_only);
+        });
+        println!(
+            "train chain only on {} scenes:       {:.2} ms",
+            demos.len(),
+            t * 1e3
+        );
+        let t = median(5, || {
+            train(&demos, &TrainParams::default());
+        });
+        println!("train chain + choice model:          {:.1} ms", t * 1e3);
+        train(&demos, &TrainParams::default())
+    } else {
+        println!("no dataset found: using the built-in model");
+        Model::builtin()
+    };
+
+    // One order with every object of the catalog once (24 objects).
+    let items: Vec<String> = model.catalog.names.clone();
+    let counts = counts_of(&model, &items);
+    println!(
+        "\none {}-object order: median (min) of plan_indices, median of plan with names:",
+        items.len()
+    );
+    for m in [
+        "greedy",
+        "beam3",
+        "beamN",
+        "choice",
+        "choice_mean",
+        "choice_medoid",
+        "choice_consensus",
+    ] {
+        let (t, tmin) = timed(5001, || {
+            std::hint::black_box(model.plan_indices(m, &[], &counts));
+        });
+        let t2 = median(2001, || {
+            std::hint::black_box(model.plan(m, &[], &items).unwrap());
+        });
+        println!(
+            "  {m:<7} {:7.1} us ({:5.1})   {:7.1} us",
+            t * 1e6,
+            tmin * 1e6,
+            t2 * 1e6
+        );
+    }
+
+    println!("\nsynthetic catalogs (random-walk demonstrations, 8 successors; support 0.005):");
+    println!(
+        "  {:>7} {:>6} {:>6} {:>9} {:>10} {:>10} {:>10} {:>10} {:>11}",
+        "objects",
+        "order",
+        "pairs",
+        "train ms",
+        "beam3 ms",
+        "beamN ms",
+        "greedy ms",
+        "peak MB",
+        "dense10 MB"
+    );
+    for &(objects, order) in &[
+        (100, 25),
+        (100, 100),
+        (1000, 25),
+        (1000, 100),
+        (1000, 400),
+        (3000, 100),
+        (10000, 100),
+    ] {
+        let demos = synth::demonstrations(objects, 2000, order, 8, 7);
+        let params = TrainParams {
+            support_threshold: 0.005,
+            choice: sequence::ChoiceParams {
+                max_iter: 0,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let s = Instant::now();
+        let m = train(&demos, &params);
+        let train_ms = s.elapsed().as_secs_f64() * 1e3;
+        let test = synth::demonstrations(objects, 1, order, 8, 99);
+        let counts = counts_of(&m, &test[0].objects);
+        let base = reset_peak();
+        let mut times = Vec::new();
+        for meth in ["beam3", "beamN", "greedy"] {
+            times.push(median(21, || {
+                std::hint::black_box(m.plan_indices(meth, &[], &counts));
+            }));
+        }
+        let peak = peak_since(base);
+        let states = (objects + 1) as f64;
+        println!(
+            "  {:>7} {:>6} {:>6} {:>9.0} {:>10.3} {:>10.3} {:>10.3} {:>10.2} {:>11.0}",
+            objects,
+            order,
+            m.pairs.len(),
+            train_ms,
+            times[0] * 1e3,
+            times[1] * 1e3,
+            times[2] * 1e3,
+            peak,
+            10.0 * states * states * 8.0 / 1e6
+        );
+    }
+    println!(
+        "(peak MB = heap allocated while planning, beyond the model itself; dense10 MB = what"
+    );
+    println!(" precomputing 10 transition levels for every state would take)");
+}

@@ -1,0 +1,151 @@
+//! `train`, `eval` and `chain`: the sequence-learning subcommands, thin wrappers over the
+//! `sequence` library.
+
+use anyhow::{bail, Context, Result};
+use boxed::{dataset, Demonstration};
+use sequence::{eval, svg, Model, TrainParams};
+use std::path::{Path, PathBuf};
+
+/// The dataset folder: `--dataset`, else [`dataset::default_dir`].
+pub fn dataset_dir(arg: Option<&Path>) -> Result<PathBuf> {
+    match arg {
+        Some(d) => Ok(d.to_path_buf()),
+        None => dataset::default_dir().context(
+            "no BoxED dataset: give --dataset DIR or set BOXED_DATASET (looked in ../shared/boxed/Dataset \
+             and beside the workspace)",
+        ),
+    }
+}
+
+fn load(dir: &Path) -> Result<Vec<Demonstration>> {
+    dataset::load_demonstrations(dir)
+        .with_context(|| format!("loading the BoxED dataset from {}", dir.display()))
+}
+
+#[derive(clap::Args)]
+pub struct TrainArgs {
+    /// BoxED dataset folder.
+    #[arg(long, conflicts_with = "bags")]
+    dataset: Option<PathBuf>,
+    /// Folder of recorded bags (rebuilt from /demo/scene and /demo/place).
+    #[arg(long)]
+    bags: Option<PathBuf>,
+    /// Model file to write (JSON).
+    #[arg(long)]
+    out: PathBuf,
+    /// Pair support threshold.
+    #[arg(long, default_value_t = 0.032)]
+    support: f64,
+}
+
+pub fn train(a: TrainArgs) -> Result<()> {
+    let (demos, source) = if let Some(b) = &a.bags {
+        let demos = crate::bag::demonstrations_from_bags(b)?;
+        let n = demos.len();
+        (demos, format!("bags ({n} scenes)"))
+    } else {
+        let dir = dataset_dir(a.dataset.as_deref())?;
+        let demos = load(&dir)?;
+        let n = demos.len();
+        (demos, format!("BoxED ({n} scenes)"))
+    };
+    let params = TrainParams {
+        support_threshold: a.support,
+        ..TrainParams::default()
+    };
+    let mut model = sequence::train(&demos, &params);
+    model.training.source = source;
+    model
+        .save(&a.out)
+        .with_context(|| format!("writing {}", a.out.display()))?;
+    eprintln!(
+        "trained on {} sequences from {} participants: {} objects, {} pairs kept; wrote {}",
+        model.training.sequences,
+        model.training.participants,
+        model.catalog.len(),
+        model.pairs.len(),
+        a.out.display()
+    );
+    Ok(())
+}
+
+#[derive(clap::Args)]
+pub struct EvalArgs {
+    /// BoxED dataset folder (training, and testing unless --test-dataset).
+    #[arg(long)]
+    dataset: Option<PathBuf>,
+    /// Folds of the cross-validation grouped by participant.
+    #[arg(long, default_value_t = 5)]
+    folds: usize,
+    /// Train on --dataset, test on this folder.
+    #[arg(long)]
+    test_dataset: Option<PathBuf>,
+    /// Print all figures as one JSON object.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn eval(a: EvalArgs) -> Result<()> {
+    let demos = load(&dataset_dir(a.dataset.as_deref())?)?;
+    let cfg = eval::EvalConfig {
+        folds: a.folds,
+        ..eval::EvalConfig::default()
+    };
+    let report = match &a.test_dataset {
+        Some(t) => eval::train_test(&demos, &load(t)?, &cfg),
+        None => {
+            if a.folds < 2 {
+                bail!("--folds must be at least 2");
+            }
+            eval::cross_validate(&demos, &cfg)
+        }
+    };
+    if a.json {
+        println!("{}", report.to_json());
+    } else {
+        match &a.test_dataset {
+            Some(t) => println!(
+                "trained on {} scenes, tested on {}; mean +- sd",
+                demos.len(),
+                t.display()
+            ),
+            None => println!(
+                "{} scenes, {}-fold cross-validation by participant; mean +- sd over folds",
+                demos.len(),
+                report.folds
+            ),
+        }
+        print!("{}", report.table());
+    }
+    Ok(())
+}
+
+#[derive(clap::Args)]
+pub struct ChainArgs {
+    /// SVG file to write.
+    #[arg(long)]
+    svg: PathBuf,
+    /// Model file (default: the built-in model).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Leave out arrows below this probability.
+    #[arg(long, default_value_t = 0.1)]
+    min_prob: f64,
+}
+
+pub fn chain(a: ChainArgs) -> Result<()> {
+    let model = match &a.model {
+        Some(p) => Model::load(p)?,
+        None => Model::builtin(),
+    };
+    let text = svg::chain_svg(
+        &model,
+        &svg::SvgOptions {
+            min_prob: a.min_prob,
+            ..Default::default()
+        },
+    );
+    std::fs::write(&a.svg, text).with_context(|| format!("writing {}", a.svg.display()))?;
+    eprintln!("wrote {}", a.svg.display());
+    Ok(())
+}
