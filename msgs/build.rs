@@ -1,3 +1,5 @@
+// A build script fails the build by panicking: unwrap is its error report.
+#![allow(clippy::unwrap_used)]
 //! Generates the Rust types of the interfaces from their `.msg` / `.srv` files, so those files are
 //! the one source of truth. `msg/` and `srv/` are this package's own; `ros/<package>/msg/` holds the
 //! standard ROS 2 messages we use (same fields, same order, so they are wire-compatible).

@@ -2,6 +2,9 @@
 //! loopback, so no DDS traffic leaves the machine and tests do not hear each other), starts node
 //! binaries as real processes, and talks to them over DDS like any ROS 2 peer would.
 
+// Test code: a failed unwrap is a failed test, with its location.
+#![allow(clippy::unwrap_used)]
+
 use cell_runtime::CellNode;
 use ros2_client::{Publisher, Subscription};
 use std::io::{BufRead, BufReader};

@@ -329,12 +329,12 @@ impl BagWriter {
                 self.close_file()?;
             }
         }
-        if self.current.is_none() {
-            let path = self.file_path(self.closed.len());
-            self.current = Some(McapFile::create(&path, &self.options)?);
-        }
+        let next_path = self.file_path(self.closed.len());
+        let file = match &mut self.current {
+            Some(file) => file,
+            none => none.insert(McapFile::create(&next_path, &self.options)?),
+        };
         let (spec, count) = &mut self.topics[topic.0];
-        let file = self.current.as_mut().unwrap();
         file.write(topic.0, spec, log_time, publish_time, data)
             .with_context(|| format!("{}: cannot write", file.path.display()))?;
         *count += 1;

@@ -111,10 +111,12 @@ impl Catalog {
             message,
         };
         let catalog: Catalog = serde_yaml::from_str(text).map_err(|e| invalid(e.to_string()))?;
+        // NaN and infinity are no sizes either.
+        let positive = |v: f64| v.is_finite() && v > 0.0;
         for object in &catalog.objects {
-            if object.size.iter().any(|s| !(*s > 0.0)) || !(object.mass > 0.0) {
+            if !object.size.iter().all(|&s| positive(s)) || !positive(object.mass) {
                 return Err(invalid(format!(
-                    "{}: size and mass must be positive",
+                    "{}: size and mass must be positive numbers",
                     object.name
                 )));
             }

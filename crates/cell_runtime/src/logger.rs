@@ -1,4 +1,6 @@
-//! Node logging: each line goes to stderr (prefixed with the node's name) and to `/rosout`.
+//! Node logging: each line goes to stderr (prefixed with the node's name) and to `/rosout`,
+//! which names the file and line of the call (not of this module). The macros [`info!`],
+//! [`warn!`] and [`error!`] take a format string: `info!(log, "accepted {id}")`.
 
 use ros2_client::{log::LogLevel, rosout::RosoutRaw, NodeLoggingHandle};
 
@@ -18,7 +20,9 @@ impl Logger {
         }
     }
 
+    #[track_caller]
     fn log(&self, level: LogLevel, label: &str, message: &str) {
+        let caller = std::panic::Location::caller();
         if self.prefix {
             eprintln!("[{}] {label} {message}", self.name);
         } else {
@@ -29,19 +33,40 @@ impl Logger {
             level,
             &self.name,
             message,
-            file!(),
+            caller.file(),
             "",
-            line!(),
+            caller.line(),
         );
     }
 
+    #[track_caller]
     pub fn info(&self, message: &str) {
         self.log(LogLevel::Info, "INFO", message);
     }
+    #[track_caller]
     pub fn warn(&self, message: &str) {
         self.log(LogLevel::Warn, "WARN", message);
     }
+    #[track_caller]
     pub fn error(&self, message: &str) {
         self.log(LogLevel::Error, "ERROR", message);
     }
+}
+
+/// `info!(logger, "format {args}")`: an INFO line on stderr and `/rosout`.
+#[macro_export]
+macro_rules! info {
+    ($logger:expr, $($arg:tt)+) => { $logger.info(&format!($($arg)+)) };
+}
+
+/// `warn!(logger, "format {args}")`: a WARN line on stderr and `/rosout`.
+#[macro_export]
+macro_rules! warn {
+    ($logger:expr, $($arg:tt)+) => { $logger.warn(&format!($($arg)+)) };
+}
+
+/// `error!(logger, "format {args}")`: an ERROR line on stderr and `/rosout`.
+#[macro_export]
+macro_rules! error {
+    ($logger:expr, $($arg:tt)+) => { $logger.error(&format!($($arg)+)) };
 }

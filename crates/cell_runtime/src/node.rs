@@ -89,13 +89,13 @@ impl CellNode {
         let mut options = NodeOptions::new()
             .enable_rosout(true)
             .start_parameter_services(true);
-        for (key, _) in defaults {
+        for (key, default) in defaults {
+            // The last value given wins; `values` starts with the defaults, so one is there.
             let value = values
                 .iter()
                 .rev()
                 .find(|(k, _)| k == key)
-                .map(|(_, v)| v.clone())
-                .unwrap();
+                .map_or_else(|| default.clone(), |(_, v)| v.clone());
             options = options.declare_parameter(key, value);
         }
         if let Some((unknown, _)) = values

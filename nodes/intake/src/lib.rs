@@ -89,7 +89,8 @@ impl Intake {
         }
         let volume: f64 = canonical
             .iter()
-            .map(|name| self.catalog.get(name).unwrap().volume())
+            .filter_map(|name| self.catalog.get(name))
+            .map(|object| object.volume())
             .sum();
         let box_volume = self.catalog.box_spec.volume();
         if volume > box_volume {

@@ -1,6 +1,6 @@
 //! The order intake node: `/orders` in; `/order_status` and `/orders/accepted` out.
 
-use cell_runtime::{run_until_shutdown, CellNode, ParamValue};
+use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use futures::StreamExt;
 use intake::{Intake, Verdict};
 use packing_msgs::topics;
@@ -36,9 +36,10 @@ fn run() -> anyhow::Result<()> {
     let statuses = cell.advertise(topics::ORDER_STATUS)?;
     let accepted = cell.advertise(topics::ORDERS_ACCEPTED)?;
     let log = &cell.logger;
-    log.info(&format!(
+    info!(
+        log,
         "ready: {object_count} catalog objects, at most {max_items} items an order"
-    ));
+    );
 
     let work = orders.async_stream().for_each(|sample| {
         match sample {
@@ -47,19 +48,19 @@ fn run() -> anyhow::Result<()> {
                 let id = intake::shown(&order.order_id);
                 match &verdict {
                     Verdict::Accepted(canonical) => {
-                        log.info(&format!("accepted {id}: {} items", canonical.items.len()));
+                        info!(log, "accepted {id}: {} items", canonical.items.len());
                         if let Err(e) = accepted.publish(canonical.clone()) {
-                            log.error(&format!("could not republish {id}: {e:?}"));
+                            error!(log, "could not republish {id}: {e:?}");
                         }
                     }
-                    Verdict::Rejected(reason) => log.warn(&format!("rejected {id}: {reason}")),
+                    Verdict::Rejected(reason) => warn!(log, "rejected {id}: {reason}"),
                 }
                 if let Err(e) = statuses.publish(verdict.status(&order.order_id)) {
-                    log.error(&format!("could not publish the status of {id}: {e:?}"));
+                    error!(log, "could not publish the status of {id}: {e:?}");
                 }
             }
             // A sample that is not an Order (bad CDR, invalid UTF-8) has no id to answer to.
-            Err(e) => log.warn(&format!("dropped a malformed /orders sample: {e:?}")),
+            Err(e) => warn!(log, "dropped a malformed /orders sample: {e:?}"),
         }
         futures::future::ready(())
     });

@@ -1,7 +1,9 @@
 //! The sequence planner node: `/orders/accepted` in; `/packing_sequence` and `/order_status`
 //! (PLANNED) out; serves `/next_object`.
 
-use cell_runtime::{run_until_shutdown_polling, service_mapping, CellNode, ParamValue};
+use cell_runtime::{
+    error, info, run_until_shutdown_polling, service_mapping, warn, CellNode, ParamValue,
+};
 use futures::StreamExt;
 use packing_msgs::msg::{Order, OrderStatus};
 use packing_msgs::topics;
@@ -86,7 +88,7 @@ fn run() -> anyhow::Result<()> {
     let state_dir = PathBuf::from(cell.param_str("state_dir"));
     let (store, skipped) = OrderStore::open(&state_dir)?;
     for line in &skipped {
-        cell.logger.warn(&format!("state: skipped {line}"));
+        warn!(cell.logger, "state: skipped {line}");
     }
     let planner = RefCell::new(Planner::new(model, &cell.param_str("method"), store)?);
     configure(&cell, &mut planner.borrow_mut())?;
@@ -99,23 +101,25 @@ fn run() -> anyhow::Result<()> {
         service_mapping(&cell.param_str("service_mapping"))?,
     )?;
     let log = &cell.logger;
-    log.info(&format!(
+    info!(
+        log,
         "ready: method {}, {} orders restored from {}",
         planner.borrow().method(),
         planner.borrow().order_count(),
         state_dir.display()
-    ));
+    );
 
     let plan_orders = accepted.async_stream().for_each(|sample| {
         match sample {
             Ok((order, _)) => match plan(&cell, &planner, &order) {
                 // PLANNED goes out before the sequence: the executor starts on the sequence.
                 Ok(Planned::New(sequence)) => {
-                    log.info(&format!(
+                    info!(
+                        log,
                         "planned {:?}: {}",
                         order.order_id,
                         sequence.objects.join(", ")
-                    ));
+                    );
                     let status = OrderStatus {
                         stamp: sequence.stamp.clone(),
                         order_id: order.order_id.clone(),
@@ -123,21 +127,21 @@ fn run() -> anyhow::Result<()> {
                         reason: String::new(),
                     };
                     if let Err(e) = statuses.publish(status) {
-                        log.error(&format!(
-                            "could not publish the status of {:?}: {e:?}",
-                            order.order_id
-                        ));
+                        error!(
+                            log,
+                            "could not publish the status of {:?}: {e:?}", order.order_id
+                        );
                     }
                     if let Err(e) = sequences.publish(sequence) {
-                        log.error(&format!(
-                            "could not publish the sequence of {:?}: {e:?}",
-                            order.order_id
-                        ));
+                        error!(
+                            log,
+                            "could not publish the sequence of {:?}: {e:?}", order.order_id
+                        );
                     }
                 }
                 Ok(Planned::Known) => {}
                 Err(e) => {
-                    log.error(&format!("cannot plan {:?}: {e:#}", order.order_id));
+                    error!(log, "cannot plan {:?}: {e:#}", order.order_id);
                     let failed = OrderStatus {
                         stamp: packing_msgs::builtin_interfaces::Time::now(),
                         order_id: order.order_id.clone(),
@@ -147,9 +151,7 @@ fn run() -> anyhow::Result<()> {
                     let _ = statuses.publish(failed);
                 }
             },
-            Err(e) => log.warn(&format!(
-                "dropped a malformed /orders/accepted sample: {e:?}"
-            )),
+            Err(e) => warn!(log, "dropped a malformed /orders/accepted sample: {e:?}"),
         }
         futures::future::ready(())
     });
@@ -158,16 +160,16 @@ fn run() -> anyhow::Result<()> {
             Ok((id, request)) => {
                 let response = planner.borrow().next_object(&request);
                 if !response.ok {
-                    log.warn(&format!(
-                        "next_object {:?}: {}",
-                        request.order_id, response.error
-                    ));
+                    warn!(
+                        log,
+                        "next_object {:?}: {}", request.order_id, response.error
+                    );
                 }
                 if let Err(e) = server.async_send_response(id, response).await {
-                    log.error(&format!("could not answer next_object: {e:?}"));
+                    error!(log, "could not answer next_object: {e:?}");
                 }
             }
-            Err(e) => log.warn(&format!("dropped a malformed /next_object request: {e:?}")),
+            Err(e) => warn!(log, "dropped a malformed /next_object request: {e:?}"),
         }
     });
     // Awake for a moment after each request: the executor's next call usually follows soon.

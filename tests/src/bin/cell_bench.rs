@@ -2,6 +2,9 @@
 //!   cargo run --release -p cell_tests --bin cell_bench -- [intake] [planner] [--orders N]
 //! Build the node binaries first: cargo build --release --workspace --bins
 
+// Test code: a failed unwrap is a failed test, with its location.
+#![allow(clippy::unwrap_used)]
+
 use cell_tests::*;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::msg::Order;
