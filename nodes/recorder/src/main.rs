@@ -1,16 +1,16 @@
-//! The recorder node: subscribes to the `topics` parameter, writes rosbag2 (MCAP) bags on a
-//! writer thread, `recorder/start` and `recorder/stop` services, `recorder/status` for pacing.
+//! The recorder node: subscribes to the `topics` parameter, serves `recorder/start` and
+//! `recorder/stop`, publishes `recorder/status` for pacing. Everything received goes, through an
+//! unbounded channel, to one thread that drives the [`Writer`] and carries out its effects.
 //! SIGINT/SIGTERM close the bag properly; after SIGKILL, `packing bag repair` restores it.
 
 use anyhow::{anyhow, Result};
 use bag::{Compression, TopicSpec, WriterOptions};
+use cell_runtime::logger::Logger;
 use cell_runtime::{qos, run_until_shutdown, service_mapping, CellNode, ParamValue};
 use futures::stream::{LocalBoxStream, StreamExt};
 use packing_msgs::msg::RecorderStatus;
-use packing_msgs::srv::{StartRecordingResponse, StopRecordingResponse};
 use packing_msgs::topics;
-use recorder::{Options, Recording};
-use std::path::PathBuf;
+use recorder::{Command, Effect, Note, Options, Reply, Writer};
 use std::process::ExitCode;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -25,12 +25,8 @@ fn main() -> ExitCode {
     }
 }
 
-enum Command {
-    Message(usize, u64, Vec<u8>),
-    Start(String, smol::channel::Sender<StartRecordingResponse>),
-    Stop(smol::channel::Sender<StopRecordingResponse>),
-    Shutdown,
-}
+/// Where the writer's answer to a start or stop goes: the service handler waits on it.
+type Answer = smol::channel::Sender<Reply>;
 
 /// A subscription of any recordable type, as a stream of CDR bytes.
 trait Source {
@@ -78,10 +74,7 @@ fn run() -> Result<()> {
     let mut cell = CellNode::start(
         "recorder",
         &[
-            (
-                "topics",
-                ParamValue::String(recorder::DEFAULT_TOPICS.into()),
-            ),
+            ("topics", ParamValue::String(recorder::default_topics())),
             ("output", ParamValue::String("bags/demos".into())),
             ("autostart", ParamValue::Boolean(true)),
             ("per_scene", ParamValue::Boolean(false)),
@@ -122,28 +115,24 @@ fn run() -> Result<()> {
     let stop_server = cell.serve(topics::RECORDER_STOP, mapping)?;
     let status_pub = cell.advertise(topics::RECORDER_STATUS)?;
 
-    let (commands, inbox) = mpsc::channel::<Command>();
+    let (commands, inbox) = mpsc::channel::<Command<Answer>>();
     let (status_tx, status_rx) = smol::channel::unbounded::<RecorderStatus>();
-    let (log_tx, log_rx) = smol::channel::unbounded::<String>();
-    let writer_topics = topics.clone();
-    let writer = std::thread::Builder::new()
+    let (log_tx, log_rx) = smol::channel::unbounded::<Note>();
+    let writer = Writer::new(topics.clone(), options, flush_period, Instant::now());
+    let writer_thread = std::thread::Builder::new()
         .name("bag writer".into())
-        .spawn(move || {
-            writer_loop(
-                writer_topics,
-                options,
-                inbox,
-                status_tx,
-                log_tx,
-                flush_period,
-            )
-        })?;
+        .spawn(move || feed(writer, inbox, status_tx, log_tx))?;
     if cell.param_bool("autostart").unwrap_or(true) {
-        let (tx, rx) = smol::channel::bounded(1);
-        commands.send(Command::Start(output.clone(), tx)).ok();
-        let reply = smol::block_on(rx.recv()).map_err(|_| anyhow!("the writer thread died"))?;
-        if !reply.ok {
-            return Err(anyhow!("cannot start recording: {}", reply.message));
+        let start = |reply| Command::Start {
+            output: output.clone(),
+            reply,
+        };
+        match smol::block_on(ask(&commands, start)) {
+            Some(Reply::Started(answer)) if answer.ok => {}
+            Some(Reply::Started(answer)) => {
+                return Err(anyhow!("cannot start recording: {}", answer.message))
+            }
+            _ => return Err(anyhow!("the writer thread died")),
         }
     }
     let log = &cell.logger;
@@ -163,26 +152,35 @@ fn run() -> Result<()> {
             .enumerate()
             .map(|(i, s)| s.bytes().map(move |r| (i, r)).boxed_local()),
     )
-    .for_each(|(i, r)| {
+    .for_each(|(topic, r)| {
         match r {
-            Ok(bytes) => {
-                commands.send(Command::Message(i, now_ns(), bytes)).ok();
+            Ok(data) => {
+                let log_time = now_ns();
+                commands
+                    .send(Command::Message {
+                        topic,
+                        log_time,
+                        data,
+                    })
+                    .ok();
             }
-            Err(e) => log.warn(&format!("a malformed sample on {}: {e}", topics[i].name)),
+            Err(e) => log.warn(&format!(
+                "a malformed sample on {}: {e}",
+                topics[topic].name
+            )),
         }
         futures::future::ready(())
     });
     let starts = start_server.receive_request_stream().for_each(|r| async {
         if let Ok((id, request)) = r {
-            let (tx, rx) = smol::channel::bounded(1);
-            let dir = if request.output.is_empty() {
+            let output = if request.output.is_empty() {
                 output.clone()
             } else {
                 request.output
             };
-            commands.send(Command::Start(dir, tx)).ok();
-            if let Ok(reply) = rx.recv().await {
-                let _ = start_server.async_send_response(id, reply).await;
+            let start = |reply| Command::Start { output, reply };
+            if let Some(Reply::Started(answer)) = ask(&commands, start).await {
+                let _ = start_server.async_send_response(id, answer).await;
             }
         }
     });
@@ -191,10 +189,9 @@ fn run() -> Result<()> {
             if !request.reason.is_empty() {
                 log.info(&format!("stop requested: {}", request.reason));
             }
-            let (tx, rx) = smol::channel::bounded(1);
-            commands.send(Command::Stop(tx)).ok();
-            if let Ok(reply) = rx.recv().await {
-                let _ = stop_server.async_send_response(id, reply).await;
+            let stop = |reply| Command::Stop { reply };
+            if let Some(Reply::Stopped(answer)) = ask(&commands, stop).await {
+                let _ = stop_server.async_send_response(id, answer).await;
             }
         }
     });
@@ -202,135 +199,67 @@ fn run() -> Result<()> {
         let _ = status_pub.publish(s);
         futures::future::ready(())
     });
-    let logs = log_rx.for_each(|line| {
-        match line.split_once(' ') {
-            Some(("ERROR", rest)) => log.error(rest),
-            Some(("WARN", rest)) => log.warn(rest),
-            _ => log.info(&line),
-        }
+    let logs = log_rx.for_each(|note| {
+        say(log, note);
         futures::future::ready(())
     });
     run_until_shutdown(async {
         futures::join!(inputs, starts, stops, statuses, logs);
     })?;
     log.info("shutting down: closing the bag");
-    commands.send(Command::Shutdown).ok();
-    let _ = writer.join();
+    // Closing the channel stops the writer thread; it closes the recording and says how it went.
+    drop(commands);
+    for note in writer_thread.join().unwrap_or_default() {
+        say(log, note);
+    }
     Ok(())
 }
 
-fn writer_loop(
-    topics: Vec<TopicSpec>,
-    options: Options,
-    inbox: mpsc::Receiver<Command>,
-    status: smol::channel::Sender<RecorderStatus>,
-    log: smol::channel::Sender<String>,
-    flush_period: Duration,
-) {
-    let mut recording: Option<Recording> = None;
-    let mut last_flush = Instant::now();
-    let mut last_status = Instant::now();
-    let mut since_status = 0u32;
-    let say = |r: &mut Recording| {
-        for note in r.notes.drain(..) {
-            let _ = log.try_send(note);
-        }
-    };
+/// Sends the writer a start or stop and waits for its answer (None if the writer thread died).
+async fn ask(
+    commands: &mpsc::Sender<Command<Answer>>,
+    command: impl FnOnce(Answer) -> Command<Answer>,
+) -> Option<Reply> {
+    let (tx, rx) = smol::channel::bounded(1);
+    commands.send(command(tx)).ok()?;
+    rx.recv().await.ok()
+}
+
+/// The writer thread: feeds the writer what comes (a tick when nothing has for its wake period)
+/// and carries out its effects; when the channel closes, closes the recording and returns the
+/// last notes.
+fn feed(
+    mut writer: Writer,
+    inbox: mpsc::Receiver<Command<Answer>>,
+    statuses: smol::channel::Sender<RecorderStatus>,
+    logs: smol::channel::Sender<Note>,
+) -> Vec<Note> {
     loop {
-        let command = match inbox.recv_timeout(flush_period.min(Duration::from_millis(200))) {
-            Ok(c) => Some(c),
-            Err(mpsc::RecvTimeoutError::Timeout) => None,
-            Err(mpsc::RecvTimeoutError::Disconnected) => Some(Command::Shutdown),
+        let command = match inbox.recv_timeout(writer.wake_period()) {
+            Ok(command) => command,
+            Err(mpsc::RecvTimeoutError::Timeout) => Command::Tick,
+            Err(mpsc::RecvTimeoutError::Disconnected) => return writer.shutdown(),
         };
-        let mut urgent = false;
-        match command {
-            Some(Command::Message(i, t, bytes)) => {
-                if let Some(r) = &mut recording {
-                    urgent = r.message(i, t, &bytes);
-                    since_status += 1;
+        for effect in writer.handle(command, Instant::now()) {
+            match effect {
+                Effect::Status(s) => {
+                    let _ = statuses.try_send(s);
+                }
+                Effect::Log(note) => {
+                    let _ = logs.try_send(note);
+                }
+                Effect::Reply(to, reply) => {
+                    let _ = to.try_send(reply);
                 }
             }
-            Some(Command::Start(dir, reply)) => {
-                let response = if recording.is_some() {
-                    StartRecordingResponse {
-                        ok: false,
-                        message: "already recording".into(),
-                        bag: recording.as_ref().unwrap().output().display().to_string(),
-                    }
-                } else {
-                    match Recording::start(topics.clone(), &PathBuf::from(&dir), options.clone()) {
-                        Ok(r) => {
-                            recording = Some(r);
-                            urgent = true;
-                            StartRecordingResponse {
-                                ok: true,
-                                message: format!("recording into {dir}"),
-                                bag: dir.clone(),
-                            }
-                        }
-                        Err(e) => StartRecordingResponse {
-                            ok: false,
-                            message: format!("{e:#}"),
-                            bag: dir.clone(),
-                        },
-                    }
-                };
-                let _ = log.try_send(response.message.clone());
-                let _ = reply.try_send(response);
-            }
-            Some(Command::Stop(reply)) => {
-                let response = match recording.take() {
-                    None => StopRecordingResponse {
-                        ok: false,
-                        message: "not recording".into(),
-                        ..Default::default()
-                    },
-                    Some(r) => {
-                        let (bags, notes, s) = r.stop();
-                        for note in notes {
-                            let _ = log.try_send(note);
-                        }
-                        let _ = status.try_send(s.clone());
-                        StopRecordingResponse {
-                            ok: true,
-                            message: format!("wrote {} bag(s)", bags.len()),
-                            written: s.written,
-                            dropped: s.dropped,
-                        }
-                    }
-                };
-                let _ = reply.try_send(response);
-            }
-            Some(Command::Shutdown) => {
-                if let Some(r) = recording.take() {
-                    let (bags, notes, s) = r.stop();
-                    for note in notes {
-                        eprintln!("[recorder] {note}");
-                    }
-                    eprintln!(
-                        "[recorder] INFO closed {} bag(s): {} messages received, {} written, {} dropped",
-                        bags.len(),
-                        s.received,
-                        s.written,
-                        s.dropped
-                    );
-                }
-                return;
-            }
-            None => {}
         }
-        if let Some(r) = &mut recording {
-            if last_flush.elapsed() >= flush_period {
-                r.flush();
-                last_flush = Instant::now();
-            }
-            if urgent || since_status >= 100 || last_status.elapsed() >= Duration::from_millis(200)
-            {
-                let _ = status.try_send(r.status());
-                last_status = Instant::now();
-                since_status = 0;
-            }
-            say(r);
-        }
+    }
+}
+
+fn say(log: &Logger, note: Note) {
+    match note {
+        Note::Info(text) => log.info(&text),
+        Note::Warn(text) => log.warn(&text),
+        Note::Error(text) => log.error(&text),
     }
 }
