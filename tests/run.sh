@@ -1,8 +1,19 @@
 #!/usr/bin/env bash
-# The test command: Python peers, every binary, then every test (unit and end-to-end).
-# End-to-end tests put themselves in private network namespaces (see tests/src/lib.rs).
+# The test command: style and lints, Python peers, the node binaries, then every test (unit and
+# end-to-end). End-to-end tests put themselves in private network namespaces (tests/src/lib.rs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+if cargo fmt --version >/dev/null 2>&1 && cargo clippy --version >/dev/null 2>&1; then
+  cargo fmt --all --check
+  cargo clippy --release --workspace --all-targets --quiet -- -D warnings
+elif [ "${CI:-}" = true ]; then
+  echo "CI needs rustfmt and clippy (rustup component add rustfmt clippy)" >&2; exit 1
+else
+  echo "skipped fmt and clippy: rustup component add rustfmt clippy to check them" >&2
+fi
+RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
 tests/setup_python.sh
-cargo build --release --workspace --bins
+# The binaries the end-to-end tests start (benchmarks are built when run).
+cargo build --release --bin intake --bin planner --bin arm_sim --bin vr_sim --bin recorder \
+    --bin packing
 cargo test --release --workspace "$@"

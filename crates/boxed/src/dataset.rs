@@ -34,13 +34,16 @@ pub fn default_dir() -> Option<std::path::PathBuf> {
 }
 
 /// For tests and benches on the shared scenes: the default folder, or None after saying plainly
-/// that it is absent.
+/// that it is absent. With `PACKING_REQUIRE_DATASET=1` (as CI runs) an absent dataset fails the
+/// test instead of skipping it.
 pub fn shared_for_tests() -> Option<std::path::PathBuf> {
     let found = default_dir().filter(|d| d.is_dir());
     if found.is_none() {
-        eprintln!(
-            "skipped: no BoxED dataset (set BOXED_DATASET, or put it at ../shared/boxed/Dataset)"
-        );
+        let missing = "no BoxED dataset (set BOXED_DATASET, or put it at ../shared/boxed/Dataset)";
+        if std::env::var_os("PACKING_REQUIRE_DATASET").is_some_and(|v| v == "1") {
+            panic!("{missing}, and PACKING_REQUIRE_DATASET=1 requires it");
+        }
+        eprintln!("skipped: {missing}");
     }
     found
 }

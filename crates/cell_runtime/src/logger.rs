@@ -1,6 +1,7 @@
 //! Node logging: each line goes to stderr (prefixed with the node's name) and to `/rosout`,
-//! which names the file and line of the call (not of this module). The macros [`info!`],
-//! [`warn!`] and [`error!`] take a format string: `info!(log, "accepted {id}")`.
+//! which names the file and line of the call (not of this module). The macros
+//! [`info!`](crate::info!), [`warn!`](crate::warn!) and [`error!`](crate::error!) take a
+//! format string: `info!(log, "accepted {id}")`.
 
 use ros2_client::{log::LogLevel, rosout::RosoutRaw, NodeLoggingHandle};
 

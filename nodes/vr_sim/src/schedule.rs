@@ -1,5 +1,5 @@
 //! A scene as the rig would have streamed it: every message with its time since the scene
-//! started, in the order to publish, all poses already in the ROS frame ([`crate::frame`]).
+//! started, in the order to publish, all poses already in the ROS frame (`boxed::frame`).
 //!
 //! - `/vr/headset/pose`: the headset trajectory, when the scene has one.
 //! - `/vr/controller/pose`: while carrying, the object's trajectory pose composed with the

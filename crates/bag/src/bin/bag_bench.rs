@@ -1,7 +1,7 @@
 //! Writer throughput: MB/s and messages/s through [`bag::BagWriter`] for 1 KB and 1 MB
 //! messages, for each chunk compression, into a temporary directory (removed afterwards).
 //!
-//!   bag_bench [TOTAL_MB]      (default 512 MB per case)
+//!   bag_bench \[TOTAL_MB\]      (default 512 MB per case)
 //!
 //! Payloads are pseudo-random bytes with a repeated pattern every other KB: half compressible,
 //! so neither compressor gets a free ride.
