@@ -1,8 +1,8 @@
-//! The VR stream simulator node: replays BoxED scenes on `/vr/*` and `/demo/*` (see the
-//! `schedule` module), at real time, N times faster, or as fast as possible with `/clock`.
-//! With `wait_for_recorder`, it paces itself on `recorder/status` (a bounded window of messages
-//! in flight, and each scene acknowledged whole before the next), so nothing is lost to DDS
-//! history limits under bursts.
+//! The VR stream simulator node: replays BoxED scenes on `/vr/*` and `/demo/*` (the `schedule`
+//! module), at real time, N times faster, or as fast as possible with `/clock`, as the `pacer`
+//! module's [`Pacer`] says. With `wait_for_recorder`, it follows `recorder/status` so the pacer
+//! can keep a bounded window of messages in flight and have each scene acknowledged whole before
+//! the next: nothing is lost to DDS history limits under bursts.
 
 use anyhow::{anyhow, Context as _, Result};
 use boxed::dataset::{load_scene, LoadOptions};
@@ -19,7 +19,8 @@ use std::cell::RefCell;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-use vr_sim::schedule::{self, Item, Pace};
+use vr_sim::pacer::{Next, Pace, Pacer, SceneEnd, Window};
+use vr_sim::schedule::{self, Item};
 
 fn main() -> ExitCode {
     match run() {
@@ -68,7 +69,10 @@ fn run() -> Result<()> {
     let dataset = match cell.param_str("dataset") {
         d if !d.is_empty() => PathBuf::from(d),
         _ => boxed::dataset::default_dir().ok_or_else(|| {
-            anyhow!("no dataset: set the `dataset` parameter or BOXED_DATASET (looked in ../shared/boxed/Dataset)")
+            anyhow!(
+                "no dataset: set the `dataset` parameter or BOXED_DATASET \
+                 (looked in ../shared/boxed/Dataset)"
+            )
         })?,
     };
     let mut names: Vec<String> = cell
@@ -166,7 +170,18 @@ async fn replay_all(
     log: &cell_runtime::logger::Logger,
 ) -> Result<()> {
     let started = Instant::now();
-    let mut sim_base = Time::now().as_nanos();
+    let window = settings.wait_for_recorder.then_some(Window {
+        size: settings.window,
+        timeout: settings.timeout,
+    });
+    let now_ns = || Time::now().as_nanos();
+    let mut pacer = Pacer::new(
+        settings.pace,
+        settings.clock,
+        window,
+        settings.gap_ns,
+        now_ns(),
+    );
     let (mut replayed, mut skipped, mut total) = (0usize, 0usize, 0u64);
     for dir in dirs {
         let name = dir
@@ -182,50 +197,33 @@ async fn replay_all(
                 continue;
             }
         };
-        let base = match settings.pace {
-            Pace::AsFastAsPossible => sim_base,
-            Pace::Speed(_) => Time::now().as_nanos(),
-        };
-        let replay = schedule::replay(&scene, base);
+        let replay = schedule::replay(&scene, pacer.begin_scene(now_ns()));
         let id = replay.scene.scene_id.clone();
-        let received = || {
+        let acknowledged = || {
             status
                 .borrow()
                 .as_ref()
                 .filter(|s| s.scene_id == id)
                 .map_or(0, |s| s.scene_received as u64)
         };
-        let scene_start = Instant::now();
+        pacer.announced(Instant::now());
         publish(&out.scene, replay.scene.clone(), log);
-        let mut sent = 0u64;
-        let mut pacing = settings.wait_for_recorder;
-        let mut last_clock = None;
         for item in replay.items {
-            if let Some(due) = settings.pace.due(item.t) {
-                let at = scene_start + Duration::from_nanos(due);
-                if at > Instant::now() {
-                    smol::Timer::at(at).await;
+            let (clock, gave_up) = loop {
+                match pacer.next(item.t, Instant::now(), acknowledged()) {
+                    Next::WaitUntil(at) => sleep_until(at).await,
+                    Next::Publish { clock, gave_up } => break (clock, gave_up),
                 }
-            } else if settings.clock && last_clock != Some(item.t) {
-                publish(
-                    &out.clock,
-                    Clock {
-                        clock: Time::from_nanos(base + item.t as i64),
-                    },
-                    log,
-                );
-                last_clock = Some(item.t);
-            }
-            if pacing
-                && sent >= received() + settings.window
-                && !wait_until(settings.timeout, || sent < received() + settings.window).await
-            {
+            };
+            if let Some(b) = gave_up {
                 log.warn(&format!(
-                    "{id}: the recorder acknowledged {} of {sent} messages for {:?}; no longer pacing on it",
-                    received(),
-                    settings.timeout
+                    "{id}: the recorder acknowledged {} of {} messages for {:?}; \
+                     no longer pacing on it",
+                    b.acknowledged, b.sent, settings.timeout
                 ));
-                pacing = false;
+            }
+            if let Some(clock) = clock {
+                publish(&out.clock, Clock { clock }, log);
             }
             match item.item {
                 Item::Headset(m) => publish(&out.headset, m, log),
@@ -234,25 +232,24 @@ async fn replay_all(
                 Item::Pick(m) => publish(&out.pick, m, log),
                 Item::Place(m) => publish(&out.place, m, log),
             }
-            sent += 1;
         }
-        if settings.wait_for_recorder {
-            let complete = wait_until(settings.timeout, || received() >= sent).await;
-            if !complete {
-                log.warn(&format!(
-                    "{id}: the recorder has {} of {sent} messages after {:?}",
-                    received(),
-                    settings.timeout
-                ));
+        let (next, short) = loop {
+            match pacer.end_scene(replay.duration, Instant::now(), acknowledged()) {
+                SceneEnd::WaitUntil(at) => sleep_until(at).await,
+                SceneEnd::Done { next, short } => break (next, short),
             }
+        };
+        if let Some(b) = short {
+            log.warn(&format!(
+                "{id}: the recorder has {} of {} messages after {:?}",
+                b.acknowledged, b.sent, settings.timeout
+            ));
         }
-        total += sent + 1;
+        let sent = pacer.sent() + 1;
+        total += sent;
         replayed += 1;
-        log.info(&format!("replayed {id}: {} messages", sent + 1));
-        sim_base = base + (replay.duration + settings.gap_ns) as i64;
-        if let Some(due) = settings.pace.due(settings.gap_ns) {
-            smol::Timer::after(Duration::from_nanos(due)).await;
-        }
+        log.info(&format!("replayed {id}: {sent} messages"));
+        sleep_until(next).await;
     }
     log.info(&format!(
         "done: {replayed} scenes replayed, {skipped} skipped, {total} messages in {:.1} s",
@@ -262,6 +259,12 @@ async fn replay_all(
         return Err(anyhow!("no scene could be replayed"));
     }
     Ok(())
+}
+
+async fn sleep_until(at: Instant) {
+    if at > Instant::now() {
+        smol::Timer::at(at).await;
+    }
 }
 
 fn publish<T: serde::Serialize + std::fmt::Debug>(

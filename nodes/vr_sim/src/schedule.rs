@@ -188,44 +188,6 @@ pub fn replay(scene: &Scene, base: i64) -> Replay {
     }
 }
 
-/// How fast to replay.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Pace {
-    /// `factor` times real time (1 = as recorded).
-    Speed(f64),
-    /// As fast as the subscribers take it, with `/clock` giving the data's time.
-    AsFastAsPossible,
-}
-
-impl std::str::FromStr for Pace {
-    type Err = String;
-    /// `1` (real time), `10` (ten times faster), `max` or `0` (as fast as possible).
-    fn from_str(s: &str) -> Result<Pace, String> {
-        let s = s.trim();
-        if s.eq_ignore_ascii_case("max") || s == "0" {
-            return Ok(Pace::AsFastAsPossible);
-        }
-        let s = s.trim_end_matches('x');
-        match s.parse::<f64>() {
-            Ok(f) if f > 0.0 && f.is_finite() => Ok(Pace::Speed(f)),
-            Ok(0.0) => Ok(Pace::AsFastAsPossible),
-            _ => Err(format!(
-                "rate `{s}` is not a speed factor (1 = real time, 10 = ten times faster) or `max`"
-            )),
-        }
-    }
-}
-
-impl Pace {
-    /// Wall-clock nanoseconds after the scene start at which an item at data time `t` is due.
-    pub fn due(&self, t: u64) -> Option<u64> {
-        match self {
-            Pace::Speed(f) => Some((t as f64 / f) as u64),
-            Pace::AsFastAsPossible => None,
-        }
-    }
-}
-
 /// The scenes to replay: `names` (`p10_s1`, ...; empty = every scene folder of `dataset`,
 /// sorted by participant then scene).
 pub fn scene_dirs(
@@ -254,15 +216,6 @@ mod tests {
     use boxed::dataset::{self, LoadOptions};
 
     #[test]
-    fn pace_parses() {
-        assert_eq!("1".parse::<Pace>().unwrap(), Pace::Speed(1.0));
-        assert_eq!("10x".parse::<Pace>().unwrap(), Pace::Speed(10.0));
-        assert_eq!("max".parse::<Pace>().unwrap(), Pace::AsFastAsPossible);
-        assert!("-2".parse::<Pace>().is_err());
-        assert_eq!(Pace::Speed(10.0).due(1_000_000_000), Some(100_000_000));
-    }
-
-    #[test]
     fn a_shared_scene_streams_as_the_rig_would() {
         let Some(dir) = crate::shared_dataset() else {
             return;
@@ -273,7 +226,10 @@ mod tests {
         assert_eq!(r.scene.scene_id, "p10_s1");
         assert_eq!(r.scene.participant, "p10");
         assert_eq!(r.scene.objects.len(), scene.initial_objects.len());
-        let count = |topic: &str| r.items.iter().filter(|i| i.item.topic() == topic).count() as u32;
+        let count = |topic: &str| {
+            let on_topic = r.items.iter().filter(|i| i.item.topic() == topic);
+            on_topic.count() as u32
+        };
         for (topic, announced) in r.scene.topics.iter().zip(&r.scene.counts) {
             assert_eq!(count(topic), *announced, "{topic}");
         }
