@@ -3,6 +3,8 @@
 #
 #   /orders -> intake -> /orders/accepted -> planner -> /packing_sequence -> arm_sim
 #                                               '------ /next_object (srv) ----'
+#   cell_description -> /robot_description, /cell_markers (the URDF; box, table, objects, status)
+#   viz: the cell's topics -> Foxglove WebSocket at ws://127.0.0.1:8765 (nodes/viz/README.md)
 #
 # Demonstrations are recorded apart from the cell, by launch_scripts/record_demos.sh:
 #   vr_sim -> /vr/*, /demo/* -> recorder -> bags -> packing train --bags
@@ -20,6 +22,8 @@ NODES=(
   "intake"
   "planner"
   "arm_sim"
+  "cell_description"
+  "viz"
 )
 
 pids=()

@@ -211,7 +211,8 @@ fn primitive(base: &str) -> Option<&'static str> {
         "uint64" => "u64",
         "float32" => "f32",
         "float64" => "f64",
-        "string" => "String",
+        // Qualified: std_msgs has a message named `String`.
+        "string" => "std::string::String",
         _ => return None,
     })
 }
@@ -315,7 +316,9 @@ fn emit_struct(out: &mut String, def: &Definition, definition: Option<&str>) {
         writeln!(out, "impl {} {{", def.name).unwrap();
         for c in &def.constants {
             let (ty, value) = match primitive(&c.ty) {
-                Some("String") => ("&'static str".to_string(), format!("{:?}", c.value)),
+                Some("std::string::String") => {
+                    ("&'static str".to_string(), format!("{:?}", c.value))
+                }
                 Some(p) => (p.to_string(), c.value.clone()),
                 None => panic!("{}: constant {} must be a primitive", def.name, c.name),
             };

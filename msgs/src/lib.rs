@@ -98,6 +98,33 @@ mod tests {
     }
 
     #[test]
+    fn markers_carry_the_definitions_foxglove_and_rviz_read() {
+        let array = visualization_msgs::MarkerArray::DEFINITION;
+        assert!(array.starts_with("Marker[] markers\n"));
+        for dependency in [
+            "MSG: visualization_msgs/Marker",
+            "MSG: std_msgs/Header",
+            "MSG: std_msgs/ColorRGBA",
+            "MSG: builtin_interfaces/Duration",
+            "MSG: sensor_msgs/CompressedImage",
+            "MSG: visualization_msgs/UVCoordinate",
+            "MSG: visualization_msgs/MeshFile",
+        ] {
+            let line = format!("{dependency}\n");
+            assert_eq!(array.matches(&line).count(), 1, "{dependency} in\n{array}");
+        }
+        assert!(
+            !array.contains("/msg/"),
+            "Foxglove reads `MSG: pkg/Name` only"
+        );
+        assert_eq!(visualization_msgs::Marker::DELETEALL, 3);
+        assert_eq!(
+            <std_msgs::String as RosMessage>::ros_name(),
+            "std_msgs/msg/String"
+        );
+    }
+
+    #[test]
     fn services_name_their_parts() {
         let request = srv::NextObjectRequest {
             order_id: "o1".into(),

@@ -8,7 +8,9 @@ use crate::msg::{
     DemoEvent, DemoScene, Order, OrderStatus, PackingSequence, PlacementResult, RecorderStatus,
 };
 use crate::srv::{NextObject, StartRecording, StopRecording};
-use crate::{geometry_msgs, qos, rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs};
+use crate::{
+    geometry_msgs, qos, rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs,
+};
 use ros2_client::QosProfile;
 use std::marker::PhantomData;
 
@@ -96,6 +98,14 @@ pub const JOINT_STATES: Topic<sensor_msgs::JointState> =
 pub const TF: Topic<tf2_msgs::TFMessage> = Topic::new("tf", Qos::Reliable(100));
 pub const CLOCK: Topic<rosgraph_msgs::Clock> = Topic::new("clock", Qos::Reliable(10));
 
+// What the cell looks like (nodes/viz): the URDF of the arm and the cell, as
+// robot_state_publisher latches it, and the scene (box, table, the order's objects in their own
+// `/tf` frames, a status text) as one marker array, re-sent whole (DELETEALL first) on each change.
+pub const ROBOT_DESCRIPTION: Topic<std_msgs::String> =
+    Topic::new("robot_description", Qos::Latched(1));
+pub const CELL_MARKERS: Topic<visualization_msgs::MarkerArray> =
+    Topic::new("cell_markers", Qos::Latched(1));
+
 // The VR rig's demonstration streams (absolute: the bags name them so).
 pub const VR_HEADSET: Topic<geometry_msgs::PoseStamped> =
     Topic::new("/vr/headset/pose", Qos::Reliable(5000));
@@ -128,6 +138,8 @@ mod tests {
             JOINT_STATES.name,
             TF.name,
             CLOCK.name,
+            ROBOT_DESCRIPTION.name,
+            CELL_MARKERS.name,
             VR_HEADSET.name,
             VR_CONTROLLER.name,
             VR_GRIP.name,
