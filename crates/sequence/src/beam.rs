@@ -113,7 +113,7 @@ pub fn plan(
         let steps = match search.chunk {
             Some(c) => {
                 let c = c.max(1);
-                if placed % c == 0 {
+                if placed.is_multiple_of(c) {
                     last2 = START;
                     last = START;
                 }
@@ -327,7 +327,8 @@ mod tests {
 
     #[test]
     fn beam_finds_a_better_sequence_than_greedy() {
-        // Objects 0,1,2. start -> 0 (0.6) | 1 (0.4); 0 -> 2 (0.5) 1 (0.5); 1 -> 0 (1.0); 2 -> 1 (0.1)
+        // Objects 0,1,2. start -> 0 (0.6) | 1 (0.4); 0 -> 2 (0.5) 1 (0.5); 1 -> 0 (1.0);
+        // 2 -> 1 (0.1)
         let t = vec![
             vec![(0, 0.6), (1, 0.4)],
             vec![(1, 0.5), (2, 0.5)],

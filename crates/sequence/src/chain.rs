@@ -15,8 +15,9 @@
 //! packed), so the probability of an offered object is the sum over paths through objects that
 //! are not left to pack. A self-loop only carries mass while another copy remains. The first
 //! level that offers anything is returned; the search stops early once a level reaches no state
-//! it has not reached before (then no later level can offer anything either). The cost is the number of transitions touched,
-//! typically a handful; memory is O(kept pairs) for the chain plus O(states) of scratch.
+//! it has not reached before (then no later level can offer anything either). The cost is the
+//! number of transitions touched, typically a handful; memory is O(kept pairs) for the chain
+//! plus O(states) of scratch.
 
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -259,9 +260,9 @@ impl Chain {
                 p1[s * n + t] = p;
             }
         }
-        let mut out = vec![p1.clone()];
-        for _ in 1..levels {
-            let prev = out.last().unwrap();
+        let mut out = vec![p1];
+        for level in 1..levels {
+            let prev = &out[level - 1];
             let mut m = vec![0.0; n * n];
             for s in 0..n {
                 for k in 0..n {

@@ -610,8 +610,8 @@ fn solve(h: &[[f64; D]; D], g: &[f64; D]) -> [f64; D] {
     for i in 0..D {
         for j in 0..=i {
             let mut s = h[i][j];
-            for k in 0..j {
-                s -= l[i][k] * l[j][k];
+            for (a, b) in l[i][..j].iter().zip(&l[j][..j]) {
+                s -= a * b;
             }
             if i == j {
                 l[i][i] = s.max(1e-12).sqrt();

@@ -2,9 +2,10 @@
 //! one set, test on another), every method, every metric, and a classifier two-sample test of
 //! human-likeness.
 //!
-//! Methods: `random` (a seeded shuffle), `frequency` (mean normalised position in training),
-//! `greedy`, `beamN`, `beam3` (the paper's chain), `choice` (the choice model, beam width 5),
-//! `choice_sample`, `choice_mean`, `choice_medoid` (plans drawn from the choice model), `choice_consensus`.
+//! Methods ([`Evaluated`]): `random` (a seeded shuffle), `frequency` (mean normalised position
+//! in training), `greedy`, `beamN`, `beam3` (the paper's chain), `choice` (the choice model,
+//! beam width 5), `choice_sample`, `choice_mean`, `choice_medoid`, `choice_consensus` (plans
+//! drawn from the choice model): the baseline, then every planning [`Method`].
 //!
 //! Metrics, per fold (then mean +- sample sd over folds):
 //! - `tau`: Kendall tau between the method's full plan and the human order; the k-th copy of an
@@ -23,19 +24,38 @@
 //!   method's orders of the same scenes, cross-validated by participant with the same folds; its
 //!   held-out accuracy (0.5 = indistinguishable from people).
 
-use crate::model_file::{train, Model, TrainParams, METHODS};
+use crate::method::Method;
+use crate::model::{train, Model, TrainParams};
 use boxed::Demonstration;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
-/// Method keys in report order: the two baselines, then every planning method.
-pub fn eval_methods() -> impl Iterator<Item = &'static str> {
-    let planned = METHODS.into_iter();
-    ["random", "frequency"]
+/// A method evaluated: the `random` baseline, or a planning method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Evaluated {
+    /// A seeded shuffle of what is left.
+    Random,
+    Plan(Method),
+}
+
+impl Evaluated {
+    /// The report's key: `random` or the method's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Evaluated::Random => "random",
+            Evaluated::Plan(m) => m.name(),
+        }
+    }
+}
+
+/// Methods in report order: the two baselines, then every other planning method.
+pub fn eval_methods() -> impl Iterator<Item = Evaluated> {
+    let planned = Method::ALL.into_iter().filter(|&m| m != Method::Frequency);
+    [Evaluated::Random, Evaluated::Plan(Method::Frequency)]
         .into_iter()
-        .chain(planned.filter(|&m| m != "frequency"))
+        .chain(planned.map(Evaluated::Plan))
 }
 /// Metric keys in report order.
 pub const METRICS: [&str; 6] = ["tau", "first", "top1", "top3", "loglik", "c2st"];
@@ -86,7 +106,7 @@ impl EvalReport {
     /// `{"folds": K, "methods": {"beam3": {"tau": [mean, sd], ...}, ...}}`.
     pub fn to_json(&self) -> serde_json::Value {
         let mut methods = serde_json::Map::new();
-        for m in eval_methods() {
+        for m in eval_methods().map(Evaluated::name) {
             let mut o = serde_json::Map::new();
             if let Some(metrics) = self.per_fold.get(m) {
                 for k in METRICS {
@@ -109,7 +129,7 @@ impl EvalReport {
             s += &format!(" {k:>15}");
         }
         s += "\n";
-        for m in eval_methods() {
+        for m in eval_methods().map(Evaluated::name) {
             let Some(metrics) = self.per_fold.get(m) else {
                 continue;
             };
@@ -209,20 +229,19 @@ fn distinct(v: &[String]) -> Vec<String> {
 /// One method's plan and next-step scores, by name.
 fn plan_of(
     model: &Model,
-    method: &str,
+    method: Evaluated,
     placed: &[String],
     remaining: &[String],
     rng: &mut rand::rngs::StdRng,
 ) -> Vec<String> {
-    if method == "random" {
-        let mut r = remaining.to_vec();
-        r.shuffle(rng);
-        return r;
+    match method {
+        Evaluated::Random => {
+            let mut r = remaining.to_vec();
+            r.shuffle(rng);
+            r
+        }
+        Evaluated::Plan(m) => model.plan_with(m, placed, remaining).objects,
     }
-    model
-        .plan(method, placed, remaining)
-        .map(|p| p.objects)
-        .unwrap_or_default()
 }
 
 /// Evaluates every method trained on `train_set` against `test_set`; appends the generated full
@@ -238,8 +257,10 @@ fn evaluate_split(
     let mut out: BTreeMap<String, Acc> = BTreeMap::new();
     for method in eval_methods() {
         let mut rng = rand::rngs::StdRng::seed_from_u64(cfg.seed ^ ((fold as u64) << 32));
-        let acc = out.entry(method.to_string()).or_default();
-        let chainy = matches!(method, "greedy" | "beamN" | "beam3");
+        let name = method.name();
+        let acc = out.entry(name.to_string()).or_default();
+        let chainy = matches!(method, Evaluated::Plan(m) if m.uses_chain());
+        let choicy = matches!(method, Evaluated::Plan(m) if m.uses_choice());
         for d in test_set {
             let truth = &d.objects;
             let full = plan_of(&model, method, &[], truth, &mut rng);
@@ -247,7 +268,7 @@ fn evaluate_split(
                 acc.tau.push(t);
             }
             acc.first.push((full.first() == truth.first()) as u8 as f64);
-            generated.entry(method.to_string()).or_default().push(full);
+            generated.entry(name.to_string()).or_default().push(full);
             for t in 0..truth.len() {
                 let placed = &truth[..t];
                 let remaining = &truth[t..];
@@ -256,14 +277,13 @@ fn evaluate_split(
                     continue;
                 }
                 let rest = plan_of(&model, method, placed, remaining, &mut rng);
-                let dist: Option<Vec<(String, f64)>> = if method == "random" {
-                    Some(
+                let dist: Option<Vec<(String, f64)>> = match method {
+                    Evaluated::Random => Some(
                         alts.iter()
                             .map(|a| (a.clone(), 1.0 / alts.len() as f64))
                             .collect(),
-                    )
-                } else {
-                    model.next(method, placed, remaining).ok().flatten()
+                    ),
+                    Evaluated::Plan(m) => model.next_with(m, placed, remaining),
                 };
                 let mut ranking: Vec<String> = Vec::with_capacity(alts.len());
                 let push = |o: &String, r: &mut Vec<String>| {
@@ -273,12 +293,12 @@ fn evaluate_split(
                 };
                 // A choice model answers "what next" with its distribution; the searches (and
                 // the baselines) with the first object of their plan.
-                if !method.starts_with("choice") {
+                if !choicy {
                     if let Some(first) = rest.first() {
                         push(first, &mut ranking);
                     }
                 }
-                if method != "random" {
+                if method != Evaluated::Random {
                     if let Some(dist) = &dist {
                         for (o, _) in dist {
                             push(o, &mut ranking);
@@ -301,7 +321,7 @@ fn evaluate_split(
                     let u = 1.0 / alts.len() as f64;
                     let w = if chainy {
                         cfg.chain_weight
-                    } else if method == "random" {
+                    } else if method == Evaluated::Random {
                         1.0
                     } else {
                         0.999
@@ -425,7 +445,7 @@ fn finish(
     per_fold: &mut BTreeMap<String, BTreeMap<String, Option<Vec<f64>>>>,
     folds: &[BTreeMap<String, Acc>],
 ) {
-    for m in eval_methods() {
+    for m in eval_methods().map(Evaluated::name) {
         let e = per_fold.entry(m.to_string()).or_default();
         let col = |f: &dyn Fn(&Acc) -> &Vec<f64>| -> Option<Vec<f64>> {
             let v: Vec<f64> = folds
@@ -568,7 +588,7 @@ mod tests {
         let r = cross_validate(&demos, &cfg);
         let j = r.to_json();
         assert_eq!(j["folds"], 3);
-        for m in eval_methods() {
+        for m in eval_methods().map(Evaluated::name) {
             for k in METRICS {
                 let v = &j["methods"][m][k];
                 if m == "frequency" && k == "loglik" {

@@ -7,24 +7,37 @@
 //! - [`chain`]: the paper's Markov chain (support-thresholded pairs) and its transition levels.
 //! - [`beam`]: the modified beam search (greedy, Beam-N, Beam-3) over any step model.
 //! - [`choice`]: the better model, a regularised conditional-logit choice model.
-//! - [`model_file`]: [`Model`] (everything trained), [`train`], [`Model::plan`], the JSON format.
+//! - [`model`]: [`Model`] (everything trained) and [`train`].
+//! - [`method`]: [`Method`], the planning methods by name.
+//! - [`plan`]: [`Model::plan`] and [`Model::next`], planning by method; the plans drawn from
+//!   the choice model are in the private module `choice_plans`.
+//! - [`format`]: the versioned JSON model file ([`Model::load`], [`Model::save`]).
 //! - [`eval`]: cross-validation by participant, metrics, the human-likeness two-sample test.
+//! - [`optim`]: the L-BFGS minimiser of the two-sample test's logistic regression.
 //! - [`svg`]: the chain as a picture.
 //! - [`synth`]: synthetic catalogs for scale tests.
 //!
-//! The planner node calls [`Model::builtin`] or [`Model::load`], then [`Model::plan`].
+//! The planner node calls [`Model::builtin`] or [`Model::load`], then [`Model::plan_with`] (or
+//! [`Model::plan`] with a method name).
 
 pub mod beam;
 pub mod chain;
 pub mod choice;
+mod choice_plans;
 pub mod eval;
-pub mod model_file;
+pub mod format;
+pub mod method;
+pub mod model;
 pub mod optim;
+pub mod plan;
 pub mod svg;
 pub mod synth;
 
 pub use choice::ChoiceParams;
-pub use model_file::{train, Model, ModelError, Plan, PlanError, TrainParams, TrainingSummary};
+pub use format::ModelError;
+pub use method::{Method, UnknownMethod};
+pub use model::{train, Model, ObjectStats, TrainParams, TrainingSummary};
+pub use plan::Plan;
 
 #[cfg(test)]
 mod shared_dataset_tests {
@@ -74,16 +87,16 @@ mod shared_dataset_tests {
         let items: Vec<String> = demos[0].objects.clone();
         let c = demos[0].objects[..3].to_vec();
         let (db, dm) = (
-            b.next("choice", &c, &items[3..]).unwrap().unwrap(),
-            m.next("choice", &c, &items[3..]).unwrap().unwrap(),
+            b.next_with(Method::Choice, &c, &items[3..]).unwrap(),
+            m.next_with(Method::Choice, &c, &items[3..]).unwrap(),
         );
         for (x, y) in db.iter().zip(&dm) {
             assert!(x.0 == y.0 && (x.1 - y.1).abs() < 1e-6, "{db:?} {dm:?}");
         }
-        for method in b.methods() {
+        for &method in b.methods() {
             assert_eq!(
-                b.plan(&method, &[], &items).unwrap().objects,
-                m.plan(&method, &[], &items).unwrap().objects,
+                b.plan_with(method, &[], &items).objects,
+                m.plan_with(method, &[], &items).objects,
                 "{method}"
             );
         }

@@ -1,7 +1,9 @@
-//! A small L-BFGS minimiser (two-loop recursion, backtracking Armijo line search) for the smooth,
-//! convex, regularised likelihoods fitted here (the choice model and the human-likeness test's
-//! logistic regression). A few hundred parameters and milliseconds per fit do not justify a
-//! numerics stack; this is ~80 lines and deterministic.
+//! A small L-BFGS minimiser (two-loop recursion, backtracking Armijo line search) for smooth,
+//! convex, regularised losses: it fits the logistic regression of the human-likeness two-sample
+//! test in [`crate::eval`] (one weight per object pair, so hundreds of parameters). The choice
+//! model's 18 weights are fitted by Newton's method in [`crate::choice`] instead. A few hundred
+//! parameters and milliseconds per fit do not justify a numerics stack; this is ~80 lines and
+//! deterministic.
 
 /// Minimises `f`, which returns the value at `x` and writes the gradient into its third argument.
 pub fn lbfgs<F>(mut f: F, x0: Vec<f64>, max_iter: usize, tol: f64) -> Vec<f64>

@@ -8,7 +8,7 @@
 //! `min_prob` are left out; self-loops are drawn as a small loop beside the node.
 
 use crate::chain::START;
-use crate::model_file::Model;
+use crate::model::Model;
 use std::fmt::Write;
 
 #[derive(Debug, Clone, Copy)]
@@ -112,14 +112,25 @@ pub fn chain_svg(model: &Model, opt: &SvgOptions) -> String {
     let mut svg = String::new();
     let _ = writeln!(
         svg,
-        r##"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" viewBox="0 0 {width:.0} {height:.0}" font-family="sans-serif">
-<defs><marker id="arrow" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="7" markerHeight="7" orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z" fill="#444"/></marker></defs>
-<rect width="100%" height="100%" fill="white"/>
-<text x="{:.0}" y="24" text-anchor="middle" font-size="15">Packing order chain: {} pairs kept (support &gt;= {}), arrows with probability &gt;= {}</text>"##,
+        concat!(
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width:.0}" height="{height:.0}" "#,
+            r#"viewBox="0 0 {width:.0} {height:.0}" font-family="sans-serif">"#,
+            "\n",
+            r#"<defs><marker id="arrow" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="7" "#,
+            r##"markerHeight="7" orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z" "##,
+            r##"fill="#444"/></marker></defs>"##,
+            "\n",
+            r#"<rect width="100%" height="100%" fill="white"/>"#,
+            "\n",
+            r#"<text x="{:.0}" y="24" text-anchor="middle" font-size="15">Packing order chain: "#,
+            "{} pairs kept (support &gt;= {}), arrows with probability &gt;= {}</text>",
+        ),
         width / 2.0,
         model.chain.n_pairs(),
         model.params.support_threshold,
-        opt.min_prob
+        opt.min_prob,
+        width = width,
+        height = height,
     );
     let mut labels = String::new();
     for f in 0..=n {
@@ -135,7 +146,11 @@ pub fn chain_svg(model: &Model, opt: &SvgOptions) -> String {
                 let (cx, cy) = (x1 + node_w / 2.0, y1);
                 let _ = writeln!(
                     svg,
-                    r##"<path d="M{:.1},{:.1} C{:.1},{:.1} {:.1},{:.1} {:.1},{:.1}" fill="none" stroke="#444" stroke-opacity="{op:.2}" stroke-width="{sw:.2}" marker-end="url(#arrow)"/>"##,
+                    concat!(
+                        r##"<path d="M{:.1},{:.1} C{:.1},{:.1} {:.1},{:.1} {:.1},{:.1}" "##,
+                        r##"fill="none" stroke="#444" stroke-opacity="{op:.2}" "##,
+                        r##"stroke-width="{sw:.2}" marker-end="url(#arrow)"/>"##,
+                    ),
                     cx - 10.0,
                     cy - node_h / 2.0,
                     cx + 30.0,
@@ -143,7 +158,9 @@ pub fn chain_svg(model: &Model, opt: &SvgOptions) -> String {
                     cx + 40.0,
                     cy + 10.0,
                     cx,
-                    cy + 4.0
+                    cy + 4.0,
+                    op = op,
+                    sw = sw,
                 );
                 let _ = writeln!(
                     labels,
@@ -182,7 +199,19 @@ pub fn chain_svg(model: &Model, opt: &SvgOptions) -> String {
             let (mx, my) = ((sx + ex) / 2.0 - uy * bend, (sy + ey) / 2.0 + ux * bend);
             let _ = writeln!(
                 svg,
-                r##"<path d="M{sx:.1},{sy:.1} Q{mx:.1},{my:.1} {ex:.1},{ey:.1}" fill="none" stroke="#444" stroke-opacity="{op:.2}" stroke-width="{sw:.2}" marker-end="url(#arrow)"/>"##
+                concat!(
+                    r##"<path d="M{sx:.1},{sy:.1} Q{mx:.1},{my:.1} {ex:.1},{ey:.1}" "##,
+                    r##"fill="none" stroke="#444" stroke-opacity="{op:.2}" "##,
+                    r##"stroke-width="{sw:.2}" marker-end="url(#arrow)"/>"##,
+                ),
+                sx = sx,
+                sy = sy,
+                mx = mx,
+                my = my,
+                ex = ex,
+                ey = ey,
+                op = op,
+                sw = sw,
             );
             // Label on the curve at t = 0.5.
             let (lx, ly) = (
@@ -191,7 +220,14 @@ pub fn chain_svg(model: &Model, opt: &SvgOptions) -> String {
             );
             let _ = writeln!(
                 labels,
-                r##"<text x="{lx:.1}" y="{ly:.1}" font-size="11" text-anchor="middle" fill="#a00" stroke="white" stroke-width="3" paint-order="stroke">{p:.2}</text>"##
+                concat!(
+                    r##"<text x="{lx:.1}" y="{ly:.1}" font-size="11" text-anchor="middle" "##,
+                    r##"fill="#a00" stroke="white" stroke-width="3" paint-order="stroke">"##,
+                    "{p:.2}</text>",
+                ),
+                lx = lx,
+                ly = ly,
+                p = p,
             );
         }
     }
@@ -204,11 +240,19 @@ pub fn chain_svg(model: &Model, opt: &SvgOptions) -> String {
         let fill = if s == START { "#ffe7a8" } else { "#d8e8ff" };
         let _ = writeln!(
             svg,
-            r##"<rect x="{:.1}" y="{:.1}" width="{node_w}" height="{node_h}" rx="10" fill="{fill}" stroke="#246"/><text x="{x:.1}" y="{:.1}" text-anchor="middle" font-size="13">{}</text>"##,
+            concat!(
+                r##"<rect x="{:.1}" y="{:.1}" width="{node_w}" height="{node_h}" rx="10" "##,
+                r##"fill="{fill}" stroke="#246"/>"##,
+                r#"<text x="{x:.1}" y="{:.1}" text-anchor="middle" font-size="13">{}</text>"#,
+            ),
             x - node_w / 2.0,
             y - node_h / 2.0,
             y + 4.5,
-            esc(&name(s))
+            esc(&name(s)),
+            node_w = node_w,
+            node_h = node_h,
+            fill = fill,
+            x = x,
         );
     }
     svg += "</svg>\n";

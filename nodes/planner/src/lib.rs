@@ -11,12 +11,12 @@ pub mod store;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::msg::{Order, PackingSequence};
 use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};
-use sequence::Model;
+use sequence::{Method, Model};
 use store::{OrderStore, StoredOrder};
 
 pub struct Planner {
     model: Model,
-    method: String,
+    method: Method,
     catalog: catalog::Catalog,
     store: OrderStore,
 }
@@ -30,42 +30,24 @@ pub enum Planned {
 }
 
 impl Planner {
-    pub fn new(model: Model, method: &str, store: OrderStore) -> anyhow::Result<Planner> {
-        if !model.methods().iter().any(|m| m == method) {
-            anyhow::bail!(
-                "method `{method}` is not one of: {}",
-                model.methods().join(", ")
-            );
-        }
-        Ok(Planner {
+    pub fn new(model: Model, method: Method, store: OrderStore) -> Planner {
+        Planner {
             model,
-            method: method.to_string(),
+            method,
             catalog: catalog::Catalog::builtin(),
             store,
-        })
+        }
     }
 
     /// Changes how new orders are planned (orders already planned keep their method).
-    pub fn configure(
-        &mut self,
-        method: &str,
-        beam_width: usize,
-        chunk_length: usize,
-    ) -> anyhow::Result<()> {
-        if !self.model.methods().iter().any(|m| m == method) {
-            anyhow::bail!(
-                "method `{method}` is not one of: {}",
-                self.model.methods().join(", ")
-            );
-        }
-        self.method = method.to_string();
+    pub fn configure(&mut self, method: Method, beam_width: usize, chunk_length: usize) {
+        self.method = method;
         self.model.params.beam_width = beam_width.max(1);
         self.model.params.chunk = chunk_length.max(1);
-        Ok(())
     }
 
-    pub fn method(&self) -> &str {
-        &self.method
+    pub fn method(&self) -> Method {
+        self.method
     }
 
     pub fn order_count(&self) -> usize {
@@ -76,11 +58,11 @@ impl Planner {
         if self.store.get(&order.order_id).is_some() {
             return Ok(Planned::Known);
         }
-        let plan = self.model.plan(&self.method, &[], &order.items)?;
+        let plan = self.model.plan_with(self.method, &[], &order.items);
         let stored = StoredOrder {
             order_id: order.order_id.clone(),
             items: order.items.clone(),
-            method: self.method.clone(),
+            method: self.method.to_string(),
             objects: plan.objects,
             scores: plan.scores,
         };
@@ -175,7 +157,7 @@ mod tests {
 
     fn planner_with(dir: &std::path::Path, method: &str) -> Planner {
         let (store, _) = OrderStore::open(dir).unwrap();
-        Planner::new(Model::builtin(), method, store).unwrap()
+        Planner::new(Model::builtin(), method.parse().unwrap(), store)
     }
 
     fn order(id: &str, items: &[&str]) -> Order {
@@ -225,9 +207,9 @@ mod tests {
 
     #[test]
     fn every_method_replans_deviations_the_same_way_twice() {
-        for method in Model::builtin().methods() {
+        for method in Method::ALL {
             let dir = tempfile::tempdir().unwrap();
-            let mut planner = planner_with(dir.path(), &method);
+            let mut planner = planner_with(dir.path(), method.name());
             let Planned::New(sequence) = planner.plan_order(&order("o1", &ITEMS)).unwrap() else {
                 panic!()
             };

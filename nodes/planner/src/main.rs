@@ -8,6 +8,7 @@ use futures::StreamExt;
 use packing_msgs::msg::{Order, OrderStatus};
 use packing_msgs::topics;
 use planner::{store::OrderStore, Planned, Planner};
+use sequence::Method;
 use std::cell::RefCell;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -31,15 +32,8 @@ fn default_state_dir() -> String {
 /// Checks parameter values, at start and when set through the parameter services.
 fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
     match (name, value) {
-        ("method", ParamValue::String(m))
-            if sequence::model_file::METHODS.contains(&m.as_str()) =>
-        {
-            Ok(())
-        }
-        ("method", _) => Err(format!(
-            "must be one of: {}",
-            sequence::model_file::METHODS.join(", ")
-        )),
+        ("method", ParamValue::String(m)) if m.parse::<Method>().is_ok() => Ok(()),
+        ("method", _) => Err(format!("must be one of: {}", Method::names())),
         ("beam_width" | "chunk_length", ParamValue::Integer(n)) if (1..=64).contains(n) => Ok(()),
         ("beam_width" | "chunk_length", _) => Err("must be an integer from 1 to 64".into()),
         ("busy_poll_us", ParamValue::Integer(n)) if (0..=100_000).contains(n) => Ok(()),
@@ -54,10 +48,11 @@ fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
 /// Method, beam width and chunk length are read for every order, so setting them at run time
 /// (`ros2 param set /planner method choice`) changes how the next order is planned.
 fn configure(cell: &CellNode, planner: &mut Planner) -> anyhow::Result<()> {
-    let method = cell.param_str("method");
+    let method: Method = cell.param_str("method").parse()?;
     let width = cell.param_i64("beam_width").unwrap_or(5) as usize;
     let chunk = cell.param_i64("chunk_length").unwrap_or(3) as usize;
-    planner.configure(&method, width, chunk)
+    planner.configure(method, width, chunk);
+    Ok(())
 }
 
 fn plan(cell: &CellNode, planner: &RefCell<Planner>, order: &Order) -> anyhow::Result<Planned> {
@@ -90,7 +85,8 @@ fn run() -> anyhow::Result<()> {
     for line in &skipped {
         warn!(cell.logger, "state: skipped {line}");
     }
-    let planner = RefCell::new(Planner::new(model, &cell.param_str("method"), store)?);
+    let method: Method = cell.param_str("method").parse()?;
+    let planner = RefCell::new(Planner::new(model, method, store));
     configure(&cell, &mut planner.borrow_mut())?;
 
     let accepted = cell.subscribe(topics::ORDERS_ACCEPTED)?;

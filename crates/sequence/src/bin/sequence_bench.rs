@@ -4,9 +4,10 @@
 //! `cargo run --release -p sequence --bin sequence_bench [-- --dataset DIR]`
 
 use boxed::dataset;
-use sequence::{synth, train, Model, TrainParams};
+use sequence::{synth, train, Method, Model, TrainParams};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
+use std::process::ExitCode;
 use std::sync::atomic::{AtomicUsize, Ordering::Relaxed};
 use std::time::Instant;
 
@@ -79,20 +80,35 @@ fn counts_of(model: &Model, items: &[String]) -> Vec<u32> {
     c
 }
 
-fn main() {
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("sequence_bench: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run() -> Result<(), String> {
     println!("sequence_bench (release build expected; medians)");
     let model = if let Some(dir) = dataset_dir() {
+        let load = |options| {
+            dataset::load_dataset(&dir, options)
+                .map_err(|e| format!("loading the BoxED dataset from {}: {e}", dir.display()))
+        };
+        let scenes = load(dataset::LoadOptions::default())?;
         let t = median(5, || {
-            dataset::load_dataset(&dir, dataset::LoadOptions::default()).unwrap();
+            std::hint::black_box(load(dataset::LoadOptions::default()).ok());
         });
-        let scenes = dataset::load_dataset(&dir, dataset::LoadOptions::default()).unwrap();
         println!(
             "load {} scenes without trajectories: {:.1} ms",
             scenes.len(),
             t * 1e3
         );
+        load(dataset::LoadOptions { trajectories: true })?;
         let t = median(3, || {
-            dataset::load_dataset(&dir, dataset::LoadOptions { trajectories: true }).unwrap();
+            std::hint::black_box(load(dataset::LoadOptions { trajectories: true }).ok());
         });
         println!(
             "load {} scenes with trajectories:    {:.0} ms",
@@ -133,19 +149,19 @@ fn main() {
         items.len()
     );
     for m in [
-        "greedy",
-        "beam3",
-        "beamN",
-        "choice",
-        "choice_mean",
-        "choice_medoid",
-        "choice_consensus",
+        Method::Greedy,
+        Method::Beam3,
+        Method::BeamN,
+        Method::Choice,
+        Method::ChoiceMean,
+        Method::ChoiceMedoid,
+        Method::ChoiceConsensus,
     ] {
         let (t, tmin) = timed(5001, || {
             std::hint::black_box(model.plan_indices(m, &[], &counts));
         });
         let t2 = median(2001, || {
-            std::hint::black_box(model.plan(m, &[], &items).unwrap());
+            std::hint::black_box(model.plan_with(m, &[], &items));
         });
         println!(
             "  {m:<7} {:7.1} us ({:5.1})   {:7.1} us",
@@ -193,7 +209,7 @@ fn main() {
         let counts = counts_of(&m, &test[0].objects);
         let base = reset_peak();
         let mut times = Vec::new();
-        for meth in ["beam3", "beamN", "greedy"] {
+        for meth in [Method::Beam3, Method::BeamN, Method::Greedy] {
             times.push(median(21, || {
                 std::hint::black_box(m.plan_indices(meth, &[], &counts));
             }));
@@ -217,4 +233,5 @@ fn main() {
         "(peak MB = heap allocated while planning, beyond the model itself; dense10 MB = what"
     );
     println!(" precomputing 10 transition levels for every state would take)");
+    Ok(())
 }

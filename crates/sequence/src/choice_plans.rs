@@ -1,0 +1,325 @@
+//! The plans drawn from the choice model ([`crate::choice`]): `choice_sample` (one order drawn),
+//! `choice_mean` (the rest sorted by mean position over [`SAMPLES`] drawn orders),
+//! `choice_medoid` (the drawn order that agrees most with the others on who comes first) and
+//! `choice_consensus` (the Kemeny order of the smoothed pair counts). All but `choice_sample`
+//! start with the choice model's most likely next object.
+//!
+//! Draws come from a generator seeded by the planning input ([`seeded`]), so the same
+//! `placed` and `remaining` always give the same plan. Every plan carries the choice model's
+//! probability of each of its steps, also when it was made by sorting.
+
+use crate::beam::Ctx;
+use crate::chain::START;
+use crate::method::Method;
+use crate::model::Model;
+use std::collections::BTreeMap;
+
+/// Orders drawn by `choice_mean` and `choice_medoid`.
+pub const SAMPLES: u64 = 16;
+
+/// A generator seeded by the planning input, so that plans stay deterministic.
+pub(crate) fn seeded(history: &[usize], counts: &[u32], salt: u64) -> rand::rngs::StdRng {
+    use rand::SeedableRng;
+    let mut h: u64 = 0xcbf29ce484222325 ^ salt.wrapping_mul(0x9e3779b97f4a7c15);
+    for &x in history.iter().chain(&[usize::MAX]) {
+        h = (h ^ x as u64).wrapping_mul(0x100000001b3);
+    }
+    for &c in counts {
+        h = (h ^ c as u64).wrapping_mul(0x100000001b3);
+    }
+    rand::rngs::StdRng::seed_from_u64(h)
+}
+
+/// What follows the mode in [`Model::mode_then`]: a plan (objects, step probabilities) of the
+/// rest after `history`.
+type RestPlan = fn(&Model, &[usize], &[u32]) -> (Vec<usize>, Vec<f64>);
+
+impl Model {
+    /// One order drawn from the choice model (the rest after `history`).
+    pub(crate) fn sample_order(
+        &self,
+        history: &[usize],
+        counts: &[u32],
+        rng: &mut rand::rngs::StdRng,
+    ) -> (Vec<usize>, Vec<f64>) {
+        use rand::Rng;
+        self.walk_choice(history, counts, |dist| {
+            let mut r = rng.random::<f64>();
+            let mut k = 0;
+            while k + 1 < dist.len() && r >= dist[k].1 {
+                r -= dist[k].1;
+                k += 1;
+            }
+            Some(k)
+        })
+    }
+
+    /// The choice model's probability of each step of `seq` (the rest after `history`), so that
+    /// plans made by sorting samples still carry the model's probabilities.
+    fn choice_scores(&self, history: &[usize], counts: &[u32], seq: &[usize]) -> Vec<f64> {
+        let mut next = seq.iter();
+        let (_, probs) = self.walk_choice(history, counts, |dist| {
+            let o = *next.next()?;
+            dist.iter().position(|&(d, _)| d == o)
+        });
+        let mut probs = probs;
+        probs.resize(seq.len(), 0.0);
+        probs
+    }
+
+    /// Walks the choice model from `history`: at each step `pick` chooses an index into the
+    /// distribution over what is left (None stops). Returns the objects and their probabilities.
+    fn walk_choice(
+        &self,
+        history: &[usize],
+        counts: &[u32],
+        mut pick: impl FnMut(&[(usize, f64)]) -> Option<usize>,
+    ) -> (Vec<usize>, Vec<f64>) {
+        let n = counts.len();
+        let mut packed = vec![0u32; n];
+        for &h in history {
+            if h != START && h - 1 < n {
+                packed[h - 1] += 1;
+            }
+        }
+        let left: usize = counts.iter().map(|&c| c as usize).sum();
+        let total = history.len() + left;
+        let mut rem = counts.to_vec();
+        let mut last = history.last().copied().unwrap_or(START);
+        let mut last2 = if history.len() >= 2 {
+            history[history.len() - 2]
+        } else {
+            START
+        };
+        let (mut seq, mut probs) = (Vec::with_capacity(left), Vec::with_capacity(left));
+        let mut dist = Vec::new();
+        for t in 0..left {
+            let ctx = Ctx {
+                last,
+                last2,
+                placed: history.len() + t,
+                total,
+                remaining: &rem,
+                start_remaining: counts,
+                start_packed: &packed,
+            };
+            self.choice.distribution(&ctx, &mut dist);
+            let Some(k) = (if dist.is_empty() { None } else { pick(&dist) }) else {
+                break;
+            };
+            let (o, p) = dist[k];
+            seq.push(o);
+            probs.push(p);
+            rem[o] -= 1;
+            last2 = last;
+            last = o + 1;
+        }
+        (seq, probs)
+    }
+
+    fn samples(&self, history: &[usize], counts: &[u32]) -> Vec<Vec<usize>> {
+        (0..SAMPLES)
+            .map(|i| {
+                self.sample_order(history, counts, &mut seeded(history, counts, i))
+                    .0
+            })
+            .collect()
+    }
+
+    /// Items sorted by their mean position over samples (k-th copy to k-th copy).
+    pub(crate) fn mean_order(&self, history: &[usize], counts: &[u32]) -> (Vec<usize>, Vec<f64>) {
+        let samples = self.samples(history, counts);
+        let mut sum: BTreeMap<(usize, usize), f64> = BTreeMap::new();
+        for s in &samples {
+            let mut seen = vec![0usize; counts.len()];
+            for (t, &o) in s.iter().enumerate() {
+                *sum.entry((o, seen[o])).or_insert(0.0) += t as f64;
+                seen[o] += 1;
+            }
+        }
+        let mut items: Vec<((usize, usize), f64)> = sum.into_iter().collect();
+        items.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        let seq: Vec<usize> = items.iter().map(|e| e.0 .0).collect();
+        let probs = self.choice_scores(history, counts, &seq);
+        (seq, probs)
+    }
+
+    /// The most likely next object, then `rest` after it (so the plan starts where the choice
+    /// model is most sure).
+    pub(crate) fn mode_then(
+        &self,
+        history: &[usize],
+        counts: &[u32],
+        rest: RestPlan,
+    ) -> (Vec<usize>, Vec<f64>) {
+        if counts.iter().filter(|&&c| c > 0).count() >= 2 {
+            if let Some(d) = self.next_indices(Method::Choice, history, counts) {
+                let o = d[0].0;
+                let mut h = history.to_vec();
+                h.push(o + 1);
+                let mut c = counts.to_vec();
+                c[o] -= 1;
+                let (mut seq, mut probs) = rest(self, &h, &c);
+                seq.insert(0, o);
+                probs.insert(0, d[0].1);
+                return (seq, probs);
+            }
+        }
+        rest(self, history, counts)
+    }
+
+    /// The order that agrees with the most training orders on who comes first (a Kemeny order,
+    /// found by moving one object at a time from the frequency order while that gains
+    /// agreement), copies kept together. Best for Kendall tau; easy to tell from people, who
+    /// disagree with each other on many pairs.
+    pub(crate) fn consensus_order(
+        &self,
+        history: &[usize],
+        counts: &[u32],
+    ) -> (Vec<usize>, Vec<f64>) {
+        let mut objs: Vec<usize> = self
+            .fallback
+            .iter()
+            .copied()
+            .filter(|&o| counts.get(o).is_some_and(|&k| k > 0))
+            .collect();
+        loop {
+            let mut best = (1e-12, 0, 0);
+            for from in 0..objs.len() {
+                let x = objs[from];
+                let mut gain = 0.0;
+                for (to, &y) in objs[..from].iter().enumerate().rev() {
+                    gain += self.choice.lead(x, y);
+                    if gain > best.0 {
+                        best = (gain, from, to);
+                    }
+                }
+                gain = 0.0;
+                for (to, &y) in objs.iter().enumerate().skip(from + 1) {
+                    gain += self.choice.lead(y, x);
+                    if gain > best.0 {
+                        best = (gain, from, to);
+                    }
+                }
+            }
+            if best.0 <= 1e-12 {
+                break;
+            }
+            let x = objs.remove(best.1);
+            objs.insert(best.2, x);
+        }
+        let seq: Vec<usize> = objs
+            .iter()
+            .flat_map(|&o| std::iter::repeat_n(o, counts[o] as usize))
+            .collect();
+        let probs = self.choice_scores(history, counts, &seq);
+        (seq, probs)
+    }
+
+    /// The drawn order (of [`SAMPLES`]) that agrees most with the others on who comes first:
+    /// a real-looking order near the centre of the distribution.
+    pub(crate) fn medoid_order(&self, history: &[usize], counts: &[u32]) -> (Vec<usize>, Vec<f64>) {
+        let samples = self.samples(history, counts);
+        let n = counts.len();
+        let firsts: Vec<Vec<usize>> = samples
+            .iter()
+            .map(|s| {
+                let mut f = vec![usize::MAX; n];
+                for (t, &o) in s.iter().enumerate() {
+                    if f[o] == usize::MAX {
+                        f[o] = t;
+                    }
+                }
+                f
+            })
+            .collect();
+        let objs: Vec<usize> = (0..n).filter(|&o| counts[o] > 0).collect();
+        let mut m = vec![0.0; n * n];
+        for f in &firsts {
+            for &i in &objs {
+                for &j in &objs {
+                    if f[i] < f[j] {
+                        m[i * n + j] += 1.0;
+                    }
+                }
+            }
+        }
+        let mut best = (f64::NEG_INFINITY, 0);
+        for (k, f) in firsts.iter().enumerate() {
+            let mut score = 0.0;
+            for &i in &objs {
+                for &j in &objs {
+                    if f[i] < f[j] {
+                        score += m[i * n + j];
+                    }
+                }
+            }
+            if score > best.0 {
+                best = (score, k);
+            }
+        }
+        let seq = samples.into_iter().nth(best.1).unwrap_or_default();
+        let probs = self.choice_scores(history, counts, &seq);
+        (seq, probs)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::method::Method;
+    use crate::model::tests::{strings, toy};
+    use crate::Model;
+
+    #[test]
+    fn choice_plans_carry_the_model_probability_of_every_step() {
+        let m = Model::builtin();
+        let items = strings(&[
+            "003 cracker box",
+            "004 sugar box",
+            "013 apple",
+            "013 apple",
+            "101 bread",
+        ]);
+        for method in Method::ALL.into_iter().filter(|m| m.uses_choice()) {
+            let plan = m.plan_with(method, &[], &items);
+            assert_eq!(plan.scores.len(), items.len(), "{method}");
+            assert!(
+                plan.scores.iter().all(|p| *p > 0.0 && *p <= 1.0),
+                "{method}: {:?}",
+                plan.scores
+            );
+        }
+    }
+
+    #[test]
+    fn consensus_follows_the_majority_of_pairs_with_copies_together() {
+        let m = toy();
+        let items = strings(&["plum", "can", "box", "can"]);
+        let plan = m.plan_with(Method::ChoiceConsensus, &[], &items);
+        assert_eq!(plan.objects, strings(&["box", "can", "can", "plum"]));
+        // After a deviation, the consensus of what is left.
+        let rest = m.plan_with(
+            Method::ChoiceConsensus,
+            &strings(&["plum"]),
+            &strings(&["can", "box"]),
+        );
+        assert_eq!(rest.objects, strings(&["box", "can"]));
+    }
+
+    #[test]
+    fn sampled_plans_depend_only_on_the_input() {
+        let m = Model::builtin();
+        let items = strings(&["003 cracker box", "013 apple", "101 bread", "004 sugar box"]);
+        for method in [
+            Method::ChoiceSample,
+            Method::ChoiceMean,
+            Method::ChoiceMedoid,
+        ] {
+            assert_eq!(
+                m.plan_with(method, &[], &items),
+                m.clone().plan_with(method, &[], &items),
+                "{method}"
+            );
+        }
+    }
+}

@@ -1,0 +1,541 @@
+//! The model file: one versioned JSON file that holds a trained [`Model`], its reading
+//! (checked: names must be states, tables must fit) and writing, and the migration of older
+//! versions.
+//!
+//! # Format (`format: "packing-sequence-model"`, `version: 3`)
+//! ```text
+//! {
+//!   "format": "packing-sequence-model", "version": 3,
+//!   "params":   { support_threshold, beam_width, chunk, max_levels, choice: {pair_prior,
+//!                 next_prior, pos_prior, rate_prior, bins, l2, max_iter} },
+//!   "training": { source, sequences, participants, items },
+//!   "states":   ["start", "002 masterchef can", ...],          // chain states, start first
+//!   "objects":  [{ name, sequences, items, mean_position }],   // per object, sorted by name
+//!   "pairs":    [{ from, to, count, support, probability }],   // the kept chain transitions
+//!   "choice":   { weights: { <feature>: w },                   // see choice::FEATURES
+//!                 precedes, next, next2: [{ from, to, count }],
+//!                 positions: [{ name, bins }], rate_pos: [{ name, bins: [[available, chosen]] }],
+//!                 rate_packed, rate_left, rate_last: [{ from, to, available, chosen }],
+//!                 rate_last_pos: [first half, second half: [{ from, to, available, chosen }]] }
+//! }
+//! ```
+//! `mean_position` is the mean of position / (length - 1) over the object's items (0 = packed
+//! first); it orders the `frequency` baseline and the search fallback. Real numbers are written
+//! with nine significant digits. A reader rejects another `format`, a newer `version`, names
+//! that are not states or objects, and tables that do not fit the parameters.
+//!
+//! # Versions
+//! - Version 1 stored fitted choice weights without count tables; its `choice` section does
+//!   not parse here (retrain the model).
+//! - Version 2 introduced the count tables.
+//! - Version 3 added the table `rate_last_pos` and the weights of [`V3_WEIGHTS`]. A version-2
+//!   file is upgraded on reading: the table is empty and the new weights are 0, which is
+//!   exactly the version-2 model.
+
+use crate::chain::{Catalog, Chain, Pair, START};
+use crate::choice::{ChoiceModel, FEATURES};
+use crate::model::{fallback_order, Model, ObjectStats, TrainParams, TrainingSummary};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+pub const FORMAT: &str = "packing-sequence-model";
+/// The version written; every version from 2 up to it is read.
+pub const VERSION: u32 = 3;
+/// The choice-model weights that version 3 added (0 in an upgraded version-2 file).
+pub const V3_WEIGHTS: [&str; 3] = ["rate_last_pos", "pair_min", "rate_left_max"];
+
+/// A model file that cannot be read or written, or is not a model.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error("{path}: cannot read or write: {error}")]
+    Io {
+        path: PathBuf,
+        error: std::io::Error,
+    },
+    #[error("{path}: malformed model file: {error}")]
+    Json {
+        path: PathBuf,
+        error: serde_json::Error,
+    },
+    #[error("{path}: {what}")]
+    Invalid { path: PathBuf, what: String },
+}
+
+impl Model {
+    /// The default model: `config/model.json`, trained on the shared BoxED scenes, embedded.
+    pub fn builtin() -> Model {
+        serde_json::from_str(include_str!("../../../config/model.json"))
+            .expect("config/model.json is a valid model (checked by a unit test)")
+    }
+
+    /// Reads a model file; errors name the file.
+    pub fn load(path: &Path) -> Result<Model, ModelError> {
+        let text = std::fs::read_to_string(path).map_err(|error| ModelError::Io {
+            path: path.to_path_buf(),
+            error,
+        })?;
+        Self::from_json(&text).map_err(|e| match e {
+            ModelError::Json { error, .. } => ModelError::Json {
+                path: path.to_path_buf(),
+                error,
+            },
+            other => other,
+        })
+    }
+
+    /// Parses a model file's text (errors carry an empty path).
+    pub fn from_json(text: &str) -> Result<Model, ModelError> {
+        serde_json::from_str(text).map_err(|error| ModelError::Json {
+            path: PathBuf::new(),
+            error,
+        })
+    }
+
+    /// The model file's text (pretty JSON, one trailing newline).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self)
+            .expect("a model file has string keys and plain values, so it always serialises")
+            + "\n"
+    }
+
+    /// Writes [`Model::to_json`] to `path`.
+    pub fn save(&self, path: &Path) -> Result<(), ModelError> {
+        std::fs::write(path, self.to_json()).map_err(|error| ModelError::Io {
+            path: path.to_path_buf(),
+            error,
+        })
+    }
+}
+
+/// The file as written: names instead of indices, non-zero counts only.
+#[derive(Serialize, Deserialize)]
+pub(crate) struct ModelFile {
+    format: String,
+    version: u32,
+    params: TrainParams,
+    training: TrainingSummary,
+    states: Vec<String>,
+    objects: Vec<ObjectStats>,
+    pairs: Vec<Pair>,
+    choice: ChoiceFile,
+}
+
+#[derive(Serialize, Deserialize)]
+struct ChoiceFile {
+    /// One weight per feature (see `choice::FEATURES`).
+    weights: BTreeMap<String, f64>,
+    /// Orders in which `from`'s first copy precedes `to`'s (non-zero counts only).
+    precedes: Vec<Count>,
+    /// Transitions `from -> to` (`from` may be `start`).
+    next: Vec<Count>,
+    /// `from` two steps before `to` (`start` = none).
+    next2: Vec<Count>,
+    /// Per object, its items at each progress bin.
+    positions: Vec<Positions>,
+    /// Choice steps: per object and progress bin, `[available, chosen]`.
+    rate_pos: Vec<RatePos>,
+    /// Choice steps with `from` already packed: `to` available / chosen.
+    rate_packed: Vec<Rate>,
+    /// Choice steps with `from` still left: `to` available / chosen.
+    rate_left: Vec<Rate>,
+    /// Choice steps right after `from` (`start` first): `to` available / chosen.
+    rate_last: Vec<Rate>,
+    /// As `rate_last`, in the first and the second half of the order (version 3).
+    #[serde(default)]
+    rate_last_pos: Vec<Vec<Rate>>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct RatePos {
+    name: String,
+    bins: Vec<[u32; 2]>,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Rate {
+    from: String,
+    to: String,
+    available: u32,
+    chosen: u32,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Count {
+    from: String,
+    to: String,
+    count: u32,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Positions {
+    name: String,
+    bins: Vec<u32>,
+}
+
+fn round(x: f64) -> f64 {
+    // Nine significant digits keep the file readable and diffs small.
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let s = format!("{x:.8e}");
+    s.parse().unwrap_or(x)
+}
+
+impl From<Model> for ModelFile {
+    fn from(m: Model) -> ModelFile {
+        let n = m.catalog.len();
+        let state_name = |s: usize| {
+            if s == START {
+                "start".to_string()
+            } else {
+                m.catalog.names[s - 1].clone()
+            }
+        };
+        let table = |t: &[u32], rows: usize, from: &dyn Fn(usize) -> String| {
+            let mut out = Vec::new();
+            for r in 0..rows {
+                for o in 0..n {
+                    let c = t[r * n + o];
+                    if c > 0 {
+                        out.push(Count {
+                            from: from(r),
+                            to: m.catalog.names[o].clone(),
+                            count: c,
+                        });
+                    }
+                }
+            }
+            out
+        };
+        let c = &m.choice;
+        let bins = c.params.bins.max(1);
+        let rates = |t: &[[u32; 2]], rows: usize, from: &dyn Fn(usize) -> String| {
+            let mut out = Vec::new();
+            for r in 0..rows {
+                for o in 0..n {
+                    let [available, chosen] = t[r * n + o];
+                    if available > 0 {
+                        out.push(Rate {
+                            from: from(r),
+                            to: m.catalog.names[o].clone(),
+                            available,
+                            chosen,
+                        });
+                    }
+                }
+            }
+            out
+        };
+        let choice = ChoiceFile {
+            weights: FEATURES
+                .iter()
+                .zip(c.weights)
+                .map(|(k, v)| (k.to_string(), round(v)))
+                .collect(),
+            precedes: table(&c.prec, n, &|r| m.catalog.names[r].clone()),
+            next: table(&c.next, n + 1, &state_name),
+            next2: table(&c.next2, n + 1, &state_name),
+            positions: (0..n)
+                .map(|o| Positions {
+                    name: m.catalog.names[o].clone(),
+                    bins: c.pos[o * bins..(o + 1) * bins].to_vec(),
+                })
+                .collect(),
+            rate_pos: (0..n)
+                .map(|o| RatePos {
+                    name: m.catalog.names[o].clone(),
+                    bins: c.rate_pos[o * bins..(o + 1) * bins].to_vec(),
+                })
+                .collect(),
+            rate_packed: rates(&c.rate_packed, n, &|r| m.catalog.names[r].clone()),
+            rate_left: rates(&c.rate_left, n, &|r| m.catalog.names[r].clone()),
+            rate_last: rates(&c.rate_last, n + 1, &state_name),
+            rate_last_pos: c
+                .rate_last_pos
+                .chunks((n + 1) * n)
+                .map(|t| rates(t, n + 1, &state_name))
+                .collect(),
+        };
+        ModelFile {
+            format: FORMAT.into(),
+            version: VERSION,
+            params: m.params,
+            training: m.training.clone(),
+            states: (0..=n).map(state_name).collect(),
+            objects: m
+                .objects
+                .iter()
+                .map(|o| ObjectStats {
+                    mean_position: round(o.mean_position),
+                    ..o.clone()
+                })
+                .collect(),
+            pairs: m
+                .pairs
+                .iter()
+                .map(|p| Pair {
+                    support: round(p.support),
+                    probability: round(p.probability),
+                    ..p.clone()
+                })
+                .collect(),
+            choice,
+        }
+    }
+}
+
+impl TryFrom<ModelFile> for Model {
+    type Error = String;
+    fn try_from(f: ModelFile) -> Result<Model, String> {
+        if f.format != FORMAT {
+            return Err(format!("format is {:?}, expected {FORMAT:?}", f.format));
+        }
+        if f.version > VERSION {
+            return Err(format!(
+                "version {} is newer than this reader ({VERSION})",
+                f.version
+            ));
+        }
+        let f = upgrade(f);
+        if f.states.first().map(String::as_str) != Some("start") {
+            return Err("states must begin with \"start\"".into());
+        }
+        let catalog = Catalog::new(f.states[1..].to_vec());
+        if catalog.len() + 1 != f.states.len() {
+            return Err("states repeat a name".into());
+        }
+        let n = catalog.len();
+        let state = |name: &str, what: &str| -> Result<usize, String> {
+            if name == "start" {
+                Ok(START)
+            } else {
+                catalog
+                    .get(name)
+                    .map(|i| i + 1)
+                    .ok_or_else(|| format!("{what}: {name:?} is not a state"))
+            }
+        };
+        let object = |name: &str, what: &str| -> Result<usize, String> {
+            catalog
+                .get(name)
+                .ok_or_else(|| format!("{what}: {name:?} is not an object"))
+        };
+        let mut weights = Vec::with_capacity(f.pairs.len());
+        for p in &f.pairs {
+            let from = state(&p.from, "pairs")?;
+            let to = state(&p.to, "pairs")?;
+            if to == START || !(p.probability.is_finite() && p.probability >= 0.0) {
+                return Err(format!("pairs: {} -> {} is invalid", p.from, p.to));
+            }
+            weights.push((from, to, p.probability));
+        }
+        let chain = Chain::from_weights(n + 1, &weights);
+        let mut choice = ChoiceModel::zeros(n, &f.params.choice);
+        let bins = f.params.choice.bins.max(1);
+        for (i, k) in FEATURES.iter().enumerate() {
+            choice.weights[i] = *f
+                .choice
+                .weights
+                .get(*k)
+                .ok_or_else(|| format!("choice.weights: no weight for {k:?}"))?;
+        }
+        for c in &f.choice.precedes {
+            let a = object(&c.from, "choice.precedes")?;
+            let b = object(&c.to, "choice.precedes")?;
+            choice.prec[a * n + b] = c.count;
+        }
+        for (t, what) in [
+            (&f.choice.next, "choice.next"),
+            (&f.choice.next2, "choice.next2"),
+        ] {
+            for c in t {
+                let s = state(&c.from, what)?;
+                let o = object(&c.to, what)?;
+                if what == "choice.next" {
+                    choice.next[s * n + o] = c.count;
+                } else {
+                    choice.next2[s * n + o] = c.count;
+                }
+            }
+        }
+        for p in &f.choice.positions {
+            let o = object(&p.name, "choice.positions")?;
+            if p.bins.len() != bins {
+                return Err(format!(
+                    "choice.positions: {:?} has {} bins, params say {bins}",
+                    p.name,
+                    p.bins.len()
+                ));
+            }
+            choice.pos[o * bins..(o + 1) * bins].copy_from_slice(&p.bins);
+            choice.items[o] = p.bins.iter().sum();
+        }
+        for p in &f.choice.rate_pos {
+            let o = object(&p.name, "choice.rate_pos")?;
+            if p.bins.len() != bins {
+                return Err(format!(
+                    "choice.rate_pos: {:?} has {} bins",
+                    p.name,
+                    p.bins.len()
+                ));
+            }
+            choice.rate_pos[o * bins..(o + 1) * bins].copy_from_slice(&p.bins);
+        }
+        for (t, what) in [
+            (&f.choice.rate_packed, "choice.rate_packed"),
+            (&f.choice.rate_left, "choice.rate_left"),
+        ] {
+            for r in t {
+                let a = object(&r.from, what)?;
+                let b = object(&r.to, what)?;
+                let e = [r.available, r.chosen];
+                if what == "choice.rate_packed" {
+                    choice.rate_packed[a * n + b] = e;
+                } else {
+                    choice.rate_left[a * n + b] = e;
+                }
+            }
+        }
+        for r in &f.choice.rate_last {
+            let s = state(&r.from, "choice.rate_last")?;
+            let o = object(&r.to, "choice.rate_last")?;
+            choice.rate_last[s * n + o] = [r.available, r.chosen];
+        }
+        if f.choice.rate_last_pos.len() > 2 {
+            return Err("choice.rate_last_pos: more than two halves".into());
+        }
+        for (h, t) in f.choice.rate_last_pos.iter().enumerate() {
+            for r in t {
+                let s = state(&r.from, "choice.rate_last_pos")?;
+                let o = object(&r.to, "choice.rate_last_pos")?;
+                choice.rate_last_pos[(h * (n + 1) + s) * n + o] = [r.available, r.chosen];
+            }
+        }
+        let mut objects = vec![None; n];
+        for o in f.objects {
+            let i = object(&o.name, "objects")?;
+            objects[i] = Some(o);
+        }
+        let objects: Vec<ObjectStats> = objects
+            .into_iter()
+            .enumerate()
+            .map(|(i, o)| {
+                o.unwrap_or(ObjectStats {
+                    name: catalog.names[i].clone(),
+                    sequences: 0,
+                    items: 0,
+                    mean_position: 0.5,
+                })
+            })
+            .collect();
+        choice.key = objects.iter().map(|o| o.mean_position).collect();
+        choice.refresh();
+        let fallback = fallback_order(&objects);
+        Ok(Model {
+            params: f.params,
+            training: f.training,
+            catalog,
+            objects,
+            pairs: f.pairs,
+            chain,
+            choice,
+            fallback,
+        })
+    }
+}
+
+/// Brings a file of an older version up to [`VERSION`] (see the module doc).
+fn upgrade(mut f: ModelFile) -> ModelFile {
+    if f.version < 3 {
+        // `rate_last_pos` is absent, so it reads as empty: no counts.
+        for k in V3_WEIGHTS {
+            f.choice.weights.entry(k.to_string()).or_insert(0.0);
+        }
+        f.version = 3;
+    }
+    f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::tests::{strings, toy};
+
+    #[test]
+    fn a_model_round_trips_through_its_file() {
+        let m = toy();
+        let text = m.to_json();
+        let back = Model::from_json(&text).unwrap();
+        assert_eq!(back.to_json(), text);
+        // Weights are written with nine significant digits: the same plans, scores within 1e-8.
+        let items = strings(&["plum", "can", "box"]);
+        for &method in m.methods() {
+            let (a, b) = (
+                back.plan_with(method, &[], &items),
+                m.plan_with(method, &[], &items),
+            );
+            assert_eq!(a.objects, b.objects, "{method}");
+            assert!(a
+                .scores
+                .iter()
+                .zip(&b.scores)
+                .all(|(x, y)| (x - y).abs() < 1e-8));
+        }
+    }
+
+    #[test]
+    fn reads_version_2_files() {
+        // A version-2 file has no `rate_last_pos` and no weights for the version-3 features:
+        // it loads, and those weights are 0.
+        let mut v: serde_json::Value = serde_json::from_str(&toy().to_json()).unwrap();
+        v["version"] = 2.into();
+        let c = v["choice"].as_object_mut().unwrap();
+        c.remove("rate_last_pos");
+        let w = c["weights"].as_object_mut().unwrap();
+        for k in V3_WEIGHTS {
+            w.remove(k);
+        }
+        let m = Model::from_json(&v.to_string()).unwrap();
+        let d = crate::choice::D;
+        assert!(m.choice.weights[d - 3..].iter().all(|&x| x == 0.0));
+        assert!(m.choice.rate_last_pos.iter().all(|e| *e == [0, 0]));
+    }
+
+    #[test]
+    fn rejects_other_formats_and_bad_names() {
+        let text = toy().to_json();
+        let e = Model::from_json(&text.replace(FORMAT, "other")).unwrap_err();
+        assert!(e.to_string().contains("format"), "{e}");
+        let e = Model::from_json(&text.replace("\"version\": 3", "\"version\": 99")).unwrap_err();
+        assert!(e.to_string().contains("newer"), "{e}");
+        let e =
+            Model::from_json(&text.replacen("\"to\": \"can\"", "\"to\": \"pear\"", 1)).unwrap_err();
+        assert!(e.to_string().contains("pear"), "{e}");
+        let dir = std::env::temp_dir().join(format!("seq_model_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("m.json");
+        std::fs::write(&path, "{").unwrap();
+        let e = Model::load(&path).unwrap_err();
+        assert!(e.to_string().contains("m.json"), "{e}");
+        toy().save(&path).unwrap();
+        assert_eq!(Model::load(&path).unwrap().to_json(), text);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_version_3_file_needs_every_weight() {
+        let mut v: serde_json::Value = serde_json::from_str(&toy().to_json()).unwrap();
+        let w = v["choice"]["weights"].as_object_mut().unwrap();
+        w.remove("pair_min");
+        let e = Model::from_json(&v.to_string()).unwrap_err();
+        assert!(e.to_string().contains("pair_min"), "{e}");
+    }
+
+    #[test]
+    fn builtin_model_loads() {
+        let m = Model::builtin();
+        assert_eq!(m.training.sequences, 228);
+        assert_eq!(m.to_json(), include_str!("../../../config/model.json"));
+    }
+}

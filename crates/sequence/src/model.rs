@@ -1,0 +1,225 @@
+//! Everything trained, as one value ([`Model`]), and the training that makes it ([`train`]):
+//! the paper's chain (kept pairs, normalised), per-object statistics (mean position, which
+//! orders the `frequency` baseline and the search fallback) and the choice model's tables and
+//! weights.
+//!
+//! Planning with a model is in [`crate::plan`] (the plans drawn from the choice model in
+//! [`crate::choice_plans`]); its file format in [`crate::format`].
+
+use crate::chain::{count_pairs, Catalog, Chain, Pair, START};
+use crate::choice::{ChoiceModel, ChoiceParams};
+use boxed::Demonstration;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeSet;
+
+/// Every constant of training and planning.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrainParams {
+    /// Keep a pair when (sequences containing it) / (sequences) >= this. Paper: 0.032.
+    pub support_threshold: f64,
+    /// Beam width. Paper: 5.
+    pub beam_width: usize,
+    /// Beam-3's chunk length.
+    pub chunk: usize,
+    /// Deepest transition level searched.
+    pub max_levels: usize,
+    pub choice: ChoiceParams,
+}
+
+impl Default for TrainParams {
+    fn default() -> Self {
+        TrainParams {
+            support_threshold: 0.032,
+            beam_width: 5,
+            chunk: 3,
+            max_levels: 64,
+            choice: ChoiceParams::default(),
+        }
+    }
+}
+
+/// What the model was trained on.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrainingSummary {
+    /// Free text, e.g. `BoxED (228 scenes)`.
+    pub source: String,
+    pub sequences: usize,
+    pub participants: usize,
+    pub items: usize,
+}
+
+/// Per-object statistics of the training set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectStats {
+    pub name: String,
+    /// Sequences that contain it.
+    pub sequences: usize,
+    /// Items (copies) in all sequences.
+    pub items: usize,
+    pub mean_position: f64,
+}
+
+/// Everything `train` learned. (De)serialises as the model file ([`crate::format`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(
+    try_from = "crate::format::ModelFile",
+    into = "crate::format::ModelFile"
+)]
+pub struct Model {
+    pub params: TrainParams,
+    pub training: TrainingSummary,
+    pub catalog: Catalog,
+    pub objects: Vec<ObjectStats>,
+    pub pairs: Vec<Pair>,
+    pub chain: Chain,
+    pub choice: ChoiceModel,
+    /// Object indices by mean position, then name.
+    pub fallback: Vec<usize>,
+}
+
+/// Trains every model on demonstrations (from the BoxED loader or from bags).
+pub fn train(sequences: &[Demonstration], params: &TrainParams) -> Model {
+    let catalog = Catalog::new(
+        sequences
+            .iter()
+            .flat_map(|d| d.objects.iter().cloned())
+            .collect(),
+    );
+    let n = catalog.len();
+    let seqs: Vec<Vec<usize>> = sequences
+        .iter()
+        .map(|d| {
+            d.objects
+                .iter()
+                .filter_map(|o| catalog.get(o))
+                .collect::<Vec<_>>()
+        })
+        .filter(|s: &Vec<usize>| !s.is_empty())
+        .collect();
+    let kept = count_pairs(&seqs, n, params.support_threshold);
+    let chain = Chain::from_weights(
+        n + 1,
+        &kept
+            .iter()
+            .map(|&(f, t, c)| (f, t, c as f64))
+            .collect::<Vec<_>>(),
+    );
+    let name = |s: usize| {
+        if s == START {
+            "start".to_string()
+        } else {
+            catalog.names[s - 1].clone()
+        }
+    };
+    let n_seq = seqs.len().max(1) as f64;
+    let pairs = kept
+        .iter()
+        .map(|&(f, t, c)| Pair {
+            from: name(f),
+            to: name(t),
+            count: c,
+            support: c as f64 / n_seq,
+            probability: chain.prob(f, t),
+        })
+        .collect();
+    let mut stats: Vec<ObjectStats> = catalog
+        .names
+        .iter()
+        .map(|nm| ObjectStats {
+            name: nm.clone(),
+            sequences: 0,
+            items: 0,
+            mean_position: 0.0,
+        })
+        .collect();
+    for s in &seqs {
+        let mut seen = BTreeSet::new();
+        for (t, &o) in s.iter().enumerate() {
+            let pos = if s.len() > 1 {
+                t as f64 / (s.len() - 1) as f64
+            } else {
+                0.5
+            };
+            stats[o].items += 1;
+            stats[o].mean_position += pos;
+            if seen.insert(o) {
+                stats[o].sequences += 1;
+            }
+        }
+    }
+    for st in &mut stats {
+        st.mean_position /= st.items.max(1) as f64;
+    }
+    let key: Vec<f64> = stats.iter().map(|s| s.mean_position).collect();
+    let choice = ChoiceModel::fit(&seqs, n, &key, &params.choice);
+    let participants: BTreeSet<&str> = sequences.iter().map(|d| d.participant.as_str()).collect();
+    let training = TrainingSummary {
+        source: String::new(),
+        sequences: seqs.len(),
+        participants: participants.len(),
+        items: seqs.iter().map(Vec::len).sum(),
+    };
+    let fallback = fallback_order(&stats);
+    Model {
+        params: *params,
+        training,
+        catalog,
+        objects: stats,
+        pairs,
+        chain,
+        choice,
+        fallback,
+    }
+}
+
+/// Object indices by mean position in training, then name: the `frequency` order and the
+/// search fallback.
+pub(crate) fn fallback_order(stats: &[ObjectStats]) -> Vec<usize> {
+    let mut f: Vec<usize> = (0..stats.len()).collect();
+    f.sort_by(|&a, &b| {
+        stats[a]
+            .mean_position
+            .total_cmp(&stats[b].mean_position)
+            .then_with(|| stats[a].name.cmp(&stats[b].name))
+    });
+    f
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    pub(crate) fn demo(p: &str, objs: &[&str]) -> Demonstration {
+        Demonstration {
+            participant: p.into(),
+            scene: format!("{p}_s1"),
+            objects: objs.iter().map(|s| s.to_string()).collect(),
+        }
+    }
+
+    pub(crate) fn strings(v: &[&str]) -> Vec<String> {
+        v.iter().map(|s| s.to_string()).collect()
+    }
+
+    /// Four orders of box, can and plum (one with two cans).
+    pub(crate) fn toy() -> Model {
+        let demos = vec![
+            demo("p1", &["box", "can", "can", "plum"]),
+            demo("p2", &["box", "can", "plum"]),
+            demo("p3", &["box", "plum", "can"]),
+            demo("p4", &["can", "box", "plum"]),
+        ];
+        train(&demos, &TrainParams::default())
+    }
+
+    #[test]
+    fn training_counts_sequences_items_and_the_kept_pairs() {
+        let m = toy();
+        assert_eq!(m.training.sequences, 4);
+        assert_eq!(m.training.items, 13);
+        assert!(m
+            .pairs
+            .iter()
+            .any(|p| p.from == "start" && p.to == "box" && p.count == 3));
+    }
+}
