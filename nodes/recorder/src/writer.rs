@@ -265,29 +265,41 @@ mod tests {
             .collect()
     }
 
+    /// The answer among `effects`, with the caller it goes to.
+    fn answer(effects: Vec<Effect<u32>>) -> (u32, Reply) {
+        let mut answers = effects.into_iter().filter_map(|e| match e {
+            Effect::Reply(to, reply) => Some((to, reply)),
+            _ => None,
+        });
+        answers.next().expect("an answer")
+    }
+
     fn started(effects: Vec<Effect<u32>>) -> (u32, StartRecordingResponse) {
-        effects
-            .into_iter()
-            .find_map(|e| match e {
-                Effect::Reply(to, Reply::Started(r)) => Some((to, r)),
-                _ => None,
-            })
-            .expect("a start answer")
+        match answer(effects) {
+            (to, Reply::Started(r)) => (to, r),
+            other => panic!("expected a start answer, got {other:?}"),
+        }
     }
 
     fn stopped(effects: Vec<Effect<u32>>) -> (u32, StopRecordingResponse) {
-        effects
-            .into_iter()
-            .find_map(|e| match e {
-                Effect::Reply(to, Reply::Stopped(r)) => Some((to, r)),
-                _ => None,
-            })
-            .expect("a stop answer")
+        match answer(effects) {
+            (to, Reply::Stopped(r)) => (to, r),
+            other => panic!("expected a stop answer, got {other:?}"),
+        }
     }
 
     fn start(w: &mut Writer, out: &std::path::Path, now: Instant) -> Vec<Effect<u32>> {
         let output = out.display().to_string();
         w.handle(Command::Start { output, reply: 1 }, now)
+    }
+
+    /// A writer of `topics`, recording into a fresh scratch directory since the instant returned.
+    fn recording(name: &str, topics: &str, per_scene: bool) -> (Writer, PathBuf, Instant) {
+        let out = scratch(name);
+        let t0 = Instant::now();
+        let mut w = writer(topics, per_scene, t0);
+        assert!(started(start(&mut w, &out, t0)).1.ok);
+        (w, out, t0)
     }
 
     #[test]
@@ -379,10 +391,7 @@ mod tests {
 
     #[test]
     fn per_scene_each_scene_gets_its_bag_and_its_start_and_end_publish_the_status() {
-        let out = scratch("writer_per_scene");
-        let t0 = Instant::now();
-        let mut w = writer("/demo/scene,/demo/place", true, t0);
-        start(&mut w, &out, t0);
+        let (mut w, out, t0) = recording("writer_per_scene", "/demo/scene,/demo/place", true);
         let effects = w.handle(message::<u32>(0, &scene("p1_s1", 2)), t0);
         let status = statuses(&effects);
         assert_eq!(status.len(), 1, "a scene start is urgent");
@@ -426,10 +435,7 @@ mod tests {
 
     #[test]
     fn the_status_goes_out_every_hundred_messages_and_every_200_ms() {
-        let out = scratch("writer_status");
-        let t0 = Instant::now();
-        let mut w = writer("/demo/place", false, t0);
-        start(&mut w, &out, t0);
+        let (mut w, out, t0) = recording("writer_status", "/demo/place", false);
         let published = |effects: Vec<Effect<u32>>| statuses(&effects).len();
         let mut count = 0;
         for _ in 0..STATUS_EVERY - 1 {
@@ -449,10 +455,7 @@ mod tests {
 
     #[test]
     fn the_open_chunk_is_flushed_every_flush_period_and_not_before() {
-        let out = scratch("writer_flush");
-        let t0 = Instant::now();
-        let mut w = writer("/demo/place", false, t0);
-        start(&mut w, &out, t0);
+        let (mut w, out, t0) = recording("writer_flush", "/demo/place", false);
         for _ in 0..5 {
             w.handle(message::<u32>(0, &DemoEvent::default()), t0);
         }
@@ -474,10 +477,7 @@ mod tests {
 
     #[test]
     fn a_message_that_cannot_be_written_is_counted_as_dropped_and_logged() {
-        let out = scratch("writer_dropped");
-        let t0 = Instant::now();
-        let mut w = writer("/demo/place", false, t0);
-        start(&mut w, &out, t0);
+        let (mut w, out, t0) = recording("writer_dropped", "/demo/place", false);
         // A full disk, simulated: the directory vanishes under the writer, so its file cannot
         // be created.
         std::fs::remove_dir_all(&out).unwrap();
@@ -499,14 +499,13 @@ mod tests {
 
     #[test]
     fn shutdown_closes_the_bag_and_sums_up() {
-        let out = scratch("writer_shutdown");
-        let t0 = Instant::now();
-        let mut w = writer("/demo/place", false, t0);
         assert!(
-            writer("/demo/place", false, t0).shutdown().is_empty(),
-            "nothing to close"
+            writer("/demo/place", false, Instant::now())
+                .shutdown()
+                .is_empty(),
+            "nothing open"
         );
-        start(&mut w, &out, t0);
+        let (mut w, out, t0) = recording("writer_shutdown", "/demo/place", false);
         w.handle(message::<u32>(0, &DemoEvent::default()), t0);
         let notes = w.shutdown();
         assert_eq!(

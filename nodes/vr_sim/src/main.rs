@@ -19,7 +19,7 @@ use std::cell::RefCell;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-use vr_sim::pacer::{Next, Pace, Pacer, SceneEnd, Window};
+use vr_sim::pacer::{Pace, Paced, Pacer, Publish, SceneDone, Window};
 use vr_sim::schedule::{self, Item};
 
 fn main() -> ExitCode {
@@ -209,12 +209,8 @@ async fn replay_all(
         pacer.announced(Instant::now());
         publish(&out.scene, replay.scene.clone(), log);
         for item in replay.items {
-            let (clock, gave_up) = loop {
-                match pacer.next(item.t, Instant::now(), acknowledged()) {
-                    Next::WaitUntil(at) => sleep_until(at).await,
-                    Next::Publish { clock, gave_up } => break (clock, gave_up),
-                }
-            };
+            let Publish { clock, gave_up } =
+                when_ready(|now| pacer.next(item.t, now, acknowledged())).await;
             if let Some(b) = gave_up {
                 log.warn(&format!(
                     "{id}: the recorder acknowledged {} of {} messages for {:?}; \
@@ -233,12 +229,8 @@ async fn replay_all(
                 Item::Place(m) => publish(&out.place, m, log),
             }
         }
-        let (next, short) = loop {
-            match pacer.end_scene(replay.duration, Instant::now(), acknowledged()) {
-                SceneEnd::WaitUntil(at) => sleep_until(at).await,
-                SceneEnd::Done { next, short } => break (next, short),
-            }
-        };
+        let SceneDone { next, short } =
+            when_ready(|now| pacer.end_scene(replay.duration, now, acknowledged())).await;
         if let Some(b) = short {
             log.warn(&format!(
                 "{id}: the recorder has {} of {} messages after {:?}",
@@ -259,6 +251,16 @@ async fn replay_all(
         return Err(anyhow!("no scene could be replayed"));
     }
     Ok(())
+}
+
+/// Asks `pacer` (given the time) until it is ready, sleeping until the instant it names.
+async fn when_ready<T>(mut pacer: impl FnMut(Instant) -> Paced<T>) -> T {
+    loop {
+        match pacer(Instant::now()) {
+            Paced::WaitUntil(at) => sleep_until(at).await,
+            Paced::Ready(ready) => return ready,
+        }
+    }
 }
 
 async fn sleep_until(at: Instant) {

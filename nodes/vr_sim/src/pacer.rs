@@ -74,30 +74,30 @@ pub struct Behind {
     pub sent: u64,
 }
 
-/// What to do with the next item.
+/// The pacer's answer: not yet, or now.
 #[derive(Debug, Clone, PartialEq)]
-pub enum Next {
-    /// Not yet (its time has not come, or the recorder's window is full): ask again then.
+pub enum Paced<T> {
+    /// Not yet (an item's time has not come, the recorder's window is full, or the recorder
+    /// has not acknowledged the whole scene): ask again then.
     WaitUntil(Instant),
-    /// Publish it now, after a `/clock` of `clock` when given. `gave_up`: the window wait
-    /// timed out, so pacing on the recorder stops for the rest of the scene.
-    Publish {
-        clock: Option<Time>,
-        gave_up: Option<Behind>,
-    },
+    Ready(T),
 }
 
-/// What to do at the end of a scene.
+/// Publish the next item now, after a `/clock` of `clock` when given.
 #[derive(Debug, Clone, PartialEq)]
-pub enum SceneEnd {
-    /// The recorder has not acknowledged the whole scene yet: ask again then.
-    WaitUntil(Instant),
-    /// The scene is over; start the next at `next` (after the scene gap at the pace). `short`:
-    /// the wait for the recorder timed out.
-    Done {
-        next: Instant,
-        short: Option<Behind>,
-    },
+pub struct Publish {
+    pub clock: Option<Time>,
+    /// The window wait timed out: pacing on the recorder stops for the rest of the scene.
+    pub gave_up: Option<Behind>,
+}
+
+/// The scene is over.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneDone {
+    /// When to start the next scene (after the scene gap, at the pace).
+    pub next: Instant,
+    /// The wait for the recorder to acknowledge the scene timed out.
+    pub short: Option<Behind>,
 }
 
 /// The pacing of one replay, scene after scene.
@@ -164,18 +164,18 @@ impl Pacer {
 
     /// The next item, at data time `t`, at `now`, with `acknowledged` items of this scene in
     /// the recorder's last status. A `Publish` counts the item as sent.
-    pub fn next(&mut self, t: u64, now: Instant, acknowledged: u64) -> Next {
+    pub fn next(&mut self, t: u64, now: Instant, acknowledged: u64) -> Paced<Publish> {
         if let (Some(due), Some(started)) = (self.pace.due(t), self.started) {
             let at = started + Duration::from_nanos(due);
             if at > now {
-                return Next::WaitUntil(at);
+                return Paced::WaitUntil(at);
             }
         }
         let mut gave_up = None;
         if let Some(window) = self.window.filter(|_| self.pacing) {
             if self.sent >= acknowledged + window.size {
                 if self.wait(now, window.timeout) {
-                    return Next::WaitUntil(now + POLL);
+                    return Paced::WaitUntil(now + POLL);
                 }
                 self.pacing = false;
                 gave_up = Some(self.behind(acknowledged));
@@ -188,17 +188,22 @@ impl Pacer {
                 Time::from_nanos(self.base + t as i64)
             });
         self.sent += 1;
-        Next::Publish { clock, gave_up }
+        Paced::Ready(Publish { clock, gave_up })
     }
 
     /// The scene's items are all out; it lasted `duration` ns of data time. At `now`, with
     /// `acknowledged` items in the recorder's last status.
-    pub fn end_scene(&mut self, duration: u64, now: Instant, acknowledged: u64) -> SceneEnd {
+    pub fn end_scene(
+        &mut self,
+        duration: u64,
+        now: Instant,
+        acknowledged: u64,
+    ) -> Paced<SceneDone> {
         let mut short = None;
         if let Some(window) = self.window {
             if acknowledged < self.sent {
                 if self.wait(now, window.timeout) {
-                    return SceneEnd::WaitUntil(now + POLL);
+                    return Paced::WaitUntil(now + POLL);
                 }
                 short = Some(self.behind(acknowledged));
             }
@@ -209,10 +214,10 @@ impl Pacer {
             .pace
             .due(self.gap_ns)
             .map_or(Duration::ZERO, Duration::from_nanos);
-        SceneEnd::Done {
+        Paced::Ready(SceneDone {
             next: now + gap,
             short,
-        }
+        })
     }
 
     fn behind(&self, acknowledged: u64) -> Behind {
@@ -244,11 +249,24 @@ mod tests {
         })
     }
 
-    fn published(next: Next) -> (Option<Time>, Option<Behind>) {
+    /// A pacer whose first scene, begun at `WALL`, was announced at the instant returned.
+    fn announced(pace: Pace, clock: bool, window: Option<Window>, gap: u64) -> (Pacer, Instant) {
+        let mut p = Pacer::new(pace, clock, window, gap, WALL);
+        p.begin_scene(WALL);
+        let t0 = Instant::now();
+        p.announced(t0);
+        (p, t0)
+    }
+
+    fn published(next: Paced<Publish>) -> (Option<Time>, Option<Behind>) {
         match next {
-            Next::Publish { clock, gave_up } => (clock, gave_up),
+            Paced::Ready(Publish { clock, gave_up }) => (clock, gave_up),
             other => panic!("expected Publish, got {other:?}"),
         }
+    }
+
+    fn done(next: Instant, short: Option<Behind>) -> Paced<SceneDone> {
+        Paced::Ready(SceneDone { next, short })
     }
 
     #[test]
@@ -264,117 +282,80 @@ mod tests {
 
     #[test]
     fn at_real_time_an_item_waits_for_its_data_time_after_the_scene_start() {
-        let mut p = Pacer::new(Pace::Speed(1.0), true, None, S, WALL);
-        assert_eq!(
-            p.begin_scene(WALL + 5),
-            WALL + 5,
-            "stamps from the wall clock"
-        );
-        let t0 = Instant::now();
-        p.announced(t0);
+        let (mut p, t0) = announced(Pace::Speed(1.0), true, None, S);
         assert_eq!(
             published(p.next(0, t0, 0)),
             (None, None),
             "no /clock when timed"
         );
-        assert_eq!(
-            p.next(2 * S, t0 + MS, 0),
-            Next::WaitUntil(t0 + Duration::from_secs(2))
-        );
-        let (clock, _) = published(p.next(2 * S, t0 + Duration::from_secs(2), 0));
-        assert_eq!(clock, None);
+        let two = t0 + Duration::from_secs(2);
+        assert_eq!(p.next(2 * S, t0 + MS, 0), Paced::WaitUntil(two));
+        assert_eq!(published(p.next(2 * S, two, 0)), (None, None));
         assert_eq!(p.sent(), 2);
+        assert_eq!(
+            p.begin_scene(WALL + 5),
+            WALL + 5,
+            "stamps from the wall clock"
+        );
     }
 
     #[test]
     fn ten_times_faster_divides_the_waits_and_the_gap() {
-        let mut p = Pacer::new(Pace::Speed(10.0), true, None, S, WALL);
-        p.begin_scene(WALL);
-        let t0 = Instant::now();
-        p.announced(t0);
-        assert_eq!(
-            p.next(3 * S, t0, 0),
-            Next::WaitUntil(t0 + Duration::from_millis(300))
-        );
+        let (mut p, t0) = announced(Pace::Speed(10.0), true, None, S);
         let end = t0 + Duration::from_millis(300);
+        assert_eq!(p.next(3 * S, t0, 0), Paced::WaitUntil(end));
         published(p.next(3 * S, end, 0));
+        let gap = Duration::from_millis(100);
         assert_eq!(
             p.end_scene(3 * S, end, 0),
-            SceneEnd::Done {
-                next: end + Duration::from_millis(100),
-                short: None
-            },
-            "the 1 s gap at 10x; not waiting for the recorder"
+            done(end + gap, None),
+            "the 1 s gap at 10x"
         );
-        assert_eq!(p.begin_scene(WALL + 7), WALL + 7);
     }
 
     #[test]
     fn as_fast_as_possible_sends_a_clock_per_instant_and_runs_the_data_time_on() {
-        let mut p = Pacer::new(Pace::AsFastAsPossible, true, None, S / 2, WALL);
-        assert_eq!(
-            p.begin_scene(WALL + 123),
-            WALL,
-            "simulated time, not the wall clock"
-        );
-        let t0 = Instant::now();
-        p.announced(t0);
+        let (mut p, t0) = announced(Pace::AsFastAsPossible, true, None, S / 2);
         let clocks: Vec<Option<Time>> = [0, 0, 10, 10, 20]
             .into_iter()
             .map(|t| published(p.next(t, t0, 0)).0)
             .collect();
         let at = |t: i64| Some(Time::from_nanos(WALL + t));
         assert_eq!(clocks, [at(0), None, at(10), None, at(20)]);
-        let done = p.end_scene(4 * S, t0, 0);
+        assert_eq!(p.end_scene(4 * S, t0, 0), done(t0, None), "no gap wait");
+        let next = WALL + (4 * S + S / 2) as i64;
         assert_eq!(
-            done,
-            SceneEnd::Done {
-                next: t0,
-                short: None
-            },
-            "no gap wait"
+            p.begin_scene(WALL + 999),
+            next,
+            "simulated time, not the wall clock"
         );
-        assert_eq!(p.begin_scene(WALL + 999), WALL + (4 * S + S / 2) as i64);
-        let mut quiet = Pacer::new(Pace::AsFastAsPossible, false, None, 0, WALL);
-        quiet.begin_scene(WALL);
-        quiet.announced(t0);
+        let (mut quiet, t0) = announced(Pace::AsFastAsPossible, false, None, 0);
         assert_eq!(published(quiet.next(0, t0, 0)).0, None, "clock:=false");
     }
 
     #[test]
     fn a_full_window_waits_for_the_recorder_to_acknowledge() {
-        let mut p = Pacer::new(Pace::AsFastAsPossible, false, window(3), 0, WALL);
-        p.begin_scene(WALL);
-        let t0 = Instant::now();
-        p.announced(t0);
+        let (mut p, t0) = announced(Pace::AsFastAsPossible, false, window(3), 0);
         for _ in 0..3 {
             published(p.next(0, t0, 0));
         }
-        assert_eq!(p.next(0, t0, 0), Next::WaitUntil(t0 + POLL), "3 in flight");
-        assert_eq!(p.next(0, t0 + POLL, 0), Next::WaitUntil(t0 + 2 * POLL));
-        assert_eq!(
-            published(p.next(0, t0 + 2 * POLL, 1)),
-            (None, None),
-            "one acknowledged"
-        );
+        assert_eq!(p.next(0, t0, 0), Paced::WaitUntil(t0 + POLL), "3 in flight");
+        assert_eq!(p.next(0, t0 + POLL, 0), Paced::WaitUntil(t0 + 2 * POLL));
+        let one_acknowledged = p.next(0, t0 + 2 * POLL, 1);
+        assert_eq!(published(one_acknowledged), (None, None));
         assert_eq!(p.sent(), 4);
-        assert!(
-            matches!(p.next(0, t0 + 2 * POLL, 1), Next::WaitUntil(_)),
-            "full again"
-        );
+        let full_again = p.next(0, t0 + 2 * POLL, 1);
+        assert_eq!(full_again, Paced::WaitUntil(t0 + 3 * POLL));
     }
 
     #[test]
     fn a_recorder_silent_for_the_timeout_is_no_longer_waited_for_in_that_scene() {
-        let mut p = Pacer::new(Pace::AsFastAsPossible, false, window(1), 0, WALL);
-        p.begin_scene(WALL);
-        let t0 = Instant::now();
-        p.announced(t0);
+        let (mut p, t0) = announced(Pace::AsFastAsPossible, false, window(1), 0);
         published(p.next(0, t0, 0));
-        assert!(matches!(p.next(0, t0, 0), Next::WaitUntil(_)));
+        assert!(matches!(p.next(0, t0, 0), Paced::WaitUntil(_)));
         let late = t0 + Duration::from_secs(29);
         assert!(
-            matches!(p.next(0, late, 0), Next::WaitUntil(_)),
+            matches!(p.next(0, late, 0), Paced::WaitUntil(_)),
             "the wait goes on"
         );
         let timeout = t0 + Duration::from_secs(30);
@@ -389,43 +370,32 @@ mod tests {
             "no longer pacing"
         );
         // The next scene paces again, with a fresh timeout.
-        p.end_scene(0, timeout + Duration::from_secs(30), 3);
+        p.end_scene(0, timeout, 2);
         p.begin_scene(WALL);
         p.announced(timeout);
         published(p.next(0, timeout, 0));
-        assert!(matches!(p.next(0, timeout, 0), Next::WaitUntil(_)));
+        assert!(matches!(p.next(0, timeout, 0), Paced::WaitUntil(_)));
     }
 
     #[test]
     fn each_scene_is_acknowledged_whole_before_the_next_or_reported_short() {
-        let mut p = Pacer::new(Pace::Speed(1.0), false, window(100), S, WALL);
-        p.begin_scene(WALL);
-        let t0 = Instant::now();
-        p.announced(t0);
+        let (mut p, t0) = announced(Pace::Speed(1.0), false, window(100), S);
         published(p.next(0, t0, 0));
         published(p.next(0, t0, 0));
-        assert_eq!(p.end_scene(0, t0, 1), SceneEnd::WaitUntil(t0 + POLL));
+        assert_eq!(p.end_scene(0, t0, 1), Paced::WaitUntil(t0 + POLL));
         let later = t0 + MS;
-        let done = p.end_scene(0, later, 2);
-        assert_eq!(
-            done,
-            SceneEnd::Done {
-                next: later + Duration::from_secs(1),
-                short: None
-            }
-        );
+        let gap = Duration::from_secs(1);
+        assert_eq!(p.end_scene(0, later, 2), done(later + gap, None));
 
         p.begin_scene(WALL);
         p.announced(t0);
         published(p.next(0, t0, 0));
-        assert!(matches!(p.end_scene(0, t0, 0), SceneEnd::WaitUntil(_)));
+        assert!(matches!(p.end_scene(0, t0, 0), Paced::WaitUntil(_)));
         let timeout = t0 + Duration::from_secs(30);
-        let done = p.end_scene(0, timeout, 0);
-        let short = Some(Behind {
+        let short = Behind {
             acknowledged: 0,
             sent: 1,
-        });
-        let next = timeout + Duration::from_secs(1);
-        assert_eq!(done, SceneEnd::Done { next, short });
+        };
+        assert_eq!(p.end_scene(0, timeout, 0), done(timeout + gap, Some(short)));
     }
 }
