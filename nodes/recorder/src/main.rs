@@ -6,7 +6,7 @@
 use anyhow::{anyhow, Result};
 use bag::{Compression, TopicSpec, WriterOptions};
 use cell_runtime::logger::Logger;
-use cell_runtime::{qos, run_until_shutdown, service_mapping, CellNode, ParamValue};
+use cell_runtime::{info, qos, run_until_shutdown, service_mapping, warn, CellNode, ParamValue};
 use futures::stream::{LocalBoxStream, StreamExt};
 use packing_msgs::msg::RecorderStatus;
 use packing_msgs::topics;
@@ -136,7 +136,8 @@ fn run() -> Result<()> {
         }
     }
     let log = &cell.logger;
-    log.info(&format!(
+    info!(
+        log,
         "ready: recording {} topics ({})",
         topics.len(),
         topics
@@ -144,7 +145,7 @@ fn run() -> Result<()> {
             .map(|t| t.name.as_str())
             .collect::<Vec<_>>()
             .join(", ")
-    ));
+    );
 
     let inputs = futures::stream::select_all(
         sources
@@ -164,10 +165,7 @@ fn run() -> Result<()> {
                     })
                     .ok();
             }
-            Err(e) => log.warn(&format!(
-                "a malformed sample on {}: {e}",
-                topics[topic].name
-            )),
+            Err(e) => warn!(log, "a malformed sample on {}: {e}", topics[topic].name),
         }
         futures::future::ready(())
     });
@@ -187,7 +185,7 @@ fn run() -> Result<()> {
     let stops = stop_server.receive_request_stream().for_each(|r| async {
         if let Ok((id, request)) = r {
             if !request.reason.is_empty() {
-                log.info(&format!("stop requested: {}", request.reason));
+                info!(log, "stop requested: {}", request.reason);
             }
             let stop = |reply| Command::Stop { reply };
             if let Some(Reply::Stopped(answer)) = ask(&commands, stop).await {

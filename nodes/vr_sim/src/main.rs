@@ -6,7 +6,7 @@
 
 use anyhow::{anyhow, Context as _, Result};
 use boxed::dataset::{load_scene, LoadOptions};
-use cell_runtime::{run_until_shutdown, CellNode, ParamValue};
+use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use futures::StreamExt;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::geometry_msgs::PoseStamped;
@@ -109,12 +109,13 @@ fn run() -> Result<()> {
     let status_sub = cell.subscribe(topics::RECORDER_STATUS)?;
     let status: RefCell<Option<RecorderStatus>> = RefCell::new(None);
     let log = &cell.logger;
-    log.info(&format!(
+    info!(
+        log,
         "ready: {} scenes from {}, rate {:?}",
         dirs.len(),
         dataset.display(),
         settings.pace
-    ));
+    );
 
     let follow = status_sub.async_stream().for_each(|s| {
         if let Ok((s, _)) = s {
@@ -192,7 +193,7 @@ async fn replay_all(
         let scene = match load_scene(dir, LoadOptions { trajectories: true }) {
             Ok(s) => s,
             Err(e) => {
-                log.warn(&format!("skipping scene {name}: {e}"));
+                warn!(log, "skipping scene {name}: {e}");
                 skipped += 1;
                 continue;
             }
@@ -212,11 +213,14 @@ async fn replay_all(
             let Publish { clock, gave_up } =
                 when_ready(|now| pacer.next(item.t, now, acknowledged())).await;
             if let Some(b) = gave_up {
-                log.warn(&format!(
+                warn!(
+                    log,
                     "{id}: the recorder acknowledged {} of {} messages for {:?}; \
                      no longer pacing on it",
-                    b.acknowledged, b.sent, settings.timeout
-                ));
+                    b.acknowledged,
+                    b.sent,
+                    settings.timeout
+                );
             }
             if let Some(clock) = clock {
                 publish(&out.clock, Clock { clock }, log);
@@ -232,21 +236,25 @@ async fn replay_all(
         let SceneDone { next, short } =
             when_ready(|now| pacer.end_scene(replay.duration, now, acknowledged())).await;
         if let Some(b) = short {
-            log.warn(&format!(
+            warn!(
+                log,
                 "{id}: the recorder has {} of {} messages after {:?}",
-                b.acknowledged, b.sent, settings.timeout
-            ));
+                b.acknowledged,
+                b.sent,
+                settings.timeout
+            );
         }
         let sent = pacer.sent() + 1;
         total += sent;
         replayed += 1;
-        log.info(&format!("replayed {id}: {sent} messages"));
+        info!(log, "replayed {id}: {sent} messages");
         sleep_until(next).await;
     }
-    log.info(&format!(
+    info!(
+        log,
         "done: {replayed} scenes replayed, {skipped} skipped, {total} messages in {:.1} s",
         started.elapsed().as_secs_f64()
-    ));
+    );
     if replayed == 0 {
         return Err(anyhow!("no scene could be replayed"));
     }
@@ -275,7 +283,7 @@ fn publish<T: serde::Serialize + std::fmt::Debug>(
     log: &cell_runtime::logger::Logger,
 ) {
     if let Err(e) = publisher.publish(m) {
-        log.error(&format!("could not publish: {e:?}"));
+        error!(log, "could not publish: {e:?}");
     }
 }
 
