@@ -12,8 +12,8 @@ else
   echo "skipped fmt and clippy: rustup component add rustfmt clippy to check them" >&2
 fi
 RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
-tests/setup_python.sh
+tests/setup.sh
 # The binaries the end-to-end tests start (benchmarks are built when run).
 cargo build --release --bin intake --bin planner --bin arm_sim --bin vr_sim --bin recorder \
-    --bin packing
+    --bin viz --bin cell_description --bin packing
 cargo test --release --workspace "$@"

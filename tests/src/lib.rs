@@ -5,6 +5,8 @@
 // Test code: a failed unwrap is a failed test, with its location.
 #![allow(clippy::unwrap_used)]
 
+pub mod customer;
+
 use cell_runtime::CellNode;
 use ros2_client::{Publisher, Subscription};
 use std::io::{BufRead, BufReader};

@@ -1,23 +1,12 @@
 //! The whole cell as the launch script starts it (intake, planner, arm simulation as separate
 //! processes), packing orders end to end over DDS.
 
+use cell_tests::customer::{Customer, TEN};
 use cell_tests::*;
-use packing_msgs::builtin_interfaces::Time;
-use packing_msgs::msg::{Order, OrderStatus, PlacementResult};
-use packing_msgs::topics::{self, Qos};
+use packing_msgs::msg::{OrderStatus, PlacementResult};
 use std::time::Duration;
 
 const WAIT: Duration = Duration::from_secs(30);
-/// An order's whole execution, in simulated physics at full speed.
-const EXECUTION: Duration = Duration::from_secs(240);
-
-/// The test's side of the cell: it sends orders and hears what becomes of them.
-struct Customer {
-    _peer: cell_runtime::CellNode,
-    orders: ros2_client::Publisher<Order>,
-    statuses: ros2_client::Subscription<OrderStatus>,
-    placements: ros2_client::Subscription<PlacementResult>,
-}
 
 /// The cell as the launch script starts it, and a customer.
 struct Cell {
@@ -52,70 +41,6 @@ impl Cell {
         self.customer.pack(id, items)
     }
 }
-
-impl Customer {
-    fn new() -> Customer {
-        let mut peer = test_peer("cell_test");
-        let orders = peer
-            .advertise(topics::ORDERS.with_qos(Qos::Reliable(10)))
-            .unwrap();
-        let statuses = peer.subscribe(topics::ORDER_STATUS).unwrap();
-        let placements = peer
-            .subscribe(topics::PLACEMENTS.with_qos(Qos::Reliable(500)))
-            .unwrap();
-        wait_for_subscriber(&peer, &orders, WAIT);
-        Customer {
-            _peer: peer,
-            orders,
-            statuses,
-            placements,
-        }
-    }
-
-    fn send(&self, id: &str, items: &[&str]) {
-        let order = Order {
-            stamp: Time::now(),
-            order_id: id.into(),
-            items: items.iter().map(|s| s.to_string()).collect(),
-        };
-        self.orders.publish(order).unwrap();
-    }
-
-    /// Waits for the end of an order: its final status and its placements.
-    fn end_of(&self, id: &str, item_count: usize) -> (OrderStatus, Vec<PlacementResult>) {
-        let end = receive_until(&self.statuses, EXECUTION, |s| {
-            s.order_id == id
-                && matches!(
-                    s.state,
-                    OrderStatus::DONE | OrderStatus::FAILED | OrderStatus::REJECTED
-                )
-        })
-        .unwrap_or_else(|| panic!("{id} did not end"));
-        let placements = (0..item_count)
-            .map_while(|_| receive_until(&self.placements, WAIT, |p| p.order_id == id))
-            .collect();
-        (end, placements)
-    }
-
-    /// Sends an order and waits for its end.
-    fn pack(&self, id: &str, items: &[&str]) -> (OrderStatus, Vec<PlacementResult>) {
-        self.send(id, items);
-        self.end_of(id, items.len())
-    }
-}
-
-const TEN: [&str; 10] = [
-    "sugar box",
-    "tomato soup can",
-    "tuna fish can",
-    "pudding box",
-    "apple",
-    "lemon",
-    "orange",
-    "plum",
-    "golf ball",
-    "toothpaste",
-];
 
 #[test]
 fn ten_objects_are_packed_into_the_box_without_overloading_anything_fragile() {

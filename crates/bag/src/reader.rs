@@ -91,8 +91,57 @@ pub fn read_file(path: &Path) -> Result<FileRead> {
     read_bytes(path, &bytes)
 }
 
+/// The most a chunk may claim to hold uncompressed: the `mcap` reader allocates what a chunk
+/// header claims, so a corrupt header would abort the process instead of failing the read.
+const MAX_CHUNK_UNCOMPRESSED: u64 = 256 << 20;
+
+/// How much of `bytes` the `mcap` reader may be given: the whole records from the start, up to a
+/// cut-off end or the first chunk whose header claims an impossible size (with what is wrong).
+fn readable_prefix(bytes: &[u8]) -> (usize, Option<String>) {
+    const MAGIC: usize = 8;
+    const CHUNK: u8 = 0x06;
+    let u64_at = |at: usize| -> Option<u64> {
+        Some(u64::from_le_bytes(bytes.get(at..at + 8)?.try_into().ok()?))
+    };
+    let mut at = MAGIC;
+    while at + 9 <= bytes.len() {
+        let (opcode, Some(len)) = (bytes[at], u64_at(at + 1)) else {
+            break;
+        };
+        let body = at + 9;
+        let Some(end) = usize::try_from(len).ok().and_then(|l| body.checked_add(l)) else {
+            break;
+        };
+        if opcode == CHUNK {
+            // Chunk: message start time, end time, then the uncompressed size.
+            if let Some(size) = u64_at(body + 16) {
+                if size > MAX_CHUNK_UNCOMPRESSED || size > 4096 * len.max(1) {
+                    let why = format!(
+                        "a chunk at byte {at} claims {size} bytes uncompressed from {len}: corrupt"
+                    );
+                    return (at, Some(why));
+                }
+            }
+        }
+        if end > bytes.len() {
+            break;
+        }
+        at = end;
+    }
+    // A cut-off last record (or trailing bytes after the footer) is left to the reader.
+    match at {
+        at if at + 9 > bytes.len() => (bytes.len(), None),
+        at => (at, None),
+    }
+}
+
 pub(crate) fn read_bytes(path: &Path, bytes: &[u8]) -> Result<FileRead> {
-    let summary = mcap::Summary::read(bytes).ok().flatten();
+    let (readable, corrupt) = readable_prefix(bytes);
+    let bytes = &bytes[..readable];
+    let summary = match corrupt {
+        None => mcap::Summary::read(bytes).ok().flatten(),
+        Some(_) => None,
+    };
     let mut topics: Vec<TopicSpec> = Vec::new();
     if let Some(s) = &summary {
         let mut channels: Vec<_> = s.channels.values().collect();
@@ -101,11 +150,13 @@ pub(crate) fn read_bytes(path: &Path, bytes: &[u8]) -> Result<FileRead> {
     }
     let mut messages = Vec::new();
     let mut damage = None;
-    let stream =
-        mcap::MessageStream::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into());
-    match stream {
-        Err(e) => damage = Some(format!("not an MCAP file: {e}")),
-        Ok(stream) => {
+    // Every record's length is bounded, so a corrupt one is an error, not a huge allocation.
+    let options = mcap::sans_io::LinearReaderOptions::default()
+        .with_skip_end_magic(true)
+        .with_record_length_limit(MAX_CHUNK_UNCOMPRESSED as usize);
+    let stream = mcap::io::MessageReader::new_with_options(std::io::Cursor::new(bytes), options);
+    {
+        {
             for item in stream {
                 match item {
                     Ok(m) => {
@@ -132,6 +183,12 @@ pub(crate) fn read_bytes(path: &Path, bytes: &[u8]) -> Result<FileRead> {
                 }
             }
         }
+    }
+    if let Some(corrupt) = corrupt {
+        damage = Some(match damage {
+            Some(d) => format!("{corrupt}; {d}"),
+            None => corrupt,
+        });
     }
     if summary.is_none() && damage.is_none() {
         damage = Some("no summary section (the writer did not close the file)".into());

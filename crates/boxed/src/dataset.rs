@@ -16,21 +16,29 @@
 //! Every failure is a [`DatasetError`] that names the file and what is wrong; nothing panics on
 //! bad input.
 
-/// Where the BoxED dataset is when nobody says: `$BOXED_DATASET`, else `../shared/boxed/Dataset`
-/// from the current directory, else the same beside this workspace.
+/// Where the BoxED dataset is when nobody says: `$BOXED_DATASET`, else `shared/boxed/Dataset`
+/// beside the current folder or any folder above it (a checkout's `../shared`), so an installed
+/// binary looks where it runs, not where it was built.
 pub fn default_dir() -> Option<std::path::PathBuf> {
     if let Some(d) = std::env::var_os("BOXED_DATASET") {
         return Some(d.into());
     }
-    [
-        std::path::PathBuf::from("../shared/boxed/Dataset"),
-        std::path::PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/boxed/Dataset"
-        )),
-    ]
-    .into_iter()
-    .find(|p| p.is_dir())
+    let here = std::env::current_dir().ok()?;
+    here.ancestors()
+        .map(|dir| dir.join("shared/boxed/Dataset"))
+        .find(|candidate| candidate.is_dir())
+}
+
+/// The BoxED object meshes, found like [`default_dir`]: `$BOXED_MESHES`, else
+/// `shared/boxed/meshes` beside the current folder or above it.
+pub fn default_meshes_dir() -> Option<std::path::PathBuf> {
+    if let Some(d) = std::env::var_os("BOXED_MESHES") {
+        return Some(d.into());
+    }
+    let here = std::env::current_dir().ok()?;
+    here.ancestors()
+        .map(|dir| dir.join("shared/boxed/meshes"))
+        .find(|candidate| candidate.is_dir())
 }
 
 /// For tests and benches on the shared scenes: the default folder, or None after saying plainly
@@ -89,8 +97,54 @@ pub struct Placement {
     pub instance: u64,
     /// The grasp in the object's frame.
     pub pick: Pose,
-    /// The object's world pose when released inside the box.
+    /// As stored: the world rotation at release, and the position **in the box, normalised by
+    /// its inner half-extents** (x, z in [-1, 1] along the long side and across, y in [0, 1]
+    /// from floor to rim), not a world position. [`Placement::place_world`] gives the world
+    /// pose; the box's own frame is [`BOX_INNER`].
     pub place: Pose,
+}
+
+/// The BoxED rig's box, from the dataset's README: inner half-extents along the long side
+/// (Unity -Z), the height (floor to rim, Unity +Y) and across (Unity +X), and the world position
+/// of the floor's centre, fitted on 4008 placements (median error 2 mm).
+pub struct BoxFrame {
+    pub half_long: f64,
+    pub height: f64,
+    pub half_across: f64,
+    /// Unity world position of the inner floor's centre.
+    pub floor_centre: [f64; 3],
+}
+
+pub const BOX_INNER: BoxFrame = BoxFrame {
+    half_long: 0.1723,
+    height: 0.1646,
+    half_across: 0.1135,
+    floor_centre: [2.1819, 0.7241, -0.6689],
+};
+
+impl Placement {
+    /// The release pose in Unity world coordinates: the stored rotation, and the box-normalised
+    /// position mapped to `(2.1819 + 0.1135 z, 0.7241 + 0.1646 y, -0.6689 - 0.1723 x)`.
+    pub fn place_world(&self) -> Pose {
+        let [x, y, z] = self.place.translation;
+        let b = &BOX_INNER;
+        Pose {
+            rotation: self.place.rotation,
+            translation: [
+                b.floor_centre[0] + b.half_across * z,
+                b.floor_centre[1] + b.height * y,
+                b.floor_centre[2] - b.half_long * x,
+            ],
+        }
+    }
+
+    /// The release position in the box's own frame (metres from the inner floor's centre: along
+    /// the long side, across, up), as a box-centred cell would use it.
+    pub fn place_in_box(&self) -> [f64; 3] {
+        let [x, y, z] = self.place.translation;
+        let b = &BOX_INNER;
+        [b.half_long * x, b.half_across * z, b.height * y]
+    }
 }
 
 /// An object on the table when the scene started.
@@ -436,6 +490,37 @@ pub fn load_demonstrations(dir: &Path) -> Result<Vec<Demonstration>, DatasetErro
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn place_positions_are_box_normalised_and_map_to_the_release_pose() {
+        let Some(dir) = shared_for_tests() else {
+            return;
+        };
+        let options = LoadOptions { trajectories: true };
+        let mut errors = Vec::new();
+        for name in ["p10_s1", "p11_s1"] {
+            let scene = load_scene(&dir.join(name), options).unwrap();
+            for (trajectory, i) in scene.trajectories.iter().zip(scene.order_indices()) {
+                let p = &scene.placements[i];
+                let [x, y, z] = p.place.translation;
+                assert!(
+                    x.abs() <= 1.5 && z.abs() <= 1.5 && (-0.5..=2.5).contains(&y),
+                    "{x} {y} {z}"
+                );
+                let Some(last) = trajectory.samples.last() else {
+                    continue;
+                };
+                let world = p.place_world().translation;
+                let d: f64 = (0..3)
+                    .map(|k| (world[k] - last.pose.translation[k]).powi(2))
+                    .sum();
+                errors.push(d.sqrt());
+            }
+        }
+        errors.sort_by(f64::total_cmp);
+        let median = errors[errors.len() / 2];
+        assert!(median < 0.01, "median release error {median} m");
+    }
 
     #[test]
     fn parses_ids() {

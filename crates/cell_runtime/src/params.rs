@@ -75,9 +75,93 @@ pub fn params_from_file(
     Ok(params)
 }
 
+/// Checks for parameter values, for a node's validator: each says what a good value is.
+pub mod check {
+    use super::ParamValue;
+    use std::ops::RangeInclusive;
+
+    /// An integer in `range`.
+    pub fn integer(value: &ParamValue, range: RangeInclusive<i64>) -> Result<i64, String> {
+        match value {
+            ParamValue::Integer(n) if range.contains(n) => Ok(*n),
+            _ => Err(format!(
+                "must be an integer from {} to {}",
+                range.start(),
+                range.end()
+            )),
+        }
+    }
+
+    /// A finite number in `range` (an integer is a number too); not NaN, not infinite.
+    pub fn number(value: &ParamValue, range: RangeInclusive<f64>) -> Result<f64, String> {
+        let n = match value {
+            ParamValue::Double(d) => Some(*d),
+            ParamValue::Integer(i) => Some(*i as f64),
+            _ => None,
+        };
+        match n {
+            Some(n) if n.is_finite() && range.contains(&n) => Ok(n),
+            _ => Err(format!(
+                "must be a number from {} to {}",
+                range.start(),
+                range.end()
+            )),
+        }
+    }
+
+    pub fn boolean(value: &ParamValue) -> Result<bool, String> {
+        match value {
+            ParamValue::Boolean(b) => Ok(*b),
+            _ => Err("must be true or false".into()),
+        }
+    }
+
+    /// Any text (a path, a name).
+    pub fn text(value: &ParamValue) -> Result<&str, String> {
+        match value {
+            ParamValue::String(s) => Ok(s),
+            _ => Err("must be a string".into()),
+        }
+    }
+
+    /// One of `choices`.
+    pub fn one_of<'a>(value: &'a ParamValue, choices: &[&str]) -> Result<&'a str, String> {
+        match value {
+            ParamValue::String(s) if choices.contains(&s.as_str()) => Ok(s),
+            _ => Err(format!("must be one of: {}", choices.join(", "))),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn checks_say_what_a_good_value_is() {
+        use check::*;
+        assert_eq!(integer(&ParamValue::Integer(5), 1..=10), Ok(5));
+        assert!(integer(&ParamValue::Integer(0), 1..=10)
+            .unwrap_err()
+            .contains("from 1 to 10"));
+        assert!(integer(&ParamValue::Double(5.0), 1..=10).is_err());
+        assert_eq!(number(&ParamValue::Integer(2), 0.0..=3.0), Ok(2.0));
+        for bad in [f64::NAN, f64::INFINITY, -1.0] {
+            assert!(
+                number(&ParamValue::Double(bad), 0.0..=3.0).is_err(),
+                "{bad}"
+            );
+        }
+        assert!(boolean(&ParamValue::String("yes".into())).is_err());
+        assert_eq!(
+            one_of(&ParamValue::String("b".into()), &["a", "b"]),
+            Ok("b")
+        );
+        assert!(one_of(&ParamValue::String("c".into()), &["a", "b"])
+            .unwrap_err()
+            .contains("a, b"));
+        assert!(text(&ParamValue::Integer(1)).is_err());
+    }
 
     #[test]
     fn values_are_typed_like_ros() {

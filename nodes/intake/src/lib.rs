@@ -1,18 +1,73 @@
 //! Order validation: the intake node's logic, free of DDS so it can be tested directly.
 //!
 //! An order is processed once. It is accepted with every item's name made canonical, or rejected
-//! with a reason a person can act on.
+//! with a reason a person can act on. Order ids are remembered for `order_id_memory_s` (a day by
+//! default), so a resent order is not packed twice and memory stays bounded.
 
 use catalog::Catalog;
+use cell_runtime::params::check;
+use cell_runtime::ParamValue;
 use packing_msgs::msg::{Order, OrderStatus};
-use std::collections::HashSet;
+use std::collections::{HashSet, VecDeque};
+use std::time::{Duration, Instant};
 
 pub const MAX_ORDER_ID_CHARS: usize = 128;
+
+/// The intake node's parameters, checked at start and when set at run time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Params {
+    /// Catalog YAML; empty: the built-in one.
+    pub catalog: String,
+    pub max_items: usize,
+    /// How long a processed order id is remembered (a duplicate within it is rejected).
+    pub order_id_memory: Duration,
+}
+
+impl Params {
+    pub fn defaults() -> Vec<(&'static str, ParamValue)> {
+        vec![
+            ("catalog", ParamValue::String(String::new())),
+            ("max_items", ParamValue::Integer(200)),
+            ("order_id_memory_s", ParamValue::Double(86_400.0)),
+        ]
+    }
+
+    /// Whether `value` is good for the parameter `name`, and if not, why.
+    pub fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
+        match name {
+            "catalog" => check::text(value).map(drop),
+            "max_items" => check::integer(value, 1..=100_000).map(drop),
+            "order_id_memory_s" => check::number(value, 0.0..=3.0e7).map(drop),
+            _ => Err("is not a parameter of the intake".into()),
+        }
+    }
+
+    /// The typed parameters from validated values (`get` gives a parameter's current value).
+    pub fn read(get: impl Fn(&str) -> ParamValue) -> Result<Params, String> {
+        let field = |name: &str| {
+            let value = get(name);
+            Self::validate(name, &value)
+                .map(|()| value)
+                .map_err(|e| format!("parameter `{name}` {e}"))
+        };
+        Ok(Params {
+            catalog: check::text(&field("catalog")?)?.to_string(),
+            max_items: check::integer(&field("max_items")?, 1..=100_000)? as usize,
+            order_id_memory: Duration::from_secs_f64(check::number(
+                &field("order_id_memory_s")?,
+                0.0..=3.0e7,
+            )?),
+        })
+    }
+}
 
 pub struct Intake {
     catalog: Catalog,
     max_items: usize,
+    memory: Duration,
     seen_ids: HashSet<String>,
+    /// The remembered ids, oldest first, to forget them when their time is up.
+    seen_order: VecDeque<(Instant, String)>,
 }
 
 /// What the intake says of one order.
@@ -25,21 +80,51 @@ pub enum Verdict {
 
 impl Intake {
     pub fn new(catalog: Catalog, max_items: usize) -> Self {
+        Self::with_memory(catalog, max_items, Duration::from_secs(86_400))
+    }
+
+    /// An intake that remembers processed order ids for `memory`.
+    pub fn with_memory(catalog: Catalog, max_items: usize, memory: Duration) -> Self {
         Self {
             catalog,
             max_items,
+            memory,
             seen_ids: HashSet::new(),
+            seen_order: VecDeque::new(),
         }
     }
 
     pub fn handle(&mut self, order: &Order) -> Verdict {
+        self.handle_at(order, Instant::now())
+    }
+
+    /// [`Intake::handle`] at the time `now`.
+    pub fn handle_at(&mut self, order: &Order, now: Instant) -> Verdict {
+        while let Some((seen_at, id)) = self.seen_order.front() {
+            if now.saturating_duration_since(*seen_at) < self.memory {
+                break;
+            }
+            self.seen_ids.remove(id);
+            self.seen_order.pop_front();
+        }
         let verdict = self.judge(order);
         let id_is_valid =
             !order.order_id.is_empty() && order.order_id.chars().count() <= MAX_ORDER_ID_CHARS;
-        if id_is_valid {
-            self.seen_ids.insert(order.order_id.clone());
+        if id_is_valid && self.seen_ids.insert(order.order_id.clone()) {
+            self.seen_order.push_back((now, order.order_id.clone()));
         }
         verdict
+    }
+
+    /// New limits for the orders from now on.
+    pub fn configure(&mut self, max_items: usize, memory: Duration) {
+        self.max_items = max_items;
+        self.memory = memory;
+    }
+
+    /// How many order ids are remembered now.
+    pub fn remembered(&self) -> usize {
+        self.seen_ids.len()
     }
 
     fn judge(&self, order: &Order) -> Verdict {
@@ -208,6 +293,49 @@ mod tests {
         let why = reason(intake().handle(&order("o1", &["bleach cleanser"; 8])));
         assert!(why.contains("need 13.9 L"), "{why}");
         assert!(why.contains("holds 13.0 L"), "{why}");
+    }
+
+    #[test]
+    fn order_ids_are_forgotten_after_their_memory() {
+        let mut intake = Intake::with_memory(Catalog::builtin(), 200, Duration::from_secs(60));
+        let t0 = Instant::now();
+        assert!(matches!(
+            intake.handle_at(&order("o1", &["apple"]), t0),
+            Verdict::Accepted(_)
+        ));
+        let later = t0 + Duration::from_secs(30);
+        assert!(reason(intake.handle_at(&order("o1", &["apple"]), later)).contains("duplicate"));
+        intake.handle_at(&order("o2", &["apple"]), later);
+        assert_eq!(intake.remembered(), 2);
+        let after = t0 + Duration::from_secs(61);
+        assert!(matches!(
+            intake.handle_at(&order("o1", &["apple"]), after),
+            Verdict::Accepted(_)
+        ));
+        assert_eq!(
+            intake.remembered(),
+            2,
+            "o1 forgotten and remembered anew, o2 kept"
+        );
+    }
+
+    #[test]
+    fn parameters_are_checked_and_typed() {
+        let get = |name: &str| {
+            Params::defaults()
+                .into_iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, v)| v)
+                .unwrap_or(ParamValue::NotSet)
+        };
+        let params = Params::read(get).unwrap();
+        assert_eq!(params.max_items, 200);
+        assert_eq!(params.order_id_memory, Duration::from_secs(86_400));
+        assert!(Params::validate("max_items", &ParamValue::Integer(0)).is_err());
+        assert!(Params::validate("max_items", &ParamValue::String("9".into())).is_err());
+        assert!(Params::validate("order_id_memory_s", &ParamValue::Double(f64::NAN)).is_err());
+        assert!(Params::validate("order_id_memory_s", &ParamValue::Integer(10)).is_ok());
+        assert!(Params::validate("colour", &ParamValue::Integer(1)).is_err());
     }
 
     #[test]

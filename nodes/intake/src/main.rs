@@ -1,8 +1,8 @@
 //! The order intake node: `/orders` in; `/order_status` and `/orders/accepted` out.
 
-use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
+use cell_runtime::{error, info, run_until_shutdown, warn, CellNode};
 use futures::StreamExt;
-use intake::{Intake, Verdict};
+use intake::{Intake, Params, Verdict};
 use packing_msgs::topics;
 use std::process::ExitCode;
 
@@ -17,20 +17,15 @@ fn main() -> ExitCode {
 }
 
 fn run() -> anyhow::Result<()> {
-    let mut cell = CellNode::start(
-        "intake",
-        &[
-            ("catalog", ParamValue::String(String::new())),
-            ("max_items", ParamValue::Integer(200)),
-        ],
-    )?;
-    let catalog = match cell.param_str("catalog").as_str() {
+    let mut cell = CellNode::start_validated("intake", &Params::defaults(), Params::validate)?;
+    let params = Params::read(|name| cell.param(name)).map_err(anyhow::Error::msg)?;
+    let catalog = match params.catalog.as_str() {
         "" => catalog::Catalog::builtin(),
         path => catalog::Catalog::load(path.as_ref())?,
     };
     let object_count = catalog.objects.len();
-    let max_items = cell.param_i64("max_items").unwrap_or(200).max(1) as usize;
-    let mut intake = Intake::new(catalog, max_items);
+    let max_items = params.max_items;
+    let mut intake = Intake::with_memory(catalog, max_items, params.order_id_memory);
 
     let orders = cell.subscribe(topics::ORDERS)?;
     let statuses = cell.advertise(topics::ORDER_STATUS)?;
@@ -44,6 +39,10 @@ fn run() -> anyhow::Result<()> {
     let work = orders.async_stream().for_each(|sample| {
         match sample {
             Ok((order, _)) => {
+                // Set at run time, max_items and order_id_memory_s apply from the next order.
+                if let Ok(p) = Params::read(|name| cell.param(name)) {
+                    intake.configure(p.max_items, p.order_id_memory);
+                }
                 let verdict = intake.handle(&order);
                 let id = intake::shown(&order.order_id);
                 match &verdict {

@@ -3,12 +3,18 @@
 //!
 //! Progress needs no record: `/next_object` requests carry what has been placed, and the answer
 //! is a function of the stored order and that list.
+//!
+//! Bounded: an order is kept for `keep` after it was planned (a parameter of the planner), and
+//! the log is compacted (the live orders written to a new file, fsynced, renamed over the old
+//! one) when it holds twice as many lines as live orders, and at every start. A crash during
+//! compaction leaves the old log or the new one, never a mix.
 
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StoredOrder {
@@ -21,10 +27,29 @@ pub struct StoredOrder {
     pub scores: Vec<f64>,
 }
 
+/// One line of the log: an order and when it was planned (ns since the epoch; 0 in logs written
+/// before times were kept, taken as "when the log was opened").
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Record {
+    #[serde(default)]
+    at_ns: u64,
+    #[serde(flatten)]
+    order: StoredOrder,
+}
+
 pub struct OrderStore {
     path: PathBuf,
     file: File,
-    orders: HashMap<String, StoredOrder>,
+    orders: HashMap<String, Record>,
+    /// Lines in the log file, live or not.
+    lines: usize,
+    keep: Option<Duration>,
+}
+
+fn now_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
 }
 
 /// What loading found besides the orders: lines it had to skip, with why.
@@ -36,6 +61,15 @@ impl OrderStore {
     /// Opens (creating) the store in `dir` and reads every order it holds. A torn last line
     /// (the crash happened mid-write, before the fsync that acknowledges it) is dropped.
     pub fn open(dir: &Path) -> anyhow::Result<(OrderStore, Skipped)> {
+        Self::open_keeping(dir, None)
+    }
+
+    /// Like [`OrderStore::open`], keeping each order for `keep` after it was planned (None:
+    /// for ever).
+    pub fn open_keeping(
+        dir: &Path,
+        keep: Option<Duration>,
+    ) -> anyhow::Result<(OrderStore, Skipped)> {
         std::fs::create_dir_all(dir)
             .map_err(|e| anyhow::anyhow!("cannot create state directory {}: {e}", dir.display()))?;
         let path = dir.join(Self::FILE_NAME);
@@ -54,13 +88,19 @@ impl OrderStore {
             ));
         }
         let mut orders = HashMap::new();
+        let mut lines = 0;
+        let opened = now_ns();
         for (number, line) in bytes[..complete].split(|b| *b == b'\n').enumerate() {
             if line.is_empty() {
                 continue;
             }
-            match serde_json::from_slice::<StoredOrder>(line) {
-                Ok(order) => {
-                    orders.insert(order.order_id.clone(), order);
+            lines += 1;
+            match serde_json::from_slice::<Record>(line) {
+                Ok(mut record) => {
+                    if record.at_ns == 0 {
+                        record.at_ns = opened;
+                    }
+                    orders.insert(record.order.order_id.clone(), record);
                 }
                 Err(e) => skipped.push(format!("{}:{}: {e}", path.display(), number + 1)),
             }
@@ -68,11 +108,66 @@ impl OrderStore {
         let file = OpenOptions::new().create(true).append(true).open(&path)?;
         // Cut a torn tail so the next record starts on a line of its own.
         file.set_len(complete as u64)?;
-        Ok((OrderStore { path, file, orders }, skipped))
+        let mut store = OrderStore {
+            path,
+            file,
+            orders,
+            lines,
+            keep,
+        };
+        store.expire(opened);
+        if store.lines > store.orders.len() {
+            store.compact()?;
+        }
+        Ok((store, skipped))
     }
 
     pub fn get(&self, order_id: &str) -> Option<&StoredOrder> {
-        self.orders.get(order_id)
+        self.orders.get(order_id).map(|r| &r.order)
+    }
+
+    /// Lines in the log file (live orders and ones replaced or expired since the last compaction).
+    pub fn log_lines(&self) -> usize {
+        self.lines
+    }
+
+    fn expire(&mut self, now: u64) {
+        if let Some(keep) = self.keep {
+            let keep = keep.as_nanos() as u64;
+            self.orders
+                .retain(|_, r| now.saturating_sub(r.at_ns) < keep);
+        }
+    }
+
+    /// Rewrites the log with the live orders only, oldest first: new file, fsync, rename, fsync
+    /// of the folder.
+    fn compact(&mut self) -> anyhow::Result<()> {
+        let mut live: Vec<&Record> = self.orders.values().collect();
+        live.sort_by(|a, b| (a.at_ns, &a.order.order_id).cmp(&(b.at_ns, &b.order.order_id)));
+        let mut text = Vec::new();
+        for record in live {
+            serde_json::to_writer(&mut text, record)?;
+            text.push(b'\n');
+        }
+        let fresh = self.path.with_extension("jsonl.compacting");
+        let context =
+            |e: std::io::Error| anyhow::anyhow!("cannot compact {}: {e}", self.path.display());
+        let mut file = File::create(&fresh).map_err(context)?;
+        file.write_all(&text)
+            .and_then(|()| file.sync_all())
+            .map_err(context)?;
+        std::fs::rename(&fresh, &self.path).map_err(context)?;
+        if let Some(dir) = self.path.parent() {
+            File::open(dir)
+                .and_then(|d| d.sync_all())
+                .map_err(context)?;
+        }
+        self.file = OpenOptions::new()
+            .append(true)
+            .open(&self.path)
+            .map_err(context)?;
+        self.lines = self.orders.len();
+        Ok(())
     }
 
     pub fn len(&self) -> usize {
@@ -85,13 +180,23 @@ impl OrderStore {
 
     /// Appends and fsyncs: when this returns Ok the order survives any crash.
     pub fn insert(&mut self, order: StoredOrder) -> anyhow::Result<()> {
-        let mut line = serde_json::to_vec(&order)?;
+        let record = Record {
+            at_ns: now_ns(),
+            order,
+        };
+        let mut line = serde_json::to_vec(&record)?;
         line.push(b'\n');
         self.file
             .write_all(&line)
             .and_then(|()| self.file.sync_data())
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", self.path.display()))?;
-        self.orders.insert(order.order_id.clone(), order);
+        self.lines += 1;
+        self.expire(record.at_ns);
+        self.orders.insert(record.order.order_id.clone(), record);
+        // Amortised: a rewrite after as many new lines as there are live orders (at least 1000).
+        if self.lines > 2 * self.orders.len().max(1000) {
+            self.compact()?;
+        }
         Ok(())
     }
 }
@@ -121,6 +226,53 @@ mod tests {
         assert_eq!(store.len(), 2);
         assert_eq!(store.get("b"), Some(&order("b")));
         assert!(skipped.is_empty());
+    }
+
+    #[test]
+    fn expired_orders_are_forgotten_and_the_log_is_compacted_at_start() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut store, _) = OrderStore::open(dir.path()).unwrap();
+        for id in ["a", "b", "a"] {
+            store.insert(order(id)).unwrap();
+        }
+        assert_eq!((store.len(), store.log_lines()), (2, 3));
+        drop(store);
+        let (store, _) = OrderStore::open(dir.path()).unwrap();
+        assert_eq!(
+            (store.len(), store.log_lines()),
+            (2, 2),
+            "compacted at start"
+        );
+        drop(store);
+        let (store, _) = OrderStore::open_keeping(dir.path(), Some(Duration::ZERO)).unwrap();
+        assert_eq!((store.len(), store.log_lines()), (0, 0), "all expired");
+        let text = std::fs::read_to_string(dir.path().join(OrderStore::FILE_NAME)).unwrap();
+        assert!(text.is_empty());
+    }
+
+    #[test]
+    fn logs_without_times_still_load() {
+        let dir = tempfile::tempdir().unwrap();
+        let line = serde_json::to_string(&order("old")).unwrap();
+        std::fs::write(dir.path().join(OrderStore::FILE_NAME), line + "\n").unwrap();
+        let keep = Some(Duration::from_secs(60));
+        let (store, skipped) = OrderStore::open_keeping(dir.path(), keep).unwrap();
+        assert!(skipped.is_empty(), "{skipped:?}");
+        assert_eq!(store.get("old"), Some(&order("old")));
+    }
+
+    #[test]
+    fn the_log_stays_bounded_under_repeated_orders() {
+        let dir = tempfile::tempdir().unwrap();
+        let (mut store, _) = OrderStore::open(dir.path()).unwrap();
+        for i in 0..2500 {
+            store.insert(order(&format!("o{}", i % 10))).unwrap();
+        }
+        assert_eq!(store.len(), 10);
+        assert!(store.log_lines() <= 2001, "{}", store.log_lines());
+        drop(store);
+        let (store, _) = OrderStore::open(dir.path()).unwrap();
+        assert_eq!(store.len(), 10);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Commands that talk to a running cell over DDS: `packing order` publishes an order and follows
 //! it on `/order_status`, `/packing_sequence` and `/placements` until it is done.
 
+use crate::follow::OrderFollower;
 use cell_runtime::call::{call_until_answered, CallError};
 use cell_runtime::CellNode;
 use packing_msgs::builtin_interfaces::Time;
@@ -20,30 +21,24 @@ pub struct OrderArgs {
     #[arg(long, default_value = "/")]
     namespace: String,
     /// Give up after this many seconds in all.
-    #[arg(long, default_value_t = 300.0)]
-    timeout: f64,
+    #[arg(long, default_value = "300", value_parser = seconds)]
+    timeout: Duration,
     /// Stop following once nothing new has happened for this many seconds.
-    #[arg(long, default_value_t = 5.0)]
-    idle: f64,
+    #[arg(long, default_value = "5", value_parser = seconds)]
+    idle: Duration,
 }
 
-/// The terminal states: nothing more will happen to the order.
-fn is_final(state: u8) -> bool {
-    matches!(
-        state,
-        OrderStatus::REJECTED | OrderStatus::DONE | OrderStatus::FAILED
-    )
-}
-
-pub fn state_name(state: u8) -> &'static str {
-    match state {
-        OrderStatus::ACCEPTED => "ACCEPTED",
-        OrderStatus::REJECTED => "REJECTED",
-        OrderStatus::PLANNED => "PLANNED",
-        OrderStatus::EXECUTING => "EXECUTING",
-        OrderStatus::DONE => "DONE",
-        OrderStatus::FAILED => "FAILED",
-        _ => "UNKNOWN",
+/// Seconds as a duration: a positive, finite number (not `-1`, `nan` or `inf`).
+fn seconds(text: &str) -> Result<Duration, String> {
+    let value: f64 = text
+        .parse()
+        .map_err(|_| format!("`{text}` is not a number of seconds"))?;
+    if value.is_finite() && value > 0.0 && value < 1e9 {
+        Ok(Duration::from_secs_f64(value))
+    } else {
+        Err(format!(
+            "`{text}`: seconds must be a positive, finite number"
+        ))
     }
 }
 
@@ -69,7 +64,7 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
     let id = args
         .id
         .unwrap_or_else(|| format!("order-{}", Time::now().as_nanos() / 1_000_000));
-    let deadline = Instant::now() + Duration::from_secs_f64(args.timeout);
+    let deadline = Instant::now() + args.timeout;
 
     let matched = smol::block_on(smol::future::or(
         async {
@@ -77,7 +72,7 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
             true
         },
         async {
-            smol::Timer::after(Duration::from_secs_f64(args.timeout.min(10.0))).await;
+            smol::Timer::after(args.timeout.min(Duration::from_secs(10))).await;
             false
         },
     ));
@@ -92,78 +87,45 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
         order_id: id.clone(),
         items: args.items,
     };
-    println!("order {id}: {} items", order.items.len());
+    let order_items = order.items.len();
+    println!("order {id}: {order_items} items");
     orders
         .publish(order)
         .map_err(|e| anyhow::anyhow!("cannot publish the order: {e:?}"))?;
 
+    let mut follow = OrderFollower::new(&id, order_items);
     let mut last_event = Instant::now();
-    let mut final_state = None;
-    let mut heard = false;
-    while final_state.is_none() && Instant::now() < deadline {
+    while !follow.complete() && Instant::now() < deadline {
         let mut progressed = false;
         while let Ok(Some((status, _))) = statuses.take() {
-            if status.order_id == id {
-                let reason = if status.reason.is_empty() {
-                    String::new()
-                } else {
-                    format!(": {}", status.reason)
-                };
-                println!("status {}{reason}", state_name(status.state));
-                heard = true;
-                progressed = true;
-                if is_final(status.state) {
-                    final_state = Some(status.state);
-                }
-            }
+            follow.status(status);
+            progressed = true;
         }
         while let Ok(Some((sequence, _))) = sequences.take() {
-            if sequence.order_id == id {
-                let steps: Vec<String> = sequence
-                    .objects
-                    .iter()
-                    .zip(sequence.scores.iter().chain(std::iter::repeat(&f64::NAN)))
-                    .map(|(o, p)| format!("{o} ({p:.2})"))
-                    .collect();
-                println!("sequence {}: {}", sequence.method, steps.join(", "));
-                progressed = true;
-            }
+            follow.sequence(sequence);
+            progressed = true;
         }
         while let Ok(Some((placement, _))) = placements.take() {
-            if placement.order_id == id {
-                let p = &placement.pose.position;
-                let place = if placement.in_box {
-                    "in the box"
-                } else {
-                    "NOT in the box"
-                };
-                let note = if placement.note.is_empty() {
-                    String::new()
-                } else {
-                    format!(" ({})", placement.note)
-                };
-                println!(
-                    "placed {} {}: ({:.3}, {:.3}, {:.3}) {place}{note}",
-                    placement.index + 1,
-                    placement.object,
-                    p.x,
-                    p.y,
-                    p.z
-                );
-                progressed = true;
-            }
+            follow.placement(placement);
+            progressed = true;
+        }
+        for line in follow.lines(false) {
+            println!("{line}");
         }
         if progressed {
             last_event = Instant::now();
-        } else if heard && last_event.elapsed().as_secs_f64() > args.idle {
+        } else if follow.heard() && last_event.elapsed() > args.idle {
             break;
         }
         std::thread::sleep(Duration::from_millis(5));
     }
-    Ok(match final_state {
+    for line in follow.lines(true) {
+        println!("{line}");
+    }
+    Ok(match follow.final_state() {
         Some(OrderStatus::REJECTED) | Some(OrderStatus::FAILED) => std::process::ExitCode::from(1),
-        _ if !heard => {
-            eprintln!("no status for {id} within {} s", args.timeout);
+        _ if !follow.heard() => {
+            eprintln!("no status for {id} within {} s", args.timeout.as_secs_f64());
             std::process::ExitCode::from(2)
         }
         _ => std::process::ExitCode::SUCCESS,
@@ -181,8 +143,8 @@ pub struct NextArgs {
     /// Service mapping of the planner: enhanced (Fast DDS style) or cyclone.
     #[arg(long, default_value = "enhanced")]
     service_mapping: String,
-    #[arg(long, default_value_t = 10.0)]
-    timeout: f64,
+    #[arg(long, default_value = "10", value_parser = seconds)]
+    timeout: Duration,
 }
 
 /// `packing next ORDER_ID [PLACED...]`: calls `/next_object` and prints the answer.
@@ -193,7 +155,7 @@ pub fn next(args: NextArgs) -> anyhow::Result<std::process::ExitCode> {
         topics::NEXT_OBJECT,
         cell_runtime::service_mapping(&args.service_mapping)?,
     )?;
-    let timeout = Duration::from_secs_f64(args.timeout);
+    let timeout = args.timeout;
     let request = NextObjectRequest {
         order_id: args.order_id,
         placed: args.placed,
@@ -203,7 +165,7 @@ pub fn next(args: NextArgs) -> anyhow::Result<std::process::ExitCode> {
         Ok(answer) => answer,
         Err(CallError::Timeout(_)) => anyhow::bail!(
             "no answer from /next_object within {} s (is the planner running?)",
-            args.timeout
+            timeout.as_secs_f64()
         ),
         Err(e) => anyhow::bail!("/next_object {e}"),
     };

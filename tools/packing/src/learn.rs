@@ -11,8 +11,8 @@ pub fn dataset_dir(arg: Option<&Path>) -> Result<PathBuf> {
     match arg {
         Some(d) => Ok(d.to_path_buf()),
         None => dataset::default_dir().context(
-            "no BoxED dataset: give --dataset DIR or set BOXED_DATASET (looked in ../shared/boxed/Dataset \
-             and beside the workspace)",
+            "no BoxED dataset: give --dataset DIR or set BOXED_DATASET (looked for \
+             shared/boxed/Dataset in this folder and the folders above it)",
         ),
     }
 }

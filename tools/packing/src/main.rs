@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 mod bag;
 mod cell;
+mod follow;
 mod learn;
 
 #[derive(Parser)]

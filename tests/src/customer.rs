@@ -1,0 +1,91 @@
+//! The test's side of a running cell: a customer that sends orders and hears what becomes of
+//! them, over DDS like any ROS 2 peer.
+
+use crate::{receive_until, test_peer, wait_for_subscriber};
+use packing_msgs::builtin_interfaces::Time;
+use packing_msgs::msg::{Order, OrderStatus, PlacementResult};
+use packing_msgs::topics::{self, Qos};
+use std::time::Duration;
+
+const WAIT: Duration = Duration::from_secs(30);
+/// An order's whole execution, in simulated physics at full speed.
+pub const EXECUTION: Duration = Duration::from_secs(240);
+
+/// The test's side of the cell: it sends orders and hears what becomes of them.
+pub struct Customer {
+    pub peer: cell_runtime::CellNode,
+    pub orders: ros2_client::Publisher<Order>,
+    pub statuses: ros2_client::Subscription<OrderStatus>,
+    pub placements: ros2_client::Subscription<PlacementResult>,
+}
+
+impl Default for Customer {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Customer {
+    pub fn new() -> Customer {
+        let mut peer = test_peer("cell_test");
+        let orders = peer
+            .advertise(topics::ORDERS.with_qos(Qos::Reliable(10)))
+            .unwrap();
+        let statuses = peer.subscribe(topics::ORDER_STATUS).unwrap();
+        let placements = peer
+            .subscribe(topics::PLACEMENTS.with_qos(Qos::Reliable(500)))
+            .unwrap();
+        wait_for_subscriber(&peer, &orders, WAIT);
+        Customer {
+            peer,
+            orders,
+            statuses,
+            placements,
+        }
+    }
+
+    pub fn send(&self, id: &str, items: &[&str]) {
+        let order = Order {
+            stamp: Time::now(),
+            order_id: id.into(),
+            items: items.iter().map(|s| s.to_string()).collect(),
+        };
+        self.orders.publish(order).unwrap();
+    }
+
+    /// Waits for the end of an order: its final status and its placements.
+    pub fn end_of(&self, id: &str, item_count: usize) -> (OrderStatus, Vec<PlacementResult>) {
+        let end = receive_until(&self.statuses, EXECUTION, |s| {
+            s.order_id == id
+                && matches!(
+                    s.state,
+                    OrderStatus::DONE | OrderStatus::FAILED | OrderStatus::REJECTED
+                )
+        })
+        .unwrap_or_else(|| panic!("{id} did not end"));
+        let placements = (0..item_count)
+            .map_while(|_| receive_until(&self.placements, WAIT, |p| p.order_id == id))
+            .collect();
+        (end, placements)
+    }
+
+    /// Sends an order and waits for its end.
+    pub fn pack(&self, id: &str, items: &[&str]) -> (OrderStatus, Vec<PlacementResult>) {
+        self.send(id, items);
+        self.end_of(id, items.len())
+    }
+}
+
+/// Ten items the cell packs (about a third of the box).
+pub const TEN: [&str; 10] = [
+    "sugar box",
+    "tomato soup can",
+    "tuna fish can",
+    "pudding box",
+    "apple",
+    "lemon",
+    "orange",
+    "plum",
+    "golf ball",
+    "toothpaste",
+];
