@@ -345,56 +345,51 @@ impl TryFrom<ModelFile> for Model {
             let b = object(&c.to, "choice.precedes")?;
             choice.prec[a * n + b] = c.count;
         }
-        for (t, what) in [
-            (&f.choice.next, "choice.next"),
-            (&f.choice.next2, "choice.next2"),
+        for (t, what, table) in [
+            (&f.choice.next, "choice.next", &mut choice.next),
+            (&f.choice.next2, "choice.next2", &mut choice.next2),
         ] {
             for c in t {
                 let s = state(&c.from, what)?;
                 let o = object(&c.to, what)?;
-                if what == "choice.next" {
-                    choice.next[s * n + o] = c.count;
-                } else {
-                    choice.next2[s * n + o] = c.count;
-                }
+                table[s * n + o] = c.count;
             }
         }
-        for p in &f.choice.positions {
-            let o = object(&p.name, "choice.positions")?;
-            if p.bins.len() != bins {
+        // Per object, one entry per progress bin; the object's index, once the count fits.
+        let binned = |name: &str, len: usize, what: &str| -> Result<usize, String> {
+            let o = object(name, what)?;
+            if len != bins {
                 return Err(format!(
-                    "choice.positions: {:?} has {} bins, params say {bins}",
-                    p.name,
-                    p.bins.len()
+                    "{what}: {name:?} has {len} bins, params say {bins}"
                 ));
             }
+            Ok(o)
+        };
+        for p in &f.choice.positions {
+            let o = binned(&p.name, p.bins.len(), "choice.positions")?;
             choice.pos[o * bins..(o + 1) * bins].copy_from_slice(&p.bins);
             choice.items[o] = p.bins.iter().sum();
         }
         for p in &f.choice.rate_pos {
-            let o = object(&p.name, "choice.rate_pos")?;
-            if p.bins.len() != bins {
-                return Err(format!(
-                    "choice.rate_pos: {:?} has {} bins",
-                    p.name,
-                    p.bins.len()
-                ));
-            }
+            let o = binned(&p.name, p.bins.len(), "choice.rate_pos")?;
             choice.rate_pos[o * bins..(o + 1) * bins].copy_from_slice(&p.bins);
         }
-        for (t, what) in [
-            (&f.choice.rate_packed, "choice.rate_packed"),
-            (&f.choice.rate_left, "choice.rate_left"),
+        for (t, what, table) in [
+            (
+                &f.choice.rate_packed,
+                "choice.rate_packed",
+                &mut choice.rate_packed,
+            ),
+            (
+                &f.choice.rate_left,
+                "choice.rate_left",
+                &mut choice.rate_left,
+            ),
         ] {
             for r in t {
                 let a = object(&r.from, what)?;
                 let b = object(&r.to, what)?;
-                let e = [r.available, r.chosen];
-                if what == "choice.rate_packed" {
-                    choice.rate_packed[a * n + b] = e;
-                } else {
-                    choice.rate_left[a * n + b] = e;
-                }
+                table[a * n + b] = [r.available, r.chosen];
             }
         }
         for r in &f.choice.rate_last {
@@ -521,6 +516,18 @@ mod tests {
         toy().save(&path).unwrap();
         assert_eq!(Model::load(&path).unwrap().to_json(), text);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_table_that_does_not_fit_the_bins_is_refused() {
+        let mut v: serde_json::Value = serde_json::from_str(&toy().to_json()).unwrap();
+        v["choice"]["rate_pos"][0]["bins"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!([1, 0]));
+        let e = Model::from_json(&v.to_string()).unwrap_err();
+        assert!(e.to_string().contains("choice.rate_pos"), "{e}");
+        assert!(e.to_string().contains("params say"), "{e}");
     }
 
     #[test]
