@@ -11,7 +11,7 @@
 //! - [`method`]: [`Method`], the planning methods by name.
 //! - [`plan`]: [`Model::plan`] and [`Model::next`], planning by method; the plans drawn from
 //!   the choice model are in the private module `choice_plans`.
-//! - [`format`]: the versioned JSON model file ([`Model::load`], [`Model::save`]).
+//! - [`format`](mod@format): the versioned JSON model file ([`Model::load`], [`Model::save`]).
 //! - [`eval`]: cross-validation by participant, metrics, the human-likeness two-sample test.
 //! - [`optim`]: the L-BFGS minimiser of the two-sample test's logistic regression.
 //! - [`svg`]: the chain as a picture.

@@ -3,8 +3,8 @@
 //! orders the `frequency` baseline and the search fallback) and the choice model's tables and
 //! weights.
 //!
-//! Planning with a model is in [`crate::plan`] (the plans drawn from the choice model in
-//! [`crate::choice_plans`]); its file format in [`crate::format`].
+//! Planning with a model is in [`crate::plan`] (the plans drawn from the choice model in the
+//! private module `choice_plans`); its file format in [`crate::format`](mod@crate::format).
 
 use crate::chain::{count_pairs, Catalog, Chain, Pair, START};
 use crate::choice::{ChoiceModel, ChoiceParams};

@@ -5,9 +5,9 @@
 //! `start`) and what is left is a count per object. The chain methods and `choice` run the beam
 //! search of [`crate::beam`] over a step model (the chain's first transition level, or the
 //! choice model's distribution); `frequency` is the same search over the fallback order; the
-//! other `choice_*` plans are drawn from the choice model ([`crate::choice_plans`]). Every plan
-//! is deterministic. Names the model never saw are appended last, in the order given, with
-//! score 0; a placed name it never saw counts as `start`.
+//! other `choice_*` plans are drawn from the choice model (the private module `choice_plans`).
+//! Every plan is deterministic. Names the model never saw are appended last, in the order given,
+//! with score 0; a placed name it never saw counts as `start`.
 
 use crate::beam::{self, Ctx, Search, Stepper};
 use crate::chain::{Chain, LevelScratch, START};
