@@ -11,7 +11,8 @@
 #
 # Usage: launch_scripts/cell.sh [NAMESPACE]     e.g. launch_scripts/cell.sh /cell1
 # Every log line is prefixed with its node's name; Ctrl-C (or SIGTERM) stops every node.
-# Nodes whose binary is not built are skipped. Build with: cargo build --release --workspace --bins
+# Nodes whose binary is not built are skipped, and so are those named in PACKING_SKIP
+# (e.g. PACKING_SKIP="viz cell_description"). Build with: cargo build --release --workspace --bins
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${PACKING_BIN:-${CARGO_TARGET_DIR:-$root/target}/release}"
@@ -38,6 +39,10 @@ trap stop EXIT
 export PACKING_LAUNCHED=1
 for entry in "${NODES[@]}"; do
   read -r name extra <<<"$entry"
+  if [[ " ${PACKING_SKIP:-} " == *" $name "* ]]; then
+    echo "cell: $name skipped (PACKING_SKIP)" >&2
+    continue
+  fi
   if [ ! -x "$bin/$name" ]; then
     echo "cell: $name is not built, skipping" >&2
     continue

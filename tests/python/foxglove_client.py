@@ -14,6 +14,7 @@ was subscribed. --late: subscribe, take what comes in 2 s (latched replay), stop
 import argparse
 import asyncio
 import json
+import signal
 import struct
 import sys
 import time
@@ -55,8 +56,11 @@ def summary(topic, m):
     return {'type': kind}
 
 
+RESULT = {'channels': {}, 'topics': {}, 'subprotocol': None, 'server': None}
+
+
 async def run(args):
-    result = {'channels': {}, 'topics': {}, 'subprotocol': None, 'server': None}
+    result = RESULT
     deadline = time.monotonic() + args.timeout
     async with websockets.connect(args.url, subprotocols=['foxglove.sdk.v1'],
                                   max_size=None, ping_interval=None) as ws:
@@ -153,9 +157,17 @@ def main():
     parser.add_argument('--timeout', type=float, default=240)
     parser.add_argument('--late', action='store_true')
     args = parser.parse_args()
-    result = asyncio.run(run(args))
+
+    def stop(*_):
+        raise KeyboardInterrupt
+    # SIGTERM (a measurement script stopping the client) still writes what was received.
+    signal.signal(signal.SIGTERM, stop)
+    try:
+        asyncio.run(run(args))
+    except KeyboardInterrupt:
+        RESULT['interrupted'] = True
     with open(args.out, 'w') as f:
-        json.dump(result, f)
+        json.dump(RESULT, f)
     print('done', file=sys.stderr, flush=True)
 
 

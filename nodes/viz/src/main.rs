@@ -29,6 +29,7 @@ fn run() -> anyhow::Result<()> {
         &[
             ("address", ParamValue::String("127.0.0.1".into())),
             ("port", ParamValue::Integer(8765)),
+            ("tcp_nodelay", ParamValue::Boolean(true)),
         ],
     )?;
     let address = cell.param_str("address");
@@ -55,10 +56,12 @@ fn run() -> anyhow::Result<()> {
         .start_blocking()
         .map_err(|e| anyhow::anyhow!("cannot serve WebSocket at {address}:{port}: {e}"))?;
     let log = &cell.logger;
-    match set_nodelay_on_listener(server.port()) {
-        Ok(n) if n > 0 => {}
-        Ok(_) => warn!(log, "no listening socket found to set TCP_NODELAY on"),
-        Err(e) => warn!(log, "cannot set TCP_NODELAY: {e}"),
+    if cell.param_bool("tcp_nodelay").unwrap_or(true) {
+        match set_nodelay_on_listener(server.port()) {
+            Ok(n) if n > 0 => {}
+            Ok(_) => warn!(log, "no listening socket found to set TCP_NODELAY on"),
+            Err(e) => warn!(log, "cannot set TCP_NODELAY: {e}"),
+        }
     }
     info!(
         log,
@@ -112,6 +115,9 @@ impl<M: RosMessage + serde::de::DeserializeOwned + serde::Serialize> Bridged<M> 
         futures::pin_mut!(stream);
         while let Some(sample) = stream.next().await {
             let received = now_nanos();
+            if !self.out.wanted() {
+                continue;
+            }
             match sample.map(|(message, _)| to_cdr(&message)) {
                 Ok(Ok(cdr)) => self.out.send(cdr, received),
                 Ok(Err(e)) => warn!(log, "cannot write a {topic} sample as CDR: {e}"),
