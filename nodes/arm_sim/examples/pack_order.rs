@@ -1,35 +1,103 @@
-//! Packs one order in the given sequence and prints where everything ended (debugging the
-//! placement heuristic): `cargo run --release -p arm_sim --example pack_order -- [--seed N] item...`
-//! (items in packing order; `ARM_SIM_DEBUG=1` prints every placement's height map).
+//! Packs one order and prints where everything ended (debugging the placement):
+//! `cargo run --release -p arm_sim --example pack_order -- [--seed N] item...` packs the items in
+//! the given sequence; `... -- --scene DIR` packs a BoxED scene's table in the planner's default
+//! order (`choice_medoid`, re-asked after every placement). `PACK_ORDER_DEBUG=1` prints the
+//! library's debug log (every placement, drop test and load peak).
 
 use arm_sim::episode::{run_order, EpisodeConfig, NoObserver};
 use arm_sim::policy;
+use arm_sim::scene::SceneTable;
 use catalog::Catalog;
 
+/// Prints `log::debug!` lines to stderr when `PACK_ORDER_DEBUG` is set.
+struct Stderr;
+
+impl log::Log for Stderr {
+    fn enabled(&self, _: &log::Metadata) -> bool {
+        true
+    }
+    fn log(&self, record: &log::Record) {
+        eprintln!("{}", record.args());
+    }
+    fn flush(&self) {}
+}
+
 fn main() {
+    if std::env::var_os("PACK_ORDER_DEBUG").is_some() {
+        let _ = log::set_logger(&Stderr);
+        log::set_max_level(log::LevelFilter::Debug);
+    }
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let mut config = EpisodeConfig::default();
-    if args.first().map(String::as_str) == Some("--seed") && args.len() > 1 {
-        config.cell.seed = args[1].parse().unwrap_or(0);
-        args.drain(..2);
-    }
     let catalog = Catalog::builtin();
-    let items: Vec<String> = args
-        .iter()
-        .map(|a| catalog.lookup(a).map_or(a.clone(), |s| s.name.clone()))
-        .collect();
-    let out = run_order(
-        &config,
-        &catalog,
-        "debug",
-        &items,
-        policy::scripted(items.clone()),
-        &mut NoObserver,
-    );
+    let mut scene = None;
+    loop {
+        match args.first().map(String::as_str) {
+            Some("--seed") if args.len() > 1 => {
+                config.cell.seed = args[1].parse().unwrap_or(0);
+                args.drain(..2);
+            }
+            Some("--scene") if args.len() > 1 => {
+                match SceneTable::load(args[1].as_ref(), &catalog) {
+                    Ok(t) => scene = Some(t),
+                    Err(e) => {
+                        eprintln!("{e}");
+                        return;
+                    }
+                }
+                args.drain(..2);
+            }
+            Some("--weights") if args.len() > 1 => {
+                if let Err(e) = config.place.weights.set(&args[1]) {
+                    eprintln!("{e}");
+                    return;
+                }
+                args.drain(..2);
+            }
+            _ => break,
+        }
+    }
+    let model = sequence::Model::builtin();
+    let out = if let Some(table) = scene {
+        let items = table.items();
+        match table.layout_for(&items, &catalog) {
+            Ok(layout) => config.cell.layout = layout,
+            Err(e) => {
+                eprintln!("{e}");
+                return;
+            }
+        }
+        let mut planner = policy::ModelPlanner {
+            model: &model,
+            method: "choice_medoid".into(),
+            items: items.clone(),
+        };
+        run_order(
+            &config,
+            &catalog,
+            &table.key,
+            &items,
+            &mut planner,
+            &mut NoObserver,
+        )
+    } else {
+        let items: Vec<String> = args
+            .iter()
+            .map(|a| catalog.lookup(a).map_or(a.clone(), |s| s.name.clone()))
+            .collect();
+        run_order(
+            &config,
+            &catalog,
+            "debug",
+            &items,
+            &mut policy::scripted(items.clone()),
+            &mut NoObserver,
+        )
+    };
     for o in &out.objects {
         println!(
-            "{:<24} placed {:<5} in_box {:<5} {:?}",
-            o.object, o.placed, o.in_box, o.pose.position
+            "{:<24} placed {:<5} in_box {:<5} turned {:<5} top {:+.3} m over the rim, at {:.3?} q {:.2?}",
+            o.object, o.placed, o.in_box, o.turned, o.above_rim, o.pose.position, o.pose.orientation
         );
     }
     println!("{:?} ({:.1} s simulated)", out.outcome, out.sim_time);

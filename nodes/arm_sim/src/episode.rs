@@ -1,28 +1,35 @@
 //! Executing one order: ask what comes next, pick it, carry it, place it, let it settle, repeat.
 //!
-//! [`run_order`] builds a fresh [`Cell`] with the order's objects on the table and loops: it calls
-//! `next_object(placed so far)` (catalog names, in packing order); `Ok(None)` ends the order. Each
-//! object is grasped from the top ([`crate::grasp`]), lifted above everything, carried on an arc around
-//! the base to above its place ([`crate::placement`]), lowered, released and left to settle while the
-//! arm fetches the next one. A robust box or tall can with no room left as it lies is put back,
-//! turned onto another face where it fits (a regrasp, modelled: see `Run::turn_over`) and picked
-//! again. At the end the arm goes home and the box settles for
-//! [`EpisodeConfig::final_settle`] seconds; then every object's final pose, whether it is in the
-//! box, and the peak load measured on each fragile object below it ([`crate::loads`]) are reported.
+//! [`run_order`] builds a fresh [`Cell`] with the order's objects on the table and hands it to the
+//! order loop ([`crate::sequencing`]), which asks the planner ([`NextObject`]) what comes next and,
+//! when that fits nowhere now, takes the next of its remaining order. Packing one object
+//! ([`Run::try_pack`]): is there room at all (a quick search, before the arm moves); grasp it from
+//! the top ([`crate::grasp`]), lift it above everything, choose the place ([`crate::placement`]:
+//! the box has settled while the arm was away), turn it into the chosen resting pose if that
+//! differs from the table's (a modelled regrasp, [`REGRASP_TIME`]), carry it on an arc around the
+//! base to above the place, lower, release, and leave it to settle while the arm fetches the next.
+//! No place after all: it is put back where it was. At the end the arm goes home and the box
+//! settles for [`EpisodeConfig::final_settle`] seconds; then every object's final pose, whether it
+//! is in the box and below the rim ([`placement::BoxFit`]), and the peak load measured on each
+//! fragile object below it ([`crate::loads`]) are reported.
 //!
 //! The order fails (with the reason) when an item is unknown or not on the table, when the planner
-//! callback fails, when nothing fits any more (box full), or when the arm cannot follow a path
+//! fails, when what is left fits nowhere (box full), or when the arm cannot follow a path
 //! (unreachable). A failed order never panics; the caller can go on with the next one.
-//! Same config, items and callback answers give bitwise-identical results.
+//! Same config, items and planner answers give bitwise-identical results (the placement's physics
+//! checks run in copies of the world, on this thread).
 
-use crate::cell::{self, Cell, CellConfig, CellError};
+use crate::cell::{Cell, CellConfig, CellError};
 use crate::convert::{self, FramePose};
+use crate::grasp;
 use crate::loads::{self, FragileLoad, LoadMonitor};
 use crate::motion::{self, Move, PathKind, Speeds};
-use crate::{grasp, placement};
+use crate::next_object::NextObject;
+use crate::placement::{self, PlaceParams, Placement, Placer, Search};
+use crate::sequencing::{self, Attempt, Packer};
 use catalog::Catalog;
 use rapier3d::math::{Pose, Real, Rotation, Vector};
-use rapier3d::prelude::ColliderHandle;
+use rapier3d::prelude::{ColliderHandle, ImpulseJointHandle, RigidBodyType};
 
 /// What shapes an episode.
 #[derive(Debug, Clone)]
@@ -35,6 +42,8 @@ pub struct EpisodeConfig {
     pub final_settle: f64,
     /// Largest IK tracking error (m) tolerated before a target counts as unreachable.
     pub max_tracking_error: f64,
+    /// The placement search (`max_above_rim`, weights, physics checks).
+    pub place: PlaceParams,
 }
 
 impl Default for EpisodeConfig {
@@ -45,6 +54,7 @@ impl Default for EpisodeConfig {
             observe_hz: 50.0,
             final_settle: 1.0,
             max_tracking_error: 0.005,
+            place: PlaceParams::default(),
         }
     }
 }
@@ -65,10 +75,17 @@ pub struct ObjectOutcome {
     pub name: String,
     /// Final body pose in the world frame (z up).
     pub pose: FramePose,
-    /// True if it was placed and its bounding box ended inside the box.
+    /// True if it was placed and ended in the box: within the inner walls (5 mm slack), resting on
+    /// the box or on what is in it, its top at most `max_above_rim` over the rim.
     pub in_box: bool,
-    /// True if the arm placed it (false: still on the table, the order failed before).
+    /// In the box with its top at most 1 cm over the rim.
+    pub below_rim: bool,
+    /// How far (m) its top ended above the rim (negative: below).
+    pub above_rim: f64,
+    /// True if the arm placed it (false: still on the table: it fit nowhere, or the order failed).
     pub placed: bool,
+    /// True if it was packed in a resting pose other than its table pose (a modelled regrasp).
+    pub turned: bool,
     /// Fragile objects below it (transitively) with their peak load over the episode and limit.
     pub fragile_below: Vec<FragileLoad>,
 }
@@ -88,6 +105,14 @@ pub struct EpisodeOutcome {
 }
 
 impl EpisodeOutcome {
+    /// How many objects ended in the box, and below the rim.
+    pub fn in_box_count(&self) -> (usize, usize) {
+        (
+            self.objects.iter().filter(|o| o.in_box).count(),
+            self.objects.iter().filter(|o| o.below_rim).count(),
+        )
+    }
+
     /// Ids of the objects that did not end in the box.
     pub fn outside_box(&self) -> Vec<&str> {
         self.objects
@@ -139,13 +164,13 @@ impl Observer for NoObserver {
 
 /// Runs one order. `items` are the order's objects (catalog names, or what people type; repeat for
 /// copies); they are laid out on the table. `next_object` gets the names placed so far and answers
-/// the next name, `None` when done, or an error.
+/// the next name (and its remaining plan), `None` when done, or an error.
 pub fn run_order(
     config: &EpisodeConfig,
     catalog: &Catalog,
     order_id: &str,
     items: &[String],
-    mut next_object: impl FnMut(&[String]) -> Result<Option<String>, String>,
+    next_object: &mut dyn NextObject,
     observer: &mut dyn Observer,
 ) -> EpisodeOutcome {
     let cell = match Cell::new(&config.cell, catalog, items) {
@@ -166,14 +191,17 @@ pub fn run_order(
         }
     };
     let mut run = Run::new(config, cell, observer);
-    let outcome = match run.pack(catalog, &mut next_object) {
+    let mut placed = Vec::new();
+    let outcome = match sequencing::pack(&mut run, next_object, catalog, &mut placed) {
         Ok(()) => OrderOutcome::Done,
         Err(reason) => OrderOutcome::Failed(reason),
     };
     run.finish(order_id, outcome)
 }
 
-/// Simulated time (s) charged for turning an object onto another face (see `Run::turn_over`).
+/// Simulated time (s) charged for a regrasp: turning an object into another resting pose. The
+/// regrasp is modelled, not simulated: the object turns under the gripper, touching nothing,
+/// while the arm holds still (see `Run::regrasp`).
 pub const REGRASP_TIME: f64 = 5.0;
 
 /// An episode in progress.
@@ -190,8 +218,12 @@ struct Run<'a> {
     finger: f64,
     /// The object held and its pose in the TCP frame.
     held: Option<(usize, Pose)>,
-    /// Objects already turned onto another face (at most once each).
+    /// Objects packed in another resting pose than on the table.
     turned: Vec<usize>,
+    placer: Placer,
+    /// Debugging: placed objects seen tipped over, and each placed object's rotation at release.
+    tipped: Vec<usize>,
+    placed_rotation: Vec<Rotation>,
 }
 
 impl<'a> Run<'a> {
@@ -211,6 +243,9 @@ impl<'a> Run<'a> {
             finger: 0.04,
             held: None,
             turned: Vec::new(),
+            placer: Placer::new(config.place.clone()),
+            tipped: Vec::new(),
+            placed_rotation: Vec::new(),
         };
         run.observe();
         run
@@ -263,30 +298,26 @@ impl<'a> Run<'a> {
         let n = (mv.duration / self.cell.dt).ceil() as usize;
         let mut worst: f64 = 0.0;
         for k in 1..=n {
-            if let Some(c) = touch {
+            // Landed early (a neighbour moved since the plan): let go there. Only in the last
+            // 4 cm: higher up, a touch is a neighbour brushed on the way down.
+            let left = (motion::tcp_pose(&self.cell).translation - mv.to.translation).length();
+            if let Some(c) = touch.filter(|_| left < 0.04) {
                 if grasp::rests_on_something(&self.cell, c) {
                     break;
                 }
             }
             let target = mv.at(k as f64 * self.cell.dt);
             self.step_to(&target);
-            if let (Some((o, rel)), true) = (self.held, std::env::var_os("ARM_SIM_DEBUG").is_some())
-            {
+            if log::log_enabled!(log::Level::Debug) {
+                self.watch(what);
+            }
+            if let (Some((o, rel)), true) = (self.held, log::log_enabled!(log::Level::Debug)) {
                 let want = motion::tcp_pose(&self.cell) * rel;
-                let have = self.cell.object_pose(o);
-                let a = want.rotation.angle_between(have.rotation);
+                let a = want
+                    .rotation
+                    .angle_between(self.cell.object_pose(o).rotation);
                 if a > 0.02 {
-                    let contacts: Vec<String> = self
-                        .cell
-                        .world
-                        .narrow_phase
-                        .contact_pairs_with(self.cell.objects[o].collider)
-                        .filter(|p| p.has_any_active_contact())
-                        .map(|p| format!("{:?}-{:?}", p.collider1, p.collider2))
-                        .collect();
-                    eprintln!(
-                        "  {what} step {k}/{n}: held off by {a:.3} rad, contacts {contacts:?}"
-                    );
+                    log::debug!("{what} step {k}/{n}: the held object is off by {a:.3} rad");
                 }
             }
             let actual =
@@ -306,6 +337,27 @@ impl<'a> Run<'a> {
         Ok(())
     }
 
+    /// Debugging: logs the first time a placed object has tilted by more than 0.2 rad from how it
+    /// was placed, with the move under way.
+    fn watch(&mut self, what: &str) {
+        for k in 0..self.placed.len() {
+            let j = self.placed[k];
+            let now = self.cell.object_pose(j).rotation;
+            let Some(was) = self.placed_rotation.get(k) else {
+                continue;
+            };
+            let tilt = (now * Vector::Z).angle_between(*was * Vector::Z);
+            if tilt > 0.2 && !self.tipped.contains(&j) {
+                self.tipped.push(j);
+                log::debug!(
+                    "t {:.2}: {} tipped ({tilt:.2} rad) while moving to {what}",
+                    self.cell.time,
+                    self.cell.objects[j].id
+                );
+            }
+        }
+    }
+
     /// Holds the arm still for `secs`, moving only the fingers to `finger`.
     fn wait(&mut self, secs: f64) {
         let here = motion::tcp_pose(&self.cell);
@@ -321,141 +373,175 @@ impl<'a> Run<'a> {
         self.follow(&mv, what)
     }
 
-    /// Height (world z) above which the held object's bottom clears the box rim and the table's objects.
-    fn clear_height(&self) -> f64 {
-        let rim = self.cell.box_frame.translation.z as f64 + self.cell.box_inner().2;
-        let tallest = (0..self.cell.objects.len())
-            .map(|i| {
-                self.cell.objects[i]
+    /// Height (world z) the bottom of object `i` must clear when lifted from the table: the rim
+    /// (it is carried over the box wall next) and the objects on the table within 25 cm of it.
+    fn lift_bottom(&self, i: usize) -> f64 {
+        let at = self.cell.object_pose(i).translation;
+        let near = (0..self.cell.objects.len())
+            .filter(|&j| j != i && !self.placed.contains(&j))
+            .filter(|&j| {
+                let d = self.cell.object_pose(j).translation - at;
+                d.x * d.x + d.y * d.y < 0.25 * 0.25
+            })
+            .map(|j| {
+                self.cell.objects[j]
                     .shape
-                    .compute_aabb(&self.cell.shape_pose(i))
+                    .compute_aabb(&self.cell.shape_pose(j))
                     .maxs
                     .z as f64
             })
-            .fold(rim, f64::max);
-        tallest + 0.04
+            .fold(self.cell.rim_z(), f64::max);
+        near + placement::CARRY_CLEARANCE
     }
 
-    fn pack(
-        &mut self,
-        catalog: &Catalog,
-        next_object: &mut dyn FnMut(&[String]) -> Result<Option<String>, String>,
-    ) -> Result<(), String> {
+    /// Height (world z) the bottom of held object `i` must clear on its way from `from` to `to`
+    /// (TCP positions): the rim and every other object, on the table or in the box, under the
+    /// arc around the base between them (bearing and radius, with margins).
+    fn swept_bottom(&self, i: usize, from: Vector, to: Vector) -> f64 {
         let axis = self.cell.arm.mount.translation;
-        loop {
-            let names: Vec<String> = self
-                .placed
-                .iter()
-                .map(|&i| self.cell.objects[i].spec.name.clone())
-                .collect();
-            let Some(typed) =
-                next_object(&names).map_err(|e| format!("next_object failed: {e}"))?
-            else {
-                let left: Vec<&str> = (0..self.cell.objects.len())
-                    .filter(|i| !self.placed.contains(i))
-                    .map(|i| self.cell.objects[i].id.as_str())
-                    .collect();
-                if left.is_empty() {
-                    return Ok(());
-                }
-                return Err(format!(
-                    "the planner ended the order with {} object(s) still on the table: {}",
-                    left.len(),
-                    left.join(", ")
-                ));
-            };
-            let spec = catalog.lookup(&typed).ok_or_else(|| {
-                format!("the planner asked for `{typed}`, which is not in the catalog")
-            })?;
-            let i = (0..self.cell.objects.len())
-                .find(|i| !self.placed.contains(i) && self.cell.objects[*i].spec.name == spec.name)
-                .ok_or_else(|| {
-                    format!(
-                        "the planner asked for {}, but none is left on the table",
-                        spec.name
-                    )
-                })?;
-            self.pick_and_place(i, axis)?;
-        }
+        let polar = |p: Vector| {
+            let d = p - axis;
+            (
+                ((d.x * d.x + d.y * d.y) as f64).sqrt(),
+                (d.y as f64).atan2(d.x as f64),
+            )
+        };
+        let wrap = |a: f64| {
+            (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
+        };
+        let ((r0, a0), (r1, a1)) = (polar(from), polar(to));
+        let span = wrap(a1 - a0);
+        let (rlo, rhi) = (r0.min(r1) - 0.12, r0.max(r1) + 0.12);
+        (0..self.cell.objects.len())
+            .filter(|&j| j != i)
+            .filter(|&j| {
+                let (r, a) = polar(self.cell.object_pose(j).translation);
+                // How far along the arc the object's bearing is (0..1), with a margin.
+                let t = if span.abs() < 1e-6 {
+                    0.0
+                } else {
+                    wrap(a - a0) / span
+                };
+                let margin = 0.15 / span.abs().max(0.15);
+                r >= rlo && r <= rhi && t >= -margin && t <= 1.0 + margin
+            })
+            .map(|j| {
+                self.cell.objects[j]
+                    .shape
+                    .compute_aabb(&self.cell.shape_pose(j))
+                    .maxs
+                    .z as f64
+            })
+            .fold(self.cell.rim_z(), f64::max)
+            + placement::CARRY_CLEARANCE
     }
 
-    fn pick_and_place(&mut self, i: usize, axis: Vector) -> Result<(), String> {
+    /// Highest world z the TCP reaches pointing down at `p`'s horizontal position.
+    fn reach_z(&self, p: Vector) -> f64 {
+        let d = p - self.cell.arm.mount.translation;
+        let r = ((d.x * d.x + d.y * d.y) as f64).sqrt();
+        motion::max_tool_down_z(&self.cell, r).map_or(p.z as f64, |m| m - 0.005)
+    }
+
+    /// The TCP at `p` raised to world height `z`, or as high as the arm reaches there.
+    fn raised(&self, p: Pose, z: f64) -> Pose {
+        let d = p.translation - self.cell.arm.mount.translation;
+        let r = ((d.x * d.x + d.y * d.y) as f64).sqrt();
+        let top = motion::max_tool_down_z(&self.cell, r).map_or(z, |m| m - 0.005);
+        let z = z.min(top).max(p.translation.z as f64);
+        Pose::from_parts(
+            Vector::new(p.translation.x, p.translation.y, z as Real),
+            p.rotation,
+        )
+    }
+
+    /// Packs object `i`: `NoRoom` (and the object where it was) when it fits nowhere now.
+    fn pick_and_place(&mut self, i: usize) -> Result<Attempt, String> {
+        let axis = self.cell.arm.mount.translation;
         let id = self.cell.objects[i].id.clone();
-        if std::env::var_os("ARM_SIM_DEBUG").is_some() {
-            for &k in &self.placed {
-                let lo = self.cell.objects[k]
-                    .shape
-                    .compute_aabb(&self.cell.shape_pose(k))
-                    .mins
-                    .z
-                    - self.cell.box_frame.translation.z;
-                if lo < -0.003 {
-                    eprintln!(
-                        "  below the floor: {} lowest point {lo:.4}",
-                        self.cell.objects[k].id
-                    );
-                }
-            }
-            for k in 0..self.cell.objects.len() {
-                if !self.placed.contains(&k) {
-                    eprintln!(
-                        "  on table {} {:?} {:?}",
-                        self.cell.objects[k].id,
-                        self.cell.object_pose(k).translation,
-                        self.cell.object_pose(k).rotation
-                    );
-                }
-            }
+        // Room at all? Asked before the arm moves, so an object that fits nowhere costs no motion.
+        if let Err(reason) =
+            self.placer
+                .choose(&self.cell, i, &self.placed, &self.book, Search::Any)
+        {
+            return Ok(Attempt::NoRoom(reason));
         }
         // Approach from above and grasp.
         let tcp_now = motion::tcp_pose(&self.cell);
         let plan = grasp::plan(&self.cell, i, grasp::tool_yaw(&tcp_now));
-        let hang = plan.tcp.translation.z as f64
-            - self.cell.objects[i]
-                .shape
-                .compute_aabb(&self.cell.shape_pose(i))
-                .mins
-                .z as f64;
-        let carry_z = (self.clear_height() + hang) as Real;
-        let above_pick = Pose::from_parts(
-            Vector::new(plan.tcp.translation.x, plan.tcp.translation.y, carry_z),
-            plan.tcp.rotation,
-        );
+        let lift = self.lift_bottom(i);
+        let above_pick = self.raised(plan.tcp, lift + self.hang(i, plan.tcp.translation.z as f64));
         self.finger = plan.open;
         self.move_to(above_pick, PathKind::Arc { axis }, &id)?;
         self.move_to(plan.tcp, PathKind::Line, &id)?;
         self.finger = plan.closed;
         self.wait(0.1);
-        let (joint, obj_in_tcp) = grasp::attach(&mut self.cell, i);
+        let (mut joint, mut obj_in_tcp) = grasp::attach(&mut self.cell, i);
         self.held = Some((i, obj_in_tcp));
         self.move_to(above_pick, PathKind::Line, &id)?;
 
         // Where to? The box has settled while the arm was away.
-        let place = match placement::choose(&self.cell, i, &self.placed, &self.book) {
+        let place = match self
+            .placer
+            .choose(&self.cell, i, &self.placed, &self.book, Search::Best)
+        {
             Ok(p) => p,
             Err(reason) => {
-                // Put it back where it was, then report.
-                let _ = self.move_to(plan.tcp, PathKind::Line, &id);
+                // Put it back where it was.
+                self.move_to(plan.tcp, PathKind::Line, &id)?;
                 grasp::release(&mut self.cell, i, joint);
                 self.held = None;
                 self.finger = plan.open;
-                let _ = self.move_to(above_pick, PathKind::Line, &id);
-                // No room as it lies: if it fits on another face, turn it over and go again.
-                if !self.turned.contains(&i) {
-                    if let Some(rest) = self.other_face(i) {
-                        self.turned.push(i);
-                        self.turn_over(i, rest);
-                        return self.pick_and_place(i, axis);
-                    }
-                }
-                return Err(reason);
+                self.move_to(above_pick, PathKind::Line, &id)?;
+                return Ok(Attempt::NoRoom(reason));
             }
         };
+        if place.orientation.turned {
+            (joint, obj_in_tcp) = self.regrasp(i, joint, &place, lift, &id)?;
+            self.turned.push(i);
+        }
         let tcp_place = place.pose * obj_in_tcp.inverse();
-        let above_place = Pose::from_parts(
-            Vector::new(tcp_place.translation.x, tcp_place.translation.y, carry_z),
+        // Carried in with its bottom at `carry_bottom` over the box floor.
+        let release_bottom = {
+            let o = &self.cell.objects[i];
+            let local = self.cell.box_frame.inv_mul(&(place.pose * o.shape_local));
+            o.shape.compute_aabb(&local).mins.z as f64
+        };
+        let mut above_place = Pose::from_parts(
+            tcp_place.translation
+                + Vector::new(0.0, 0.0, (place.carry_bottom - release_bottom) as Real),
             tcp_place.rotation,
         );
+        // Over everything on the way, as far as the arm reaches above the place. Where the arm
+        // does not reach that high above the pick, it first draws the object in towards the base
+        // (the arm reaches higher nearer in), then rises. From there to above the place it
+        // reaches at least as high all along: the reach falls off concavely with the radius.
+        let mut here = motion::tcp_pose(&self.cell);
+        let hang = self.hang(i, here.translation.z as f64);
+        let transfer = (self.swept_bottom(i, here.translation, tcp_place.translation) + hang)
+            .min(self.reach_z(tcp_place.translation));
+        if transfer > self.reach_z(here.translation) {
+            let axis = self.cell.arm.mount.translation;
+            let d = here.translation - axis;
+            let r = ((d.x * d.x + d.y * d.y) as f64).sqrt().max(1e-6);
+            let mut r_in = r;
+            while r_in > 0.28 && motion::max_tool_down_z(&self.cell, r_in).is_none_or(|z| z - 0.005 < transfer) {
+                r_in -= 0.01;
+            }
+            let k = (r_in / r) as Real;
+            let inward = Pose::from_parts(
+                Vector::new(axis.x + d.x * k, axis.y + d.y * k, here.translation.z),
+                here.rotation,
+            );
+            self.move_to(inward, PathKind::Line, &id)?;
+            here = motion::tcp_pose(&self.cell);
+        }
+        if transfer > here.translation.z as f64 + 1e-4 {
+            self.move_to(self.raised(here, transfer), PathKind::Line, &id)?;
+        }
+        if (above_place.translation.z as f64) < transfer {
+            above_place.translation.z = transfer as Real;
+        }
         self.move_to(
             above_place,
             PathKind::Arc { axis },
@@ -470,94 +556,120 @@ impl<'a> Run<'a> {
             Some(self.cell.objects[i].collider),
         )?;
         let held = self.cell.object_pose(i);
-        if std::env::var_os("ARM_SIM_DEBUG").is_some() {
-            let b = &self.cell.world.bodies[self.cell.objects[i].body];
-            eprintln!(
-                "release {id}: linvel {:?} angvel {:?} tcp err {:?}",
-                b.linvel(),
-                b.angvel(),
-                (motion::tcp_pose(&self.cell).translation - tcp_place.translation)
-            );
-        }
         grasp::release(&mut self.cell, i, joint);
         self.held = None;
         self.finger = plan.open;
         self.wait(0.05);
-        if std::env::var_os("ARM_SIM_DEBUG").is_some() {
+        log::debug!(
+            "{id}: target {:?} held {:?} (err {:.4} m) after release {:?}; {:?}",
+            place.pose.translation,
+            held.translation,
+            (held.translation - place.pose.translation).length(),
+            self.cell.object_pose(i).translation,
+            place.verdict
+        );
+        if log::log_enabled!(log::Level::Debug) {
             let now = self.cell.object_pose(i);
-            eprintln!(
-                "{id}: target {:?} held {:?} (err {:.4} m {:.3} rad) after release {:?} {:.3} rad",
+            let moved: Vec<String> = self
+                .placed
+                .iter()
+                .filter(|&&j| !placement::in_box(&self.cell, j, self.config.place.max_above_rim))
+                .map(|&j| self.cell.objects[j].id.clone())
+                .collect();
+            log::debug!(
+                "{id} placed at t {:.2}: yaw {:.2} turned {} base {:.3} top {:.3} at {:.3?}, released {:.3?}; out of the box now: {moved:?}",
+                self.cell.time,
+                place.orientation.yaw,
+                place.orientation.turned,
+                place.base,
+                place.top,
                 place.pose.translation,
-                held.translation,
-                (held.translation - place.pose.translation).length(),
-                held.rotation.angle_between(place.pose.rotation),
-                now.translation,
-                now.rotation.angle_between(place.pose.rotation)
+                now.translation
             );
         }
+        self.cell.objects[i].rest = place.orientation.rest;
         placement::commit(&mut self.book, &self.cell, i, &place);
         self.placed.push(i);
-        let up = Pose::from_parts(
-            tcp_place.translation + Vector::new(0.0, 0.0, 0.08),
-            tcp_place.rotation,
-        );
+        self.placed_rotation.push(place.pose.rotation);
+        let up = self.raised(tcp_place, tcp_place.translation.z as f64 + 0.08);
         self.move_to(up, PathKind::Line, "above the box")?;
-        Ok(())
+        Ok(Attempt::Packed)
     }
 
-    /// Another face object `i` could lie on and still be grasped, with room for it in the box.
-    fn other_face(&mut self, i: usize) -> Option<Rotation> {
-        let table_rest = self.cell.objects[i].rest;
-        let found = cell::other_rests(&self.cell.objects[i])
-            .into_iter()
-            .find(|&rest| {
-                self.cell.objects[i].rest = rest;
-                let (mins, maxs) = self.cell.objects[i].aabb_at(0.0);
-                let narrow = (maxs.x - mins.x).min(maxs.y - mins.y) as f64;
-                narrow <= grasp::MAX_WIDTH
-                    && placement::choose(&self.cell, i, &self.placed, &self.book).is_ok()
-            });
-        self.cell.objects[i].rest = table_rest;
-        found
+    /// How far (m) object i's bottom hangs below a TCP at height `tcp_z` holding it as it is now.
+    fn hang(&self, i: usize, tcp_z: f64) -> f64 {
+        tcp_z
+            - self.cell.objects[i]
+                .shape
+                .compute_aabb(&self.cell.shape_pose(i))
+                .mins
+                .z as f64
     }
 
-    /// Turns object `i` onto the face `rest` where it lies, its new footprint inside the old one
-    /// when it can be (a box; a lying can's sticks out by less than the table layout's clearance).
-    /// The regrasp that would do it (tip it with a tilted tool, set it down, pick it again) is not
-    /// simulated: the object is turned in place while the arm waits [`REGRASP_TIME`].
-    fn turn_over(&mut self, i: usize, rest: Rotation) {
-        let o = &self.cell.objects[i];
-        let (lo, hi) = o.aabb_at(0.0);
-        let mut turned = o.clone();
-        turned.rest = rest;
-        let nests = |yaw: f64| {
-            let (l, h) = turned.aabb_at(yaw);
-            h.x - l.x <= hi.x - lo.x + 1e-4 && h.y - l.y <= hi.y - lo.y + 1e-4
-        };
-        let quarter = if nests(0.0) {
-            0.0
-        } else {
-            std::f64::consts::FRAC_PI_2
-        };
-        let yaw = o.table_yaw + quarter;
-        let (mins, _) = turned.aabb_at(yaw);
-        let at = self.cell.object_pose(i).translation;
-        let top = self.cell.table_top() as Real;
-        let pose = Pose::from_parts(
-            Vector::new(at.x, at.y, top - mins.z + 0.0005),
-            Rotation::from_rotation_z(yaw as Real) * rest,
+    /// Turns held object `i` into the resting pose of `place` and holds it the way that pose is
+    /// grasped top-down. Modelled, not simulated: a real cell would set it down on a regrasp
+    /// station (or tip it against a fixture) and pick it again; here, above where it was picked
+    /// and high enough for its new pose, the arm holds still for [`REGRASP_TIME`] while the object
+    /// turns smoothly under the gripper (on `/tf`), touching nothing. `lift`: the height its
+    /// bottom must clear there. Returns the new joint and the object's pose in the TCP frame.
+    fn regrasp(
+        &mut self,
+        i: usize,
+        joint: ImpulseJointHandle,
+        place: &Placement,
+        lift: f64,
+        id: &str,
+    ) -> Result<(ImpulseJointHandle, Pose), String> {
+        let tcp = motion::tcp_pose(&self.cell);
+        let world_yaw = convert::yaw(self.cell.box_frame.rotation) + place.orientation.yaw;
+        let (new_rel, closed) = grasp::hold_in(
+            &self.cell.objects[i],
+            place.orientation.rest,
+            world_yaw,
+            grasp::tool_yaw(&tcp),
         );
-        self.cell.objects[i].rest = rest;
-        self.cell.objects[i].table_yaw = yaw;
-        let body = &mut self.cell.world.bodies[self.cell.objects[i].body];
-        body.set_position(pose, true);
-        body.set_linvel(Vector::ZERO, true);
-        body.set_angvel(Vector::ZERO, true);
-        self.wait(REGRASP_TIME);
+        let old_rel = tcp.inv_mul(&self.cell.object_pose(i));
+        // High enough that the object clears everything in its old and its new pose.
+        let new_hang = {
+            let o = &self.cell.objects[i];
+            let aabb = o.shape.compute_aabb(&(tcp * new_rel * o.shape_local));
+            tcp.translation.z as f64 - aabb.mins.z as f64
+        };
+        let old_hang = self.hang(i, tcp.translation.z as f64);
+        let mut here = tcp;
+        let high = self.raised(tcp, lift + new_hang.max(old_hang));
+        if high.translation.z > tcp.translation.z + 1e-4 {
+            self.move_to(high, PathKind::Line, id)?;
+            here = motion::tcp_pose(&self.cell);
+        }
+        grasp::release(&mut self.cell, i, joint);
+        grasp::set_touches_nothing(&mut self.cell, i);
+        let body = self.cell.objects[i].body;
+        self.cell.world.bodies[body].set_body_type(RigidBodyType::KinematicPositionBased, true);
+        let n = ((REGRASP_TIME / self.cell.dt).ceil() as usize).max(1);
+        for k in 1..=n {
+            let s = k as f64 / n as f64;
+            let s = (s * s * (3.0 - 2.0 * s)) as Real;
+            let rel = Pose::from_parts(
+                old_rel.translation.lerp(new_rel.translation, s),
+                old_rel.rotation.slerp(new_rel.rotation, s),
+            );
+            self.cell.world.bodies[body].set_next_kinematic_position(here * rel);
+            self.step_to(&here);
+        }
+        let b = &mut self.cell.world.bodies[body];
+        b.set_body_type(RigidBodyType::Dynamic, true);
+        b.set_position(here * new_rel, true);
+        b.set_linvel(Vector::ZERO, true);
+        b.set_angvel(Vector::ZERO, true);
         // Held still that long, the arm falls asleep and would ignore its joint velocities.
         for (_, h) in &self.cell.arm.links {
             self.cell.world.bodies[*h].wake_up(true);
         }
+        let (joint, rel) = grasp::attach(&mut self.cell, i);
+        self.held = Some((i, rel));
+        self.finger = closed;
+        Ok((joint, rel))
     }
 
     fn finish(mut self, order_id: &str, outcome: OrderOutcome) -> EpisodeOutcome {
@@ -578,12 +690,17 @@ impl<'a> Run<'a> {
             .iter()
             .map(|&i| {
                 let placed = self.placed.contains(&i);
+                let fit = placement::box_fit(cell, i);
+                let max = self.config.place.max_above_rim;
                 ObjectOutcome {
                     object: cell.objects[i].id.clone(),
                     name: cell.objects[i].spec.name.clone(),
                     pose: convert::frame_pose(&cell.object_pose(i)),
-                    in_box: placed && placement::in_box(cell, i),
+                    in_box: placed && fit.in_box(max),
+                    below_rim: placed && fit.below_rim(max),
+                    above_rim: fit.above_rim,
                     placed,
+                    turned: self.turned.contains(&i),
                     fragile_below: loads::below(cell, i)
                         .into_iter()
                         .filter_map(|f| self.monitor.peak(cell, f))
@@ -599,6 +716,20 @@ impl<'a> Run<'a> {
             sim_time: cell.time,
             steps: cell.steps,
         }
+    }
+}
+
+impl Packer for Run<'_> {
+    fn objects(&self) -> Vec<(String, String)> {
+        self.cell
+            .objects
+            .iter()
+            .map(|o| (o.spec.name.clone(), o.id.clone()))
+            .collect()
+    }
+
+    fn try_pack(&mut self, i: usize) -> Result<Attempt, String> {
+        self.pick_and_place(i)
     }
 }
 
@@ -636,7 +767,7 @@ mod tests {
             &catalog,
             "test",
             items,
-            policy::scripted(order),
+            &mut policy::scripted(order),
             &mut NoObserver,
         )
     }
@@ -682,54 +813,96 @@ mod tests {
         assert_eq!(a.steps, b.steps);
     }
 
-    #[test]
-    fn a_box_that_is_full_fails_the_order_with_a_reason() {
-        let items = names(&[
-            "021 bleach cleanser",
-            "021 bleach cleanser",
-            "021 bleach cleanser",
-            "003 cracker box",
-            "003 cracker box",
-            "003 cracker box",
-            "006 mustard bottle",
-            "006 mustard bottle",
-        ]);
-        let out = run(&items, 1);
-        match &out.outcome {
-            OrderOutcome::Failed(reason) => assert!(reason.contains("box full"), "{reason}"),
-            OrderOutcome::Done => panic!("eight big items cannot all fit"),
-        }
-        assert!(
-            out.objects.iter().any(|o| o.placed),
-            "the first items are placed"
-        );
+    /// Bounding volume 21.9 l: more than the box holds even with every top at the limit
+    /// (0.346 x 0.228 x (0.165 + 0.10) m = 20.9 l).
+    pub(crate) fn impossible_items() -> Vec<String> {
+        let mut items = vec!["003 cracker box".to_string(); 5];
+        items.extend(vec!["021 bleach cleanser".to_string(); 4]);
+        items.extend(vec!["006 mustard bottle".to_string(); 2]);
+        items
     }
 
     #[test]
-    fn an_item_with_no_room_lying_flat_is_turned_onto_its_edge() {
-        // Lying flat, the pudding box (13.8 x 12.9 cm) finds no strip wide enough beside the
-        // cracker box, the bleach bottle and the mugs (seed 6); on its edge it does.
-        let items = names(&[
-            "003 cracker box",
-            "021 bleach cleanser",
-            "025 mug",
-            "025 mug",
-            "008 pudding box",
-        ]);
-        let out = run(&items, 6);
-        assert_eq!(out.outcome, OrderOutcome::Done);
+    fn an_impossible_order_fails_with_the_objects_left_out_and_everything_else_packed() {
+        let out = run(&impossible_items(), 1);
+        let OrderOutcome::Failed(reason) = &out.outcome else {
+            panic!("21.9 l of bounding boxes cannot fit a 20.9 l box");
+        };
+        assert!(reason.contains("box full"), "{reason}");
+        let left: Vec<&ObjectOutcome> = out.objects.iter().filter(|o| !o.placed).collect();
+        assert!(!left.is_empty());
+        for o in &left {
+            assert!(
+                reason.contains(&o.object),
+                "{} not named in: {reason}",
+                o.object
+            );
+        }
+        let packed: Vec<&ObjectOutcome> = out.objects.iter().filter(|o| o.placed).collect();
+        assert!(packed.len() >= 3, "only {} packed: {reason}", packed.len());
         assert!(
-            out.objects.iter().all(|o| o.in_box),
-            "{:?}",
+            packed.iter().all(|o| o.in_box),
+            "outside: {:?}",
             out.outside_box()
         );
-        let pudding = out.objects.iter().find(|o| o.name == "008 pudding box");
-        // The box floor is at z = 0.865 (urdf/cell.urdf); lying flat its centre would be 2 cm up.
-        let up = pudding.map_or(0.0, |o| o.pose.position[2] - 0.865);
-        assert!(
-            up > 0.05,
-            "centre {up:.3} m above the floor: not on its edge"
+        assert!(reason.contains(&format!("{} of 11 objects packed", packed.len())));
+    }
+
+    fn upright(o: &ObjectOutcome) -> bool {
+        let q = convert::pose(&o.pose).rotation;
+        (q * Vector::Z).z.abs() > 0.99
+    }
+
+    #[test]
+    fn tall_items_stand_upright_above_the_rim_and_count_as_in_the_box() {
+        let items = names(&[
+            "021 bleach cleanser",
+            "003 cracker box",
+            "006 mustard bottle",
+        ]);
+        let out = run(&items, 2);
+        assert_eq!(out.outcome, OrderOutcome::Done);
+        let Some(bleach) = out.objects.iter().find(|o| o.name == "021 bleach cleanser") else {
+            panic!("no bleach in {:?}", out.objects);
+        };
+        assert!(bleach.in_box && upright(bleach), "{bleach:?}");
+        // 25.1 cm tall in a 16.5 cm box: in the box, not below the rim.
+        assert!((bleach.above_rim - 0.086).abs() < 0.01, "{bleach:?}");
+        assert!(!bleach.below_rim);
+        assert_eq!(out.in_box_count().0, 3);
+    }
+
+    #[test]
+    fn a_regrasp_turns_the_object_smoothly_on_tf_and_costs_five_seconds() {
+        // Make every other resting pose cheaper, so the soup can goes in lying on its side.
+        let catalog = Catalog::builtin();
+        let items = names(&["005 tomato soup can"]);
+        let mut config = EpisodeConfig::default();
+        config.place.weights.turn = -1.0;
+        let mut poses = Vec::new();
+        let mut obs = |s: &Snapshot| {
+            if let Some((_, p)) = s.frames.iter().find(|(id, _)| id.starts_with("005")) {
+                poses.push(convert::pose(p).rotation);
+            }
+        };
+        let out = run_order(
+            &config,
+            &catalog,
+            "turn",
+            &items,
+            &mut policy::scripted(items.clone()),
+            &mut obs,
         );
+        assert_eq!(out.outcome, OrderOutcome::Done);
+        let can = &out.objects[0];
+        assert!(can.turned && can.in_box && !upright(can), "{can:?}");
+        assert!(out.sim_time > REGRASP_TIME + 2.0, "{}", out.sim_time);
+        // At 50 Hz no frame jumps: the turn is spread over the 5 s.
+        let jump = poses
+            .windows(2)
+            .map(|w| w[0].angle_between(w[1]))
+            .fold(0.0, f32::max);
+        assert!(jump < 0.05, "largest turn between frames {jump} rad");
     }
 
     #[test]
@@ -741,7 +914,7 @@ mod tests {
             &catalog,
             "x",
             &names(&["004 sugar box", "999 anvil"]),
-            policy::scripted(vec![]),
+            &mut policy::scripted(vec![]),
             &mut NoObserver,
         );
         assert!(
@@ -750,15 +923,17 @@ mod tests {
             out.outcome
         );
         let items = names(&["004 sugar box"]);
-        let ask = |_: &[String]| Ok(Some("013 apple".to_string()));
-        let out = run_order(&config, &catalog, "y", &items, ask, &mut NoObserver);
+        let mut ask =
+            |_: &[String]| -> Result<Option<String>, String> { Ok(Some("013 apple".into())) };
+        let out = run_order(&config, &catalog, "y", &items, &mut ask, &mut NoObserver);
         assert!(
             matches!(&out.outcome, OrderOutcome::Failed(r) if r.contains("none is left")),
             "{:?}",
             out.outcome
         );
-        let fail = |_: &[String]| Err("planner down".to_string());
-        let out = run_order(&config, &catalog, "z", &items, fail, &mut NoObserver);
+        let mut fail =
+            |_: &[String]| -> Result<Option<String>, String> { Err("planner down".into()) };
+        let out = run_order(&config, &catalog, "z", &items, &mut fail, &mut NoObserver);
         assert!(
             matches!(&out.outcome, OrderOutcome::Failed(r) if r.contains("planner down")),
             "{:?}",
@@ -778,7 +953,7 @@ mod tests {
             &catalog,
             "far",
             &items,
-            policy::scripted(items.clone()),
+            &mut policy::scripted(items.clone()),
             &mut NoObserver,
         );
         assert!(
@@ -804,13 +979,13 @@ mod tests {
             &catalog,
             "o",
             &items,
-            policy::scripted(items.clone()),
+            &mut policy::scripted(items.clone()),
             &mut obs,
         );
         assert_eq!(out.outcome, OrderOutcome::Done);
         let rate = (times.len() - 1) as f64 / (times.last().unwrap() - times[0]);
         assert!((rate - 50.0).abs() < 1.0, "rate {rate}");
-        assert!(frames >= 2 + 12 + 1, "frames {frames}");
+        assert!(frames > 2 + 12, "frames {frames}");
     }
 }
 
@@ -839,11 +1014,62 @@ mod hull_tests {
             &catalog,
             "hulls",
             &items,
-            crate::policy::scripted(order),
+            &mut crate::policy::scripted(order),
             &mut NoObserver,
         );
         assert_eq!(out.outcome, OrderOutcome::Done);
         let outside = out.outside_box();
         assert!(outside.is_empty(), "outside the box: {outside:?}");
+    }
+}
+
+#[cfg(test)]
+mod scene_tests {
+    use super::*;
+
+    /// BoxED scene p11_s1 (14 objects, bleach, mustard and cracker box among them), laid out as on
+    /// its table and ordered by the planner's default method, is packed completely, the bleach
+    /// upright. Skipped with a message when the dataset is absent, unless PACKING_REQUIRE_DATASET=1.
+    #[test]
+    fn scene_p11_s1_packs_completely_with_the_bleach_upright() {
+        let Some(dir) = boxed::dataset::shared_for_tests() else {
+            assert!(
+                std::env::var("PACKING_REQUIRE_DATASET").as_deref() != Ok("1"),
+                "PACKING_REQUIRE_DATASET=1 but the BoxED dataset is absent"
+            );
+            return;
+        };
+        let catalog = Catalog::builtin();
+        let table = crate::scene::SceneTable::load(&dir.join("p11_s1"), &catalog).expect("p11_s1");
+        let items = table.items();
+        assert_eq!(items.len(), 14);
+        let mut config = EpisodeConfig::default();
+        config.cell.layout = table.layout_for(&items, &catalog).expect("its own table");
+        let model = sequence::Model::builtin();
+        let mut planner = crate::policy::ModelPlanner {
+            model: &model,
+            method: "choice_medoid".into(),
+            items: items.clone(),
+        };
+        let out = run_order(
+            &config,
+            &catalog,
+            "p11_s1",
+            &items,
+            &mut planner,
+            &mut NoObserver,
+        );
+        assert_eq!(out.outcome, OrderOutcome::Done, "{:?}", out.outside_box());
+        assert!(out.outside_box().is_empty(), "{:?}", out.outside_box());
+        let bleach: Vec<&ObjectOutcome> = out
+            .objects
+            .iter()
+            .filter(|o| o.name == "021 bleach cleanser")
+            .collect();
+        assert_eq!(bleach.len(), 2);
+        for b in bleach {
+            let up = convert::pose(&b.pose).rotation * Vector::Z;
+            assert!(up.z.abs() > 0.99, "bleach not upright: {b:?}");
+        }
     }
 }

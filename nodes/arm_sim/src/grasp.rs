@@ -5,10 +5,10 @@
 //! to the object's width for the picture, but do not collide (see [`crate::cell`]). Held with a
 //! fixed joint, an object slips well under a millimetre while carried.
 
-use crate::cell::{groups, Cell};
+use crate::cell::{groups, Cell, CellObject};
 use crate::convert;
 use crate::motion::{tool_down, FINGER_MAX};
-use rapier3d::math::{Pose, Real, Vector};
+use rapier3d::math::{Pose, Real, Rotation, Vector};
 use rapier3d::prelude::*;
 
 /// Where to put the TCP to pick an object.
@@ -89,7 +89,7 @@ pub fn release(cell: &mut Cell, i: usize, joint: ImpulseJointHandle) {
 /// While held, an object touches other objects but not the box or the table: lowered 3 mm from a
 /// wall, its bottom edge would catch the wall's top edge (speculative contacts) and twist it out of
 /// the gripper's hold. The placement is planned inside the walls, and the descent is vertical.
-fn set_touches_static(cell: &mut Cell, i: usize, touches: bool) {
+pub(crate) fn set_touches_static(cell: &mut Cell, i: usize, touches: bool) {
     let c = &mut cell.world.colliders[cell.objects[i].collider];
     c.set_collision_groups(groups_of(touches));
 }
@@ -101,6 +101,58 @@ fn groups_of(touches_static: bool) -> InteractionGroups {
         groups::OBJECT
     };
     InteractionGroups::new(groups::OBJECT, filter, InteractionTestMode::And)
+}
+
+/// The object's pose in the TCP frame when held top-down in resting pose `rest` at world yaw
+/// `yaw`: the TCP over the centre of its footprint, [`GRASP_DEPTH`] below its top (at most half
+/// its height), the jaws across its narrower side. Of the two jaw orientations the one nearer
+/// `tool_yaw` (the tool's yaw now) is taken. Also returns each finger's opening when closed.
+pub fn hold_in(o: &CellObject, rest: Rotation, yaw: f64, tool_yaw: f64) -> (Pose, f64) {
+    let aabb = o
+        .shape
+        .compute_aabb(&(Pose::from_rotation(rest) * o.shape_local));
+    let (ex, ey) = (
+        (aabb.maxs.x - aabb.mins.x) as f64,
+        (aabb.maxs.y - aabb.mins.y) as f64,
+    );
+    let height = (aabb.maxs.z - aabb.mins.z) as f64;
+    let centre = (aabb.mins + aabb.maxs) * 0.5;
+    let (jaw, narrow) = if ex <= ey {
+        (-std::f64::consts::FRAC_PI_2, ex)
+    } else {
+        (0.0, ey)
+    };
+    let wrap = |a: f64| {
+        (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
+    };
+    let jaw = if wrap(yaw + jaw - tool_yaw).abs() > std::f64::consts::FRAC_PI_2 {
+        jaw + std::f64::consts::PI
+    } else {
+        jaw
+    };
+    // In a frame at the body origin turned by `yaw`, where the body's rotation is `rest`.
+    let tcp = Pose::from_parts(
+        Vector::new(
+            centre.x,
+            centre.y,
+            aabb.maxs.z - GRASP_DEPTH.min(height / 2.0) as Real,
+        ),
+        tool_down(jaw),
+    );
+    (
+        tcp.inv_mul(&Pose::from_rotation(rest)),
+        (narrow / 2.0).min(FINGER_MAX),
+    )
+}
+
+/// While an object is turned in the gripper (a modelled regrasp) it touches nothing.
+pub(crate) fn set_touches_nothing(cell: &mut Cell, i: usize) {
+    let c = &mut cell.world.colliders[cell.objects[i].collider];
+    c.set_collision_groups(InteractionGroups::new(
+        groups::OBJECT,
+        Group::NONE,
+        InteractionTestMode::And,
+    ));
 }
 
 /// Tool yaw of a TCP pose pointing down.

@@ -26,11 +26,13 @@ const GAP: Real = 0.025;
 const BOX_MARGIN: Real = 0.04;
 
 /// An object's footprint on the table at yaw 0: half extents and where its centre is relative to
-/// the body origin (x, y; m).
+/// the body origin (x, y; m), and the farthest ring (m from the base) the arm can still pick it
+/// from (a tall object must stand nearer the base: the arm reaches less high farther out).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Footprint {
     pub half: [f64; 2],
     pub centre: [f64; 2],
+    pub max_radius: f64,
 }
 
 /// The table around the arm: its base and the box's footprint (world x, y).
@@ -115,6 +117,9 @@ impl TableArea {
         let mut out = vec![([0.0; 2], 0.0); footprints.len()];
         for &i in order {
             let found = slots_for(i).into_iter().find_map(|slot| {
+                if slot.0 > footprints[i].max_radius {
+                    return None;
+                }
                 let pose = self.pose_at(slot);
                 self.fits(&footprints[i], pose, &taken).map(|t| (pose, t))
             });
@@ -225,6 +230,7 @@ mod tests {
         Footprint {
             half: [hx, hy],
             centre: [0.0, 0.0],
+            max_radius: 1.0,
         }
     }
 

@@ -109,23 +109,16 @@ impl LoadMonitor {
             }
             if t.window.len() == self.window_len {
                 let avg = t.sum / self.window_len as f64;
-                if avg > t.peak && avg > t.limit && std::env::var_os("ARM_SIM_DEBUG").is_some() {
-                    let by: Vec<(String, f64)> = (0..cell.objects.len())
-                        .map(|o| {
-                            (
-                                cell.objects[o].id.clone(),
-                                if o == t.obj {
-                                    0.0
-                                } else {
-                                    downward_force(cell, t.obj, o)
-                                },
-                            )
-                        })
+                if avg > t.peak && avg > t.limit && log::log_enabled!(log::Level::Debug) {
+                    let by: Vec<(&str, f64)> = (0..cell.objects.len())
+                        .filter(|&o| o != t.obj)
+                        .map(|o| (cell.objects[o].id.as_str(), downward_force(cell, t.obj, o)))
                         .filter(|(_, f)| *f > 0.0)
                         .collect();
-                    eprintln!(
+                    log::debug!(
                         "t {:.3} load on {} {avg:.2} N now {load:.2}: {by:?}",
-                        cell.time, cell.objects[t.obj].id
+                        cell.time,
+                        cell.objects[t.obj].id
                     );
                 }
                 t.peak = t.peak.max(avg);
@@ -169,9 +162,9 @@ pub fn below(cell: &Cell, o: usize) -> Vec<usize> {
     let mut frontier = vec![o];
     seen[o] = true;
     while let Some(x) = frontier.pop() {
-        for f in 0..n {
-            if !seen[f] && downward_force(cell, f, x) > 0.01 {
-                seen[f] = true;
+        for (f, seen) in seen.iter_mut().enumerate() {
+            if !*seen && downward_force(cell, f, x) > 0.01 {
+                *seen = true;
                 out.push(f);
                 frontier.insert(0, f);
             }

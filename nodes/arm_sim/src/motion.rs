@@ -26,6 +26,31 @@ pub fn tool_down(yaw: f64) -> Rotation {
     Rotation::from_rotation_z(yaw as Real) * Rotation::from_rotation_x(std::f32::consts::PI)
 }
 
+/// The arm's reach with the tool pointing down, from `urdf/arm.urdf` (UR5 link lengths): the
+/// shoulder's height over the base, the wrist's sideways offset from the arm's plane, how far the
+/// first wrist joint is above the TCP, and the longest shoulder-to-wrist distance (upper arm plus
+/// forearm, less 2 cm so the elbow is never straight).
+const SHOULDER_Z: f64 = 0.089159;
+const WRIST_OFFSET: f64 = 0.13585 - 0.1197 + 0.093;
+const WRIST_ABOVE_TCP: f64 = 0.09465 + 0.0823 + 0.14;
+const REACH: f64 = 0.425 + 0.39225 - 0.02;
+
+/// Highest world z the TCP reaches pointing down at horizontal distance `r` (m) from the base
+/// axis; `None` when out of reach at any height.
+pub fn max_tool_down_z(cell: &Cell, r: f64) -> Option<f64> {
+    let planar = r * r - WRIST_OFFSET * WRIST_OFFSET;
+    let rise = REACH * REACH - planar.max(0.0);
+    (rise >= 0.0)
+        .then(|| cell.arm.mount.translation.z as f64 + SHOULDER_Z + rise.sqrt() - WRIST_ABOVE_TCP)
+}
+
+/// True when the TCP can point down at world position `p`.
+pub fn reaches(cell: &Cell, p: Vector) -> bool {
+    let d = p - cell.arm.mount.translation;
+    let r = ((d.x * d.x + d.y * d.y) as f64).sqrt();
+    max_tool_down_z(cell, r).is_some_and(|z| p.z as f64 <= z)
+}
+
 /// Speed limits of the time law.
 #[derive(Debug, Clone, Copy)]
 pub struct Speeds {

@@ -1,9 +1,10 @@
-//! Packing-order policies for tests and the bench, and the `next_object` callback that plays an
-//! order back.
+//! Packing-order policies for tests and the bench, and the planner stand-in that plays an order
+//! back ([`scripted`]).
 //!
 //! `random` shuffles the items with a seed; `heuristic` is a stand-in for a learnt sequence: large
 //! and heavy things first, fragile things last (lightest fragile last of all).
 
+use crate::next_object::{NextAnswer, NextObject};
 use catalog::Catalog;
 use rand::{seq::SliceRandom, SeedableRng};
 
@@ -30,17 +31,65 @@ pub fn heuristic(catalog: &Catalog, items: &[String]) -> Vec<String> {
     out
 }
 
-/// A `next_object` callback that answers `sequence` in order, skipping what is already placed
-/// (counting copies), and `None` at the end.
-pub fn scripted(sequence: Vec<String>) -> impl FnMut(&[String]) -> Result<Option<String>, String> {
-    move |placed: &[String]| {
-        let mut left = sequence.clone();
+/// A planner that answers `sequence` in order, skipping what is already placed (counting copies),
+/// with the rest of the sequence as its remaining order, and done at the end.
+pub fn scripted(sequence: Vec<String>) -> Scripted {
+    Scripted { sequence }
+}
+
+/// See [`scripted`].
+#[derive(Debug, Clone)]
+pub struct Scripted {
+    pub sequence: Vec<String>,
+}
+
+impl NextObject for Scripted {
+    fn next_object(&mut self, placed: &[String]) -> Result<NextAnswer, String> {
+        let mut left = self.sequence.clone();
         for p in placed {
             if let Some(k) = left.iter().position(|s| s == p) {
                 left.remove(k);
             }
         }
-        Ok(left.into_iter().next())
+        let mut left = left.into_iter();
+        Ok(NextAnswer {
+            object: left.next(),
+            remaining: left.collect(),
+        })
+    }
+}
+
+/// A planner like the cell's: a learnt model (`sequence`) asked after every placement with what is
+/// in the box, answering its plan's first object and the rest as the remaining order, as
+/// `/next_object` does.
+pub struct ModelPlanner<'a> {
+    pub model: &'a sequence::Model,
+    /// Planning method (`choice_medoid`, the planner's default; `beam3`, the paper's).
+    pub method: String,
+    /// The order's items (canonical names).
+    pub items: Vec<String>,
+}
+
+impl NextObject for ModelPlanner<'_> {
+    fn next_object(&mut self, placed: &[String]) -> Result<NextAnswer, String> {
+        let mut left = self.items.clone();
+        for p in placed {
+            if let Some(i) = left.iter().position(|x| x == p) {
+                left.remove(i);
+            }
+        }
+        if left.is_empty() {
+            return Ok(NextAnswer::default());
+        }
+        let plan = self
+            .model
+            .plan(&self.method, placed, &left)
+            .map_err(|e| e.to_string())?;
+        let mut objects = plan.objects.into_iter();
+        Ok(NextAnswer {
+            object: objects.next(),
+            remaining: objects.collect(),
+        })
     }
 }
 

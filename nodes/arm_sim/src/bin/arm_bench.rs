@@ -1,13 +1,17 @@
 //! Headless benchmarks of the arm simulation (release build):
 //!
 //! 1. a 20-object episode at 240 Hz: wall time and times real time (primitives, and hulls when the
-//!    mesh folder exists);
+//!    mesh folder exists), with the placement's physics checks on;
 //! 2. step time with the arm, the box and 20 hull objects (the same episode with hulls);
 //! 3. the packing outcome of N orders drawn like BoxED scenes (random objects, copies allowed, whose
-//!    bounding volumes sum to 70-90% of the box) for each order policy: share of objects in the box,
-//!    of orders completed, and of fragile objects loaded beyond their limit;
+//!    bounding volumes sum to 70-90% of the box) for each order policy: share of objects in the box
+//!    and below the rim, of orders completed, and of fragile objects loaded beyond their limit;
 //! 4. the same over real BoxED scenes, when the dataset is there: each scene's table objects as the
-//!    order, laid out as on its table (mapped into the arm's reach).
+//!    order, laid out as on its table (mapped into the arm's reach); `--json` prints these figures
+//!    as one JSON object on stdout (the tables go to stderr then).
+//!
+//! Orders are packed on `--jobs` threads (default 2), one world each; every order's result is the
+//! same as when packed alone, so the figures do not depend on the number of threads.
 //!
 //! `cargo run --release -p arm_sim --bin arm_bench -- --help`
 
@@ -19,6 +23,7 @@ use catalog::Catalog;
 use clap::Parser;
 use rand::{seq::SliceRandom, Rng, SeedableRng};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 #[derive(Parser)]
@@ -29,12 +34,18 @@ struct Args {
     /// BoxED mesh folder for the hull benchmarks (default: ../shared/boxed/meshes next to the workspace).
     #[arg(long)]
     meshes: Option<PathBuf>,
-    /// Number of orders for the packing outcome.
+    /// Number of drawn orders for the packing outcome (0: none).
     #[arg(long, default_value_t = 50)]
     orders: usize,
-    /// Order policies to compare: random, heuristic (large first, fragile last), beam3 (the
-    /// `sequence` crate's built-in model, asked after every placement like /next_object).
-    #[arg(long, value_delimiter = ',', default_value = "random,heuristic,beam3")]
+    /// Order policies to compare: random; heuristic (large first, fragile last); beam3 (the
+    /// paper's, from the `sequence` crate's built-in model); planner (the planner's default,
+    /// choice_medoid, from the same model); both asked after every placement like /next_object;
+    /// people (each BoxED scene's own order, scenes only).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "random,heuristic,beam3,planner,people"
+    )]
     policy: Vec<String>,
     /// Seed of the order draw and the table layouts.
     #[arg(long, default_value_t = 1)]
@@ -45,7 +56,7 @@ struct Args {
     /// Skip the speed benchmarks (1, 2).
     #[arg(long)]
     skip_speed: bool,
-    /// Skip the packing outcome (3).
+    /// Skip the packing outcome (3, 4).
     #[arg(long)]
     skip_packing: bool,
     /// BoxED dataset folder for the packing run over real scenes (default: $BOXED_DATASET, else
@@ -55,9 +66,32 @@ struct Args {
     /// Number of BoxED scenes to pack (spread evenly over the dataset; 0: none).
     #[arg(long, default_value_t = 50)]
     scenes: usize,
+    /// Threads packing orders in parallel (one world each).
+    #[arg(long, default_value_t = 2)]
+    jobs: usize,
+    /// How far (m) a top may stand above the rim.
+    #[arg(long, default_value_t = 0.10)]
+    max_above_rim: f64,
+    /// Placement weights to override, `name=value,...` (gap, base, top, above, far, side,
+    /// support, turn).
+    #[arg(long, default_value = "")]
+    weights: String,
+    /// No physics checks of candidate places.
+    #[arg(long)]
+    no_verify: bool,
+    /// Print the scene figures as one JSON object on stdout (the tables go to stderr).
+    #[arg(long)]
+    json: bool,
     /// Print every order's outcome (objects in the box, box volume filled, reason).
     #[arg(long)]
     verbose: bool,
+}
+
+/// Prints to stdout, or to stderr when stdout carries the JSON.
+macro_rules! say {
+    ($args:expr, $($t:tt)*) => {
+        if $args.json { eprintln!($($t)*) } else { println!($($t)*) }
+    };
 }
 
 fn main() -> anyhow::Result<()> {
@@ -73,51 +107,63 @@ fn main() -> anyhow::Result<()> {
     let mut config = EpisodeConfig::default();
     config.cell.dt = 1.0 / args.rate;
     config.cell.seed = args.seed;
+    config.place.max_above_rim = args.max_above_rim;
+    config.place.verify = !args.no_verify;
+    config
+        .place
+        .weights
+        .set(&args.weights)
+        .map_err(anyhow::Error::msg)?;
 
     if !args.skip_speed {
         let items = arm_sim::policy::twenty_small_items();
-        println!("== 20-object episode at {} Hz ==", args.rate);
+        say!(args, "== 20-object episode at {} Hz ==", args.rate);
         let prim = timed_episode(&config, &catalog, &items);
-        report_speed("primitives", &prim);
+        report_speed(&args, "primitives", &prim);
         match &meshes {
             Some(dir) => {
                 let mut hull_config = config.clone();
                 hull_config.cell.mesh_dir = Some(dir.clone());
                 let hull = timed_episode(&hull_config, &catalog, &items);
-                report_speed("hulls", &hull);
-                println!("== step time, arm + box + 20 hull objects ==");
-                println!(
-                    "episode: mean step {:.1} us over {} steps (whole step: IK, physics, load monitor, placement searches)",
+                report_speed(&args, "hulls", &hull);
+                say!(args, "== step time, arm + box + 20 hull objects ==");
+                say!(
+                    args,
+                    "episode: mean step {:.1} us over {} steps (whole step: IK, physics, load monitor, placement searches and drops)",
                     hull.1 * 1e6 / hull.0.steps as f64,
                     hull.0.steps
                 );
                 let (physics, pile) = pile_step_time(&hull_config, &catalog, &items);
-                println!(
+                say!(
+                    args,
                     "pile: mean physics step {:.1} us over 2400 steps with 20 hulls dropped into the box ({pile} resting in it at the end); hulls from {}",
                     physics * 1e6,
                     dir.display()
                 );
             }
-            None => println!("hulls: no mesh folder (pass --meshes DIR); step time measured with primitives only"),
+            None => say!(args, "hulls: no mesh folder (pass --meshes DIR); step time measured with primitives only"),
         }
     }
 
+    let mut json = None;
     if !args.skip_packing {
-        let orders: Vec<BenchOrder> = draw_orders(&catalog, args.orders, args.seed)
-            .into_iter()
-            .enumerate()
-            .map(|(k, items)| BenchOrder {
-                id: format!("o{k}"),
-                items,
-                layout: Layout::Auto,
-            })
-            .collect();
-        let title = format!(
-            "{} orders like BoxED scenes (70-90% of the box volume",
-            orders.len()
-        );
-        packing_outcome(&args, &config, &catalog, &title, &orders)?;
-
+        if args.orders > 0 {
+            let orders: Vec<BenchOrder> = draw_orders(&catalog, args.orders, args.seed)
+                .into_iter()
+                .enumerate()
+                .map(|(k, items)| BenchOrder {
+                    id: format!("o{k}"),
+                    items,
+                    layout: Layout::Auto,
+                    people: None,
+                })
+                .collect();
+            let title = format!(
+                "{} orders like BoxED scenes (70-90% of the box volume",
+                orders.len()
+            );
+            packing_outcome(&args, &config, &catalog, &title, &orders)?;
+        }
         match args.dataset.clone().or_else(boxed::dataset::default_dir) {
             Some(dir) if args.scenes > 0 => {
                 let orders = scene_orders(&dir, args.scenes, &catalog)?;
@@ -126,22 +172,50 @@ fn main() -> anyhow::Result<()> {
                     orders.len(),
                     dir.display()
                 );
-                packing_outcome(&args, &config, &catalog, &title, &orders)?;
+                let figures = packing_outcome(&args, &config, &catalog, &title, &orders)?;
+                json = Some((orders.len(), figures));
             }
             Some(_) => {}
-            None => println!(
+            None => say!(
+                args,
                 "== BoxED scenes: skipped, no dataset (pass --dataset DIR or set BOXED_DATASET) =="
             ),
         }
     }
+    if args.json {
+        let (scenes, figures) = json.unwrap_or((0, Vec::new()));
+        let policies: serde_json::Map<String, serde_json::Value> = figures
+            .iter()
+            .map(|(name, s)| {
+                let objects = s.objects.max(1) as f64;
+                (
+                    name.clone(),
+                    serde_json::json!({
+                        "objects": s.objects,
+                        "in_box": s.in_box as f64 / objects,
+                        "below_rim": s.below_rim as f64 / objects,
+                        "completed": s.done as f64 / s.orders.max(1) as f64,
+                        "fragile_over": s.fragile_over as f64 / s.fragile.max(1) as f64,
+                        "wall_s": s.wall_s,
+                    }),
+                )
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::json!({ "scenes": scenes, "policies": policies })
+        );
+    }
     Ok(())
 }
 
-/// One order of a packing run: its items (on the table in this order) and how they lie there.
+/// One order of a packing run: its items (on the table in this order), how they lie there, and
+/// the order the person packed them in (BoxED scenes).
 struct BenchOrder {
     id: String,
     items: Vec<String>,
     layout: Layout,
+    people: Option<Vec<String>>,
 }
 
 /// `n` scenes spread evenly over a BoxED dataset, each as its table's objects in its layout.
@@ -150,108 +224,164 @@ fn scene_orders(dir: &Path, n: usize, catalog: &Catalog) -> anyhow::Result<Vec<B
     let n = n.min(scenes.len());
     (0..n)
         .map(|i| {
-            let table = SceneTable::from_scene(&scenes[i * scenes.len() / n], catalog)?;
+            let scene = &scenes[i * scenes.len() / n];
+            let table = SceneTable::from_scene(scene, catalog)?;
             let items = table.items();
             let layout = table.layout_for(&items, catalog)?;
             Ok(BenchOrder {
                 id: table.key,
                 items,
                 layout,
+                people: Some(scene.order()),
             })
         })
         .collect()
 }
 
-/// Packs every order with every policy and prints one line of shares per policy.
+/// Packs one order with one policy.
+fn pack_one(
+    name: &str,
+    k: usize,
+    order: &BenchOrder,
+    args: &Args,
+    config: &EpisodeConfig,
+    catalog: &Catalog,
+    model: Option<&sequence::Model>,
+) -> Option<EpisodeOutcome> {
+    let items = &order.items;
+    let mut cfg = config.clone();
+    cfg.cell.seed = args.seed.wrapping_add(k as u64);
+    cfg.cell.layout = order.layout.clone();
+    let mut planner: Box<dyn arm_sim::NextObject + '_> = match name {
+        "random" => Box::new(policy::scripted(policy::random(
+            items,
+            args.seed.wrapping_mul(31).wrapping_add(k as u64),
+        ))),
+        "heuristic" => Box::new(policy::scripted(policy::heuristic(catalog, items))),
+        "beam3" | "planner" => Box::new(policy::ModelPlanner {
+            model: model?,
+            method: if name == "beam3" {
+                "beam3"
+            } else {
+                "choice_medoid"
+            }
+            .to_string(),
+            items: items.clone(),
+        }),
+        "people" => Box::new(policy::scripted(order.people.clone()?)),
+        _ => return None,
+    };
+    Some(run_order(
+        &cfg,
+        catalog,
+        &order.id,
+        items,
+        planner.as_mut(),
+        &mut NoObserver,
+    ))
+}
+
+/// Packs every order with every policy and prints one line of shares per policy; returns each
+/// policy's totals.
 fn packing_outcome(
     args: &Args,
     config: &EpisodeConfig,
     catalog: &Catalog,
     title: &str,
     orders: &[BenchOrder],
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Vec<(String, Stats)>> {
     let mean_items =
         orders.iter().map(|o| o.items.len()).sum::<usize>() as f64 / orders.len().max(1) as f64;
-    println!("== packing outcome: {title}, {mean_items:.1} objects on average) ==");
-    println!(
-        "{:<10} {:>8} {:>11} {:>10} {:>13} {:>15} {:>9}",
-        "policy", "in box", "box filled", "completed", "fragile over", "orders w/ over", "wall s"
+    let jobs = args.jobs.max(1);
+    say!(
+        args,
+        "== packing outcome: {title}, {mean_items:.1} objects on average); {jobs} orders packed in parallel, one world each =="
     );
-    let model = beam3::load(&args.policy);
+    say!(
+        args,
+        "{:<10} {:>8} {:>10} {:>11} {:>10} {:>13} {:>15} {:>9}",
+        "policy",
+        "in box",
+        "below rim",
+        "box filled",
+        "completed",
+        "fragile over",
+        "orders w/ over",
+        "wall s"
+    );
+    let model = args
+        .policy
+        .iter()
+        .any(|p| p == "beam3" || p == "planner")
+        .then(sequence::Model::builtin);
+    let mut figures = Vec::new();
     for name in &args.policy {
+        if !["random", "heuristic", "beam3", "planner", "people"].contains(&name.as_str()) {
+            anyhow::bail!("unknown policy `{name}` (random, heuristic, beam3, planner, people)");
+        }
+        if name == "people" && orders.iter().any(|o| o.people.is_none()) {
+            say!(args, "{name:<10} (only BoxED scenes have people's orders)");
+            continue;
+        }
         let start = Instant::now();
-        let mut stats = Stats::default();
-        for (k, order) in orders.iter().enumerate() {
-            let items = &order.items;
-            let mut cfg = config.clone();
-            cfg.cell.seed = args.seed.wrapping_add(k as u64);
-            cfg.cell.layout = order.layout.clone();
-            let out = match name.as_str() {
-                "random" | "heuristic" => {
-                    let sequence = if name == "random" {
-                        policy::random(items, args.seed.wrapping_mul(31).wrapping_add(k as u64))
-                    } else {
-                        policy::heuristic(catalog, items)
-                    };
-                    run_order(
-                        &cfg,
-                        catalog,
-                        &order.id,
-                        items,
-                        policy::scripted(sequence),
-                        &mut NoObserver,
-                    )
-                }
-                "beam3" => {
-                    let next = |placed: &[String]| {
-                        let mut left = items.clone();
-                        for p in placed {
-                            if let Some(i) = left.iter().position(|x| x == p) {
-                                left.remove(i);
+        let next = AtomicUsize::new(0);
+        let mut outs: Vec<(usize, EpisodeOutcome)> = std::thread::scope(|scope| {
+            let workers: Vec<_> = (0..jobs)
+                .map(|_| {
+                    scope.spawn(|| {
+                        let mut done = Vec::new();
+                        loop {
+                            let k = next.fetch_add(1, Ordering::Relaxed);
+                            let Some(order) = orders.get(k) else { break };
+                            if let Some(out) =
+                                pack_one(name, k, order, args, config, catalog, model.as_ref())
+                            {
+                                done.push((k, out));
                             }
                         }
-                        if left.is_empty() {
-                            return Ok(None);
-                        }
-                        beam3::next(
-                            model.as_ref().expect("loaded when beam3 is asked for"),
-                            placed,
-                            &left,
-                        )
-                    };
-                    run_order(&cfg, catalog, &order.id, items, next, &mut NoObserver)
-                }
-                other => anyhow::bail!("unknown policy `{other}` (random, heuristic, beam3)"),
-            };
+                        done
+                    })
+                })
+                .collect();
+            workers
+                .into_iter()
+                .flat_map(|w| w.join().unwrap_or_default())
+                .collect()
+        });
+        outs.sort_by_key(|(k, _)| *k);
+        let mut stats = Stats::default();
+        for (k, out) in &outs {
             if args.verbose {
-                let in_box = out.objects.iter().filter(|o| o.in_box).count();
+                let (in_box, below) = out.in_box_count();
                 let filled: f64 = out
                     .objects
                     .iter()
                     .filter(|o| o.in_box)
                     .filter_map(|o| catalog.get(&o.name).map(|s| s.volume()))
                     .sum();
-                println!(
-                    "  {name} {}: {in_box}/{} in box, {:.0}% filled, {:?}",
-                    order.id,
+                say!(
+                    args,
+                    "  {name} {}: {in_box}/{} in box ({below} below the rim), {:.0}% filled, {:?}",
+                    orders[*k].id,
                     out.objects.len(),
                     100.0 * filled / catalog.box_spec.volume(),
                     out.outcome
                 );
-                let packed: Vec<&str> = out.objects.iter().map(|o| o.object.as_str()).collect();
-                println!("    {}", packed.join(", "));
             }
-            stats.add(&out, catalog);
+            stats.add(out, catalog);
         }
-        println!(
-            "{:<10} {:>7.1}% {:>10.1}% {:>9.1}% {:>12.1}% {:>14.1}% {:>9.1}",
+        stats.wall_s = start.elapsed().as_secs_f64();
+        say!(
+            args,
+            "{:<10} {:>7.1}% {:>9.1}% {:>10.1}% {:>9.1}% {:>12.1}% {:>14.1}% {:>9.1}",
             name,
             100.0 * stats.in_box as f64 / stats.objects.max(1) as f64,
+            100.0 * stats.below_rim as f64 / stats.objects.max(1) as f64,
             100.0 * stats.volume_in_box / (stats.orders.max(1) as f64 * catalog.box_spec.volume()),
             100.0 * stats.done as f64 / stats.orders.max(1) as f64,
             100.0 * stats.fragile_over as f64 / stats.fragile.max(1) as f64,
             100.0 * stats.orders_over as f64 / stats.orders.max(1) as f64,
-            start.elapsed().as_secs_f64()
+            stats.wall_s
         );
         let mut reasons: Vec<(String, usize)> = Vec::new();
         for r in &stats.reasons {
@@ -269,33 +399,11 @@ fn packing_outcome(
         }
         if !reasons.is_empty() {
             let text: Vec<String> = reasons.iter().map(|(k, n)| format!("{k}: {n}")).collect();
-            println!("{:<10} failures: {}", "", text.join(", "));
+            say!(args, "{:<10} failures: {}", "", text.join(", "));
         }
+        figures.push((name.clone(), stats));
     }
-    Ok(())
-}
-
-/// The Beam-3 policy: the paper's method from the `sequence` crate's built-in model.
-mod beam3 {
-    pub type Model = sequence::Model;
-
-    pub fn load(policies: &[String]) -> Option<Model> {
-        policies
-            .iter()
-            .any(|p| p == "beam3")
-            .then(sequence::Model::builtin)
-    }
-
-    pub fn next(
-        model: &Model,
-        placed: &[String],
-        left: &[String],
-    ) -> Result<Option<String>, String> {
-        let plan = model
-            .plan("beam3", placed, left)
-            .map_err(|e| e.to_string())?;
-        Ok(plan.objects.into_iter().next())
-    }
+    Ok(figures)
 }
 
 #[derive(Default)]
@@ -304,12 +412,14 @@ struct Stats {
     done: usize,
     objects: usize,
     in_box: usize,
+    below_rim: usize,
     fragile: usize,
     fragile_over: usize,
     orders_over: usize,
     /// Sum of the bounding volumes (m^3) of the objects that ended in the box.
     volume_in_box: f64,
     reasons: Vec<String>,
+    wall_s: f64,
 }
 
 impl Stats {
@@ -326,7 +436,9 @@ impl Stats {
             OrderOutcome::Failed(r) => self.reasons.push(r.clone()),
         }
         self.objects += out.objects.len();
-        self.in_box += out.objects.iter().filter(|o| o.in_box).count();
+        let (in_box, below) = out.in_box_count();
+        self.in_box += in_box;
+        self.below_rim += below;
         self.fragile += out.fragile.len();
         let over = out.violations().len();
         self.fragile_over += over;
@@ -361,7 +473,7 @@ fn pile_step_time(config: &EpisodeConfig, catalog: &Catalog, items: &[String]) -
     }
     let per_step = start.elapsed().as_secs_f64() / steps as f64;
     let in_box = (0..cell.objects.len())
-        .filter(|&i| arm_sim::placement::in_box(&cell, i))
+        .filter(|&i| arm_sim::placement::in_box(&cell, i, config.place.max_above_rim))
         .count();
     (per_step, in_box)
 }
@@ -378,16 +490,17 @@ fn timed_episode(
         catalog,
         "bench",
         items,
-        policy::scripted(order),
+        &mut policy::scripted(order),
         &mut NoObserver,
     );
     (out, start.elapsed().as_secs_f64())
 }
 
-fn report_speed(what: &str, (out, wall): &(EpisodeOutcome, f64)) {
+fn report_speed(args: &Args, what: &str, (out, wall): &(EpisodeOutcome, f64)) {
     let in_box = out.objects.iter().filter(|o| o.in_box).count();
     let outside = out.outside_box();
-    println!(
+    say!(
+        args,
         "{what}: {:.1} s simulated in {:.2} s wall = {:.1}x real time ({} steps, {:.1} us/step); {} of {} objects in the box{}, {}",
         out.sim_time,
         wall,

@@ -1,259 +1,173 @@
-//! Where to put the next object in the box: a height-map heuristic with parry3d overlap checks and
-//! fragile-load limits.
+//! Where to put the next object in the box: a height-map search over the object's orientations,
+//! scored like the strongest published placers, then checked in rapier itself.
 //!
-//! 1. The box floor is rasterised in 5 mm cells; each cell's height is a ray cast straight down
-//!    against the objects already in the box (their real, settled poses), and remembers which object
-//!    it hit.
-//! 2. Candidates: the object in its rest orientation at yaw 0 or 90 degrees (box frame), its footprint
-//!    slid over the floor in 1 cm steps inside the walls. It would rest at the highest cell under its
-//!    footprint; candidates whose top would stand above the rim are dropped (box full).
-//! 3. Cost: snug first (least mean gap left under the object), then low, then the far side of the
-//!    box (away from the arm) first, then one side (left, +y) first, as people pack; poorly
-//!    supported spots cost extra (weights `W_*`).
-//! 4. Loads: the new object's weight is shared among the objects under it (by supporting cells) and
-//!    passed down through what supports them; a candidate is safe if every fragile object stays below
-//!    [`SAFETY`] of its load limit. Unsafe candidates are used only when there is no safe one (the
-//!    violation then shows in the measured loads).
-//! 5. The best candidates are checked with parry3d against the objects and the box walls; the first
-//!    that does not intersect (lifted by up to 9 mm) wins.
+//! 1. The box floor is rasterised in 5 mm cells ([`CELL`]); each cell's height is a ray cast
+//!    straight down against the objects already in the box (their real, settled poses), and
+//!    remembers which object it hit ([`HeightMap`]).
+//! 2. Orientations: the object's stable resting poses times yaws that a top-down grasp can hold
+//!    ([`crate::orient`]). For each, its underside is sampled on the same grid ([`Profile`]), so at a
+//!    grid position the object rests at the largest difference between box height and underside
+//!    height under its footprint: it sinks until some part touches (fruit settles between cans).
+//! 3. Candidate positions, as Wang & Hauser (ICRA 2019) and Zhao et al. (TOG 2023) take them: the
+//!    footprint against a wall or against a step of the height map (where an equal-height region
+//!    ends), on either side of it, and a finger's width away from it; every combination of such x
+//!    and y positions inside the walls (3 mm gap, [`WALL_GAP`]).
+//! 4. Kept when the top stands at most `max_above_rim` over the rim, it is stable (on the floor, or
+//!    its centre of mass over what it touches with at least [`MIN_SUPPORT`] of its flat underside
+//!    supported), and the fingers fit: the strips where they pass down beside the object (12 mm
+//!    thick, 20 mm wide, to 3 cm below its top) are clear of neighbours and walls.
+//! 5. Score ([`Weights`]), lower first: deepest bottom first with least gap left under it
+//!    (height-map minimisation), a low top (below the rim if it can be), the far end of the box
+//!    and its left side first (people start in a corner and fill along the long side); poorly
+//!    supported spots, footprints that waste the corners of their bounding rectangle (a box
+//!    turned 45 degrees), large footprints (a tall item standing leaves floor for the rest) and
+//!    regrasps cost extra.
+//! 6. Loads: the object's weight is shared among the objects under it and passed down through what
+//!    supports them ([`LoadBook`]); a candidate is safe if every fragile object stays below
+//!    [`SAFETY`] of its load limit; unsafe ones come after every safe one.
+//!    The arm must reach the place: carried in with its bottom 2 cm over the rim and over what
+//!    stands around the place, the TCP has to be within reach ([`crate::motion::reaches`]), so
+//!    tall objects go nearer the arm.
+//! 7. Candidates in score order are checked with parry3d against the objects and walls (at least
+//!    2 mm from each, lifted by up to 9 mm); one that does not rest flat on the floor is then dropped in a copy of the world
+//!    ([`verify`]): accepted if it moved less than 2 cm, tilted less than 15 degrees, is in the box
+//!    and overloads nothing fragile; otherwise the next (at most `verify_budget` drops a
+//!    placement; when all fail, the first that at least stayed in the box without an overload).
+
+mod height_map;
+mod load_book;
+pub mod verify;
+
+pub use height_map::{HeightMap, Profile, Sample};
+pub use load_book::LoadBook;
+pub use verify::Verdict;
 
 use crate::cell::Cell;
-use rapier3d::math::{Pose, Real, Rotation, Vector};
-use rapier3d::parry::query::Ray;
+use crate::grasp::GRASP_DEPTH;
+use crate::motion;
+use crate::orient::{self, Orientation};
+use rapier3d::math::{Pose, Real, Vector};
 
-/// Height-map cell size (m).
+/// Height-map cell size and candidate grid (m).
 pub const CELL: f64 = 0.005;
-/// Candidate position step (m).
-pub const STEP: f64 = 0.005;
-/// Share of a load limit the heuristic allows itself.
+/// Share of a load limit the placement allows itself.
 pub const SAFETY: f64 = 0.6;
 /// Gap left between an object's footprint and the walls (m).
 pub const WALL_GAP: f64 = 0.003;
-/// Cost weights: mean gap (m) left under the object, resting height (m), far side first and
-/// left side first (0..1 across the box), unsupported share of the underside.
-pub const W_GAP: f64 = 1.0;
-pub const W_BASE: f64 = 0.3;
-pub const W_FAR: f64 = 0.02;
-pub const W_SIDE: f64 = 0.005;
-pub const W_SUPPORT: f64 = 0.03;
-
-/// Least share of the footprint that must rest on something (off the floor).
+/// Least share of the flat underside that must rest on something (off the floor).
 pub const MIN_SUPPORT: f64 = 0.3;
 /// How far above its resting height an object is released (m).
 pub const CLEARANCE: f64 = 0.004;
-/// How far an object may stand above the rim and still count as in the box (m).
+/// How far (m) an object's top may stand above the rim and still count as below it.
 pub const RIM_TOLERANCE: f64 = 0.01;
+/// Slack (m) of the inner walls for "in the box".
+pub const WALL_SLACK: f64 = 0.005;
+/// A finger: thickness across the jaws and width along them (m, `urdf/arm.urdf`).
+pub const FINGER_THICKNESS: f64 = 0.012;
+pub const FINGER_WIDTH: f64 = 0.02;
 
-/// Heights over the box floor (box frame, z = 0 on the floor).
-#[derive(Debug, Clone)]
-pub struct HeightMap {
-    pub nx: usize,
-    pub ny: usize,
-    /// Box-frame (x, y) of cell (0, 0)'s centre.
-    pub origin: [f64; 2],
-    pub height: Vec<f64>,
-    /// Object whose surface the cell's height is (None: the floor).
-    pub owner: Vec<Option<usize>>,
+/// Cost weights. Lengths in metres, shares 0..1.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Weights {
+    /// Mean gap left under the object.
+    pub gap: f64,
+    /// Height of its lowest point (deepest first).
+    pub base: f64,
+    /// Height of its top.
+    pub top: f64,
+    /// How far its top stands above the rim.
+    pub above: f64,
+    /// Distance of its far side from the far wall (the box's long side runs away from the arm),
+    /// over the box length.
+    pub far: f64,
+    /// Distance of its left side from the left wall, over the box width.
+    pub side: f64,
+    /// Unsupported share of its flat underside.
+    pub support: f64,
+    /// A pose that needs a regrasp.
+    pub turn: f64,
+    /// Share of the footprint's bounding rectangle the object does not cover (a box turned 45
+    /// degrees wastes the corners around it).
+    pub waste: f64,
+    /// Share of the box floor the footprint covers (a tall item standing leaves room beside it).
+    pub area: f64,
 }
 
-impl HeightMap {
-    /// Rasterises the objects `placed` (cell indices) inside the box.
-    pub fn measure(cell: &Cell, placed: &[usize]) -> HeightMap {
-        let (hx, hy, depth) = cell.box_inner();
-        let nx = (2.0 * hx / CELL).floor() as usize;
-        let ny = (2.0 * hy / CELL).floor() as usize;
-        let origin = [-hx + CELL / 2.0, -hy + CELL / 2.0];
-        let mut height = vec![0.0; nx * ny];
-        let mut owner = vec![None; nx * ny];
-        let start_z = depth + 0.5;
-        let shapes: Vec<(usize, Pose, rapier3d::parry::bounding_volume::Aabb)> = placed
-            .iter()
-            .map(|&i| {
-                let pose = cell.box_frame.inv_mul(&cell.shape_pose(i));
-                (i, pose, cell.objects[i].shape.compute_aabb(&pose))
-            })
-            .collect();
-        for ix in 0..nx {
-            for iy in 0..ny {
-                let x = (origin[0] + ix as f64 * CELL) as Real;
-                let y = (origin[1] + iy as f64 * CELL) as Real;
-                let ray = Ray::new(
-                    Vector::new(x, y, start_z as Real),
-                    Vector::new(0.0, 0.0, -1.0),
-                );
-                let k = ix * ny + iy;
-                for (i, pose, aabb) in &shapes {
-                    if x < aabb.mins.x || x > aabb.maxs.x || y < aabb.mins.y || y > aabb.maxs.y {
-                        continue;
-                    }
-                    if let Some(toi) =
-                        cell.objects[*i]
-                            .shape
-                            .cast_ray(pose, &ray, start_z as Real + 1.0, true)
-                    {
-                        let z = start_z - toi as f64;
-                        if z > height[k] {
-                            height[k] = z;
-                            owner[k] = Some(*i);
-                        }
-                    }
-                }
-            }
-        }
-        HeightMap {
-            nx,
-            ny,
-            origin,
-            height,
-            owner,
+impl Default for Weights {
+    fn default() -> Self {
+        Weights {
+            gap: 1.0,
+            base: 0.3,
+            top: 0.02,
+            above: 0.02,
+            far: 0.02,
+            side: 0.005,
+            support: 0.03,
+            turn: 0.003,
+            waste: 0.01,
+            area: 0.03,
         }
     }
 }
 
-impl HeightMap {
-    /// Heights in cm, one character a 2x2 block of cells (debugging).
-    pub fn ascii(&self) -> String {
-        let mut s = String::new();
-        for iy in (0..self.ny).step_by(2).rev() {
-            for ix in (0..self.nx).step_by(2) {
-                let h = self.height[ix * self.ny + iy];
-                s.push(char::from_digit(((h * 100.0) as u32 / 2).min(35), 36).unwrap_or('#'));
-            }
-            s.push('\n');
+impl Weights {
+    /// Sets weights from `name=value` pairs separated by commas (`top=0.05,far=0.01`), for the
+    /// bench's comparisons.
+    pub fn set(&mut self, text: &str) -> Result<(), String> {
+        for pair in text.split(',').filter(|p| !p.trim().is_empty()) {
+            let (k, v) = pair
+                .split_once('=')
+                .ok_or_else(|| format!("weight `{pair}` is not name=value"))?;
+            let v: f64 = v
+                .trim()
+                .parse()
+                .map_err(|_| format!("weight `{pair}`: not a number"))?;
+            let slot = match k.trim() {
+                "gap" => &mut self.gap,
+                "base" => &mut self.base,
+                "top" => &mut self.top,
+                "above" => &mut self.above,
+                "far" => &mut self.far,
+                "side" => &mut self.side,
+                "support" => &mut self.support,
+                "turn" => &mut self.turn,
+                "waste" => &mut self.waste,
+                "area" => &mut self.area,
+                other => return Err(format!("unknown weight `{other}`")),
+            };
+            *slot = v;
         }
-        s
+        Ok(())
     }
 }
 
-/// Estimated static loads, kept across placements of an episode.
-#[derive(Debug, Clone, Default)]
-pub struct LoadBook {
-    /// For each placed object (cell index), the objects it rests on and the share of its load each
-    /// carries.
-    supports: Vec<(usize, Vec<(usize, f64)>)>,
-    /// Estimated weight (N) resting on each object.
-    load: Vec<(usize, f64)>,
+/// What shapes the placement.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlaceParams {
+    /// How far (m) a top may stand above the rim (placement and "in the box").
+    pub max_above_rim: f64,
+    pub weights: Weights,
+    /// Drop candidates in a copy of the world before taking them.
+    pub verify: bool,
+    /// Most drops per placement.
+    pub verify_budget: usize,
+    /// Simulated settling time (s) of a drop.
+    pub settle: f64,
+    /// A drop is accepted if the object moved less than this (m) and tilted less than `max_tilt`.
+    pub max_move: f64,
+    pub max_tilt: f64,
 }
 
-impl LoadBook {
-    fn supports_of(&self, i: usize) -> &[(usize, f64)] {
-        self.supports
-            .iter()
-            .find(|(o, _)| *o == i)
-            .map_or(&[], |(_, s)| s.as_slice())
-    }
-
-    /// Estimated weight (N) on object i.
-    pub fn load(&self, i: usize) -> f64 {
-        self.load
-            .iter()
-            .find(|(o, _)| *o == i)
-            .map_or(0.0, |(_, l)| *l)
-    }
-
-    /// Adds `w` newtons onto object `i` and everything under it; returns the per-object additions.
-    fn spread(&self, supports: &[(usize, f64)], w: f64, out: &mut Vec<(usize, f64)>, depth: usize) {
-        if depth > 32 {
-            return;
-        }
-        for &(o, share) in supports {
-            let add = w * share;
-            match out.iter_mut().find(|(x, _)| *x == o) {
-                Some(e) => e.1 += add,
-                None => out.push((o, add)),
-            }
-            self.spread(self.supports_of(o), add, out, depth + 1);
-        }
-    }
-
-    fn commit(&mut self, obj: usize, supports: Vec<(usize, f64)>, w: f64) {
-        let mut adds = Vec::new();
-        self.spread(&supports, w, &mut adds, 0);
-        for (o, a) in adds {
-            match self.load.iter_mut().find(|(x, _)| *x == o) {
-                Some(e) => e.1 += a,
-                None => self.load.push((o, a)),
-            }
-        }
-        self.supports.push((obj, supports));
-    }
-}
-
-/// One point of an object's underside: offset (m) from the body origin in the box frame, and how
-/// far (m) the underside there is above the object's lowest point.
-struct Sample {
-    dx: f64,
-    dy: f64,
-    b: f64,
-}
-
-/// An object's underside at a yaw, sampled on the height-map grid (ray casts up at the shape).
-struct Profile {
-    samples: Vec<Sample>,
-    /// Samples where the underside is flat (within 4 mm of the lowest point); at least 1.
-    flat: usize,
-    /// Footprint bounds relative to the body origin.
-    mins: [f64; 2],
-    maxs: [f64; 2],
-    height: f64,
-    /// Centre of mass (x, y) relative to the body origin.
-    com: [f64; 2],
-}
-
-impl Profile {
-    fn of(cell: &Cell, obj: usize, yaw: f64) -> Profile {
-        let o = &cell.objects[obj];
-        let rot = Rotation::from_rotation_z(yaw as Real) * o.rest;
-        let shape_pose = Pose::from_rotation(rot) * o.shape_local;
-        let (mins, maxs) = o.aabb_at(yaw);
-        let (mins, maxs) = (mins.as_dvec3(), maxs.as_dvec3());
-        let mut samples = Vec::new();
-        let kx = (
-            (mins.x / CELL).ceil() as i64,
-            (maxs.x / CELL).floor() as i64,
-        );
-        let ky = (
-            (mins.y / CELL).ceil() as i64,
-            (maxs.y / CELL).floor() as i64,
-        );
-        let below = mins.z - 0.1;
-        for ix in kx.0..=kx.1 {
-            for iy in ky.0..=ky.1 {
-                let (dx, dy) = (ix as f64 * CELL, iy as f64 * CELL);
-                let ray = Ray::new(
-                    Vector::new(dx as Real, dy as Real, below as Real),
-                    Vector::new(0.0, 0.0, 1.0),
-                );
-                if let Some(toi) = o.shape.cast_ray(&shape_pose, &ray, 1.0, true) {
-                    samples.push(Sample {
-                        dx,
-                        dy,
-                        b: (below + toi as f64 - mins.z).max(0.0),
-                    });
-                }
-            }
-        }
-        if samples.is_empty() {
-            samples.push(Sample {
-                dx: 0.0,
-                dy: 0.0,
-                b: 0.0,
-            });
-        }
-        let flat = samples.iter().filter(|s| s.b < 0.004).count().max(1);
-        let com = Rotation::from_rotation_z(yaw as Real)
-            * o.rest
-            * cell.world.bodies[o.body]
-                .mass_properties()
-                .local_mprops
-                .local_com;
-        Profile {
-            samples,
-            flat,
-            mins: [mins.x, mins.y],
-            maxs: [maxs.x, maxs.y],
-            height: maxs.z - mins.z,
-            com: [com.x as f64, com.y as f64],
+impl Default for PlaceParams {
+    fn default() -> Self {
+        PlaceParams {
+            max_above_rim: 0.10,
+            weights: Weights::default(),
+            verify: true,
+            verify_budget: 3,
+            settle: 0.3,
+            max_move: 0.02,
+            max_tilt: 15f64.to_radians(),
         }
     }
 }
@@ -263,109 +177,294 @@ impl Profile {
 pub struct Placement {
     /// Body pose of the object at release, in the world.
     pub pose: Pose,
-    /// Yaw in the box frame (0 or pi/2).
-    pub yaw: f64,
-    /// Height (box frame) of the surface it will rest on.
+    pub orientation: Orientation,
+    /// Height (box frame) of its lowest point and of its top when resting.
     pub base: f64,
+    pub top: f64,
     /// Objects it rests on, with the share of its weight each carries.
     pub supports: Vec<(usize, f64)>,
     /// Fragile objects this placement is expected to overload (estimate), if no safe place existed.
     pub overloads: Vec<usize>,
+    /// The drop test, when one was made.
+    pub verdict: Option<Verdict>,
+    /// Box-frame height its bottom must clear when carried in above the place: the rim and what
+    /// is in the box around the place, plus [`CARRY_CLEARANCE`].
+    pub carry_bottom: f64,
 }
+
+/// Clearance (m) of a carried object's bottom over the rim and what it passes.
+pub const CARRY_CLEARANCE: f64 = 0.02;
 
 struct Candidate {
     cost: f64,
-    yaw: f64,
+    /// Index into the object's profiles.
+    orientation: usize,
     x: f64,
     y: f64,
     base: f64,
+    top: f64,
     supports: Vec<(usize, f64)>,
     excess: f64,
     overloads: Vec<usize>,
+    /// Needs a drop test: it does not stand flat on the floor.
+    check: bool,
+    carry_bottom: f64,
 }
 
-/// Chooses where object `obj` goes, given the objects already in the box. `Err` says why nothing fits.
-pub fn choose(
+/// How much searching a call does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Search {
+    /// Is there any place at all? Stops at the first candidate that passes the map checks.
+    Any,
+    /// The best place, checked with parry3d and, where needed, by a drop in rapier.
+    Best,
+}
+
+/// The placement search of one episode: parameters and each object's profiles (they depend only
+/// on its shape, so they are sampled once).
+pub struct Placer {
+    pub params: PlaceParams,
+    profiles: Vec<Option<Vec<Profile>>>,
+}
+
+impl Placer {
+    pub fn new(params: PlaceParams) -> Placer {
+        Placer {
+            params,
+            profiles: Vec::new(),
+        }
+    }
+
+    fn profiles(&mut self, cell: &Cell, obj: usize) -> &[Profile] {
+        if self.profiles.len() < cell.objects.len() {
+            self.profiles.resize(cell.objects.len(), None);
+        }
+        self.profiles[obj].get_or_insert_with(|| {
+            let o = &cell.objects[obj];
+            orient::orientations(o, o.rest)
+                .into_iter()
+                .map(|p| Profile::of(cell, obj, p.rest, p.yaw))
+                .collect()
+        })
+    }
+
+    /// Chooses where object `obj` goes, given the objects already in the box. `Err` says why
+    /// nothing fits.
+    pub fn choose(
+        &mut self,
+        cell: &Cell,
+        obj: usize,
+        placed: &[usize],
+        book: &LoadBook,
+        search: Search,
+    ) -> Result<Placement, String> {
+        let params = self.params.clone();
+        let profiles = self.profiles(cell, obj).to_vec();
+        let o = &cell.objects[obj];
+        if profiles.is_empty() {
+            return Err(format!(
+                "{} cannot be grasped from the top in any pose (wider than the jaws open)",
+                o.id
+            ));
+        }
+        let map = HeightMap::measure(cell, placed);
+        let (candidates, fits_footprint) =
+            candidates(cell, obj, &profiles, &map, book, &params, search);
+        if candidates.is_empty() {
+            log::debug!("{}: no candidate\n{}", cell.objects[obj].id, map.ascii());
+            return Err(if fits_footprint {
+                format!("no room left in the box for {} (box full)", o.id)
+            } else {
+                format!("{} does not fit in the box", o.id)
+            });
+        }
+        let place = |c: &Candidate, pose: Pose, verdict: Option<Verdict>| {
+            let p = &profiles[c.orientation];
+            Placement {
+                pose,
+                orientation: Orientation {
+                    rest: p.rest,
+                    yaw: p.yaw,
+                    turned: p.rest.angle_between(o.rest) > 1e-3,
+                },
+                base: c.base,
+                top: c.top,
+                supports: c.supports.clone(),
+                overloads: c.overloads.clone(),
+                verdict,
+                carry_bottom: c.carry_bottom,
+            }
+        };
+        if search == Search::Any {
+            let c = &candidates[0];
+            let pose = candidate_pose(cell, &profiles[c.orientation], c.x, c.y, c.base);
+            return Ok(place(c, pose, None));
+        }
+        let mut drops = 0;
+        let mut failed: Vec<(usize, f64, f64)> = Vec::new();
+        let mut fallback: Option<Placement> = None;
+        for c in candidates.iter().take(200) {
+            let near = |f: &&(usize, f64, f64)| {
+                f.0 == c.orientation && (f.1 - c.x).abs() < 0.02 && (f.2 - c.y).abs() < 0.02
+            };
+            if failed.iter().any(|f| near(&f)) {
+                continue;
+            }
+            let Some(pose) = (0..4).find_map(|lift| {
+                let z = c.base + CLEARANCE + 0.003 * lift as f64;
+                let pose = candidate_pose(cell, &profiles[c.orientation], c.x, c.y, z);
+                (!intersects(cell, obj, &pose, placed)).then_some(pose)
+            }) else {
+                continue;
+            };
+            if !params.verify || !c.check {
+                return Ok(place(c, pose, None));
+            }
+            if drops >= params.verify_budget {
+                continue;
+            }
+            drops += 1;
+            let verdict = verify::drop_test(cell, obj, &pose, placed, &params);
+            log::debug!(
+                "{}: drop at ({:.3}, {:.3}) base {:.3}: {verdict:?}",
+                o.id,
+                c.x,
+                c.y,
+                c.base
+            );
+            if verdict.accepted(&params) {
+                return Ok(place(c, pose, Some(verdict)));
+            }
+            failed.push((c.orientation, c.x, c.y));
+            if fallback.is_none() && verdict.in_box && !verdict.overload {
+                fallback = Some(place(c, pose, Some(verdict)));
+            }
+        }
+        fallback.ok_or_else(|| format!("no stable place left in the box for {} (box full)", o.id))
+    }
+}
+
+/// Every candidate for `obj` over its profiles, best first; and whether any footprint fits the
+/// box at all.
+fn candidates(
     cell: &Cell,
     obj: usize,
-    placed: &[usize],
+    profiles: &[Profile],
+    map: &HeightMap,
     book: &LoadBook,
-) -> Result<Placement, String> {
+    params: &PlaceParams,
+    search: Search,
+) -> (Vec<Candidate>, bool) {
     let (hx, hy, depth) = cell.box_inner();
-    let map = HeightMap::measure(cell, placed);
     let o = &cell.objects[obj];
     let weight = o.spec.mass * 9.81;
-    let mut candidates = Vec::new();
+    let w = params.weights;
+    let limit = depth + params.max_above_rim - 0.001;
+    let (col_steps, row_steps) = map.steps();
+    let finger_cells = ((FINGER_THICKNESS + 0.002) / CELL).ceil() as i64;
+    let mut out = Vec::new();
     let mut fits_footprint = false;
-    for yaw in [0.0, std::f64::consts::FRAC_PI_2] {
-        let profile = Profile::of(cell, obj, yaw);
-        let (x0, x1) = (
-            -hx + WALL_GAP - profile.mins[0],
-            hx - WALL_GAP - profile.maxs[0],
-        );
-        let (y0, y1) = (
-            -hy + WALL_GAP - profile.mins[1],
-            hy - WALL_GAP - profile.maxs[1],
-        );
-        if x1 < x0 || y1 < y0 {
+    for (oi, p) in profiles.iter().enumerate() {
+        let turned = p.rest.angle_between(o.rest) > 1e-3;
+        let rectangle = ((p.span[1] - p.span[0] + 1) * (p.span[3] - p.span[2] + 1)) as f64;
+        let waste = 1.0 - p.samples.len() as f64 / rectangle.max(1.0);
+        let area = p.samples.len() as f64 / (map.nx * map.ny) as f64;
+        // Grid positions k: body origin at origin + k * CELL, so sample (mx, my) is cell k + m.
+        let k_range = |origin: f64, half: f64, lo: f64, hi: f64| {
+            let a = ((-half + WALL_GAP - lo - origin) / CELL - 1e-9).ceil() as i64;
+            let b = ((half - WALL_GAP - hi - origin) / CELL + 1e-9).floor() as i64;
+            (a, b)
+        };
+        let (kx0, kx1) = k_range(map.origin[0], hx, p.mins[0], p.maxs[0]);
+        let (ky0, ky1) = k_range(map.origin[1], hy, p.mins[1], p.maxs[1]);
+        if kx1 < kx0 || ky1 < ky0 {
             continue;
         }
         fits_footprint = true;
-        let nxs = ((x1 - x0) / STEP).floor() as usize + 1;
-        let nys = ((y1 - y0) / STEP).floor() as usize + 1;
-        for sx in 0..nxs {
-            for sy in 0..nys {
-                // Far side (+x) first: walk x down from x1, y down from y1 (left first).
-                let x = x1 - sx as f64 * STEP;
-                let y = y1 - sy as f64 * STEP;
-                let index = |s: &Sample| {
-                    let ix = ((x + s.dx - map.origin[0]) / CELL)
-                        .round()
-                        .clamp(0.0, (map.nx - 1) as f64) as usize;
-                    let iy = ((y + s.dy - map.origin[1]) / CELL)
-                        .round()
-                        .clamp(0.0, (map.ny - 1) as f64) as usize;
-                    ix * map.ny + iy
+        let xs = positions(&col_steps, (kx0, kx1), (p.span[0], p.span[1]), finger_cells);
+        let ys = positions(&row_steps, (ky0, ky1), (p.span[2], p.span[3]), finger_cells);
+        let (nx, ny) = (map.nx as i64, map.ny as i64);
+        for &kx in &xs {
+            for &ky in &ys {
+                let cell_of = |s: &Sample| {
+                    let (ix, iy) = (kx + s.mx as i64, ky + s.my as i64);
+                    (ix >= 0 && iy >= 0 && ix < nx && iy < ny).then(|| (ix * ny + iy) as usize)
                 };
-                // Resting height of the object's lowest point: it sinks until some part touches.
-                let base = profile
-                    .samples
-                    .iter()
-                    .map(|s| map.height[index(s)] - s.b)
-                    .fold(0.0, f64::max);
-                let top = base + profile.height;
-                if top > depth + RIM_TOLERANCE - 0.001 {
+                // Resting height of the lowest point: it sinks until some part touches.
+                let mut base: f64 = 0.0;
+                let mut inside = true;
+                for s in &p.samples {
+                    let Some(k) = cell_of(s) else {
+                        inside = false;
+                        break;
+                    };
+                    base = base.max(map.height[k] - s.b);
+                    if base + p.height > limit {
+                        inside = false;
+                        break;
+                    }
+                }
+                if !inside {
                     continue;
                 }
+                let top = base + p.height;
+                let x = map.origin[0] + kx as f64 * CELL;
+                let y = map.origin[1] + ky as f64 * CELL;
                 let mut touching = 0usize;
                 let mut owners: Vec<(usize, f64)> = Vec::new();
                 let (mut slo, mut shi) = ([f64::MAX; 2], [f64::MIN; 2]);
                 let mut gap = 0.0;
-                for smp in &profile.samples {
-                    let k = index(smp);
-                    gap += base + smp.b - map.height[k];
-                    if map.height[k] - smp.b >= base - 0.004 {
+                for s in &p.samples {
+                    let Some(k) = cell_of(s) else { continue };
+                    gap += base + s.b - map.height[k];
+                    if map.height[k] - s.b >= base - 0.004 {
                         touching += 1;
-                        slo = [slo[0].min(smp.dx), slo[1].min(smp.dy)];
-                        shi = [shi[0].max(smp.dx), shi[1].max(smp.dy)];
-                        if let Some(w) = map.owner[k] {
-                            match owners.iter_mut().find(|(x, _)| *x == w) {
+                        let (dx, dy) = (s.mx as f64 * CELL, s.my as f64 * CELL);
+                        slo = [slo[0].min(dx), slo[1].min(dy)];
+                        shi = [shi[0].max(dx), shi[1].max(dy)];
+                        if let Some(owner) = map.owner[k] {
+                            match owners.iter_mut().find(|(x, _)| *x == owner) {
                                 Some(e) => e.1 += 1.0,
-                                None => owners.push((w, 1.0)),
+                                None => owners.push((owner, 1.0)),
                             }
                         }
                     }
                 }
-                let support = (touching as f64 / profile.flat as f64).min(1.0);
+                let support = (touching as f64 / p.flat as f64).min(1.0);
+                let on_floor = base < 0.003;
                 // Stable: on the floor, or the centre of mass over what it touches, enough support.
                 let m = CELL / 2.0;
-                let stable = base < 0.003
+                let stable = on_floor
                     || (support >= MIN_SUPPORT
-                        && profile.com[0] >= slo[0] - m
-                        && profile.com[0] <= shi[0] + m
-                        && profile.com[1] >= slo[1] - m
-                        && profile.com[1] <= shi[1] + m);
-                if !stable {
+                        && p.com[0] >= slo[0] - m
+                        && p.com[0] <= shi[0] + m
+                        && p.com[1] >= slo[1] - m
+                        && p.com[1] <= shi[1] + m);
+                if !stable || !fingers_fit(map, p, x, y, top, depth, hx, hy) {
+                    continue;
+                }
+                // Carried in over the rim and whatever stands within 3 cm of its footprint; the
+                // arm must reach the TCP there (tall objects go nearer the arm).
+                let around = 6;
+                let mut carry_bottom = depth;
+                for ix in (kx + p.span[0] as i64 - around).max(0)
+                    ..=(kx + p.span[1] as i64 + around).min(nx - 1)
+                {
+                    for iy in (ky + p.span[2] as i64 - around).max(0)
+                        ..=(ky + p.span[3] as i64 + around).min(ny - 1)
+                    {
+                        carry_bottom = carry_bottom.max(map.height[(ix * ny + iy) as usize]);
+                    }
+                }
+                let carry_bottom = carry_bottom + CARRY_CLEARANCE;
+                let hang = p.height - GRASP_DEPTH.min(p.height / 2.0);
+                let tcp = cell.box_frame
+                    * Vector::new(
+                        (x + p.grip_centre[0]) as Real,
+                        (y + p.grip_centre[1]) as Real,
+                        (carry_bottom + hang) as Real,
+                    );
+                if !motion::reaches(cell, tcp) {
                     continue;
                 }
                 let n = touching.max(1) as f64;
@@ -383,75 +482,104 @@ pub fn choose(
                         }
                     }
                 }
-                let far = (x1 - x) / (2.0 * hx);
-                let side = (y1 - y) / (2.0 * hy);
-                let gap = gap / profile.samples.len() as f64;
-                let cost = W_GAP * gap
-                    + W_BASE * base
-                    + W_FAR * far
-                    + W_SIDE * side
-                    + W_SUPPORT * (1.0 - support);
-                candidates.push(Candidate {
+                let far = (hx - (x + p.maxs[0])) / (2.0 * hx);
+                let side = (hy - (y + p.maxs[1])) / (2.0 * hy);
+                let gap = gap / p.samples.len() as f64;
+                let cost = w.gap * gap
+                    + w.base * base
+                    + w.top * top
+                    + w.above * (top - depth).max(0.0)
+                    + w.far * far
+                    + w.side * side
+                    + w.support * (1.0 - support)
+                    + w.waste * waste
+                    + w.area * area
+                    + if turned { w.turn } else { 0.0 };
+                out.push(Candidate {
                     cost,
-                    yaw,
+                    orientation: oi,
                     x,
                     y,
                     base,
+                    top,
                     supports,
                     excess,
                     overloads,
+                    check: !(on_floor && p.flat_bottom),
+                    carry_bottom,
                 });
-            }
-        }
-    }
-    if candidates.is_empty() {
-        if std::env::var_os("ARM_SIM_DEBUG").is_some() {
-            eprintln!("{}", map.ascii());
-            eprintln!("{} aabb0 {:?} rest {:?}", o.id, o.aabb_at(0.0), o.rest);
-        }
-        return Err(if fits_footprint {
-            format!("no room left in the box for {} (box full)", o.id)
-        } else {
-            format!("{} does not fit in the box", o.id)
-        });
-    }
-    // Safe candidates first (by cost); then the least overloading.
-    candidates.sort_by(|a, b| {
-        let ka = (a.excess > 0.0, a.excess, a.cost);
-        let kb = (b.excess > 0.0, b.excess, b.cost);
-        ka.partial_cmp(&kb).unwrap_or(std::cmp::Ordering::Equal)
-    });
-    for c in candidates.iter().take(60) {
-        for lift in 0..4 {
-            let z = c.base + CLEARANCE + 0.003 * lift as f64;
-            let pose = candidate_pose(cell, obj, c.x, c.y, z, c.yaw);
-            if !intersects(cell, obj, &pose, placed) {
-                if std::env::var_os("ARM_SIM_DEBUG").is_some() {
-                    eprintln!(
-                        "{}: yaw {} x {:.3} y {:.3} base {:.3} lift {lift} excess {:.2}\n{}",
-                        o.id,
-                        c.yaw,
-                        c.x,
-                        c.y,
-                        c.base,
-                        c.excess,
-                        map.ascii()
-                    );
+                if search == Search::Any && excess == 0.0 {
+                    return (out, true);
                 }
-                return Ok(Placement {
-                    pose,
-                    yaw: c.yaw,
-                    base: c.base,
-                    supports: c.supports.clone(),
-                    overloads: c.overloads.clone(),
-                });
             }
         }
     }
-    Err(format!(
-        "no collision-free place in the box for {} (box full)",
-        o.id
-    ))
+    // Safe candidates first (by cost); then the least overloading. The sort is stable and the
+    // candidates come in a fixed order, so ties always break the same way.
+    out.sort_by(|a, b| {
+        (a.excess > 0.0)
+            .cmp(&(b.excess > 0.0))
+            .then(a.excess.total_cmp(&b.excess))
+            .then(a.cost.total_cmp(&b.cost))
+    });
+    (out, fits_footprint)
+}
+
+/// Grid positions along one axis for a footprint whose samples span cells `span` of the body
+/// origin: against either wall, and against each step of the height map from either side, touching
+/// it or a finger's width (`finger` cells) away; sorted, without repeats, inside `range`.
+fn positions(steps: &[bool], range: (i64, i64), span: (i32, i32), finger: i64) -> Vec<i64> {
+    let (lo, hi) = range;
+    let (m0, m1) = (span.0 as i64, span.1 as i64);
+    let mut out = vec![lo, hi, lo + finger, hi - finger];
+    for (c, _) in steps.iter().enumerate().filter(|(_, s)| **s) {
+        let c = c as i64;
+        // First footprint cell at c (the region right of the step), or last at c - 1 (left of it).
+        out.extend([c - m0, c - m0 + finger, c - 1 - m1, c - 1 - m1 - finger]);
+    }
+    out.retain(|k| (lo..=hi).contains(k));
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// True when both fingers can pass down beside the object at box (x, y) with its top at `top`: the
+/// strips they need (a finger's thickness beyond each face across the jaws, a finger's width
+/// along them, down to the finger tips) hold nothing higher than the tips, inside the walls or
+/// over their top.
+#[allow(clippy::too_many_arguments)] // the candidate's numbers, each used once
+fn fingers_fit(
+    map: &HeightMap,
+    p: &Profile,
+    x: f64,
+    y: f64,
+    top: f64,
+    depth: f64,
+    hx: f64,
+    hy: f64,
+) -> bool {
+    let tip = top - GRASP_DEPTH.min(p.height / 2.0);
+    let (cx, cy) = (x + p.grip_centre[0], y + p.grip_centre[1]);
+    let (ux, uy) = (p.jaw[0], p.jaw[1]);
+    let (vx, vy) = (-uy, ux);
+    for side in [-1.0, 1.0] {
+        for t in [0.002, 0.007, FINGER_THICKNESS] {
+            for s in [-FINGER_WIDTH / 2.0, 0.0, FINGER_WIDTH / 2.0] {
+                let d = side * (p.half_width + t);
+                let (px, py) = (cx + ux * d + vx * s, cy + uy * d + vy * s);
+                let outside = px.abs() > hx || py.abs() > hy;
+                let h = if outside {
+                    depth
+                } else {
+                    map.at(px, py, depth)
+                };
+                if h > tip - 0.002 {
+                    return false;
+                }
+            }
+        }
+    }
+    true
 }
 
 /// Records a placement in the load book.
@@ -463,24 +591,29 @@ pub fn commit(book: &mut LoadBook, cell: &Cell, obj: usize, placement: &Placemen
     );
 }
 
-/// World body pose with the object's footprint origin at box (x, y) and its bottom at box height z.
-fn candidate_pose(cell: &Cell, obj: usize, x: f64, y: f64, z: f64, yaw: f64) -> Pose {
-    let o = &cell.objects[obj];
-    let (mins, _) = o.aabb_at(yaw);
+/// World body pose with the profile's body origin at box (x, y) and its lowest point at box
+/// height z.
+fn candidate_pose(cell: &Cell, p: &Profile, x: f64, y: f64, z: f64) -> Pose {
     let local = Pose::from_parts(
-        Vector::new(x as Real, y as Real, (z - mins.z as f64) as Real),
-        Rotation::from_rotation_z(yaw as Real) * o.rest,
+        Vector::new(x as Real, y as Real, (z - p.mins[2]) as Real),
+        orient::rotation(p.rest, p.yaw),
     );
     cell.box_frame * local
 }
 
-/// parry3d check of object `obj` at body pose `pose` against the placed objects and the box.
+/// Least distance (m) a released object keeps from the objects and walls around it: the grid
+/// places a footprint up to a cell off its true edge, and a held object that brushes a neighbour
+/// on the way down pushes it.
+pub const SIDE_CLEARANCE: f64 = 0.002;
+
+/// parry3d check of object `obj` at body pose `pose` against the placed objects and the box:
+/// true when it comes closer than [`SIDE_CLEARANCE`] to any.
 pub fn intersects(cell: &Cell, obj: usize, pose: &Pose, placed: &[usize]) -> bool {
     let o = &cell.objects[obj];
     let shape_pose = *pose * o.shape_local;
     let hit = |p2: &Pose, s2: &dyn rapier3d::parry::shape::Shape| {
-        parry3d::query::intersection_test(&shape_pose, o.shape.as_ref(), p2, s2)
-            .map(|r| r.intersecting)
+        parry3d::query::distance(&shape_pose, o.shape.as_ref(), p2, s2)
+            .map(|d| (d.distance as f64) < SIDE_CLEARANCE)
             .unwrap_or(true)
     };
     placed
@@ -492,20 +625,70 @@ pub fn intersects(cell: &Cell, obj: usize, pose: &Pose, placed: &[usize]) -> boo
         })
 }
 
-/// True when object i's bounding box is inside the box (walls with 5 mm slack, top at most
-/// [`RIM_TOLERANCE`] above the rim).
-pub fn in_box(cell: &Cell, i: usize) -> bool {
+/// Where an object ended relative to the box.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoxFit {
+    /// Its bounding box inside the inner walls ([`WALL_SLACK`]) and not below the floor.
+    pub within_walls: bool,
+    /// It rests on the box floor or touches an object that is within the walls (so it is not
+    /// lying on a wall top or on the table).
+    pub supported: bool,
+    /// How far (m) its top stands above the rim (negative: below).
+    pub above_rim: f64,
+}
+
+impl BoxFit {
+    /// In the box, as people and the literature count it: within the walls, resting on the box
+    /// or on what is in it, the top at most `max_above_rim` over the rim.
+    pub fn in_box(&self, max_above_rim: f64) -> bool {
+        self.within_walls && self.supported && self.above_rim <= max_above_rim + 1e-6
+    }
+
+    /// In the box with its top at most [`RIM_TOLERANCE`] over the rim.
+    pub fn below_rim(&self, max_above_rim: f64) -> bool {
+        self.in_box(max_above_rim) && self.above_rim <= RIM_TOLERANCE
+    }
+}
+
+/// Where object `i` is now relative to the box.
+pub fn box_fit(cell: &Cell, i: usize) -> BoxFit {
     let (hx, hy, depth) = cell.box_inner();
-    let local = cell.box_frame.inv_mul(&cell.shape_pose(i));
-    let aabb = cell.objects[i].shape.compute_aabb(&local);
-    let (lo, hi) = (aabb.mins.as_dvec3(), aabb.maxs.as_dvec3());
-    let slack = 0.005;
-    lo.x >= -hx - slack
-        && hi.x <= hx + slack
-        && lo.y >= -hy - slack
-        && hi.y <= hy + slack
-        && lo.z >= -slack
-        && hi.z <= depth + RIM_TOLERANCE
+    let walls = |j: usize| {
+        let local = cell.box_frame.inv_mul(&cell.shape_pose(j));
+        let aabb = cell.objects[j].shape.compute_aabb(&local);
+        let (lo, hi) = (aabb.mins.as_dvec3(), aabb.maxs.as_dvec3());
+        let s = WALL_SLACK;
+        let within =
+            lo.x >= -hx - s && hi.x <= hx + s && lo.y >= -hy - s && hi.y <= hy + s && lo.z >= -s;
+        (within, lo.z, hi.z)
+    };
+    let (within_walls, bottom, top) = walls(i);
+    let collider = cell.objects[i].collider;
+    let supported = bottom < 0.003
+        || cell
+            .world
+            .narrow_phase
+            .contact_pairs_with(collider)
+            .filter(|pair| pair.has_any_active_contact())
+            .any(|pair| {
+                let other = if pair.collider1 == collider {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                cell.box_colliders.contains(&other)
+                    || cell.object_of(other).is_some_and(|j| j != i && walls(j).0)
+            });
+    BoxFit {
+        within_walls,
+        supported,
+        above_rim: top - depth,
+    }
+}
+
+/// True when object `i` is in the box (see [`BoxFit::in_box`]).
+pub fn in_box(cell: &Cell, i: usize, max_above_rim: f64) -> bool {
+    box_fit(cell, i).in_box(max_above_rim)
 }
 
 #[cfg(test)]
@@ -521,7 +704,7 @@ mod tests {
             &catalog,
             &["006 mustard bottle".to_string()],
         )
-        .unwrap();
+        .expect("cell");
         let (mins, maxs) = c.objects[0].aabb_at(0.0);
         let pose =
             c.box_frame * Pose::from_parts(Vector::new(0.0, 0.0, -mins.z), c.objects[0].rest);
@@ -529,11 +712,43 @@ mod tests {
         c.world.step();
         let map = HeightMap::measure(&c, &[0]);
         let top = map.height.iter().cloned().fold(0.0, f64::max);
-        eprintln!("{}", map.ascii());
         assert!(
             (top - (maxs.z - mins.z) as f64).abs() < 0.003,
             "top {top} vs {}",
             maxs.z - mins.z
         );
+    }
+
+    #[test]
+    fn candidate_positions_are_walls_and_both_sides_of_each_step() {
+        let mut steps = vec![false; 20];
+        steps[10] = true;
+        // Footprint cells -2..=2 of the origin, origin allowed at 2..=17, fingers 3 cells.
+        let xs = positions(&steps, (2, 17), (-2, 2), 3);
+        assert_eq!(xs, vec![2, 4, 5, 7, 12, 14, 15, 17]);
+    }
+
+    #[test]
+    fn the_first_object_goes_into_the_far_left_corner() {
+        let catalog = catalog::Catalog::builtin();
+        let c = Cell::new(
+            &CellConfig::default(),
+            &catalog,
+            &["004 sugar box".to_string()],
+        )
+        .expect("cell");
+        let mut placer = Placer::new(PlaceParams::default());
+        let p = placer
+            .choose(&c, 0, &[], &LoadBook::default(), Search::Best)
+            .expect("an empty box has room");
+        let local = c.box_frame.inv_mul(&p.pose);
+        let (hx, hy, _) = c.box_inner();
+        // Far (+x) and left (+y): within a finger's clearance of both walls.
+        let aabb = c.objects[0]
+            .shape
+            .compute_aabb(&(local * c.objects[0].shape_local));
+        assert!(hx - aabb.maxs.x as f64 <= 0.02, "far side {:?}", aabb);
+        assert!(hy - aabb.maxs.y as f64 <= 0.02, "left side {:?}", aabb);
+        assert!(p.base.abs() < 1e-9);
     }
 }

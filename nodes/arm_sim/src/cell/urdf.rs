@@ -1,0 +1,231 @@
+//! The fixed part of the cell, read from URDF with rapier3d-urdf: `urdf/cell.urdf` (table, box and
+//! arm mount, each link with collision geometry a fixed body) and `urdf/arm.urdf` (the arm, one
+//! kinematic multibody whose joints follow the IK exactly).
+
+use super::groups;
+use rapier3d::math::Pose;
+use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+use std::path::Path;
+
+use super::CellError;
+use catalog::Catalog;
+
+/// A movable arm joint, as in `/joint_states`.
+#[derive(Debug, Clone)]
+pub struct ArmJoint {
+    pub name: String,
+    /// Multibody link the joint moves.
+    pub link_id: usize,
+    /// Index of the joint's single degree of freedom in the multibody's generalized coordinates.
+    pub dof: usize,
+    /// Index into `MultibodyJoint::coords()` holding the joint value.
+    pub coord: usize,
+    pub is_finger: bool,
+}
+
+/// The arm as it sits in the world.
+#[derive(Debug, Clone)]
+pub struct Arm {
+    /// URDF link name and rigid body, for every link.
+    pub links: Vec<(String, RigidBodyHandle)>,
+    /// Movable joints in URDF order (6 arm joints, 2 fingers).
+    pub joints: Vec<ArmJoint>,
+    pub multibody: MultibodyIndex,
+    pub tcp_link: usize,
+    pub tcp_body: RigidBodyHandle,
+    /// Pose of `base_link` in the world.
+    pub mount: Pose,
+}
+
+impl Arm {
+    /// Multibody link ids of the finger joints (kept out of the arm's IK).
+    pub fn finger_links(&self) -> Vec<usize> {
+        self.joints
+            .iter()
+            .filter(|j| j.is_finger)
+            .map(|j| j.link_id)
+            .collect()
+    }
+}
+
+/// Frames of `cell.urdf`, resolved into the world.
+pub(super) struct CellFrames {
+    pub table: Pose,
+    pub box_frame: Pose,
+    pub mount: Pose,
+}
+
+/// Loads `cell.urdf`: every link with collision geometry becomes a fixed body; returns the frames.
+pub(super) fn load_cell_urdf(
+    world: &mut PhysicsWorld,
+    dir: &Path,
+    catalog: &Catalog,
+) -> Result<(CellFrames, Vec<ColliderHandle>), CellError> {
+    let path = dir.join("cell.urdf");
+    let blueprint = ColliderBuilder::default()
+        .density(0.0)
+        .friction(catalog.material.friction as Real)
+        .restitution(catalog.material.restitution as Real)
+        .collision_groups(InteractionGroups::new(
+            groups::STATIC,
+            groups::OBJECT,
+            InteractionTestMode::And,
+        ));
+    let options = UrdfLoaderOptions {
+        collider_blueprint: blueprint,
+        squeeze_empty_fixed_links: false,
+        apply_imported_mass_props: false,
+        ..Default::default()
+    };
+    let (robot, urdf) =
+        UrdfRobot::from_file(&path, options, None).map_err(|e| CellError::Urdf {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+    let mut table = None;
+    let mut box_frame = None;
+    let mut mount = None;
+    let mut box_colliders = Vec::new();
+    for link in robot.links {
+        let name = urdf.links[link.urdf_link_index].name.as_str();
+        let pose = *link.body.position();
+        match name {
+            "table" => table = Some(pose),
+            "box" => box_frame = Some(pose),
+            "arm_mount" => mount = Some(pose),
+            _ => {}
+        }
+        if link.colliders.is_empty() {
+            continue;
+        }
+        let body = world.bodies.insert(RigidBodyBuilder::fixed().pose(pose));
+        for c in link.colliders {
+            let h = world
+                .colliders
+                .insert_with_parent(c.collider, body, &mut world.bodies);
+            if name == "box" {
+                box_colliders.push(h);
+            }
+        }
+    }
+    let missing =
+        |what: &str| CellError::Invalid(format!("{} has no link `{what}`", path.display()));
+    let frames = CellFrames {
+        table: table.ok_or_else(|| missing("table"))?,
+        box_frame: box_frame.ok_or_else(|| missing("box"))?,
+        mount: mount.ok_or_else(|| missing("arm_mount"))?,
+    };
+    Ok((frames, box_colliders))
+}
+
+/// Loads `arm.urdf` as a kinematic multibody at `mount`. Joint limits are cleared (an all-kinematic
+/// multibody with limits panics in rapier 0.36); the motion module enforces the finger range.
+pub(super) fn load_arm(
+    world: &mut PhysicsWorld,
+    dir: &Path,
+    mount: Pose,
+) -> Result<Arm, CellError> {
+    let path = dir.join("arm.urdf");
+    let blueprint =
+        ColliderBuilder::default()
+            .density(0.0)
+            .collision_groups(InteractionGroups::new(
+                groups::ARM,
+                Group::NONE,
+                InteractionTestMode::And,
+            ));
+    let options = UrdfLoaderOptions {
+        collider_blueprint: blueprint,
+        make_roots_fixed: true,
+        shift: mount,
+        ..Default::default()
+    };
+    let (mut robot, urdf) =
+        UrdfRobot::from_file(&path, options, None).map_err(|e| CellError::Urdf {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+    for j in &mut robot.joints {
+        j.joint.limit_axes = JointAxesMask::empty();
+    }
+    let link_names: Vec<String> = robot
+        .links
+        .iter()
+        .map(|l| urdf.links[l.urdf_link_index].name.clone())
+        .collect();
+    let joint_names: Vec<(String, bool)> = robot
+        .joints
+        .iter()
+        .map(|j| {
+            let uj = &urdf.joints[j.urdf_joint_index];
+            (
+                uj.name.clone(),
+                !matches!(uj.joint_type, rapier3d_urdf::urdf_rs::JointType::Fixed),
+            )
+        })
+        .collect();
+    let handles = robot.insert_using_multibody_joints(
+        &mut world.bodies,
+        &mut world.colliders,
+        &mut world.multibody_joints,
+        UrdfMultibodyOptions::JOINTS_ARE_KINEMATIC | UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+    );
+    let links: Vec<(String, RigidBodyHandle)> = link_names
+        .iter()
+        .cloned()
+        .zip(handles.links.iter().map(|l| l.body))
+        .collect();
+    let body_of = |name: &str| links.iter().find(|(n, _)| n == name).map(|(_, h)| *h);
+    let tcp_body =
+        body_of("tcp").ok_or_else(|| CellError::Invalid("arm.urdf has no link `tcp`".into()))?;
+    let tcp = *world
+        .multibody_joints
+        .rigid_body_link(tcp_body)
+        .ok_or_else(|| CellError::Invalid("`tcp` is not part of the arm's multibody".into()))?;
+    // The first forward kinematics turns the fixed root's free joint into a fixed one, which
+    // renumbers the generalized coordinates: do it before reading them.
+    let no_multibody = || CellError::Invalid("the arm's multibody is missing".into());
+    let mb = world
+        .multibody_joints
+        .get_multibody_mut(tcp.multibody)
+        .ok_or_else(no_multibody)?;
+    mb.forward_kinematics(&world.bodies, true);
+    mb.update_rigid_bodies(&mut world.bodies, true);
+    let mb = world
+        .multibody_joints
+        .get_multibody(tcp.multibody)
+        .ok_or_else(no_multibody)?;
+    let mut joints = Vec::new();
+    for (jh, (name, movable)) in handles.joints.iter().zip(joint_names) {
+        if !movable {
+            continue;
+        }
+        let bad = |what: &str| CellError::Invalid(format!("arm.urdf joint {name}: {what}"));
+        let link_id = world
+            .multibody_joints
+            .rigid_body_link(jh.link2)
+            .ok_or_else(|| bad("its link is not in the multibody"))?
+            .id;
+        let link = mb.link(link_id).ok_or_else(|| bad("no such link"))?;
+        let locked = link.joint.data.locked_axes.bits();
+        let coord = (0..6)
+            .find(|i| locked & (1 << i) == 0)
+            .ok_or_else(|| bad("a movable joint with no free axis"))? as usize;
+        joints.push(ArmJoint {
+            is_finger: name.contains("finger"),
+            name,
+            link_id,
+            dof: link.assembly_id(),
+            coord,
+        });
+    }
+    Ok(Arm {
+        links,
+        joints,
+        multibody: tcp.multibody,
+        tcp_link: tcp.id,
+        tcp_body,
+        mount,
+    })
+}

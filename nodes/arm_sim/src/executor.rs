@@ -1,0 +1,290 @@
+//! The node's step: one `/packing_sequence` in; the order's final `/order_status` and its
+//! `/placements` out. The node's `main.rs` only moves messages between DDS and this type.
+//!
+//! [`Executor::execute`] chooses the table layout (a BoxED scene's table when the `scene`
+//! parameter names one, else the automatic layout), runs the order ([`run_order`]) with the
+//! planner behind [`NextObject`], keeps simulated time running on across orders (so `/clock` never
+//! goes back), and maps the outcome to messages: FAILED with the reason or DONE, and one
+//! `PlacementResult` per object whose `note` says where it is (in the box, below the rim or how
+//! far above it, turned by a regrasp, or why it is not in the box).
+
+use crate::cell::tf_frame_id;
+use crate::episode::{run_order, EpisodeConfig, EpisodeOutcome, Observer, OrderOutcome, Snapshot};
+use crate::next_object::NextObject;
+use crate::scene::SceneTable;
+use crate::FramePose;
+use catalog::Catalog;
+use packing_msgs::builtin_interfaces::Time;
+use packing_msgs::geometry_msgs;
+use packing_msgs::msg::{OrderStatus, PlacementResult};
+
+/// Executes orders one after another in fresh cells.
+pub struct Executor {
+    pub config: EpisodeConfig,
+    pub catalog: Catalog,
+    /// The BoxED table orders are laid out as, if any.
+    pub scene: Option<SceneTable>,
+    /// Simulated time (s) at which the next order starts.
+    sim_offset: f64,
+}
+
+/// What one order did.
+#[derive(Debug, Clone)]
+pub struct Execution {
+    /// The final state (`OrderStatus::DONE` or `FAILED`) and the reason.
+    pub state: u8,
+    pub reason: String,
+    /// One per object: packed ones in packing order, then those left on the table.
+    pub placements: Vec<PlacementResult>,
+    /// The episode, when it ran (not when the layout was impossible).
+    pub outcome: Option<EpisodeOutcome>,
+    /// One line for the log.
+    pub summary: String,
+}
+
+impl Executor {
+    pub fn new(config: EpisodeConfig, catalog: Catalog, scene: Option<SceneTable>) -> Executor {
+        Executor {
+            config,
+            catalog,
+            scene,
+            sim_offset: 0.0,
+        }
+    }
+
+    /// Simulated time (s) at which the next order starts: add it to a [`Snapshot`]'s time.
+    pub fn sim_offset(&self) -> f64 {
+        self.sim_offset
+    }
+
+    /// How orders are laid out on the table, for the log.
+    pub fn layout_note(&self) -> String {
+        self.scene
+            .as_ref()
+            .map_or("automatically".to_string(), |t| {
+                format!("as on the table of {}", t.key)
+            })
+    }
+
+    /// Runs one order: `objects` are the items laid out on the table.
+    pub fn execute(
+        &mut self,
+        order_id: &str,
+        objects: &[String],
+        planner: &mut dyn NextObject,
+        observer: &mut dyn Observer,
+    ) -> Execution {
+        let mut config = self.config.clone();
+        if let Some(table) = &self.scene {
+            match table.layout_for(objects, &self.catalog) {
+                Ok(layout) => config.cell.layout = layout,
+                Err(e) => {
+                    return Execution {
+                        state: OrderStatus::FAILED,
+                        reason: e.to_string(),
+                        placements: Vec::new(),
+                        outcome: None,
+                        summary: format!("failed {order_id}: {e}"),
+                    }
+                }
+            }
+        }
+        let start = std::time::Instant::now();
+        let out = run_order(&config, &self.catalog, order_id, objects, planner, observer);
+        self.sim_offset += out.sim_time;
+        let (in_box, below) = out.in_box_count();
+        let (state, reason, summary) = match &out.outcome {
+            OrderOutcome::Done => (
+                OrderStatus::DONE,
+                String::new(),
+                format!(
+                    "done {order_id}: {in_box} of {} objects in the box ({below} below the rim), {} fragile overloads, {:.1} s simulated in {:.2} s",
+                    out.objects.len(),
+                    out.violations().len(),
+                    out.sim_time,
+                    start.elapsed().as_secs_f64()
+                ),
+            ),
+            OrderOutcome::Failed(reason) => (
+                OrderStatus::FAILED,
+                reason.clone(),
+                format!("failed {order_id}: {reason}"),
+            ),
+        };
+        Execution {
+            state,
+            reason,
+            placements: placement_results(&out, self.config.place.max_above_rim),
+            outcome: Some(out),
+            summary,
+        }
+    }
+}
+
+/// A pose as a message.
+pub fn pose_msg(p: &FramePose) -> geometry_msgs::Pose {
+    let [x, y, z] = p.position;
+    let [qx, qy, qz, qw] = p.orientation;
+    geometry_msgs::Pose {
+        position: geometry_msgs::Point { x, y, z },
+        orientation: geometry_msgs::Quaternion {
+            x: qx,
+            y: qy,
+            z: qz,
+            w: qw,
+        },
+    }
+}
+
+/// A pose as a transform message.
+pub fn transform_msg(p: &FramePose) -> geometry_msgs::Transform {
+    let geometry_msgs::Pose {
+        position,
+        orientation,
+    } = pose_msg(p);
+    geometry_msgs::Transform {
+        translation: geometry_msgs::Vector3 {
+            x: position.x,
+            y: position.y,
+            z: position.z,
+        },
+        rotation: orientation,
+    }
+}
+
+/// Every frame of a snapshot as `/tf` transforms (parent `world`), stamped `stamp`.
+pub fn transforms(s: &Snapshot, stamp: &Time) -> Vec<geometry_msgs::TransformStamped> {
+    s.frames
+        .iter()
+        .map(|(id, pose)| geometry_msgs::TransformStamped {
+            header: packing_msgs::std_msgs::Header {
+                stamp: stamp.clone(),
+                frame_id: "world".into(),
+            },
+            child_frame_id: tf_frame_id(id),
+            transform: transform_msg(pose),
+        })
+        .collect()
+}
+
+/// Simulated seconds as a stamp.
+pub fn sim_time(seconds: f64) -> Time {
+    Time::from_nanos((seconds * 1e9).round() as i64)
+}
+
+/// One message per object: packed ones in packing order, then those left on the table.
+pub fn placement_results(out: &EpisodeOutcome, max_above_rim: f64) -> Vec<PlacementResult> {
+    let failed = match &out.outcome {
+        OrderOutcome::Failed(r) => Some(r.as_str()),
+        OrderOutcome::Done => None,
+    };
+    out.objects
+        .iter()
+        .enumerate()
+        .map(|(index, o)| {
+            let frame = tf_frame_id(&o.object);
+            let cm = o.above_rim * 100.0;
+            let turned = if o.turned {
+                ", turned onto another face (modelled regrasp)"
+            } else {
+                ""
+            };
+            let note = match (o.placed, o.in_box) {
+                (true, true) if o.below_rim => format!("frame {frame}: in the box, below the rim{turned}"),
+                (true, true) => format!(
+                    "frame {frame}: in the box, its top {cm:.1} cm above the rim{turned}"
+                ),
+                (true, false) if o.above_rim > max_above_rim => format!(
+                    "frame {frame}: placed, but its top ended {cm:.1} cm above the rim (more than {:.1} cm)",
+                    max_above_rim * 100.0
+                ),
+                (true, false) => {
+                    format!("frame {frame}: placed, but ended outside the box")
+                }
+                (false, _) => match failed {
+                    Some(r) if r.contains(&o.object) => {
+                        format!("frame {frame}: not packed, it fit nowhere in the box")
+                    }
+                    Some(_) => format!("frame {frame}: not packed, the order failed before it"),
+                    None => format!("frame {frame}: not packed"),
+                },
+            };
+            PlacementResult {
+                stamp: Time::now(),
+                order_id: out.order_id.clone(),
+                object: o.name.clone(),
+                index: index as u32,
+                pose: pose_msg(&o.pose),
+                in_box: o.in_box,
+                fragile_below: o.fragile_below.iter().map(|f| f.object.clone()).collect(),
+                peak_load: o.fragile_below.iter().map(|f| f.peak_load).collect(),
+                load_limit: o.fragile_below.iter().map(|f| f.limit).collect(),
+                note,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::episode::NoObserver;
+    use crate::policy;
+
+    #[test]
+    fn an_order_ends_with_a_status_and_one_placement_per_object_and_the_clock_runs_on() {
+        let mut ex = Executor::new(EpisodeConfig::default(), Catalog::builtin(), None);
+        let items: Vec<String> = ["007 tuna fish can", "058 golf ball"]
+            .map(String::from)
+            .to_vec();
+        let mut planner = policy::scripted(items.clone());
+        let first = ex.execute("o1", &items, &mut planner, &mut NoObserver);
+        assert_eq!(
+            (first.state, first.reason.as_str()),
+            (OrderStatus::DONE, "")
+        );
+        assert_eq!(first.placements.len(), 2);
+        for (k, p) in first.placements.iter().enumerate() {
+            assert_eq!(p.index as usize, k);
+            assert!(p.in_box, "{}", p.note);
+            assert!(p.note.contains("in the box, below the rim"), "{}", p.note);
+        }
+        let offset = ex.sim_offset();
+        assert!(offset > 1.0);
+        // A planner that names what is not on the table fails the next order, and time runs on.
+        let mut wrong =
+            |_: &[String]| -> Result<Option<String>, String> { Ok(Some("013 apple".into())) };
+        let second = ex.execute("o2", &items, &mut wrong, &mut NoObserver);
+        assert_eq!(second.state, OrderStatus::FAILED);
+        assert!(
+            second.reason.contains("none is left on the table"),
+            "{}",
+            second.reason
+        );
+        assert!(second
+            .placements
+            .iter()
+            .all(|p| !p.in_box && p.note.contains("the order failed before it")));
+        assert!(ex.sim_offset() >= offset);
+    }
+
+    #[test]
+    fn an_item_the_scene_table_lacks_fails_the_order_before_it_runs() {
+        let scene = SceneTable {
+            key: "p1_s1".into(),
+            objects: vec![("018 plum".to_string(), [0.0, 1.0])],
+        };
+        let mut ex = Executor::new(EpisodeConfig::default(), Catalog::builtin(), Some(scene));
+        let items = vec!["058 golf ball".to_string()];
+        let mut planner = policy::scripted(items.clone());
+        let out = ex.execute("o", &items, &mut planner, &mut NoObserver);
+        assert_eq!(out.state, OrderStatus::FAILED);
+        assert!(
+            out.reason.contains("not on the table of scene p1_s1"),
+            "{}",
+            out.reason
+        );
+        assert!(out.outcome.is_none());
+        assert_eq!(ex.sim_offset(), 0.0);
+    }
+}

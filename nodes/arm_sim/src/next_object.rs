@@ -1,0 +1,30 @@
+//! Asking the planner what to pack next: the [`NextObject`] trait the executor calls before each
+//! pick. The node implements it over DDS with `cell_runtime::call` (sent again until a timeout:
+//! the planner answers from the order and what is placed alone); tests and the bench with plain
+//! callbacks and [`crate::policy`].
+
+/// The planner's answer.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct NextAnswer {
+    /// What to pack next (catalog name, or what people type); `None` when the order is done.
+    pub object: Option<String>,
+    /// The planned order of what is left after `object` (may be empty when the planner does not
+    /// say): where the executor looks when `object` fits nowhere now.
+    pub remaining: Vec<String>,
+}
+
+/// What the executor asks before every pick.
+pub trait NextObject {
+    /// `placed`: catalog names of what is in the box, in packing order.
+    fn next_object(&mut self, placed: &[String]) -> Result<NextAnswer, String>;
+}
+
+/// A callback that only names the next object (no remaining order).
+impl<F: FnMut(&[String]) -> Result<Option<String>, String>> NextObject for F {
+    fn next_object(&mut self, placed: &[String]) -> Result<NextAnswer, String> {
+        Ok(NextAnswer {
+            object: self(placed)?,
+            remaining: Vec::new(),
+        })
+    }
+}

@@ -1,0 +1,62 @@
+//! Estimated static loads on the objects in the box, kept across the placements of an episode: a
+//! new object's weight is shared among what it rests on and passed down the support graph.
+
+/// Estimated static loads, kept across placements of an episode.
+#[derive(Debug, Clone, Default)]
+pub struct LoadBook {
+    /// For each placed object (cell index), the objects it rests on and the share of its load each
+    /// carries.
+    supports: Vec<(usize, Vec<(usize, f64)>)>,
+    /// Estimated weight (N) resting on each object.
+    load: Vec<(usize, f64)>,
+}
+
+impl LoadBook {
+    fn supports_of(&self, i: usize) -> &[(usize, f64)] {
+        self.supports
+            .iter()
+            .find(|(o, _)| *o == i)
+            .map_or(&[], |(_, s)| s.as_slice())
+    }
+
+    /// Estimated weight (N) on object i.
+    pub fn load(&self, i: usize) -> f64 {
+        self.load
+            .iter()
+            .find(|(o, _)| *o == i)
+            .map_or(0.0, |(_, l)| *l)
+    }
+
+    /// Adds `w` newtons onto object `i` and everything under it; returns the per-object additions.
+    pub(super) fn spread(
+        &self,
+        supports: &[(usize, f64)],
+        w: f64,
+        out: &mut Vec<(usize, f64)>,
+        depth: usize,
+    ) {
+        if depth > 32 {
+            return;
+        }
+        for &(o, share) in supports {
+            let add = w * share;
+            match out.iter_mut().find(|(x, _)| *x == o) {
+                Some(e) => e.1 += add,
+                None => out.push((o, add)),
+            }
+            self.spread(self.supports_of(o), add, out, depth + 1);
+        }
+    }
+
+    pub(super) fn commit(&mut self, obj: usize, supports: Vec<(usize, f64)>, w: f64) {
+        let mut adds = Vec::new();
+        self.spread(&supports, w, &mut adds, 0);
+        for (o, a) in adds {
+            match self.load.iter_mut().find(|(x, _)| *x == o) {
+                Some(e) => e.1 += a,
+                None => self.load.push((o, a)),
+            }
+        }
+        self.supports.push((obj, supports));
+    }
+}

@@ -1,0 +1,223 @@
+//! Which object to pack next: the planner's choice, or, when that fits nowhere now, the next one
+//! of the planner's remaining order that does; an object that found no room is tried again once
+//! something new is in the box.
+//!
+//! The loop asks the planner ([`NextObject`]) with what is actually in the box, so a deviation
+//! from its plan is seen at the next call and it re-plans what is left. The order ends DONE when
+//! everything is in the box, and FAILED when nothing left fits anywhere (with the objects left
+//! out), when the planner errs or names an object that is not on the table, or when the arm fails.
+//! The physics sits behind [`Packer`], so the loop is tested without it.
+
+use crate::next_object::NextObject;
+use catalog::Catalog;
+
+/// What one try to pack an object did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Attempt {
+    /// It is in the box.
+    Packed,
+    /// No room for it now (why); it is still on the table.
+    NoRoom(String),
+}
+
+/// The part of the cell the loop drives.
+pub trait Packer {
+    /// Catalog name and id (`<name> #k`) of every object of the order.
+    fn objects(&self) -> Vec<(String, String)>;
+    /// Tries to pack object `i`; `Err` ends the order (the arm failed).
+    fn try_pack(&mut self, i: usize) -> Result<Attempt, String>;
+}
+
+/// Packs an order to its end: `Ok` when everything is in the box, else the reason it failed.
+/// `placed` receives the packed objects in packing order.
+pub fn pack(
+    packer: &mut dyn Packer,
+    next: &mut dyn NextObject,
+    catalog: &Catalog,
+    placed: &mut Vec<usize>,
+) -> Result<(), String> {
+    let objects = packer.objects();
+    let n = objects.len();
+    // For each object that found no room: how many were packed then, and why.
+    let mut no_room: Vec<Option<(usize, String)>> = vec![None; n];
+    loop {
+        let names: Vec<String> = placed.iter().map(|&i| objects[i].0.clone()).collect();
+        let answer = next
+            .next_object(&names)
+            .map_err(|e| format!("next_object failed: {e}"))?;
+        let left: Vec<usize> = (0..n).filter(|i| !placed.contains(i)).collect();
+        let Some(typed) = answer.object else {
+            if left.is_empty() {
+                return Ok(());
+            }
+            let ids: Vec<&str> = left.iter().map(|&i| objects[i].1.as_str()).collect();
+            return Err(format!(
+                "the planner ended the order with {} object(s) still on the table: {}",
+                ids.len(),
+                ids.join(", ")
+            ));
+        };
+        let spec = catalog.lookup(&typed).ok_or_else(|| {
+            format!("the planner asked for `{typed}`, which is not in the catalog")
+        })?;
+        let first = *left
+            .iter()
+            .find(|&&i| objects[i].0 == spec.name)
+            .ok_or_else(|| {
+                format!(
+                    "the planner asked for {}, but none is left on the table",
+                    spec.name
+                )
+            })?;
+        // The planner's object, then its remaining order, then anything it did not mention.
+        let mut order = vec![first];
+        for name in &answer.remaining {
+            let Some(spec) = catalog.lookup(name) else {
+                continue;
+            };
+            if let Some(&i) = left
+                .iter()
+                .find(|&&i| objects[i].0 == spec.name && !order.contains(&i))
+            {
+                order.push(i);
+            }
+        }
+        order.extend(
+            left.iter()
+                .filter(|i| !order.contains(i))
+                .collect::<Vec<_>>(),
+        );
+        let mut packed = false;
+        for i in order {
+            // Nothing new in the box since it found no room: it would not find any now.
+            if no_room[i]
+                .as_ref()
+                .is_some_and(|(at, _)| *at == placed.len())
+            {
+                continue;
+            }
+            match packer.try_pack(i)? {
+                Attempt::Packed => {
+                    placed.push(i);
+                    no_room[i] = None;
+                    packed = true;
+                    break;
+                }
+                Attempt::NoRoom(why) => no_room[i] = Some((placed.len(), why)),
+            }
+        }
+        if !packed {
+            let ids: Vec<&str> = left.iter().map(|&i| objects[i].1.as_str()).collect();
+            let mut reasons: Vec<&str> = left
+                .iter()
+                .filter_map(|&i| no_room[i].as_ref().map(|(_, r)| r.as_str()))
+                .filter(|r| !r.contains("box full"))
+                .collect();
+            reasons.dedup();
+            let why = if reasons.is_empty() {
+                String::new()
+            } else {
+                format!("; {}", reasons.join("; "))
+            };
+            return Err(format!(
+                "no room left in the box for {} (box full){why}; {} of {n} objects packed",
+                ids.join(", "),
+                placed.len()
+            ));
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::policy;
+
+    /// A box of `slots` places where `needs` objects fit only once another object is in.
+    struct Fake {
+        names: Vec<&'static str>,
+        slots: usize,
+        /// (object, object it needs in the box first).
+        needs: Vec<(usize, usize)>,
+        packed: Vec<usize>,
+        tries: Vec<usize>,
+    }
+
+    impl Packer for Fake {
+        fn objects(&self) -> Vec<(String, String)> {
+            self.names
+                .iter()
+                .enumerate()
+                .map(|(i, n)| (n.to_string(), format!("{n} #{i}")))
+                .collect()
+        }
+        fn try_pack(&mut self, i: usize) -> Result<Attempt, String> {
+            self.tries.push(i);
+            let blocked = self
+                .needs
+                .iter()
+                .any(|&(o, first)| o == i && !self.packed.contains(&first));
+            if blocked || self.packed.len() >= self.slots {
+                return Ok(Attempt::NoRoom("no room (box full)".into()));
+            }
+            self.packed.push(i);
+            Ok(Attempt::Packed)
+        }
+    }
+
+    fn fake(slots: usize, needs: Vec<(usize, usize)>) -> Fake {
+        Fake {
+            names: vec!["004 sugar box", "013 apple", "018 plum"],
+            slots,
+            needs,
+            packed: Vec::new(),
+            tries: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn an_object_that_fits_nowhere_now_is_skipped_and_packed_later() {
+        // The sugar box (planned first) fits only once the plum is in.
+        let mut packer = fake(3, vec![(0, 2)]);
+        let mut planner = policy::scripted(vec![
+            "004 sugar box".into(),
+            "013 apple".into(),
+            "018 plum".into(),
+        ]);
+        let mut placed = Vec::new();
+        let out = pack(
+            &mut packer,
+            &mut planner,
+            &catalog::Catalog::builtin(),
+            &mut placed,
+        );
+        assert_eq!(out, Ok(()));
+        // Sugar box: no room, so the apple (next in the remaining order) goes in; the planner
+        // still says sugar box: tried again (the box changed), still no room, so the plum; then
+        // the sugar box.
+        assert_eq!(packer.tries, vec![0, 1, 0, 2, 0]);
+        assert_eq!(placed, vec![1, 2, 0]);
+    }
+
+    #[test]
+    fn an_order_that_cannot_all_fit_fails_with_the_objects_left_out_and_the_rest_packed() {
+        let mut packer = fake(2, vec![]);
+        let mut planner = policy::scripted(vec![
+            "004 sugar box".into(),
+            "013 apple".into(),
+            "018 plum".into(),
+        ]);
+        let mut placed = Vec::new();
+        let out = pack(
+            &mut packer,
+            &mut planner,
+            &catalog::Catalog::builtin(),
+            &mut placed,
+        );
+        assert_eq!(
+            out,
+            Err("no room left in the box for 018 plum #2 (box full); 2 of 3 objects packed".into())
+        );
+        assert_eq!(placed, vec![0, 1]);
+    }
+}
