@@ -39,6 +39,12 @@ impl Planner {
         }
     }
 
+    /// The same planner with another catalog (the one the intake and the arm load).
+    pub fn with_catalog(mut self, catalog: catalog::Catalog) -> Planner {
+        self.catalog = catalog;
+        self
+    }
+
     /// Changes how new orders are planned (orders already planned keep their method).
     pub fn configure(&mut self, method: Method, beam_width: usize, chunk_length: usize) {
         self.method = method;

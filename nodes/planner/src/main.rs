@@ -1,6 +1,7 @@
 //! The sequence planner node: `/orders/accepted` in; `/packing_sequence` and `/order_status`
 //! (PLANNED) out; serves `/next_object`.
 
+use cell_runtime::params::check;
 use cell_runtime::{
     error, info, run_until_shutdown_polling, service_mapping, warn, CellNode, ParamValue,
 };
@@ -40,7 +41,8 @@ fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
         ("busy_poll_us", _) => Err("must be an integer from 0 to 100000 (microseconds)".into()),
         ("service_mapping", ParamValue::String(m)) if m == "enhanced" || m == "cyclone" => Ok(()),
         ("service_mapping", _) => Err("must be enhanced or cyclone".into()),
-        ("model" | "state_dir", ParamValue::String(_)) => Ok(()),
+        ("order_memory_s", value) => check::number(value, 0.0..=3.0e8).map(drop),
+        ("model" | "state_dir" | "catalog", ParamValue::String(_)) => Ok(()),
         (_, _) => Err("must be a string".into()),
     }
 }
@@ -73,6 +75,9 @@ fn run() -> anyhow::Result<()> {
             ("state_dir", text(&default_state_dir())),
             ("service_mapping", text("enhanced")),
             ("busy_poll_us", ParamValue::Integer(1000)),
+            ("catalog", text("")),
+            // A week; 0 keeps orders for ever.
+            ("order_memory_s", ParamValue::Double(604_800.0)),
         ],
         validate,
     )?;
@@ -81,12 +86,21 @@ fn run() -> anyhow::Result<()> {
         path => sequence::Model::load(path.as_ref())?,
     };
     let state_dir = PathBuf::from(cell.param_str("state_dir"));
-    let (store, skipped) = OrderStore::open(&state_dir)?;
+    let keep = match cell.param_f64("order_memory_s") {
+        Some(s) if s > 0.0 => Some(Duration::from_secs_f64(s)),
+        _ => None,
+    };
+    let (store, skipped) = OrderStore::open_keeping(&state_dir, keep)?;
     for line in &skipped {
         warn!(cell.logger, "state: skipped {line}");
     }
     let method: Method = cell.param_str("method").parse()?;
-    let planner = RefCell::new(Planner::new(model, method, store));
+    // The catalog the intake and the arm load, so a product added there is planned here.
+    let catalog = match cell.param_str("catalog").as_str() {
+        "" => catalog::Catalog::builtin(),
+        path => catalog::Catalog::load(path.as_ref())?,
+    };
+    let planner = RefCell::new(Planner::new(model, method, store).with_catalog(catalog));
     configure(&cell, &mut planner.borrow_mut())?;
 
     let accepted = cell.subscribe(topics::ORDERS_ACCEPTED)?;
