@@ -6,6 +6,7 @@
 use anyhow::{anyhow, Result};
 use bag::{Compression, TopicSpec, WriterOptions};
 use cell_runtime::logger::Logger;
+use cell_runtime::params::check;
 use cell_runtime::{info, qos, run_until_shutdown, service_mapping, warn, CellNode, ParamValue};
 use futures::stream::{LocalBoxStream, StreamExt};
 use packing_msgs::msg::RecorderStatus;
@@ -70,8 +71,30 @@ fn now_ns() -> u64 {
         .max(0) as u64
 }
 
+/// Checks parameter values, at start and when set through the parameter services: a bad one is
+/// refused with the reason, never replaced by a default.
+fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
+    match name {
+        "topics" => recorder::parse_topics(check::text(value)?)
+            .map(drop)
+            .map_err(|e| e.to_string()),
+        "output" => check::text(value).map(drop),
+        "autostart" | "per_scene" => check::boolean(value).map(drop),
+        "compression" => check::text(value)?
+            .parse::<Compression>()
+            .map(drop)
+            .map_err(|e| e.to_string()),
+        "chunk_size_kb" => check::integer(value, 1..=1_048_576).map(drop),
+        "split_size_mb" => check::integer(value, 0..=1_048_576).map(drop),
+        "split_duration_s" => check::number(value, 0.0..=31_536_000.0).map(drop),
+        "flush_period_s" => check::number(value, 0.01..=3600.0).map(drop),
+        "service_mapping" => check::one_of(value, &["enhanced", "cyclone"]).map(drop),
+        _ => Err("is not a parameter of the recorder".into()),
+    }
+}
+
 fn run() -> Result<()> {
-    let mut cell = CellNode::start(
+    let mut cell = CellNode::start_validated(
         "recorder",
         &[
             ("topics", ParamValue::String(recorder::default_topics())),
@@ -85,6 +108,7 @@ fn run() -> Result<()> {
             ("flush_period_s", ParamValue::Double(0.5)),
             ("service_mapping", ParamValue::String("enhanced".into())),
         ],
+        validate,
     )?;
     let topics = recorder::parse_topics(&cell.param_str("topics"))?;
     let positive = |v: f64| (v > 0.0).then_some(v);

@@ -6,6 +6,7 @@
 
 use anyhow::{anyhow, Context as _, Result};
 use boxed::dataset::{load_scene, LoadOptions};
+use cell_runtime::params::check;
 use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use futures::StreamExt;
 use packing_msgs::builtin_interfaces::Time;
@@ -51,8 +52,30 @@ struct Settings {
     timeout: Duration,
 }
 
+/// Checks parameter values, at start and when set through the parameter services: a bad one is
+/// refused with the reason, never replaced by a default.
+fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
+    match name {
+        "dataset" | "scenes" => check::text(value).map(drop),
+        "rate" => {
+            let text = match value {
+                ParamValue::String(s) => s.clone(),
+                ParamValue::Integer(i) => i.to_string(),
+                ParamValue::Double(d) => d.to_string(),
+                _ => return Err("must be a speed factor or `max`".into()),
+            };
+            text.parse::<Pace>().map(drop)
+        }
+        "clock" | "wait_for_recorder" | "wait_for_subscribers" => check::boolean(value).map(drop),
+        "window" => check::integer(value, 1..=1_000_000).map(drop),
+        "scene_gap" => check::number(value, 0.0..=3600.0).map(drop),
+        "timeout" => check::number(value, 0.1..=86_400.0).map(drop),
+        _ => Err("is not a parameter of vr_sim".into()),
+    }
+}
+
 fn run() -> Result<()> {
-    let mut cell = CellNode::start(
+    let mut cell = CellNode::start_validated(
         "vr_sim",
         &[
             ("dataset", ParamValue::String(String::new())),
@@ -65,13 +88,14 @@ fn run() -> Result<()> {
             ("scene_gap", ParamValue::Double(1.0)),
             ("timeout", ParamValue::Double(30.0)),
         ],
+        validate,
     )?;
     let dataset = match cell.param_str("dataset") {
         d if !d.is_empty() => PathBuf::from(d),
         _ => boxed::dataset::default_dir().ok_or_else(|| {
             anyhow!(
                 "no dataset: set the `dataset` parameter or BOXED_DATASET \
-                 (looked in ../shared/boxed/Dataset)"
+                 (looked for shared/boxed/Dataset here and in the folders above)"
             )
         })?,
     };

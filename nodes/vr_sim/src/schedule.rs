@@ -111,7 +111,8 @@ pub fn replay(scene: &Scene, base: i64) -> Replay {
         } else {
             &[]
         };
-        let place_pose = Rigid::from_unity(&p.place);
+        // Where the object was let go: BoxED stores the position box-normalised.
+        let place_pose = Rigid::from_unity(&p.place_world());
         let mut place_at = last_place.map_or(0, |t| t + 1_000_000);
         if let (Some(start), Some(end)) = (samples.first(), samples.last()) {
             let t0 = ms_to_ns(start.time_ms);
