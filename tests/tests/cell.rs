@@ -1,6 +1,9 @@
 //! The whole cell as the launch script starts it (intake, planner, arm simulation as separate
 //! processes), packing orders end to end over DDS.
 
+// Test code: a failed unwrap is a failed test, with its location.
+#![allow(clippy::unwrap_used)]
+
 use cell_tests::customer::{Customer, TEN};
 use cell_tests::*;
 use packing_msgs::msg::{OrderStatus, PlacementResult};

@@ -3,6 +3,9 @@
 //! the CDR of every message type, each for a bounded number of cases and time. Every failure
 //! must be an error that says what is wrong. Seeded, so a failure can be replayed.
 
+// Test code: a failed unwrap is a failed test, with its location.
+#![allow(clippy::unwrap_used)]
+
 use bag::cdr::{from_cdr, to_cdr};
 use packing_msgs::{geometry_msgs, msg, rosgraph_msgs, sensor_msgs, srv, std_msgs, tf2_msgs};
 use rand::rngs::StdRng;

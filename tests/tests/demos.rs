@@ -2,6 +2,9 @@
 //! readers no one here wrote (PyPI rosbags, mcap + mcap-ros2-support) read them back, a
 //! killed recorder's bag is repaired, and training from the bags equals training from JSON.
 
+// Test code: a failed unwrap is a failed test, with its location.
+#![allow(clippy::unwrap_used)]
+
 use boxed::dataset::{self, LoadOptions};
 use cell_tests::*;
 use std::path::{Path, PathBuf};
@@ -243,7 +246,7 @@ fn replayed_scenes_read_back_with_rosbags_and_mcap() {
     );
     for scene in scenes {
         let dir = out.join(scene);
-        let (ok, rosbags, err) = python_rows("rosbags", &[dir.clone()]);
+        let (ok, rosbags, err) = python_rows("rosbags", std::slice::from_ref(&dir));
         assert!(ok, "rosbags could not read {}: {err}", dir.display());
         let expected = expected_rows(scene, scene_base(&rosbags));
         assert_prefix(&rosbags, &expected, true);
@@ -303,7 +306,7 @@ fn a_killed_recorder_keeps_its_flushed_chunks_and_repair_restores_the_bag() {
         !out.join("metadata.yaml").exists(),
         "a killed recorder wrote no metadata"
     );
-    let (ok, _, _) = python_rows("rosbags", &[out.clone()]);
+    let (ok, _, _) = python_rows("rosbags", std::slice::from_ref(&out));
     assert!(
         !ok,
         "rosbags needs metadata.yaml: it should fail before repair"
@@ -331,7 +334,7 @@ fn a_killed_recorder_keeps_its_flushed_chunks_and_repair_restores_the_bag() {
         "{}",
         String::from_utf8_lossy(&repair.stderr)
     );
-    let (ok, after, err) = python_rows("rosbags", &[out.clone()]);
+    let (ok, after, err) = python_rows("rosbags", std::slice::from_ref(&out));
     assert!(ok, "rosbags after repair: {err}");
     assert_eq!(
         after.len(),

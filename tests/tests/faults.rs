@@ -2,6 +2,9 @@
 //! The packet filter is the kernel's (nftables, installed by `tests/setup.sh`); the hosts are
 //! network namespaces this test makes and removes itself, joined by a veth pair.
 
+// Test code: a failed unwrap is a failed test, with its location.
+#![allow(clippy::unwrap_used)]
+
 use cell_tests::customer::Customer;
 use cell_tests::*;
 use packing_msgs::msg::OrderStatus;

@@ -1,5 +1,8 @@
 //! The order intake node over real DDS, as a separate process.
 
+// Test code: a failed unwrap is a failed test, with its location.
+#![allow(clippy::unwrap_used)]
+
 use cell_runtime::qos;
 use cell_tests::*;
 use packing_msgs::builtin_interfaces::Time;

@@ -2,6 +2,9 @@
 //! (nothing is silently replaced by a default), and one set at run time through the
 //! `rcl_interfaces` parameter services is refused with the reason while the node goes on.
 
+// Test code: a failed unwrap is a failed test, with its location.
+#![allow(clippy::unwrap_used)]
+
 use cell_tests::*;
 use ros2_client::rcl_interfaces::{SetParametersRequest, SetParametersResponse};
 use ros2_client::{Parameter, ParameterValue, ServiceMapping};

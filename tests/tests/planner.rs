@@ -1,5 +1,8 @@
 //! The sequence planner node over real DDS, with the intake in front of it, as separate processes.
 
+// Test code: a failed unwrap is a failed test, with its location.
+#![allow(clippy::unwrap_used)]
+
 use cell_runtime::qos;
 use cell_tests::*;
 use packing_msgs::builtin_interfaces::Time;
