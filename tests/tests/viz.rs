@@ -2,14 +2,27 @@
 //! Foxglove WebSocket client no one here wrote the protocol of (Python: PyPI `websockets`, and
 //! `mcap-ros2-support`'s ros2msg decoder) while an order is packed.
 
+// Test code: a failed unwrap is a failed test, with its location.
+#![allow(clippy::unwrap_used)]
+
 use cell_tests::*;
-use packing_msgs::builtin_interfaces::Time;
-use packing_msgs::msg::Order;
-use packing_msgs::topics::{self, Qos};
 use serde_json::Value;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+/// launch_scripts/demo.sh's order.
+const DEMO: [&str; 10] = [
+    "sugar box",
+    "tomato soup can",
+    "tuna fish can",
+    "pudding box",
+    "apple",
+    "lemon",
+    "orange",
+    "plum",
+    "golf ball",
+    "toothpaste",
+];
 const WAIT: Duration = Duration::from_secs(30);
 const EXECUTION: Duration = Duration::from_secs(240);
 const URL: &str = "ws://127.0.0.1:8765";
@@ -89,8 +102,7 @@ fn latency_ms(topic: &Value) -> (f64, f64) {
 
 #[test]
 fn a_foxglove_client_sees_the_arm_the_scene_and_the_urdf_while_an_order_is_packed() {
-    if !isolated("a_foxglove_client_sees_the_arm_the_scene_and_the_urdf_while_an_order_is_packed")
-    {
+    if !isolated("a_foxglove_client_sees_the_arm_the_scene_and_the_urdf_while_an_order_is_packed") {
         return;
     }
     let home = tempfile::tempdir().unwrap();
@@ -102,19 +114,14 @@ fn a_foxglove_client_sees_the_arm_the_scene_and_the_urdf_while_an_order_is_packe
         "the Foxglove client did not subscribe"
     );
 
-    let mut peer = test_peer("viz_test");
-    let orders = peer
-        .advertise(topics::ORDERS.with_qos(Qos::Reliable(10)))
-        .unwrap();
-    wait_for_subscriber(&peer, &orders, WAIT);
-    let items = ["sugar box", "tomato soup can", "apple", "lemon"];
-    orders
-        .publish(Order {
-            stamp: Time::now(),
-            order_id: "viz-1".into(),
-            items: items.iter().map(|s| s.to_string()).collect(),
-        })
-        .unwrap();
+    // The demo's order, sent by the CLI, which draws the packed box at the end.
+    let picture = home.path().join("packed.svg");
+    let printed = run_ok(
+        std::process::Command::new(binary("packing"))
+            .args(["order", "--id", "viz-1", "--svg"])
+            .arg(&picture)
+            .args(DEMO),
+    );
     wait_for_exit(&mut client, EXECUTION);
     let seen = read_json(&out);
     assert_eq!(seen["subprotocol"], "foxglove.sdk.v1");
@@ -151,8 +158,19 @@ fn a_foxglove_client_sees_the_arm_the_scene_and_the_urdf_while_an_order_is_packe
     assert_eq!(names.len(), 8);
     let tf = &seen["topics"]["/tf"]["last"];
     let frames = strings(&tf["frames"]);
-    for frame in ["table", "box", "base_link", "tool0", "tcp", "004_sugar_box_1", "013_apple_1"] {
-        assert!(frames.iter().any(|f| f == frame), "{frame} not on /tf: {frames:?}");
+    for frame in [
+        "table",
+        "box",
+        "base_link",
+        "tool0",
+        "tcp",
+        "004_sugar_box_1",
+        "013_apple_1",
+    ] {
+        assert!(
+            frames.iter().any(|f| f == frame),
+            "{frame} not on /tf: {frames:?}"
+        );
     }
     assert_eq!(strings(&tf["parents"]), ["world"]);
 
@@ -166,15 +184,22 @@ fn a_foxglove_client_sees_the_arm_the_scene_and_the_urdf_while_an_order_is_packe
         .filter(|m| m["ns"] == "objects")
         .map(|m| m["frame"].as_str().unwrap().to_string())
         .collect();
-    assert_eq!(objects.len(), items.len(), "{objects:?}");
+    assert_eq!(objects.len(), DEMO.len(), "{objects:?}");
     for frame in &objects {
-        assert!(frames.contains(frame), "{frame} is not a /tf frame: {frames:?}");
+        assert!(
+            frames.contains(frame),
+            "{frame} is not a /tf frame: {frames:?}"
+        );
     }
-    assert!(last.iter().all(|m| m["action"] == 3 || m["frame_locked"] == true));
+    assert!(last
+        .iter()
+        .all(|m| m["action"] == 3 || m["frame_locked"] == true));
     assert_eq!(last.iter().filter(|m| m["ns"] == "box").count(), 5);
     let texts = strings(&markers["texts"]);
     assert!(
-        texts.iter().any(|t| t.starts_with("order viz-1: EXECUTING\npicking ")),
+        texts
+            .iter()
+            .any(|t| t.starts_with("order viz-1: EXECUTING\npicking ")),
         "{texts:?}"
     );
     let final_text = texts.last().unwrap();
@@ -195,6 +220,27 @@ fn a_foxglove_client_sees_the_arm_the_scene_and_the_urdf_while_an_order_is_packe
         );
     }
 
+    // The picture holds every object the CLI saw packed, from above and from the side.
+    let svg = std::fs::read_to_string(&picture).unwrap();
+    let packed: Vec<&str> = printed
+        .lines()
+        .filter(|l| l.starts_with("placed ") && l.contains(") in the box"))
+        .map(|l| l.split_once(' ').unwrap().1.split_once(' ').unwrap().1)
+        .map(|l| l.split_once(':').unwrap().0)
+        .collect();
+    assert!(
+        packed.len() >= 8,
+        "most of the demo order is packed:\n{printed}"
+    );
+    for object in &packed {
+        for view in ["top", "side"] {
+            let tag = format!("<g data-view=\"{view}\" data-object=\"{object}\">");
+            assert!(svg.contains(&tag), "{object} is not drawn {view}:\n{svg}");
+        }
+    }
+    assert_eq!(svg.matches("<g data-view=\"top\"").count(), packed.len());
+    assert!(svg.contains(&format!("{} of {} in the box", packed.len(), DEMO.len())));
+
     // A client that comes late still gets the latched description and scene, once.
     let late_out = home.path().join("late.json");
     let mut late = foxglove_client(&late_out, &["--late"]);
@@ -204,5 +250,8 @@ fn a_foxglove_client_sees_the_arm_the_scene_and_the_urdf_while_an_order_is_packe
     assert_eq!(late["urdf"].as_str(), Some(urdf));
     assert_eq!(late["topics"]["/cell_markers"]["count"], 1);
     let scene = &late["topics"]["/cell_markers"]["last"];
-    assert_eq!(scene, &markers["last"], "the late client sees the scene as it is");
+    assert_eq!(
+        scene, &markers["last"],
+        "the late client sees the scene as it is"
+    );
 }

@@ -104,6 +104,14 @@ impl Scene {
             state: "PLANNED".into(),
             ..Order::default()
         };
+        // The sequence and the statuses travel on different topics from different nodes: the
+        // arm's EXECUTING may come before the planner's sequence. A state never goes back.
+        if let Some(known) = self.order.as_ref().filter(|o| o.id == sequence.order_id) {
+            if rank(&known.state) > rank(&order.state) {
+                order.state = known.state.clone();
+                order.reason = known.reason.clone();
+            }
+        }
         for item in &sequence.objects {
             let Some(spec) = self.catalog.lookup(item) else {
                 order.unknown.push(item.clone());
@@ -147,6 +155,9 @@ impl Scene {
         let state = state_name(status.state);
         match &mut self.order {
             Some(order) if order.id == status.order_id => {
+                if rank(state) < rank(&order.state) {
+                    return false;
+                }
                 let changed = order.state != state || order.reason != status.reason;
                 order.state = state.into();
                 order.reason = status.reason.clone();
@@ -227,7 +238,8 @@ impl Scene {
                 order.objects[i].id
             ));
         } else if total > 0 {
-            text.push_str(&format!("\n{total} objects on the table"));
+            let objects = if total == 1 { "object" } else { "objects" };
+            text.push_str(&format!("\n{total} {objects} on the table"));
         }
         if !order.unknown.is_empty() {
             text.push_str(&format!(
@@ -335,6 +347,17 @@ pub fn tf_frame_id(id: &str) -> String {
         }
     }
     out.trim_matches('_').to_string()
+}
+
+/// How far along an order a state is: a later status never gives way to an earlier one.
+fn rank(state: &str) -> u8 {
+    match state {
+        "ACCEPTED" => 1,
+        "PLANNED" => 2,
+        "EXECUTING" => 3,
+        "DONE" | "FAILED" | "REJECTED" => 4,
+        _ => 0,
+    }
 }
 
 /// The name of an `OrderStatus` state.
@@ -649,6 +672,26 @@ mod tests {
             p.order_id = "o-9".into();
         }
         assert!(scene.handle(other).is_none());
+    }
+
+    #[test]
+    fn a_status_that_overtook_the_sequence_is_kept_and_states_never_go_back() {
+        let mut scene = Scene::new(Catalog::builtin());
+        let status = |state| {
+            Input::Status(OrderStatus {
+                order_id: "o-5".into(),
+                state,
+                ..OrderStatus::default()
+            })
+        };
+        scene.handle(status(OrderStatus::ACCEPTED));
+        scene.handle(status(OrderStatus::EXECUTING));
+        scene.handle(sequence("o-5", &["apple"]));
+        assert_eq!(scene.text(), "order o-5: EXECUTING\n1 object on the table");
+        assert!(scene.handle(status(OrderStatus::PLANNED)).is_none());
+        assert!(scene.text().starts_with("order o-5: EXECUTING"));
+        scene.handle(status(OrderStatus::DONE));
+        assert!(scene.text().starts_with("order o-5: DONE"));
     }
 
     #[test]

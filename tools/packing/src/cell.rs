@@ -26,6 +26,9 @@ pub struct OrderArgs {
     /// Stop following once nothing new has happened for this many seconds.
     #[arg(long, default_value = "5", value_parser = seconds)]
     idle: Duration,
+    /// Draw the packed box (from above and from the side) into this SVG file at the end.
+    #[arg(long)]
+    svg: Option<std::path::PathBuf>,
 }
 
 /// Seconds as a duration: a positive, finite number (not `-1`, `nan` or `inf`).
@@ -121,6 +124,13 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
     }
     for line in follow.lines(true) {
         println!("{line}");
+    }
+    if let Some(path) = &args.svg {
+        let picture =
+            crate::svg::packed_box(&id, &catalog::Catalog::builtin(), follow.placements());
+        std::fs::write(path, picture)
+            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
+        println!("drew the packed box in {}", path.display());
     }
     Ok(match follow.final_state() {
         Some(OrderStatus::REJECTED) | Some(OrderStatus::FAILED) => std::process::ExitCode::from(1),

@@ -89,6 +89,11 @@ impl OrderFollower {
         }
     }
 
+    /// The placements heard so far, in packing order.
+    pub fn placements(&self) -> &[PlacementResult] {
+        &self.placements
+    }
+
     pub fn heard(&self) -> bool {
         !self.statuses.is_empty()
     }
