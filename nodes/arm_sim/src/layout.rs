@@ -131,13 +131,20 @@ impl TableArea {
     }
 }
 
-/// Indices largest footprint first (so big things find room); `order` decides among equal ones.
+/// Indices of the objects that must stand nearest the base first (tall ones: the arm reaches
+/// less high farther out), then largest footprint first (so big things find room); `order`
+/// decides among equal ones.
 fn largest_first(footprints: &[Footprint], mut order: Vec<usize>) -> Vec<usize> {
     let area = |i: usize| {
         let [hx, hy] = footprints[i].half.map(|v| v as Real);
         (2.0 * hx) * (2.0 * hy)
     };
-    order.sort_by(|&a, &b| area(b).total_cmp(&area(a)));
+    let reach = |i: usize| (footprints[i].max_radius * 100.0).round() as i64;
+    order.sort_by(|&a, &b| {
+        reach(a)
+            .cmp(&reach(b))
+            .then(area(b).total_cmp(&area(a)))
+    });
     order
 }
 

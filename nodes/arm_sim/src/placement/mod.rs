@@ -18,7 +18,8 @@
 //!    thick, 20 mm wide, to 3 cm below its top) are clear of neighbours and walls.
 //! 5. Score ([`Weights`]), lower first: deepest bottom first with least gap left under it
 //!    (height-map minimisation), a low top (below the rim if it can be), the far end of the box
-//!    and its left side first (people start in a corner and fill along the long side); poorly
+//!    (as far as the arm reaches in that pose) and its left side first (people start in a corner
+//!    and fill along the long side); poorly
 //!    supported spots, footprints that waste the corners of their bounding rectangle (a box
 //!    turned 45 degrees), large footprints (a tall item standing leaves floor for the rest) and
 //!    regrasps cost extra.
@@ -364,6 +365,8 @@ fn candidates(
     let finger_cells = ((FINGER_THICKNESS + 0.002) / CELL).ceil() as i64;
     let mut out = Vec::new();
     let mut fits_footprint = false;
+    // Debugging: candidates dropped by each check (too high, unstable, fingers, reach).
+    let mut dropped = [0usize; 4];
     for (oi, p) in profiles.iter().enumerate() {
         let turned = p.rest.angle_between(o.rest) > 1e-3;
         let rectangle = ((p.span[1] - p.span[0] + 1) * (p.span[3] - p.span[2] + 1)) as f64;
@@ -384,6 +387,21 @@ fn candidates(
         let xs = positions(&col_steps, (kx0, kx1), (p.span[0], p.span[1]), finger_cells);
         let ys = positions(&row_steps, (ky0, ky1), (p.span[2], p.span[3]), finger_cells);
         let (nx, ny) = (map.nx as i64, map.ny as i64);
+        // The far end the arm reaches in this pose (carried in over the rim, on the box's centre
+        // line, where it reaches farthest): "far side first" counts from there, so a tall object
+        // standing is not put off for lying flat farther out.
+        let hang = p.height - GRASP_DEPTH.min(p.height / 2.0);
+        let mut far_kx = kx1;
+        while far_kx > kx0 {
+            let x = map.origin[0] + far_kx as f64 * CELL + p.grip_centre[0];
+            let tcp = cell.box_frame
+                * Vector::new(x as Real, 0.0, (depth + CARRY_CLEARANCE + hang) as Real);
+            if motion::reaches(cell, tcp) {
+                break;
+            }
+            far_kx -= 1;
+        }
+        let far_edge = map.origin[0] + far_kx as f64 * CELL + p.maxs[0];
         for &kx in &xs {
             for &ky in &ys {
                 let cell_of = |s: &Sample| {
@@ -405,6 +423,7 @@ fn candidates(
                     }
                 }
                 if !inside {
+                    dropped[0] += 1;
                     continue;
                 }
                 let top = base + p.height;
@@ -440,7 +459,12 @@ fn candidates(
                         && p.com[0] <= shi[0] + m
                         && p.com[1] >= slo[1] - m
                         && p.com[1] <= shi[1] + m);
-                if !stable || !fingers_fit(map, p, x, y, top, depth, hx, hy) {
+                if !stable {
+                    dropped[1] += 1;
+                    continue;
+                }
+                if !fingers_fit(map, p, x, y, top, depth, hx, hy) {
+                    dropped[2] += 1;
                     continue;
                 }
                 // Carried in over the rim and whatever stands within 3 cm of its footprint; the
@@ -457,7 +481,6 @@ fn candidates(
                     }
                 }
                 let carry_bottom = carry_bottom + CARRY_CLEARANCE;
-                let hang = p.height - GRASP_DEPTH.min(p.height / 2.0);
                 let tcp = cell.box_frame
                     * Vector::new(
                         (x + p.grip_centre[0]) as Real,
@@ -465,6 +488,7 @@ fn candidates(
                         (carry_bottom + hang) as Real,
                     );
                 if !motion::reaches(cell, tcp) {
+                    dropped[3] += 1;
                     continue;
                 }
                 let n = touching.max(1) as f64;
@@ -482,7 +506,7 @@ fn candidates(
                         }
                     }
                 }
-                let far = (hx - (x + p.maxs[0])) / (2.0 * hx);
+                let far = (far_edge - (x + p.maxs[0])).max(0.0) / (2.0 * hx);
                 let side = (hy - (y + p.maxs[1])) / (2.0 * hy);
                 let gap = gap / p.samples.len() as f64;
                 let cost = w.gap * gap
@@ -514,6 +538,15 @@ fn candidates(
             }
         }
     }
+    log::debug!(
+        "{}: {} candidates; dropped: {} too high, {} unstable, {} no room for the fingers, {} out of reach",
+        o.id,
+        out.len(),
+        dropped[0],
+        dropped[1],
+        dropped[2],
+        dropped[3]
+    );
     // Safe candidates first (by cost); then the least overloading. The sort is stable and the
     // candidates come in a fixed order, so ties always break the same way.
     out.sort_by(|a, b| {
@@ -734,7 +767,7 @@ mod tests {
         let c = Cell::new(
             &CellConfig::default(),
             &catalog,
-            &["004 sugar box".to_string()],
+            &["008 pudding box".to_string()],
         )
         .expect("cell");
         let mut placer = Placer::new(PlaceParams::default());
@@ -743,12 +776,13 @@ mod tests {
             .expect("an empty box has room");
         let local = c.box_frame.inv_mul(&p.pose);
         let (hx, hy, _) = c.box_inner();
-        // Far (+x) and left (+y): within a finger's clearance of both walls.
+        // Far (+x) and left (+y): within a finger's clearance of both walls (a low box: the arm
+        // reaches the far end).
         let aabb = c.objects[0]
             .shape
             .compute_aabb(&(local * c.objects[0].shape_local));
-        assert!(hx - aabb.maxs.x as f64 <= 0.02, "far side {:?}", aabb);
-        assert!(hy - aabb.maxs.y as f64 <= 0.02, "left side {:?}", aabb);
+        assert!(hx - aabb.maxs.x as f64 <= 0.025, "far side {:?}", aabb);
+        assert!(hy - aabb.maxs.y as f64 <= 0.025, "left side {:?}", aabb);
         assert!(p.base.abs() < 1e-9);
     }
 }

@@ -66,9 +66,15 @@ pub fn drop_test(
         }
     }
     let end = fork.object_pose(obj);
+    // A ball that rolls a little has not tipped over.
+    let round = fork.objects[obj].spec.shape == catalog::Shape::Sphere;
     Verdict {
         moved: (end.translation - pose.translation).length() as f64,
-        tilt: end.rotation.angle_between(pose.rotation) as f64,
+        tilt: if round {
+            0.0
+        } else {
+            end.rotation.angle_between(pose.rotation) as f64
+        },
         in_box: box_fit(&fork, obj).in_box(params.max_above_rim),
         overload: load
             .iter()
