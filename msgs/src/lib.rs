@@ -41,6 +41,26 @@ pub trait RosService {
     }
 }
 
+impl msg::OrderStatus {
+    /// The state's name, as `packing order` prints it (`ACCEPTED`, ..., `UNKNOWN`).
+    pub fn state_name(state: u8) -> &'static str {
+        match state {
+            Self::ACCEPTED => "ACCEPTED",
+            Self::REJECTED => "REJECTED",
+            Self::PLANNED => "PLANNED",
+            Self::EXECUTING => "EXECUTING",
+            Self::DONE => "DONE",
+            Self::FAILED => "FAILED",
+            _ => "UNKNOWN",
+        }
+    }
+
+    /// The terminal states: nothing more will happen to the order.
+    pub fn is_final(state: u8) -> bool {
+        matches!(state, Self::REJECTED | Self::DONE | Self::FAILED)
+    }
+}
+
 impl builtin_interfaces::Time {
     /// Wall-clock time now.
     pub fn now() -> Self {

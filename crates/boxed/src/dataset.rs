@@ -20,24 +20,23 @@
 /// beside the current folder or any folder above it (a checkout's `../shared`), so an installed
 /// binary looks where it runs, not where it was built.
 pub fn default_dir() -> Option<std::path::PathBuf> {
-    if let Some(d) = std::env::var_os("BOXED_DATASET") {
-        return Some(d.into());
-    }
-    let here = std::env::current_dir().ok()?;
-    here.ancestors()
-        .map(|dir| dir.join("shared/boxed/Dataset"))
-        .find(|candidate| candidate.is_dir())
+    find_shared("BOXED_DATASET", "shared/boxed/Dataset")
 }
 
 /// The BoxED object meshes, found like [`default_dir`]: `$BOXED_MESHES`, else
 /// `shared/boxed/meshes` beside the current folder or above it.
 pub fn default_meshes_dir() -> Option<std::path::PathBuf> {
-    if let Some(d) = std::env::var_os("BOXED_MESHES") {
+    find_shared("BOXED_MESHES", "shared/boxed/meshes")
+}
+
+/// `$variable`, else the first `folder` found in the current folder or the ones above it.
+fn find_shared(variable: &str, folder: &str) -> Option<std::path::PathBuf> {
+    if let Some(d) = std::env::var_os(variable) {
         return Some(d.into());
     }
     let here = std::env::current_dir().ok()?;
     here.ancestors()
-        .map(|dir| dir.join("shared/boxed/meshes"))
+        .map(|dir| dir.join(folder))
         .find(|candidate| candidate.is_dir())
 }
 

@@ -18,3 +18,15 @@ pub use packing_msgs::qos;
 pub use node::{service_mapping, CellNode};
 pub use params::ParamValue;
 pub use shutdown::{run_until_shutdown, run_until_shutdown_polling};
+
+/// A node's exit: 0 when `result` is Ok; else the error, with its causes, on stderr, and 1.
+/// `fn main() -> ExitCode { cell_runtime::exit_code("intake", run()) }`.
+pub fn exit_code(node: &str, result: anyhow::Result<()>) -> std::process::ExitCode {
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("[{node}] ERROR {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

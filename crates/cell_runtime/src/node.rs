@@ -145,19 +145,29 @@ impl CellNode {
         Name::parse(&full).map_err(|e| anyhow!("bad topic or service name {full}: {e:?}"))
     }
 
+    /// The DDS topic `name` (resolved in the node's namespace) of message type `T`.
+    fn dds_topic<T: RosMessage>(
+        &mut self,
+        name: &str,
+        qos: &QosProfile,
+    ) -> anyhow::Result<(Name, ros2_client::dds::rustdds::Topic)> {
+        let name = self.topic_name(name)?;
+        let topic = self
+            .node
+            .create_topic(&name, T::type_name(), qos)
+            .map_err(|e| anyhow!("cannot create topic {name}: {e:?}"))?;
+        Ok((name, topic))
+    }
+
     pub fn publisher<T: RosMessage>(
         &mut self,
         topic: &str,
         qos: &QosProfile,
     ) -> anyhow::Result<Publisher<T>> {
-        let topic = self.topic_name(topic)?;
-        let dds_topic = self
-            .node
-            .create_topic(&topic, T::type_name(), qos)
-            .map_err(|e| anyhow!("cannot create topic {topic}: {e:?}"))?;
+        let (name, topic) = self.dds_topic::<T>(topic, qos)?;
         self.node
-            .create_publisher(&dds_topic, Some(qos.clone()))
-            .map_err(|e| anyhow!("cannot publish {topic}: {e:?}"))
+            .create_publisher(&topic, Some(qos.clone()))
+            .map_err(|e| anyhow!("cannot publish {name}: {e:?}"))
     }
 
     pub fn subscription<T: RosMessage>(
@@ -165,14 +175,10 @@ impl CellNode {
         topic: &str,
         qos: &QosProfile,
     ) -> anyhow::Result<Subscription<T>> {
-        let topic = self.topic_name(topic)?;
-        let dds_topic = self
-            .node
-            .create_topic(&topic, T::type_name(), qos)
-            .map_err(|e| anyhow!("cannot create topic {topic}: {e:?}"))?;
+        let (name, topic) = self.dds_topic::<T>(topic, qos)?;
         self.node
-            .create_subscription(&dds_topic, Some(qos.clone()))
-            .map_err(|e| anyhow!("cannot subscribe {topic}: {e:?}"))
+            .create_subscription(&topic, Some(qos.clone()))
+            .map_err(|e| anyhow!("cannot subscribe {name}: {e:?}"))
     }
 
     pub fn server<S: RosService>(

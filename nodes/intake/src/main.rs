@@ -7,13 +7,7 @@ use packing_msgs::topics;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("[intake] ERROR {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    cell_runtime::exit_code("intake", run())
 }
 
 fn run() -> anyhow::Result<()> {

@@ -16,13 +16,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("[planner] ERROR {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    cell_runtime::exit_code("planner", run())
 }
 
 fn default_state_dir() -> String {

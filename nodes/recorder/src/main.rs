@@ -17,13 +17,7 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("[recorder] ERROR {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    cell_runtime::exit_code("recorder", run())
 }
 
 /// Where the writer's answer to a start or stop goes: the service handler waits on it.

@@ -24,13 +24,7 @@ use vr_sim::pacer::{Pace, Paced, Pacer, Publish, SceneDone, Window};
 use vr_sim::schedule::{self, Item};
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("[vr_sim] ERROR {e:#}");
-            ExitCode::FAILURE
-        }
-    }
+    cell_runtime::exit_code("vr_sim", run())
 }
 
 struct Outputs {

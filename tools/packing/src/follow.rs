@@ -9,24 +9,12 @@
 
 use packing_msgs::msg::{OrderStatus, PackingSequence, PlacementResult};
 
-pub fn state_name(state: u8) -> &'static str {
-    match state {
-        OrderStatus::ACCEPTED => "ACCEPTED",
-        OrderStatus::REJECTED => "REJECTED",
-        OrderStatus::PLANNED => "PLANNED",
-        OrderStatus::EXECUTING => "EXECUTING",
-        OrderStatus::DONE => "DONE",
-        OrderStatus::FAILED => "FAILED",
-        _ => "UNKNOWN",
-    }
+fn state_name(state: u8) -> &'static str {
+    OrderStatus::state_name(state)
 }
 
-/// The terminal states: nothing more will happen to the order.
-pub fn is_final(state: u8) -> bool {
-    matches!(
-        state,
-        OrderStatus::REJECTED | OrderStatus::DONE | OrderStatus::FAILED
-    )
+fn is_final(state: u8) -> bool {
+    OrderStatus::is_final(state)
 }
 
 /// The steps of an order's life, in the order they are printed.
