@@ -9,13 +9,21 @@
 # Demonstrations are recorded apart from the cell, by launch_scripts/record_demos.sh:
 #   vr_sim -> /vr/*, /demo/* -> recorder -> bags -> packing train --bags
 #
-# Usage: launch_scripts/cell.sh [NAMESPACE]     e.g. launch_scripts/cell.sh /cell1
+# Usage: launch_scripts/cell.sh [--record DIR] [NAMESPACE]     e.g. launch_scripts/cell.sh /cell1
+#   --record DIR: the recorder writes the cell's own topics (the arm, the scene, the orders) into
+#   one rosbag2 bag at DIR for the run (closed when the cell stops); Foxglove or rosbags read it.
 # Every log line is prefixed with its node's name; Ctrl-C (or SIGTERM) stops every node.
 # Nodes whose binary is not built are skipped, and so are those named in PACKING_SKIP
 # (e.g. PACKING_SKIP="viz cell_description"). Build with: cargo build --release --workspace --bins
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${PACKING_BIN:-${CARGO_TARGET_DIR:-$root/target}/release}"
+record=""
+if [ "${1:-}" = --record ]; then
+  [ -n "${2:-}" ] || { echo "cell: --record needs a directory" >&2; exit 2; }
+  record="$2"
+  shift 2
+fi
 namespace="${1:-/}"
 
 # name, then extra ROS arguments
@@ -26,6 +34,20 @@ NODES=(
   "cell_description"
   "viz"
 )
+if [ -n "$record" ]; then
+  # Absolute names with their types, so a namespaced cell records too.
+  ns="${namespace%/}"
+  topics=""
+  for entry in tf:tf2_msgs/msg/TFMessage joint_states:sensor_msgs/msg/JointState \
+    clock:rosgraph_msgs/msg/Clock robot_description:std_msgs/msg/String \
+    cell_markers:visualization_msgs/msg/MarkerArray order_status:packing_msgs/msg/OrderStatus \
+    packing_sequence:packing_msgs/msg/PackingSequence placements:packing_msgs/msg/PlacementResult \
+    orders/accepted:packing_msgs/msg/Order; do
+    topics="$topics${topics:+,}$ns/$entry"
+  done
+  # The recorder goes first, so it has matched the others before they publish.
+  NODES=("recorder -p output:=$record -p autostart:=true -p per_scene:=false -p topics:=$topics" "${NODES[@]}")
+fi
 
 pids=()
 stop() {

@@ -37,11 +37,21 @@ const TOPICS: [&str; 8] = [
     "/clock",
 ];
 
-fn launch_cell(home: &Path) -> NodeProcess {
+fn launch_cell(home: &Path, args: &[&Path]) -> NodeProcess {
     let mut script = std::process::Command::new(workspace_root().join("launch_scripts/cell.sh"));
-    script.env("HOME", home).env("PACKING_BIN", bin_dir());
+    script
+        .args(args)
+        .env("HOME", home)
+        .env("PACKING_BIN", bin_dir());
     let launch = NodeProcess::start_command("cell.sh", script);
-    for node in ["intake", "planner", "arm_sim", "cell_description", "viz"] {
+    let recorder = ["recorder"];
+    let nodes = ["intake", "planner", "arm_sim", "cell_description", "viz"];
+    let recorded = if args.is_empty() {
+        &[][..]
+    } else {
+        &recorder[..]
+    };
+    for node in recorded.iter().chain(&nodes) {
         assert!(
             launch.wait_for_log(&format!("{node} | INFO ready"), WAIT),
             "{node} did not start"
@@ -106,7 +116,7 @@ fn a_foxglove_client_sees_the_arm_the_scene_and_the_urdf_while_an_order_is_packe
         return;
     }
     let home = tempfile::tempdir().unwrap();
-    let _cell = launch_cell(home.path());
+    let _cell = launch_cell(home.path(), &[]);
     let out = home.path().join("live.json");
     let mut client = foxglove_client(&out, &["--timeout", "240"]);
     assert!(
@@ -254,4 +264,71 @@ fn a_foxglove_client_sees_the_arm_the_scene_and_the_urdf_while_an_order_is_packe
         scene, &markers["last"],
         "the late client sees the scene as it is"
     );
+}
+
+#[test]
+fn an_execution_bag_holds_the_arm_the_scene_and_the_urdf_and_rosbags_reads_it() {
+    if !isolated("an_execution_bag_holds_the_arm_the_scene_and_the_urdf_and_rosbags_reads_it") {
+        return;
+    }
+    let home = tempfile::tempdir().unwrap();
+    let bag = home.path().join("execution");
+    let mut cell = launch_cell(home.path(), &[Path::new("--record"), &bag]);
+    run_ok(std::process::Command::new(binary("packing")).args([
+        "order",
+        "--id",
+        "rec-1",
+        "sugar box",
+        "apple",
+        "lemon",
+    ]));
+    // What the arm published last reaches the recorder; then SIGTERM closes the bag.
+    std::thread::sleep(Duration::from_secs(1));
+    cell.stop();
+
+    let summary: Value = serde_json::from_str(&run_ok(
+        std::process::Command::new(python())
+            .arg(workspace_root().join("tests/python/read_execution_bag.py"))
+            .arg(&bag),
+    ))
+    .unwrap();
+    let topics = &summary["topics"];
+    for (topic, type_name) in [
+        ("/tf", "tf2_msgs/msg/TFMessage"),
+        ("/joint_states", "sensor_msgs/msg/JointState"),
+        ("/clock", "rosgraph_msgs/msg/Clock"),
+        ("/robot_description", "std_msgs/msg/String"),
+        ("/cell_markers", "visualization_msgs/msg/MarkerArray"),
+        ("/order_status", "packing_msgs/msg/OrderStatus"),
+        ("/packing_sequence", "packing_msgs/msg/PackingSequence"),
+        ("/placements", "packing_msgs/msg/PlacementResult"),
+    ] {
+        assert_eq!(topics[topic]["type"], type_name, "{topic} in {summary}");
+        assert!(topics[topic]["count"].as_u64().unwrap() > 0, "{topic}");
+    }
+    assert!(topics["/tf"]["count"].as_u64().unwrap() > 100);
+    assert_eq!(topics["/placements"]["count"], 3);
+    let frames = strings(&topics["/tf"]["last"]["frames"]);
+    assert!(frames.iter().any(|f| f == "004_sugar_box_1"), "{frames:?}");
+    let markers = topics["/cell_markers"]["last"]["markers"]
+        .as_array()
+        .unwrap();
+    let objects: Vec<&str> = markers
+        .iter()
+        .filter(|m| m["ns"] == "objects")
+        .map(|m| m["frame"].as_str().unwrap())
+        .collect();
+    let mut sorted = objects.clone();
+    sorted.sort();
+    assert_eq!(
+        sorted,
+        ["004_sugar_box_1", "013_apple_1", "014_lemon_1"],
+        "{markers:?}"
+    );
+    for frame in &objects {
+        assert!(frames.iter().any(|f| f == frame), "{frame}");
+    }
+    let urdf = summary["urdf"].as_str().unwrap();
+    assert!(urdf.contains("<robot name=\"packing_cell\">"));
+    assert!(urdf.contains("<link name=\"tool0\""));
 }

@@ -52,7 +52,9 @@ macro_rules! with_known_types {
             packing_msgs::msg::PlacementResult,
             packing_msgs::rosgraph_msgs::Clock,
             packing_msgs::sensor_msgs::JointState,
-            packing_msgs::tf2_msgs::TFMessage
+            packing_msgs::tf2_msgs::TFMessage,
+            packing_msgs::std_msgs::String,
+            packing_msgs::visualization_msgs::MarkerArray
         )
     };
 }
@@ -93,7 +95,10 @@ pub fn known_type(topic: &str) -> Option<String> {
         topics::ORDERS,
         topics::ORDERS_ACCEPTED,
         topics::ORDER_STATUS,
-        topics::PACKING_SEQUENCE
+        topics::PACKING_SEQUENCE,
+        topics::PLACEMENTS,
+        topics::ROBOT_DESCRIPTION,
+        topics::CELL_MARKERS
     );
     (name == "tf_static").then(|| type_of(topics::TF))
 }
@@ -181,12 +186,15 @@ mod tests {
             ("/orders/accepted", "packing_msgs/msg/Order"),
             ("/order_status", "packing_msgs/msg/OrderStatus"),
             ("/packing_sequence", "packing_msgs/msg/PackingSequence"),
+            ("/placements", "packing_msgs/msg/PlacementResult"),
+            ("/robot_description", "std_msgs/msg/String"),
+            ("/cell_markers", "visualization_msgs/msg/MarkerArray"),
         ];
         for (topic, type_name) in known {
             assert_eq!(known_type(topic).as_deref(), Some(type_name), "{topic}");
             assert!(definition_of(type_name).is_some(), "{type_name}");
         }
         assert_eq!(known_type("clock"), None, "relative names are not known");
-        assert_eq!(known_type("/placements"), None);
+        assert_eq!(known_type("/mystery"), None);
     }
 }

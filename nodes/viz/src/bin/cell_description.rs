@@ -1,13 +1,24 @@
 //! The `cell_description` node, like `robot_state_publisher` for the cell: `/robot_description`
 //! (latched) once, and `/cell_markers` (latched) whenever the scene changes, from
-//! `/packing_sequence`, `/order_status`, `/placements` and `/tf`.
+//! `/packing_sequence`, `/order_status`, `/placements` and `/tf`. Both are sent again when a new
+//! subscriber matches, so a volatile reader that joins late (the recorder) gets them too.
 
 use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use futures::StreamExt;
 use packing_msgs::std_msgs;
 use packing_msgs::topics;
 use std::process::ExitCode;
+use std::time::Duration;
 use viz::scene::{Input, Scene};
+
+/// How often to look for new subscribers of the description and the markers.
+const MATCH_POLL: Duration = Duration::from_millis(250);
+
+/// What the node's loop reacts to.
+enum Event {
+    Scene(Box<Input>),
+    Poll,
+}
 
 fn main() -> ExitCode {
     match run() {
@@ -47,8 +58,9 @@ fn run() -> anyhow::Result<()> {
     let log = &cell.logger;
 
     let length = urdf.len();
+    let urdf = std_msgs::String { data: urdf };
     description
-        .publish(std_msgs::String { data: urdf })
+        .publish(urdf.clone())
         .map_err(|e| anyhow::anyhow!("cannot publish /robot_description: {e:?}"))?;
     markers
         .publish(scene.markers())
@@ -58,7 +70,7 @@ fn run() -> anyhow::Result<()> {
         "ready: robot description ({length} bytes) and scene markers published"
     );
 
-    let inputs = futures::stream::select_all([
+    let scene_inputs = futures::stream::select_all([
         sequences
             .async_stream()
             .map(|s| s.map(|(m, _)| Input::Sequence(m)))
@@ -74,15 +86,36 @@ fn run() -> anyhow::Result<()> {
         tf.async_stream()
             .map(|s| s.map(|(m, _)| Input::Tf(m)))
             .boxed_local(),
-    ]);
-    let work = inputs.for_each(|input| {
-        match input {
-            Ok(input) => {
-                if let Some(array) = scene.handle(input) {
+    ])
+    .map(|input| input.map(|i| Event::Scene(Box::new(i))));
+    let polls = smol::Timer::interval(MATCH_POLL).map(|_| Ok(Event::Poll));
+    let events = futures::stream::select(scene_inputs, polls);
+    let mut matched = (0, 0);
+    let work = events.for_each(|event| {
+        match event {
+            Ok(Event::Scene(input)) => {
+                if let Some(array) = scene.handle(*input) {
                     if let Err(e) = markers.publish(array) {
                         error!(log, "could not publish the markers: {e:?}");
                     }
                 }
+            }
+            Ok(Event::Poll) => {
+                let now = (
+                    description.get_subscription_count(&cell.node),
+                    markers.get_subscription_count(&cell.node),
+                );
+                if now.0 > matched.0 {
+                    if let Err(e) = description.publish(urdf.clone()) {
+                        error!(log, "could not publish /robot_description again: {e:?}");
+                    }
+                }
+                if now.1 > matched.1 {
+                    if let Err(e) = markers.publish(scene.markers()) {
+                        error!(log, "could not publish the markers again: {e:?}");
+                    }
+                }
+                matched = now;
             }
             Err(e) => warn!(log, "dropped a malformed sample: {e:?}"),
         }
