@@ -6,6 +6,7 @@ pub mod args;
 pub mod busy_poll;
 pub mod call;
 pub mod dds_env;
+pub mod journal;
 pub mod logger;
 pub mod netns;
 pub mod node;

@@ -9,11 +9,12 @@
 //! one) when it holds twice as many lines as live orders, and at every start. A crash during
 //! compaction leaves the old log or the new one, never a mix.
 
+use cell_runtime::journal::Journal;
+/// What loading found besides the orders: lines it had to skip, with why.
+pub use cell_runtime::journal::Skipped;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
-use std::fs::{File, OpenOptions};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -38,11 +39,8 @@ struct Record {
 }
 
 pub struct OrderStore {
-    path: PathBuf,
-    file: File,
+    journal: Journal<Record>,
     orders: HashMap<String, Record>,
-    /// Lines in the log file, live or not.
-    lines: usize,
     keep: Option<Duration>,
 }
 
@@ -51,9 +49,6 @@ fn now_ns() -> u64 {
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos() as u64)
 }
-
-/// What loading found besides the orders: lines it had to skip, with why.
-pub type Skipped = Vec<String>;
 
 impl OrderStore {
     pub const FILE_NAME: &'static str = "orders.jsonl";
@@ -70,53 +65,22 @@ impl OrderStore {
         dir: &Path,
         keep: Option<Duration>,
     ) -> anyhow::Result<(OrderStore, Skipped)> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| anyhow::anyhow!("cannot create state directory {}: {e}", dir.display()))?;
-        let path = dir.join(Self::FILE_NAME);
-        let bytes = match std::fs::read(&path) {
-            Ok(bytes) => bytes,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Vec::new(),
-            Err(e) => anyhow::bail!("cannot read {}: {e}", path.display()),
-        };
-        let complete = bytes.iter().rposition(|b| *b == b'\n').map_or(0, |i| i + 1);
-        let mut skipped = Vec::new();
-        if complete < bytes.len() {
-            skipped.push(format!(
-                "{}: dropped a torn last record ({} bytes)",
-                path.display(),
-                bytes.len() - complete
-            ));
-        }
-        let mut orders = HashMap::new();
-        let mut lines = 0;
+        let (journal, records, skipped) = Journal::<Record>::open(dir, Self::FILE_NAME)?;
         let opened = now_ns();
-        for (number, line) in bytes[..complete].split(|b| *b == b'\n').enumerate() {
-            if line.is_empty() {
-                continue;
+        let mut orders = HashMap::new();
+        for mut record in records {
+            if record.at_ns == 0 {
+                record.at_ns = opened;
             }
-            lines += 1;
-            match serde_json::from_slice::<Record>(line) {
-                Ok(mut record) => {
-                    if record.at_ns == 0 {
-                        record.at_ns = opened;
-                    }
-                    orders.insert(record.order.order_id.clone(), record);
-                }
-                Err(e) => skipped.push(format!("{}:{}: {e}", path.display(), number + 1)),
-            }
+            orders.insert(record.order.order_id.clone(), record);
         }
-        let file = OpenOptions::new().create(true).append(true).open(&path)?;
-        // Cut a torn tail so the next record starts on a line of its own.
-        file.set_len(complete as u64)?;
         let mut store = OrderStore {
-            path,
-            file,
+            journal,
             orders,
-            lines,
             keep,
         };
         store.expire(opened);
-        if store.lines > store.orders.len() {
+        if store.journal.lines() > store.orders.len() {
             store.compact()?;
         }
         Ok((store, skipped))
@@ -128,7 +92,7 @@ impl OrderStore {
 
     /// Lines in the log file (live orders and ones replaced or expired since the last compaction).
     pub fn log_lines(&self) -> usize {
-        self.lines
+        self.journal.lines()
     }
 
     fn expire(&mut self, now: u64) {
@@ -139,35 +103,11 @@ impl OrderStore {
         }
     }
 
-    /// Rewrites the log with the live orders only, oldest first: new file, fsync, rename, fsync
-    /// of the folder.
+    /// Rewrites the log with the live orders only, oldest first.
     fn compact(&mut self) -> anyhow::Result<()> {
         let mut live: Vec<&Record> = self.orders.values().collect();
         live.sort_by(|a, b| (a.at_ns, &a.order.order_id).cmp(&(b.at_ns, &b.order.order_id)));
-        let mut text = Vec::new();
-        for record in live {
-            serde_json::to_writer(&mut text, record)?;
-            text.push(b'\n');
-        }
-        let fresh = self.path.with_extension("jsonl.compacting");
-        let context =
-            |e: std::io::Error| anyhow::anyhow!("cannot compact {}: {e}", self.path.display());
-        let mut file = File::create(&fresh).map_err(context)?;
-        file.write_all(&text)
-            .and_then(|()| file.sync_all())
-            .map_err(context)?;
-        std::fs::rename(&fresh, &self.path).map_err(context)?;
-        if let Some(dir) = self.path.parent() {
-            File::open(dir)
-                .and_then(|d| d.sync_all())
-                .map_err(context)?;
-        }
-        self.file = OpenOptions::new()
-            .append(true)
-            .open(&self.path)
-            .map_err(context)?;
-        self.lines = self.orders.len();
-        Ok(())
+        self.journal.rewrite(live)
     }
 
     pub fn len(&self) -> usize {
@@ -184,17 +124,11 @@ impl OrderStore {
             at_ns: now_ns(),
             order,
         };
-        let mut line = serde_json::to_vec(&record)?;
-        line.push(b'\n');
-        self.file
-            .write_all(&line)
-            .and_then(|()| self.file.sync_data())
-            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", self.path.display()))?;
-        self.lines += 1;
+        self.journal.append(&record)?;
         self.expire(record.at_ns);
         self.orders.insert(record.order.order_id.clone(), record);
         // Amortised: a rewrite after as many new lines as there are live orders (at least 1000).
-        if self.lines > 2 * self.orders.len().max(1000) {
+        if self.journal.lines() > 2 * self.orders.len().max(1000) {
             self.compact()?;
         }
         Ok(())
@@ -204,6 +138,8 @@ impl OrderStore {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::fs::OpenOptions;
+    use std::io::Write;
 
     fn order(id: &str) -> StoredOrder {
         StoredOrder {
