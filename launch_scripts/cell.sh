@@ -14,7 +14,8 @@
 #   one rosbag2 bag at DIR for the run (closed when the cell stops); Foxglove or rosbags read it.
 # Every log line is prefixed with its node's name; Ctrl-C (or SIGTERM) stops every node.
 # Nodes whose binary is not built are skipped, and so are those named in PACKING_SKIP
-# (e.g. PACKING_SKIP="viz cell_description"). Build with: cargo build --release --workspace --bins
+# (e.g. PACKING_SKIP="viz cell_description"). Each node gets its params file from config/, or from
+# PACKING_CONFIG when set. Build with: cargo build --release --workspace --bins
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${PACKING_BIN:-${CARGO_TARGET_DIR:-$root/target}/release}"
@@ -70,7 +71,8 @@ for entry in "${NODES[@]}"; do
     continue
   fi
   params=()
-  [ -f "$root/config/$name.yaml" ] && params=(--params-file "$root/config/$name.yaml")
+  config="${PACKING_CONFIG:-$root/config}"
+  [ -f "$config/$name.yaml" ] && params=(--params-file "$config/$name.yaml")
   # shellcheck disable=SC2086
   "$bin/$name" --ros-args -r "__ns:=$namespace" "${params[@]}" $extra \
     > >(sed -u "s/^/$name | /") 2> >(sed -u "s/^/$name | /" >&2) &

@@ -3,12 +3,15 @@
 # and with viz and a Foxglove client subscribed to every topic; and, in the last case, the
 # bridge's latency from DDS in to a decoded WebSocket message (the Python client of the tests).
 # Runs in a private network namespace.   nodes/viz/measure.sh [ROUNDS]   (default 3)
+# MEASURE_PACING=realtime: the arm in simulated time that follows the wall clock (as a real arm),
+# instead of as fast as it can (the default, where every process competes for the CPU).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../.." && pwd)"
 bin="${PACKING_BIN:-${CARGO_TARGET_DIR:-$root/target}/release}"
 if [ -z "${PACKING_NETNS:-}" ]; then
   exec "$root/launch_scripts/netns.sh" "$0" "$@"
 fi
+cd "$root"
 rounds="${1:-3}"
 items=("sugar box" "tomato soup can" "tuna fish can" "pudding box" "apple" "lemon" "orange" "plum"
   "golf ball" "toothpaste")
@@ -19,6 +22,10 @@ for t in /joint_states /tf /clock /robot_description /cell_markers /order_status
 done
 work="$(mktemp -d)"
 order=0
+mkdir -p "$work/config"
+cp "$root"/config/*.yaml "$work/config/"
+printf 'arm_sim:\n  ros__parameters:\n    pacing: %s\n' "${MEASURE_PACING:-fast}" >"$work/config/arm_sim.yaml"
+export PACKING_CONFIG="$work/config"
 trap 'rm -rf "$work"' EXIT
 
 wait_for() { # log, text
@@ -44,7 +51,7 @@ run() { # label, nodes to skip, with a client (0/1)
     local t0 t1
     t0=$(date +%s.%N)
     order=$((order + 1))
-    "$bin/packing" order --id "measure-$order" "${items[@]}" >/dev/null
+    "$bin/packing" order --timeout 600 --id "measure-$order" "${items[@]}" >/dev/null
     t1=$(date +%s.%N)
     times+=("$(echo "$t1 - $t0" | bc)")
   done

@@ -23,11 +23,6 @@ pub struct Forward {
 }
 
 impl Forward {
-    /// True if a client wants this topic's samples now, or later (a latched topic).
-    pub fn wanted(&self) -> bool {
-        self.latched || self.channel.has_sinks()
-    }
-
     /// Sends one sample (CDR with its header) to every subscribed client, stamped `log_time`
     /// (nanoseconds since the epoch: when it came in from DDS).
     pub fn send(&self, cdr: Vec<u8>, log_time: u64) {

@@ -152,7 +152,7 @@ impl Scene {
     }
 
     fn status(&mut self, status: &OrderStatus) -> bool {
-        let state = state_name(status.state);
+        let state = OrderStatus::state_name(status.state);
         match &mut self.order {
             Some(order) if order.id == status.order_id => {
                 if rank(state) < rank(&order.state) {
@@ -357,19 +357,6 @@ fn rank(state: &str) -> u8 {
         "EXECUTING" => 3,
         "DONE" | "FAILED" | "REJECTED" => 4,
         _ => 0,
-    }
-}
-
-/// The name of an `OrderStatus` state.
-pub fn state_name(state: u8) -> &'static str {
-    match state {
-        OrderStatus::ACCEPTED => "ACCEPTED",
-        OrderStatus::REJECTED => "REJECTED",
-        OrderStatus::PLANNED => "PLANNED",
-        OrderStatus::EXECUTING => "EXECUTING",
-        OrderStatus::DONE => "DONE",
-        OrderStatus::FAILED => "FAILED",
-        _ => "UNKNOWN",
     }
 }
 
