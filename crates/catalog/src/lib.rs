@@ -30,7 +30,10 @@ pub enum Shape {
     Capsule,
 }
 
+/// One product. What an operator gives to add one: `name`, `size`, `mass`, `shape`, and for a
+/// fragile item its `load_limit` (optionally also `fragile: true`, which then requires it).
 #[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ObjectSpec {
     /// Canonical name, exactly as in BoxED (`004 sugar box`).
     pub name: String,
@@ -44,6 +47,10 @@ pub struct ObjectSpec {
     /// True where the size was estimated rather than measured.
     #[serde(default)]
     pub estimated: bool,
+    /// Optional and redundant with `load_limit`: `true` requires a `load_limit`, `false`
+    /// forbids one. Absent: fragile exactly when a `load_limit` is given.
+    #[serde(default)]
+    pub fragile: Option<bool>,
 }
 
 impl ObjectSpec {
@@ -52,6 +59,14 @@ impl ObjectSpec {
     }
     pub fn is_fragile(&self) -> bool {
         self.load_limit.is_some()
+    }
+    /// Area of the upright bounding box's base (m^2).
+    pub fn footprint(&self) -> f64 {
+        self.size[0] * self.size[1]
+    }
+    /// Upright height (m).
+    pub fn height(&self) -> f64 {
+        self.size[2]
     }
     /// Name without the numeric prefix: `sugar box`.
     pub fn short_name(&self) -> &str {
@@ -111,23 +126,29 @@ impl Catalog {
             message,
         };
         let catalog: Catalog = serde_yaml::from_str(text).map_err(|e| invalid(e.to_string()))?;
-        // NaN and infinity are no sizes either.
-        let positive = |v: f64| v.is_finite() && v > 0.0;
-        for object in &catalog.objects {
-            if !object.size.iter().all(|&s| positive(s)) || !positive(object.mass) {
+        for (i, object) in catalog.objects.iter().enumerate() {
+            validate_object(object)
+                .map_err(|m| invalid(format!("objects[{i}] ({:?}): {m}", object.name)))?;
+        }
+        for (i, object) in catalog.objects.iter().enumerate() {
+            // Full and short names are both looked up, so neither may be another's.
+            let keys = |o: &ObjectSpec| [normalize(&o.name), normalize(o.short_name())];
+            let mine = keys(object);
+            if let Some(other) = catalog.objects[..i]
+                .iter()
+                .find(|o| keys(o).iter().any(|k| mine.contains(k)))
+            {
                 return Err(invalid(format!(
-                    "{}: size and mass must be positive numbers",
-                    object.name
+                    "{} is listed twice (as {:?}): names and names without the number must be unique",
+                    object.name, other.name
                 )));
             }
         }
-        for (i, object) in catalog.objects.iter().enumerate() {
-            if catalog.objects[..i]
-                .iter()
-                .any(|o| normalize(&o.name) == normalize(&object.name))
-            {
-                return Err(invalid(format!("{} is listed twice", object.name)));
-            }
+        let b = &catalog.box_spec;
+        if !b.inner.iter().all(|&s| positive(s)) || !positive(b.wall) || !positive(b.floor) {
+            return Err(invalid(
+                "box: inner, wall and floor must be positive numbers (metres)".into(),
+            ));
         }
         Ok(catalog)
     }
@@ -155,6 +176,43 @@ impl Catalog {
             let short = edit_distance(&key, &normalize(o.short_name()).chars().collect::<Vec<_>>());
             full.min(short)
         })
+    }
+}
+
+/// NaN and infinity are no sizes either.
+fn positive(v: f64) -> bool {
+    v.is_finite() && v > 0.0
+}
+
+/// What one product entry must satisfy; the message names the field and says what is expected.
+fn validate_object(o: &ObjectSpec) -> Result<(), String> {
+    if normalize(&o.name).is_empty() {
+        return Err("name is empty".into());
+    }
+    if !o.size.iter().all(|&s| positive(s)) {
+        return Err(format!(
+            "size {:?} must be three positive numbers [x, y, z] in metres",
+            o.size
+        ));
+    }
+    if !positive(o.mass) {
+        return Err(format!("mass {} must be a positive number of kg", o.mass));
+    }
+    if let Some(l) = o.load_limit {
+        if !positive(l) {
+            return Err(format!(
+                "load_limit {l} must be a positive number of newtons (omit it for a robust item)"
+            ));
+        }
+    }
+    match (o.fragile, o.load_limit) {
+        (Some(true), None) => Err(
+            "fragile: true needs a load_limit (the most weight, in N, that may rest on it)".into(),
+        ),
+        (Some(false), Some(_)) => {
+            Err("fragile: false contradicts its load_limit (a load limit marks it fragile)".into())
+        }
+        _ => Ok(()),
     }
 }
 
@@ -235,5 +293,45 @@ mod tests {
     fn invalid_catalogs_are_reported() {
         let err = Catalog::from_yaml("version: 1", "test").unwrap_err();
         assert!(err.to_string().contains("test"), "{err}");
+    }
+
+    /// The built-in catalog with one more product line.
+    fn with_product(line: &str) -> Result<Catalog, CatalogError> {
+        Catalog::from_yaml(&format!("{BUILTIN_YAML}  - {line}\n"), "ops.yaml")
+    }
+
+    #[test]
+    fn an_operator_adds_a_product_with_name_size_mass_shape_and_load_limit() {
+        let c = with_product(
+            "{ name: 200 flour bag, size: [0.12, 0.08, 0.25], mass: 1.0, shape: box }",
+        )
+        .unwrap();
+        let flour = c.lookup("flour bag").unwrap();
+        assert!(!flour.is_fragile());
+        assert!((flour.footprint() - 0.0096).abs() < 1e-12);
+        let eggs = with_product(
+            "{ name: 201 eggs, size: [0.3, 0.1, 0.07], mass: 0.7, shape: box, fragile: true, load_limit: 4 }",
+        )
+        .unwrap();
+        assert!(eggs.lookup("eggs").unwrap().is_fragile());
+    }
+
+    #[test]
+    fn a_bad_product_is_refused_with_the_field_and_what_is_expected() {
+        for (line, expect) in [
+            ("{ name: x1, size: [0.1, 0.1], mass: 1, shape: box }", "size"),
+            ("{ name: x2, size: [0.1, 0.1, 0], mass: 1, shape: box }", "size"),
+            ("{ name: x3, size: [0.1, 0.1, 0.1], mass: -1, shape: box }", "mass"),
+            ("{ name: x4, size: [0.1, 0.1, 0.1], mass: 1, shape: cone }", "shape"),
+            ("{ name: x5, size: [0.1, 0.1, 0.1], mass: 1, shape: box, load_limit: 0 }", "load_limit"),
+            ("{ name: x6, size: [0.1, 0.1, 0.1], mass: 1, shape: box, fragile: true }", "load_limit"),
+            ("{ name: x7, size: [0.1, 0.1, 0.1], mass: 1, shape: box, fragile: false, load_limit: 2 }", "contradicts"),
+            ("{ name: x8, size: [0.1, 0.1, 0.1], mass: 1, shape: box, load_limt: 2 }", "load_limt"),
+            ("{ name: sugar box, size: [0.1, 0.1, 0.1], mass: 1, shape: box }", "twice"),
+            ("{ name: \"  \", size: [0.1, 0.1, 0.1], mass: 1, shape: box }", "empty"),
+        ] {
+            let e = with_product(line).unwrap_err().to_string();
+            assert!(e.contains("ops.yaml") && e.contains(expect), "{line}: {e}");
+        }
     }
 }

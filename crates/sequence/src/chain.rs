@@ -43,6 +43,15 @@ impl Catalog {
             .collect();
         Catalog { names, index }
     }
+    /// Names in the order given (not sorted): trained objects, then ones added later
+    /// ([`crate::Model::with_catalog`]). Repeats keep their first index.
+    pub fn appended(names: Vec<String>) -> Catalog {
+        let mut index = HashMap::new();
+        for (i, n) in names.iter().enumerate() {
+            index.entry(n.clone()).or_insert(i);
+        }
+        Catalog { names, index }
+    }
     pub fn get(&self, name: &str) -> Option<usize> {
         self.index.get(name).copied()
     }

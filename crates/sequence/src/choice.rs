@@ -21,6 +21,24 @@
 //! rate_left_max  max(0, max over the others j left of o's rate given j left)
 //! ```
 //!
+//! and the **attribute features** of what o *is*, from its catalog entry
+//! ([`crate::attributes`]; all 0 for an object without one):
+//!
+//! ```text
+//! a_volume a_mass a_height a_footprint   logs of o's volume, mass, height, base area
+//! a_fragile  [o has a load limit]     a_round  [sphere or capsule]     a_can  [cylinder]
+//! a_largest_left   [o has the largest volume of what is left]
+//! a_heaviest_robust_left   [o is robust and the heaviest robust item left]
+//! a_volume_rank    o's rank by volume among what is left, in [0, 1] (0 = largest)
+//! a_crushes_left   share of the others left that o's weight would overload (their load limit)
+//! a_crushes_packed [o's weight would overload an item already packed]
+//! a_like_last      exp(-d^2 / 2), d = distance between o and the last object packed
+//! ```
+//!
+//! For an object the tables know, the count features carry most of the weight; an object no
+//! training order contains gets its count features from the known objects it resembles
+//! ([`ChoiceModel::extended`]), and its attribute features from its own entry.
+//!
 //! `n[o<j]` = training orders in which o's first copy precedes j's; `c[s -> o]` = transitions;
 //! `q(o)` = o's share of all items; `h[o][b]` = o's items at progress bin b of `B` (progress
 //! `x` = objects packed / order size). Training counts the tables (linear in the data) and fits
@@ -30,6 +48,7 @@
 //! features that behave like those of an unseen order. The model never gives zero probability to
 //! a possible next object, and it only normalises over what is really left.
 
+use crate::attributes::{distance2, Attributes, Scale, POINT};
 use crate::beam::{Ctx, Stepper};
 use serde::{Deserialize, Serialize};
 
@@ -67,7 +86,7 @@ impl Default for ChoiceParams {
 }
 
 /// Feature names, in weight order.
-pub const FEATURES: [&str; 18] = [
+pub const FEATURES: [&str; 31] = [
     "pair_mean",
     "pair_sum",
     "pair_done",
@@ -86,7 +105,22 @@ pub const FEATURES: [&str; 18] = [
     "rate_last_pos",
     "pair_min",
     "rate_left_max",
+    "a_volume",
+    "a_mass",
+    "a_height",
+    "a_footprint",
+    "a_fragile",
+    "a_round",
+    "a_can",
+    "a_largest_left",
+    "a_heaviest_robust_left",
+    "a_volume_rank",
+    "a_crushes_left",
+    "a_crushes_packed",
+    "a_like_last",
 ];
+/// Where the attribute features begin in [`FEATURES`].
+pub const ATTRIBUTE_FEATURES: usize = 18;
 pub const D: usize = FEATURES.len();
 
 /// Count tables over a catalog of `n` objects (object `i` = chain state `i + 1`) and the fitted
@@ -120,6 +154,13 @@ pub struct ChoiceModel {
     pub weights: [f64; D],
     /// Mean position of each object in training (orders `rank`).
     pub key: Vec<f64>,
+    /// Each object's catalog attributes (`None`: not in the catalog; attribute features 0).
+    /// Not part of the model file: set from a catalog ([`ChoiceModel::set_attributes`]).
+    pub attrs: Vec<Option<Attributes>>,
+    /// Standardisation of the attributes, over the objects that have them.
+    pub scale: Scale,
+    /// Each object's similarity point ([`Attributes::point`]).
+    points: Vec<Option<[f64; POINT]>>,
     cache: Cache,
 }
 
@@ -155,6 +196,14 @@ struct StepView<'a> {
     ranks: &'a [f64],
     /// Distinct objects packed.
     packed: &'a [usize],
+}
+
+/// What the attribute features of one step compare with ([`ChoiceModel::step_attributes`]).
+struct StepAttributes {
+    max_volume: f64,
+    max_robust_mass: f64,
+    volume_rank: Vec<f64>,
+    min_packed_limit: f64,
 }
 
 /// Ranks of `alts` by `key`, then index, scaled to [0, 1].
@@ -206,6 +255,9 @@ impl ChoiceModel {
             rate_last_pos: vec![[0; 2]; 2 * (n + 1) * n],
             weights: [0.0; D],
             key: vec![0.5; n],
+            attrs: vec![None; n],
+            scale: Scale::default(),
+            points: vec![None; n],
             cache: Cache::default(),
         };
         m.refresh();
@@ -381,6 +433,7 @@ impl ChoiceModel {
         let b = bin_of(v.x, bins);
         let k = v.alts.len();
         let np = v.packed.len().max(1) as f64;
+        let at = self.step_attributes(v);
         for (i, &(o, left)) in v.alts.iter().enumerate() {
             let row = &c.pair[o * n..(o + 1) * n];
             let (mut s, mut rl) = (0.0, 0.0);
@@ -418,9 +471,247 @@ impl ChoiceModel {
                 c.rate_last_pos[(half(v.x) * (n + 1) + v.last) * n + o],
                 pmin,
                 rlmax,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
             ];
+            let mut f = f;
+            if let Some(a) = &self.attrs[o] {
+                let last = v
+                    .last
+                    .checked_sub(1)
+                    .and_then(|l| self.points.get(l))
+                    .copied()
+                    .flatten();
+                let crushes_left = v
+                    .alts
+                    .iter()
+                    .filter(|&&(j, _)| j != o && self.attrs[j].is_some_and(|b| a.crushes(&b)))
+                    .count();
+                let me = &mut f[ATTRIBUTE_FEATURES..];
+                me[0] = a.volume.ln();
+                me[1] = a.mass.ln();
+                me[2] = a.height.ln();
+                me[3] = a.footprint.ln();
+                me[4] = a.fragile() as u8 as f64;
+                me[5] = (a.shape == crate::attributes::ShapeClass::Round) as u8 as f64;
+                me[6] = (a.shape == crate::attributes::ShapeClass::Cylinder) as u8 as f64;
+                me[7] = (a.volume >= at.max_volume) as u8 as f64;
+                me[8] = (!a.fragile() && a.mass >= at.max_robust_mass) as u8 as f64;
+                me[9] = at.volume_rank[i];
+                me[10] = crushes_left as f64 / km;
+                me[11] = (a.weight() > at.min_packed_limit) as u8 as f64;
+                me[12] = match (last, self.points[o]) {
+                    (Some(l), Some(p)) => (-distance2(&l, &p) / 2.0).exp(),
+                    _ => 0.0,
+                };
+            }
             out.push(f);
         }
+    }
+
+    /// What the attribute features compare with at a step: the largest volume and the heaviest
+    /// robust mass left, each alternative's volume rank, the smallest load limit packed.
+    fn step_attributes(&self, v: &StepView) -> StepAttributes {
+        let mut at = StepAttributes {
+            max_volume: f64::INFINITY,
+            max_robust_mass: f64::INFINITY,
+            volume_rank: vec![0.0; v.alts.len()],
+            min_packed_limit: f64::INFINITY,
+        };
+        let with: Vec<(usize, Attributes)> = v
+            .alts
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &(o, _))| self.attrs[o].map(|a| (i, a)))
+            .collect();
+        if with.is_empty() {
+            return at;
+        }
+        at.max_volume = with.iter().map(|e| e.1.volume).fold(f64::MIN, f64::max);
+        at.max_robust_mass = with
+            .iter()
+            .filter(|e| !e.1.fragile())
+            .map(|e| e.1.mass)
+            .fold(
+                f64::INFINITY,
+                |m, x| if m.is_infinite() { x } else { m.max(x) },
+            );
+        let mut by: Vec<(usize, f64)> = with.iter().map(|e| (e.0, e.1.volume)).collect();
+        by.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        let k = by.len();
+        for (r, &(i, _)) in by.iter().enumerate() {
+            at.volume_rank[i] = if k > 1 {
+                r as f64 / (k - 1) as f64
+            } else {
+                0.0
+            };
+        }
+        at.min_packed_limit = v
+            .packed
+            .iter()
+            .filter_map(|&j| {
+                self.attrs
+                    .get(j)
+                    .copied()
+                    .flatten()
+                    .and_then(|a| a.load_limit)
+            })
+            .fold(f64::INFINITY, f64::min);
+        at
+    }
+
+    /// Sets each object's attributes (`None` where the catalog has no entry) and the scale
+    /// of the similarity points, over the objects that have attributes.
+    pub fn set_attributes(&mut self, attrs: Vec<Option<Attributes>>) {
+        self.attrs = attrs;
+        self.attrs.resize(self.n, None);
+        // Over the trained objects (those with items), so that adding unseen ones later
+        // ([`ChoiceModel::extended`]) moves no point.
+        let trained = || {
+            self.attrs
+                .iter()
+                .zip(&self.items)
+                .filter(|e| *e.1 > 0)
+                .filter_map(|e| e.0.as_ref())
+        };
+        self.scale = if trained().next().is_some() {
+            Scale::of(trained())
+        } else {
+            Scale::of(self.attrs.iter().flatten())
+        };
+        self.points = self
+            .attrs
+            .iter()
+            .map(|a| a.map(|a| a.point(&self.scale)))
+            .collect();
+    }
+
+    /// The same model over `n + unseen.len()` objects: object `n + u` is `unseen[u]`, an object
+    /// no training order contains, with those attributes. Its count features are borrowed from
+    /// the known objects it resembles ([`Attributes::neighbours`]): every log table's row and
+    /// column of it is the neighbours' rows and columns, averaged with their weights (its mean
+    /// position likewise). The count tables get zero rows for it, so the result plans but is
+    /// not for counting more orders into (or saving: the borrowed tables are not in the file).
+    /// An unseen object with no neighbour (no known object has attributes) gets neutral tables.
+    pub fn extended(&self, unseen: &[Attributes]) -> ChoiceModel {
+        let n = self.n;
+        let m = n + unseen.len();
+        let bins = self.params.bins.max(1);
+        // Neighbours among the trained objects only.
+        let known: Vec<Option<[f64; POINT]>> = self
+            .points
+            .iter()
+            .zip(&self.items)
+            .map(|(p, &c)| p.filter(|_| c > 0))
+            .collect();
+        // Each object of the extended model as a mixture of known objects.
+        let mix: Vec<Vec<(usize, f64)>> = (0..n)
+            .map(|o| vec![(o, 1.0)])
+            .chain(unseen.iter().map(|a| a.neighbours(&known, &self.scale)))
+            .collect();
+        let smix = |s: usize| -> Vec<(usize, f64)> {
+            if s == 0 {
+                vec![(0, 1.0)]
+            } else {
+                mix[s - 1].iter().map(|&(o, w)| (o + 1, w)).collect()
+            }
+        };
+        // t: old table with `rows` rows (objects, or states when `states`) and n columns.
+        let ext = |t: &[f64], blocks: usize, states: bool| -> Vec<f64> {
+            let (rows_old, rows_new) = if states { (n + 1, m + 1) } else { (n, m) };
+            let mut out = vec![0.0; blocks * rows_new * m];
+            for b in 0..blocks {
+                for r in 0..rows_new {
+                    let rm = if states { smix(r) } else { mix[r].clone() };
+                    for c in 0..m {
+                        let mut v = 0.0;
+                        for &(ro, wr) in &rm {
+                            for &(co, wc) in &mix[c] {
+                                v += wr * wc * t[(b * rows_old + ro) * n + co];
+                            }
+                        }
+                        out[(b * rows_new + r) * m + c] = v;
+                    }
+                }
+            }
+            out
+        };
+        let per_object = |t: &[f64], width: usize| -> Vec<f64> {
+            let mut out = vec![0.0; m * width];
+            for (o, mx) in mix.iter().enumerate() {
+                for &(k, w) in mx {
+                    for b in 0..width {
+                        out[o * width + b] += w * t[k * width + b];
+                    }
+                }
+            }
+            out
+        };
+        let c = &self.cache;
+        let mut e = ChoiceModel::zeros(m, &self.params);
+        e.weights = self.weights;
+        e.key = per_object(&self.key, 1);
+        let mut attrs = self.attrs.clone();
+        attrs.extend(unseen.iter().map(|&a| Some(a)));
+        e.attrs = attrs;
+        e.scale = self.scale;
+        e.points = e
+            .attrs
+            .iter()
+            .map(|a| a.map(|a| a.point(&e.scale)))
+            .collect();
+        // Copy the known counts (restrided) so that the known part of the file stays the same.
+        for o in 0..n {
+            e.items[o] = self.items[o];
+            e.pos[o * bins..(o + 1) * bins].copy_from_slice(&self.pos[o * bins..(o + 1) * bins]);
+            e.rate_pos[o * bins..(o + 1) * bins]
+                .copy_from_slice(&self.rate_pos[o * bins..(o + 1) * bins]);
+            for j in 0..n {
+                e.prec[o * m + j] = self.prec[o * n + j];
+                e.rate_packed[o * m + j] = self.rate_packed[o * n + j];
+                e.rate_left[o * m + j] = self.rate_left[o * n + j];
+            }
+        }
+        for s in 0..=n {
+            for o in 0..n {
+                e.next[s * m + o] = self.next[s * n + o];
+                e.next2[s * m + o] = self.next2[s * n + o];
+                e.rate_last[s * m + o] = self.rate_last[s * n + o];
+                for h in 0..2 {
+                    e.rate_last_pos[(h * (m + 1) + s) * m + o] =
+                        self.rate_last_pos[(h * (n + 1) + s) * n + o];
+                }
+            }
+        }
+        e.cache = Cache {
+            pair: ext(&c.pair, 1, false),
+            next: ext(&c.next, 1, true),
+            next2: ext(&c.next2, 1, true),
+            pos: per_object(&c.pos, bins),
+            q: per_object(&c.q, 1),
+            rate: per_object(&c.rate, 1),
+            rate_pos: per_object(&c.rate_pos, bins),
+            rate_packed: ext(&c.rate_packed, 1, false),
+            rate_left: ext(&c.rate_left, 1, false),
+            rate_last: ext(&c.rate_last, 1, true),
+            rate_last_pos: ext(&c.rate_last_pos, 2, true),
+        };
+        // An object's pair log-odds with itself is 0, also for a borrowed one.
+        for o in n..m {
+            e.cache.pair[o * m + o] = 0.0;
+        }
+        e
     }
 
     /// The next-object distribution over distinct objects with `remaining > 0`, sorted by index.
@@ -466,16 +757,19 @@ impl ChoiceModel {
         sequences: &[Vec<usize>],
         n: usize,
         key: &[f64],
+        attrs: Vec<Option<Attributes>>,
         params: &ChoiceParams,
     ) -> ChoiceModel {
         let mut m = ChoiceModel::zeros(n, params);
         m.key = key.to_vec();
+        m.set_attributes(attrs.clone());
         if params.max_iter == 0 {
             return m;
         }
         for seq in sequences {
             m.count(seq, 1);
         }
+        m.set_attributes(attrs);
         // Features of every training step with at least two distinct objects left, from the
         // tables without the step's own order.
         let mut feats: Vec<[f64; D]> = Vec::new();
@@ -691,7 +985,13 @@ mod tests {
                 }
             })
             .collect();
-        let m = ChoiceModel::fit(&seqs, 3, &[0.5, 1.0, 0.0], &ChoiceParams::default());
+        let m = ChoiceModel::fit(
+            &seqs,
+            3,
+            &[0.5, 1.0, 0.0],
+            vec![None; 3],
+            &ChoiceParams::default(),
+        );
         let mut out = Vec::new();
         let rem = [2, 1, 1];
         let ctx = Ctx {

@@ -17,15 +17,31 @@ use std::collections::BTreeMap;
 /// Orders drawn by `choice_mean` and `choice_medoid`.
 pub const SAMPLES: u64 = 16;
 
-/// A generator seeded by the planning input, so that plans stay deterministic.
-pub(crate) fn seeded(history: &[usize], counts: &[u32], salt: u64) -> rand::rngs::StdRng {
+/// A generator seeded by the planning input, so that plans stay deterministic. `trained` =
+/// objects the model was trained on: objects added after them ([`Model::with_catalog`]) enter
+/// the seed only when the order has them, so adding products to the catalog leaves the plans
+/// of orders without them unchanged.
+pub(crate) fn seeded(
+    history: &[usize],
+    counts: &[u32],
+    trained: usize,
+    salt: u64,
+) -> rand::rngs::StdRng {
     use rand::SeedableRng;
     let mut h: u64 = 0xcbf29ce484222325 ^ salt.wrapping_mul(0x9e3779b97f4a7c15);
+    let mut mix = |x: u64| h = (h ^ x).wrapping_mul(0x100000001b3);
     for &x in history.iter().chain(&[usize::MAX]) {
-        h = (h ^ x as u64).wrapping_mul(0x100000001b3);
+        mix(x as u64);
     }
-    for &c in counts {
-        h = (h ^ c as u64).wrapping_mul(0x100000001b3);
+    let trained = trained.min(counts.len());
+    for &c in &counts[..trained] {
+        mix(c as u64);
+    }
+    for (i, &c) in counts.iter().enumerate().skip(trained) {
+        if c > 0 {
+            mix(i as u64);
+            mix(c as u64);
+        }
     }
     rand::rngs::StdRng::seed_from_u64(h)
 }
@@ -35,6 +51,16 @@ pub(crate) fn seeded(history: &[usize], counts: &[u32], salt: u64) -> rand::rngs
 type RestPlan = fn(&Model, &[usize], &[u32]) -> (Vec<usize>, Vec<f64>);
 
 impl Model {
+    /// Objects the model was trained on (they come first; [`Model::with_catalog`] appends
+    /// the others, with no items).
+    pub(crate) fn trained(&self) -> usize {
+        self.choice
+            .items
+            .iter()
+            .rposition(|&c| c > 0)
+            .map_or(0, |i| i + 1)
+    }
+
     /// One order drawn from the choice model (the rest after `history`).
     pub(crate) fn sample_order(
         &self,
@@ -120,8 +146,12 @@ impl Model {
     fn samples(&self, history: &[usize], counts: &[u32]) -> Vec<Vec<usize>> {
         (0..SAMPLES)
             .map(|i| {
-                self.sample_order(history, counts, &mut seeded(history, counts, i))
-                    .0
+                self.sample_order(
+                    history,
+                    counts,
+                    &mut seeded(history, counts, self.trained(), i),
+                )
+                .0
             })
             .collect()
     }

@@ -2,10 +2,10 @@
 //! (checked: names must be states, tables must fit) and writing, and the migration of older
 //! versions.
 //!
-//! # Format (`format: "packing-sequence-model"`, `version: 3`)
+//! # Format (`format: "packing-sequence-model"`, `version: 4`)
 //! ```text
 //! {
-//!   "format": "packing-sequence-model", "version": 3,
+//!   "format": "packing-sequence-model", "version": 4,
 //!   "params":   { support_threshold, beam_width, chunk, max_levels, choice: {pair_prior,
 //!                 next_prior, pos_prior, rate_prior, bins, l2, max_iter} },
 //!   "training": { source, sequences, participants, items },
@@ -31,6 +31,9 @@
 //! - Version 3 added the table `rate_last_pos` and the weights of [`V3_WEIGHTS`]. A version-2
 //!   file is upgraded on reading: the table is empty and the new weights are 0, which is
 //!   exactly the version-2 model.
+//! - Version 4 added the attribute features ([`v4_weights`]); an older file is upgraded with
+//!   those weights 0. Attributes themselves are not in the file: a loaded model takes them from
+//!   the built-in catalog, and [`Model::with_catalog`] from the catalog the cell runs with.
 
 use crate::chain::{Catalog, Chain, Pair, START};
 use crate::choice::{ChoiceModel, FEATURES};
@@ -41,9 +44,14 @@ use std::path::{Path, PathBuf};
 
 pub const FORMAT: &str = "packing-sequence-model";
 /// The version written; every version from 2 up to it is read.
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 /// The choice-model weights that version 3 added (0 in an upgraded version-2 file).
 pub const V3_WEIGHTS: [&str; 3] = ["rate_last_pos", "pair_min", "rate_left_max"];
+/// Version 4 added the attribute features: every weight from `a_volume` on (0 in an upgraded
+/// file, which is then exactly the older model).
+pub fn v4_weights() -> &'static [&'static str] {
+    &FEATURES[crate::choice::ATTRIBUTE_FEATURES..]
+}
 
 /// A model file that cannot be read or written, or is not a model.
 #[derive(Debug, thiserror::Error)]
@@ -425,6 +433,10 @@ impl TryFrom<ModelFile> for Model {
             })
             .collect();
         choice.key = objects.iter().map(|o| o.mean_position).collect();
+        choice.set_attributes(crate::model::attributes_of(
+            &catalog,
+            &catalog::Catalog::builtin(),
+        ));
         choice.refresh();
         let fallback = fallback_order(&objects);
         Ok(Model {
@@ -448,6 +460,12 @@ fn upgrade(mut f: ModelFile) -> ModelFile {
             f.choice.weights.entry(k.to_string()).or_insert(0.0);
         }
         f.version = 3;
+    }
+    if f.version < 4 {
+        for k in v4_weights() {
+            f.choice.weights.entry(k.to_string()).or_insert(0.0);
+        }
+        f.version = 4;
     }
     f
 }
@@ -488,13 +506,30 @@ mod tests {
         let c = v["choice"].as_object_mut().unwrap();
         c.remove("rate_last_pos");
         let w = c["weights"].as_object_mut().unwrap();
-        for k in V3_WEIGHTS {
-            w.remove(k);
+        for k in V3_WEIGHTS.iter().chain(v4_weights()) {
+            w.remove(*k);
         }
         let m = Model::from_json(&v.to_string()).unwrap();
-        let d = crate::choice::D;
+        let d = crate::choice::ATTRIBUTE_FEATURES;
         assert!(m.choice.weights[d - 3..].iter().all(|&x| x == 0.0));
         assert!(m.choice.rate_last_pos.iter().all(|e| *e == [0, 0]));
+    }
+
+    #[test]
+    fn reads_version_3_files_with_the_attribute_weights_0() {
+        let mut v: serde_json::Value = serde_json::from_str(&toy().to_json()).unwrap();
+        v["version"] = 3.into();
+        let w = v["choice"]["weights"].as_object_mut().unwrap();
+        for k in v4_weights() {
+            w.remove(*k);
+        }
+        let m = Model::from_json(&v.to_string()).unwrap();
+        let d = crate::choice::ATTRIBUTE_FEATURES;
+        assert!(m.choice.weights[d..].iter().all(|&x| x == 0.0));
+        let t = toy();
+        for (a, b) in m.choice.weights[..d].iter().zip(&t.choice.weights[..d]) {
+            assert!((a - b).abs() <= 1e-8 * (1.0 + b.abs()), "{a} {b}");
+        }
     }
 
     #[test]
@@ -502,7 +537,7 @@ mod tests {
         let text = toy().to_json();
         let e = Model::from_json(&text.replace(FORMAT, "other")).unwrap_err();
         assert!(e.to_string().contains("format"), "{e}");
-        let e = Model::from_json(&text.replace("\"version\": 3", "\"version\": 99")).unwrap_err();
+        let e = Model::from_json(&text.replace("\"version\": 4", "\"version\": 99")).unwrap_err();
         assert!(e.to_string().contains("newer"), "{e}");
         let e =
             Model::from_json(&text.replacen("\"to\": \"can\"", "\"to\": \"pear\"", 1)).unwrap_err();
@@ -531,7 +566,7 @@ mod tests {
     }
 
     #[test]
-    fn a_version_3_file_needs_every_weight() {
+    fn a_version_4_file_needs_every_weight() {
         let mut v: serde_json::Value = serde_json::from_str(&toy().to_json()).unwrap();
         let w = v["choice"]["weights"].as_object_mut().unwrap();
         w.remove("pair_min");

@@ -5,6 +5,8 @@
 //! Demonstrations come from the `boxed` crate (BoxED scenes) or from bags (`bag`).
 //!
 //! - [`chain`]: the paper's Markov chain (support-thresholded pairs) and its transition levels.
+//! - [`attributes`]: what an object is (catalog size, mass, shape, fragility) as features, and
+//!   the similarity that lets an object no demonstration showed be planned from them.
 //! - [`beam`]: the modified beam search (greedy, Beam-N, Beam-3) over any step model.
 //! - [`choice`]: the better model, a regularised conditional-logit choice model.
 //! - [`model`]: [`Model`] (everything trained) and [`train`].
@@ -20,6 +22,7 @@
 //! The planner node calls [`Model::builtin`] or [`Model::load`], then [`Model::plan_with`] (or
 //! [`Model::plan`] with a method name).
 
+pub mod attributes;
 pub mod beam;
 pub mod chain;
 pub mod choice;
@@ -36,7 +39,7 @@ pub mod synth;
 pub use choice::ChoiceParams;
 pub use format::ModelError;
 pub use method::{Method, UnknownMethod};
-pub use model::{train, Model, ObjectStats, TrainParams, TrainingSummary};
+pub use model::{train, train_with_catalog, Model, ObjectStats, TrainParams, TrainingSummary};
 pub use plan::Plan;
 
 #[cfg(test)]

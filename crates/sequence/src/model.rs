@@ -6,6 +6,7 @@
 //! Planning with a model is in [`crate::plan`] (the plans drawn from the choice model in the
 //! private module `choice_plans`); its file format in [`crate::format`](mod@crate::format).
 
+use crate::attributes::Attributes;
 use crate::chain::{count_pairs, Catalog, Chain, Pair, START};
 use crate::choice::{ChoiceModel, ChoiceParams};
 use boxed::Demonstration;
@@ -77,8 +78,19 @@ pub struct Model {
     pub fallback: Vec<usize>,
 }
 
-/// Trains every model on demonstrations (from the BoxED loader or from bags).
+/// Trains every model on demonstrations (from the BoxED loader or from bags), with the
+/// attributes of the built-in catalog ([`train_with_catalog`]).
 pub fn train(sequences: &[Demonstration], params: &TrainParams) -> Model {
+    train_with_catalog(sequences, params, &catalog::Catalog::builtin())
+}
+
+/// [`train`] with the attributes (size, mass, shape, load limit) of `products`; objects it
+/// does not list get none (their attribute features are 0).
+pub fn train_with_catalog(
+    sequences: &[Demonstration],
+    params: &TrainParams,
+    products: &catalog::Catalog,
+) -> Model {
     let catalog = Catalog::new(
         sequences
             .iter()
@@ -151,7 +163,13 @@ pub fn train(sequences: &[Demonstration], params: &TrainParams) -> Model {
         st.mean_position /= st.items.max(1) as f64;
     }
     let key: Vec<f64> = stats.iter().map(|s| s.mean_position).collect();
-    let choice = ChoiceModel::fit(&seqs, n, &key, &params.choice);
+    let choice = ChoiceModel::fit(
+        &seqs,
+        n,
+        &key,
+        attributes_of(&catalog, products),
+        &params.choice,
+    );
     let participants: BTreeSet<&str> = sequences.iter().map(|d| d.participant.as_str()).collect();
     let training = TrainingSummary {
         source: String::new(),
@@ -172,6 +190,64 @@ pub fn train(sequences: &[Demonstration], params: &TrainParams) -> Model {
     }
 }
 
+/// Each object's attributes from the catalog entry of that name (`None` if it has none).
+pub(crate) fn attributes_of(
+    names: &Catalog,
+    products: &catalog::Catalog,
+) -> Vec<Option<Attributes>> {
+    names
+        .names
+        .iter()
+        .map(|nm| products.lookup(nm).map(Attributes::from_spec))
+        .collect()
+}
+
+impl Model {
+    /// Takes the attributes of the objects it knows from `products` (the catalog the cell
+    /// runs with), and adds every product it never saw in training, planned from its
+    /// attributes: its count-table behaviour is borrowed from the known objects it resembles
+    /// ([`ChoiceModel::extended`]); it is indexed after the trained objects, and its mean
+    /// position (for `frequency` and the search fallback) is borrowed the same way. Such a
+    /// model plans; it is not meant to be saved (the borrowed tables are not in the file).
+    pub fn with_catalog(&self, products: &catalog::Catalog) -> Model {
+        let mut m = self.clone();
+        m.choice.set_attributes(attributes_of(&m.catalog, products));
+        let unseen: Vec<&catalog::ObjectSpec> = products
+            .objects
+            .iter()
+            .filter(|o| m.catalog.get(&o.name).is_none())
+            .collect();
+        if unseen.is_empty() {
+            return m;
+        }
+        let attrs: Vec<Attributes> = unseen.iter().map(|o| Attributes::from_spec(o)).collect();
+        m.choice = m.choice.extended(&attrs);
+        let n = m.catalog.len();
+        let mut names = m.catalog.names.clone();
+        names.extend(unseen.iter().map(|o| o.name.clone()));
+        m.catalog = Catalog::appended(names);
+        for (u, o) in unseen.iter().enumerate() {
+            m.objects.push(ObjectStats {
+                name: o.name.clone(),
+                sequences: 0,
+                items: 0,
+                mean_position: m.choice.key[n + u],
+            });
+        }
+        m.chain = Chain::from_weights(
+            m.catalog.len() + 1,
+            &(0..m.chain.n_states)
+                .flat_map(|s| {
+                    let c = &m.chain;
+                    (c.row[s]..c.row[s + 1]).map(move |k| (s, c.to[k] as usize, c.p[k]))
+                })
+                .collect::<Vec<_>>(),
+        );
+        m.fallback = fallback_order(&m.objects);
+        m
+    }
+}
+
 /// Object indices by mean position in training, then name: the `frequency` order and the
 /// search fallback.
 pub(crate) fn fallback_order(stats: &[ObjectStats]) -> Vec<usize> {
@@ -188,6 +264,7 @@ pub(crate) fn fallback_order(stats: &[ObjectStats]) -> Vec<usize> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::method::Method;
 
     pub(crate) fn demo(p: &str, objs: &[&str]) -> Demonstration {
         Demonstration {
@@ -210,6 +287,79 @@ pub(crate) mod tests {
             demo("p4", &["can", "box", "plum"]),
         ];
         train(&demos, &TrainParams::default())
+    }
+
+    /// The built-in catalog with a product no demonstration has shown.
+    pub(crate) fn catalog_with(line: &str) -> catalog::Catalog {
+        catalog::Catalog::from_yaml(&format!("{}  - {line}\n", catalog::BUILTIN_YAML), "test")
+            .unwrap()
+    }
+
+    #[test]
+    fn an_unseen_heavy_product_is_planned_from_its_attributes_not_appended_last() {
+        let products = catalog_with(
+            "{ name: 200 flour bag, size: [0.16, 0.10, 0.24], mass: 2.0, shape: box }",
+        );
+        let base = Model::builtin();
+        let m = base.with_catalog(&products);
+        assert_eq!(m.catalog.len(), base.catalog.len() + 1);
+        assert_eq!(
+            m.catalog.get("003 cracker box"),
+            base.catalog.get("003 cracker box")
+        );
+        let items = strings(&[
+            "101 bread",
+            "018 plum",
+            "200 flour bag",
+            "100 half egg carton",
+            "013 apple",
+        ]);
+        for method in [
+            Method::ChoiceMedoid,
+            Method::Choice,
+            Method::ChoiceConsensus,
+        ] {
+            let plan = m.plan_with(method, &[], &items);
+            let at = |o: &str| plan.objects.iter().position(|x| x == o).unwrap();
+            assert!(
+                at("200 flour bag") < at("101 bread"),
+                "{method}: {:?}",
+                plan.objects
+            );
+            assert!(
+                at("200 flour bag") < at("100 half egg carton"),
+                "{method}: {:?}",
+                plan.objects
+            );
+            assert!(
+                plan.scores.iter().all(|&p| p > 0.0),
+                "{method}: {:?}",
+                plan.scores
+            );
+            assert_eq!(
+                plan,
+                m.plan_with(method, &[], &items),
+                "{method}: deterministic"
+            );
+        }
+        // Without the catalog entry it is appended last, as before.
+        let plan = base.plan_with(Method::ChoiceMedoid, &[], &items);
+        assert_eq!(
+            plan.objects.last().map(String::as_str),
+            Some("200 flour bag")
+        );
+        // Known objects plan as before.
+        let known = strings(&["101 bread", "003 cracker box", "013 apple", "004 sugar box"]);
+        for &method in m.methods() {
+            assert_eq!(
+                m.plan_with(method, &[], &known).objects,
+                base.plan_with(method, &[], &known).objects,
+                "{method}"
+            );
+        }
+        // A catalog with nothing new changes nothing; attaching twice is the same as once.
+        assert_eq!(base.with_catalog(&catalog::Catalog::builtin()), base);
+        assert_eq!(m.with_catalog(&products), m);
     }
 
     #[test]

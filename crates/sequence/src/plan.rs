@@ -98,7 +98,11 @@ impl Model {
         let w = self.params.beam_width;
         let (search, mut stepper): (Search, Box<dyn Stepper + '_>) = match method {
             Method::ChoiceSample => {
-                return self.sample_order(history, counts, &mut seeded(history, counts, 0))
+                return self.sample_order(
+                    history,
+                    counts,
+                    &mut seeded(history, counts, self.trained(), 0),
+                )
             }
             Method::ChoiceMean => return self.mode_then(history, counts, Model::mean_order),
             Method::ChoiceMedoid => return self.mode_then(history, counts, Model::medoid_order),

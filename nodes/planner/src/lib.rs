@@ -30,17 +30,22 @@ pub enum Planned {
 }
 
 impl Planner {
+    /// A planner with the built-in catalog: products the model never saw in training are
+    /// planned from their attributes ([`Model::with_catalog`]).
     pub fn new(model: Model, method: Method, store: OrderStore) -> Planner {
+        let catalog = catalog::Catalog::builtin();
         Planner {
-            model,
+            model: model.with_catalog(&catalog),
             method,
-            catalog: catalog::Catalog::builtin(),
+            catalog,
             store,
         }
     }
 
-    /// The same planner with another catalog (the one the intake and the arm load).
+    /// The same planner with another catalog (the one the intake and the arm load): its
+    /// products the model never saw are planned from their size, mass, shape and load limit.
     pub fn with_catalog(mut self, catalog: catalog::Catalog) -> Planner {
+        self.model = self.model.with_catalog(&catalog);
         self.catalog = catalog;
         self
     }
@@ -189,6 +194,27 @@ mod tests {
         "004 sugar box",
         "007 tuna fish can",
     ];
+
+    #[test]
+    fn a_product_only_the_catalog_knows_is_planned_from_what_it_is() {
+        let dir = tempfile::tempdir().unwrap();
+        let products = catalog::Catalog::from_yaml(
+            &format!(
+                "{}  - {{ name: 200 flour bag, size: [0.16, 0.10, 0.24], mass: 2.0, shape: box }}\n",
+                catalog::BUILTIN_YAML
+            ),
+            "test",
+        )
+        .unwrap();
+        let mut p = planner_with(dir.path(), "choice_medoid").with_catalog(products);
+        let items = ["101 bread", "013 apple", "200 flour bag", "018 plum"];
+        let Planned::New(seq) = p.plan_order(&order("o-flour", &items)).unwrap() else {
+            panic!("not planned")
+        };
+        let at = |o: &str| seq.objects.iter().position(|x| x == o).unwrap();
+        assert!(at("200 flour bag") < at("101 bread"), "{:?}", seq.objects);
+        assert!(seq.scores[at("200 flour bag")] > 0.0);
+    }
 
     #[test]
     fn following_the_plan_returns_the_plan_then_done() {

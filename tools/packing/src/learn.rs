@@ -83,6 +83,13 @@ pub struct EvalArgs {
     /// Print all figures as one JSON object.
     #[arg(long)]
     json: bool,
+    /// Objects no demonstration has shown: each object in turn is taken out of training and
+    /// planned from its catalog entry (rows known / attributes / appended).
+    #[arg(long, conflicts_with = "test_dataset")]
+    unseen: bool,
+    /// Catalog of the objects' attributes (default: the built-in one).
+    #[arg(long)]
+    catalog: Option<PathBuf>,
 }
 
 pub fn eval(a: EvalArgs) -> Result<()> {
@@ -91,6 +98,22 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         folds: a.folds,
         ..eval::EvalConfig::default()
     };
+    if a.folds < 2 && a.test_dataset.is_none() {
+        bail!("--folds must be at least 2");
+    }
+    if a.unseen {
+        let products = match &a.catalog {
+            Some(p) => catalog::Catalog::load(p)?,
+            None => catalog::Catalog::builtin(),
+        };
+        let report = eval::unseen(&demos, &cfg, &products, sequence::Method::ChoiceMedoid);
+        if a.json {
+            println!("{}", report.to_json());
+        } else {
+            print!("{}", report.table());
+        }
+        return Ok(());
+    }
     let report = match &a.test_dataset {
         Some(t) => eval::train_test(&demos, &load(t)?, &cfg),
         None => {
