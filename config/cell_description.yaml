@@ -4,3 +4,4 @@ cell_description:
   ros__parameters:
     urdf: ""
     catalog: ""
+    mesh_dir: ""        # a BoxED mesh folder (../shared/boxed/meshes): objects drawn as the hulls arm_sim collides with

@@ -12,4 +12,5 @@
 
 pub mod bridge;
 pub mod description;
+pub mod mesh;
 pub mod scene;

@@ -70,6 +70,8 @@ struct Order {
 /// The scene of the cell: see the module doc.
 pub struct Scene {
     catalog: Catalog,
+    /// Hulls of BoxED meshes by catalog name (triangle lists in the object's frame), if given.
+    meshes: HashMap<String, Vec<[f64; 3]>>,
     order: Option<Order>,
     by_frame: HashMap<String, usize>,
 }
@@ -78,9 +80,23 @@ impl Scene {
     pub fn new(catalog: Catalog) -> Scene {
         Scene {
             catalog,
+            meshes: HashMap::new(),
             order: None,
             by_frame: HashMap::new(),
         }
+    }
+
+    /// Objects with a mesh in this BoxED mesh folder are drawn as its hull (the shape the arm
+    /// simulation collides with when it runs with the same `mesh_dir`), the others as
+    /// primitives. Returns how many catalog objects have one.
+    pub fn with_meshes(mut self, dir: &std::path::Path) -> (Scene, usize) {
+        for spec in &self.catalog.objects {
+            if let Some(triangles) = crate::mesh::hull_of(dir, spec) {
+                self.meshes.insert(spec.name.clone(), triangles);
+            }
+        }
+        let count = self.meshes.len();
+        (self, count)
     }
 
     /// Takes one input; returns the whole new marker array if what is drawn changed.
@@ -125,17 +141,16 @@ impl Scene {
                 .unwrap_or_default();
             let k = copies.entry(spec.name.clone()).or_insert(0);
             *k += 1;
-            let id = format!("{} #{k}", spec.name);
-            let frame = tf_frame_id(&id);
-            let marker = object_marker(
-                &frame,
-                order.objects.len() as i32,
-                spec.shape,
-                spec.size,
-                colour_of(index, self.catalog.objects.len()),
-            );
+            let name = format!("{} #{k}", spec.name);
+            let frame = tf_frame_id(&name);
+            let colour = colour_of(index, self.catalog.objects.len());
+            let id = order.objects.len() as i32;
+            let marker = match self.meshes.get(&spec.name) {
+                Some(triangles) => mesh_marker(&frame, id, triangles, colour),
+                None => object_marker(&frame, id, spec.shape, spec.size, colour),
+            };
             order.objects.push(Object {
-                id,
+                id: name,
                 frame,
                 marker,
                 last_position: None,
@@ -403,6 +418,15 @@ fn object_marker(frame: &str, id: i32, shape: Shape, size: [f64; 3], color: Colo
     let mut marker = base_marker(frame, "objects", id, kind);
     marker.pose.orientation = orientation;
     marker.scale = vec3(scale);
+    marker.color = color;
+    marker
+}
+
+/// An object drawn as a triangle list in its own frame (scale 1: the points are metres).
+fn mesh_marker(frame: &str, id: i32, triangles: &[[f64; 3]], color: ColorRGBA) -> Marker {
+    let mut marker = base_marker(frame, "objects", id, Marker::TRIANGLE_LIST);
+    marker.scale = vec3([1.0; 3]);
+    marker.points = triangles.iter().map(|p| point(*p)).collect();
     marker.color = color;
     marker
 }
@@ -698,6 +722,27 @@ mod tests {
         assert!(objects(&markers).is_empty());
         assert_eq!(scene.text(), "order o-4: REJECTED (empty)");
         assert!(scene.object_frames().is_empty());
+    }
+
+    #[test]
+    fn objects_with_a_mesh_are_drawn_as_its_hull() {
+        let dir = std::env::temp_dir().join(format!("viz_meshes_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let cube = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 0 0 1\nv 1 0 1\nv 0 1 1\nv 1 1 1\n";
+        std::fs::write(dir.join("013 Apple.obj"), cube).unwrap();
+        let (mut scene, count) = Scene::new(Catalog::builtin()).with_meshes(&dir);
+        assert_eq!(count, 1);
+        let markers = scene.handle(sequence("o-6", &["apple", "lemon"])).unwrap();
+        let drawn = objects(&markers);
+        assert_eq!(drawn[0].r#type, Marker::TRIANGLE_LIST);
+        assert_eq!(drawn[0].points.len(), 36);
+        assert_eq!(drawn[0].header.frame_id, "013_apple_1");
+        assert_eq!(
+            drawn[1].r#type,
+            Marker::SPHERE,
+            "the lemon has no mesh here"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

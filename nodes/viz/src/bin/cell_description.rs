@@ -36,6 +36,7 @@ fn run() -> anyhow::Result<()> {
         &[
             ("urdf", ParamValue::String(String::new())),
             ("catalog", ParamValue::String(String::new())),
+            ("mesh_dir", ParamValue::String(String::new())),
         ],
     )?;
     let urdf = match cell.param_str("urdf").as_str() {
@@ -48,6 +49,15 @@ fn run() -> anyhow::Result<()> {
         path => catalog::Catalog::load(path.as_ref())?,
     };
     let mut scene = Scene::new(catalog);
+    let mesh_dir = cell.param_str("mesh_dir");
+    if !mesh_dir.is_empty() {
+        let (with_meshes, count) = scene.with_meshes(mesh_dir.as_ref());
+        scene = with_meshes;
+        info!(
+            cell.logger,
+            "{count} objects drawn as hulls of the meshes in {mesh_dir}"
+        );
+    }
 
     let description = cell.advertise(topics::ROBOT_DESCRIPTION)?;
     let markers = cell.advertise(topics::CELL_MARKERS)?;
