@@ -166,22 +166,22 @@ pub struct ChoiceModel {
 
 /// Logs of the smoothed tables, derived from the counts.
 #[derive(Debug, Clone, PartialEq, Default)]
-struct Cache {
-    pair: Vec<f64>,
-    next: Vec<f64>,
-    next2: Vec<f64>,
-    pos: Vec<f64>,
-    q: Vec<f64>,
-    rate: Vec<f64>,
-    rate_pos: Vec<f64>,
-    rate_packed: Vec<f64>,
-    rate_left: Vec<f64>,
-    rate_last: Vec<f64>,
-    rate_last_pos: Vec<f64>,
+pub(crate) struct Cache {
+    pub(crate) pair: Vec<f64>,
+    pub(crate) next: Vec<f64>,
+    pub(crate) next2: Vec<f64>,
+    pub(crate) pos: Vec<f64>,
+    pub(crate) q: Vec<f64>,
+    pub(crate) rate: Vec<f64>,
+    pub(crate) rate_pos: Vec<f64>,
+    pub(crate) rate_packed: Vec<f64>,
+    pub(crate) rate_left: Vec<f64>,
+    pub(crate) rate_last: Vec<f64>,
+    pub(crate) rate_last_pos: Vec<f64>,
 }
 
 #[inline]
-fn bin_of(x: f64, bins: usize) -> usize {
+pub(crate) fn bin_of(x: f64, bins: usize) -> usize {
     ((x * bins as f64) as usize).min(bins.saturating_sub(1))
 }
 
@@ -571,6 +571,16 @@ impl ChoiceModel {
         at
     }
 
+    /// The log tables the features read.
+    pub(crate) fn cache(&self) -> &Cache {
+        &self.cache
+    }
+
+    /// Object `o`'s similarity point, if it has attributes.
+    pub(crate) fn point(&self, o: usize) -> Option<[f64; POINT]> {
+        self.points.get(o).copied().flatten()
+    }
+
     /// Sets each object's attributes (`None` where the catalog has no entry) and the scale
     /// of the similarity points, over the objects that have attributes.
     pub fn set_attributes(&mut self, attrs: Vec<Option<Attributes>>) {
@@ -749,6 +759,26 @@ impl ChoiceModel {
             .collect();
         softmax(&mut us);
         out.extend(alts.iter().zip(&us).map(|(a, &p)| (a.0, p)));
+    }
+
+    /// The count tables of `sequences` (object indices < n) and their logs, with `weights`
+    /// given instead of fitted: what planning costs does not depend on the weights' values, so
+    /// the benchmark measures catalogs too large to fit (see the crate README).
+    pub fn counted(
+        sequences: &[Vec<usize>],
+        n: usize,
+        key: &[f64],
+        weights: [f64; D],
+        params: &ChoiceParams,
+    ) -> ChoiceModel {
+        let mut m = ChoiceModel::zeros(n, params);
+        m.key = key.to_vec();
+        for seq in sequences {
+            m.count(seq, 1);
+        }
+        m.weights = weights;
+        m.refresh();
+        m
     }
 
     /// Counts the tables and fits the weights on sequences of object indices (< n); `key` =

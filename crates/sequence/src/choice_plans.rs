@@ -8,10 +8,9 @@
 //! `placed` and `remaining` always give the same plan. Every plan carries the choice model's
 //! probability of each of its steps, also when it was made by sorting.
 
-use crate::beam::Ctx;
-use crate::chain::START;
 use crate::method::Method;
 use crate::model::Model;
+use crate::walker::Walker;
 use std::collections::BTreeMap;
 
 /// Orders drawn by `choice_mean` and `choice_medoid`.
@@ -46,6 +45,40 @@ pub(crate) fn seeded(
     rand::rngs::StdRng::seed_from_u64(h)
 }
 
+/// Index drawn from a distribution (probabilities in order) with one uniform number.
+fn draw(dist: &[(usize, f64)], rng: &mut rand::rngs::StdRng) -> usize {
+    use rand::Rng;
+    let mut r = rng.random::<f64>();
+    let mut k = 0;
+    while k + 1 < dist.len() && r >= dist[k].1 {
+        r -= dist[k].1;
+        k += 1;
+    }
+    k
+}
+
+/// Walks `wk` to the end of the order: at each step `pick` chooses an index into the
+/// distribution over what is left (None stops). Returns the objects and their probabilities.
+fn walk(
+    wk: &mut Walker<'_>,
+    mut pick: impl FnMut(&[(usize, f64)]) -> Option<usize>,
+) -> (Vec<usize>, Vec<f64>) {
+    let left = wk.left();
+    let (mut seq, mut probs) = (Vec::with_capacity(left), Vec::with_capacity(left));
+    let mut dist = Vec::new();
+    for _ in 0..left {
+        wk.distribution(&mut dist);
+        let Some(k) = (if dist.is_empty() { None } else { pick(&dist) }) else {
+            break;
+        };
+        let (o, p) = dist[k];
+        seq.push(o);
+        probs.push(p);
+        wk.advance(o);
+    }
+    (seq, probs)
+}
+
 /// What follows the mode in [`Model::mode_then`]: a plan (objects, step probabilities) of the
 /// rest after `history`.
 type RestPlan = fn(&Model, &[usize], &[u32]) -> (Vec<usize>, Vec<f64>);
@@ -68,16 +101,7 @@ impl Model {
         counts: &[u32],
         rng: &mut rand::rngs::StdRng,
     ) -> (Vec<usize>, Vec<f64>) {
-        use rand::Rng;
-        self.walk_choice(history, counts, |dist| {
-            let mut r = rng.random::<f64>();
-            let mut k = 0;
-            while k + 1 < dist.len() && r >= dist[k].1 {
-                r -= dist[k].1;
-                k += 1;
-            }
-            Some(k)
-        })
+        self.walk_choice(history, counts, |dist| Some(draw(dist, rng)))
     }
 
     /// The choice model's probability of each step of `seq` (the rest after `history`), so that
@@ -99,66 +123,31 @@ impl Model {
         &self,
         history: &[usize],
         counts: &[u32],
-        mut pick: impl FnMut(&[(usize, f64)]) -> Option<usize>,
+        pick: impl FnMut(&[(usize, f64)]) -> Option<usize>,
     ) -> (Vec<usize>, Vec<f64>) {
-        let n = counts.len();
-        let mut packed = vec![0u32; n];
-        for &h in history {
-            if h != START && h - 1 < n {
-                packed[h - 1] += 1;
-            }
-        }
-        let left: usize = counts.iter().map(|&c| c as usize).sum();
-        let total = history.len() + left;
-        let mut rem = counts.to_vec();
-        let mut last = history.last().copied().unwrap_or(START);
-        let mut last2 = if history.len() >= 2 {
-            history[history.len() - 2]
-        } else {
-            START
-        };
-        let (mut seq, mut probs) = (Vec::with_capacity(left), Vec::with_capacity(left));
-        let mut dist = Vec::new();
-        for t in 0..left {
-            let ctx = Ctx {
-                last,
-                last2,
-                placed: history.len() + t,
-                total,
-                remaining: &rem,
-                start_remaining: counts,
-                start_packed: &packed,
-            };
-            self.choice.distribution(&ctx, &mut dist);
-            let Some(k) = (if dist.is_empty() { None } else { pick(&dist) }) else {
-                break;
-            };
-            let (o, p) = dist[k];
-            seq.push(o);
-            probs.push(p);
-            rem[o] -= 1;
-            last2 = last;
-            last = o + 1;
-        }
-        (seq, probs)
+        let mut wk = self.choice.walker(history, counts);
+        walk(&mut wk, pick)
     }
 
-    fn samples(&self, history: &[usize], counts: &[u32]) -> Vec<Vec<usize>> {
+    /// [`SAMPLES`] orders drawn from the choice model, with their step probabilities.
+    fn samples(&self, history: &[usize], counts: &[u32]) -> Vec<(Vec<usize>, Vec<f64>)> {
+        let mut wk = self.choice.walker(history, counts);
         (0..SAMPLES)
             .map(|i| {
-                self.sample_order(
-                    history,
-                    counts,
-                    &mut seeded(history, counts, self.trained(), i),
-                )
-                .0
+                wk.reset();
+                let mut rng = seeded(history, counts, self.trained(), i);
+                walk(&mut wk, |dist| Some(draw(dist, &mut rng)))
             })
             .collect()
     }
 
     /// Items sorted by their mean position over samples (k-th copy to k-th copy).
     pub(crate) fn mean_order(&self, history: &[usize], counts: &[u32]) -> (Vec<usize>, Vec<f64>) {
-        let samples = self.samples(history, counts);
+        let samples: Vec<Vec<usize>> = self
+            .samples(history, counts)
+            .into_iter()
+            .map(|s| s.0)
+            .collect();
         let mut sum: BTreeMap<(usize, usize), f64> = BTreeMap::new();
         for s in &samples {
             let mut seen = vec![0usize; counts.len()];
@@ -251,46 +240,50 @@ impl Model {
     pub(crate) fn medoid_order(&self, history: &[usize], counts: &[u32]) -> (Vec<usize>, Vec<f64>) {
         let samples = self.samples(history, counts);
         let n = counts.len();
-        let firsts: Vec<Vec<usize>> = samples
+        let objs: Vec<usize> = (0..n).filter(|&o| counts[o] > 0).collect();
+        let k = objs.len();
+        let mut local = vec![usize::MAX; n];
+        for (l, &o) in objs.iter().enumerate() {
+            local[o] = l;
+        }
+        // First position of each object (local index) in each sample.
+        let firsts: Vec<Vec<u32>> = samples
             .iter()
-            .map(|s| {
-                let mut f = vec![usize::MAX; n];
+            .map(|(s, _)| {
+                let mut f = vec![u32::MAX; k];
                 for (t, &o) in s.iter().enumerate() {
-                    if f[o] == usize::MAX {
-                        f[o] = t;
+                    let l = local[o];
+                    if l < k && f[l] == u32::MAX {
+                        f[l] = t as u32;
                     }
                 }
                 f
             })
             .collect();
-        let objs: Vec<usize> = (0..n).filter(|&o| counts[o] > 0).collect();
-        let mut m = vec![0.0; n * n];
+        // m[i][j] = samples in which i comes before j; a sample's score sums m over its pairs.
+        let mut m = vec![0u32; k * k];
         for f in &firsts {
-            for &i in &objs {
-                for &j in &objs {
-                    if f[i] < f[j] {
-                        m[i * n + j] += 1.0;
-                    }
+            for i in 0..k {
+                let row = &mut m[i * k..(i + 1) * k];
+                for (j, c) in row.iter_mut().enumerate() {
+                    *c += (f[i] < f[j]) as u32;
                 }
             }
         }
-        let mut best = (f64::NEG_INFINITY, 0);
-        for (k, f) in firsts.iter().enumerate() {
-            let mut score = 0.0;
-            for &i in &objs {
-                for &j in &objs {
-                    if f[i] < f[j] {
-                        score += m[i * n + j];
-                    }
+        let mut best = (0u64, usize::MAX);
+        for (s, f) in firsts.iter().enumerate() {
+            let mut score = 0u64;
+            for i in 0..k {
+                let row = &m[i * k..(i + 1) * k];
+                for (j, &c) in row.iter().enumerate() {
+                    score += ((f[i] < f[j]) as u64) * c as u64;
                 }
             }
-            if score > best.0 {
-                best = (score, k);
+            if best.1 == usize::MAX || score > best.0 {
+                best = (score, s);
             }
         }
-        let seq = samples.into_iter().nth(best.1).unwrap_or_default();
-        let probs = self.choice_scores(history, counts, &seq);
-        (seq, probs)
+        samples.into_iter().nth(best.1).unwrap_or_default()
     }
 }
 

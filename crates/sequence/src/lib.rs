@@ -35,6 +35,7 @@ pub mod optim;
 pub mod plan;
 pub mod svg;
 pub mod synth;
+mod walker;
 
 pub use choice::ChoiceParams;
 pub use format::ModelError;

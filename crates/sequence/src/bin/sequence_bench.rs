@@ -171,6 +171,57 @@ fn run() -> Result<(), String> {
         );
     }
 
+    println!(
+        "\nthe default method ({}) at catalog scale: choice tables counted from 2,000 synthetic \
+         orders, the built-in model's weights (not fitted at these sizes):",
+        Method::ChoiceMedoid
+    );
+    println!(
+        "  {:>7} {:>6} {:>10} {:>12} {:>10} {:>10}",
+        "objects", "order", "count s", "medoid ms", "min ms", "peak MB"
+    );
+    let weights = Model::builtin().choice.weights;
+    for &(objects, order) in &[(100, 25), (100, 100), (1000, 25), (1000, 100)] {
+        let demos = synth::demonstrations(objects, 2000, order, 8, 7);
+        let params = TrainParams {
+            support_threshold: 0.005,
+            choice: sequence::ChoiceParams {
+                max_iter: 0,
+                ..Default::default()
+            },
+            ..Default::default()
+        };
+        let mut m = train(&demos, &params);
+        let seqs: Vec<Vec<usize>> = demos
+            .iter()
+            .map(|d| d.objects.iter().filter_map(|o| m.catalog.get(o)).collect())
+            .collect();
+        let s = Instant::now();
+        m.choice = sequence::choice::ChoiceModel::counted(
+            &seqs,
+            m.catalog.len(),
+            &m.choice.key,
+            weights,
+            &params.choice,
+        );
+        let count_s = s.elapsed().as_secs_f64();
+        let test = synth::demonstrations(objects, 1, order, 8, 99);
+        let counts = counts_of(&m, &test[0].objects);
+        let base = reset_peak();
+        let (t, tmin) = timed(101, || {
+            std::hint::black_box(m.plan_indices(Method::ChoiceMedoid, &[], &counts));
+        });
+        println!(
+            "  {:>7} {:>6} {:>10.2} {:>12.3} {:>10.3} {:>10.2}",
+            objects,
+            order,
+            count_s,
+            t * 1e3,
+            tmin * 1e3,
+            peak_since(base)
+        );
+    }
+
     println!("\nsynthetic catalogs (random-walk demonstrations, 8 successors; support 0.005):");
     println!(
         "  {:>7} {:>6} {:>6} {:>9} {:>10} {:>10} {:>10} {:>10} {:>11}",

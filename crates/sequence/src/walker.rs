@@ -1,0 +1,558 @@
+//! The choice model's distribution, step after step along one order, in O(objects left) per
+//! step: what the plans drawn from the choice model ([`crate::choice_plans`]) walk.
+//!
+//! [`ChoiceModel::distribution`] recomputes every feature from the tables at each step, which
+//! costs O(left^2) (the pair features sum over what is left). A [`Walker`] is built once per
+//! plan for the order's objects: it gathers their rows of the log tables into small local
+//! tables (already multiplied by the weights and summed where features only depend on the last
+//! objects or the progress bin), and then keeps the sums over what is left and what is packed up
+//! to date as objects are taken (a sum loses one term when an object's last copy goes; the
+//! minimum and maximum of `pair_min` and `rate_left_max` are recomputed only when the object
+//! that held them goes). Each step is then one pass over what is left. It gives the same
+//! distribution as [`ChoiceModel::distribution`] (up to rounding; a test checks 1e-9), in the
+//! same order (by object index).
+
+use crate::attributes::distance2;
+use crate::choice::{bin_of, ChoiceModel};
+
+/// Which weight is which (indices into [`crate::choice::FEATURES`]).
+mod w {
+    pub const PAIR_MEAN: usize = 0;
+    pub const PAIR_SUM: usize = 1;
+    pub const PAIR_DONE: usize = 2;
+    pub const NEXT: usize = 3;
+    pub const NEXT2: usize = 4;
+    pub const POS: usize = 5;
+    pub const SAME: usize = 6;
+    pub const COPIES: usize = 7;
+    pub const RANK: usize = 8;
+    pub const FIRST: usize = 9;
+    pub const RATE: usize = 10;
+    pub const RATE_POS: usize = 11;
+    pub const RATE_PACKED: usize = 12;
+    pub const RATE_LEFT: usize = 13;
+    pub const RATE_LAST: usize = 14;
+    pub const RATE_LAST_POS: usize = 15;
+    pub const PAIR_MIN: usize = 16;
+    pub const RATE_LEFT_MAX: usize = 17;
+    pub const A: usize = 18;
+}
+
+/// Where a walk stands.
+#[derive(Clone, Default)]
+struct State {
+    /// Local state of the last / second-to-last object (0 = start, else local index + 1).
+    last: usize,
+    last2: usize,
+    /// Objects placed in the whole order so far.
+    placed: usize,
+    /// Copies left per local object.
+    left: Vec<u32>,
+    /// Local objects with copies left, ascending.
+    alive: Vec<usize>,
+    packed: Vec<bool>,
+    n_packed: usize,
+    /// Sum over the other objects left of the pair log-odds (`pair_sum`) ...
+    pair_left: Vec<f64>,
+    /// ... and of the weighted terms divided by (left - 1): pair_mean, rate_left,
+    /// a_crushes_left.
+    per_left: Vec<f64>,
+    /// Sum over the objects packed of the weighted terms divided by their number:
+    /// pair_done, rate_packed.
+    per_packed: Vec<f64>,
+    /// min(0, min pair log-odds over the others left), max(0, max rate given j left).
+    pair_min: Vec<f64>,
+    rate_left_max: Vec<f64>,
+    /// Objects left before o by mean position (then index); by volume (attributes only).
+    before: Vec<u32>,
+    before_volume: Vec<u32>,
+    /// Objects left that have attributes.
+    with_attrs: usize,
+    min_packed_limit: f64,
+}
+
+/// One plan's walker: see the module doc.
+pub(crate) struct Walker<'a> {
+    m: &'a ChoiceModel,
+    /// Local object -> model object index (ascending).
+    global: Vec<usize>,
+    k: usize,
+    total: usize,
+    bins: usize,
+    /// Per local object: the terms that never change (rate, the object's own attributes).
+    fixed: Vec<f64>,
+    /// `[half][last state][o]`: next, same, rate_last, rate_last_pos, a_like_last, weighted.
+    by_last: Vec<f64>,
+    /// `[last2 state][o]`: next2, weighted.
+    by_last2: Vec<f64>,
+    /// `[bin][o]`: pos, rate_pos, weighted.
+    by_bin: Vec<f64>,
+    /// Local `k x k` tables: pair log-odds `[o][j]`, ...
+    pair: Vec<f64>,
+    /// `[o][j]`: the rate of o given j left (transposed, so that o's row is contiguous).
+    rate_left: Vec<f64>,
+    /// `[o][j]`: w.pair_mean pair + w.rate_left rate_left[j][o] + w.a_crushes_left [o crushes j]
+    /// (a term of the sum over what is left, before dividing by its size).
+    per_left: Vec<f64>,
+    /// `[j][o]`: w.pair_done pair[j][o] + w.rate_packed rate_packed[j][o].
+    per_packed: Vec<f64>,
+    /// w.copies ln(copies), for each number of copies up to the most in the order.
+    ln: Vec<f64>,
+    key: Vec<f64>,
+    volume: Vec<Option<f64>>,
+    start: State,
+    now: State,
+    utility: Vec<f64>,
+}
+
+impl ChoiceModel {
+    /// A walker for the rest of an order after `history` (states), with `counts` left.
+    pub(crate) fn walker(&self, history: &[usize], counts: &[u32]) -> Walker<'_> {
+        let n = self.n;
+        let mut present = vec![false; n];
+        for (o, &c) in counts.iter().enumerate().take(n) {
+            present[o] |= c > 0;
+        }
+        for &h in history {
+            if h != 0 && h - 1 < n {
+                present[h - 1] = true;
+            }
+        }
+        let global: Vec<usize> = (0..n).filter(|&o| present[o]).collect();
+        let mut local = vec![usize::MAX; n];
+        for (l, &g) in global.iter().enumerate() {
+            local[g] = l;
+        }
+        let state_local = |s: usize| {
+            if s == 0 || s > n {
+                0
+            } else {
+                local[s - 1] + 1
+            }
+        };
+        let k = global.len();
+        let bins = self.params.bins.max(1);
+        let wt = &self.weights;
+        let c = self.cache();
+        let attrs: Vec<_> = global.iter().map(|&g| self.attrs[g]).collect();
+        let points: Vec<_> = global.iter().map(|&g| self.point(g)).collect();
+        let fixed: Vec<f64> = (0..k)
+            .map(|l| {
+                let mut f = wt[w::RATE] * c.rate[global[l]];
+                if let Some(a) = &attrs[l] {
+                    let own = [
+                        a.volume.ln(),
+                        a.mass.ln(),
+                        a.height.ln(),
+                        a.footprint.ln(),
+                        a.fragile() as u8 as f64,
+                        (a.shape == crate::attributes::ShapeClass::Round) as u8 as f64,
+                        (a.shape == crate::attributes::ShapeClass::Cylinder) as u8 as f64,
+                    ];
+                    for (i, v) in own.iter().enumerate() {
+                        f += wt[w::A + i] * v;
+                    }
+                }
+                f
+            })
+            .collect();
+        let gstate = |s: usize| if s == 0 { 0 } else { global[s - 1] + 1 };
+        let mut by_last = vec![0.0; 2 * (k + 1) * k];
+        let mut by_last2 = vec![0.0; (k + 1) * k];
+        for s in 0..=k {
+            let gs = gstate(s);
+            for o in 0..k {
+                let go = global[o];
+                let like = match (s.checked_sub(1).and_then(|l| points[l]), points[o]) {
+                    (Some(p), Some(q)) if attrs[o].is_some() => (-distance2(&p, &q) / 2.0).exp(),
+                    _ => 0.0,
+                };
+                let base = wt[w::NEXT] * c.next[gs * n + go]
+                    + wt[w::SAME] * ((s == o + 1) as u8 as f64)
+                    + wt[w::RATE_LAST] * c.rate_last[gs * n + go]
+                    + wt[w::A + 12] * like;
+                for h in 0..2 {
+                    by_last[(h * (k + 1) + s) * k + o] =
+                        base + wt[w::RATE_LAST_POS] * c.rate_last_pos[(h * (n + 1) + gs) * n + go];
+                }
+                by_last2[s * k + o] = wt[w::NEXT2] * c.next2[gs * n + go];
+            }
+        }
+        let mut by_bin = vec![0.0; bins * k];
+        for b in 0..bins {
+            for o in 0..k {
+                let go = global[o];
+                by_bin[b * k + o] =
+                    wt[w::POS] * c.pos[go * bins + b] + wt[w::RATE_POS] * c.rate_pos[go * bins + b];
+            }
+        }
+        let mut pair = vec![0.0; k * k];
+        let mut rate_left = vec![0.0; k * k];
+        let mut per_packed = vec![0.0; k * k];
+        for a in 0..k {
+            for b in 0..k {
+                let (ga, gb) = (global[a], global[b]);
+                pair[a * k + b] = c.pair[ga * n + gb];
+                rate_left[b * k + a] = c.rate_left[ga * n + gb];
+                per_packed[a * k + b] = wt[w::PAIR_DONE] * c.pair[ga * n + gb]
+                    + wt[w::RATE_PACKED] * c.rate_packed[ga * n + gb];
+            }
+        }
+        let mut per_left = vec![0.0; k * k];
+        for o in 0..k {
+            for j in 0..k {
+                let crush = match (&attrs[o], &attrs[j]) {
+                    (Some(x), Some(y)) => x.crushes(y) as u8 as f64,
+                    _ => 0.0,
+                };
+                per_left[o * k + j] = wt[w::PAIR_MEAN] * pair[o * k + j]
+                    + wt[w::RATE_LEFT] * rate_left[o * k + j]
+                    + wt[w::A + 10] * crush;
+            }
+        }
+        let key: Vec<f64> = global.iter().map(|&g| self.key[g]).collect();
+        let volume: Vec<Option<f64>> = attrs.iter().map(|a| a.map(|a| a.volume)).collect();
+        let max_copies = counts.iter().copied().max().unwrap_or(0) as usize;
+        let ln = (0..=max_copies)
+            .map(|c| wt[w::COPIES] * (c.max(1) as f64).ln())
+            .collect();
+        let left: Vec<u32> = global
+            .iter()
+            .map(|&g| counts.get(g).copied().unwrap_or(0))
+            .collect();
+        let total = history.len() + counts.iter().map(|&c| c as usize).sum::<usize>();
+        let mut wk = Walker {
+            m: self,
+            global,
+            k,
+            total,
+            bins,
+            fixed,
+            by_last,
+            by_last2,
+            by_bin,
+            pair,
+            rate_left,
+            per_left,
+            per_packed,
+            ln,
+            key,
+            volume,
+            start: State::default(),
+            now: State::default(),
+            utility: Vec::with_capacity(k),
+        };
+        let mut st = State {
+            last: history.last().map_or(0, |&s| state_local(s)),
+            last2: if history.len() >= 2 {
+                state_local(history[history.len() - 2])
+            } else {
+                0
+            },
+            placed: history.len(),
+            alive: (0..k).filter(|&o| left[o] > 0).collect(),
+            left,
+            packed: vec![false; k],
+            n_packed: 0,
+            pair_left: vec![0.0; k],
+            per_left: vec![0.0; k],
+            per_packed: vec![0.0; k],
+            pair_min: vec![0.0; k],
+            rate_left_max: vec![0.0; k],
+            before: vec![0; k],
+            before_volume: vec![0; k],
+            with_attrs: 0,
+            min_packed_limit: f64::INFINITY,
+        };
+        for &h in history {
+            let l = state_local(h);
+            if l > 0 {
+                wk.pack(&mut st, l - 1);
+            }
+        }
+        for i in 0..st.alive.len() {
+            let o = st.alive[i];
+            for &j in &st.alive {
+                if j != o {
+                    st.pair_left[o] += wk.pair[o * k + j];
+                    st.per_left[o] += wk.per_left[o * k + j];
+                    if wk.ahead(j, o) {
+                        st.before[o] += 1;
+                    }
+                    if wk.ahead_volume(j, o) {
+                        st.before_volume[o] += 1;
+                    }
+                }
+            }
+            st.with_attrs += wk.volume[o].is_some() as usize;
+        }
+        for &o in &st.alive.clone() {
+            wk.refresh_extremes(&mut st, o);
+        }
+        wk.start = st.clone();
+        wk.now = st;
+        wk
+    }
+}
+
+impl Walker<'_> {
+    /// Back to where the order stood when the walker was built.
+    pub(crate) fn reset(&mut self) {
+        self.now.clone_from(&self.start);
+    }
+
+    /// Does j rank before o by mean position (then index)?
+    fn ahead(&self, j: usize, o: usize) -> bool {
+        self.key[j].total_cmp(&self.key[o]).then(j.cmp(&o)).is_lt()
+    }
+
+    /// Does j rank before o by volume, largest first (then index)? Only objects with attributes.
+    fn ahead_volume(&self, j: usize, o: usize) -> bool {
+        match (self.volume[j], self.volume[o]) {
+            (Some(a), Some(b)) => b.total_cmp(&a).then(j.cmp(&o)).is_lt(),
+            _ => false,
+        }
+    }
+
+    fn refresh_extremes(&self, st: &mut State, o: usize) {
+        self.refresh_pair_min(st, o);
+        self.refresh_rate_left_max(st, o);
+    }
+
+    fn refresh_pair_min(&self, st: &mut State, o: usize) {
+        let row = &self.pair[o * self.k..][..self.k];
+        let mut m = 0.0f64;
+        for &j in &st.alive {
+            if j != o {
+                m = m.min(row[j]);
+            }
+        }
+        st.pair_min[o] = m;
+    }
+
+    fn refresh_rate_left_max(&self, st: &mut State, o: usize) {
+        // rate_left is stored transposed: [o][j] = rate of o given j left.
+        let row = &self.rate_left[o * self.k..][..self.k];
+        let mut m = 0.0f64;
+        for &j in &st.alive {
+            if j != o {
+                m = m.max(row[j]);
+            }
+        }
+        st.rate_left_max[o] = m;
+    }
+
+    /// Marks local object `o` packed (its first copy).
+    fn pack(&self, st: &mut State, o: usize) {
+        if st.packed[o] {
+            return;
+        }
+        st.packed[o] = true;
+        st.n_packed += 1;
+        let k = self.k;
+        for (x, v) in st.per_packed.iter_mut().enumerate() {
+            *v += self.per_packed[o * k + x];
+        }
+        if let Some(l) = self.m.attrs[self.global[o]].and_then(|a| a.load_limit) {
+            st.min_packed_limit = st.min_packed_limit.min(l);
+        }
+    }
+
+    /// Copies left in the whole rest of the order.
+    pub(crate) fn left(&self) -> usize {
+        self.now.left.iter().map(|&c| c as usize).sum()
+    }
+
+    /// The distribution over the distinct objects left (model indices, ascending): the same as
+    /// [`ChoiceModel::distribution`] at this point of the order.
+    pub(crate) fn distribution(&mut self, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        let st = &self.now;
+        let k = self.k;
+        let wt = &self.m.weights;
+        let kl = st.alive.len();
+        if kl == 0 {
+            return;
+        }
+        let km = (kl.max(2) - 1) as f64;
+        let np = st.n_packed.max(1) as f64;
+        let x = if self.total > 0 {
+            st.placed as f64 / self.total as f64
+        } else {
+            0.0
+        };
+        let b = bin_of(x, self.bins);
+        let h = (x >= 0.5) as usize;
+        let (mut max_volume, mut max_robust) = (f64::MIN, f64::NEG_INFINITY);
+        for &o in &st.alive {
+            if let Some(a) = &self.m.attrs[self.global[o]] {
+                max_volume = max_volume.max(a.volume);
+                if !a.fragile() {
+                    max_robust = max_robust.max(a.mass);
+                }
+            }
+        }
+        if max_robust == f64::NEG_INFINITY {
+            max_robust = f64::INFINITY;
+        }
+        let last_row = &self.by_last[(h * (k + 1) + st.last) * k..][..k];
+        let last2_row = &self.by_last2[st.last2 * k..][..k];
+        let bin_row = &self.by_bin[b * k..][..k];
+        let inv_km = 1.0 / km;
+        let inv_np = 1.0 / np;
+        let rank_den = if kl > 1 { (kl - 1) as f64 } else { 1.0 };
+        let vol_den = if st.with_attrs > 1 {
+            (st.with_attrs - 1) as f64
+        } else {
+            1.0
+        };
+        let (w_rank, w_first, w_vrank) =
+            (wt[w::RANK] / rank_den, wt[w::FIRST], wt[w::A + 9] / vol_den);
+        self.utility.clear();
+        let mut max = f64::NEG_INFINITY;
+        for &o in &st.alive {
+            let before = st.before[o];
+            let mut u = self.fixed[o]
+                + last_row[o]
+                + last2_row[o]
+                + bin_row[o]
+                + wt[w::PAIR_SUM] * st.pair_left[o]
+                + inv_km * st.per_left[o]
+                + inv_np * st.per_packed[o]
+                + self.ln[st.left[o] as usize]
+                + w_rank * before as f64
+                + if before == 0 { w_first } else { 0.0 }
+                + wt[w::PAIR_MIN] * st.pair_min[o]
+                + wt[w::RATE_LEFT_MAX] * st.rate_left_max[o];
+            if let Some(a) = &self.m.attrs[self.global[o]] {
+                u += wt[w::A + 7] * ((a.volume >= max_volume) as u8 as f64)
+                    + wt[w::A + 8] * ((!a.fragile() && a.mass >= max_robust) as u8 as f64)
+                    + w_vrank * st.before_volume[o] as f64
+                    + wt[w::A + 11] * ((a.weight() > st.min_packed_limit) as u8 as f64);
+            }
+            max = max.max(u);
+            self.utility.push(u);
+        }
+        let mut z = 0.0;
+        for u in &mut self.utility {
+            *u = (*u - max).exp();
+            z += *u;
+        }
+        out.extend(
+            st.alive
+                .iter()
+                .zip(&self.utility)
+                .map(|(&o, &p)| (self.global[o], p / z)),
+        );
+    }
+
+    /// Takes one copy of model object `g` (which must be left).
+    pub(crate) fn advance(&mut self, g: usize) {
+        let Ok(o) = self.global.binary_search(&g) else {
+            return;
+        };
+        let mut st = std::mem::take(&mut self.now);
+        if st.left[o] == 0 {
+            self.now = st;
+            return;
+        }
+        st.left[o] -= 1;
+        if st.left[o] == 0 {
+            self.remove(&mut st, o);
+        }
+        self.pack(&mut st, o);
+        st.last2 = st.last;
+        st.last = o + 1;
+        st.placed += 1;
+        self.now = st;
+    }
+
+    /// Object `j`'s last copy went: it leaves every sum over what is left.
+    fn remove(&self, st: &mut State, j: usize) {
+        let k = self.k;
+        if let Some(i) = st.alive.iter().position(|&a| a == j) {
+            st.alive.remove(i);
+        }
+        st.with_attrs -= self.volume[j].is_some() as usize;
+        for i in 0..st.alive.len() {
+            let o = st.alive[i];
+            st.pair_left[o] -= self.pair[o * k + j];
+            st.per_left[o] -= self.per_left[o * k + j];
+            if self.ahead(j, o) {
+                st.before[o] -= 1;
+            }
+            if self.ahead_volume(j, o) {
+                st.before_volume[o] -= 1;
+            }
+            let p = self.pair[o * k + j];
+            if p < 0.0 && p <= st.pair_min[o] {
+                self.refresh_pair_min(st, o);
+            }
+            let r = self.rate_left[o * k + j];
+            if r > 0.0 && r >= st.rate_left_max[o] {
+                self.refresh_rate_left_max(st, o);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::beam::Ctx;
+    use crate::Model;
+
+    /// Along real-looking orders (and after a deviation), the walker's distribution is the
+    /// model's, step by step.
+    #[test]
+    fn the_walker_gives_the_model_distribution_at_every_step() {
+        let m = Model::builtin();
+        let n = m.catalog.len();
+        let orders: Vec<Vec<usize>> = vec![
+            (0..n).collect(),
+            (0..n).rev().chain([3, 3, 7]).collect(),
+            vec![5, 1, 1, 9, 12, 20, 2, 2, 2, 17],
+        ];
+        for order in orders {
+            for cut in [0, 2] {
+                let history: Vec<usize> = order[..cut].iter().map(|&o| o + 1).collect();
+                let mut counts = vec![0u32; n];
+                for &o in &order[cut..] {
+                    counts[o] += 1;
+                }
+                let mut wk = m.choice.walker(&history, &counts);
+                let mut rem = counts.clone();
+                let mut packed = vec![0u32; n];
+                for &o in &order[..cut] {
+                    packed[o] += 1;
+                }
+                let (mut a, mut b) = (Vec::new(), Vec::new());
+                let mut hist = history.clone();
+                for &o in &order[cut..] {
+                    let ctx = Ctx {
+                        last: hist.last().copied().unwrap_or(0),
+                        last2: if hist.len() >= 2 {
+                            hist[hist.len() - 2]
+                        } else {
+                            0
+                        },
+                        placed: hist.len(),
+                        total: order.len(),
+                        remaining: &rem,
+                        start_remaining: &counts,
+                        start_packed: &packed,
+                    };
+                    m.choice.distribution(&ctx, &mut a);
+                    wk.distribution(&mut b);
+                    assert_eq!(a.len(), b.len());
+                    for (x, y) in a.iter().zip(&b) {
+                        assert!(x.0 == y.0 && (x.1 - y.1).abs() < 1e-9, "{a:?}\n{b:?}");
+                    }
+                    wk.advance(o);
+                    rem[o] -= 1;
+                    hist.push(o + 1);
+                }
+                assert_eq!(wk.left(), 0);
+            }
+        }
+    }
+}
