@@ -51,6 +51,10 @@ if [ -n "$record" ]; then
 fi
 
 pids=()
+essential=()
+# Seeing the cell is optional: if viz or cell_description stops (a port in use, say), the cell
+# goes on packing; any other node's exit stops the cell.
+OPTIONAL=" viz cell_description "
 stop() {
   trap - INT TERM EXIT
   [ ${#pids[@]} -gt 0 ] && kill -TERM "${pids[@]}" 2>/dev/null || true
@@ -77,8 +81,9 @@ for entry in "${NODES[@]}"; do
   "$bin/$name" --ros-args -r "__ns:=$namespace" "${params[@]}" $extra \
     > >(sed -u "s/^/$name | /") 2> >(sed -u "s/^/$name | /" >&2) &
   pids+=($!)
+  [[ "$OPTIONAL" == *" $name "* ]] || essential+=($!)
 done
 echo "cell: started ${#pids[@]} nodes in namespace $namespace" >&2
-# Exit when any node exits (a crash should be seen), or on Ctrl-C.
-wait -n "${pids[@]}" || true
+# Exit when any essential node exits (a crash should be seen), or on Ctrl-C.
+wait -n "${essential[@]}" || true
 echo "cell: a node exited; stopping the cell" >&2
