@@ -8,11 +8,13 @@
 //! below its rim, and the peak load on every fragile object ([`loads`]). An [`episode::Observer`]
 //! sees joint states and frame poses at 50 Hz of simulated time, for `/joint_states`, `/tf` and
 //! `/clock`. [`executor::Executor`] is the node's step: one `/packing_sequence` in, the statuses
-//! and `/placements` out.
+//! and `/placements` out; [`execution_log::ExecutionLog`] remembers what it finished across
+//! restarts.
 
 pub mod cell;
 pub mod convert;
 pub mod episode;
+pub mod execution_log;
 pub mod executor;
 pub mod grasp;
 pub mod layout;

@@ -12,29 +12,49 @@ use arm_sim::executor::{self, Executor};
 use arm_sim::scene::SceneTable;
 use arm_sim::{NextAnswer, NextObject};
 use cell_runtime::call::{call_until_answered, CallError};
-use cell_runtime::{run_until_shutdown, CellNode, ParamValue};
+use arm_sim::execution_log::{ExecutionLog, INTERRUPTED};
+use cell_runtime::params::check;
+use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use futures::StreamExt;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::msg::OrderStatus;
 use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};
-use packing_msgs::topics::{self, Qos};
+use packing_msgs::topics;
 use packing_msgs::{rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs};
 use ros2_client::{Client, Node};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("[arm_sim] ERROR {e:#}");
-            ExitCode::FAILURE
-        }
+    cell_runtime::exit_code("arm_sim", run())
+}
+
+fn default_state_dir() -> String {
+    let home = std::env::var("HOME").unwrap_or_else(|_| ".".into());
+    format!("{home}/.ros/packing_cell/arm_sim")
+}
+
+/// Checks parameter values, at start and when set through the parameter services: a bad one is
+/// refused with the reason, never replaced by a default.
+fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
+    match name {
+        "catalog" | "mesh_dir" | "scene" | "state_dir" => check::text(value).map(drop),
+        "rate_hz" => check::number(value, 30.0..=2000.0).map(drop),
+        "joint_state_hz" => check::number(value, 1.0..=1000.0).map(drop),
+        "pacing" => check::one_of(value, &["fast", "realtime"]).map(drop),
+        "auto_execute" => check::boolean(value).map(drop),
+        "seed" => check::integer(value, 0..=i64::MAX).map(drop),
+        "service_mapping" => check::one_of(value, &["enhanced", "cyclone"]).map(drop),
+        "next_object_timeout" => check::number(value, 0.1..=3600.0).map(drop),
+        "max_above_rim" => check::number(value, 0.0..=0.5).map(drop),
+        _ => Err("is not a parameter of arm_sim".into()),
     }
 }
 
 fn run() -> anyhow::Result<()> {
-    let mut cell = CellNode::start(
+    let stopping = cell_runtime::shutdown::shutdown_flag()?;
+    let mut cell = CellNode::start_validated(
         "arm_sim",
         &[
             ("catalog", ParamValue::String(String::new())),
@@ -48,7 +68,9 @@ fn run() -> anyhow::Result<()> {
             ("next_object_timeout", ParamValue::Double(10.0)),
             ("scene", ParamValue::String(String::new())),
             ("max_above_rim", ParamValue::Double(0.10)),
+            ("state_dir", ParamValue::String(default_state_dir())),
         ],
+        validate,
     )?;
     let catalog = match cell.param_str("catalog").as_str() {
         "" => catalog::Catalog::builtin(),
@@ -73,11 +95,7 @@ fn run() -> anyhow::Result<()> {
         .param_f64("max_above_rim")
         .unwrap_or(0.10)
         .clamp(0.0, 0.5);
-    let real_time = match cell.param_str("pacing").as_str() {
-        "realtime" | "real_time" => true,
-        "fast" | "" => false,
-        other => anyhow::bail!("pacing `{other}` is not one of: fast, realtime"),
-    };
+    let real_time = cell.param_str("pacing") == "realtime";
     let auto_execute = cell.param_bool("auto_execute").unwrap_or(true);
     let timeout = Duration::from_secs_f64(
         cell.param_f64("next_object_timeout")
@@ -99,8 +117,14 @@ fn run() -> anyhow::Result<()> {
         },
     };
 
-    // Read volatile: the executor acts on the sequences published while it runs.
-    let sequences = cell.subscribe(topics::PACKING_SEQUENCE.with_qos(Qos::Reliable(100)))?;
+    // Latched: a restarted executor hears the sequences it missed, and its log says which of
+    // them it already finished.
+    let state_dir = std::path::PathBuf::from(cell.param_str("state_dir"));
+    let (mut executions, cut_off, skipped) = ExecutionLog::open(&state_dir)?;
+    for line in &skipped {
+        warn!(cell.logger, "state: skipped {line}");
+    }
+    let sequences = cell.subscribe(topics::PACKING_SEQUENCE)?;
     let next_object = cell.client_of(topics::NEXT_OBJECT, mapping)?;
     let statuses = cell.advertise(topics::ORDER_STATUS)?;
     let placements = cell.advertise(topics::PLACEMENTS)?;
@@ -127,6 +151,19 @@ fn run() -> anyhow::Result<()> {
                 .to_string())
     ));
 
+    for id in &cut_off {
+        warn!(log, "{id} was cut off mid-order by a crash: FAILED");
+        let failed = OrderStatus {
+            stamp: Time::now(),
+            order_id: id.clone(),
+            state: OrderStatus::FAILED,
+            reason: INTERRUPTED.into(),
+        };
+        if let Err(e) = statuses.publish(failed) {
+            error!(log, "could not publish the status of {id}: {e:?}");
+        }
+    }
+
     let mut executor = Executor::new(config, catalog, scene);
     let work = sequences.async_stream().for_each(|sample| {
         let seq = match sample {
@@ -143,6 +180,18 @@ fn run() -> anyhow::Result<()> {
                 "not executing {} (auto_execute is off)",
                 seq.order_id
             ));
+            return futures::future::ready(());
+        }
+        // Stopping: what has not started is left for the next run (it hears it again, latched).
+        if stopping.load(Ordering::Relaxed) {
+            return futures::future::ready(());
+        }
+        if let Some(phase) = executions.phase(&seq.order_id) {
+            info!(log, "not executing {} again: {phase:?} before", seq.order_id);
+            return futures::future::ready(());
+        }
+        if let Err(e) = executions.start(&seq.order_id) {
+            error!(log, "not executing {}: {e:#}", seq.order_id);
             return futures::future::ready(());
         }
         let status = |state: u8, reason: String| {
@@ -171,10 +220,12 @@ fn run() -> anyhow::Result<()> {
             node,
             order_id: &seq.order_id,
             timeout,
+            stopping: &stopping,
         };
         let (wall_start, offset) = (Instant::now(), executor.sim_offset());
         let mut publish_snapshot = |s: &Snapshot| {
-            if real_time {
+            // A stopping node runs the current motion out at full speed (see `Planner`).
+            if real_time && !stopping.load(Ordering::Relaxed) {
                 let due = Duration::from_secs_f64(s.time);
                 if let Some(wait) = due.checked_sub(wall_start.elapsed()) {
                     std::thread::sleep(wait);
@@ -217,25 +268,37 @@ fn run() -> anyhow::Result<()> {
         } else {
             log.warn(&done.summary);
         }
+        let finished = done.state == OrderStatus::DONE;
+        if let Err(e) = executions.finish(&seq.order_id, finished, &done.reason) {
+            error!(log, "could not record the end of {}: {e:#}", seq.order_id);
+        }
         status(done.state, done.reason);
         futures::future::ready(())
     });
     run_until_shutdown(work)?;
+    // The last statuses (an order interrupted by the signal) are queued on reliable writers:
+    // give DDS a moment to deliver them before the participant goes.
+    std::thread::sleep(Duration::from_millis(200));
     log.info("shutting down");
     Ok(())
 }
 
 /// The planner over DDS: `/next_object`, sent again every second until `timeout` (its answer
 /// depends only on the order and what is placed, so a planner restart mid-order costs nothing).
+/// A shutdown signal ends the order at the next pick: FAILED, "interrupted".
 struct Planner<'a> {
     client: &'a Client<NextObjectRequest, NextObjectResponse>,
     node: &'a Node,
     order_id: &'a str,
     timeout: Duration,
+    stopping: &'a AtomicBool,
 }
 
 impl NextObject for Planner<'_> {
     fn next_object(&mut self, placed: &[String]) -> Result<NextAnswer, String> {
+        if self.stopping.load(Ordering::Relaxed) {
+            return Err("interrupted: arm_sim was asked to stop".into());
+        }
         let request = NextObjectRequest {
             order_id: self.order_id.to_string(),
             placed: placed.to_vec(),

@@ -21,8 +21,9 @@
 //!    (as far as the arm reaches in that pose) and its left side first (people start in a corner
 //!    and fill along the long side); poorly
 //!    supported spots, footprints that waste the corners of their bounding rectangle (a box
-//!    turned 45 degrees), large footprints (a tall item standing leaves floor for the rest) and
-//!    regrasps cost extra.
+//!    turned 45 degrees), large footprints (a tall item standing leaves floor for the rest), steps
+//!    between its top and the surface around it (a level surface leaves room for wide flat things
+//!    packed last, as bread and bananas are) and regrasps cost extra.
 //! 6. Loads: the object's weight is shared among the objects under it and passed down through what
 //!    supports them ([`LoadBook`]); a candidate is safe if every fragile object stays below
 //!    [`SAFETY`] of its load limit; unsafe ones come after every safe one.
@@ -92,6 +93,11 @@ pub struct Weights {
     pub waste: f64,
     /// Share of the box floor the footprint covers (a tall item standing leaves room beside it).
     pub area: f64,
+    /// Mean step (m) between its top and the surface just around its footprint (walls do not
+    /// count): a level top surface leaves room for wide flat things later. (Counting a wall as
+    /// standing to the rim kept tall items standing more often but packed less: 80.2% against
+    /// 83.1% of the objects of 20 BoxED scenes in the box.)
+    pub bump: f64,
 }
 
 impl Default for Weights {
@@ -107,6 +113,7 @@ impl Default for Weights {
             turn: 0.003,
             waste: 0.01,
             area: 0.03,
+            bump: 0.15,
         }
     }
 }
@@ -134,6 +141,7 @@ impl Weights {
                 "turn" => &mut self.turn,
                 "waste" => &mut self.waste,
                 "area" => &mut self.area,
+                "bump" => &mut self.bump,
                 other => return Err(format!("unknown weight `{other}`")),
             };
             *slot = v;
@@ -506,6 +514,27 @@ fn candidates(
                         }
                     }
                 }
+                // The step between its top and the surface around it.
+                let (mut steps, mut around) = (0.0, 0usize);
+                if w.bump != 0.0 {
+                    let (x0, x1) = (kx + p.span[0] as i64 - 1, kx + p.span[1] as i64 + 1);
+                    let (y0, y1) = (ky + p.span[2] as i64 - 1, ky + p.span[3] as i64 + 1);
+                    let mut add = |ix: i64, iy: i64| {
+                        if ix >= 0 && iy >= 0 && ix < nx && iy < ny {
+                            steps += (top - map.height[(ix * ny + iy) as usize]).abs();
+                            around += 1;
+                        }
+                    };
+                    for iy in y0 + 1..y1 {
+                        add(x0, iy);
+                        add(x1, iy);
+                    }
+                    for ix in x0 + 1..x1 {
+                        add(ix, y0);
+                        add(ix, y1);
+                    }
+                }
+                let bump = steps / around.max(1) as f64;
                 let far = (far_edge - (x + p.maxs[0])).max(0.0) / (2.0 * hx);
                 let side = (hy - (y + p.maxs[1])) / (2.0 * hy);
                 let gap = gap / p.samples.len() as f64;
@@ -518,6 +547,7 @@ fn candidates(
                     + w.support * (1.0 - support)
                     + w.waste * waste
                     + w.area * area
+                    + w.bump * bump
                     + if turned { w.turn } else { 0.0 };
                 out.push(Candidate {
                     cost,
