@@ -6,6 +6,13 @@
 #   box: the size itself; cylinder: axis z, radius = max(x, y) / 2, height = z;
 #   sphere: radius = max(x, y, z) / 2; capsule: axis along the longest side, radius = middle side / 2.
 # `load_limit` (N) marks fragile items: the most weight that may rest on them; absent = robust.
+# `fragile: true` may be written too (it then requires a `load_limit`); `estimated: true` marks
+# sizes that were estimated, not measured.
+#
+# To add a product, add one line with name, size, mass, shape (and load_limit if fragile), e.g.
+#   - { name: 200 flour bag, size: [0.16, 0.10, 0.24], mass: 2.0, shape: box }
+# Names must be unique also without their number. The planner plans a product no demonstration
+# has shown from these attributes (crates/catalog/README.md, crates/sequence/README.md).
 version: 1
 box:
   inner: [0.346, 0.228, 0.165]
