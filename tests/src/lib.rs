@@ -233,6 +233,14 @@ pub fn start_planner(state_dir: &std::path::Path) -> NodeProcess {
     NodeProcess::ready("planner", &[&format!("state_dir:={}", state_dir.display())])
 }
 
+/// The arm simulation, keeping what it executed in `state_dir`, once ready.
+pub fn start_arm(state_dir: &std::path::Path, params: &[&str]) -> NodeProcess {
+    let state = format!("state_dir:={}", state_dir.display());
+    let mut all = vec![state.as_str()];
+    all.extend(params);
+    NodeProcess::ready("arm_sim", &all)
+}
+
 /// The test's own ROS 2 node.
 pub fn test_peer(name: &str) -> CellNode {
     CellNode::start_with_args(name, &[], Vec::<String>::new()).expect("test peer node starts")

@@ -139,8 +139,8 @@ fn a_planner_killed_mid_order_is_restarted_and_the_order_still_completes() {
     let state = tempfile::tempdir().unwrap();
     let _intake = NodeProcess::start("intake", &[]);
     let mut planner = start_planner(state.path());
-    let arm = NodeProcess::start("arm_sim", &[]);
-    assert!(arm.wait_for_log("ready", WAIT), "arm_sim did not start");
+    let arm_state = tempfile::tempdir().unwrap();
+    let arm = start_arm(arm_state.path(), &[]);
     let customer = Customer::new();
     customer.send("crash", &TEN);
     assert!(

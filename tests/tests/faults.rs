@@ -58,7 +58,8 @@ fn ten_orders_over_a_network_that_loses_a_fifth_of_its_packets_each_end_done_onc
     let state = tempfile::tempdir().unwrap();
     let _intake = NodeProcess::ready("intake", &[]);
     let _planner = start_planner(state.path());
-    let _arm = NodeProcess::ready("arm_sim", &[]);
+    let arm_state = tempfile::tempdir().unwrap();
+    let _arm = start_arm(arm_state.path(), &[]);
     let customer = Customer::new();
     let items = ["sugar box", "apple", "tuna fish can"];
     let ids: Vec<String> = (0..10).map(|i| format!("lossy-{i}")).collect();
@@ -176,7 +177,8 @@ fn an_order_is_packed_by_a_cell_spread_over_two_hosts() {
     let state_param = format!("state_dir:={}", state.path().display());
     let intake = hosts.start(&hosts.a, "intake", &[]);
     let planner = hosts.start(&hosts.a, "planner", &[&state_param]);
-    let arm = hosts.start(&hosts.b, "arm_sim", &[]);
+    let arm_state = format!("state_dir:={}", state.path().join("arm").display());
+    let arm = hosts.start(&hosts.b, "arm_sim", &[&arm_state]);
     // The customer is on the arm's host: its order crosses to intake and planner and back.
     let output = Command::new("ip")
         .args(["netns", "exec", &hosts.b])

@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 const WAIT: Duration = Duration::from_secs(30);
 
 /// Bad values, one per node: (node, parameter, value as given on the command line).
-const BAD_AT_START: [(&str, &str, &str); 8] = [
+const BAD_AT_START: [(&str, &str, &str); 10] = [
     ("intake", "max_items", "0"),
     ("intake", "order_id_memory_s", ".inf"),
     ("planner", "method", "astrology"),
@@ -22,6 +22,8 @@ const BAD_AT_START: [(&str, &str, &str); 8] = [
     ("vr_sim", "rate", "fast-ish"),
     ("recorder", "compression", "rar"),
     ("recorder", "chunk_size_kb", "0"),
+    ("arm_sim", "pacing", "warp"),
+    ("arm_sim", "next_object_timeout", ".inf"),
 ];
 
 #[test]

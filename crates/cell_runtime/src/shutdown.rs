@@ -19,6 +19,16 @@ pub fn shutdown_signal() -> anyhow::Result<impl Future<Output = ()>> {
     })
 }
 
+/// A flag that turns true on SIGINT or SIGTERM, for work that runs synchronously (an episode)
+/// and must notice the signal between steps. Call once, early in `main`.
+pub fn shutdown_flag() -> anyhow::Result<std::sync::Arc<std::sync::atomic::AtomicBool>> {
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for signal in [SIGINT, SIGTERM] {
+        signal_hook::flag::register(signal, flag.clone())?;
+    }
+    Ok(flag)
+}
+
 /// Runs `work` until it ends or a shutdown signal arrives.
 pub fn run_until_shutdown<F: Future>(work: F) -> anyhow::Result<Option<F::Output>> {
     run_until_shutdown_polling(work, || std::time::Duration::ZERO)

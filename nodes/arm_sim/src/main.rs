@@ -8,11 +8,11 @@
 //! only turns its results into messages.
 
 use arm_sim::episode::{EpisodeConfig, Snapshot};
+use arm_sim::execution_log::{ExecutionLog, INTERRUPTED};
 use arm_sim::executor::{self, Executor};
 use arm_sim::scene::SceneTable;
 use arm_sim::{NextAnswer, NextObject};
 use cell_runtime::call::{call_until_answered, CallError};
-use arm_sim::execution_log::{ExecutionLog, INTERRUPTED};
 use cell_runtime::params::check;
 use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use futures::StreamExt;
@@ -187,7 +187,10 @@ fn run() -> anyhow::Result<()> {
             return futures::future::ready(());
         }
         if let Some(phase) = executions.phase(&seq.order_id) {
-            info!(log, "not executing {} again: {phase:?} before", seq.order_id);
+            info!(
+                log,
+                "not executing {} again: {phase:?} before", seq.order_id
+            );
             return futures::future::ready(());
         }
         if let Err(e) = executions.start(&seq.order_id) {
