@@ -39,7 +39,7 @@ fn default_state_dir() -> String {
 /// refused with the reason, never replaced by a default.
 fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
     match name {
-        "catalog" | "mesh_dir" | "scene" | "state_dir" => check::text(value).map(drop),
+        "catalog" | "mesh_dir" | "scene" | "state_dir" | "urdf_dir" => check::text(value).map(drop),
         "rate_hz" => check::number(value, 30.0..=2000.0).map(drop),
         "joint_state_hz" => check::number(value, 1.0..=1000.0).map(drop),
         "pacing" => check::one_of(value, &["fast", "realtime"]).map(drop),
@@ -69,6 +69,7 @@ fn run() -> anyhow::Result<()> {
             ("scene", ParamValue::String(String::new())),
             ("max_above_rim", ParamValue::Double(0.10)),
             ("state_dir", ParamValue::String(default_state_dir())),
+            ("urdf_dir", ParamValue::String(String::new())),
         ],
         validate,
     )?;
@@ -87,6 +88,10 @@ fn run() -> anyhow::Result<()> {
         .unwrap_or(50.0)
         .clamp(1.0, 1000.0);
     config.cell.seed = cell.param_i64("seed").unwrap_or(0) as u64;
+    config.cell.urdf_dir = match cell.param_str("urdf_dir") {
+        d if d.is_empty() => None,
+        d => Some(d.into()),
+    };
     config.cell.mesh_dir = match cell.param_str("mesh_dir") {
         d if d.is_empty() => None,
         d => Some(d.into()),

@@ -40,7 +40,9 @@ pub fn hull_from_mesh(dir: &Path, spec: &ObjectSpec) -> Option<SharedShape> {
             let v: Vec<Real> = l
                 .split_whitespace()
                 .take(3)
-                .filter_map(|t| t.parse().ok())
+                .filter_map(|t| t.parse::<Real>().ok())
+                // `nan` and `inf` parse as numbers; a vertex made of them is no vertex.
+                .filter(|x| x.is_finite())
                 .collect();
             (v.len() == 3).then(|| {
                 if y_up {
@@ -98,4 +100,29 @@ fn farthest_points(points: &[Vector], n: usize) -> Vec<Vector> {
         }
     }
     taken
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_mesh_with_nan_and_infinite_vertices_gives_a_hull_of_the_rest_or_none() {
+        let dir = std::env::temp_dir().join(format!("mesh_nan_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let catalog = catalog::Catalog::builtin();
+        let Some(spec) = catalog.get("013 apple") else {
+            panic!("the built-in catalog has the apple")
+        };
+        let cube = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 1 1 1\n";
+        std::fs::write(
+            dir.join("013 Apple.obj"),
+            format!("v nan 0 0\nv inf 1 2\n{cube}"),
+        )
+        .unwrap();
+        assert!(hull_from_mesh(&dir, spec).is_some());
+        std::fs::write(dir.join("013 Apple.obj"), "v nan nan nan\nv 1 2\nf 1 2 3\n").unwrap();
+        assert!(hull_from_mesh(&dir, spec).is_none());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

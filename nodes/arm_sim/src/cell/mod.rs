@@ -28,7 +28,7 @@ use catalog::Catalog;
 use object::make_object;
 use rapier3d::math::{Pose, Real, Rotation, Vector};
 use rapier3d::prelude::*;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use urdf::{load_arm, load_cell_urdf};
 
 /// Collision groups.
@@ -65,10 +65,9 @@ pub const CONTACT_RECYCLE_DISTANCE: Real = 0.005;
 pub const ANGULAR_DAMPING: Real = 0.5;
 pub const ROUND_ANGULAR_DAMPING: Real = 5.0;
 
-/// Where the URDF files live in this workspace (resolved at compile time, no machine paths).
-pub fn default_urdf_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../urdf")
-}
+/// The cell's URDF files as built into the binary, so an installed `arm_sim` runs anywhere.
+pub const BUILTIN_ARM_URDF: &str = include_str!("../../../../urdf/arm.urdf");
+pub const BUILTIN_CELL_URDF: &str = include_str!("../../../../urdf/cell.urdf");
 
 /// How the objects are placed on the table before an order starts.
 #[derive(Debug, Clone, Default)]
@@ -91,8 +90,8 @@ pub struct CellConfig {
     pub dt: f64,
     /// Folder with the BoxED OBJ meshes: objects become convex hulls. `None`: primitives.
     pub mesh_dir: Option<PathBuf>,
-    /// Folder with `arm.urdf` and `cell.urdf`.
-    pub urdf_dir: PathBuf,
+    /// Folder with `arm.urdf` and `cell.urdf`; `None`: the ones built in.
+    pub urdf_dir: Option<PathBuf>,
     /// Seed of the table layout.
     pub seed: u64,
     pub layout: Layout,
@@ -103,7 +102,7 @@ impl Default for CellConfig {
         CellConfig {
             dt: 1.0 / 240.0,
             mesh_dir: None,
-            urdf_dir: default_urdf_dir(),
+            urdf_dir: None,
             seed: 0,
             layout: Layout::Auto,
         }
@@ -156,8 +155,9 @@ impl Cell {
             .integration_parameters
             .normalized_contact_recycle_distance = CONTACT_RECYCLE_DISTANCE;
 
-        let (frames, box_colliders) = load_cell_urdf(&mut world, &config.urdf_dir, catalog)?;
-        let arm = load_arm(&mut world, &config.urdf_dir, frames.mount)?;
+        let urdf_dir = config.urdf_dir.as_deref();
+        let (frames, box_colliders) = load_cell_urdf(&mut world, urdf_dir, catalog)?;
+        let arm = load_arm(&mut world, urdf_dir, frames.mount)?;
 
         let mut objects = Vec::new();
         let mut meshes_used = 0;

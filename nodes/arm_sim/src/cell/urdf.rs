@@ -56,13 +56,40 @@ pub(super) struct CellFrames {
     pub mount: Pose,
 }
 
+/// Reads `file` from `dir`, or the built-in copy when there is no folder.
+fn read_urdf(
+    dir: Option<&Path>,
+    file: &str,
+    builtin: &str,
+    options: UrdfLoaderOptions,
+) -> Result<(UrdfRobot, rapier3d_urdf::urdf_rs::Robot, String), CellError> {
+    let (loaded, origin) = match dir {
+        Some(dir) => {
+            let path = dir.join(file);
+            let origin = path.display().to_string();
+            (UrdfRobot::from_file(&path, options, None), origin)
+        }
+        None => {
+            let origin = format!("the built-in {file}");
+            (
+                UrdfRobot::from_str(builtin, options, Path::new(".")),
+                origin,
+            )
+        }
+    };
+    let (robot, urdf) = loaded.map_err(|e| CellError::Urdf {
+        path: origin.clone(),
+        message: e.to_string(),
+    })?;
+    Ok((robot, urdf, origin))
+}
+
 /// Loads `cell.urdf`: every link with collision geometry becomes a fixed body; returns the frames.
 pub(super) fn load_cell_urdf(
     world: &mut PhysicsWorld,
-    dir: &Path,
+    dir: Option<&Path>,
     catalog: &Catalog,
 ) -> Result<(CellFrames, Vec<ColliderHandle>), CellError> {
-    let path = dir.join("cell.urdf");
     let blueprint = ColliderBuilder::default()
         .density(0.0)
         .friction(catalog.material.friction as Real)
@@ -78,11 +105,7 @@ pub(super) fn load_cell_urdf(
         apply_imported_mass_props: false,
         ..Default::default()
     };
-    let (robot, urdf) =
-        UrdfRobot::from_file(&path, options, None).map_err(|e| CellError::Urdf {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+    let (robot, urdf, path) = read_urdf(dir, "cell.urdf", super::BUILTIN_CELL_URDF, options)?;
     let mut table = None;
     let mut box_frame = None;
     let mut mount = None;
@@ -109,8 +132,7 @@ pub(super) fn load_cell_urdf(
             }
         }
     }
-    let missing =
-        |what: &str| CellError::Invalid(format!("{} has no link `{what}`", path.display()));
+    let missing = |what: &str| CellError::Invalid(format!("{path} has no link `{what}`"));
     let frames = CellFrames {
         table: table.ok_or_else(|| missing("table"))?,
         box_frame: box_frame.ok_or_else(|| missing("box"))?,
@@ -123,10 +145,9 @@ pub(super) fn load_cell_urdf(
 /// multibody with limits panics in rapier 0.36); the motion module enforces the finger range.
 pub(super) fn load_arm(
     world: &mut PhysicsWorld,
-    dir: &Path,
+    dir: Option<&Path>,
     mount: Pose,
 ) -> Result<Arm, CellError> {
-    let path = dir.join("arm.urdf");
     let blueprint =
         ColliderBuilder::default()
             .density(0.0)
@@ -141,11 +162,7 @@ pub(super) fn load_arm(
         shift: mount,
         ..Default::default()
     };
-    let (mut robot, urdf) =
-        UrdfRobot::from_file(&path, options, None).map_err(|e| CellError::Urdf {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+    let (mut robot, urdf, _) = read_urdf(dir, "arm.urdf", super::BUILTIN_ARM_URDF, options)?;
     for j in &mut robot.joints {
         j.joint.limit_axes = JointAxesMask::empty();
     }
