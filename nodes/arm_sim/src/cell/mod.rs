@@ -12,8 +12,8 @@
 //! surface), robot links by their URDF names, objects as `<catalog name> #<k>` (k = 1, 2, ... among
 //! copies of the same object in the order, in order of appearance).
 //!
-//! Parts: [`urdf`] (the fixed cell and the arm), [`object`] (the order's objects as bodies),
-//! [`mesh`] (BoxED meshes as hulls); this module puts them together and lays the objects out.
+//! Parts: `urdf` (the fixed cell and the arm), `object` (the order's objects as bodies),
+//! `mesh` (BoxED meshes as hulls); this module puts them together and lays the objects out.
 
 mod mesh;
 mod object;
@@ -134,7 +134,7 @@ pub struct Cell {
     pub dt: f64,
     pub time: f64,
     pub steps: u64,
-    /// How the shapes were made, for reports ("primitives" or "hulls from <dir> (...)").
+    /// How the shapes were made, for reports ("primitives" or "hulls from `<dir>` (...)").
     pub shapes_note: String,
 }
 
