@@ -8,7 +8,6 @@
 //! `placed` and `remaining` always give the same plan. Every plan carries the choice model's
 //! probability of each of its steps, also when it was made by sorting.
 
-use crate::method::Method;
 use crate::model::Model;
 use crate::walker::Walker;
 use std::collections::BTreeMap;
@@ -81,7 +80,8 @@ fn walk(
 
 /// What follows the mode in [`Model::mode_then`]: a plan (objects, step probabilities) of the
 /// rest after `history`.
-type RestPlan = fn(&Model, &[usize], &[u32]) -> (Vec<usize>, Vec<f64>);
+/// It walks `wk`, a walker standing at `history` (its start).
+type RestPlan = fn(&Model, &mut Walker<'_>, &[usize], &[u32]) -> (Vec<usize>, Vec<f64>);
 
 impl Model {
     /// Objects the model was trained on (they come first; [`Model::with_catalog`] appends
@@ -104,15 +104,15 @@ impl Model {
         self.walk_choice(history, counts, |dist| Some(draw(dist, rng)))
     }
 
-    /// The choice model's probability of each step of `seq` (the rest after `history`), so that
-    /// plans made by sorting samples still carry the model's probabilities.
-    fn choice_scores(&self, history: &[usize], counts: &[u32], seq: &[usize]) -> Vec<f64> {
+    /// The choice model's probability of each step of `seq` (the rest from where `wk`
+    /// starts), so that plans made by sorting samples still carry the model's probabilities.
+    fn choice_scores(wk: &mut Walker<'_>, seq: &[usize]) -> Vec<f64> {
+        wk.reset();
         let mut next = seq.iter();
-        let (_, probs) = self.walk_choice(history, counts, |dist| {
+        let (_, mut probs) = walk(wk, |dist| {
             let o = *next.next()?;
             dist.iter().position(|&(d, _)| d == o)
         });
-        let mut probs = probs;
         probs.resize(seq.len(), 0.0);
         probs
     }
@@ -130,21 +130,30 @@ impl Model {
     }
 
     /// [`SAMPLES`] orders drawn from the choice model, with their step probabilities.
-    fn samples(&self, history: &[usize], counts: &[u32]) -> Vec<(Vec<usize>, Vec<f64>)> {
-        let mut wk = self.choice.walker(history, counts);
+    fn samples(
+        &self,
+        wk: &mut Walker<'_>,
+        history: &[usize],
+        counts: &[u32],
+    ) -> Vec<(Vec<usize>, Vec<f64>)> {
         (0..SAMPLES)
             .map(|i| {
                 wk.reset();
                 let mut rng = seeded(history, counts, self.trained(), i);
-                walk(&mut wk, |dist| Some(draw(dist, &mut rng)))
+                walk(wk, |dist| Some(draw(dist, &mut rng)))
             })
             .collect()
     }
 
     /// Items sorted by their mean position over samples (k-th copy to k-th copy).
-    pub(crate) fn mean_order(&self, history: &[usize], counts: &[u32]) -> (Vec<usize>, Vec<f64>) {
+    pub(crate) fn mean_order(
+        &self,
+        wk: &mut Walker<'_>,
+        history: &[usize],
+        counts: &[u32],
+    ) -> (Vec<usize>, Vec<f64>) {
         let samples: Vec<Vec<usize>> = self
-            .samples(history, counts)
+            .samples(wk, history, counts)
             .into_iter()
             .map(|s| s.0)
             .collect();
@@ -159,7 +168,7 @@ impl Model {
         let mut items: Vec<((usize, usize), f64)> = sum.into_iter().collect();
         items.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         let seq: Vec<usize> = items.iter().map(|e| e.0 .0).collect();
-        let probs = self.choice_scores(history, counts, &seq);
+        let probs = Model::choice_scores(wk, &seq);
         (seq, probs)
     }
 
@@ -171,20 +180,28 @@ impl Model {
         counts: &[u32],
         rest: RestPlan,
     ) -> (Vec<usize>, Vec<f64>) {
+        let mut wk = self.choice.walker(history, counts);
         if counts.iter().filter(|&&c| c > 0).count() >= 2 {
-            if let Some(d) = self.next_indices(Method::Choice, history, counts) {
-                let o = d[0].0;
+            let mut d = Vec::new();
+            wk.distribution(&mut d);
+            // The most likely; ties to the lower index (as `next` sorts).
+            if let Some(&(o, p)) = d
+                .iter()
+                .reduce(|best, e| if e.1 > best.1 { e } else { best })
+            {
+                wk.advance(o);
+                wk.commit();
                 let mut h = history.to_vec();
                 h.push(o + 1);
                 let mut c = counts.to_vec();
                 c[o] -= 1;
-                let (mut seq, mut probs) = rest(self, &h, &c);
+                let (mut seq, mut probs) = rest(self, &mut wk, &h, &c);
                 seq.insert(0, o);
-                probs.insert(0, d[0].1);
+                probs.insert(0, p);
                 return (seq, probs);
             }
         }
-        rest(self, history, counts)
+        rest(self, &mut wk, history, counts)
     }
 
     /// The order that agrees with the most training orders on who comes first (a Kemeny order,
@@ -193,7 +210,8 @@ impl Model {
     /// disagree with each other on many pairs.
     pub(crate) fn consensus_order(
         &self,
-        history: &[usize],
+        wk: &mut Walker<'_>,
+        _history: &[usize],
         counts: &[u32],
     ) -> (Vec<usize>, Vec<f64>) {
         let mut objs: Vec<usize> = self
@@ -231,14 +249,19 @@ impl Model {
             .iter()
             .flat_map(|&o| std::iter::repeat_n(o, counts[o] as usize))
             .collect();
-        let probs = self.choice_scores(history, counts, &seq);
+        let probs = Model::choice_scores(wk, &seq);
         (seq, probs)
     }
 
     /// The drawn order (of [`SAMPLES`]) that agrees most with the others on who comes first:
     /// a real-looking order near the centre of the distribution.
-    pub(crate) fn medoid_order(&self, history: &[usize], counts: &[u32]) -> (Vec<usize>, Vec<f64>) {
-        let samples = self.samples(history, counts);
+    pub(crate) fn medoid_order(
+        &self,
+        wk: &mut Walker<'_>,
+        history: &[usize],
+        counts: &[u32],
+    ) -> (Vec<usize>, Vec<f64>) {
+        let samples = self.samples(wk, history, counts);
         let n = counts.len();
         let objs: Vec<usize> = (0..n).filter(|&o| counts[o] > 0).collect();
         let k = objs.len();

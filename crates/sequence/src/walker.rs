@@ -8,7 +8,8 @@
 //! objects or the progress bin), and then keeps the sums over what is left and what is packed up
 //! to date as objects are taken (a sum loses one term when an object's last copy goes; the
 //! minimum and maximum of `pair_min` and `rate_left_max` are recomputed only when the object
-//! that held them goes). Each step is then one pass over what is left. It gives the same
+//! that held them goes, from each object's list of the others sorted by value). Each step is
+//! then one pass over what is left. It gives the same
 //! distribution as [`ChoiceModel::distribution`] (up to rounding; a test checks 1e-9), in the
 //! same order (by object index).
 
@@ -63,6 +64,10 @@ struct State {
     /// min(0, min pair log-odds over the others left), max(0, max rate given j left).
     pair_min: Vec<f64>,
     rate_left_max: Vec<f64>,
+    /// Where in o's sorted list ([`Walker::lows`], [`Walker::highs`]) the first object still
+    /// left is: it holds the minimum / maximum.
+    low_at: Vec<u32>,
+    high_at: Vec<u32>,
     /// Objects left before o by mean position (then index); by volume (attributes only).
     before: Vec<u32>,
     before_volume: Vec<u32>,
@@ -98,7 +103,16 @@ pub(crate) struct Walker<'a> {
     per_packed: Vec<f64>,
     /// w.copies ln(copies), for each number of copies up to the most in the order.
     ln: Vec<f64>,
-    key: Vec<f64>,
+    /// `[j][o]`: 1 if j ranks before o by mean position (then index) / by volume.
+    ahead: Vec<u32>,
+    ahead_volume: Vec<u32>,
+    /// Per o (from `list_at[o]` to `list_at[o + 1]`): the others j with a negative pair
+    /// log-odds, most negative first (`lows`), and with a positive rate given j left, largest
+    /// first (`highs`).
+    lows: Vec<u32>,
+    lows_at: Vec<usize>,
+    highs: Vec<u32>,
+    highs_at: Vec<usize>,
     volume: Vec<Option<f64>>,
     start: State,
     now: State,
@@ -212,6 +226,40 @@ impl ChoiceModel {
         }
         let key: Vec<f64> = global.iter().map(|&g| self.key[g]).collect();
         let volume: Vec<Option<f64>> = attrs.iter().map(|a| a.map(|a| a.volume)).collect();
+        let mut ahead = vec![0u32; k * k];
+        let mut ahead_volume = vec![0u32; k * k];
+        for j in 0..k {
+            for o in 0..k {
+                ahead[j * k + o] = key[j].total_cmp(&key[o]).then(j.cmp(&o)).is_lt() as u32;
+                ahead_volume[j * k + o] = match (volume[j], volume[o]) {
+                    (Some(a), Some(b)) => b.total_cmp(&a).then(j.cmp(&o)).is_lt() as u32,
+                    _ => 0,
+                };
+            }
+        }
+        let (mut lows, mut lows_at, mut highs, mut highs_at) =
+            (Vec::new(), vec![0], Vec::new(), vec![0]);
+        let mut list: Vec<(f64, usize)> = Vec::with_capacity(k);
+        for o in 0..k {
+            list.clear();
+            list.extend(
+                (0..k)
+                    .filter(|&j| j != o && pair[o * k + j] < 0.0)
+                    .map(|j| (pair[o * k + j], j)),
+            );
+            list.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            lows.extend(list.iter().map(|e| e.1 as u32));
+            lows_at.push(lows.len());
+            list.clear();
+            list.extend(
+                (0..k)
+                    .filter(|&j| j != o && rate_left[o * k + j] > 0.0)
+                    .map(|j| (rate_left[o * k + j], j)),
+            );
+            list.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+            highs.extend(list.iter().map(|e| e.1 as u32));
+            highs_at.push(highs.len());
+        }
         let max_copies = counts.iter().copied().max().unwrap_or(0) as usize;
         let ln = (0..=max_copies)
             .map(|c| wt[w::COPIES] * (c.max(1) as f64).ln())
@@ -236,7 +284,12 @@ impl ChoiceModel {
             per_left,
             per_packed,
             ln,
-            key,
+            ahead,
+            ahead_volume,
+            lows,
+            lows_at,
+            highs,
+            highs_at,
             volume,
             start: State::default(),
             now: State::default(),
@@ -259,6 +312,8 @@ impl ChoiceModel {
             per_packed: vec![0.0; k],
             pair_min: vec![0.0; k],
             rate_left_max: vec![0.0; k],
+            low_at: vec![0; k],
+            high_at: vec![0; k],
             before: vec![0; k],
             before_volume: vec![0; k],
             with_attrs: 0,
@@ -276,12 +331,8 @@ impl ChoiceModel {
                 if j != o {
                     st.pair_left[o] += wk.pair[o * k + j];
                     st.per_left[o] += wk.per_left[o * k + j];
-                    if wk.ahead(j, o) {
-                        st.before[o] += 1;
-                    }
-                    if wk.ahead_volume(j, o) {
-                        st.before_volume[o] += 1;
-                    }
+                    st.before[o] += wk.ahead[j * k + o];
+                    st.before_volume[o] += wk.ahead_volume[j * k + o];
                 }
             }
             st.with_attrs += wk.volume[o].is_some() as usize;
@@ -296,50 +347,36 @@ impl ChoiceModel {
 }
 
 impl Walker<'_> {
-    /// Back to where the order stood when the walker was built.
+    /// Makes where the walk stands now its start (what [`Walker::reset`] returns to).
+    pub(crate) fn commit(&mut self) {
+        self.start.clone_from(&self.now);
+    }
+
+    /// Back to where the order stood when the walker was built (or last committed).
     pub(crate) fn reset(&mut self) {
         self.now.clone_from(&self.start);
     }
 
-    /// Does j rank before o by mean position (then index)?
-    fn ahead(&self, j: usize, o: usize) -> bool {
-        self.key[j].total_cmp(&self.key[o]).then(j.cmp(&o)).is_lt()
-    }
-
-    /// Does j rank before o by volume, largest first (then index)? Only objects with attributes.
-    fn ahead_volume(&self, j: usize, o: usize) -> bool {
-        match (self.volume[j], self.volume[o]) {
-            (Some(a), Some(b)) => b.total_cmp(&a).then(j.cmp(&o)).is_lt(),
-            _ => false,
-        }
-    }
-
+    /// The minimum pair log-odds and maximum rate over the others left, from o's sorted
+    /// lists: skip what has gone, then read the first one left.
     fn refresh_extremes(&self, st: &mut State, o: usize) {
-        self.refresh_pair_min(st, o);
-        self.refresh_rate_left_max(st, o);
-    }
-
-    fn refresh_pair_min(&self, st: &mut State, o: usize) {
-        let row = &self.pair[o * self.k..][..self.k];
-        let mut m = 0.0f64;
-        for &j in &st.alive {
-            if j != o {
-                m = m.min(row[j]);
-            }
+        let k = self.k;
+        let lows = &self.lows[self.lows_at[o]..self.lows_at[o + 1]];
+        let mut i = st.low_at[o] as usize;
+        while i < lows.len() && st.left[lows[i] as usize] == 0 {
+            i += 1;
         }
-        st.pair_min[o] = m;
-    }
-
-    fn refresh_rate_left_max(&self, st: &mut State, o: usize) {
-        // rate_left is stored transposed: [o][j] = rate of o given j left.
-        let row = &self.rate_left[o * self.k..][..self.k];
-        let mut m = 0.0f64;
-        for &j in &st.alive {
-            if j != o {
-                m = m.max(row[j]);
-            }
+        st.low_at[o] = i as u32;
+        st.pair_min[o] = lows.get(i).map_or(0.0, |&j| self.pair[o * k + j as usize]);
+        let highs = &self.highs[self.highs_at[o]..self.highs_at[o + 1]];
+        let mut i = st.high_at[o] as usize;
+        while i < highs.len() && st.left[highs[i] as usize] == 0 {
+            i += 1;
         }
-        st.rate_left_max[o] = m;
+        st.high_at[o] = i as u32;
+        st.rate_left_max[o] = highs
+            .get(i)
+            .map_or(0.0, |&j| self.rate_left[o * k + j as usize]);
     }
 
     /// Marks local object `o` packed (its first copy).
@@ -478,19 +515,16 @@ impl Walker<'_> {
             let o = st.alive[i];
             st.pair_left[o] -= self.pair[o * k + j];
             st.per_left[o] -= self.per_left[o * k + j];
-            if self.ahead(j, o) {
-                st.before[o] -= 1;
-            }
-            if self.ahead_volume(j, o) {
-                st.before_volume[o] -= 1;
-            }
-            let p = self.pair[o * k + j];
-            if p < 0.0 && p <= st.pair_min[o] {
-                self.refresh_pair_min(st, o);
-            }
-            let r = self.rate_left[o * k + j];
-            if r > 0.0 && r >= st.rate_left_max[o] {
-                self.refresh_rate_left_max(st, o);
+            st.before[o] -= self.ahead[j * k + o];
+            st.before_volume[o] -= self.ahead_volume[j * k + o];
+            let holds = |list: &[u32], at: &[usize], i: u32| {
+                list.get(at[o] + i as usize) == Some(&(j as u32))
+                    && (at[o] + (i as usize)) < at[o + 1]
+            };
+            if holds(&self.lows, &self.lows_at, st.low_at[o])
+                || holds(&self.highs, &self.highs_at, st.high_at[o])
+            {
+                self.refresh_extremes(st, o);
             }
         }
     }
