@@ -539,12 +539,21 @@ mod tests {
     /// model's, step by step.
     #[test]
     fn the_walker_gives_the_model_distribution_at_every_step() {
-        let m = Model::builtin();
+        // The built-in model, and the same with a product borrowed from its neighbours.
+        let flour = crate::model::tests::catalog_with(
+            "{ name: 200 flour bag, size: [0.16, 0.10, 0.24], mass: 2.0, shape: box }",
+        );
+        for m in [Model::builtin(), Model::builtin().with_catalog(&flour)] {
+            check_walker(&m);
+        }
+    }
+
+    fn check_walker(m: &Model) {
         let n = m.catalog.len();
         let orders: Vec<Vec<usize>> = vec![
             (0..n).collect(),
             (0..n).rev().chain([3, 3, 7]).collect(),
-            vec![5, 1, 1, 9, 12, 20, 2, 2, 2, 17],
+            vec![5, 1, 1, 9, 12, 20, 2, 2, 2, 17, n - 1],
         ];
         for order in orders {
             for cut in [0, 2] {
