@@ -1,6 +1,6 @@
 //! Packs one order and prints where everything ended (debugging the placement):
-//! `cargo run --release -p arm_sim --example pack_order -- [--seed N] item...` packs the items in
-//! the given sequence; `... -- --scene DIR` packs a BoxED scene's table in the planner's default
+//! `cargo run --release -p arm_sim --example pack_order -- [--seed N] [--planner] item...` packs
+//! the items in the given sequence (`--planner`: in the planner's default order, as the node does); `... -- --scene DIR` packs a BoxED scene's table in the planner's default
 //! order (`choice_medoid`, re-asked after every placement). `PACK_ORDER_DEBUG=1` prints the
 //! library's debug log (every placement, drop test and load peak).
 
@@ -31,6 +31,7 @@ fn main() {
     let mut config = EpisodeConfig::default();
     let catalog = Catalog::builtin();
     let mut scene = None;
+    let mut planner_order = false;
     loop {
         match args.first().map(String::as_str) {
             Some("--seed") if args.len() > 1 => {
@@ -46,6 +47,10 @@ fn main() {
                     }
                 }
                 args.drain(..2);
+            }
+            Some("--planner") => {
+                planner_order = true;
+                args.drain(..1);
             }
             Some("--weights") if args.len() > 1 => {
                 if let Err(e) = config.place.weights.set(&args[1]) {
@@ -85,14 +90,23 @@ fn main() {
             .iter()
             .map(|a| catalog.lookup(a).map_or(a.clone(), |s| s.name.clone()))
             .collect();
-        run_order(
-            &config,
-            &catalog,
-            "debug",
-            &items,
-            &mut policy::scripted(items.clone()),
-            &mut NoObserver,
-        )
+        if planner_order {
+            let mut planner = policy::ModelPlanner {
+                model: &model,
+                method: "choice_medoid".into(),
+                items: items.clone(),
+            };
+            run_order(&config, &catalog, "debug", &items, &mut planner, &mut NoObserver)
+        } else {
+            run_order(
+                &config,
+                &catalog,
+                "debug",
+                &items,
+                &mut policy::scripted(items.clone()),
+                &mut NoObserver,
+            )
+        }
     };
     for o in &out.objects {
         println!(

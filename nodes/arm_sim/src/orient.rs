@@ -10,7 +10,8 @@
 //!   bread, a banana or eggs are not stood on end).
 //!
 //! Yaws: 8 (every 45 degrees), fewer where the shape repeats itself: a primitive cuboid or lying
-//! cylinder looks the same after half a turn (4 yaws), an upright cylinder or a ball after any (1).
+//! cylinder looks the same after half a turn (4 yaws), an upright cylinder or a ball after any (1),
+//! a fruit's hull nearly so (2).
 //!
 //! Graspable: the jaws close across the narrower horizontal side of the pose (as
 //! [`crate::grasp::plan`] does), which must be at most [`MAX_JAW`]. A pose other than the table's
@@ -71,6 +72,8 @@ pub fn yaws(o: &CellObject, rest: Rotation) -> Vec<f64> {
     let eighth = std::f64::consts::FRAC_PI_4;
     let upright = (rest * rapier3d::math::Vector::Z).z.abs() > 0.99;
     let n = match (o.from_mesh, o.spec.shape) {
+        // A fruit's hull is nearly round: a few yaws find where it nests.
+        (true, Shape::Sphere) => 2,
         (true, _) => 8,
         (false, Shape::Sphere) => 1,
         (false, Shape::Cylinder) if upright => 1,

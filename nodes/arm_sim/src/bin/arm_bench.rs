@@ -228,11 +228,20 @@ fn scene_orders(dir: &Path, n: usize, catalog: &Catalog) -> anyhow::Result<Vec<B
             let table = SceneTable::from_scene(scene, catalog)?;
             let items = table.items();
             let layout = table.layout_for(&items, catalog)?;
+            // The person's order; a table object they never placed goes last.
+            let mut people = scene.order();
+            let mut left = items.clone();
+            for p in &people {
+                if let Some(k) = left.iter().position(|x| x == p) {
+                    left.remove(k);
+                }
+            }
+            people.extend(left);
             Ok(BenchOrder {
                 id: table.key,
                 items,
                 layout,
-                people: Some(scene.order()),
+                people: Some(people),
             })
         })
         .collect()
