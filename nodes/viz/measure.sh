@@ -55,11 +55,24 @@ run() { # label, nodes to skip, with a client (0/1)
     t1=$(date +%s.%N)
     times+=("$(echo "$t1 - $t0" | bc)")
   done
+  local cpu="" ticks
+  ticks=$(getconf CLK_TCK)
+  for child in $(ps --ppid "$cell" -o pid=); do
+    # CPU time each optional node used over the whole run (utime + stime from /proc).
+    local comm
+    comm=$(cat "/proc/$child/comm" 2>/dev/null || true)
+    case "$comm" in
+      viz | cell_descriptio*)
+        cpu="$cpu $(awk -v t="$ticks" -v n="$comm" '{printf "%s %.2f s CPU", n, ($14 + $15) / t}' \
+          "/proc/$child/stat"),"
+        ;;
+    esac
+  done
   if [ -n "$pid" ]; then
     kill -TERM "$pid"; wait "$pid" || true
   fi
   kill -TERM "$cell"; wait "$cell" || true
-  echo "$label: order wall time (s): ${times[*]}"
+  echo "$label: order wall time (s): ${times[*]}${cpu:+ (}${cpu%,}${cpu:+ over the run)}"
   if [ "$client" = 1 ]; then
     "$root/.venv/bin/python" - "$work/client.json" <<'PY'
 import json, sys
