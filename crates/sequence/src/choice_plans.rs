@@ -12,7 +12,7 @@ use crate::model::Model;
 use crate::walker::Walker;
 use std::collections::BTreeMap;
 
-/// Orders drawn by `choice_mean` and `choice_medoid`.
+/// Orders drawn by `choice_mean` and `choice_medoid` (the default of [`crate::Sampling::draws`]).
 pub const SAMPLES: u64 = 16;
 
 /// A generator seeded by the planning input, so that plans stay deterministic. `trained` =
@@ -42,6 +42,16 @@ pub(crate) fn seeded(
         }
     }
     rand::rngs::StdRng::seed_from_u64(h)
+}
+
+/// `dist` at temperature `t`: p^(1/t), renormalised, into `out`.
+fn temper<'a>(dist: &[(usize, f64)], t: f64, out: &'a mut Vec<(usize, f64)>) -> &'a [(usize, f64)] {
+    out.clear();
+    let e = 1.0 / t.max(1e-3);
+    out.extend(dist.iter().map(|&(o, p)| (o, p.powf(e))));
+    let z: f64 = out.iter().map(|e| e.1).sum();
+    out.iter_mut().for_each(|x| x.1 /= z);
+    out
 }
 
 /// Index drawn from a distribution (probabilities in order) with one uniform number.
@@ -94,6 +104,11 @@ impl Model {
             .map_or(0, |i| i + 1)
     }
 
+    /// The salt of draw `i`: `i` mixed with [`Sampling::seed`] (seed 0: `i` itself).
+    pub(crate) fn salt(&self, i: u64) -> u64 {
+        i ^ self.sampling.seed.wrapping_mul(0x9e37_79b9_7f4a_7c15)
+    }
+
     /// One order drawn from the choice model (the rest after `history`).
     pub(crate) fn sample_order(
         &self,
@@ -101,7 +116,15 @@ impl Model {
         counts: &[u32],
         rng: &mut rand::rngs::StdRng,
     ) -> (Vec<usize>, Vec<f64>) {
-        self.walk_choice(history, counts, |dist| Some(draw(dist, rng)))
+        let t = self.sampling.temperature;
+        let mut tempered = Vec::new();
+        self.walk_choice(history, counts, |dist| {
+            Some(if t == 1.0 {
+                draw(dist, rng)
+            } else {
+                draw(temper(dist, t, &mut tempered), rng)
+            })
+        })
     }
 
     /// The choice model's probability of each step of `seq` (the rest from where `wk`
@@ -136,11 +159,19 @@ impl Model {
         history: &[usize],
         counts: &[u32],
     ) -> Vec<(Vec<usize>, Vec<f64>)> {
-        (0..SAMPLES)
+        let t = self.sampling.temperature;
+        let mut tempered = Vec::new();
+        (0..self.sampling.draws.max(1) as u64)
             .map(|i| {
                 wk.reset();
-                let mut rng = seeded(history, counts, self.trained(), i);
-                walk(wk, |dist| Some(draw(dist, &mut rng)))
+                let mut rng = seeded(history, counts, self.trained(), self.salt(i));
+                walk(wk, |dist| {
+                    Some(if t == 1.0 {
+                        draw(dist, &mut rng)
+                    } else {
+                        draw(temper(dist, t, &mut tempered), &mut rng)
+                    })
+                })
             })
             .collect()
     }

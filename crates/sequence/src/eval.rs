@@ -69,6 +69,8 @@ pub struct EvalConfig {
     /// L2 penalty of the two-sample test's logistic regression.
     pub c2st_l2: f64,
     pub seed: u64,
+    /// Seeds of the drawn plans the two-sample test is averaged over (cross-validation).
+    pub c2st_seeds: usize,
 }
 
 impl Default for EvalConfig {
@@ -79,6 +81,7 @@ impl Default for EvalConfig {
             chain_weight: 0.95,
             c2st_l2: 1.0,
             seed: 1,
+            c2st_seeds: 8,
         }
     }
 }
@@ -88,6 +91,9 @@ impl Default for EvalConfig {
 pub struct EvalReport {
     pub folds: usize,
     pub per_fold: BTreeMap<String, BTreeMap<String, Option<Vec<f64>>>>,
+    /// For the drawn plans ([`SAMPLED`]): c2st per seed of the draws (each the mean over
+    /// folds); their mean and sd replace the fold mean and sd in the report.
+    pub per_seed: BTreeMap<String, Vec<f64>>,
 }
 
 /// Mean and sample standard deviation.
@@ -108,13 +114,16 @@ impl EvalReport {
         let mut methods = serde_json::Map::new();
         for m in eval_methods().map(Evaluated::name) {
             let mut o = serde_json::Map::new();
-            if let Some(metrics) = self.per_fold.get(m) {
+            if self.per_fold.contains_key(m) {
                 for k in METRICS {
-                    let v = match metrics.get(k).cloned().flatten() {
+                    let v = match self.values(m, k) {
                         Some(v) => serde_json::json!(mean_sd(&v)),
                         None => serde_json::Value::Null,
                     };
                     o.insert(k.to_string(), v);
+                }
+                if let Some(seeds) = self.per_seed.get(m) {
+                    o.insert("c2st_seeds".into(), serde_json::json!(seeds.len()));
                 }
             }
             methods.insert(m.to_string(), serde_json::Value::Object(o));
@@ -122,7 +131,18 @@ impl EvalReport {
         serde_json::json!({ "folds": self.folds, "methods": methods })
     }
 
-    /// A fixed-width table, mean +- sd over folds.
+    /// The values a metric's mean and sd are taken over: the folds, or for the c2st of drawn
+    /// plans the seeds.
+    fn values(&self, method: &str, metric: &str) -> Option<Vec<f64>> {
+        if metric == "c2st" {
+            if let Some(v) = self.per_seed.get(method) {
+                return Some(v.clone());
+            }
+        }
+        self.per_fold.get(method)?.get(metric).cloned().flatten()
+    }
+
+    /// A fixed-width table, mean +- sd over folds (c2st of drawn plans: over seeds).
     pub fn table(&self) -> String {
         let mut s = format!("{:<10}", "method");
         for k in METRICS {
@@ -130,12 +150,12 @@ impl EvalReport {
         }
         s += "\n";
         for m in eval_methods().map(Evaluated::name) {
-            let Some(metrics) = self.per_fold.get(m) else {
+            if !self.per_fold.contains_key(m) {
                 continue;
-            };
+            }
             s += &format!("{m:<10}");
             for k in METRICS {
-                match metrics.get(k).cloned().flatten() {
+                match self.values(m, k) {
                     Some(v) => {
                         let [mean, sd] = mean_sd(&v);
                         s += &format!(" {:>15}", format!("{mean:.3} +- {sd:.3}"));
@@ -247,13 +267,12 @@ fn plan_of(
 /// Evaluates every method trained on `train_set` against `test_set`; appends the generated full
 /// plans (for the two-sample test) to `generated` in test order.
 fn evaluate_split(
-    train_set: &[Demonstration],
+    model: &Model,
     test_set: &[Demonstration],
     cfg: &EvalConfig,
     fold: usize,
     generated: &mut BTreeMap<String, Vec<Vec<String>>>,
 ) -> BTreeMap<String, Acc> {
-    let model = train(train_set, &cfg.params);
     let mut out: BTreeMap<String, Acc> = BTreeMap::new();
     for method in eval_methods() {
         let mut rng = rand::rngs::StdRng::seed_from_u64(cfg.seed ^ ((fold as u64) << 32));
@@ -263,7 +282,7 @@ fn evaluate_split(
         let choicy = matches!(method, Evaluated::Plan(m) if m.uses_choice());
         for d in test_set {
             let truth = &d.objects;
-            let full = plan_of(&model, method, &[], truth, &mut rng);
+            let full = plan_of(model, method, &[], truth, &mut rng);
             if let Some(t) = kendall_tau(&full, truth) {
                 acc.tau.push(t);
             }
@@ -276,7 +295,7 @@ fn evaluate_split(
                 if alts.len() < 2 {
                     continue;
                 }
-                let rest = plan_of(&model, method, placed, remaining, &mut rng);
+                let rest = plan_of(model, method, placed, remaining, &mut rng);
                 let dist: Option<Vec<(String, f64)>> = match method {
                     Evaluated::Random => Some(
                         alts.iter()
@@ -469,6 +488,7 @@ pub fn cross_validate(demos: &[Demonstration], cfg: &EvalConfig) -> EvalReport {
     let k = cfg.folds.max(2);
     let fold = folds_by_participant(demos, k);
     let mut folds = Vec::new();
+    let mut models = Vec::new();
     // generated[method][i] for demos in original order
     let mut generated: BTreeMap<String, Vec<Option<Vec<String>>>> = BTreeMap::new();
     for f in 0..k {
@@ -481,7 +501,9 @@ pub fn cross_validate(demos: &[Demonstration], cfg: &EvalConfig) -> EvalReport {
         let test_idx: Vec<usize> = (0..demos.len()).filter(|&i| fold[i] == f).collect();
         let test_set: Vec<Demonstration> = test_idx.iter().map(|&i| demos[i].clone()).collect();
         let mut gen = BTreeMap::new();
-        folds.push(evaluate_split(&train_set, &test_set, cfg, f, &mut gen));
+        let model = train(&train_set, &cfg.params);
+        folds.push(evaluate_split(&model, &test_set, cfg, f, &mut gen));
+        models.push(model);
         for (m, orders) in gen {
             let slot = generated
                 .entry(m)
@@ -494,15 +516,122 @@ pub fn cross_validate(demos: &[Demonstration], cfg: &EvalConfig) -> EvalReport {
     let mut per_fold = BTreeMap::new();
     finish(&mut per_fold, &folds);
     let real: Vec<Vec<String>> = demos.iter().map(|d| d.objects.clone()).collect();
+    let mut seed0: BTreeMap<String, f64> = BTreeMap::new();
     for (m, orders) in generated {
         let fake: Vec<Vec<String>> = orders.into_iter().map(Option::unwrap_or_default).collect();
         let acc = c2st(&real, &fake, &fold, k, cfg.c2st_l2);
+        seed0.insert(m.clone(), mean(&acc));
         per_fold
             .entry(m)
             .or_insert_with(BTreeMap::new)
             .insert("c2st".into(), Some(acc));
     }
-    EvalReport { folds: k, per_fold }
+    // The sampled plans again with other seeds: c2st per seed (mean over folds).
+    let mut per_seed = BTreeMap::new();
+    for method in SAMPLED {
+        let plans = |seed: u64| -> Vec<Vec<String>> {
+            (0..demos.len())
+                .map(|i| {
+                    let mut m = models[fold[i]].clone();
+                    m.sampling.seed = seed;
+                    m.plan_with(method, &[], &demos[i].objects).objects
+                })
+                .collect()
+        };
+        let values: Vec<f64> = (0..cfg.c2st_seeds.max(1) as u64)
+            .map(|seed| match (seed, seed0.get(method.name())) {
+                (0, Some(&c)) => c,
+                _ => mean(&c2st(&real, &plans(seed), &fold, k, cfg.c2st_l2)),
+            })
+            .collect();
+        per_seed.insert(method.name().to_string(), values);
+    }
+    EvalReport {
+        folds: k,
+        per_fold,
+        per_seed,
+    }
+}
+
+/// The methods whose plans are drawn (their c2st is reported over seeds).
+pub const SAMPLED: [Method; 3] = [
+    Method::ChoiceSample,
+    Method::ChoiceMean,
+    Method::ChoiceMedoid,
+];
+
+/// One point of [`frontier`]: a way of drawing plans, its tau and c2st.
+#[derive(Debug, Clone, Serialize)]
+pub struct FrontierPoint {
+    pub method: String,
+    pub temperature: f64,
+    pub draws: usize,
+    /// Mean and sd over folds (seed 0).
+    pub tau: [f64; 2],
+    /// Mean and sd over seeds (each the mean over folds).
+    pub c2st: [f64; 2],
+}
+
+/// Tau against c2st for the drawn plans: one sample at several temperatures, the medoid of
+/// several numbers of draws (and at a lower temperature), each over `cfg.c2st_seeds` seeds.
+pub fn frontier(demos: &[Demonstration], cfg: &EvalConfig) -> Vec<FrontierPoint> {
+    let k = cfg.folds.max(2);
+    let fold = folds_by_participant(demos, k);
+    let models: Vec<Model> = (0..k)
+        .map(|f| {
+            let train_set: Vec<Demonstration> = demos
+                .iter()
+                .zip(&fold)
+                .filter(|(_, &g)| g != f)
+                .map(|(d, _)| d.clone())
+                .collect();
+            train(&train_set, &cfg.params)
+        })
+        .collect();
+    let real: Vec<Vec<String>> = demos.iter().map(|d| d.objects.clone()).collect();
+    let mut points = Vec::new();
+    let configs: Vec<(Method, f64, usize)> = [0.5, 0.7, 1.0, 1.5]
+        .iter()
+        .map(|&t| (Method::ChoiceSample, t, 1))
+        .chain([4, 16, 64].iter().map(|&d| (Method::ChoiceMedoid, 1.0, d)))
+        .chain([
+            (Method::ChoiceMedoid, 0.7, 16),
+            (Method::ChoiceMedoid, 0.5, 16),
+        ])
+        .collect();
+    for (method, temperature, draws) in configs {
+        let mut taus = vec![Vec::new(); k];
+        let mut c2sts = Vec::new();
+        for seed in 0..cfg.c2st_seeds.max(1) as u64 {
+            let fake: Vec<Vec<String>> = (0..demos.len())
+                .map(|i| {
+                    let mut m = models[fold[i]].clone();
+                    m.sampling = crate::model::Sampling {
+                        seed,
+                        temperature,
+                        draws,
+                    };
+                    let plan = m.plan_with(method, &[], &demos[i].objects).objects;
+                    if seed == 0 {
+                        if let Some(t) = kendall_tau(&plan, &demos[i].objects) {
+                            taus[fold[i]].push(t);
+                        }
+                    }
+                    plan
+                })
+                .collect();
+            c2sts.push(mean(&c2st(&real, &fake, &fold, k, cfg.c2st_l2)));
+        }
+        let fold_tau: Vec<f64> = taus.iter().map(|t| mean(t)).collect();
+        points.push(FrontierPoint {
+            method: method.to_string(),
+            temperature,
+            draws,
+            tau: mean_sd(&fold_tau),
+            c2st: mean_sd(&c2sts),
+        });
+    }
+    points
 }
 
 /// Train on one set, test on another (one fold; the two-sample test is cross-validated by
@@ -513,7 +642,8 @@ pub fn train_test(
     cfg: &EvalConfig,
 ) -> EvalReport {
     let mut generated = BTreeMap::new();
-    let acc = evaluate_split(train_set, test_set, cfg, 0, &mut generated);
+    let model = train(train_set, &cfg.params);
+    let acc = evaluate_split(&model, test_set, cfg, 0, &mut generated);
     let mut per_fold = BTreeMap::new();
     finish(&mut per_fold, &[acc]);
     let k = cfg.folds.max(2);
@@ -527,7 +657,11 @@ pub fn train_test(
             .or_insert_with(BTreeMap::new)
             .insert("c2st".into(), Some(vec![mean]));
     }
-    EvalReport { folds: 1, per_fold }
+    EvalReport {
+        folds: 1,
+        per_fold,
+        per_seed: BTreeMap::new(),
+    }
 }
 
 /// The rows of [`unseen`]: how an object is planned.
@@ -840,6 +974,31 @@ mod tests {
         assert!(r.table().lines().count() == 1 + eval_methods().count());
         let t = train_test(&demos[..40], &demos[40..], &cfg).to_json();
         assert_eq!(t["folds"], 1);
+        // The drawn plans' c2st is over seeds; the others' over folds.
+        assert_eq!(j["methods"]["choice_medoid"]["c2st_seeds"], 8);
+        assert!(j["methods"]["beam3"]["c2st_seeds"].is_null());
+        assert_eq!(r.per_seed["choice_sample"].len(), 8);
+    }
+
+    #[test]
+    fn the_frontier_has_a_point_per_way_of_drawing_and_the_sharper_draws_agree_more() {
+        let demos = crate::synth::demonstrations(8, 60, 10, 2, 3);
+        let cfg = EvalConfig {
+            folds: 3,
+            c2st_seeds: 2,
+            ..EvalConfig::default()
+        };
+        let points = frontier(&demos, &cfg);
+        assert_eq!(points.len(), 9);
+        let tau = |m: &str, t: f64, d: usize| {
+            points
+                .iter()
+                .find(|p| p.method == m && p.temperature == t && p.draws == d)
+                .map(|p| p.tau[0])
+                .unwrap()
+        };
+        assert!(tau("choice_sample", 0.5, 1) > tau("choice_sample", 1.5, 1));
+        assert!(points.iter().all(|p| (0.0..=1.0).contains(&p.c2st[0])));
     }
 
     #[test]

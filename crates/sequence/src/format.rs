@@ -448,6 +448,7 @@ impl TryFrom<ModelFile> for Model {
             chain,
             choice,
             fallback,
+            sampling: crate::model::Sampling::default(),
         })
     }
 }

@@ -40,7 +40,9 @@ mod walker;
 pub use choice::ChoiceParams;
 pub use format::ModelError;
 pub use method::{Method, UnknownMethod};
-pub use model::{train, train_with_catalog, Model, ObjectStats, TrainParams, TrainingSummary};
+pub use model::{
+    train, train_with_catalog, Model, ObjectStats, Sampling, TrainParams, TrainingSummary,
+};
 pub use plan::Plan;
 
 #[cfg(test)]

@@ -76,6 +76,31 @@ pub struct Model {
     pub choice: ChoiceModel,
     /// Object indices by mean position, then name.
     pub fallback: Vec<usize>,
+    /// How the drawn plans draw (not in the model file; the default is the planner's).
+    pub sampling: Sampling,
+}
+
+/// How the `choice_*` plans draw orders from the choice model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sampling {
+    /// Mixed into the seed of every draw (0: the planner's plans). Evaluation varies it to
+    /// measure how much a figure of sampled plans depends on the draws.
+    pub seed: u64,
+    /// Draws come from p^(1 / temperature), renormalised (1: the model's own distribution;
+    /// lower: closer to the mode). Scores stay the model's probabilities.
+    pub temperature: f64,
+    /// Orders drawn by `choice_mean` and `choice_medoid`.
+    pub draws: usize,
+}
+
+impl Default for Sampling {
+    fn default() -> Self {
+        Sampling {
+            seed: 0,
+            temperature: 1.0,
+            draws: crate::choice_plans::SAMPLES as usize,
+        }
+    }
 }
 
 /// Trains every model on demonstrations (from the BoxED loader or from bags), with the
@@ -187,6 +212,7 @@ pub fn train_with_catalog(
         chain,
         choice,
         fallback,
+        sampling: Sampling::default(),
     }
 }
 

@@ -101,7 +101,7 @@ impl Model {
                 return self.sample_order(
                     history,
                     counts,
-                    &mut seeded(history, counts, self.trained(), 0),
+                    &mut seeded(history, counts, self.trained(), self.salt(0)),
                 )
             }
             Method::ChoiceMean => return self.mode_then(history, counts, Model::mean_order),

@@ -90,14 +90,44 @@ pub struct EvalArgs {
     /// Catalog of the objects' attributes (default: the built-in one).
     #[arg(long)]
     catalog: Option<PathBuf>,
+    /// Tau against c2st for the drawn plans (temperatures, medoid of k draws), c2st over
+    /// --c2st-seeds seeds.
+    #[arg(long, conflicts_with_all = ["test_dataset", "unseen"])]
+    frontier: bool,
+    /// Seeds of the drawn plans that their c2st is averaged over.
+    #[arg(long, default_value_t = 8)]
+    c2st_seeds: usize,
 }
 
 pub fn eval(a: EvalArgs) -> Result<()> {
     let demos = load(&dataset_dir(a.dataset.as_deref())?)?;
     let cfg = eval::EvalConfig {
         folds: a.folds,
+        c2st_seeds: a.c2st_seeds.max(1),
         ..eval::EvalConfig::default()
     };
+    if a.frontier {
+        let points = eval::frontier(&demos, &cfg);
+        if a.json {
+            println!("{}", serde_json::json!({ "frontier": points }));
+        } else {
+            println!(
+                "{:<14} {:>11} {:>5} {:>15} {:>15}",
+                "method", "temperature", "draws", "tau (folds)", "c2st (seeds)"
+            );
+            for p in &points {
+                println!(
+                    "{:<14} {:>11} {:>5} {:>15} {:>15}",
+                    p.method,
+                    p.temperature,
+                    p.draws,
+                    format!("{:.3} +- {:.3}", p.tau[0], p.tau[1]),
+                    format!("{:.3} +- {:.3}", p.c2st[0], p.c2st[1])
+                );
+            }
+        }
+        return Ok(());
+    }
     if a.folds < 2 && a.test_dataset.is_none() {
         bail!("--folds must be at least 2");
     }
@@ -133,9 +163,11 @@ pub fn eval(a: EvalArgs) -> Result<()> {
                 t.display()
             ),
             None => println!(
-                "{} scenes, {}-fold cross-validation by participant; mean +- sd over folds",
+                "{} scenes, {}-fold cross-validation by participant; mean +- sd over folds \
+                 (c2st of choice_sample / _mean / _medoid: over {} seeds of the draws)",
                 demos.len(),
-                report.folds
+                report.folds,
+                cfg.c2st_seeds
             ),
         }
         print!("{}", report.table());
