@@ -1,5 +1,5 @@
 //! BoxED scenes as tables: what lay on a scene's table and where (`initial_objects.json`), read
-//! with the `sequence` crate's loader and turned into REP 103 by `vr_sim`'s Unity conversion. The
+//! with the `boxed` crate's loader and turned into REP 103 by its Unity conversion (`boxed::frame`). The
 //! scene's objects are an order ([`SceneTable::items`]); their arrangement, mapped into the arm's
 //! reach ([`crate::layout::from_scene`]), is its table layout ([`SceneTable::layout_for`]).
 

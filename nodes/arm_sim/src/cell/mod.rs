@@ -291,12 +291,26 @@ impl Cell {
                 self.objects.len()
             )));
         }
-        let poses: Vec<layout::TablePose> = match layout {
-            Layout::Given(p) => p.clone(),
-            Layout::Scene(p) => {
-                layout::from_scene(&self.table_area(), p, &footprints).map_err(no_room)?
+        let area = self.table_area();
+        let lay = |footprints: &[layout::Footprint]| match layout {
+            Layout::Given(p) => Ok(p.clone()),
+            Layout::Scene(p) => layout::from_scene(&area, p, footprints),
+            Layout::Auto => layout::auto(&area, footprints, seed),
+        };
+        // A crowded table may have no room for every tall object near enough to be carried high:
+        // then they stand where they fit (the arm carries them as high as it reaches).
+        let poses: Vec<layout::TablePose> = match lay(&footprints) {
+            Ok(p) => p,
+            Err(_) => {
+                let anywhere: Vec<layout::Footprint> = footprints
+                    .iter()
+                    .map(|f| layout::Footprint {
+                        max_radius: 1.0,
+                        ..*f
+                    })
+                    .collect();
+                lay(&anywhere).map_err(no_room)?
             }
-            Layout::Auto => layout::auto(&self.table_area(), &footprints, seed).map_err(no_room)?,
         };
         for (i, (xy, yaw)) in poses.into_iter().enumerate() {
             let (mins, _) = self.objects[i].aabb_at(yaw);
