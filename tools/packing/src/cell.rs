@@ -127,7 +127,7 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
     }
     if let Some(path) = &args.svg {
         let picture =
-            crate::svg::packed_box(&id, &catalog::Catalog::builtin(), follow.placements());
+            box_picture::packed_box(&id, &catalog::Catalog::builtin(), follow.placements());
         std::fs::write(path, picture)
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
         println!("drew the packed box in {}", path.display());

@@ -7,7 +7,6 @@ mod bag;
 mod cell;
 mod follow;
 mod learn;
-mod svg;
 
 #[derive(Parser)]
 #[command(name = "packing", version, about = "The packing cell's command line")]

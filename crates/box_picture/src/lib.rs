@@ -1,5 +1,6 @@
-//! `packing order --svg FILE`: a picture of the packed box, drawn from the order's placements
-//! (`/placements`: each object's settled pose in the world frame) and the catalog (its size).
+//! A picture of a packed box (`packing order --svg FILE`, `arm_bench --svg-dir DIR`), drawn from
+//! the order's placements (`/placements`: each object's settled pose in the world frame) and the
+//! catalog (its size).
 //!
 //! Two views of the box's inside, to scale: from above (x away from the arm to the right, y to
 //! the left of the arm up the page) and from the side (looking along +y: x to the right, z up),
