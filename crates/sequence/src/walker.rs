@@ -39,6 +39,32 @@ mod w {
     pub const A: usize = 18;
 }
 
+/// What a walk keeps per local object (one place, so one step reads one line per object).
+#[derive(Clone, Copy, Default)]
+struct Slot {
+    /// Copies left.
+    left: u32,
+    /// Objects left before it by mean position (then index); by volume (attributes only).
+    before: u32,
+    before_volume: u32,
+    /// Where in its sorted lists ([`Walker::lows`], [`Walker::highs`]) the first object still
+    /// left is: it holds the minimum / maximum.
+    low_at: u32,
+    high_at: u32,
+    packed: bool,
+    /// Sum over the other objects left of the pair log-odds (`pair_sum`) ...
+    pair_left: f64,
+    /// ... and of the weighted terms divided by (left - 1): pair_mean, rate_left,
+    /// a_crushes_left.
+    per_left: f64,
+    /// Sum over the objects packed of the weighted terms divided by their number:
+    /// pair_done, rate_packed.
+    per_packed: f64,
+    /// min(0, min pair log-odds over the others left), max(0, max rate given j left).
+    pair_min: f64,
+    rate_left_max: f64,
+}
+
 /// Where a walk stands.
 #[derive(Clone, Default)]
 struct State {
@@ -47,30 +73,11 @@ struct State {
     last2: usize,
     /// Objects placed in the whole order so far.
     placed: usize,
-    /// Copies left per local object.
-    left: Vec<u32>,
     /// Local objects with copies left, ascending.
     alive: Vec<usize>,
-    packed: Vec<bool>,
+    /// Per local object.
+    s: Vec<Slot>,
     n_packed: usize,
-    /// Sum over the other objects left of the pair log-odds (`pair_sum`) ...
-    pair_left: Vec<f64>,
-    /// ... and of the weighted terms divided by (left - 1): pair_mean, rate_left,
-    /// a_crushes_left.
-    per_left: Vec<f64>,
-    /// Sum over the objects packed of the weighted terms divided by their number:
-    /// pair_done, rate_packed.
-    per_packed: Vec<f64>,
-    /// min(0, min pair log-odds over the others left), max(0, max rate given j left).
-    pair_min: Vec<f64>,
-    rate_left_max: Vec<f64>,
-    /// Where in o's sorted list ([`Walker::lows`], [`Walker::highs`]) the first object still
-    /// left is: it holds the minimum / maximum.
-    low_at: Vec<u32>,
-    high_at: Vec<u32>,
-    /// Objects left before o by mean position (then index); by volume (attributes only).
-    before: Vec<u32>,
-    before_volume: Vec<u32>,
     /// Objects left that have attributes.
     with_attrs: usize,
     min_packed_limit: f64,
@@ -114,9 +121,25 @@ pub(crate) struct Walker<'a> {
     highs: Vec<u32>,
     highs_at: Vec<usize>,
     volume: Vec<Option<f64>>,
+    /// Per local object, what the comparisons read of its attributes.
+    lattr: Vec<LocalAttr>,
     start: State,
     now: State,
     utility: Vec<f64>,
+    /// The distribution at `start`, once computed (every draw begins with it).
+    start_dist: Vec<(usize, f64)>,
+    start_known: bool,
+    at_start: bool,
+}
+
+/// An object's attributes as the walker's comparisons read them.
+#[derive(Clone, Copy)]
+struct LocalAttr {
+    has: bool,
+    volume: f64,
+    /// Its mass if robust, -infinity if fragile.
+    robust_mass: f64,
+    weight: f64,
 }
 
 impl ChoiceModel {
@@ -291,9 +314,33 @@ impl ChoiceModel {
             highs,
             highs_at,
             volume,
+            lattr: attrs
+                .iter()
+                .map(|a| match a {
+                    Some(a) => LocalAttr {
+                        has: true,
+                        volume: a.volume,
+                        robust_mass: if a.fragile() {
+                            f64::NEG_INFINITY
+                        } else {
+                            a.mass
+                        },
+                        weight: a.weight(),
+                    },
+                    None => LocalAttr {
+                        has: false,
+                        volume: 0.0,
+                        robust_mass: f64::NEG_INFINITY,
+                        weight: 0.0,
+                    },
+                })
+                .collect(),
             start: State::default(),
             now: State::default(),
             utility: Vec::with_capacity(k),
+            start_dist: Vec::new(),
+            start_known: false,
+            at_start: true,
         };
         let mut st = State {
             last: history.last().map_or(0, |&s| state_local(s)),
@@ -304,18 +351,14 @@ impl ChoiceModel {
             },
             placed: history.len(),
             alive: (0..k).filter(|&o| left[o] > 0).collect(),
-            left,
-            packed: vec![false; k],
+            s: left
+                .iter()
+                .map(|&left| Slot {
+                    left,
+                    ..Slot::default()
+                })
+                .collect(),
             n_packed: 0,
-            pair_left: vec![0.0; k],
-            per_left: vec![0.0; k],
-            per_packed: vec![0.0; k],
-            pair_min: vec![0.0; k],
-            rate_left_max: vec![0.0; k],
-            low_at: vec![0; k],
-            high_at: vec![0; k],
-            before: vec![0; k],
-            before_volume: vec![0; k],
             with_attrs: 0,
             min_packed_limit: f64::INFINITY,
         };
@@ -329,10 +372,10 @@ impl ChoiceModel {
             let o = st.alive[i];
             for &j in &st.alive {
                 if j != o {
-                    st.pair_left[o] += wk.pair[o * k + j];
-                    st.per_left[o] += wk.per_left[o * k + j];
-                    st.before[o] += wk.ahead[j * k + o];
-                    st.before_volume[o] += wk.ahead_volume[j * k + o];
+                    st.s[o].pair_left += wk.pair[o * k + j];
+                    st.s[o].per_left += wk.per_left[o * k + j];
+                    st.s[o].before += wk.ahead[j * k + o];
+                    st.s[o].before_volume += wk.ahead_volume[j * k + o];
                 }
             }
             st.with_attrs += wk.volume[o].is_some() as usize;
@@ -350,11 +393,14 @@ impl Walker<'_> {
     /// Makes where the walk stands now its start (what [`Walker::reset`] returns to).
     pub(crate) fn commit(&mut self) {
         self.start.clone_from(&self.now);
+        self.start_known = false;
+        self.at_start = true;
     }
 
     /// Back to where the order stood when the walker was built (or last committed).
     pub(crate) fn reset(&mut self) {
         self.now.clone_from(&self.start);
+        self.at_start = true;
     }
 
     /// The minimum pair log-odds and maximum rate over the others left, from o's sorted
@@ -362,33 +408,33 @@ impl Walker<'_> {
     fn refresh_extremes(&self, st: &mut State, o: usize) {
         let k = self.k;
         let lows = &self.lows[self.lows_at[o]..self.lows_at[o + 1]];
-        let mut i = st.low_at[o] as usize;
-        while i < lows.len() && st.left[lows[i] as usize] == 0 {
+        let mut i = st.s[o].low_at as usize;
+        while i < lows.len() && st.s[lows[i] as usize].left == 0 {
             i += 1;
         }
-        st.low_at[o] = i as u32;
-        st.pair_min[o] = lows.get(i).map_or(0.0, |&j| self.pair[o * k + j as usize]);
+        st.s[o].low_at = i as u32;
+        st.s[o].pair_min = lows.get(i).map_or(0.0, |&j| self.pair[o * k + j as usize]);
         let highs = &self.highs[self.highs_at[o]..self.highs_at[o + 1]];
-        let mut i = st.high_at[o] as usize;
-        while i < highs.len() && st.left[highs[i] as usize] == 0 {
+        let mut i = st.s[o].high_at as usize;
+        while i < highs.len() && st.s[highs[i] as usize].left == 0 {
             i += 1;
         }
-        st.high_at[o] = i as u32;
-        st.rate_left_max[o] = highs
+        st.s[o].high_at = i as u32;
+        st.s[o].rate_left_max = highs
             .get(i)
             .map_or(0.0, |&j| self.rate_left[o * k + j as usize]);
     }
 
     /// Marks local object `o` packed (its first copy).
     fn pack(&self, st: &mut State, o: usize) {
-        if st.packed[o] {
+        if st.s[o].packed {
             return;
         }
-        st.packed[o] = true;
+        st.s[o].packed = true;
         st.n_packed += 1;
         let k = self.k;
-        for (x, v) in st.per_packed.iter_mut().enumerate() {
-            *v += self.per_packed[o * k + x];
+        for (x, v) in st.s.iter_mut().enumerate() {
+            v.per_packed += self.per_packed[o * k + x];
         }
         if let Some(l) = self.m.attrs[self.global[o]].and_then(|a| a.load_limit) {
             st.min_packed_limit = st.min_packed_limit.min(l);
@@ -397,13 +443,17 @@ impl Walker<'_> {
 
     /// Copies left in the whole rest of the order.
     pub(crate) fn left(&self) -> usize {
-        self.now.left.iter().map(|&c| c as usize).sum()
+        self.now.s.iter().map(|c| c.left as usize).sum()
     }
 
     /// The distribution over the distinct objects left (model indices, ascending): the same as
     /// [`ChoiceModel::distribution`] at this point of the order.
     pub(crate) fn distribution(&mut self, out: &mut Vec<(usize, f64)>) {
         out.clear();
+        if self.at_start && self.start_known {
+            out.extend_from_slice(&self.start_dist);
+            return;
+        }
         let st = &self.now;
         let k = self.k;
         let wt = &self.m.weights;
@@ -422,11 +472,10 @@ impl Walker<'_> {
         let h = (x >= 0.5) as usize;
         let (mut max_volume, mut max_robust) = (f64::MIN, f64::NEG_INFINITY);
         for &o in &st.alive {
-            if let Some(a) = &self.m.attrs[self.global[o]] {
+            let a = &self.lattr[o];
+            if a.has {
                 max_volume = max_volume.max(a.volume);
-                if !a.fragile() {
-                    max_robust = max_robust.max(a.mass);
-                }
+                max_robust = max_robust.max(a.robust_mass);
             }
         }
         if max_robust == f64::NEG_INFINITY {
@@ -448,24 +497,25 @@ impl Walker<'_> {
         self.utility.clear();
         let mut max = f64::NEG_INFINITY;
         for &o in &st.alive {
-            let before = st.before[o];
+            let before = st.s[o].before;
             let mut u = self.fixed[o]
                 + last_row[o]
                 + last2_row[o]
                 + bin_row[o]
-                + wt[w::PAIR_SUM] * st.pair_left[o]
-                + inv_km * st.per_left[o]
-                + inv_np * st.per_packed[o]
-                + self.ln[st.left[o] as usize]
+                + wt[w::PAIR_SUM] * st.s[o].pair_left
+                + inv_km * st.s[o].per_left
+                + inv_np * st.s[o].per_packed
+                + self.ln[st.s[o].left as usize]
                 + w_rank * before as f64
                 + if before == 0 { w_first } else { 0.0 }
-                + wt[w::PAIR_MIN] * st.pair_min[o]
-                + wt[w::RATE_LEFT_MAX] * st.rate_left_max[o];
-            if let Some(a) = &self.m.attrs[self.global[o]] {
+                + wt[w::PAIR_MIN] * st.s[o].pair_min
+                + wt[w::RATE_LEFT_MAX] * st.s[o].rate_left_max;
+            let a = &self.lattr[o];
+            if a.has {
                 u += wt[w::A + 7] * ((a.volume >= max_volume) as u8 as f64)
-                    + wt[w::A + 8] * ((!a.fragile() && a.mass >= max_robust) as u8 as f64)
-                    + w_vrank * st.before_volume[o] as f64
-                    + wt[w::A + 11] * ((a.weight() > st.min_packed_limit) as u8 as f64);
+                    + wt[w::A + 8] * ((a.robust_mass >= max_robust) as u8 as f64)
+                    + w_vrank * st.s[o].before_volume as f64
+                    + wt[w::A + 11] * ((a.weight > st.min_packed_limit) as u8 as f64);
             }
             max = max.max(u);
             self.utility.push(u);
@@ -481,6 +531,11 @@ impl Walker<'_> {
                 .zip(&self.utility)
                 .map(|(&o, &p)| (self.global[o], p / z)),
         );
+        if self.at_start {
+            self.start_dist.clear();
+            self.start_dist.extend_from_slice(out);
+            self.start_known = true;
+        }
     }
 
     /// Takes one copy of model object `g` (which must be left).
@@ -488,13 +543,14 @@ impl Walker<'_> {
         let Ok(o) = self.global.binary_search(&g) else {
             return;
         };
+        self.at_start = false;
         let mut st = std::mem::take(&mut self.now);
-        if st.left[o] == 0 {
+        if st.s[o].left == 0 {
             self.now = st;
             return;
         }
-        st.left[o] -= 1;
-        if st.left[o] == 0 {
+        st.s[o].left -= 1;
+        if st.s[o].left == 0 {
             self.remove(&mut st, o);
         }
         self.pack(&mut st, o);
@@ -513,16 +569,16 @@ impl Walker<'_> {
         st.with_attrs -= self.volume[j].is_some() as usize;
         for i in 0..st.alive.len() {
             let o = st.alive[i];
-            st.pair_left[o] -= self.pair[o * k + j];
-            st.per_left[o] -= self.per_left[o * k + j];
-            st.before[o] -= self.ahead[j * k + o];
-            st.before_volume[o] -= self.ahead_volume[j * k + o];
+            st.s[o].pair_left -= self.pair[o * k + j];
+            st.s[o].per_left -= self.per_left[o * k + j];
+            st.s[o].before -= self.ahead[j * k + o];
+            st.s[o].before_volume -= self.ahead_volume[j * k + o];
             let holds = |list: &[u32], at: &[usize], i: u32| {
                 list.get(at[o] + i as usize) == Some(&(j as u32))
                     && (at[o] + (i as usize)) < at[o + 1]
             };
-            if holds(&self.lows, &self.lows_at, st.low_at[o])
-                || holds(&self.highs, &self.highs_at, st.high_at[o])
+            if holds(&self.lows, &self.lows_at, st.s[o].low_at)
+                || holds(&self.highs, &self.highs_at, st.s[o].high_at)
             {
                 self.refresh_extremes(st, o);
             }
