@@ -12,7 +12,8 @@
 //! - [`model`]: [`Model`] (everything trained) and [`train`].
 //! - [`method`]: [`Method`], the planning methods by name.
 //! - [`plan`]: [`Model::plan`] and [`Model::next`], planning by method; the plans drawn from
-//!   the choice model are in the private module `choice_plans`.
+//!   the choice model are in the private module `choice_plans`, which walks the private
+//!   `walker` (the choice model's distribution in O(objects left) per step).
 //! - [`format`](mod@format): the versioned JSON model file ([`Model::load`], [`Model::save`]).
 //! - [`eval`]: cross-validation by participant, metrics, the human-likeness two-sample test.
 //! - [`optim`]: the L-BFGS minimiser of the two-sample test's logistic regression.
