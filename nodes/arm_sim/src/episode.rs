@@ -3,7 +3,7 @@
 //! [`run_order`] builds a fresh [`Cell`] with the order's objects on the table and hands it to the
 //! order loop ([`crate::sequencing`]), which asks the planner ([`NextObject`]) what comes next and,
 //! when that fits nowhere now, takes the next of its remaining order. Packing one object
-//! (`Run::try_pack`): is there room at all (a quick search, before the arm moves); grasp it from
+//! (`Run::pick_and_place`): is there room at all (a quick search, before the arm moves); grasp it from
 //! the top ([`crate::grasp`]), lift it above everything, choose the place ([`crate::placement`]:
 //! the box has settled while the arm was away), turn it into the chosen resting pose if that
 //! differs from the table's (a modelled regrasp, [`REGRASP_TIME`]), carry it on an arc around the
