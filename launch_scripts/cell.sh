@@ -9,9 +9,12 @@
 # Demonstrations are recorded apart from the cell, by launch_scripts/record_demos.sh:
 #   vr_sim -> /vr/*, /demo/* -> recorder -> bags -> packing train --bags
 #
-# Usage: launch_scripts/cell.sh [--record DIR] [NAMESPACE]     e.g. launch_scripts/cell.sh /cell1
+# Usage: launch_scripts/cell.sh [--record DIR] [--catalog FILE] [NAMESPACE]
+#   e.g. launch_scripts/cell.sh /cell1
 #   --record DIR: the recorder writes the cell's own topics (the arm, the scene, the orders) into
 #   one rosbag2 bag at DIR for the run (closed when the cell stops); Foxglove or rosbags read it.
+#   --catalog FILE: every node that knows the products (intake, planner, arm_sim,
+#   cell_description) reads this catalog YAML instead of the built-in one.
 # Every log line is prefixed with its node's name; Ctrl-C (or SIGTERM) stops every node.
 # Nodes whose binary is not built are skipped, and so are those named in PACKING_SKIP
 # (e.g. PACKING_SKIP="viz cell_description"). Each node gets its params file from config/, or from
@@ -20,11 +23,18 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${PACKING_BIN:-${CARGO_TARGET_DIR:-$root/target}/release}"
 record=""
-if [ "${1:-}" = --record ]; then
-  [ -n "${2:-}" ] || { echo "cell: --record needs a directory" >&2; exit 2; }
-  record="$2"
-  shift 2
-fi
+catalog=""
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --record)
+      [ -n "${2:-}" ] || { echo "cell: --record needs a directory" >&2; exit 2; }
+      record="$2"; shift 2 ;;
+    --catalog)
+      [ -f "${2:-}" ] || { echo "cell: --catalog needs a catalog YAML file" >&2; exit 2; }
+      catalog="$(cd "$(dirname "$2")" && pwd)/$(basename "$2")"; shift 2 ;;
+    *) break ;;
+  esac
+done
 namespace="${1:-/}"
 
 # name, then extra ROS arguments
@@ -77,6 +87,9 @@ for entry in "${NODES[@]}"; do
   params=()
   config="${PACKING_CONFIG:-$root/config}"
   [ -f "$config/$name.yaml" ] && params=(--params-file "$config/$name.yaml")
+  case " intake planner arm_sim cell_description " in
+    *" $name "*) [ -n "$catalog" ] && extra="$extra -p catalog:=$catalog" ;;
+  esac
   # shellcheck disable=SC2086
   "$bin/$name" --ros-args -r "__ns:=$namespace" "${params[@]}" $extra \
     > >(sed -u "s/^/$name | /") 2> >(sed -u "s/^/$name | /" >&2) &

@@ -21,7 +21,7 @@ log="$(mktemp)"
 cell=$!
 trap 'kill -TERM $cell 2>/dev/null; wait $cell 2>/dev/null; rm -f "$log"' EXIT
 # Wait until the intake is up (and the planner, when there is one).
-for _ in $(seq 1 200); do
+for _ in $(seq 1 1200); do  # up to a minute on a loaded machine
   grep -q "intake | INFO ready" "$log" && { [ ! -x "$bin/planner" ] || grep -q "planner | INFO ready" "$log"; } && break
   sleep 0.05
 done

@@ -20,10 +20,16 @@ struct Cell {
 
 impl Cell {
     fn launch() -> Cell {
+        Self::launch_with(&[])
+    }
+
+    /// The cell with arguments to the launch script.
+    fn launch_with(args: &[&str]) -> Cell {
         let home = tempfile::tempdir().unwrap();
         let mut script =
             std::process::Command::new(workspace_root().join("launch_scripts/cell.sh"));
         script
+            .args(args)
             .env("HOME", home.path())
             .env("PACKING_BIN", bin_dir());
         let launch = NodeProcess::start_command("cell.sh", script);
@@ -162,4 +168,24 @@ fn a_planner_killed_mid_order_is_restarted_and_the_order_still_completes() {
     );
     assert_eq!(placed.len(), TEN.len());
     assert!(placed.iter().all(|p| p.in_box), "{placed:?}");
+}
+
+#[test]
+fn a_product_added_to_the_catalog_at_launch_is_accepted_planned_and_packed() {
+    if !isolated("a_product_added_to_the_catalog_at_launch_is_accepted_planned_and_packed") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let catalog = dir.path().join("catalog.yaml");
+    let added = "  - { name: 200 flour bag, size: [0.16, 0.10, 0.12], mass: 1.0, shape: box }\n";
+    std::fs::write(
+        &catalog,
+        format!("{}\n{added}", catalog::BUILTIN_YAML.trim_end()),
+    )
+    .unwrap();
+    let cell = Cell::launch_with(&["--catalog", &catalog.display().to_string()]);
+    let (end, placed) = cell.pack("flour", &["flour bag", "apple", "tuna fish can"]);
+    assert_eq!(end.state, OrderStatus::DONE, "{end:?}");
+    let flour = placed.iter().find(|p| p.object == "200 flour bag");
+    assert!(flour.is_some_and(|p| p.in_box), "{placed:?}");
 }

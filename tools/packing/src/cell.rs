@@ -29,6 +29,10 @@ pub struct OrderArgs {
     /// Draw the packed box (from above and from the side) into this SVG file at the end.
     #[arg(long)]
     svg: Option<std::path::PathBuf>,
+    /// The catalog the cell runs with (`launch_scripts/cell.sh --catalog FILE`), for the
+    /// picture's object sizes; default: the built-in one. Read before the order is sent.
+    #[arg(long)]
+    catalog: Option<std::path::PathBuf>,
 }
 
 /// Seconds as a duration: a positive, finite number (not `-1`, `nan` or `inf`).
@@ -59,6 +63,11 @@ pub fn peer(namespace: &str) -> anyhow::Result<CellNode> {
 }
 
 pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
+    // A bad catalog is found before anything is sent.
+    let catalog = match &args.catalog {
+        Some(path) => catalog::Catalog::load(path)?,
+        None => catalog::Catalog::builtin(),
+    };
     let mut cell = peer(&args.namespace)?;
     let orders = cell.advertise(topics::ORDERS.with_qos(Qos::Reliable(10)))?;
     let statuses = cell.subscribe(topics::ORDER_STATUS)?;
@@ -75,7 +84,7 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
             true
         },
         async {
-            smol::Timer::after(args.timeout.min(Duration::from_secs(10))).await;
+            smol::Timer::after(args.timeout.min(Duration::from_secs(30))).await;
             false
         },
     ));
@@ -126,8 +135,7 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
         println!("{line}");
     }
     if let Some(path) = &args.svg {
-        let picture =
-            box_picture::packed_box(&id, &catalog::Catalog::builtin(), follow.placements());
+        let picture = box_picture::packed_box(&id, &catalog, follow.placements());
         std::fs::write(path, picture)
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
         println!("drew the packed box in {}", path.display());
