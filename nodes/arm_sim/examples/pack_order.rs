@@ -96,7 +96,14 @@ fn main() {
                 method: "choice_medoid".into(),
                 items: items.clone(),
             };
-            run_order(&config, &catalog, "debug", &items, &mut planner, &mut NoObserver)
+            run_order(
+                &config,
+                &catalog,
+                "debug",
+                &items,
+                &mut planner,
+                &mut NoObserver,
+            )
         } else {
             run_order(
                 &config,

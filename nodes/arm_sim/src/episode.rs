@@ -525,7 +525,9 @@ impl<'a> Run<'a> {
             let d = here.translation - axis;
             let r = ((d.x * d.x + d.y * d.y) as f64).sqrt().max(1e-6);
             let mut r_in = r;
-            while r_in > 0.28 && motion::max_tool_down_z(&self.cell, r_in).is_none_or(|z| z - 0.005 < transfer) {
+            while r_in > 0.28
+                && motion::max_tool_down_z(&self.cell, r_in).is_none_or(|z| z - 0.005 < transfer)
+            {
                 r_in -= 0.01;
             }
             let k = (r_in / r) as Real;
@@ -1065,7 +1067,14 @@ mod scene_tests {
             method: "choice_medoid".into(),
             items: items.clone(),
         };
-        let out = run_order(&config, &catalog, "p11_s1", &items, &mut planner, &mut NoObserver);
+        let out = run_order(
+            &config,
+            &catalog,
+            "p11_s1",
+            &items,
+            &mut planner,
+            &mut NoObserver,
+        );
         let (in_box, _) = out.in_box_count();
         if complete {
             assert_eq!(out.outcome, OrderOutcome::Done, "{:?}", out.outside_box());
@@ -1099,4 +1108,3 @@ mod scene_tests {
         pack_p11_s1(true);
     }
 }
-

@@ -140,11 +140,7 @@ fn largest_first(footprints: &[Footprint], mut order: Vec<usize>) -> Vec<usize> 
         (2.0 * hx) * (2.0 * hy)
     };
     let reach = |i: usize| (footprints[i].max_radius * 100.0).round() as i64;
-    order.sort_by(|&a, &b| {
-        reach(a)
-            .cmp(&reach(b))
-            .then(area(b).total_cmp(&area(a)))
-    });
+    order.sort_by(|&a, &b| reach(a).cmp(&reach(b)).then(area(b).total_cmp(&area(a))));
     order
 }
 

@@ -1,4 +1,4 @@
-//! Seeing the cell (issue 14). Two nodes share this crate:
+//! Seeing the cell. Two nodes share this crate:
 //!
 //! - `cell_description` publishes what RViz and Foxglove need to draw the cell:
 //!   `/robot_description` (the URDF of the arm and the cell, [`description`]) and `/cell_markers`

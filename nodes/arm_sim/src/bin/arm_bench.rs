@@ -85,6 +85,10 @@ struct Args {
     /// Print every order's outcome (objects in the box, box volume filled, reason).
     #[arg(long)]
     verbose: bool,
+    /// Draw every packed box into this folder (`<policy>_<order>.svg`: from above and from the
+    /// side, coloured by packing order, with the rim and what was left out).
+    #[arg(long)]
+    svg_dir: Option<PathBuf>,
 }
 
 /// Prints to stdout, or to stderr when stdout carries the JSON.
@@ -358,6 +362,25 @@ fn packing_outcome(
                 .collect()
         });
         outs.sort_by_key(|(k, _)| *k);
+        if let Some(dir) = &args.svg_dir {
+            std::fs::create_dir_all(dir)?;
+            for (k, out) in &outs {
+                let id = &orders[*k].id;
+                let placements = arm_sim::executor::placement_results(out, args.max_above_rim);
+                let picture = box_picture::packed_box(id, catalog, &placements);
+                let file: String = format!("{name}_{id}.svg")
+                    .chars()
+                    .map(|c| {
+                        if c.is_ascii_alphanumeric() || ".-_".contains(c) {
+                            c
+                        } else {
+                            '_'
+                        }
+                    })
+                    .collect();
+                std::fs::write(dir.join(file), picture)?;
+            }
+        }
         let mut stats = Stats::default();
         for (k, out) in &outs {
             if args.verbose {

@@ -83,7 +83,7 @@ pub enum Layout {
     Scene(Vec<[f64; 2]>),
 }
 
-/// Everything that shapes a cell; `Default` is the cell of the issue (240 Hz, primitives).
+/// Everything that shapes a cell; `Default` is the standard cell (240 Hz, primitives).
 #[derive(Debug, Clone)]
 pub struct CellConfig {
     /// Physics step (s); 1/240 by default.
