@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 const WAIT: Duration = Duration::from_secs(30);
 
 /// Bad values, one per node: (node, parameter, value as given on the command line).
-const BAD_AT_START: [(&str, &str, &str); 10] = [
+const BAD_AT_START: [(&str, &str, &str); 13] = [
     ("intake", "max_items", "0"),
     ("intake", "order_id_memory_s", ".inf"),
     ("planner", "method", "astrology"),
@@ -24,6 +24,9 @@ const BAD_AT_START: [(&str, &str, &str); 10] = [
     ("recorder", "chunk_size_kb", "0"),
     ("arm_sim", "pacing", "warp"),
     ("arm_sim", "next_object_timeout", ".inf"),
+    ("viz", "port", "70000"),
+    ("viz", "address", "everywhere"),
+    ("cell_description", "catalog", "3"),
 ];
 
 #[test]

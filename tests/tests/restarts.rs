@@ -70,8 +70,8 @@ fn stop_timed(node: &mut NodeProcess) -> (Option<i32>, Duration) {
 }
 
 #[test]
-fn sigterm_stops_intake_planner_vr_sim_and_recorder_within_a_second() {
-    if !isolated("sigterm_stops_intake_planner_vr_sim_and_recorder_within_a_second") {
+fn sigterm_stops_intake_planner_recorder_vr_sim_and_viz_within_a_second() {
+    if !isolated("sigterm_stops_intake_planner_recorder_vr_sim_and_viz_within_a_second") {
         return;
     }
     let state = tempfile::tempdir().unwrap();
@@ -81,6 +81,8 @@ fn sigterm_stops_intake_planner_vr_sim_and_recorder_within_a_second() {
         NodeProcess::ready("intake", &[]),
         start_planner(state.path()),
         NodeProcess::ready("recorder", &[&output]),
+        NodeProcess::ready("cell_description", &[]),
+        NodeProcess::ready("viz", &["port:=0"]),
     ];
     // vr_sim busy replaying in real time (a scene lasts tens of seconds).
     if let Some(dataset) = boxed::dataset::shared_for_tests() {

@@ -8,6 +8,7 @@
 
 use bag::cdr::to_cdr;
 use cell_runtime::args::resolve_name;
+use cell_runtime::params::check;
 use cell_runtime::{info, run_until_shutdown, warn, CellNode, ParamValue};
 use futures::stream::{LocalBoxStream, SelectAll};
 use futures::{FutureExt, StreamExt};
@@ -24,14 +25,29 @@ fn main() -> std::process::ExitCode {
     cell_runtime::exit_code("viz", run())
 }
 
+/// Checks parameter values, at start and when set at run time: a bad one is refused with the
+/// reason, never replaced by a default.
+fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
+    match name {
+        "address" => check::text(value)?
+            .parse::<std::net::IpAddr>()
+            .map(drop)
+            .map_err(|_| "must be an IP address (127.0.0.1 keeps it on this machine)".into()),
+        "port" => check::integer(value, 0..=65535).map(drop),
+        "tcp_nodelay" => check::boolean(value).map(drop),
+        _ => Err("is not a parameter of viz".into()),
+    }
+}
+
 fn run() -> anyhow::Result<()> {
-    let mut cell = CellNode::start(
+    let mut cell = CellNode::start_validated(
         "viz",
         &[
             ("address", ParamValue::String("127.0.0.1".into())),
             ("port", ParamValue::Integer(8765)),
             ("tcp_nodelay", ParamValue::Boolean(true)),
         ],
+        validate,
     )?;
     let address = cell.param_str("address");
     let port = u16::try_from(cell.param_i64("port").unwrap_or(8765))

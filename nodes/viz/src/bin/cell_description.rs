@@ -3,6 +3,7 @@
 //! `/packing_sequence`, `/order_status`, `/placements` and `/tf`. Both are sent again when a new
 //! subscriber matches, so a volatile reader that joins late (the recorder) gets them too.
 
+use cell_runtime::params::check;
 use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use futures::StreamExt;
 use packing_msgs::std_msgs;
@@ -21,23 +22,26 @@ enum Event {
 }
 
 fn main() -> ExitCode {
-    match run() {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("[cell_description] ERROR {e:#}");
-            ExitCode::FAILURE
-        }
+    cell_runtime::exit_code("cell_description", run())
+}
+
+/// Every parameter is a path ("" = built in); anything else is refused with the reason.
+fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
+    match name {
+        "urdf" | "catalog" | "mesh_dir" => check::text(value).map(drop),
+        _ => Err("is not a parameter of cell_description".into()),
     }
 }
 
 fn run() -> anyhow::Result<()> {
-    let mut cell = CellNode::start(
+    let mut cell = CellNode::start_validated(
         "cell_description",
         &[
             ("urdf", ParamValue::String(String::new())),
             ("catalog", ParamValue::String(String::new())),
             ("mesh_dir", ParamValue::String(String::new())),
         ],
+        validate,
     )?;
     let urdf = match cell.param_str("urdf").as_str() {
         "" => viz::description::robot_description().map_err(anyhow::Error::msg)?,
