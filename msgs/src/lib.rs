@@ -41,6 +41,25 @@ pub trait RosService {
     }
 }
 
+/// The `/tf` frame of an object id: `004 sugar box #2` -> `004_sugar_box_2` (tf2 frame ids
+/// should not contain spaces or `#`). The arm publishes its objects under these frames, and the
+/// scene markers are locked to them.
+pub fn object_frame_id(id: &str) -> String {
+    let mut out = String::with_capacity(id.len());
+    for c in id.chars() {
+        match c {
+            'a'..='z' | 'A'..='Z' | '0'..='9' | '_' => out.push(c),
+            '#' => {}
+            _ => {
+                if !out.ends_with('_') {
+                    out.push('_');
+                }
+            }
+        }
+    }
+    out.trim_matches('_').to_string()
+}
+
 impl msg::OrderStatus {
     /// The state's name, as `packing order` prints it (`ACCEPTED`, ..., `UNKNOWN`).
     pub fn state_name(state: u8) -> &'static str {

@@ -10,19 +10,8 @@ use serde_json::Value;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-/// launch_scripts/demo.sh's order.
-const DEMO: [&str; 10] = [
-    "sugar box",
-    "tomato soup can",
-    "tuna fish can",
-    "pudding box",
-    "apple",
-    "lemon",
-    "orange",
-    "plum",
-    "golf ball",
-    "toothpaste",
-];
+/// launch_scripts/demo.sh's order (the customer's ten items).
+const DEMO: [&str; 10] = cell_tests::customer::TEN;
 const WAIT: Duration = Duration::from_secs(30);
 const EXECUTION: Duration = Duration::from_secs(240);
 const URL: &str = "ws://127.0.0.1:8765";

@@ -346,23 +346,8 @@ impl Scene {
     }
 }
 
-/// The `/tf` frame of an object id, as the arm simulation names it (`arm_sim::cell::tf_frame_id`,
-/// re-derived here so this crate needs no physics): `004 sugar box #2` -> `004_sugar_box_2`.
-pub fn tf_frame_id(id: &str) -> String {
-    let mut out = String::with_capacity(id.len());
-    for c in id.chars() {
-        match c {
-            'a'..='z' | 'A'..='Z' | '0'..='9' | '_' => out.push(c),
-            '#' => {}
-            _ => {
-                if !out.ends_with('_') {
-                    out.push('_');
-                }
-            }
-        }
-    }
-    out.trim_matches('_').to_string()
-}
+/// The `/tf` frame of an object id, as the arm publishes it.
+pub use packing_msgs::object_frame_id as tf_frame_id;
 
 /// How far along an order a state is: a later status never gives way to an earlier one.
 fn rank(state: &str) -> u8 {

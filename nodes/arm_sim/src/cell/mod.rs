@@ -39,23 +39,8 @@ pub mod groups {
     pub const ARM: Group = Group::GROUP_3;
 }
 
-/// The `/tf` frame of an object id: `004 sugar box #2` -> `004_sugar_box_2` (tf2 frame ids should
-/// not contain spaces or `#`).
-pub fn tf_frame_id(id: &str) -> String {
-    let mut out = String::with_capacity(id.len());
-    for c in id.chars() {
-        match c {
-            'a'..='z' | 'A'..='Z' | '0'..='9' | '_' => out.push(c),
-            '#' => {}
-            _ => {
-                if !out.ends_with('_') {
-                    out.push('_');
-                }
-            }
-        }
-    }
-    out.trim_matches('_').to_string()
-}
+/// The `/tf` frame of an object id (`packing_msgs::object_frame_id`).
+pub use packing_msgs::object_frame_id as tf_frame_id;
 
 /// Relative motion (m) after which rapier recomputes a pair's contacts instead of reusing them.
 pub const CONTACT_RECYCLE_DISTANCE: Real = 0.005;
