@@ -382,9 +382,14 @@ fn ramp(i: usize, n: usize) -> (u8, u8, u8) {
     } else {
         i as f64 / (n - 1) as f64
     };
-    let h = (1.0 - t) * 0.62;
-    let h6 = h * 6.0;
-    let (s, v) = (0.7, 0.9);
+    let (r, g, b) = hsv((1.0 - t) * 0.62, 0.7, 0.9);
+    let byte = |f: f64| (f * 255.0).round().clamp(0.0, 255.0) as u8;
+    (byte(r), byte(g), byte(b))
+}
+
+/// HSV (all in 0..1) to RGB (0..1): the colours of the cell's pictures and markers.
+pub fn hsv(h: f64, s: f64, v: f64) -> (f64, f64, f64) {
+    let h6 = (h.rem_euclid(1.0)) * 6.0;
     let c = v * s;
     let x = c * (1.0 - (h6 % 2.0 - 1.0).abs());
     let (r, g, b) = match h6 as u32 {
@@ -396,8 +401,7 @@ fn ramp(i: usize, n: usize) -> (u8, u8, u8) {
         _ => (c, 0.0, x),
     };
     let m = v - c;
-    let byte = |f: f64| ((f + m) * 255.0).round().clamp(0.0, 255.0) as u8;
-    (byte(r), byte(g), byte(b))
+    (r + m, g + m, b + m)
 }
 
 fn escape(text: &str) -> String {

@@ -29,6 +29,26 @@ pub fn default_meshes_dir() -> Option<std::path::PathBuf> {
     find_shared("BOXED_MESHES", "shared/boxed/meshes")
 }
 
+/// The mesh of an object in a BoxED mesh folder: the OBJ file whose name starts with the object's
+/// number (`005 Tomato Coup Can.obj` for `005 tomato soup can`; the first such file in name
+/// order). Toothbrush, toothpaste (one combined model) and the egg carton (no model) have none.
+pub fn mesh_file(dir: &Path, object: &str) -> Option<PathBuf> {
+    let number = object.split(' ').next()?;
+    let prefix = format!("{number} ");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj"))
+                && p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with(&prefix))
+        })
+        .collect();
+    files.sort();
+    files.into_iter().next()
+}
+
 /// `$variable`, else the first `folder` found in the current folder or the ones above it.
 fn find_shared(variable: &str, folder: &str) -> Option<std::path::PathBuf> {
     if let Some(d) = std::env::var_os(variable) {

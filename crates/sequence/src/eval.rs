@@ -169,6 +169,17 @@ impl EvalReport {
     }
 }
 
+/// The demonstrations outside fold `f` (`fold[i]` is demonstration i's fold): what a model of
+/// that fold is trained on.
+fn training_part(demos: &[Demonstration], fold: &[usize], f: usize) -> Vec<Demonstration> {
+    demos
+        .iter()
+        .zip(fold)
+        .filter(|(_, &g)| g != f)
+        .map(|(d, _)| d.clone())
+        .collect()
+}
+
 /// Fold of each demonstration: participants sorted by number of scenes (most first, then name)
 /// go one by one to the fold with fewest scenes so far (lowest index on ties).
 pub fn folds_by_participant(demos: &[Demonstration], k: usize) -> Vec<usize> {
@@ -492,12 +503,7 @@ pub fn cross_validate(demos: &[Demonstration], cfg: &EvalConfig) -> EvalReport {
     // generated[method][i] for demos in original order
     let mut generated: BTreeMap<String, Vec<Option<Vec<String>>>> = BTreeMap::new();
     for f in 0..k {
-        let train_set: Vec<Demonstration> = demos
-            .iter()
-            .zip(&fold)
-            .filter(|(_, &g)| g != f)
-            .map(|(d, _)| d.clone())
-            .collect();
+        let train_set = training_part(demos, &fold, f);
         let test_idx: Vec<usize> = (0..demos.len()).filter(|&i| fold[i] == f).collect();
         let test_set: Vec<Demonstration> = test_idx.iter().map(|&i| demos[i].clone()).collect();
         let mut gen = BTreeMap::new();
@@ -579,12 +585,7 @@ pub fn frontier(demos: &[Demonstration], cfg: &EvalConfig) -> Vec<FrontierPoint>
     let fold = folds_by_participant(demos, k);
     let models: Vec<Model> = (0..k)
         .map(|f| {
-            let train_set: Vec<Demonstration> = demos
-                .iter()
-                .zip(&fold)
-                .filter(|(_, &g)| g != f)
-                .map(|(d, _)| d.clone())
-                .collect();
+            let train_set = training_part(demos, &fold, f);
             train(&train_set, &cfg.params)
         })
         .collect();
@@ -851,12 +852,7 @@ pub fn unseen(
     let mut per: BTreeMap<String, [(f64, usize); 3]> = BTreeMap::new();
     let mut cases = 0;
     for f in 0..k {
-        let train_set: Vec<Demonstration> = demos
-            .iter()
-            .zip(&fold)
-            .filter(|(_, &g)| g != f)
-            .map(|(d, _)| d.clone())
-            .collect();
+        let train_set = training_part(demos, &fold, f);
         let known = crate::model::train_with_catalog(&train_set, &cfg.params, products);
         for &x in &objects {
             let scenes: Vec<&Demonstration> = demos

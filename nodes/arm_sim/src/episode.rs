@@ -1012,12 +1012,10 @@ mod hull_tests {
     /// in the box. Guards against hulls sinking into the floor (rapier's contact recycling).
     #[test]
     fn twenty_hull_objects_end_in_the_box() {
-        let dir =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/boxed/meshes");
-        if !dir.is_dir() {
-            eprintln!("skipped: no BoxED meshes at {}", dir.display());
+        let Some(dir) = boxed::dataset::default_meshes_dir() else {
+            eprintln!("skipped: no BoxED meshes (BOXED_MESHES, or shared/boxed/meshes above here)");
             return;
-        }
+        };
         let catalog = Catalog::builtin();
         let mut config = EpisodeConfig::default();
         config.cell.seed = 1;

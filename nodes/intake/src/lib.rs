@@ -13,6 +13,9 @@ use std::time::{Duration, Instant};
 
 pub const MAX_ORDER_ID_CHARS: usize = 128;
 
+const MAX_ITEMS: std::ops::RangeInclusive<i64> = 1..=100_000;
+const ORDER_ID_MEMORY_S: std::ops::RangeInclusive<f64> = 0.0..=3.0e7;
+
 /// The intake node's parameters, checked at start and when set at run time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Params {
@@ -36,27 +39,27 @@ impl Params {
     pub fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
         match name {
             "catalog" => check::text(value).map(drop),
-            "max_items" => check::integer(value, 1..=100_000).map(drop),
-            "order_id_memory_s" => check::number(value, 0.0..=3.0e7).map(drop),
+            "max_items" => check::integer(value, MAX_ITEMS).map(drop),
+            "order_id_memory_s" => check::number(value, ORDER_ID_MEMORY_S).map(drop),
             _ => Err("is not a parameter of the intake".into()),
         }
     }
 
-    /// The typed parameters from validated values (`get` gives a parameter's current value).
+    /// The typed parameters (`get` gives a parameter's current value); each is checked once.
     pub fn read(get: impl Fn(&str) -> ParamValue) -> Result<Params, String> {
-        let field = |name: &str| {
-            let value = get(name);
-            Self::validate(name, &value)
-                .map(|()| value)
-                .map_err(|e| format!("parameter `{name}` {e}"))
-        };
+        fn named(name: &'static str) -> impl Fn(String) -> String {
+            move |e| format!("parameter `{name}` {e}")
+        }
         Ok(Params {
-            catalog: check::text(&field("catalog")?)?.to_string(),
-            max_items: check::integer(&field("max_items")?, 1..=100_000)? as usize,
-            order_id_memory: Duration::from_secs_f64(check::number(
-                &field("order_id_memory_s")?,
-                0.0..=3.0e7,
-            )?),
+            catalog: check::text(&get("catalog"))
+                .map_err(named("catalog"))?
+                .to_string(),
+            max_items: check::integer(&get("max_items"), MAX_ITEMS).map_err(named("max_items"))?
+                as usize,
+            order_id_memory: Duration::from_secs_f64(
+                check::number(&get("order_id_memory_s"), ORDER_ID_MEMORY_S)
+                    .map_err(named("order_id_memory_s"))?,
+            ),
         })
     }
 }

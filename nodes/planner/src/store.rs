@@ -4,8 +4,8 @@
 //! Progress needs no record: `/next_object` requests carry what has been placed, and the answer
 //! is a function of the stored order and that list.
 //!
-//! Bounded: an order is kept for `keep` after it was planned (a parameter of the planner), and
-//! the log is compacted (the live orders written to a new file, fsynced, renamed over the old
+//! Bounded: an order is kept for `keep` after it was planned (a parameter of the planner;
+//! expired orders are dropped at start and when the log is compacted), and the log is compacted (the live orders written to a new file, fsynced, renamed over the old
 //! one) when it holds twice as many lines as live orders, and at every start. A crash during
 //! compaction leaves the old log or the new one, never a mix.
 
@@ -124,11 +124,13 @@ impl OrderStore {
             at_ns: now_ns(),
             order,
         };
+        let now = record.at_ns;
         self.journal.append(&record)?;
-        self.expire(record.at_ns);
         self.orders.insert(record.order.order_id.clone(), record);
-        // Amortised: a rewrite after as many new lines as there are live orders (at least 1000).
+        // Amortised, off the per-order path: expiry and a rewrite after as many new lines as
+        // there are live orders (at least 1000).
         if self.journal.lines() > 2 * self.orders.len().max(1000) {
+            self.expire(now);
             self.compact()?;
         }
         Ok(())

@@ -1,39 +1,21 @@
-//! BoxED meshes as markers: an object's OBJ file (a BoxED mesh folder, `mesh_dir`), drawn as the
-//! convex hull the arm simulation collides with (`arm_sim::cell::mesh`: the mesh in the catalog's
-//! upright frame, centred on its bounding box, scaled per axis to the catalog size, at most 64
-//! points), as a `TRIANGLE_LIST`: a few hundred triangles where the mesh has 16,384, so an
+//! BoxED meshes as markers: an object's OBJ file (a BoxED mesh folder, `mesh_dir`, the file the
+//! arm finds: `boxed::dataset::mesh_file`), drawn as a convex hull made the way the arm makes its
+//! collision hull (the mesh in the catalog's upright frame, centred on its bounding box, scaled
+//! per axis to the catalog size, at most 64 points; the points are sampled for drawing, so the
+//! two hulls can differ by a few millimetres), as a `TRIANGLE_LIST`: a few hundred triangles where the mesh has 16,384, so an
 //! order's marker array stays small (~10 KB an object).
 
 use catalog::ObjectSpec;
 use parry3d::math::Vector3;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Points the hull is made of, at most.
 pub const HULL_POINTS: usize = 64;
 
-/// The mesh file of a catalog object in a BoxED mesh folder: the file whose name starts with the
-/// object's number (`005 Tomato Coup Can.obj` for `005 tomato soup can`), as the arm finds it.
-pub fn mesh_file(dir: &Path, spec: &ObjectSpec) -> Option<PathBuf> {
-    let number = spec.name.split(' ').next()?;
-    let prefix = format!("{number} ");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .ok()?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj"))
-                && p.file_name()
-                    .and_then(|n| n.to_str())
-                    .is_some_and(|n| n.starts_with(&prefix))
-        })
-        .collect();
-    files.sort();
-    files.into_iter().next()
-}
-
 /// The hull of an object's mesh as a triangle list (three points a triangle), in the object's
 /// frame, or None if the folder has no usable mesh for it.
 pub fn hull_of(dir: &Path, spec: &ObjectSpec) -> Option<Vec<[f64; 3]>> {
-    let text = std::fs::read_to_string(mesh_file(dir, spec)?).ok()?;
+    let text = std::fs::read_to_string(boxed::dataset::mesh_file(dir, &spec.name)?).ok()?;
     // `101 Bread` is modelled y-up; the others z-up.
     hull_triangles(&text, spec.size, spec.name.starts_with("101 "))
 }
@@ -168,11 +150,10 @@ mod tests {
 
     #[test]
     fn boxed_meshes_are_small_hulls_when_the_dataset_is_there() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/boxed/meshes");
-        if !dir.is_dir() {
-            eprintln!("skipped: no BoxED meshes at {}", dir.display());
+        let Some(dir) = boxed::dataset::default_meshes_dir() else {
+            eprintln!("skipped: no BoxED meshes (BOXED_MESHES, or shared/boxed/meshes above here)");
             return;
-        }
+        };
         let catalog = catalog::Catalog::builtin();
         let spec = catalog.lookup("apple").unwrap();
         let triangles = hull_of(&dir, spec).unwrap();

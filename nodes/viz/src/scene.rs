@@ -457,22 +457,8 @@ fn gcd(a: usize, b: usize) -> usize {
     }
 }
 
-/// HSV (all in 0..1) to RGB.
-pub fn hsv(h: f64, s: f64, v: f64) -> (f64, f64, f64) {
-    let h6 = (h.rem_euclid(1.0)) * 6.0;
-    let c = v * s;
-    let x = c * (1.0 - (h6 % 2.0 - 1.0).abs());
-    let (r, g, b) = match h6 as u32 {
-        0 => (c, x, 0.0),
-        1 => (x, c, 0.0),
-        2 => (0.0, c, x),
-        3 => (0.0, x, c),
-        4 => (x, 0.0, c),
-        _ => (c, 0.0, x),
-    };
-    let m = v - c;
-    (r + m, g + m, b + m)
-}
+/// HSV to RGB, as the packed-box picture colours objects.
+pub use box_picture::hsv;
 
 fn rgba(r: f64, g: f64, b: f64, a: f64) -> ColorRGBA {
     ColorRGBA {

@@ -9,14 +9,6 @@
 
 use packing_msgs::msg::{OrderStatus, PackingSequence, PlacementResult};
 
-fn state_name(state: u8) -> &'static str {
-    OrderStatus::state_name(state)
-}
-
-fn is_final(state: u8) -> bool {
-    OrderStatus::is_final(state)
-}
-
 /// The steps of an order's life, in the order they are printed.
 const STEPS: [Step; 5] = [
     Step::Status(OrderStatus::ACCEPTED),
@@ -90,7 +82,7 @@ impl OrderFollower {
         self.statuses
             .iter()
             .map(|s| s.state)
-            .find(|&state| is_final(state))
+            .find(|&state| OrderStatus::is_final(state))
     }
 
     /// The final status is in, and so is every placement an executed order announces.
@@ -153,8 +145,8 @@ impl OrderFollower {
                 .map(|s| s.reason.as_str())
                 .unwrap_or_default();
             match reason {
-                "" => format!("status {}", state_name(state)),
-                reason => format!("status {}: {reason}", state_name(state)),
+                "" => format!("status {}", OrderStatus::state_name(state)),
+                reason => format!("status {}: {reason}", OrderStatus::state_name(state)),
             }
         };
         match step {

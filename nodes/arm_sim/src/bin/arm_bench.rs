@@ -31,7 +31,8 @@ use std::time::Instant;
     about = "Benchmarks of the arm simulation: episode speed, step time, packing outcome by order policy"
 )]
 struct Args {
-    /// BoxED mesh folder for the hull benchmarks (default: ../shared/boxed/meshes next to the workspace).
+    /// BoxED mesh folder for the hull benchmarks (default: $BOXED_MESHES, else
+    /// shared/boxed/meshes in this folder or one above it).
     #[arg(long)]
     meshes: Option<PathBuf>,
     /// Number of drawn orders for the packing outcome (0: none).
@@ -101,13 +102,11 @@ macro_rules! say {
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let catalog = Catalog::builtin();
-    let meshes = args.meshes.clone().unwrap_or_else(|| {
-        PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../../shared/boxed/meshes"
-        ))
-    });
-    let meshes = meshes.is_dir().then_some(meshes);
+    let meshes = args
+        .meshes
+        .clone()
+        .or_else(boxed::dataset::default_meshes_dir)
+        .filter(|d| d.is_dir());
     let mut config = EpisodeConfig::default();
     config.cell.dt = 1.0 / args.rate;
     config.cell.seed = args.seed;

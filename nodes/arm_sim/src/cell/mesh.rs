@@ -7,23 +7,9 @@ use rapier3d::math::{Real, Vector};
 use rapier3d::prelude::SharedShape;
 use std::path::{Path, PathBuf};
 
-/// Mesh file of a catalog object in a BoxED mesh folder: the file whose name starts with the
-/// object's number (`005 Tomato Coup Can.obj` for `005 tomato soup can`). Toothbrush, toothpaste
-/// (one combined model) and the egg carton (no model) have none.
+/// Mesh file of a catalog object in a BoxED mesh folder (`boxed::dataset::mesh_file`).
 pub fn mesh_file(dir: &Path, spec: &ObjectSpec) -> Option<PathBuf> {
-    let number = spec.name.split(' ').next()?;
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .ok()?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| {
-            p.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj"))
-                && p.file_name()
-                    .and_then(|n| n.to_str())
-                    .is_some_and(|n| n.starts_with(&format!("{number} ")))
-        })
-        .collect();
-    files.sort();
-    files.into_iter().next()
+    boxed::dataset::mesh_file(dir, &spec.name)
 }
 
 /// Convex hull of an object's mesh, in the catalog's upright frame: Y-up meshes (`101 Bread`) are
