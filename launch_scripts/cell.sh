@@ -9,12 +9,16 @@
 # Demonstrations are recorded apart from the cell, by launch_scripts/record_demos.sh:
 #   vr_sim -> /vr/*, /demo/* -> recorder -> bags -> packing train --bags
 #
-# Usage: launch_scripts/cell.sh [--record DIR] [--catalog FILE] [NAMESPACE]
+# Usage: launch_scripts/cell.sh [--record DIR] [--catalog FILE] [--secure KEYSTORE] [NAMESPACE]
 #   e.g. launch_scripts/cell.sh /cell1
 #   --record DIR: the recorder writes the cell's own topics (the arm, the scene, the orders) into
 #   one rosbag2 bag at DIR for the run (closed when the cell stops); Foxglove or rosbags read it.
 #   --catalog FILE: every node that knows the products (intake, planner, arm_sim,
 #   cell_description) reads this catalog YAML instead of the built-in one.
+#   --secure KEYSTORE: DDS Security (SROS2): every node runs in its enclave
+#   /packing_cell/<node> of KEYSTORE (`packing keystore create KEYSTORE --enclaves` makes one);
+#   only participants with an identity from its CA join, each allowed only what
+#   config/security/policy.xml says. Clients use the /packing_cell/client enclave.
 # Every log line is prefixed with its node's name; Ctrl-C (or SIGTERM) stops every node.
 # Nodes whose binary is not built are skipped, and so are those named in PACKING_SKIP
 # (e.g. PACKING_SKIP="viz cell_description"). Each node gets its params file from config/, or from
@@ -24,6 +28,7 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${PACKING_BIN:-${CARGO_TARGET_DIR:-$root/target}/release}"
 record=""
 catalog=""
+keystore=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --record)
@@ -32,9 +37,15 @@ while [ $# -gt 0 ]; do
     --catalog)
       [ -f "${2:-}" ] || { echo "cell: --catalog needs a catalog YAML file" >&2; exit 2; }
       catalog="$(cd "$(dirname "$2")" && pwd)/$(basename "$2")"; shift 2 ;;
+    --secure)
+      [ -f "${2:-}/public/ca.cert.pem" ] || { echo "cell: --secure needs a keystore folder (packing keystore create DIR --enclaves)" >&2; exit 2; }
+      keystore="$(cd "$2" && pwd)"; shift 2 ;;
     *) break ;;
   esac
 done
+if [ -n "$keystore" ]; then
+  export ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE="$keystore"
+fi
 namespace="${1:-/}"
 
 # name, then extra ROS arguments
@@ -90,6 +101,7 @@ for entry in "${NODES[@]}"; do
   case " intake planner arm_sim cell_description " in
     *" $name "*) [ -n "$catalog" ] && extra="$extra -p catalog:=$catalog" ;;
   esac
+  [ -n "$keystore" ] && extra="$extra --enclave /packing_cell/$name"
   # shellcheck disable=SC2086
   "$bin/$name" --ros-args -r "__ns:=$namespace" "${params[@]}" $extra \
     > >(sed -u "s/^/$name | /") 2> >(sed -u "s/^/$name | /" >&2) &

@@ -3,6 +3,7 @@
 # end-to-end). End-to-end tests put themselves in private network namespaces (tests/src/lib.rs).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+launch_scripts/setup.sh
 if cargo fmt --version >/dev/null 2>&1 && cargo clippy --version >/dev/null 2>&1; then
   cargo fmt --all --check
   cargo clippy --release --workspace --all-targets --quiet -- -D warnings

@@ -6,6 +6,7 @@
 #![allow(clippy::unwrap_used)]
 
 pub mod customer;
+pub mod secure;
 
 use cell_runtime::CellNode;
 use ros2_client::{Publisher, Subscription};

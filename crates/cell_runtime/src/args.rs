@@ -1,5 +1,5 @@
 //! The subset of the ROS 2 command line the nodes understand:
-//! `--ros-args -r __ns:=/cell1 -r __node:=NAME -p key:=value --params-file FILE`.
+//! `--ros-args -r __ns:=/cell1 -r __node:=NAME -p key:=value --params-file FILE --enclave PATH`.
 //!
 //! Everything before `--ros-args` (or after a closing `--`) is left to the node itself.
 
@@ -12,6 +12,8 @@ pub struct RosArgs {
     /// `-p key:=value`, in the order given (later wins).
     pub params: Vec<(String, ParamValue)>,
     pub params_files: Vec<String>,
+    /// `--enclave /packing_cell/intake` (or `-e`): the node's SROS2 enclave.
+    pub enclave: Option<String>,
     /// Arguments that are not ROS arguments.
     pub rest: Vec<String>,
 }
@@ -22,6 +24,7 @@ pub fn parse_ros_args(args: impl IntoIterator<Item = String>) -> Result<RosArgs,
         node_name: None,
         params: Vec::new(),
         params_files: Vec::new(),
+        enclave: None,
         rest: Vec::new(),
     };
     let mut in_ros_args = false;
@@ -62,6 +65,7 @@ pub fn parse_ros_args(args: impl IntoIterator<Item = String>) -> Result<RosArgs,
                 parsed.params.push((key.to_string(), parse_value(value)));
             }
             "--params-file" => parsed.params_files.push(value_of(&arg)?),
+            "-e" | "--enclave" => parsed.enclave = Some(value_of(&arg)?),
             "--log-level" => {
                 value_of(&arg)?;
             }
@@ -113,9 +117,10 @@ mod tests {
     fn parses_the_usual_ros_arguments() {
         let parsed = parse_ros_args(args(
             "--verbose --ros-args -r __ns:=/cell1 -r __node:=intake2 -p method:=beam3 -p width:=5 \
-             --params-file config/intake.yaml",
+             --params-file config/intake.yaml --enclave /packing_cell/intake",
         ))
         .unwrap();
+        assert_eq!(parsed.enclave.as_deref(), Some("/packing_cell/intake"));
         assert_eq!(parsed.namespace.as_deref(), Some("/cell1"));
         assert_eq!(parsed.node_name.as_deref(), Some("intake2"));
         assert_eq!(

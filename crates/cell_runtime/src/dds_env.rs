@@ -1,7 +1,10 @@
 //! The ROS 2 environment variables that choose the DDS domain and how far discovery reaches.
 //! ros2-client does not read them itself.
 
-use ros2_client::dds::rustdds::{DomainParticipant, DomainParticipantBuilder};
+use crate::security::Security;
+use ros2_client::dds::rustdds::{
+    DomainParticipant, DomainParticipantBuilder, DomainParticipantSecurityConfigFiles,
+};
 use std::net::Ipv4Addr;
 
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -35,14 +38,26 @@ impl DdsEnvironment {
         })
     }
 
-    pub fn participant(&self) -> anyhow::Result<DomainParticipant> {
+    /// A participant in the domain, in its enclave when `security` says so.
+    pub fn participant(&self, security: &Security) -> anyhow::Result<DomainParticipant> {
         let mut builder = DomainParticipantBuilder::new(self.domain_id);
         if self.localhost_only {
             builder = builder.with_only_networks([Ipv4Addr::LOCALHOST]);
         }
-        builder
-            .build()
-            .map_err(|e| anyhow::anyhow!("cannot join DDS domain {}: {e:?}", self.domain_id))
+        if let Security::Enclave { dir, .. } = security {
+            // Private keys are unencrypted PKCS#8 (RustDDS ignores a password).
+            let files =
+                DomainParticipantSecurityConfigFiles::with_ros_default_names(dir, String::new());
+            builder = builder.builtin_security(files);
+        }
+        builder.build().map_err(|e| match security {
+            Security::Enclave { enclave, dir } => anyhow::anyhow!(
+                "cannot join DDS domain {} in enclave {enclave} ({}): {e:?}",
+                self.domain_id,
+                dir.display()
+            ),
+            _ => anyhow::anyhow!("cannot join DDS domain {}: {e:?}", self.domain_id),
+        })
     }
 }
 

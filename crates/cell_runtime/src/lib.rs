@@ -6,11 +6,13 @@ pub mod args;
 pub mod busy_poll;
 pub mod call;
 pub mod dds_env;
+pub mod dds_log;
 pub mod journal;
 pub mod logger;
 pub mod netns;
 pub mod node;
 pub mod params;
+pub mod security;
 pub mod shutdown;
 
 /// The QoS profiles, where the graph contract (`packing_msgs::topics`) defines them.

@@ -5,6 +5,7 @@ use crate::args::{normalize_namespace, parse_ros_args, resolve_name};
 use crate::dds_env::DdsEnvironment;
 use crate::logger::Logger;
 use crate::params::{params_from_file, ParamValue};
+use crate::security::Security;
 use anyhow::{anyhow, Context as _};
 use packing_msgs::topics::{Service, Topic};
 use packing_msgs::{RosMessage, RosService};
@@ -116,7 +117,11 @@ impl CellNode {
         }
 
         let environment = DdsEnvironment::from_env().map_err(|e| anyhow!(e))?;
-        let context = Context::from_domain_participant(environment.participant()?)
+        crate::dds_log::install(&name);
+        let security =
+            Security::from_vars(|key| std::env::var(key).ok(), ros_args.enclave.as_deref())
+                .map_err(|e| anyhow!("{full_name}: {e}"))?;
+        let context = Context::from_domain_participant(environment.participant(&security)?)
             .map_err(|e| anyhow!("cannot start DDS: {e:?}"))?;
         let node_name =
             NodeName::new(&namespace, &name).map_err(|e| anyhow!("bad node name {name}: {e:?}"))?;
@@ -130,6 +135,11 @@ impl CellNode {
             .name("spinner".into())
             .spawn(move || smol::block_on(spinner.spin()))?;
         let logger = Logger::new(&name, node.logging_handle());
+        match &security {
+            Security::Off => {}
+            Security::Enclave { enclave, .. } => logger.info(&format!("secure: enclave {enclave}")),
+            Security::PermissiveWithout(warning) => logger.warn(warning),
+        }
         Ok(CellNode {
             node,
             namespace,

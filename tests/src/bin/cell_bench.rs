@@ -1,10 +1,13 @@
 //! Benchmarks of the cell across processes over DDS (release build, private network namespace):
-//!   cargo run --release -p cell_tests --bin cell_bench -- [intake] [planner] [--orders N]
+//!   cargo run --release -p cell_tests --bin cell_bench -- [intake] [planner] [security] [--orders N]
+//! (`security`: the same order and `/next_object` latencies and the discovery time, plain DDS
+//! against DDS Security with RTPS encryption, one after the other in one run.)
 //! Build the node binaries first: cargo build --release --workspace --bins
 
 // Test code: a failed unwrap is a failed test, with its location.
 #![allow(clippy::unwrap_used)]
 
+use cell_tests::secure::{client_peer, make_keystore, secure_node};
 use cell_tests::*;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::msg::Order;
@@ -30,6 +33,11 @@ fn main() {
     }
     if all || args.iter().any(|a| a == "planner") {
         planner(count);
+    }
+    if all || args.iter().any(|a| a == "security") {
+        for secure in [false, true] {
+            secure_against_plain(secure, count);
+        }
     }
 }
 
@@ -195,5 +203,92 @@ fn planner(count: usize) {
         "planner: restart with {count} stored orders: {:.0} ms to ready ({:.1} MB resident)",
         took.as_secs_f64() * 1e3,
         resident_mb(restarted.pid())
+    );
+}
+
+/// Intake and planner, plain or each in its enclave; a client (plain, or in the client enclave):
+/// time from the client's start until it has matched both, order published -> sequence
+/// received, and `/next_object` round trips.
+fn secure_against_plain(secure: bool, count: usize) {
+    let dir = tempfile::tempdir().unwrap();
+    let state = format!("state_dir:={}", dir.path().join("planner").display());
+    let keystore = make_keystore(dir.path());
+    let (_intake, _planner) = if secure {
+        (
+            secure_node("intake", &keystore, &[]),
+            secure_node("planner", &keystore, &[&state]),
+        )
+    } else {
+        (
+            NodeProcess::ready("intake", &[]),
+            NodeProcess::ready("planner", &[&state]),
+        )
+    };
+    let started = Instant::now();
+    let mut peer = if secure {
+        client_peer(&keystore, "packing_cli_bench")
+    } else {
+        test_peer("packing_cli_bench")
+    };
+    let orders = peer
+        .advertise(topics::ORDERS.with_qos(Qos::Reliable(1000)))
+        .unwrap();
+    let sequences = peer
+        .subscribe(topics::PACKING_SEQUENCE.with_qos(Qos::Reliable(1000)))
+        .unwrap();
+    let next = peer
+        .client_of(topics::NEXT_OBJECT, ServiceMapping::Enhanced)
+        .unwrap();
+    wait_for_subscriber(&peer, &orders, Duration::from_secs(30));
+    wait_for_service(&peer, &next, Duration::from_secs(30));
+    let discovery = started.elapsed();
+    std::thread::sleep(Duration::from_millis(300));
+
+    let items: Vec<String> = ["004 sugar box", "013 apple", "101 bread", "011 banana"]
+        .map(String::from)
+        .to_vec();
+    let mut latencies = Vec::with_capacity(count);
+    let mut plan = Vec::new();
+    for i in 0..count {
+        let id = format!("sec-{i}");
+        let sent = Instant::now();
+        orders
+            .publish(Order {
+                stamp: Time::now(),
+                order_id: id.clone(),
+                items: items.clone(),
+            })
+            .unwrap();
+        plan = receive_until(&sequences, Duration::from_secs(5), |s| s.order_id == id)
+            .expect("sequence")
+            .objects;
+        latencies.push(sent.elapsed());
+    }
+    let mut round_trips = Vec::with_capacity(count);
+    for i in 0..count {
+        let sent = Instant::now();
+        let request = NextObjectRequest {
+            order_id: format!("sec-{}", count - 1),
+            placed: plan[..i % plan.len()].to_vec(),
+        };
+        assert!(
+            call(&next, request, Duration::from_secs(5))
+                .expect("answer")
+                .ok
+        );
+        round_trips.push(sent.elapsed());
+    }
+    let mode = if secure {
+        "secure (RTPS encrypted)"
+    } else {
+        "plain"
+    };
+    let (order_p50, order_p99) = percentiles_us(&mut latencies);
+    let (next_p50, next_p99) = percentiles_us(&mut round_trips);
+    println!(
+        "security: {mode}: discovery to ready {:.2} s; order -> sequence p50 {order_p50:.0} us, \
+         p99 {order_p99:.0} us; /next_object p50 {next_p50:.0} us, p99 {next_p99:.0} us \
+         ({count} each)",
+        discovery.as_secs_f64()
     );
 }

@@ -49,6 +49,9 @@ fn seconds(text: &str) -> Result<Duration, String> {
     }
 }
 
+/// The operator's enclave in the cell's policy (config/security/policy.xml).
+pub const CLIENT_ENCLAVE: &str = "/packing_cell/client";
+
 pub fn peer(namespace: &str) -> anyhow::Result<CellNode> {
     let name = format!("packing_cli_{}", std::process::id());
     CellNode::start_with_args(
@@ -58,6 +61,9 @@ pub fn peer(namespace: &str) -> anyhow::Result<CellNode> {
             "--ros-args".into(),
             "-r".into(),
             format!("__ns:={namespace}"),
+            // Used only when ROS_SECURITY_ENABLE=true (ROS_SECURITY_ENCLAVE_OVERRIDE wins).
+            "--enclave".into(),
+            CLIENT_ENCLAVE.into(),
         ],
     )
 }

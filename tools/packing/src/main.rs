@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod bag;
 mod cell;
 mod follow;
+mod keystore;
 mod learn;
 
 #[derive(Parser)]
@@ -27,6 +28,8 @@ enum Command {
     Order(cell::OrderArgs),
     /// Ask the planner's /next_object what to pack next, given what is packed.
     Next(cell::NextArgs),
+    /// Make SROS2 keystores and enclaves for a secure cell (DDS Security).
+    Keystore(keystore::KeystoreArgs),
     /// Inspect or repair recorded bags (rosbag2, MCAP).
     Bag(bag::BagArgs),
     /// Bring up loopback (with multicast) in a fresh network namespace; used by the launch scripts.
@@ -41,6 +44,7 @@ fn main() -> anyhow::Result<std::process::ExitCode> {
         Command::Next(a) => cell::next(a),
         Command::LoopbackUp => ok(cell_runtime::netns::bring_up_loopback().map_err(Into::into)),
         Command::Bag(a) => ok(bag::run(a)),
+        Command::Keystore(a) => ok(keystore::run(a)),
         Command::Train(a) => ok(learn::train(a)),
         Command::Eval(a) => ok(learn::eval(a)),
         Command::Chain(a) => ok(learn::chain(a)),
