@@ -48,29 +48,29 @@ fn a_secure_cell_packs_an_order_sent_from_the_client_enclave() {
     }
     let dir = tempfile::tempdir().unwrap();
     let keystore = make_keystore(dir.path());
-    let state = dir.path().display().to_string();
-    let _intake = secure_node("intake", &keystore, &[]);
-    let _planner = secure_node(
-        "planner",
-        &keystore,
-        &[&format!("state_dir:={state}/planner")],
-    );
-    let _arm = secure_node("arm_sim", &keystore, &[&format!("state_dir:={state}/arm")]);
+    // The whole cell as the launch script starts it, every node in its enclave.
+    let mut script = Command::new(workspace_root().join("launch_scripts/cell.sh"));
+    script
+        .arg("--secure")
+        .arg(&keystore)
+        .env("HOME", dir.path())
+        .env("PACKING_BIN", bin_dir());
+    let cell = NodeProcess::start_command("cell.sh", script);
+    for node in ["intake", "planner", "arm_sim", "cell_description", "viz"] {
+        let enclave = format!("{node} | INFO secure: enclave /packing_cell/{node}");
+        assert!(cell.wait_for_log(&enclave, Duration::from_secs(60)), "{node} not in its enclave");
+    }
+    for node in ["intake", "planner", "arm_sim"] {
+        let ready = format!("{node} | INFO ready");
+        assert!(cell.wait_for_log(&ready, Duration::from_secs(60)), "{node} did not start");
+    }
     let (output, done) = packing_order(
         Some(&keystore),
         &[],
-        &[
-            "--id",
-            "secure-1",
-            "--timeout",
-            "240",
-            "sugar box",
-            "apple",
-            "tuna fish can",
-        ],
+        &["--id", "secure-1", "--timeout", "240", "sugar box", "apple", "tuna fish can"],
     );
-    assert!(done, "the secure order did not end DONE:\n{output}");
-    assert!(output.contains("DONE"), "{output}");
+    assert!(done && output.contains("status DONE"), "the secure order did not end DONE:\n{output}");
+    assert!(output.contains("in the box"), "{output}");
 }
 
 #[test]
