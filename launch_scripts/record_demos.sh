@@ -3,7 +3,9 @@
 # one rosbag2 (MCAP) bag per scene into OUT_DIR/<scene>/. Both run in a private network
 # namespace (DDS stays inside it). Exits 0 when every replayed scene's bag is written.
 #
-#   launch_scripts/record_demos.sh OUT_DIR [SCENE...]      (scenes like p10_s1; default: all)
+#   launch_scripts/record_demos.sh [--secure KEYSTORE] OUT_DIR [SCENE...]
+#   (scenes like p10_s1; default: all. --secure: both in their enclaves of KEYSTORE, as in
+#   launch_scripts/cell.sh --secure)
 #
 # Environment: BOXED_DATASET (the dataset folder; default ../shared/boxed/Dataset beside the
 # workspace), RATE (max = as fast as possible, the default; 1 = real time; 10 = ten times
@@ -19,7 +21,14 @@ if [ -z "${PACKING_NETNS:-}" ]; then
   exec "$root/launch_scripts/netns.sh" "$0" "$@"
 fi
 
-out="$1"
+secure=()
+if [ "$1" = "--secure" ]; then
+  [ -f "${2:-}/public/ca.cert.pem" ] || { echo "record_demos: --secure needs a keystore folder (packing keystore create DIR --enclaves)" >&2; exit 2; }
+  export ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE="$(cd "$2" && pwd)"
+  secure=(--enclave)
+  shift 2
+fi
+out="${1:?usage: record_demos.sh [--secure KEYSTORE] OUT_DIR [SCENE...]}"
 shift
 bin="${PACKING_BIN:-${CARGO_TARGET_DIR:-$root/target}/release}"
 dataset="${BOXED_DATASET:-$root/../shared/boxed/Dataset}"
@@ -31,13 +40,13 @@ done
 [ -d "$dataset" ] || { echo "no dataset at $dataset: set BOXED_DATASET" >&2; exit 1; }
 mkdir -p "$out"
 
-"$bin/recorder" --ros-args -p output:="$out" -p per_scene:=true -p autostart:=true &
+"$bin/recorder" --ros-args ${secure[@]:+"${secure[@]}" /packing_cell/recorder} -p output:="$out" -p per_scene:=true -p autostart:=true &
 recorder=$!
 trap 'kill "$recorder" 2>/dev/null || true' EXIT
 # The recorder publishes recorder/status once recording; vr_sim waits for it and for every
 # stream to match, then paces itself on the recorder's acknowledgements.
 status=0
-"$bin/vr_sim" --ros-args -p dataset:="$dataset" -p scenes:="$scenes" -p rate:="$rate" \
+"$bin/vr_sim" --ros-args ${secure[@]:+"${secure[@]}" /packing_cell/vr_sim} -p dataset:="$dataset" -p scenes:="$scenes" -p rate:="$rate" \
   -p wait_for_recorder:=true -p scene_gap:=0.5 || status=$?
 kill -TERM "$recorder"
 wait "$recorder" || status=$?
