@@ -4,8 +4,9 @@
 use crate::policy::DdsRules;
 use chrono::{DateTime, Utc};
 
-/// The DDS domains the documents cover: every ROS domain id.
-const DOMAINS: (u16, u16) = (0, 232);
+/// The DDS domains the documents cover: 0..=230, as SROS2 writes it (Cyclone DDS refuses a
+/// larger maximum).
+const DOMAINS: (u16, u16) = (0, 230);
 
 /// When an identity and its permissions hold.
 #[derive(Debug, Clone, Copy, PartialEq)]
