@@ -29,8 +29,9 @@ impl Validity {
 /// The cell's governance: only authenticated participants with permissions join; RTPS
 /// messages, discovery, liveliness and submessages are encrypted, so nothing of the cell's
 /// traffic is readable on the wire. Payloads are not encrypted a second time (data
-/// protection NONE): RustDDS 0.15.1 loses samples whose CDR size is not a multiple of 4 under
-/// data protection, and RTPS protection already covers them.
+/// protection NONE): RTPS protection already covers them, and under data protection RustDDS
+/// 0.15.1 delivers nothing here (with RTPS protection) or loses samples whose CDR size is not
+/// a multiple of 4 (without).
 pub fn governance_xml() -> String {
     let (min, max) = DOMAINS;
     format!(
