@@ -58,18 +58,35 @@ fn a_secure_cell_packs_an_order_sent_from_the_client_enclave() {
     let cell = NodeProcess::start_command("cell.sh", script);
     for node in ["intake", "planner", "arm_sim", "cell_description", "viz"] {
         let enclave = format!("{node} | INFO secure: enclave /packing_cell/{node}");
-        assert!(cell.wait_for_log(&enclave, Duration::from_secs(60)), "{node} not in its enclave");
+        assert!(
+            cell.wait_for_log(&enclave, Duration::from_secs(60)),
+            "{node} not in its enclave"
+        );
     }
     for node in ["intake", "planner", "arm_sim"] {
         let ready = format!("{node} | INFO ready");
-        assert!(cell.wait_for_log(&ready, Duration::from_secs(60)), "{node} did not start");
+        assert!(
+            cell.wait_for_log(&ready, Duration::from_secs(60)),
+            "{node} did not start"
+        );
     }
     let (output, done) = packing_order(
         Some(&keystore),
         &[],
-        &["--id", "secure-1", "--timeout", "240", "sugar box", "apple", "tuna fish can"],
+        &[
+            "--id",
+            "secure-1",
+            "--timeout",
+            "240",
+            "sugar box",
+            "apple",
+            "tuna fish can",
+        ],
     );
-    assert!(done && output.contains("status DONE"), "the secure order did not end DONE:\n{output}");
+    assert!(
+        done && output.contains("status DONE"),
+        "the secure order did not end DONE:\n{output}"
+    );
     assert!(output.contains("in the box"), "{output}");
 }
 
