@@ -1,5 +1,5 @@
 //! Benchmarks of the cell across processes over DDS (release build, private network namespace):
-//!   cargo run --release -p cell_tests --bin cell_bench -- [intake] [planner] [security] [--orders N]
+//!   `cargo run --release -p cell_tests --bin cell_bench -- [intake] [planner] [security] [--orders N]`
 //! (`security`: the same order and `/next_object` latencies and the discovery time, plain DDS
 //! against DDS Security with RTPS encryption, one after the other in one run.)
 //! Build the node binaries first: cargo build --release --workspace --bins
