@@ -300,39 +300,39 @@ impl Model {
         for (l, &o) in objs.iter().enumerate() {
             local[o] = l;
         }
-        // First position of each object (local index) in each sample.
-        let firsts: Vec<Vec<u32>> = samples
-            .iter()
-            .map(|(s, _)| {
-                let mut f = vec![u32::MAX; k];
-                for (t, &o) in s.iter().enumerate() {
-                    let l = local[o];
-                    if l < k && f[l] == u32::MAX {
-                        f[l] = t as u32;
-                    }
+        // Each sample's objects (local indices) by first appearance, those it lacks after
+        // them: `a` precedes `b` in a sample when `a` comes first in this list and appears.
+        let mut firsts: Vec<(Vec<usize>, usize)> = Vec::with_capacity(samples.len());
+        for (s, _) in &samples {
+            let mut seen = vec![false; k];
+            let mut list = Vec::with_capacity(k);
+            for &o in s {
+                let l = local[o];
+                if l < k && !seen[l] {
+                    seen[l] = true;
+                    list.push(l);
                 }
-                f
-            })
-            .collect();
+            }
+            let appeared = list.len();
+            list.extend((0..k).filter(|&l| !seen[l]));
+            firsts.push((list, appeared));
+        }
+        // The pairs of a sample in which the first comes before the second (each once).
+        fn pairs(
+            (list, appeared): &(Vec<usize>, usize),
+        ) -> impl Iterator<Item = (usize, usize)> + '_ {
+            (0..*appeared).flat_map(move |x| list[x + 1..].iter().map(move |&b| (list[x], b)))
+        }
         // m[i][j] = samples in which i comes before j; a sample's score sums m over its pairs.
         let mut m = vec![0u32; k * k];
         for f in &firsts {
-            for i in 0..k {
-                let row = &mut m[i * k..(i + 1) * k];
-                for (j, c) in row.iter_mut().enumerate() {
-                    *c += (f[i] < f[j]) as u32;
-                }
+            for (a, b) in pairs(f) {
+                m[a * k + b] += 1;
             }
         }
         let mut best = (0u64, usize::MAX);
         for (s, f) in firsts.iter().enumerate() {
-            let mut score = 0u64;
-            for i in 0..k {
-                let row = &m[i * k..(i + 1) * k];
-                for (j, &c) in row.iter().enumerate() {
-                    score += ((f[i] < f[j]) as u64) * c as u64;
-                }
-            }
+            let score: u64 = pairs(f).map(|(a, b)| m[a * k + b] as u64).sum();
             if best.1 == usize::MAX || score > best.0 {
                 best = (score, s);
             }

@@ -51,6 +51,9 @@ struct Slot {
     /// left is: it holds the minimum / maximum.
     low_at: u32,
     high_at: u32,
+    /// The others left that hold the minimum / maximum (`NONE` if no one).
+    low_j: u32,
+    high_j: u32,
     packed: bool,
     /// Sum over the other objects left of the pair log-odds (`pair_sum`) ...
     pair_left: f64,
@@ -64,6 +67,9 @@ struct Slot {
     pair_min: f64,
     rate_left_max: f64,
 }
+
+/// No local object (in [`Slot::low_j`], [`Slot::high_j`]).
+const NONE: u32 = u32::MAX;
 
 /// Where a walk stands.
 #[derive(Clone, Default)]
@@ -91,9 +97,9 @@ pub(crate) struct Walker<'a> {
     k: usize,
     total: usize,
     bins: usize,
-    /// Per local object: the terms that never change (rate, the object's own attributes).
-    fixed: Vec<f64>,
-    /// `[half][last state][o]`: next, same, rate_last, rate_last_pos, a_like_last, weighted.
+    /// `[half][last state][o]`: the terms that never change (rate, the object's own
+    /// attributes) plus next, same, rate_last, rate_last_pos, a_like_last, weighted (the first
+    /// sum of the utility, done once here).
     by_last: Vec<f64>,
     /// `[last2 state][o]`: next2, weighted.
     by_last2: Vec<f64>,
@@ -103,16 +109,12 @@ pub(crate) struct Walker<'a> {
     pair: Vec<f64>,
     /// `[o][j]`: the rate of o given j left (transposed, so that o's row is contiguous).
     rate_left: Vec<f64>,
-    /// `[o][j]`: w.pair_mean pair + w.rate_left rate_left[j][o] + w.a_crushes_left [o crushes j]
-    /// (a term of the sum over what is left, before dividing by its size).
-    per_left: Vec<f64>,
+    /// `[j][o]`: what o's sums over what is left hold of j (one line per j, read when j goes).
+    with_left: Vec<WithLeft>,
     /// `[j][o]`: w.pair_done pair[j][o] + w.rate_packed rate_packed[j][o].
     per_packed: Vec<f64>,
     /// w.copies ln(copies), for each number of copies up to the most in the order.
     ln: Vec<f64>,
-    /// `[j][o]`: 1 if j ranks before o by mean position (then index) / by volume.
-    ahead: Vec<u32>,
-    ahead_volume: Vec<u32>,
     /// Per o (from `list_at[o]` to `list_at[o + 1]`): the others j with a negative pair
     /// log-odds, most negative first (`lows`), and with a positive rate given j left, largest
     /// first (`highs`).
@@ -132,6 +134,20 @@ pub(crate) struct Walker<'a> {
     at_start: bool,
 }
 
+/// The terms of object o's sums over what is left that another object j adds (see
+/// [`Walker::with_left`]).
+#[derive(Clone, Copy, Default)]
+struct WithLeft {
+    /// pair log-odds of o before j.
+    pair: f64,
+    /// w.pair_mean pair + w.rate_left (rate of o given j left) + w.a_crushes_left [o crushes j]
+    /// (a term of the sum over what is left, before dividing by its size).
+    per_left: f64,
+    /// 1 if j ranks before o by mean position (then index) / by volume.
+    ahead: u32,
+    ahead_volume: u32,
+}
+
 /// An object's attributes as the walker's comparisons read them.
 #[derive(Clone, Copy)]
 struct LocalAttr {
@@ -140,6 +156,8 @@ struct LocalAttr {
     /// Its mass if robust, -infinity if fragile.
     robust_mass: f64,
     weight: f64,
+    /// Its load limit, infinite if robust.
+    load_limit: f64,
 }
 
 impl ChoiceModel {
@@ -194,23 +212,35 @@ impl ChoiceModel {
             })
             .collect();
         let gstate = |s: usize| if s == 0 { 0 } else { global[s - 1] + 1 };
+        // a_like_last of o after l (symmetric: the distance is).
+        let mut like = vec![0.0; k * k];
+        for l in 0..k {
+            for o in l + 1..k {
+                if let (Some(p), Some(q)) = (points[l], points[o]) {
+                    let v = (-distance2(&p, &q) / 2.0).exp();
+                    like[l * k + o] = v;
+                    like[o * k + l] = v;
+                }
+            }
+            if let Some(p) = points[l] {
+                like[l * k + l] = (-distance2(&p, &p) / 2.0).exp();
+            }
+        }
         let mut by_last = vec![0.0; 2 * (k + 1) * k];
         let mut by_last2 = vec![0.0; (k + 1) * k];
         for s in 0..=k {
             let gs = gstate(s);
             for o in 0..k {
                 let go = global[o];
-                let like = match (s.checked_sub(1).and_then(|l| points[l]), points[o]) {
-                    (Some(p), Some(q)) if attrs[o].is_some() => (-distance2(&p, &q) / 2.0).exp(),
-                    _ => 0.0,
-                };
+                let like = s.checked_sub(1).map_or(0.0, |l| like[l * k + o]);
                 let base = wt[w::NEXT] * c.next[gs * n + go]
                     + wt[w::SAME] * ((s == o + 1) as u8 as f64)
                     + wt[w::RATE_LAST] * c.rate_last[gs * n + go]
                     + wt[w::A + 12] * like;
                 for h in 0..2 {
-                    by_last[(h * (k + 1) + s) * k + o] =
-                        base + wt[w::RATE_LAST_POS] * c.rate_last_pos[(h * (n + 1) + gs) * n + go];
+                    by_last[(h * (k + 1) + s) * k + o] = fixed[o]
+                        + (base
+                            + wt[w::RATE_LAST_POS] * c.rate_last_pos[(h * (n + 1) + gs) * n + go]);
                 }
                 by_last2[s * k + o] = wt[w::NEXT2] * c.next2[gs * n + go];
             }
@@ -235,29 +265,26 @@ impl ChoiceModel {
                     + wt[w::RATE_PACKED] * c.rate_packed[ga * n + gb];
             }
         }
-        let mut per_left = vec![0.0; k * k];
-        for o in 0..k {
-            for j in 0..k {
+        let key: Vec<f64> = global.iter().map(|&g| self.key[g]).collect();
+        let volume: Vec<Option<f64>> = attrs.iter().map(|a| a.map(|a| a.volume)).collect();
+        let mut with_left = Vec::with_capacity(k * k);
+        for j in 0..k {
+            for o in 0..k {
                 let crush = match (&attrs[o], &attrs[j]) {
                     (Some(x), Some(y)) => x.crushes(y) as u8 as f64,
                     _ => 0.0,
                 };
-                per_left[o * k + j] = wt[w::PAIR_MEAN] * pair[o * k + j]
-                    + wt[w::RATE_LEFT] * rate_left[o * k + j]
-                    + wt[w::A + 10] * crush;
-            }
-        }
-        let key: Vec<f64> = global.iter().map(|&g| self.key[g]).collect();
-        let volume: Vec<Option<f64>> = attrs.iter().map(|a| a.map(|a| a.volume)).collect();
-        let mut ahead = vec![0u32; k * k];
-        let mut ahead_volume = vec![0u32; k * k];
-        for j in 0..k {
-            for o in 0..k {
-                ahead[j * k + o] = key[j].total_cmp(&key[o]).then(j.cmp(&o)).is_lt() as u32;
-                ahead_volume[j * k + o] = match (volume[j], volume[o]) {
-                    (Some(a), Some(b)) => b.total_cmp(&a).then(j.cmp(&o)).is_lt() as u32,
-                    _ => 0,
-                };
+                with_left.push(WithLeft {
+                    pair: pair[o * k + j],
+                    per_left: wt[w::PAIR_MEAN] * pair[o * k + j]
+                        + wt[w::RATE_LEFT] * rate_left[o * k + j]
+                        + wt[w::A + 10] * crush,
+                    ahead: key[j].total_cmp(&key[o]).then(j.cmp(&o)).is_lt() as u32,
+                    ahead_volume: match (volume[j], volume[o]) {
+                        (Some(a), Some(b)) => b.total_cmp(&a).then(j.cmp(&o)).is_lt() as u32,
+                        _ => 0,
+                    },
+                });
             }
         }
         let (mut lows, mut lows_at, mut highs, mut highs_at) =
@@ -298,17 +325,14 @@ impl ChoiceModel {
             k,
             total,
             bins,
-            fixed,
             by_last,
             by_last2,
             by_bin,
             pair,
             rate_left,
-            per_left,
+            with_left,
             per_packed,
             ln,
-            ahead,
-            ahead_volume,
             lows,
             lows_at,
             highs,
@@ -326,12 +350,14 @@ impl ChoiceModel {
                             a.mass
                         },
                         weight: a.weight(),
+                        load_limit: a.load_limit.unwrap_or(f64::INFINITY),
                     },
                     None => LocalAttr {
                         has: false,
                         volume: 0.0,
                         robust_mass: f64::NEG_INFINITY,
                         weight: 0.0,
+                        load_limit: f64::INFINITY,
                     },
                 })
                 .collect(),
@@ -372,10 +398,12 @@ impl ChoiceModel {
             let o = st.alive[i];
             for &j in &st.alive {
                 if j != o {
-                    st.s[o].pair_left += wk.pair[o * k + j];
-                    st.s[o].per_left += wk.per_left[o * k + j];
-                    st.s[o].before += wk.ahead[j * k + o];
-                    st.s[o].before_volume += wk.ahead_volume[j * k + o];
+                    let t = &wk.with_left[j * k + o];
+                    let s = &mut st.s[o];
+                    s.pair_left += t.pair;
+                    s.per_left += t.per_left;
+                    s.before += t.ahead;
+                    s.before_volume += t.ahead_volume;
                 }
             }
             st.with_attrs += wk.volume[o].is_some() as usize;
@@ -413,6 +441,7 @@ impl Walker<'_> {
             i += 1;
         }
         st.s[o].low_at = i as u32;
+        st.s[o].low_j = lows.get(i).copied().unwrap_or(NONE);
         st.s[o].pair_min = lows.get(i).map_or(0.0, |&j| self.pair[o * k + j as usize]);
         let highs = &self.highs[self.highs_at[o]..self.highs_at[o + 1]];
         let mut i = st.s[o].high_at as usize;
@@ -420,6 +449,7 @@ impl Walker<'_> {
             i += 1;
         }
         st.s[o].high_at = i as u32;
+        st.s[o].high_j = highs.get(i).copied().unwrap_or(NONE);
         st.s[o].rate_left_max = highs
             .get(i)
             .map_or(0.0, |&j| self.rate_left[o * k + j as usize]);
@@ -432,13 +462,12 @@ impl Walker<'_> {
         }
         st.s[o].packed = true;
         st.n_packed += 1;
-        let k = self.k;
-        for (x, v) in st.s.iter_mut().enumerate() {
-            v.per_packed += self.per_packed[o * k + x];
+        // Only what is left reads per_packed again.
+        let row = &self.per_packed[o * self.k..][..self.k];
+        for &x in &st.alive {
+            st.s[x].per_packed += row[x];
         }
-        if let Some(l) = self.m.attrs[self.global[o]].and_then(|a| a.load_limit) {
-            st.min_packed_limit = st.min_packed_limit.min(l);
-        }
+        st.min_packed_limit = st.min_packed_limit.min(self.lattr[o].load_limit);
     }
 
     /// Copies left in the whole rest of the order.
@@ -498,8 +527,7 @@ impl Walker<'_> {
         let mut max = f64::NEG_INFINITY;
         for &o in &st.alive {
             let before = st.s[o].before;
-            let mut u = self.fixed[o]
-                + last_row[o]
+            let mut u = last_row[o]
                 + last2_row[o]
                 + bin_row[o]
                 + wt[w::PAIR_SUM] * st.s[o].pair_left
@@ -567,19 +595,15 @@ impl Walker<'_> {
             st.alive.remove(i);
         }
         st.with_attrs -= self.volume[j].is_some() as usize;
+        let gone = &self.with_left[j * k..][..k];
         for i in 0..st.alive.len() {
             let o = st.alive[i];
-            st.s[o].pair_left -= self.pair[o * k + j];
-            st.s[o].per_left -= self.per_left[o * k + j];
-            st.s[o].before -= self.ahead[j * k + o];
-            st.s[o].before_volume -= self.ahead_volume[j * k + o];
-            let holds = |list: &[u32], at: &[usize], i: u32| {
-                list.get(at[o] + i as usize) == Some(&(j as u32))
-                    && (at[o] + (i as usize)) < at[o + 1]
-            };
-            if holds(&self.lows, &self.lows_at, st.s[o].low_at)
-                || holds(&self.highs, &self.highs_at, st.s[o].high_at)
-            {
+            let (t, s) = (&gone[o], &mut st.s[o]);
+            s.pair_left -= t.pair;
+            s.per_left -= t.per_left;
+            s.before -= t.ahead;
+            s.before_volume -= t.ahead_volume;
+            if s.low_j == j as u32 || s.high_j == j as u32 {
                 self.refresh_extremes(st, o);
             }
         }
