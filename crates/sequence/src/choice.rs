@@ -50,6 +50,7 @@
 
 use crate::attributes::{distance2, Attributes, Scale, POINT};
 use crate::beam::{Ctx, Stepper};
+use crate::table::Table;
 use serde::{Deserialize, Serialize};
 
 /// Smoothing and fitting constants.
@@ -129,12 +130,12 @@ pub const D: usize = FEATURES.len();
 pub struct ChoiceModel {
     pub n: usize,
     pub params: ChoiceParams,
-    /// `n x n`: `prec[o * n + j]` = orders in which o's first copy comes before j's.
-    pub prec: Vec<u32>,
+    /// `n x n`: `prec[o][j]` = orders in which o's first copy comes before j's.
+    pub prec: Table<u32>,
     /// `(n + 1) x n`: transitions from state s (0 = start) to object o.
-    pub next: Vec<u32>,
+    pub next: Table<u32>,
     /// `(n + 1) x n`: state two steps back (0 = start / none) to object o.
-    pub next2: Vec<u32>,
+    pub next2: Table<u32>,
     /// `n x bins`: items of o packed at each progress bin.
     pub pos: Vec<u32>,
     /// Items of each object.
@@ -142,15 +143,15 @@ pub struct ChoiceModel {
     /// Choice steps (at least two distinct objects left): `[available, chosen]` counts of o
     /// per progress bin (`n x bins`), ...
     pub rate_pos: Vec<[u32; 2]>,
-    /// ... with j already packed (`rate_packed[j * n + o]`), ...
-    pub rate_packed: Vec<[u32; 2]>,
-    /// ... and with j (another object) still left (`rate_left[j * n + o]`).
-    pub rate_left: Vec<[u32; 2]>,
-    /// ... and right after state s (`rate_last[s * n + o]`, s = 0: start).
-    pub rate_last: Vec<[u32; 2]>,
+    /// ... with j already packed (`rate_packed[j][o]`), ...
+    pub rate_packed: Table<[u32; 2]>,
+    /// ... and with j (another object) still left (`rate_left[j][o]`).
+    pub rate_left: Table<[u32; 2]>,
+    /// ... and right after state s (`rate_last[s][o]`, s = 0: start).
+    pub rate_last: Table<[u32; 2]>,
     /// ... right after state s in the first (h = 0) or second (h = 1) half of the order
-    /// (`rate_last_pos[(h * (n + 1) + s) * n + o]`).
-    pub rate_last_pos: Vec<[u32; 2]>,
+    /// (`rate_last_pos[h * (n + 1) + s][o]`).
+    pub rate_last_pos: Table<[u32; 2]>,
     pub weights: [f64; D],
     /// Mean position of each object in training (orders `rank`).
     pub key: Vec<f64>,
@@ -164,20 +165,41 @@ pub struct ChoiceModel {
     cache: Cache,
 }
 
-/// Logs of the smoothed tables, derived from the counts.
-#[derive(Debug, Clone, PartialEq, Default)]
+/// Logs of the smoothed tables, derived from the counts (a cell no order set holds the log of
+/// an unseen cell, which depends on its column only).
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Cache {
-    pub(crate) pair: Vec<f64>,
-    pub(crate) next: Vec<f64>,
-    pub(crate) next2: Vec<f64>,
+    pub(crate) pair: Table<f64>,
+    pub(crate) next: Table<f64>,
+    pub(crate) next2: Table<f64>,
     pub(crate) pos: Vec<f64>,
     pub(crate) q: Vec<f64>,
     pub(crate) rate: Vec<f64>,
     pub(crate) rate_pos: Vec<f64>,
-    pub(crate) rate_packed: Vec<f64>,
-    pub(crate) rate_left: Vec<f64>,
-    pub(crate) rate_last: Vec<f64>,
-    pub(crate) rate_last_pos: Vec<f64>,
+    pub(crate) rate_packed: Table<f64>,
+    pub(crate) rate_left: Table<f64>,
+    pub(crate) rate_last: Table<f64>,
+    pub(crate) rate_last_pos: Table<f64>,
+}
+
+impl Cache {
+    /// Before the first [`ChoiceModel::refresh`].
+    fn empty() -> Cache {
+        let none = || Table::new(0, 0, 0.0);
+        Cache {
+            pair: none(),
+            next: none(),
+            next2: none(),
+            pos: Vec::new(),
+            q: Vec::new(),
+            rate: Vec::new(),
+            rate_pos: Vec::new(),
+            rate_packed: none(),
+            rate_left: none(),
+            rate_last: none(),
+            rate_last_pos: none(),
+        }
+    }
 }
 
 #[inline]
@@ -237,41 +259,52 @@ fn add(c: &mut u32, sign: i32) {
     *c = c.wrapping_add_signed(sign);
 }
 
+/// Adds `sign` times `[available, chosen]` to a choice-rate cell.
+#[inline]
+fn add_rate(e: &mut [u32; 2], sign: i32, available: u32, chosen: u32) {
+    e[0] = e[0].wrapping_add_signed(sign * available as i32);
+    e[1] = e[1].wrapping_add_signed(sign * chosen as i32);
+}
+
 impl ChoiceModel {
     pub fn zeros(n: usize, params: &ChoiceParams) -> ChoiceModel {
         let bins = params.bins.max(1);
         let mut m = ChoiceModel {
             n,
             params: *params,
-            prec: vec![0; n * n],
-            next: vec![0; (n + 1) * n],
-            next2: vec![0; (n + 1) * n],
+            prec: Table::new(n, n, 0),
+            next: Table::new(n + 1, n, 0),
+            next2: Table::new(n + 1, n, 0),
             pos: vec![0; n * bins],
             items: vec![0; n],
             rate_pos: vec![[0; 2]; n * bins],
-            rate_packed: vec![[0; 2]; n * n],
-            rate_left: vec![[0; 2]; n * n],
-            rate_last: vec![[0; 2]; (n + 1) * n],
-            rate_last_pos: vec![[0; 2]; 2 * (n + 1) * n],
+            rate_packed: Table::new(n, n, [0; 2]),
+            rate_left: Table::new(n, n, [0; 2]),
+            rate_last: Table::new(n + 1, n, [0; 2]),
+            rate_last_pos: Table::new(2 * (n + 1), n, [0; 2]),
             weights: [0.0; D],
             key: vec![0.5; n],
             attrs: vec![None; n],
             scale: Scale::default(),
             points: vec![None; n],
-            cache: Cache::default(),
+            cache: Cache::empty(),
         };
         m.refresh();
         m
     }
 
-    /// Adds (`sign` = 1) or takes out (-1) one order's counts.
+    /// Adds (`sign` = 1) or takes out (-1) one order's counts. The choice rates given another
+    /// object packed or left are counted from first and last positions, O(objects^2) per order
+    /// instead of O(steps x objects^2).
     fn count(&mut self, seq: &[usize], sign: i32) {
         let n = self.n;
         let bins = self.params.bins.max(1);
         let mut first = vec![usize::MAX; n];
+        let mut last_at = vec![0usize; n];
         let mut left = vec![0u32; n];
         for (t, &o) in seq.iter().enumerate() {
             left[o] += 1;
+            last_at[o] = t;
             if first[o] == usize::MAX {
                 first[o] = t;
             }
@@ -280,51 +313,78 @@ impl ChoiceModel {
         for &o in &present {
             for &j in &present {
                 if first[o] < first[j] {
-                    add(&mut self.prec[o * n + j], sign);
+                    add(self.prec.get_mut(o, j), sign);
                 }
             }
         }
         let (mut last, mut last2) = (0, 0);
         let len = seq.len() as f64;
-        let mut packed: Vec<usize> = Vec::new();
         for (t, &o) in seq.iter().enumerate() {
             let b = bin_of(t as f64 / len, bins);
-            add(&mut self.next[last * n + o], sign);
-            add(&mut self.next2[last2 * n + o], sign);
+            add(self.next.get_mut(last, o), sign);
+            add(self.next2.get_mut(last2, o), sign);
             add(&mut self.pos[o * bins + b], sign);
             add(&mut self.items[o], sign);
             let alts = present.iter().filter(|&&a| left[a] > 0).count();
             if alts >= 2 {
+                let h = half(t as f64 / len);
                 for &a in present.iter().filter(|&&a| left[a] > 0) {
-                    let chosen = (a == o) as i32 * sign;
-                    let e = &mut self.rate_pos[a * bins + b];
-                    add(&mut e[0], sign);
-                    add(&mut e[1], chosen);
-                    let e = &mut self.rate_last[last * n + a];
-                    add(&mut e[0], sign);
-                    add(&mut e[1], chosen);
-                    let h = half(t as f64 / len);
-                    let e = &mut self.rate_last_pos[(h * (n + 1) + last) * n + a];
-                    add(&mut e[0], sign);
-                    add(&mut e[1], chosen);
-                    for &j in &packed {
-                        let e = &mut self.rate_packed[j * n + a];
-                        add(&mut e[0], sign);
-                        add(&mut e[1], chosen);
-                    }
-                    for &j in present.iter().filter(|&&j| left[j] > 0 && j != a) {
-                        let e = &mut self.rate_left[j * n + a];
-                        add(&mut e[0], sign);
-                        add(&mut e[1], chosen);
-                    }
+                    let chosen = (a == o) as u32;
+                    add_rate(&mut self.rate_pos[a * bins + b], sign, 1, chosen);
+                    add_rate(self.rate_last.get_mut(last, a), sign, 1, chosen);
+                    add_rate(
+                        self.rate_last_pos.get_mut(h * (n + 1) + last, a),
+                        sign,
+                        1,
+                        chosen,
+                    );
                 }
             }
             left[o] -= 1;
-            if !packed.contains(&o) {
-                packed.push(o);
-            }
             last2 = last;
             last = o + 1;
+        }
+        // A choice step is one with two objects left: up to the second-largest last position.
+        let mut lasts: Vec<usize> = present.iter().map(|&o| last_at[o]).collect();
+        lasts.sort_unstable();
+        let Some(&choice_end) = lasts.len().checked_sub(2).and_then(|i| lasts.get(i)) else {
+            return;
+        };
+        // Where each object's copies are.
+        let mut at: Vec<Vec<usize>> = vec![Vec::new(); present.len()];
+        for (t, &o) in seq.iter().enumerate() {
+            if let Ok(i) = present.binary_search(&o) {
+                at[i].push(t);
+            }
+        }
+        for (ia, &a) in present.iter().enumerate() {
+            for &j in &present {
+                // Rate of a given j still left: steps up to both lasts (at most choice_end).
+                if j != a {
+                    let available = last_at[a].min(last_at[j]) + 1;
+                    let chosen = at[ia].iter().filter(|&&t| t <= last_at[j]).count();
+                    add_rate(
+                        self.rate_left.get_mut(j, a),
+                        sign,
+                        available as u32,
+                        chosen as u32,
+                    );
+                }
+                // Rate of a given j packed: steps after j's first copy, a left, a choice.
+                let end = last_at[a].min(choice_end);
+                if end > first[j] {
+                    let chosen = at[ia]
+                        .iter()
+                        .filter(|&&t| t > first[j] && t <= choice_end)
+                        .count();
+                    add_rate(
+                        self.rate_packed.get_mut(j, a),
+                        sign,
+                        (end - first[j]) as u32,
+                        chosen as u32,
+                    );
+                }
+            }
         }
     }
 
@@ -363,30 +423,39 @@ impl ChoiceModel {
     /// How much more often o's first copy came before j's than after, smoothed like `pair_mean`,
     /// in (-1, 1): `tanh` of half the pair log-odds.
     pub fn lead(&self, o: usize, j: usize) -> f64 {
-        (self.cache.pair[o * self.n + j] / 2.0).tanh()
+        (self.cache.pair.get(o, j) / 2.0).tanh()
     }
 
     /// Recomputes the log tables after the counts or the params changed.
     pub fn refresh(&mut self) {
+        let (q, rate) = self.shares();
+        self.refresh_with(q, rate);
+    }
+
+    /// [`ChoiceModel::refresh`] with the item shares and choice rates given (those of a larger
+    /// model when this one is a part of it, [`ChoiceModel::part`]).
+    fn refresh_with(&mut self, q: Vec<f64>, rate: Vec<f64>) {
         let n = self.n;
         let p = self.params;
         let bins = p.bins.max(1);
-        let (q, rate) = self.shares();
-        let a = p.pair_prior;
-        let mut pair = vec![0.0; n * n];
-        for o in 0..n {
-            for j in 0..n {
-                pair[o * n + j] =
-                    ((self.prec[o * n + j] as f64 + a) / (self.prec[j * n + o] as f64 + a)).ln();
-            }
+        let pair_log =
+            |x: u32, y: u32| ((x as f64 + p.pair_prior) / (y as f64 + p.pair_prior)).ln();
+        let mut pair = Table::new(n, n, pair_log(0, 0));
+        for (o, j, c) in self.prec.cells() {
+            let back = self.prec.get(j, o);
+            pair.set(o, j, pair_log(c, back));
+            pair.set(j, o, pair_log(back, c));
         }
-        let row = |t: &[u32]| -> Vec<f64> {
-            (0..(n + 1) * n)
-                .map(|i| (t[i] as f64 + p.next_prior * q[i % n.max(1)]).ln())
-                .collect()
+        let next_log = |t: &Table<u32>| -> Table<f64> {
+            let log = |c: u32, o: usize| (c as f64 + p.next_prior * q[o]).ln();
+            let mut out = Table::with_absent(t.rows(), n, (0..n).map(|o| log(0, o)).collect());
+            for (s, o, c) in t.cells() {
+                out.set(s, o, log(c, o));
+            }
+            out
         };
-        let next = row(&self.next);
-        let next2 = row(&self.next2);
+        let next = next_log(&self.next);
+        let next2 = next_log(&self.next2);
         let mut pos = vec![0.0; n * bins];
         let mut rate_pos = vec![0.0; n * bins];
         for o in 0..n {
@@ -397,32 +466,68 @@ impl ChoiceModel {
                 rate_pos[o * bins + b] = self.rate_log(self.rate_pos[o * bins + b], rate[o]);
             }
         }
-        let pairs = |t: &[[u32; 2]]| -> Vec<f64> {
-            (0..n * n)
-                .map(|i| self.rate_log(t[i], rate[i % n.max(1)]))
-                .collect()
+        let rate_logs = |t: &Table<[u32; 2]>| -> Table<f64> {
+            let absent = (0..n).map(|o| self.rate_log([0, 0], rate[o])).collect();
+            let mut out = Table::with_absent(t.rows(), n, absent);
+            for (r, o, e) in t.cells() {
+                out.set(r, o, self.rate_log(e, rate[o]));
+            }
+            out
         };
-        let rate_packed = pairs(&self.rate_packed);
-        let rate_left = pairs(&self.rate_left);
-        let rate_last = (0..(n + 1) * n)
-            .map(|i| self.rate_log(self.rate_last[i], rate[i % n.max(1)]))
-            .collect();
-        let rate_last_pos = (0..2 * (n + 1) * n)
-            .map(|i| self.rate_log(self.rate_last_pos[i], rate[i % n.max(1)]))
-            .collect();
         self.cache = Cache {
-            rate_last_pos,
+            rate_last_pos: rate_logs(&self.rate_last_pos),
             pair,
             next,
             next2,
             pos,
             rate: rate.iter().map(|r| r.ln()).collect(),
             rate_pos,
-            rate_packed,
-            rate_left,
-            rate_last,
+            rate_packed: rate_logs(&self.rate_packed),
+            rate_left: rate_logs(&self.rate_left),
+            rate_last: rate_logs(&self.rate_last),
             q,
         };
+    }
+
+    /// This model restricted to `objects` (ascending; object `i` of the part is `objects[i]`),
+    /// its logs computed with this model's item shares and choice rates: the same values this
+    /// model's logs have for those objects, for O(objects^2) work.
+    fn part(&self, objects: &[usize], q: &[f64], rate: &[f64]) -> ChoiceModel {
+        let k = objects.len();
+        let bins = self.params.bins.max(1);
+        let state = |s: usize| if s == 0 { 0 } else { objects[s - 1] + 1 };
+        let mut m = ChoiceModel::zeros(k, &self.params);
+        for (a, &ga) in objects.iter().enumerate() {
+            m.items[a] = self.items[ga];
+            m.pos[a * bins..(a + 1) * bins].copy_from_slice(&self.pos[ga * bins..(ga + 1) * bins]);
+            m.rate_pos[a * bins..(a + 1) * bins]
+                .copy_from_slice(&self.rate_pos[ga * bins..(ga + 1) * bins]);
+            for (b, &gb) in objects.iter().enumerate() {
+                m.prec.set(a, b, self.prec.get(ga, gb));
+                m.rate_packed.set(a, b, self.rate_packed.get(ga, gb));
+                m.rate_left.set(a, b, self.rate_left.get(ga, gb));
+            }
+        }
+        for s in 0..=k {
+            for (o, &go) in objects.iter().enumerate() {
+                m.next.set(s, o, self.next.get(state(s), go));
+                m.next2.set(s, o, self.next2.get(state(s), go));
+                m.rate_last.set(s, o, self.rate_last.get(state(s), go));
+                for h in 0..2 {
+                    let e = self.rate_last_pos.get(h * (self.n + 1) + state(s), go);
+                    m.rate_last_pos.set(h * (k + 1) + s, o, e);
+                }
+            }
+        }
+        m.key = objects.iter().map(|&g| self.key[g]).collect();
+        m.attrs = objects.iter().map(|&g| self.attrs[g]).collect();
+        m.points = objects.iter().map(|&g| self.points[g]).collect();
+        m.scale = self.scale;
+        m.refresh_with(
+            objects.iter().map(|&g| q[g]).collect(),
+            objects.iter().map(|&g| rate[g]).collect(),
+        );
+        m
     }
 
     /// Features of every alternative (into `out`), from the cached log tables.
@@ -435,29 +540,29 @@ impl ChoiceModel {
         let np = v.packed.len().max(1) as f64;
         let at = self.step_attributes(v);
         for (i, &(o, left)) in v.alts.iter().enumerate() {
-            let row = &c.pair[o * n..(o + 1) * n];
             let (mut s, mut rl) = (0.0, 0.0);
             let (mut pmin, mut rlmax) = (0.0f64, 0.0f64);
             for &(j, _) in v.alts {
                 if j != o {
-                    s += row[j];
-                    rl += c.rate_left[j * n + o];
-                    pmin = pmin.min(row[j]);
-                    rlmax = rlmax.max(c.rate_left[j * n + o]);
+                    let (pair, rate_left) = (c.pair.get(o, j), c.rate_left.get(j, o));
+                    s += pair;
+                    rl += rate_left;
+                    pmin = pmin.min(pair);
+                    rlmax = rlmax.max(rate_left);
                 }
             }
             let (mut done, mut rp) = (0.0, 0.0);
             for &j in v.packed {
-                done += c.pair[j * n + o];
-                rp += c.rate_packed[j * n + o];
+                done += c.pair.get(j, o);
+                rp += c.rate_packed.get(j, o);
             }
             let km = (k.max(2) - 1) as f64;
             let f = [
                 s / km,
                 s,
                 done / np,
-                c.next[v.last * n + o],
-                c.next2[v.last2 * n + o],
+                c.next.get(v.last, o),
+                c.next2.get(v.last2, o),
                 c.pos[o * bins + b],
                 (o + 1 == v.last) as u8 as f64,
                 (left as f64).ln(),
@@ -467,8 +572,8 @@ impl ChoiceModel {
                 c.rate_pos[o * bins + b],
                 rp / np,
                 rl / km,
-                c.rate_last[v.last * n + o],
-                c.rate_last_pos[(half(v.x) * (n + 1) + v.last) * n + o],
+                c.rate_last.get(v.last, o),
+                c.rate_last_pos.get(half(v.x) * (n + 1) + v.last, o),
                 pmin,
                 rlmax,
                 0.0,
@@ -637,10 +742,10 @@ impl ChoiceModel {
                 mix[s - 1].iter().map(|&(o, w)| (o + 1, w)).collect()
             }
         };
-        // t: old table with `rows` rows (objects, or states when `states`) and n columns.
-        let ext = |t: &[f64], blocks: usize, states: bool| -> Vec<f64> {
+        // t: old table of `blocks` blocks of rows (objects, or states when `states`).
+        let ext = |t: &Table<f64>, blocks: usize, states: bool| -> Table<f64> {
             let (rows_old, rows_new) = if states { (n + 1, m + 1) } else { (n, m) };
-            let mut out = vec![0.0; blocks * rows_new * m];
+            let mut out = Table::new(blocks * rows_new, m, 0.0);
             for b in 0..blocks {
                 for r in 0..rows_new {
                     let rm = if states { smix(r) } else { mix[r].clone() };
@@ -648,10 +753,10 @@ impl ChoiceModel {
                         let mut v = 0.0;
                         for &(ro, wr) in &rm {
                             for &(co, wc) in &mix[c] {
-                                v += wr * wc * t[(b * rows_old + ro) * n + co];
+                                v += wr * wc * t.get(b * rows_old + ro, co);
                             }
                         }
-                        out[(b * rows_new + r) * m + c] = v;
+                        out.set(b * rows_new + r, c, v);
                     }
                 }
             }
@@ -687,22 +792,27 @@ impl ChoiceModel {
             e.pos[o * bins..(o + 1) * bins].copy_from_slice(&self.pos[o * bins..(o + 1) * bins]);
             e.rate_pos[o * bins..(o + 1) * bins]
                 .copy_from_slice(&self.rate_pos[o * bins..(o + 1) * bins]);
-            for j in 0..n {
-                e.prec[o * m + j] = self.prec[o * n + j];
-                e.rate_packed[o * m + j] = self.rate_packed[o * n + j];
-                e.rate_left[o * m + j] = self.rate_left[o * n + j];
+        }
+        for (o, j, c) in self.prec.cells() {
+            e.prec.set(o, j, c);
+        }
+        for (t, out) in [
+            (&self.rate_packed, &mut e.rate_packed),
+            (&self.rate_left, &mut e.rate_left),
+            (&self.rate_last, &mut e.rate_last),
+        ] {
+            for (r, o, c) in t.cells() {
+                out.set(r, o, c);
             }
         }
-        for s in 0..=n {
-            for o in 0..n {
-                e.next[s * m + o] = self.next[s * n + o];
-                e.next2[s * m + o] = self.next2[s * n + o];
-                e.rate_last[s * m + o] = self.rate_last[s * n + o];
-                for h in 0..2 {
-                    e.rate_last_pos[(h * (m + 1) + s) * m + o] =
-                        self.rate_last_pos[(h * (n + 1) + s) * n + o];
-                }
+        for (t, out) in [(&self.next, &mut e.next), (&self.next2, &mut e.next2)] {
+            for (s, o, c) in t.cells() {
+                out.set(s, o, c);
             }
+        }
+        for (r, o, c) in self.rate_last_pos.cells() {
+            let (h, s) = (r / (n + 1), r % (n + 1));
+            e.rate_last_pos.set(h * (m + 1) + s, o, c);
         }
         e.cache = Cache {
             pair: ext(&c.pair, 1, false),
@@ -719,7 +829,7 @@ impl ChoiceModel {
         };
         // An object's pair log-odds with itself is 0, also for a borrowed one.
         for o in n..m {
-            e.cache.pair[o * m + o] = 0.0;
+            e.cache.pair.set(o, o, 0.0);
         }
         e
     }
@@ -801,18 +911,27 @@ impl ChoiceModel {
         }
         m.set_attributes(attrs);
         // Features of every training step with at least two distinct objects left, from the
-        // tables without the step's own order.
+        // tables without the step's own order: the model restricted to the order's objects,
+        // with the order's counts taken out (what the whole model's logs would be, for
+        // O(objects of the order^2) instead of O(n^2) per order).
         let mut feats: Vec<[f64; D]> = Vec::new();
         let mut steps: Vec<(usize, usize)> = Vec::new(); // (start in feats, chosen offset)
-        let mut counts = vec![0u32; n];
         let mut alts = Vec::new();
         let mut rk = Vec::new();
         let mut packed = Vec::new();
-        for seq in sequences {
-            m.count(seq, -1);
-            m.refresh();
-            counts.iter_mut().for_each(|c| *c = 0);
-            for &o in seq {
+        for whole in sequences {
+            m.count(whole, -1);
+            let (q, rate) = m.shares();
+            let mut objects = whole.clone();
+            objects.sort_unstable();
+            objects.dedup();
+            let part = m.part(&objects, &q, &rate);
+            let seq: Vec<usize> = whole
+                .iter()
+                .filter_map(|o| objects.binary_search(o).ok())
+                .collect();
+            let mut counts = vec![0u32; objects.len()];
+            for &o in &seq {
                 counts[o] += 1;
             }
             packed.clear();
@@ -827,7 +946,7 @@ impl ChoiceModel {
                         .map(|(o, &c)| (o, c)),
                 );
                 if alts.len() >= 2 {
-                    ranks(&alts, key, &mut rk);
+                    ranks(&alts, &part.key, &mut rk);
                     let v = StepView {
                         last,
                         last2,
@@ -837,7 +956,7 @@ impl ChoiceModel {
                         packed: &packed,
                     };
                     let start = feats.len();
-                    m.features(&v, &mut feats);
+                    part.features(&v, &mut feats);
                     let chosen = alts.iter().position(|a| a.0 == o).unwrap_or(0);
                     steps.push((start, chosen));
                 }
@@ -848,7 +967,7 @@ impl ChoiceModel {
                 last2 = last;
                 last = o + 1;
             }
-            m.count(seq, 1);
+            m.count(whole, 1);
         }
         m.refresh();
         steps.push((feats.len(), 0));

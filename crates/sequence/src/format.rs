@@ -38,6 +38,7 @@
 use crate::chain::{Catalog, Chain, Pair, START};
 use crate::choice::{ChoiceModel, FEATURES};
 use crate::model::{fallback_order, Model, ObjectStats, TrainParams, TrainingSummary};
+use crate::table::Table;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -200,50 +201,42 @@ impl From<Model> for ModelFile {
                 m.catalog.names[s - 1].clone()
             }
         };
-        let table = |t: &[u32], rows: usize, from: &dyn Fn(usize) -> String| {
-            let mut out = Vec::new();
-            for r in 0..rows {
-                for o in 0..n {
-                    let c = t[r * n + o];
-                    if c > 0 {
-                        out.push(Count {
-                            from: from(r),
-                            to: m.catalog.names[o].clone(),
-                            count: c,
-                        });
-                    }
-                }
-            }
-            out
+        let table = |t: &Table<u32>, from: &dyn Fn(usize) -> String| {
+            t.cells()
+                .into_iter()
+                .filter(|e| e.2 > 0)
+                .map(|(r, o, count)| Count {
+                    from: from(r),
+                    to: m.catalog.names[o].clone(),
+                    count,
+                })
+                .collect()
         };
         let c = &m.choice;
         let bins = c.params.bins.max(1);
-        let rates = |t: &[[u32; 2]], rows: usize, from: &dyn Fn(usize) -> String| {
-            let mut out = Vec::new();
-            for r in 0..rows {
-                for o in 0..n {
-                    let [available, chosen] = t[r * n + o];
-                    if available > 0 {
-                        out.push(Rate {
-                            from: from(r),
-                            to: m.catalog.names[o].clone(),
-                            available,
-                            chosen,
-                        });
-                    }
-                }
-            }
-            out
-        };
+        // Rows `rows` of `t` (a block of `rate_last_pos`, or all of another table).
+        let rates =
+            |t: &Table<[u32; 2]>, rows: std::ops::Range<usize>, from: &dyn Fn(usize) -> String| {
+                t.cells()
+                    .into_iter()
+                    .filter(|e| e.2[0] > 0 && rows.contains(&e.0))
+                    .map(|(r, o, [available, chosen])| Rate {
+                        from: from(r - rows.start),
+                        to: m.catalog.names[o].clone(),
+                        available,
+                        chosen,
+                    })
+                    .collect()
+            };
         let choice = ChoiceFile {
             weights: FEATURES
                 .iter()
                 .zip(c.weights)
                 .map(|(k, v)| (k.to_string(), round(v)))
                 .collect(),
-            precedes: table(&c.prec, n, &|r| m.catalog.names[r].clone()),
-            next: table(&c.next, n + 1, &state_name),
-            next2: table(&c.next2, n + 1, &state_name),
+            precedes: table(&c.prec, &|r| m.catalog.names[r].clone()),
+            next: table(&c.next, &state_name),
+            next2: table(&c.next2, &state_name),
             positions: (0..n)
                 .map(|o| Positions {
                     name: m.catalog.names[o].clone(),
@@ -256,13 +249,17 @@ impl From<Model> for ModelFile {
                     bins: c.rate_pos[o * bins..(o + 1) * bins].to_vec(),
                 })
                 .collect(),
-            rate_packed: rates(&c.rate_packed, n, &|r| m.catalog.names[r].clone()),
-            rate_left: rates(&c.rate_left, n, &|r| m.catalog.names[r].clone()),
-            rate_last: rates(&c.rate_last, n + 1, &state_name),
-            rate_last_pos: c
-                .rate_last_pos
-                .chunks((n + 1) * n)
-                .map(|t| rates(t, n + 1, &state_name))
+            rate_packed: rates(&c.rate_packed, 0..n, &|r| m.catalog.names[r].clone()),
+            rate_left: rates(&c.rate_left, 0..n, &|r| m.catalog.names[r].clone()),
+            rate_last: rates(&c.rate_last, 0..n + 1, &state_name),
+            rate_last_pos: (0..2)
+                .map(|h| {
+                    rates(
+                        &c.rate_last_pos,
+                        h * (n + 1)..(h + 1) * (n + 1),
+                        &state_name,
+                    )
+                })
                 .collect(),
         };
         ModelFile {
@@ -351,7 +348,7 @@ impl TryFrom<ModelFile> for Model {
         for c in &f.choice.precedes {
             let a = object(&c.from, "choice.precedes")?;
             let b = object(&c.to, "choice.precedes")?;
-            choice.prec[a * n + b] = c.count;
+            choice.prec.set(a, b, c.count);
         }
         for (t, what, table) in [
             (&f.choice.next, "choice.next", &mut choice.next),
@@ -360,7 +357,7 @@ impl TryFrom<ModelFile> for Model {
             for c in t {
                 let s = state(&c.from, what)?;
                 let o = object(&c.to, what)?;
-                table[s * n + o] = c.count;
+                table.set(s, o, c.count);
             }
         }
         // Per object, one entry per progress bin; the object's index, once the count fits.
@@ -397,13 +394,13 @@ impl TryFrom<ModelFile> for Model {
             for r in t {
                 let a = object(&r.from, what)?;
                 let b = object(&r.to, what)?;
-                table[a * n + b] = [r.available, r.chosen];
+                table.set(a, b, [r.available, r.chosen]);
             }
         }
         for r in &f.choice.rate_last {
             let s = state(&r.from, "choice.rate_last")?;
             let o = object(&r.to, "choice.rate_last")?;
-            choice.rate_last[s * n + o] = [r.available, r.chosen];
+            choice.rate_last.set(s, o, [r.available, r.chosen]);
         }
         if f.choice.rate_last_pos.len() > 2 {
             return Err("choice.rate_last_pos: more than two halves".into());
@@ -412,7 +409,9 @@ impl TryFrom<ModelFile> for Model {
             for r in t {
                 let s = state(&r.from, "choice.rate_last_pos")?;
                 let o = object(&r.to, "choice.rate_last_pos")?;
-                choice.rate_last_pos[(h * (n + 1) + s) * n + o] = [r.available, r.chosen];
+                choice
+                    .rate_last_pos
+                    .set(h * (n + 1) + s, o, [r.available, r.chosen]);
             }
         }
         let mut objects = vec![None; n];
@@ -513,7 +512,7 @@ mod tests {
         let m = Model::from_json(&v.to_string()).unwrap();
         let d = crate::choice::ATTRIBUTE_FEATURES;
         assert!(m.choice.weights[d - 3..].iter().all(|&x| x == 0.0));
-        assert!(m.choice.rate_last_pos.iter().all(|e| *e == [0, 0]));
+        assert!(m.choice.rate_last_pos.cells().iter().all(|e| e.2 == [0, 0]));
     }
 
     #[test]

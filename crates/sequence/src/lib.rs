@@ -19,6 +19,7 @@
 //! - [`optim`]: the L-BFGS minimiser of the two-sample test's logistic regression.
 //! - [`svg`]: the chain as a picture.
 //! - [`synth`]: synthetic catalogs for scale tests.
+//! - [`table`]: the choice model's tables, dense while small, sparse (cells seen) when large.
 //!
 //! The planner node calls [`Model::builtin`] or [`Model::load`], then [`Model::plan_with`] (or
 //! [`Model::plan`] with a method name).
@@ -36,6 +37,7 @@ pub mod optim;
 pub mod plan;
 pub mod svg;
 pub mod synth;
+pub mod table;
 mod walker;
 
 pub use choice::ChoiceParams;

@@ -233,16 +233,15 @@ impl ChoiceModel {
             for o in 0..k {
                 let go = global[o];
                 let like = s.checked_sub(1).map_or(0.0, |l| like[l * k + o]);
-                let base = wt[w::NEXT] * c.next[gs * n + go]
+                let base = wt[w::NEXT] * c.next.get(gs, go)
                     + wt[w::SAME] * ((s == o + 1) as u8 as f64)
-                    + wt[w::RATE_LAST] * c.rate_last[gs * n + go]
+                    + wt[w::RATE_LAST] * c.rate_last.get(gs, go)
                     + wt[w::A + 12] * like;
                 for h in 0..2 {
                     by_last[(h * (k + 1) + s) * k + o] = fixed[o]
-                        + (base
-                            + wt[w::RATE_LAST_POS] * c.rate_last_pos[(h * (n + 1) + gs) * n + go]);
+                        + (base + wt[w::RATE_LAST_POS] * c.rate_last_pos.get(h * (n + 1) + gs, go));
                 }
-                by_last2[s * k + o] = wt[w::NEXT2] * c.next2[gs * n + go];
+                by_last2[s * k + o] = wt[w::NEXT2] * c.next2.get(gs, go);
             }
         }
         let mut by_bin = vec![0.0; bins * k];
@@ -259,10 +258,10 @@ impl ChoiceModel {
         for a in 0..k {
             for b in 0..k {
                 let (ga, gb) = (global[a], global[b]);
-                pair[a * k + b] = c.pair[ga * n + gb];
-                rate_left[b * k + a] = c.rate_left[ga * n + gb];
-                per_packed[a * k + b] = wt[w::PAIR_DONE] * c.pair[ga * n + gb]
-                    + wt[w::RATE_PACKED] * c.rate_packed[ga * n + gb];
+                pair[a * k + b] = c.pair.get(ga, gb);
+                rate_left[b * k + a] = c.rate_left.get(ga, gb);
+                per_packed[a * k + b] = wt[w::PAIR_DONE] * c.pair.get(ga, gb)
+                    + wt[w::RATE_PACKED] * c.rate_packed.get(ga, gb);
             }
         }
         let key: Vec<f64> = global.iter().map(|&g| self.key[g]).collect();
