@@ -295,40 +295,49 @@ impl ChoiceModel {
 
     /// Adds (`sign` = 1) or takes out (-1) one order's counts. The choice rates given another
     /// object packed or left are counted from first and last positions, O(objects^2) per order
-    /// instead of O(steps x objects^2).
+    /// instead of O(steps x objects^2); the order's objects are indexed locally, so an order
+    /// costs nothing per object of the catalog.
     fn count(&mut self, seq: &[usize], sign: i32) {
         let n = self.n;
         let bins = self.params.bins.max(1);
-        let mut first = vec![usize::MAX; n];
-        let mut last_at = vec![0usize; n];
-        let mut left = vec![0u32; n];
-        for (t, &o) in seq.iter().enumerate() {
-            left[o] += 1;
-            last_at[o] = t;
-            if first[o] == usize::MAX {
-                first[o] = t;
+        let mut present = seq.to_vec();
+        present.sort_unstable();
+        present.dedup();
+        let k = present.len();
+        // Per local object (index into `present`).
+        let local: Vec<usize> = seq
+            .iter()
+            .filter_map(|o| present.binary_search(o).ok())
+            .collect();
+        let mut first = vec![usize::MAX; k];
+        let mut last_at = vec![0usize; k];
+        let mut left = vec![0u32; k];
+        for (t, &l) in local.iter().enumerate() {
+            left[l] += 1;
+            last_at[l] = t;
+            if first[l] == usize::MAX {
+                first[l] = t;
             }
         }
-        let present: Vec<usize> = (0..n).filter(|&o| first[o] != usize::MAX).collect();
-        for &o in &present {
-            for &j in &present {
-                if first[o] < first[j] {
+        for (lo, &o) in present.iter().enumerate() {
+            for (lj, &j) in present.iter().enumerate() {
+                if first[lo] < first[lj] {
                     add(self.prec.get_mut(o, j), sign);
                 }
             }
         }
         let (mut last, mut last2) = (0, 0);
         let len = seq.len() as f64;
-        for (t, &o) in seq.iter().enumerate() {
+        for (t, (&o, &lo)) in seq.iter().zip(&local).enumerate() {
             let b = bin_of(t as f64 / len, bins);
             add(self.next.get_mut(last, o), sign);
             add(self.next2.get_mut(last2, o), sign);
             add(&mut self.pos[o * bins + b], sign);
             add(&mut self.items[o], sign);
-            let alts = present.iter().filter(|&&a| left[a] > 0).count();
+            let alts = left.iter().filter(|&&c| c > 0).count();
             if alts >= 2 {
                 let h = half(t as f64 / len);
-                for &a in present.iter().filter(|&&a| left[a] > 0) {
+                for (&a, _) in present.iter().zip(&left).filter(|e| *e.1 > 0) {
                     let chosen = (a == o) as u32;
                     add_rate(&mut self.rate_pos[a * bins + b], sign, 1, chosen);
                     add_rate(self.rate_last.get_mut(last, a), sign, 1, chosen);
@@ -340,29 +349,27 @@ impl ChoiceModel {
                     );
                 }
             }
-            left[o] -= 1;
+            left[lo] -= 1;
             last2 = last;
             last = o + 1;
         }
         // A choice step is one with two objects left: up to the second-largest last position.
-        let mut lasts: Vec<usize> = present.iter().map(|&o| last_at[o]).collect();
+        let mut lasts = last_at.clone();
         lasts.sort_unstable();
         let Some(&choice_end) = lasts.len().checked_sub(2).and_then(|i| lasts.get(i)) else {
             return;
         };
         // Where each object's copies are.
-        let mut at: Vec<Vec<usize>> = vec![Vec::new(); present.len()];
-        for (t, &o) in seq.iter().enumerate() {
-            if let Ok(i) = present.binary_search(&o) {
-                at[i].push(t);
-            }
+        let mut at: Vec<Vec<usize>> = vec![Vec::new(); k];
+        for (t, &l) in local.iter().enumerate() {
+            at[l].push(t);
         }
         for (ia, &a) in present.iter().enumerate() {
-            for &j in &present {
+            for (ij, &j) in present.iter().enumerate() {
                 // Rate of a given j still left: steps up to both lasts (at most choice_end).
                 if j != a {
-                    let available = last_at[a].min(last_at[j]) + 1;
-                    let chosen = at[ia].iter().filter(|&&t| t <= last_at[j]).count();
+                    let available = last_at[ia].min(last_at[ij]) + 1;
+                    let chosen = at[ia].iter().filter(|&&t| t <= last_at[ij]).count();
                     add_rate(
                         self.rate_left.get_mut(j, a),
                         sign,
@@ -371,16 +378,16 @@ impl ChoiceModel {
                     );
                 }
                 // Rate of a given j packed: steps after j's first copy, a left, a choice.
-                let end = last_at[a].min(choice_end);
-                if end > first[j] {
+                let end = last_at[ia].min(choice_end);
+                if end > first[ij] {
                     let chosen = at[ia]
                         .iter()
-                        .filter(|&&t| t > first[j] && t <= choice_end)
+                        .filter(|&&t| t > first[ij] && t <= choice_end)
                         .count();
                     add_rate(
                         self.rate_packed.get_mut(j, a),
                         sign,
-                        (end - first[j]) as u32,
+                        (end - first[ij]) as u32,
                         chosen as u32,
                     );
                 }
@@ -393,7 +400,13 @@ impl ChoiceModel {
         let n = self.n;
         let bins = self.params.bins.max(1);
         let total: f64 = self.items.iter().map(|&c| c as f64).sum::<f64>().max(1.0);
-        let q = self.items.iter().map(|&c| c as f64 / total).collect();
+        // An object no order in the tables has (left out with the only order that has it)
+        // counts as one item, so that its transitions are rare, not impossible (ln 0).
+        let q = self
+            .items
+            .iter()
+            .map(|&c| c.max(1) as f64 / total)
+            .collect();
         let (mut av, mut ch) = (0.0, 0.0);
         for e in &self.rate_pos {
             av += e[0] as f64;

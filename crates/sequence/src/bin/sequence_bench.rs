@@ -1,7 +1,12 @@
 //! Benchmarks of the sequence library (run with `--release`): dataset loading, training,
 //! planning one 24-object order, and planning at synthetic catalog scale with peak memory.
 //!
-//! `cargo run --release -p sequence --bin sequence_bench [-- --dataset DIR]`
+//! `cargo run --release -p sequence --bin sequence_bench [-- --dataset DIR] [--only PARTS]`
+//!
+//! `--only` runs some parts, comma-separated: `dataset` (loading and training on BoxED),
+//! `orders` (one 24-object order by every method), `medoid` (the default method at catalog
+//! scale), `train` (chain and choice model trained at catalog scale), `chain` (the chain's
+//! methods at catalog scale). Default: all.
 
 use boxed::dataset;
 use sequence::{synth, train, Method, Model, TrainParams};
@@ -70,6 +75,17 @@ fn dataset_dir() -> Option<PathBuf> {
     }
 }
 
+/// Whether `part` is to run (see `--only` in the module doc).
+fn runs(part: &str) -> bool {
+    let args: Vec<String> = std::env::args().collect();
+    match args.iter().position(|a| a == "--only") {
+        Some(i) => args
+            .get(i + 1)
+            .is_some_and(|list| list.split(',').any(|p| p == part)),
+        None => true,
+    }
+}
+
 fn counts_of(model: &Model, items: &[String]) -> Vec<u32> {
     let mut c = vec![0u32; model.catalog.len()];
     for i in items {
@@ -92,7 +108,7 @@ fn main() -> ExitCode {
 
 fn run() -> Result<(), String> {
     println!("sequence_bench (release build expected; medians)");
-    let model = if let Some(dir) = dataset_dir() {
+    let model = if let Some(dir) = dataset_dir().filter(|_| runs("dataset")) {
         let load = |options| {
             dataset::load_dataset(&dir, options)
                 .map_err(|e| format!("loading the BoxED dataset from {}: {e}", dir.display()))
@@ -137,11 +153,27 @@ fn run() -> Result<(), String> {
         println!("train chain + choice model:          {:.1} ms", t * 1e3);
         train(&demos, &TrainParams::default())
     } else {
-        println!("no dataset found: using the built-in model");
+        println!("no dataset found (or not asked for): using the built-in model");
         Model::builtin()
     };
 
-    // One order with every object of the catalog once (24 objects).
+    if runs("orders") {
+        orders(&model);
+    }
+    if runs("medoid") {
+        medoid_at_scale();
+    }
+    if runs("train") {
+        train_at_scale();
+    }
+    if runs("chain") {
+        chain_at_scale();
+    }
+    Ok(())
+}
+
+/// One order with every object of the catalog once (24 objects), by every method.
+fn orders(model: &Model) {
     let items: Vec<String> = model.catalog.names.clone();
     let counts = counts_of(&model, &items);
     println!(
@@ -170,7 +202,10 @@ fn run() -> Result<(), String> {
             t2 * 1e6
         );
     }
+}
 
+/// The default method on synthetic catalogs.
+fn medoid_at_scale() {
     println!(
         "\nthe default method ({}) at catalog scale: choice tables counted from 2,000 synthetic \
          orders, the built-in model's weights (not fitted at these sizes):",
@@ -221,7 +256,49 @@ fn run() -> Result<(), String> {
             peak_since(base)
         );
     }
+}
 
+/// Training the chain and the choice model (counted and fitted) on synthetic catalogs.
+fn train_at_scale() {
+    println!(
+        "\ntrain chain + choice model (counted and fitted) on 2,000 synthetic orders \
+         (support 0.005):"
+    );
+    println!(
+        "  {:>7} {:>6} {:>9} {:>10} {:>14}",
+        "objects", "order", "train s", "peak MB", "choice cells"
+    );
+    for &(objects, order) in &[(1000, 25), (10000, 25), (10000, 50)] {
+        let demos = synth::demonstrations(objects, 2000, order, 8, 7);
+        let params = TrainParams {
+            support_threshold: 0.005,
+            ..Default::default()
+        };
+        let base = reset_peak();
+        let s = Instant::now();
+        let m = train(&demos, &params);
+        let secs = s.elapsed().as_secs_f64();
+        let c = &m.choice;
+        let cells = c.prec.stored()
+            + c.next.stored()
+            + c.next2.stored()
+            + c.rate_packed.stored()
+            + c.rate_left.stored()
+            + c.rate_last.stored()
+            + c.rate_last_pos.stored();
+        println!(
+            "  {:>7} {:>6} {:>9.2} {:>10.0} {:>14}",
+            objects,
+            order,
+            secs,
+            peak_since(base),
+            cells
+        );
+    }
+}
+
+/// The chain's methods on synthetic catalogs.
+fn chain_at_scale() {
     println!("\nsynthetic catalogs (random-walk demonstrations, 8 successors; support 0.005):");
     println!(
         "  {:>7} {:>6} {:>6} {:>9} {:>10} {:>10} {:>10} {:>10} {:>11}",
@@ -284,5 +361,4 @@ fn run() -> Result<(), String> {
         "(peak MB = heap allocated while planning, beyond the model itself; dense10 MB = what"
     );
     println!(" precomputing 10 transition levels for every state would take)");
-    Ok(())
 }
