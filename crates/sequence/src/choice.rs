@@ -1135,6 +1135,75 @@ impl Stepper for &ChoiceModel {
 mod tests {
     use super::*;
 
+    /// The choice-rate tables given j packed / left, counted step by step (the definition).
+    fn rates_by_steps(seq: &[usize], n: usize) -> (Vec<[u32; 2]>, Vec<[u32; 2]>) {
+        let (mut packed_t, mut left_t) = (vec![[0; 2]; n * n], vec![[0; 2]; n * n]);
+        let mut left = vec![0u32; n];
+        seq.iter().for_each(|&o| left[o] += 1);
+        let mut packed: Vec<usize> = Vec::new();
+        for &o in seq {
+            let alive: Vec<usize> = (0..n).filter(|&a| left[a] > 0).collect();
+            if alive.len() >= 2 {
+                for &a in &alive {
+                    let chosen = (a == o) as u32;
+                    for &j in &packed {
+                        add_rate(&mut packed_t[j * n + a], 1, 1, chosen);
+                    }
+                    for &j in alive.iter().filter(|&&j| j != a) {
+                        add_rate(&mut left_t[j * n + a], 1, 1, chosen);
+                    }
+                }
+            }
+            left[o] -= 1;
+            if !packed.contains(&o) {
+                packed.push(o);
+            }
+        }
+        (packed_t, left_t)
+    }
+
+    #[test]
+    fn rates_counted_from_first_and_last_positions_are_those_of_every_step() {
+        let orders = [
+            vec![2, 0, 0, 1, 3, 1, 4],
+            vec![4, 4, 4],
+            vec![1, 3, 3, 0, 2, 2, 4, 0],
+            vec![0],
+        ];
+        for seq in orders {
+            let mut m = ChoiceModel::zeros(5, &ChoiceParams::default());
+            m.count(&seq, 1);
+            let (packed, left) = rates_by_steps(&seq, 5);
+            for j in 0..5 {
+                for a in 0..5 {
+                    assert_eq!(
+                        m.rate_packed.get(j, a),
+                        packed[j * 5 + a],
+                        "{seq:?} {j} {a}"
+                    );
+                    assert_eq!(m.rate_left.get(j, a), left[j * 5 + a], "{seq:?} {j} {a}");
+                }
+            }
+            m.count(&seq, -1);
+            assert!(m.rate_packed.cells().iter().all(|e| e.2 == [0, 0]));
+        }
+    }
+
+    #[test]
+    fn an_object_only_one_training_order_has_leaves_the_weights_finite() {
+        // Object 3 is in one order: left out with it, it has no items.
+        let mut seqs: Vec<Vec<usize>> = (0..10).map(|i| vec![i % 3, (i + 1) % 3, 2]).collect();
+        seqs.push(vec![3, 0, 1]);
+        let m = ChoiceModel::fit(
+            &seqs,
+            4,
+            &[0.2, 0.5, 0.8, 0.1],
+            vec![None; 4],
+            &ChoiceParams::default(),
+        );
+        assert!(m.weights.iter().all(|w| w.is_finite()), "{:?}", m.weights);
+    }
+
     #[test]
     fn learns_a_fixed_order_and_copies_together() {
         // Always 2 then 0 then 1, with copies of 0 adjacent.
