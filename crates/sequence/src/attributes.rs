@@ -45,6 +45,9 @@ pub struct Attributes {
     pub shape: ShapeClass,
 }
 
+/// Features of [`Attributes::own`].
+pub const OWN: usize = 7;
+
 /// Coordinates of [`Attributes::point`].
 pub const POINT: usize = 9;
 
@@ -71,6 +74,21 @@ impl Attributes {
     /// Weight (N).
     pub fn weight(&self) -> f64 {
         self.mass * G
+    }
+
+    /// The features of what it is on its own (`a_volume` to `a_can` of
+    /// [`crate::choice::FEATURES`]): the logs of its volume, mass, height and footprint,
+    /// fragile, round, can.
+    pub fn own(&self) -> [f64; OWN] {
+        [
+            self.volume.ln(),
+            self.mass.ln(),
+            self.height.ln(),
+            self.footprint.ln(),
+            self.fragile() as u8 as f64,
+            (self.shape == ShapeClass::Round) as u8 as f64,
+            (self.shape == ShapeClass::Cylinder) as u8 as f64,
+        ]
     }
 
     /// Would its weight exceed what `other` may carry?

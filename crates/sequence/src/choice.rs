@@ -48,7 +48,7 @@
 //! features that behave like those of an unseen order. The model never gives zero probability to
 //! a possible next object, and it only normalises over what is really left.
 
-use crate::attributes::{distance2, Attributes, Scale, POINT};
+use crate::attributes::{distance2, Attributes, Scale, OWN, POINT};
 use crate::beam::{Ctx, Stepper};
 use crate::table::Table;
 use serde::{Deserialize, Serialize};
@@ -162,6 +162,8 @@ pub struct ChoiceModel {
     pub scale: Scale,
     /// Each object's similarity point ([`Attributes::point`]).
     points: Vec<Option<[f64; POINT]>>,
+    /// Each object's own attribute features ([`Attributes::own`]), computed once.
+    own: Vec<Option<[f64; OWN]>>,
     cache: Cache,
 }
 
@@ -287,6 +289,7 @@ impl ChoiceModel {
             attrs: vec![None; n],
             scale: Scale::default(),
             points: vec![None; n],
+            own: vec![None; n],
             cache: Cache::empty(),
         };
         m.refresh();
@@ -535,6 +538,7 @@ impl ChoiceModel {
         m.key = objects.iter().map(|&g| self.key[g]).collect();
         m.attrs = objects.iter().map(|&g| self.attrs[g]).collect();
         m.points = objects.iter().map(|&g| self.points[g]).collect();
+        m.own = objects.iter().map(|&g| self.own[g]).collect();
         m.scale = self.scale;
         m.refresh_with(
             objects.iter().map(|&g| q[g]).collect(),
@@ -617,13 +621,7 @@ impl ChoiceModel {
                     .filter(|&&(j, _)| j != o && self.attrs[j].is_some_and(|b| a.crushes(&b)))
                     .count();
                 let me = &mut f[ATTRIBUTE_FEATURES..];
-                me[0] = a.volume.ln();
-                me[1] = a.mass.ln();
-                me[2] = a.height.ln();
-                me[3] = a.footprint.ln();
-                me[4] = a.fragile() as u8 as f64;
-                me[5] = (a.shape == crate::attributes::ShapeClass::Round) as u8 as f64;
-                me[6] = (a.shape == crate::attributes::ShapeClass::Cylinder) as u8 as f64;
+                me[..OWN].copy_from_slice(&self.own(o).unwrap_or_else(|| a.own()));
                 me[7] = (a.volume >= at.max_volume) as u8 as f64;
                 me[8] = (!a.fragile() && a.mass >= at.max_robust_mass) as u8 as f64;
                 me[9] = at.volume_rank[i];
@@ -718,11 +716,28 @@ impl ChoiceModel {
         } else {
             Scale::of(self.attrs.iter().flatten())
         };
+        self.derive_points();
+    }
+
+    /// Each object's similarity point and own attribute features, from its attributes.
+    fn derive_points(&mut self) {
+        let scale = self.scale;
         self.points = self
             .attrs
             .iter()
-            .map(|a| a.map(|a| a.point(&self.scale)))
+            .map(|a| a.map(|a| a.point(&scale)))
             .collect();
+        self.own = self.attrs.iter().map(|a| a.map(|a| a.own())).collect();
+    }
+
+    /// Object `o`'s own attribute features ([`Attributes::own`]), if it has attributes.
+    pub(crate) fn own(&self, o: usize) -> Option<[f64; OWN]> {
+        let attrs = || self.attrs.get(o).copied().flatten();
+        self.own
+            .get(o)
+            .copied()
+            .flatten()
+            .or_else(|| attrs().map(|a| a.own()))
     }
 
     /// The same model over `n + unseen.len()` objects: object `n + u` is `unseen[u]`, an object
@@ -794,11 +809,7 @@ impl ChoiceModel {
         attrs.extend(unseen.iter().map(|&a| Some(a)));
         e.attrs = attrs;
         e.scale = self.scale;
-        e.points = e
-            .attrs
-            .iter()
-            .map(|a| a.map(|a| a.point(&e.scale)))
-            .collect();
+        e.derive_points();
         // Copy the known counts (restrided) so that the known part of the file stays the same.
         for o in 0..n {
             e.items[o] = self.items[o];

@@ -68,8 +68,27 @@ struct Slot {
     rate_left_max: f64,
 }
 
+#[inline]
+fn when(c: bool, w: f64) -> f64 {
+    if c {
+        w
+    } else {
+        0.0
+    }
+}
+
 /// No local object (in [`Slot::low_j`], [`Slot::high_j`]).
 const NONE: u32 = u32::MAX;
+
+/// In one of an object's sorted lists of the others (`(j, value)`, the extreme first), the
+/// first from `at` on still left: where it is, who, its value (0 when none is left).
+fn first_left(list: &[(u32, f64)], mut at: usize, s: &[Slot]) -> (u32, u32, f64) {
+    while at < list.len() && s[list[at].0 as usize].left == 0 {
+        at += 1;
+    }
+    let (j, v) = list.get(at).copied().unwrap_or((NONE, 0.0));
+    (at as u32, j, v)
+}
 
 /// Where a walk stands.
 #[derive(Clone, Default)]
@@ -86,6 +105,9 @@ struct State {
     n_packed: usize,
     /// Objects left that have attributes.
     with_attrs: usize,
+    /// The largest volume and robust mass of what is left ([`Walker::attribute_maxes`]).
+    max_volume: f64,
+    max_robust: f64,
     min_packed_limit: f64,
 }
 
@@ -105,11 +127,7 @@ pub(crate) struct Walker<'a> {
     by_last2: Vec<f64>,
     /// `[bin][o]`: pos, rate_pos, weighted.
     by_bin: Vec<f64>,
-    /// Local `k x k` tables: pair log-odds `[o][j]`, ...
-    pair: Vec<f64>,
-    /// `[o][j]`: the rate of o given j left (transposed, so that o's row is contiguous).
-    rate_left: Vec<f64>,
-    /// `[j][o]`: what o's sums over what is left hold of j (one line per j, read when j goes).
+    /// Local `k x k` tables: `[j][o]`: what o's sums over what is left hold of j (one line per j, read when j goes).
     with_left: Vec<WithLeft>,
     /// `[j][o]`: w.pair_done pair[j][o] + w.rate_packed rate_packed[j][o].
     per_packed: Vec<f64>,
@@ -118,9 +136,9 @@ pub(crate) struct Walker<'a> {
     /// Per o (from `list_at[o]` to `list_at[o + 1]`): the others j with a negative pair
     /// log-odds, most negative first (`lows`), and with a positive rate given j left, largest
     /// first (`highs`).
-    lows: Vec<u32>,
+    lows: Vec<(u32, f64)>,
     lows_at: Vec<usize>,
-    highs: Vec<u32>,
+    highs: Vec<(u32, f64)>,
     highs_at: Vec<usize>,
     volume: Vec<Option<f64>>,
     /// Per local object, what the comparisons read of its attributes.
@@ -194,16 +212,7 @@ impl ChoiceModel {
         let fixed: Vec<f64> = (0..k)
             .map(|l| {
                 let mut f = wt[w::RATE] * c.rate[global[l]];
-                if let Some(a) = &attrs[l] {
-                    let own = [
-                        a.volume.ln(),
-                        a.mass.ln(),
-                        a.height.ln(),
-                        a.footprint.ln(),
-                        a.fragile() as u8 as f64,
-                        (a.shape == crate::attributes::ShapeClass::Round) as u8 as f64,
-                        (a.shape == crate::attributes::ShapeClass::Cylinder) as u8 as f64,
-                    ];
+                if let Some(own) = self.own(global[l]) {
                     for (i, v) in own.iter().enumerate() {
                         f += wt[w::A + i] * v;
                     }
@@ -266,13 +275,35 @@ impl ChoiceModel {
         }
         let key: Vec<f64> = global.iter().map(|&g| self.key[g]).collect();
         let volume: Vec<Option<f64>> = attrs.iter().map(|a| a.map(|a| a.volume)).collect();
+        let lattr: Vec<LocalAttr> = attrs
+            .iter()
+            .map(|a| match a {
+                Some(a) => LocalAttr {
+                    has: true,
+                    volume: a.volume,
+                    robust_mass: if a.fragile() {
+                        f64::NEG_INFINITY
+                    } else {
+                        a.mass
+                    },
+                    weight: a.weight(),
+                    load_limit: a.load_limit.unwrap_or(f64::INFINITY),
+                },
+                None => LocalAttr {
+                    has: false,
+                    volume: 0.0,
+                    robust_mass: f64::NEG_INFINITY,
+                    weight: 0.0,
+                    load_limit: f64::INFINITY,
+                },
+            })
+            .collect();
         let mut with_left = Vec::with_capacity(k * k);
         for j in 0..k {
             for o in 0..k {
-                let crush = match (&attrs[o], &attrs[j]) {
-                    (Some(x), Some(y)) => x.crushes(y) as u8 as f64,
-                    _ => 0.0,
-                };
+                // Attributes::crushes: o's weight over j's load limit (infinite if robust).
+                let (x, y) = (&lattr[o], &lattr[j]);
+                let crush = (x.has && y.has && x.weight > y.load_limit) as u8 as f64;
                 with_left.push(WithLeft {
                     pair: pair[o * k + j],
                     per_left: wt[w::PAIR_MEAN] * pair[o * k + j]
@@ -296,8 +327,8 @@ impl ChoiceModel {
                     .filter(|&j| j != o && pair[o * k + j] < 0.0)
                     .map(|j| (pair[o * k + j], j)),
             );
-            list.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            lows.extend(list.iter().map(|e| e.1 as u32));
+            list.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            lows.extend(list.iter().map(|e| (e.1 as u32, e.0)));
             lows_at.push(lows.len());
             list.clear();
             list.extend(
@@ -305,8 +336,8 @@ impl ChoiceModel {
                     .filter(|&j| j != o && rate_left[o * k + j] > 0.0)
                     .map(|j| (rate_left[o * k + j], j)),
             );
-            list.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-            highs.extend(list.iter().map(|e| e.1 as u32));
+            list.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+            highs.extend(list.iter().map(|e| (e.1 as u32, e.0)));
             highs_at.push(highs.len());
         }
         let max_copies = counts.iter().copied().max().unwrap_or(0) as usize;
@@ -327,8 +358,6 @@ impl ChoiceModel {
             by_last,
             by_last2,
             by_bin,
-            pair,
-            rate_left,
             with_left,
             per_packed,
             ln,
@@ -337,29 +366,7 @@ impl ChoiceModel {
             highs,
             highs_at,
             volume,
-            lattr: attrs
-                .iter()
-                .map(|a| match a {
-                    Some(a) => LocalAttr {
-                        has: true,
-                        volume: a.volume,
-                        robust_mass: if a.fragile() {
-                            f64::NEG_INFINITY
-                        } else {
-                            a.mass
-                        },
-                        weight: a.weight(),
-                        load_limit: a.load_limit.unwrap_or(f64::INFINITY),
-                    },
-                    None => LocalAttr {
-                        has: false,
-                        volume: 0.0,
-                        robust_mass: f64::NEG_INFINITY,
-                        weight: 0.0,
-                        load_limit: f64::INFINITY,
-                    },
-                })
-                .collect(),
+            lattr,
             start: State::default(),
             now: State::default(),
             utility: Vec::with_capacity(k),
@@ -386,6 +393,8 @@ impl ChoiceModel {
             n_packed: 0,
             with_attrs: 0,
             min_packed_limit: f64::INFINITY,
+            max_volume: f64::MIN,
+            max_robust: f64::NEG_INFINITY,
         };
         for &h in history {
             let l = state_local(h);
@@ -410,6 +419,7 @@ impl ChoiceModel {
         for &o in &st.alive.clone() {
             wk.refresh_extremes(&mut st, o);
         }
+        (st.max_volume, st.max_robust) = wk.attribute_maxes(&st.alive);
         wk.start = st.clone();
         wk.now = st;
         wk
@@ -431,27 +441,39 @@ impl Walker<'_> {
     }
 
     /// The minimum pair log-odds and maximum rate over the others left, from o's sorted
-    /// lists: skip what has gone, then read the first one left.
+    /// lists.
     fn refresh_extremes(&self, st: &mut State, o: usize) {
-        let k = self.k;
+        self.refresh_low(st, o);
+        self.refresh_high(st, o);
+    }
+
+    /// o's minimum pair log-odds over the others left (what `pair_min` reads).
+    fn refresh_low(&self, st: &mut State, o: usize) {
         let lows = &self.lows[self.lows_at[o]..self.lows_at[o + 1]];
-        let mut i = st.s[o].low_at as usize;
-        while i < lows.len() && st.s[lows[i] as usize].left == 0 {
-            i += 1;
-        }
-        st.s[o].low_at = i as u32;
-        st.s[o].low_j = lows.get(i).copied().unwrap_or(NONE);
-        st.s[o].pair_min = lows.get(i).map_or(0.0, |&j| self.pair[o * k + j as usize]);
+        let (at, j, v) = first_left(lows, st.s[o].low_at as usize, &st.s);
+        let s = &mut st.s[o];
+        (s.low_at, s.low_j, s.pair_min) = (at, j, v);
+    }
+
+    /// o's maximum rate given another object left (what `rate_left_max` reads).
+    fn refresh_high(&self, st: &mut State, o: usize) {
         let highs = &self.highs[self.highs_at[o]..self.highs_at[o + 1]];
-        let mut i = st.s[o].high_at as usize;
-        while i < highs.len() && st.s[highs[i] as usize].left == 0 {
-            i += 1;
+        let (at, j, v) = first_left(highs, st.s[o].high_at as usize, &st.s);
+        let s = &mut st.s[o];
+        (s.high_at, s.high_j, s.rate_left_max) = (at, j, v);
+    }
+
+    /// The largest volume and robust mass (-infinity if none) of `alive` that have attributes.
+    fn attribute_maxes(&self, alive: &[usize]) -> (f64, f64) {
+        let (mut max_volume, mut max_robust) = (f64::MIN, f64::NEG_INFINITY);
+        for &o in alive {
+            let a = &self.lattr[o];
+            if a.has {
+                max_volume = max_volume.max(a.volume);
+                max_robust = max_robust.max(a.robust_mass);
+            }
         }
-        st.s[o].high_at = i as u32;
-        st.s[o].high_j = highs.get(i).copied().unwrap_or(NONE);
-        st.s[o].rate_left_max = highs
-            .get(i)
-            .map_or(0.0, |&j| self.rate_left[o * k + j as usize]);
+        (max_volume, max_robust)
     }
 
     /// Marks local object `o` packed (its first copy).
@@ -498,14 +520,7 @@ impl Walker<'_> {
         };
         let b = bin_of(x, self.bins);
         let h = (x >= 0.5) as usize;
-        let (mut max_volume, mut max_robust) = (f64::MIN, f64::NEG_INFINITY);
-        for &o in &st.alive {
-            let a = &self.lattr[o];
-            if a.has {
-                max_volume = max_volume.max(a.volume);
-                max_robust = max_robust.max(a.robust_mass);
-            }
-        }
+        let (max_volume, mut max_robust) = (st.max_volume, st.max_robust);
         if max_robust == f64::NEG_INFINITY {
             max_robust = f64::INFINITY;
         }
@@ -539,10 +554,11 @@ impl Walker<'_> {
                 + wt[w::RATE_LEFT_MAX] * st.s[o].rate_left_max;
             let a = &self.lattr[o];
             if a.has {
-                u += wt[w::A + 7] * ((a.volume >= max_volume) as u8 as f64)
-                    + wt[w::A + 8] * ((a.robust_mass >= max_robust) as u8 as f64)
+                // `w [c]` as `if c { w } else { 0 }`: the same sum (0 and -0 add alike).
+                u += when(a.volume >= max_volume, wt[w::A + 7])
+                    + when(a.robust_mass >= max_robust, wt[w::A + 8])
                     + w_vrank * st.s[o].before_volume as f64
-                    + wt[w::A + 11] * ((a.weight > st.min_packed_limit) as u8 as f64);
+                    + when(a.weight > st.min_packed_limit, wt[w::A + 11]);
             }
             max = max.max(u);
             self.utility.push(u);
@@ -594,6 +610,10 @@ impl Walker<'_> {
             st.alive.remove(i);
         }
         st.with_attrs -= self.volume[j].is_some() as usize;
+        let a = &self.lattr[j];
+        if a.has && (a.volume == st.max_volume || a.robust_mass == st.max_robust) {
+            (st.max_volume, st.max_robust) = self.attribute_maxes(&st.alive);
+        }
         let gone = &self.with_left[j * k..][..k];
         for i in 0..st.alive.len() {
             let o = st.alive[i];
@@ -602,8 +622,12 @@ impl Walker<'_> {
             s.per_left -= t.per_left;
             s.before -= t.ahead;
             s.before_volume -= t.ahead_volume;
-            if s.low_j == j as u32 || s.high_j == j as u32 {
-                self.refresh_extremes(st, o);
+            let (low, high) = (s.low_j == j as u32, s.high_j == j as u32);
+            if low {
+                self.refresh_low(st, o);
+            }
+            if high {
+                self.refresh_high(st, o);
             }
         }
     }
