@@ -317,22 +317,25 @@ impl Model {
             list.extend((0..k).filter(|&l| !seen[l]));
             firsts.push((list, appeared));
         }
-        // The pairs of a sample in which the first comes before the second (each once).
-        fn pairs(
-            (list, appeared): &(Vec<usize>, usize),
-        ) -> impl Iterator<Item = (usize, usize)> + '_ {
-            (0..*appeared).flat_map(move |x| list[x + 1..].iter().map(move |&b| (list[x], b)))
-        }
-        // m[i][j] = samples in which i comes before j; a sample's score sums m over its pairs.
+        // m[i][j] = samples in which i comes before j (each pair of a sample once: the first
+        // `appeared` of its list, each before all that follow it).
         let mut m = vec![0u32; k * k];
-        for f in &firsts {
-            for (a, b) in pairs(f) {
-                m[a * k + b] += 1;
+        for (list, appeared) in &firsts {
+            for (x, &a) in list[..*appeared].iter().enumerate() {
+                let row = &mut m[a * k..(a + 1) * k];
+                for &b in &list[x + 1..] {
+                    row[b] += 1;
+                }
             }
         }
+        // A sample's score sums m over its pairs.
         let mut best = (0u64, usize::MAX);
-        for (s, f) in firsts.iter().enumerate() {
-            let score: u64 = pairs(f).map(|(a, b)| m[a * k + b] as u64).sum();
+        for (s, (list, appeared)) in firsts.iter().enumerate() {
+            let mut score = 0u64;
+            for (x, &a) in list[..*appeared].iter().enumerate() {
+                let row = &m[a * k..(a + 1) * k];
+                score += list[x + 1..].iter().map(|&b| row[b] as u64).sum::<u64>();
+            }
             if best.1 == usize::MAX || score > best.0 {
                 best = (score, s);
             }

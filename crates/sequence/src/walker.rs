@@ -565,7 +565,9 @@ impl Walker<'_> {
         }
         let mut z = 0.0;
         for u in &mut self.utility {
-            *u = (*u - max).exp();
+            // exp(0) = 1 (the most likely object) without the call.
+            let d = *u - max;
+            *u = if d == 0.0 { 1.0 } else { d.exp() };
             z += *u;
         }
         out.extend(
