@@ -777,10 +777,10 @@ impl ChoiceModel {
             for b in 0..blocks {
                 for r in 0..rows_new {
                     let rm = if states { smix(r) } else { mix[r].clone() };
-                    for c in 0..m {
+                    for (c, cm) in mix.iter().enumerate() {
                         let mut v = 0.0;
                         for &(ro, wr) in &rm {
-                            for &(co, wc) in &mix[c] {
+                            for &(co, wc) in cm {
                                 v += wr * wc * t.get(b * rows_old + ro, co);
                             }
                         }

@@ -175,7 +175,7 @@ fn run() -> Result<(), String> {
 /// One order with every object of the catalog once (24 objects), by every method.
 fn orders(model: &Model) {
     let items: Vec<String> = model.catalog.names.clone();
-    let counts = counts_of(&model, &items);
+    let counts = counts_of(model, &items);
     println!(
         "\none {}-object order: median (min) of plan_indices, median of plan with names:",
         items.len()
