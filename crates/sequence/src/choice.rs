@@ -40,12 +40,16 @@
 //! ([`ChoiceModel::extended`]), and its attribute features from its own entry.
 //!
 //! `n[o<j]` = training orders in which o's first copy precedes j's; `c[s -> o]` = transitions;
-//! `q(o)` = o's share of all items; `h[o][b]` = o's items at progress bin b of `B` (progress
-//! `x` = objects packed / order size). Training counts the tables (linear in the data) and fits
+//! `q(o)` = o's share of all items (at least one item's); `h[o][b]` = o's items at progress
+//! bin b of `B` (progress `x` = objects packed / order size). Training counts the tables
+//! (linear in the data) and fits
 //! the few weights `w` by Newton's method on the conditional log-likelihood (convex, L2 penalty,
 //! deterministic). While fitting, each training order's features are computed from the tables
 //! **without that order's own counts** (leave-one-order-out), so the weights are fitted on
-//! features that behave like those of an unseen order. The model never gives zero probability to
+//! features that behave like those of an unseen order; they are read from the model restricted
+//! to the order's objects, so an order costs O(its objects^2), not O(n^2). The pair and state
+//! tables are [`Table`]s: arrays for a small catalog, only the cells training saw for a large
+//! one (a cell never seen has its column's log). The model never gives zero probability to
 //! a possible next object, and it only normalises over what is really left.
 
 use crate::attributes::{distance2, Attributes, Scale, OWN, POINT};

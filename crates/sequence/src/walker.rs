@@ -127,7 +127,8 @@ pub(crate) struct Walker<'a> {
     by_last2: Vec<f64>,
     /// `[bin][o]`: pos, rate_pos, weighted.
     by_bin: Vec<f64>,
-    /// Local `k x k` tables: `[j][o]`: what o's sums over what is left hold of j (one line per j, read when j goes).
+    /// Local `k x k` tables: `[j][o]`: what o's sums over what is left hold of j (one line per
+    /// j, read when j goes).
     with_left: Vec<WithLeft>,
     /// `[j][o]`: w.pair_done pair[j][o] + w.rate_packed rate_packed[j][o].
     per_packed: Vec<f64>,
@@ -135,7 +136,7 @@ pub(crate) struct Walker<'a> {
     ln: Vec<f64>,
     /// Per o (from `list_at[o]` to `list_at[o + 1]`): the others j with a negative pair
     /// log-odds, most negative first (`lows`), and with a positive rate given j left, largest
-    /// first (`highs`).
+    /// first (`highs`), each with its value.
     lows: Vec<(u32, f64)>,
     lows_at: Vec<usize>,
     highs: Vec<(u32, f64)>,
