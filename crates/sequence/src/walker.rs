@@ -51,6 +51,9 @@ struct Slot {
     /// left is: it holds the minimum / maximum.
     low_at: u32,
     high_at: u32,
+    /// The others left that hold the minimum / maximum (`NONE` if no one).
+    low_j: u32,
+    high_j: u32,
     packed: bool,
     /// Sum over the other objects left of the pair log-odds (`pair_sum`) ...
     pair_left: f64,
@@ -63,6 +66,28 @@ struct Slot {
     /// min(0, min pair log-odds over the others left), max(0, max rate given j left).
     pair_min: f64,
     rate_left_max: f64,
+}
+
+#[inline]
+fn when(c: bool, w: f64) -> f64 {
+    if c {
+        w
+    } else {
+        0.0
+    }
+}
+
+/// No local object (in [`Slot::low_j`], [`Slot::high_j`]).
+const NONE: u32 = u32::MAX;
+
+/// In one of an object's sorted lists of the others (`(j, value)`, the extreme first), the
+/// first from `at` on still left: where it is, who, its value (0 when none is left).
+fn first_left(list: &[(u32, f64)], mut at: usize, s: &[Slot]) -> (u32, u32, f64) {
+    while at < list.len() && s[list[at].0 as usize].left == 0 {
+        at += 1;
+    }
+    let (j, v) = list.get(at).copied().unwrap_or((NONE, 0.0));
+    (at as u32, j, v)
 }
 
 /// Where a walk stands.
@@ -80,6 +105,9 @@ struct State {
     n_packed: usize,
     /// Objects left that have attributes.
     with_attrs: usize,
+    /// The largest volume and robust mass of what is left ([`Walker::attribute_maxes`]).
+    max_volume: f64,
+    max_robust: f64,
     min_packed_limit: f64,
 }
 
@@ -91,34 +119,27 @@ pub(crate) struct Walker<'a> {
     k: usize,
     total: usize,
     bins: usize,
-    /// Per local object: the terms that never change (rate, the object's own attributes).
-    fixed: Vec<f64>,
-    /// `[half][last state][o]`: next, same, rate_last, rate_last_pos, a_like_last, weighted.
+    /// `[half][last state][o]`: the terms that never change (rate, the object's own
+    /// attributes) plus next, same, rate_last, rate_last_pos, a_like_last, weighted (the first
+    /// sum of the utility, done once here).
     by_last: Vec<f64>,
     /// `[last2 state][o]`: next2, weighted.
     by_last2: Vec<f64>,
     /// `[bin][o]`: pos, rate_pos, weighted.
     by_bin: Vec<f64>,
-    /// Local `k x k` tables: pair log-odds `[o][j]`, ...
-    pair: Vec<f64>,
-    /// `[o][j]`: the rate of o given j left (transposed, so that o's row is contiguous).
-    rate_left: Vec<f64>,
-    /// `[o][j]`: w.pair_mean pair + w.rate_left rate_left[j][o] + w.a_crushes_left [o crushes j]
-    /// (a term of the sum over what is left, before dividing by its size).
-    per_left: Vec<f64>,
+    /// Local `k x k` tables: `[j][o]`: what o's sums over what is left hold of j (one line per
+    /// j, read when j goes).
+    with_left: Vec<WithLeft>,
     /// `[j][o]`: w.pair_done pair[j][o] + w.rate_packed rate_packed[j][o].
     per_packed: Vec<f64>,
     /// w.copies ln(copies), for each number of copies up to the most in the order.
     ln: Vec<f64>,
-    /// `[j][o]`: 1 if j ranks before o by mean position (then index) / by volume.
-    ahead: Vec<u32>,
-    ahead_volume: Vec<u32>,
     /// Per o (from `list_at[o]` to `list_at[o + 1]`): the others j with a negative pair
     /// log-odds, most negative first (`lows`), and with a positive rate given j left, largest
-    /// first (`highs`).
-    lows: Vec<u32>,
+    /// first (`highs`), each with its value.
+    lows: Vec<(u32, f64)>,
     lows_at: Vec<usize>,
-    highs: Vec<u32>,
+    highs: Vec<(u32, f64)>,
     highs_at: Vec<usize>,
     volume: Vec<Option<f64>>,
     /// Per local object, what the comparisons read of its attributes.
@@ -132,6 +153,20 @@ pub(crate) struct Walker<'a> {
     at_start: bool,
 }
 
+/// The terms of object o's sums over what is left that another object j adds (see
+/// [`Walker::with_left`]).
+#[derive(Clone, Copy, Default)]
+struct WithLeft {
+    /// pair log-odds of o before j.
+    pair: f64,
+    /// w.pair_mean pair + w.rate_left (rate of o given j left) + w.a_crushes_left [o crushes j]
+    /// (a term of the sum over what is left, before dividing by its size).
+    per_left: f64,
+    /// 1 if j ranks before o by mean position (then index) / by volume.
+    ahead: u32,
+    ahead_volume: u32,
+}
+
 /// An object's attributes as the walker's comparisons read them.
 #[derive(Clone, Copy)]
 struct LocalAttr {
@@ -140,6 +175,8 @@ struct LocalAttr {
     /// Its mass if robust, -infinity if fragile.
     robust_mass: f64,
     weight: f64,
+    /// Its load limit, infinite if robust.
+    load_limit: f64,
 }
 
 impl ChoiceModel {
@@ -176,16 +213,7 @@ impl ChoiceModel {
         let fixed: Vec<f64> = (0..k)
             .map(|l| {
                 let mut f = wt[w::RATE] * c.rate[global[l]];
-                if let Some(a) = &attrs[l] {
-                    let own = [
-                        a.volume.ln(),
-                        a.mass.ln(),
-                        a.height.ln(),
-                        a.footprint.ln(),
-                        a.fragile() as u8 as f64,
-                        (a.shape == crate::attributes::ShapeClass::Round) as u8 as f64,
-                        (a.shape == crate::attributes::ShapeClass::Cylinder) as u8 as f64,
-                    ];
+                if let Some(own) = self.own(global[l]) {
                     for (i, v) in own.iter().enumerate() {
                         f += wt[w::A + i] * v;
                     }
@@ -194,25 +222,36 @@ impl ChoiceModel {
             })
             .collect();
         let gstate = |s: usize| if s == 0 { 0 } else { global[s - 1] + 1 };
+        // a_like_last of o after l (symmetric: the distance is).
+        let mut like = vec![0.0; k * k];
+        for l in 0..k {
+            for o in l + 1..k {
+                if let (Some(p), Some(q)) = (points[l], points[o]) {
+                    let v = (-distance2(&p, &q) / 2.0).exp();
+                    like[l * k + o] = v;
+                    like[o * k + l] = v;
+                }
+            }
+            if let Some(p) = points[l] {
+                like[l * k + l] = (-distance2(&p, &p) / 2.0).exp();
+            }
+        }
         let mut by_last = vec![0.0; 2 * (k + 1) * k];
         let mut by_last2 = vec![0.0; (k + 1) * k];
         for s in 0..=k {
             let gs = gstate(s);
             for o in 0..k {
                 let go = global[o];
-                let like = match (s.checked_sub(1).and_then(|l| points[l]), points[o]) {
-                    (Some(p), Some(q)) if attrs[o].is_some() => (-distance2(&p, &q) / 2.0).exp(),
-                    _ => 0.0,
-                };
-                let base = wt[w::NEXT] * c.next[gs * n + go]
+                let like = s.checked_sub(1).map_or(0.0, |l| like[l * k + o]);
+                let base = wt[w::NEXT] * c.next.get(gs, go)
                     + wt[w::SAME] * ((s == o + 1) as u8 as f64)
-                    + wt[w::RATE_LAST] * c.rate_last[gs * n + go]
+                    + wt[w::RATE_LAST] * c.rate_last.get(gs, go)
                     + wt[w::A + 12] * like;
                 for h in 0..2 {
-                    by_last[(h * (k + 1) + s) * k + o] =
-                        base + wt[w::RATE_LAST_POS] * c.rate_last_pos[(h * (n + 1) + gs) * n + go];
+                    by_last[(h * (k + 1) + s) * k + o] = fixed[o]
+                        + (base + wt[w::RATE_LAST_POS] * c.rate_last_pos.get(h * (n + 1) + gs, go));
                 }
-                by_last2[s * k + o] = wt[w::NEXT2] * c.next2[gs * n + go];
+                by_last2[s * k + o] = wt[w::NEXT2] * c.next2.get(gs, go);
             }
         }
         let mut by_bin = vec![0.0; bins * k];
@@ -229,35 +268,54 @@ impl ChoiceModel {
         for a in 0..k {
             for b in 0..k {
                 let (ga, gb) = (global[a], global[b]);
-                pair[a * k + b] = c.pair[ga * n + gb];
-                rate_left[b * k + a] = c.rate_left[ga * n + gb];
-                per_packed[a * k + b] = wt[w::PAIR_DONE] * c.pair[ga * n + gb]
-                    + wt[w::RATE_PACKED] * c.rate_packed[ga * n + gb];
-            }
-        }
-        let mut per_left = vec![0.0; k * k];
-        for o in 0..k {
-            for j in 0..k {
-                let crush = match (&attrs[o], &attrs[j]) {
-                    (Some(x), Some(y)) => x.crushes(y) as u8 as f64,
-                    _ => 0.0,
-                };
-                per_left[o * k + j] = wt[w::PAIR_MEAN] * pair[o * k + j]
-                    + wt[w::RATE_LEFT] * rate_left[o * k + j]
-                    + wt[w::A + 10] * crush;
+                pair[a * k + b] = c.pair.get(ga, gb);
+                rate_left[b * k + a] = c.rate_left.get(ga, gb);
+                per_packed[a * k + b] = wt[w::PAIR_DONE] * c.pair.get(ga, gb)
+                    + wt[w::RATE_PACKED] * c.rate_packed.get(ga, gb);
             }
         }
         let key: Vec<f64> = global.iter().map(|&g| self.key[g]).collect();
         let volume: Vec<Option<f64>> = attrs.iter().map(|a| a.map(|a| a.volume)).collect();
-        let mut ahead = vec![0u32; k * k];
-        let mut ahead_volume = vec![0u32; k * k];
+        let lattr: Vec<LocalAttr> = attrs
+            .iter()
+            .map(|a| match a {
+                Some(a) => LocalAttr {
+                    has: true,
+                    volume: a.volume,
+                    robust_mass: if a.fragile() {
+                        f64::NEG_INFINITY
+                    } else {
+                        a.mass
+                    },
+                    weight: a.weight(),
+                    load_limit: a.load_limit.unwrap_or(f64::INFINITY),
+                },
+                None => LocalAttr {
+                    has: false,
+                    volume: 0.0,
+                    robust_mass: f64::NEG_INFINITY,
+                    weight: 0.0,
+                    load_limit: f64::INFINITY,
+                },
+            })
+            .collect();
+        let mut with_left = Vec::with_capacity(k * k);
         for j in 0..k {
             for o in 0..k {
-                ahead[j * k + o] = key[j].total_cmp(&key[o]).then(j.cmp(&o)).is_lt() as u32;
-                ahead_volume[j * k + o] = match (volume[j], volume[o]) {
-                    (Some(a), Some(b)) => b.total_cmp(&a).then(j.cmp(&o)).is_lt() as u32,
-                    _ => 0,
-                };
+                // Attributes::crushes: o's weight over j's load limit (infinite if robust).
+                let (x, y) = (&lattr[o], &lattr[j]);
+                let crush = (x.has && y.has && x.weight > y.load_limit) as u8 as f64;
+                with_left.push(WithLeft {
+                    pair: pair[o * k + j],
+                    per_left: wt[w::PAIR_MEAN] * pair[o * k + j]
+                        + wt[w::RATE_LEFT] * rate_left[o * k + j]
+                        + wt[w::A + 10] * crush,
+                    ahead: key[j].total_cmp(&key[o]).then(j.cmp(&o)).is_lt() as u32,
+                    ahead_volume: match (volume[j], volume[o]) {
+                        (Some(a), Some(b)) => b.total_cmp(&a).then(j.cmp(&o)).is_lt() as u32,
+                        _ => 0,
+                    },
+                });
             }
         }
         let (mut lows, mut lows_at, mut highs, mut highs_at) =
@@ -270,8 +328,8 @@ impl ChoiceModel {
                     .filter(|&j| j != o && pair[o * k + j] < 0.0)
                     .map(|j| (pair[o * k + j], j)),
             );
-            list.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            lows.extend(list.iter().map(|e| e.1 as u32));
+            list.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            lows.extend(list.iter().map(|e| (e.1 as u32, e.0)));
             lows_at.push(lows.len());
             list.clear();
             list.extend(
@@ -279,8 +337,8 @@ impl ChoiceModel {
                     .filter(|&j| j != o && rate_left[o * k + j] > 0.0)
                     .map(|j| (rate_left[o * k + j], j)),
             );
-            list.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-            highs.extend(list.iter().map(|e| e.1 as u32));
+            list.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+            highs.extend(list.iter().map(|e| (e.1 as u32, e.0)));
             highs_at.push(highs.len());
         }
         let max_copies = counts.iter().copied().max().unwrap_or(0) as usize;
@@ -298,43 +356,18 @@ impl ChoiceModel {
             k,
             total,
             bins,
-            fixed,
             by_last,
             by_last2,
             by_bin,
-            pair,
-            rate_left,
-            per_left,
+            with_left,
             per_packed,
             ln,
-            ahead,
-            ahead_volume,
             lows,
             lows_at,
             highs,
             highs_at,
             volume,
-            lattr: attrs
-                .iter()
-                .map(|a| match a {
-                    Some(a) => LocalAttr {
-                        has: true,
-                        volume: a.volume,
-                        robust_mass: if a.fragile() {
-                            f64::NEG_INFINITY
-                        } else {
-                            a.mass
-                        },
-                        weight: a.weight(),
-                    },
-                    None => LocalAttr {
-                        has: false,
-                        volume: 0.0,
-                        robust_mass: f64::NEG_INFINITY,
-                        weight: 0.0,
-                    },
-                })
-                .collect(),
+            lattr,
             start: State::default(),
             now: State::default(),
             utility: Vec::with_capacity(k),
@@ -361,6 +394,8 @@ impl ChoiceModel {
             n_packed: 0,
             with_attrs: 0,
             min_packed_limit: f64::INFINITY,
+            max_volume: f64::MIN,
+            max_robust: f64::NEG_INFINITY,
         };
         for &h in history {
             let l = state_local(h);
@@ -372,10 +407,12 @@ impl ChoiceModel {
             let o = st.alive[i];
             for &j in &st.alive {
                 if j != o {
-                    st.s[o].pair_left += wk.pair[o * k + j];
-                    st.s[o].per_left += wk.per_left[o * k + j];
-                    st.s[o].before += wk.ahead[j * k + o];
-                    st.s[o].before_volume += wk.ahead_volume[j * k + o];
+                    let t = &wk.with_left[j * k + o];
+                    let s = &mut st.s[o];
+                    s.pair_left += t.pair;
+                    s.per_left += t.per_left;
+                    s.before += t.ahead;
+                    s.before_volume += t.ahead_volume;
                 }
             }
             st.with_attrs += wk.volume[o].is_some() as usize;
@@ -383,6 +420,7 @@ impl ChoiceModel {
         for &o in &st.alive.clone() {
             wk.refresh_extremes(&mut st, o);
         }
+        (st.max_volume, st.max_robust) = wk.attribute_maxes(&st.alive);
         wk.start = st.clone();
         wk.now = st;
         wk
@@ -404,25 +442,39 @@ impl Walker<'_> {
     }
 
     /// The minimum pair log-odds and maximum rate over the others left, from o's sorted
-    /// lists: skip what has gone, then read the first one left.
+    /// lists.
     fn refresh_extremes(&self, st: &mut State, o: usize) {
-        let k = self.k;
+        self.refresh_low(st, o);
+        self.refresh_high(st, o);
+    }
+
+    /// o's minimum pair log-odds over the others left (what `pair_min` reads).
+    fn refresh_low(&self, st: &mut State, o: usize) {
         let lows = &self.lows[self.lows_at[o]..self.lows_at[o + 1]];
-        let mut i = st.s[o].low_at as usize;
-        while i < lows.len() && st.s[lows[i] as usize].left == 0 {
-            i += 1;
-        }
-        st.s[o].low_at = i as u32;
-        st.s[o].pair_min = lows.get(i).map_or(0.0, |&j| self.pair[o * k + j as usize]);
+        let (at, j, v) = first_left(lows, st.s[o].low_at as usize, &st.s);
+        let s = &mut st.s[o];
+        (s.low_at, s.low_j, s.pair_min) = (at, j, v);
+    }
+
+    /// o's maximum rate given another object left (what `rate_left_max` reads).
+    fn refresh_high(&self, st: &mut State, o: usize) {
         let highs = &self.highs[self.highs_at[o]..self.highs_at[o + 1]];
-        let mut i = st.s[o].high_at as usize;
-        while i < highs.len() && st.s[highs[i] as usize].left == 0 {
-            i += 1;
+        let (at, j, v) = first_left(highs, st.s[o].high_at as usize, &st.s);
+        let s = &mut st.s[o];
+        (s.high_at, s.high_j, s.rate_left_max) = (at, j, v);
+    }
+
+    /// The largest volume and robust mass (-infinity if none) of `alive` that have attributes.
+    fn attribute_maxes(&self, alive: &[usize]) -> (f64, f64) {
+        let (mut max_volume, mut max_robust) = (f64::MIN, f64::NEG_INFINITY);
+        for &o in alive {
+            let a = &self.lattr[o];
+            if a.has {
+                max_volume = max_volume.max(a.volume);
+                max_robust = max_robust.max(a.robust_mass);
+            }
         }
-        st.s[o].high_at = i as u32;
-        st.s[o].rate_left_max = highs
-            .get(i)
-            .map_or(0.0, |&j| self.rate_left[o * k + j as usize]);
+        (max_volume, max_robust)
     }
 
     /// Marks local object `o` packed (its first copy).
@@ -432,13 +484,12 @@ impl Walker<'_> {
         }
         st.s[o].packed = true;
         st.n_packed += 1;
-        let k = self.k;
-        for (x, v) in st.s.iter_mut().enumerate() {
-            v.per_packed += self.per_packed[o * k + x];
+        // Only what is left reads per_packed again.
+        let row = &self.per_packed[o * self.k..][..self.k];
+        for &x in &st.alive {
+            st.s[x].per_packed += row[x];
         }
-        if let Some(l) = self.m.attrs[self.global[o]].and_then(|a| a.load_limit) {
-            st.min_packed_limit = st.min_packed_limit.min(l);
-        }
+        st.min_packed_limit = st.min_packed_limit.min(self.lattr[o].load_limit);
     }
 
     /// Copies left in the whole rest of the order.
@@ -470,14 +521,7 @@ impl Walker<'_> {
         };
         let b = bin_of(x, self.bins);
         let h = (x >= 0.5) as usize;
-        let (mut max_volume, mut max_robust) = (f64::MIN, f64::NEG_INFINITY);
-        for &o in &st.alive {
-            let a = &self.lattr[o];
-            if a.has {
-                max_volume = max_volume.max(a.volume);
-                max_robust = max_robust.max(a.robust_mass);
-            }
-        }
+        let (max_volume, mut max_robust) = (st.max_volume, st.max_robust);
         if max_robust == f64::NEG_INFINITY {
             max_robust = f64::INFINITY;
         }
@@ -498,8 +542,7 @@ impl Walker<'_> {
         let mut max = f64::NEG_INFINITY;
         for &o in &st.alive {
             let before = st.s[o].before;
-            let mut u = self.fixed[o]
-                + last_row[o]
+            let mut u = last_row[o]
                 + last2_row[o]
                 + bin_row[o]
                 + wt[w::PAIR_SUM] * st.s[o].pair_left
@@ -512,17 +555,20 @@ impl Walker<'_> {
                 + wt[w::RATE_LEFT_MAX] * st.s[o].rate_left_max;
             let a = &self.lattr[o];
             if a.has {
-                u += wt[w::A + 7] * ((a.volume >= max_volume) as u8 as f64)
-                    + wt[w::A + 8] * ((a.robust_mass >= max_robust) as u8 as f64)
+                // `w [c]` as `if c { w } else { 0 }`: the same sum (0 and -0 add alike).
+                u += when(a.volume >= max_volume, wt[w::A + 7])
+                    + when(a.robust_mass >= max_robust, wt[w::A + 8])
                     + w_vrank * st.s[o].before_volume as f64
-                    + wt[w::A + 11] * ((a.weight > st.min_packed_limit) as u8 as f64);
+                    + when(a.weight > st.min_packed_limit, wt[w::A + 11]);
             }
             max = max.max(u);
             self.utility.push(u);
         }
         let mut z = 0.0;
         for u in &mut self.utility {
-            *u = (*u - max).exp();
+            // exp(0) = 1 (the most likely object) without the call.
+            let d = *u - max;
+            *u = if d == 0.0 { 1.0 } else { d.exp() };
             z += *u;
         }
         out.extend(
@@ -567,20 +613,24 @@ impl Walker<'_> {
             st.alive.remove(i);
         }
         st.with_attrs -= self.volume[j].is_some() as usize;
+        let a = &self.lattr[j];
+        if a.has && (a.volume == st.max_volume || a.robust_mass == st.max_robust) {
+            (st.max_volume, st.max_robust) = self.attribute_maxes(&st.alive);
+        }
+        let gone = &self.with_left[j * k..][..k];
         for i in 0..st.alive.len() {
             let o = st.alive[i];
-            st.s[o].pair_left -= self.pair[o * k + j];
-            st.s[o].per_left -= self.per_left[o * k + j];
-            st.s[o].before -= self.ahead[j * k + o];
-            st.s[o].before_volume -= self.ahead_volume[j * k + o];
-            let holds = |list: &[u32], at: &[usize], i: u32| {
-                list.get(at[o] + i as usize) == Some(&(j as u32))
-                    && (at[o] + (i as usize)) < at[o + 1]
-            };
-            if holds(&self.lows, &self.lows_at, st.s[o].low_at)
-                || holds(&self.highs, &self.highs_at, st.s[o].high_at)
-            {
-                self.refresh_extremes(st, o);
+            let (t, s) = (&gone[o], &mut st.s[o]);
+            s.pair_left -= t.pair;
+            s.per_left -= t.per_left;
+            s.before -= t.ahead;
+            s.before_volume -= t.ahead_volume;
+            let (low, high) = (s.low_j == j as u32, s.high_j == j as u32);
+            if low {
+                self.refresh_low(st, o);
+            }
+            if high {
+                self.refresh_high(st, o);
             }
         }
     }
