@@ -12,27 +12,34 @@ struct DdsLog {
     shown: Option<Level>,
 }
 
-/// Installs the logger for this process (once; later calls keep the first).
-pub fn install(node: &str) {
+/// Installs the logger for this process (once; later calls keep the first). A plain node
+/// without `PACKING_DDS_LOG` installs nothing, so RustDDS makes no log record at all.
+pub fn install(node: &str, secure: bool) {
     let shown = std::env::var("PACKING_DDS_LOG")
         .ok()
         .and_then(|level| level.parse::<Level>().ok());
+    let max_level = match (shown, secure) {
+        (Some(level), _) => level.to_level_filter().max(LevelFilter::Info),
+        (None, true) => LevelFilter::Info,
+        (None, false) => return,
+    };
     let logger = DdsLog {
         node: node.to_string(),
         shown,
     };
     if log::set_boxed_logger(Box::new(logger)).is_ok() {
-        log::set_max_level(shown.map_or(LevelFilter::Info, |l| {
-            l.to_level_filter().max(LevelFilter::Info)
-        }));
+        log::set_max_level(max_level);
     }
+}
+
+fn is_security_target(target: &str) -> bool {
+    target.starts_with("rustdds::discovery::secure_discovery")
+        || target.starts_with("rustdds::security")
 }
 
 /// A refusal by DDS Security that an operator should see.
 pub fn is_security_refusal(target: &str, message: &str) -> bool {
-    let from_security = target.starts_with("rustdds::discovery::secure_discovery")
-        || target.starts_with("rustdds::security");
-    from_security
+    is_security_target(target)
         && [
             "Rejecting",
             "Rejected",
@@ -56,16 +63,15 @@ impl Log for DdsLog {
         if !self.enabled(record.metadata()) {
             return;
         }
-        let message = record.args().to_string();
         if self.shown.is_some_and(|level| record.level() <= level) {
-            eprintln!(
-                "[{}] DDS {} {}: {message}",
-                self.node,
-                record.level(),
-                record.target()
-            );
-        } else if record.level() <= Level::Info && is_security_refusal(record.target(), &message) {
-            eprintln!("[{}] WARN DDS Security: {message}", self.node);
+            let (level, target) = (record.level(), record.target());
+            eprintln!("[{}] DDS {level} {target}: {}", self.node, record.args());
+        } else if record.level() <= Level::Info && is_security_target(record.target()) {
+            // Only security's own records are formatted to be looked at.
+            let message = record.args().to_string();
+            if is_security_refusal(record.target(), &message) {
+                eprintln!("[{}] WARN DDS Security: {message}", self.node);
+            }
         }
     }
 

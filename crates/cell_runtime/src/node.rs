@@ -117,10 +117,10 @@ impl CellNode {
         }
 
         let environment = DdsEnvironment::from_env().map_err(|e| anyhow!(e))?;
-        crate::dds_log::install(&name);
         let security =
             Security::from_vars(|key| std::env::var(key).ok(), ros_args.enclave.as_deref())
                 .map_err(|e| anyhow!("{full_name}: {e}"))?;
+        crate::dds_log::install(&name, matches!(security, Security::Enclave { .. }));
         let context = Context::from_domain_participant(environment.participant(&security)?)
             .map_err(|e| anyhow!("cannot start DDS: {e:?}"))?;
         let node_name =
