@@ -88,6 +88,11 @@ pub struct ObjectOutcome {
     pub turned: bool,
     /// Fragile objects below it (transitively) with their peak load over the episode and limit.
     pub fragile_below: Vec<FragileLoad>,
+    /// Why it is not in the box (`None` when it is): left out, the check that stopped its most
+    /// promising places at its last try ([`placement::Cause::label`]); placed, when it left the
+    /// box ("ended outside at its own placement", "pushed out while <id> was packed", "ended
+    /// outside in the final settle").
+    pub failure: Option<String>,
 }
 
 /// The result of an order.
@@ -221,6 +226,8 @@ struct Run<'a> {
     /// Objects packed in another resting pose than on the table.
     turned: Vec<usize>,
     placer: Placer,
+    /// Why each object is not in the box, once known (see [`ObjectOutcome::failure`]).
+    failure: Vec<Option<String>>,
     /// Debugging: placed objects seen tipped over, and each placed object's rotation at release.
     tipped: Vec<usize>,
     placed_rotation: Vec<Rotation>,
@@ -229,6 +236,7 @@ struct Run<'a> {
 impl<'a> Run<'a> {
     fn new(config: &'a EpisodeConfig, mut cell: Cell, observer: &'a mut dyn Observer) -> Run<'a> {
         motion::go_home(&mut cell);
+        let n = cell.objects.len();
         let monitor = LoadMonitor::new(&cell);
         let joint_names = cell.arm.joints.iter().map(|j| j.name.clone()).collect();
         let mut run = Run {
@@ -244,6 +252,7 @@ impl<'a> Run<'a> {
             held: None,
             turned: Vec::new(),
             placer: Placer::new(config.place.clone()),
+            failure: vec![None; n],
             tipped: Vec::new(),
             placed_rotation: Vec::new(),
         };
@@ -455,16 +464,41 @@ impl<'a> Run<'a> {
         )
     }
 
+    /// Notes the placed objects that have left the box since the last look, and why: the last
+    /// one placed fell out at its own placement, the others were pushed out while packing it.
+    fn note_leavers(&mut self, final_settle: bool) {
+        let Some(&last) = self.placed.last() else {
+            return;
+        };
+        for k in 0..self.placed.len() {
+            let j = self.placed[k];
+            if self.failure[j].is_some()
+                || placement::in_box(&self.cell, j, self.config.place.max_above_rim)
+            {
+                continue;
+            }
+            self.failure[j] = Some(if final_settle {
+                "ended outside in the final settle".to_string()
+            } else if j == last {
+                "ended outside at its own placement".to_string()
+            } else {
+                format!("pushed out while {} was packed", self.cell.objects[last].id)
+            });
+        }
+    }
+
     /// Packs object `i`: `NoRoom` (and the object where it was) when it fits nowhere now.
     fn pick_and_place(&mut self, i: usize) -> Result<Attempt, String> {
+        self.note_leavers(false);
         let axis = self.cell.arm.mount.translation;
         let id = self.cell.objects[i].id.clone();
         // Room at all? Asked before the arm moves, so an object that fits nowhere costs no motion.
-        if let Err(reason) =
-            self.placer
-                .choose(&self.cell, i, &self.placed, &self.book, Search::Any)
+        if let Err(no) = self
+            .placer
+            .choose(&self.cell, i, &self.placed, &self.book, Search::Any)
         {
-            return Ok(Attempt::NoRoom(reason));
+            self.failure[i] = Some(no.cause.label().to_string());
+            return Ok(Attempt::NoRoom(no.reason));
         }
         // Approach from above and grasp.
         let tcp_now = motion::tcp_pose(&self.cell);
@@ -486,14 +520,15 @@ impl<'a> Run<'a> {
             .choose(&self.cell, i, &self.placed, &self.book, Search::Best)
         {
             Ok(p) => p,
-            Err(reason) => {
+            Err(no) => {
+                self.failure[i] = Some(no.cause.label().to_string());
                 // Put it back where it was.
                 self.move_to(plan.tcp, PathKind::Line, &id)?;
                 grasp::release(&mut self.cell, i, joint);
                 self.held = None;
                 self.finger = plan.open;
                 self.move_to(above_pick, PathKind::Line, &id)?;
-                return Ok(Attempt::NoRoom(reason));
+                return Ok(Attempt::NoRoom(no.reason));
             }
         };
         if place.orientation.turned {
@@ -589,6 +624,7 @@ impl<'a> Run<'a> {
                 now.translation
             );
         }
+        self.failure[i] = None;
         self.cell.objects[i].rest = place.orientation.rest;
         placement::commit(&mut self.book, &self.cell, i, &place);
         self.placed.push(i);
@@ -684,7 +720,9 @@ impl<'a> Run<'a> {
             },
             "home",
         );
+        self.note_leavers(false);
         self.wait(self.config.final_settle);
+        self.note_leavers(true);
         let cell = &self.cell;
         let mut order: Vec<usize> = self.placed.clone();
         order.extend((0..cell.objects.len()).filter(|i| !self.placed.contains(i)));
@@ -703,6 +741,11 @@ impl<'a> Run<'a> {
                     above_rim: fit.above_rim,
                     placed,
                     turned: self.turned.contains(&i),
+                    failure: if placed && fit.in_box(max) {
+                        None
+                    } else {
+                        self.failure[i].clone()
+                    },
                     fragile_below: loads::below(cell, i)
                         .into_iter()
                         .filter_map(|f| self.monitor.peak(cell, f))

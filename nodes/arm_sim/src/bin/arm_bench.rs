@@ -86,6 +86,10 @@ struct Args {
     /// Print every order's outcome (objects in the box, box volume filled, reason).
     #[arg(long)]
     verbose: bool,
+    /// Print why objects are not in the box: counts per cause (the check that stopped an object
+    /// left out, or when a placed one left the box), and per object and cause.
+    #[arg(long)]
+    why: bool,
     /// Draw every packed box into this folder (`<policy>_<order>.svg`: from above and from the
     /// side, coloured by packing order, with the rim and what was left out).
     #[arg(long)]
@@ -200,6 +204,7 @@ fn main() -> anyhow::Result<()> {
                         "completed": s.done as f64 / s.orders.max(1) as f64,
                         "fragile_over": s.fragile_over as f64 / s.fragile.max(1) as f64,
                         "wall_s": s.wall_s,
+                        "not_in_box": s.causes.iter().map(|(k, n)| (k.clone(), serde_json::json!(n))).collect::<serde_json::Map<_, _>>(),
                     }),
                 )
             })
@@ -423,14 +428,25 @@ fn packing_outcome(
             } else {
                 r.clone()
             };
-            match reasons.iter_mut().find(|(k, _)| *k == key) {
-                Some(e) => e.1 += 1,
-                None => reasons.push((key, 1)),
-            }
+            count(&mut reasons, key);
         }
         if !reasons.is_empty() {
             let text: Vec<String> = reasons.iter().map(|(k, n)| format!("{k}: {n}")).collect();
             say!(args, "{:<10} failures: {}", "", text.join(", "));
+        }
+        if args.why {
+            let mut text: Vec<String> = stats
+                .causes
+                .iter()
+                .map(|(k, n)| format!("{k}: {n}"))
+                .collect();
+            text.sort();
+            say!(args, "{:<10} not in the box: {}", "", text.join(", "));
+            let mut by_object = stats.by_object.clone();
+            by_object.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+            for ((object, cause), n) in by_object {
+                say!(args, "{:<10}   {n:>3} {object}: {cause}", "");
+            }
         }
         figures.push((name.clone(), stats));
     }
@@ -450,7 +466,19 @@ struct Stats {
     /// Sum of the bounding volumes (m^3) of the objects that ended in the box.
     volume_in_box: f64,
     reasons: Vec<String>,
+    /// Objects not in the box per cause ([`arm_sim::episode::ObjectOutcome::failure`]), and per
+    /// (object name, cause).
+    causes: Vec<(String, usize)>,
+    by_object: Vec<((String, String), usize)>,
     wall_s: f64,
+}
+
+/// Adds one to `key`'s count.
+fn count<K: PartialEq>(counts: &mut Vec<(K, usize)>, key: K) {
+    match counts.iter_mut().find(|(k, _)| *k == key) {
+        Some(e) => e.1 += 1,
+        None => counts.push((key, 1)),
+    }
 }
 
 impl Stats {
@@ -467,6 +495,17 @@ impl Stats {
             OrderOutcome::Failed(r) => self.reasons.push(r.clone()),
         }
         self.objects += out.objects.len();
+        for o in out.objects.iter().filter(|o| !o.in_box) {
+            let cause = match o.failure.as_deref() {
+                None => "unknown".to_string(),
+                Some(c) if c.starts_with("pushed out") => {
+                    "pushed out by a later placement".to_string()
+                }
+                Some(c) => c.to_string(),
+            };
+            count(&mut self.causes, cause.clone());
+            count(&mut self.by_object, (o.name.clone(), cause));
+        }
         let (in_box, below) = out.in_box_count();
         self.in_box += in_box;
         self.below_rim += below;

@@ -220,6 +220,74 @@ struct Candidate {
     carry_bottom: f64,
 }
 
+/// The check that stopped an object's most promising places when none was left: the map checks
+/// in the order they are made (a position that passes one goes on to the next), then parry3d and
+/// the drop test. The bench counts these per object left out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cause {
+    /// No graspable pose, or no footprint fits the inner walls at all.
+    NoPose,
+    /// Every position puts its top more than `max_above_rim` over the rim.
+    TooHigh,
+    /// Low enough somewhere, but never stable there.
+    Unstable,
+    /// Low and stable somewhere, but the fingers had no room beside it.
+    Fingers,
+    /// Passed the map checks somewhere, but out of the arm's reach there.
+    Reach,
+    /// Passed the map checks, but parry3d found it touching a neighbour or a wall.
+    Overlap,
+    /// Passed every check, but it moved, tipped or overloaded something when dropped.
+    Drop,
+}
+
+impl Cause {
+    pub fn label(self) -> &'static str {
+        match self {
+            Cause::NoPose => "no pose fits",
+            Cause::TooHigh => "too high everywhere",
+            Cause::Unstable => "unstable",
+            Cause::Fingers => "no room for the fingers",
+            Cause::Reach => "out of reach",
+            Cause::Overlap => "overlaps (parry3d)",
+            Cause::Drop => "failed the drop test",
+        }
+    }
+}
+
+/// Why a search found no place: the reason for people and the check that stopped it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NoPlace {
+    pub reason: String,
+    pub cause: Cause,
+}
+
+/// Positions turned down by each map check (the first one each failed).
+#[derive(Debug, Clone, Copy, Default)]
+struct Rejections {
+    too_high: usize,
+    unstable: usize,
+    fingers: usize,
+    reach: usize,
+}
+
+impl Rejections {
+    /// The furthest check some position got to and failed.
+    fn cause(&self) -> Cause {
+        if self.reach > 0 {
+            Cause::Reach
+        } else if self.fingers > 0 {
+            Cause::Fingers
+        } else if self.unstable > 0 {
+            Cause::Unstable
+        } else if self.too_high > 0 {
+            Cause::TooHigh
+        } else {
+            Cause::NoPose
+        }
+    }
+}
+
 /// How much searching a call does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Search {
@@ -266,25 +334,31 @@ impl Placer {
         placed: &[usize],
         book: &LoadBook,
         search: Search,
-    ) -> Result<Placement, String> {
+    ) -> Result<Placement, NoPlace> {
         let params = self.params.clone();
         let profiles = self.profiles(cell, obj).to_vec();
         let o = &cell.objects[obj];
         if profiles.is_empty() {
-            return Err(format!(
-                "{} cannot be grasped from the top in any pose (wider than the jaws open)",
-                o.id
-            ));
+            return Err(NoPlace {
+                reason: format!(
+                    "{} cannot be grasped from the top in any pose (wider than the jaws open)",
+                    o.id
+                ),
+                cause: Cause::NoPose,
+            });
         }
         let map = HeightMap::measure(cell, placed);
-        let (candidates, fits_footprint) =
+        let (candidates, fits_footprint, rejections) =
             candidates(cell, obj, &profiles, &map, book, &params, search);
         if candidates.is_empty() {
             log::debug!("{}: no candidate\n{}", cell.objects[obj].id, map.ascii());
-            return Err(if fits_footprint {
-                format!("no room left in the box for {} (box full)", o.id)
-            } else {
-                format!("{} does not fit in the box", o.id)
+            return Err(NoPlace {
+                reason: if fits_footprint {
+                    format!("no room left in the box for {} (box full)", o.id)
+                } else {
+                    format!("{} does not fit in the box", o.id)
+                },
+                cause: rejections.cause(),
             });
         }
         let place = |c: &Candidate, pose: Pose, verdict: Option<Verdict>| {
@@ -349,12 +423,19 @@ impl Placer {
                 fallback = Some(place(c, pose, Some(verdict)));
             }
         }
-        fallback.ok_or_else(|| format!("no stable place left in the box for {} (box full)", o.id))
+        fallback.ok_or_else(|| NoPlace {
+            reason: format!("no stable place left in the box for {} (box full)", o.id),
+            cause: if drops > 0 {
+                Cause::Drop
+            } else {
+                Cause::Overlap
+            },
+        })
     }
 }
 
-/// Every candidate for `obj` over its profiles, best first; and whether any footprint fits the
-/// box at all.
+/// Every candidate for `obj` over its profiles, best first; whether any footprint fits the box at
+/// all; and what the map checks turned down.
 fn candidates(
     cell: &Cell,
     obj: usize,
@@ -363,7 +444,7 @@ fn candidates(
     book: &LoadBook,
     params: &PlaceParams,
     search: Search,
-) -> (Vec<Candidate>, bool) {
+) -> (Vec<Candidate>, bool, Rejections) {
     let (hx, hy, depth) = cell.box_inner();
     let o = &cell.objects[obj];
     let weight = o.spec.mass * 9.81;
@@ -373,8 +454,7 @@ fn candidates(
     let finger_cells = ((FINGER_THICKNESS + 0.002) / CELL).ceil() as i64;
     let mut out = Vec::new();
     let mut fits_footprint = false;
-    // Debugging: candidates dropped by each check (too high, unstable, fingers, reach).
-    let mut dropped = [0usize; 4];
+    let mut dropped = Rejections::default();
     for (oi, p) in profiles.iter().enumerate() {
         let turned = p.rest.angle_between(o.rest) > 1e-3;
         let rectangle = ((p.span[1] - p.span[0] + 1) * (p.span[3] - p.span[2] + 1)) as f64;
@@ -431,7 +511,7 @@ fn candidates(
                     }
                 }
                 if !inside {
-                    dropped[0] += 1;
+                    dropped.too_high += 1;
                     continue;
                 }
                 let top = base + p.height;
@@ -468,11 +548,11 @@ fn candidates(
                         && p.com[1] >= slo[1] - m
                         && p.com[1] <= shi[1] + m);
                 if !stable {
-                    dropped[1] += 1;
+                    dropped.unstable += 1;
                     continue;
                 }
                 if !fingers_fit(map, p, x, y, top, depth, hx, hy) {
-                    dropped[2] += 1;
+                    dropped.fingers += 1;
                     continue;
                 }
                 // Carried in over the rim and whatever stands within 3 cm of its footprint; the
@@ -496,7 +576,7 @@ fn candidates(
                         (carry_bottom + hang) as Real,
                     );
                 if !motion::reaches(cell, tcp) {
-                    dropped[3] += 1;
+                    dropped.reach += 1;
                     continue;
                 }
                 let n = touching.max(1) as f64;
@@ -563,7 +643,7 @@ fn candidates(
                     carry_bottom,
                 });
                 if search == Search::Any && excess == 0.0 {
-                    return (out, true);
+                    return (out, true, dropped);
                 }
             }
         }
@@ -572,10 +652,10 @@ fn candidates(
         "{}: {} candidates; dropped: {} too high, {} unstable, {} no room for the fingers, {} out of reach",
         o.id,
         out.len(),
-        dropped[0],
-        dropped[1],
-        dropped[2],
-        dropped[3]
+        dropped.too_high,
+        dropped.unstable,
+        dropped.fingers,
+        dropped.reach
     );
     // Safe candidates first (by cost); then the least overloading. The sort is stable and the
     // candidates come in a fixed order, so ties always break the same way.
@@ -585,7 +665,7 @@ fn candidates(
             .then(a.excess.total_cmp(&b.excess))
             .then(a.cost.total_cmp(&b.cost))
     });
-    (out, fits_footprint)
+    (out, fits_footprint, dropped)
 }
 
 /// Grid positions along one axis for a footprint whose samples span cells `span` of the body
