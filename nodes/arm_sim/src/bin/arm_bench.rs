@@ -80,6 +80,10 @@ struct Args {
     /// No physics checks of candidate places.
     #[arg(long)]
     no_verify: bool,
+    /// How the best candidates are compared by what they leave the remaining objects: off,
+    /// rollout, spots.
+    #[arg(long, default_value = "off")]
+    lookahead: String,
     /// Print the scene figures as one JSON object on stdout (the tables go to stderr).
     #[arg(long)]
     json: bool,
@@ -116,6 +120,12 @@ fn main() -> anyhow::Result<()> {
     config.cell.seed = args.seed;
     config.place.max_above_rim = args.max_above_rim;
     config.place.verify = !args.no_verify;
+    config.place.lookahead = match args.lookahead.as_str() {
+        "off" => arm_sim::placement::Lookahead::Off,
+        "rollout" => arm_sim::placement::Lookahead::Rollout,
+        "spots" => arm_sim::placement::Lookahead::LastSpots,
+        other => anyhow::bail!("unknown lookahead `{other}` (off, rollout, spots)"),
+    };
     config
         .place
         .weights

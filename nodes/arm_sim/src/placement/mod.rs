@@ -38,10 +38,12 @@
 
 mod height_map;
 mod load_book;
+pub mod lookahead;
 pub mod verify;
 
 pub use height_map::{HeightMap, Profile, Sample};
 pub use load_book::LoadBook;
+use lookahead::{Block, Pending, Scene};
 pub use verify::Verdict;
 
 use crate::cell::Cell;
@@ -67,6 +69,20 @@ pub const WALL_SLACK: f64 = 0.005;
 /// A finger: thickness across the jaws and width along them (m, `urdf/arm.urdf`).
 pub const FINGER_THICKNESS: f64 = 0.012;
 pub const FINGER_WIDTH: f64 = 0.02;
+
+/// How many of the best distinct candidates the lookahead compares.
+pub const LOOKAHEAD: usize = 8;
+
+/// How the best candidates are compared by what they leave the remaining objects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Lookahead {
+    /// Score order only.
+    Off,
+    /// By the volume a greedy rollout of the remaining objects leaves out ([`lookahead`]).
+    Rollout,
+    /// By the volume of remaining objects whose every place it takes.
+    LastSpots,
+}
 
 /// Cost weights. Lengths in metres, shares 0..1.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -165,6 +181,8 @@ pub struct PlaceParams {
     /// A drop is accepted if the object moved less than this (m) and tilted less than `max_tilt`.
     pub max_move: f64,
     pub max_tilt: f64,
+    /// How the best candidates are compared by what they leave the remaining objects.
+    pub lookahead: Lookahead,
 }
 
 impl Default for PlaceParams {
@@ -177,6 +195,7 @@ impl Default for PlaceParams {
             settle: 0.3,
             max_move: 0.02,
             max_tilt: 15f64.to_radians(),
+            lookahead: Lookahead::Off,
         }
     }
 }
@@ -217,6 +236,8 @@ struct Candidate {
     overloads: Vec<usize>,
     /// Needs a drop test: it does not stand flat on the floor.
     check: bool,
+    /// Stable by the map (on the floor, or enough support under its centre of mass).
+    stable: bool,
     carry_bottom: f64,
 }
 
@@ -302,6 +323,8 @@ pub enum Search {
 pub struct Placer {
     pub params: PlaceParams,
     profiles: Vec<Option<Vec<Profile>>>,
+    /// Each object as the lookahead packs it (its blocks depend only on its shape and the box).
+    pending: Vec<Option<Pending>>,
 }
 
 impl Placer {
@@ -309,7 +332,218 @@ impl Placer {
         Placer {
             params,
             profiles: Vec::new(),
+            pending: Vec::new(),
         }
+    }
+
+    /// Object `obj` as the lookahead packs it: its bounding volume, fragility, and a block for
+    /// each pose turned 0 or 90 degrees, with the last column the arm reaches in that pose.
+    fn pending(&mut self, cell: &Cell, obj: usize, map: &HeightMap) -> Pending {
+        if self.pending.len() < cell.objects.len() {
+            self.pending.resize(cell.objects.len(), None);
+        }
+        if let Some(p) = &self.pending[obj] {
+            return p.clone();
+        }
+        let (hx, hy, _) = cell.box_inner();
+        let mut blocks: Vec<Block> = Vec::new();
+        for p in self.profiles(cell, obj) {
+            let quarter = (p.yaw / std::f64::consts::FRAC_PI_2).round();
+            if (p.yaw - quarter * std::f64::consts::FRAC_PI_2).abs() > 1e-6 {
+                continue;
+            }
+            let ((kx0, kx1), (ky0, ky1)) = k_ranges(map, p, hx, hy);
+            if kx1 < kx0 || ky1 < ky0 {
+                continue;
+            }
+            let far = farthest_reached(cell, map, p, kx0, kx1);
+            let cells = |k: i64, m: i32| (k + m as i64).max(0) as usize;
+            let block = Block {
+                cx: (p.span[1] - p.span[0] + 1) as usize,
+                cy: (p.span[3] - p.span[2] + 1) as usize,
+                height: p.height,
+                columns: (cells(kx0, p.span[0]), cells(far, p.span[1])),
+                rows: (cells(ky0, p.span[2]), cells(ky1, p.span[3])),
+            };
+            if !blocks.contains(&block) {
+                blocks.push(block);
+            }
+        }
+        let o = &cell.objects[obj];
+        let pending = Pending {
+            volume: o.spec.volume(),
+            weight: o.spec.mass * 9.81,
+            capacity: o.spec.load_limit.map(|l| SAFETY * l),
+            blocks,
+        };
+        self.pending[obj] = Some(pending.clone());
+        pending
+    }
+
+    /// Puts first, of the best [`LOOKAHEAD`] distinct candidates, the ones that take the last
+    /// place of no remaining object: each remaining object that has a place now (the map checks,
+    /// as [`Search::Any`]) is searched again in the height map with the candidate's footprint
+    /// raised to its top; the candidate costs the volume of those that lost every place. Its
+    /// near neighbours (same pose, within 2 cm) go with it, the rest keeps its order after them.
+    #[allow(clippy::too_many_arguments)] // the search's inputs, as `candidates` takes them
+    fn by_last_spots(
+        &mut self,
+        cell: &Cell,
+        obj: usize,
+        placed: &[usize],
+        profiles: &[Profile],
+        map: &HeightMap,
+        book: &LoadBook,
+        mut candidates: Vec<Candidate>,
+    ) -> Vec<Candidate> {
+        let params = self.params.clone();
+        let fits = |placer: &mut Placer, f: usize, map: &HeightMap| {
+            let prof = placer.profiles(cell, f);
+            !candidates_for(cell, f, prof, map, book, &params, Search::Any).is_empty()
+        };
+        let fitting: Vec<usize> = (0..cell.objects.len())
+            .filter(|i| *i != obj && !placed.contains(i))
+            .filter(|&i| fits(self, i, map))
+            .collect();
+        if fitting.is_empty() {
+            return candidates;
+        }
+        let near = |a: &Candidate, b: &Candidate| {
+            a.orientation == b.orientation && (a.x - b.x).abs() < 0.02 && (a.y - b.y).abs() < 0.02
+        };
+        let mut picked: Vec<(usize, f64)> = Vec::new();
+        for (k, c) in candidates.iter().enumerate() {
+            if picked.len() >= LOOKAHEAD {
+                break;
+            }
+            if picked.iter().any(|&(j, _)| near(&candidates[j], c)) {
+                continue;
+            }
+            let p = &profiles[c.orientation];
+            let kx = ((c.x - map.origin[0]) / CELL).round() as i64;
+            let ky = ((c.y - map.origin[1]) / CELL).round() as i64;
+            let mut after = map.clone();
+            let (nx, ny) = (map.nx as i64, map.ny as i64);
+            for s in &p.samples {
+                let (ix, iy) = (kx + s.mx as i64, ky + s.my as i64);
+                if ix >= 0 && iy >= 0 && ix < nx && iy < ny {
+                    let i = (ix * ny + iy) as usize;
+                    if c.top > after.height[i] {
+                        after.height[i] = c.top;
+                        after.owner[i] = Some(obj);
+                    }
+                }
+            }
+            let lost: f64 = fitting
+                .iter()
+                .filter(|&&f| !fits(self, f, &after))
+                .map(|&f| cell.objects[f].spec.volume())
+                .sum();
+            picked.push((k, lost));
+            if lost == 0.0 {
+                break;
+            }
+        }
+        log::debug!(
+            "{}: last places taken (m^3) by the best distinct candidates: {:?}",
+            cell.objects[obj].id,
+            picked.iter().map(|&(_, v)| v).collect::<Vec<_>>()
+        );
+        reorder(&mut candidates, &picked, near);
+        candidates
+    }
+
+    /// Puts first, of the best [`LOOKAHEAD`] distinct candidates, the ones after which the
+    /// remaining objects leave the least volume out (see [`lookahead`]); each candidate's near
+    /// neighbours (same pose, within 2 cm) go with it, the rest keeps its order after them.
+    #[allow(clippy::too_many_arguments)] // the search's inputs, as `candidates` takes them
+    fn by_lookahead(
+        &mut self,
+        cell: &Cell,
+        obj: usize,
+        placed: &[usize],
+        profiles: &[Profile],
+        map: &HeightMap,
+        book: &LoadBook,
+        mut candidates: Vec<Candidate>,
+    ) -> Vec<Candidate> {
+        let pending: Vec<Pending> = (0..cell.objects.len())
+            .filter(|i| *i != obj && !placed.contains(i))
+            .map(|i| self.pending(cell, i, map))
+            .collect();
+        if pending.is_empty() {
+            return candidates;
+        }
+        let limit = cell.box_inner().2 + self.params.max_above_rim - 0.001;
+        // The box now: what rests on a fragile object draws on what it may still carry.
+        let mut now = Scene {
+            nx: map.nx,
+            ny: map.ny,
+            height: map.height.clone(),
+            carrier: vec![None; map.height.len()],
+            capacity: Vec::new(),
+        };
+        let mut carrier_of: Vec<(usize, usize)> = Vec::new();
+        for (k, owner) in map.owner.iter().enumerate() {
+            let Some(f) = *owner else { continue };
+            let Some(limit) = cell.objects[f].spec.load_limit else {
+                continue;
+            };
+            let c = match carrier_of.iter().find(|(o, _)| *o == f) {
+                Some(&(_, c)) => c,
+                None => {
+                    now.capacity.push(SAFETY * limit - book.load(f));
+                    carrier_of.push((f, now.capacity.len() - 1));
+                    now.capacity.len() - 1
+                }
+            };
+            now.carrier[k] = Some(c);
+        }
+        let o = &cell.objects[obj];
+        let near = |a: &Candidate, b: &Candidate| {
+            a.orientation == b.orientation && (a.x - b.x).abs() < 0.02 && (a.y - b.y).abs() < 0.02
+        };
+        let mut picked: Vec<(usize, f64)> = Vec::new();
+        for (k, c) in candidates.iter().enumerate() {
+            if picked.len() >= LOOKAHEAD {
+                break;
+            }
+            if picked.iter().any(|&(j, _)| near(&candidates[j], c)) {
+                continue;
+            }
+            let mut scene = now.clone();
+            let supports: Vec<usize> = c
+                .supports
+                .iter()
+                .filter_map(|(s, _)| carrier_of.iter().find(|(f, _)| f == s).map(|&(_, c)| c))
+                .collect();
+            for &s in &supports {
+                scene.capacity[s] -= o.spec.mass * 9.81;
+            }
+            let carrier = match o.spec.load_limit {
+                Some(limit) => {
+                    scene.capacity.push(SAFETY * limit);
+                    Some(scene.capacity.len() - 1)
+                }
+                None => supports.first().copied(),
+            };
+            let p = &profiles[c.orientation];
+            let kx = ((c.x - map.origin[0]) / CELL).round() as i64;
+            let ky = ((c.y - map.origin[1]) / CELL).round() as i64;
+            let cells = p
+                .samples
+                .iter()
+                .map(|s| (kx + s.mx as i64, ky + s.my as i64));
+            scene.raise(cells, c.top, carrier);
+            picked.push((k, lookahead::left_out(scene, limit, &pending)));
+        }
+        log::debug!(
+            "{}: lookahead leaves out {:?} (m^3) for the best distinct candidates",
+            cell.objects[obj].id,
+            picked.iter().map(|&(_, v)| v).collect::<Vec<_>>()
+        );
+        reorder(&mut candidates, &picked, near);
+        candidates
     }
 
     fn profiles(&mut self, cell: &Cell, obj: usize) -> &[Profile] {
@@ -383,6 +617,15 @@ impl Placer {
             let pose = candidate_pose(cell, &profiles[c.orientation], c.x, c.y, c.base);
             return Ok(place(c, pose, None));
         }
+        let candidates = match params.lookahead {
+            Lookahead::Off => candidates,
+            Lookahead::Rollout => {
+                self.by_lookahead(cell, obj, placed, &profiles, &map, book, candidates)
+            }
+            Lookahead::LastSpots => {
+                self.by_last_spots(cell, obj, placed, &profiles, &map, book, candidates)
+            }
+        };
         let mut drops = 0;
         let mut failed: Vec<(usize, f64, f64)> = Vec::new();
         let mut fallback: Option<Placement> = None;
@@ -434,6 +677,48 @@ impl Placer {
     }
 }
 
+/// Reorders candidates by the lookahead's figure for each `picked` one (candidate index, volume
+/// left out; lower first): each candidate goes with the first picked one it is `near`, those
+/// near none after every group; safe before unsafe and stable before unstable as before, ties
+/// in score order.
+fn reorder(
+    candidates: &mut Vec<Candidate>,
+    picked: &[(usize, f64)],
+    near: impl Fn(&Candidate, &Candidate) -> bool,
+) {
+    let keys: Vec<f64> = candidates
+        .iter()
+        .map(|c| {
+            picked
+                .iter()
+                .find(|&&(j, _)| near(&candidates[j], c))
+                .map_or(f64::INFINITY, |&(_, out)| out)
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..candidates.len()).collect();
+    order.sort_by(|&a, &b| {
+        (candidates[a].excess > 0.0)
+            .cmp(&(candidates[b].excess > 0.0))
+            .then(candidates[b].stable.cmp(&candidates[a].stable))
+            .then(keys[a].total_cmp(&keys[b]))
+    });
+    let mut slots: Vec<Option<Candidate>> = candidates.drain(..).map(Some).collect();
+    candidates.extend(order.into_iter().filter_map(|k| slots[k].take()));
+}
+
+/// The candidates alone (see [`candidates`]).
+fn candidates_for(
+    cell: &Cell,
+    obj: usize,
+    profiles: &[Profile],
+    map: &HeightMap,
+    book: &LoadBook,
+    params: &PlaceParams,
+    search: Search,
+) -> Vec<Candidate> {
+    candidates(cell, obj, profiles, map, book, params, search).0
+}
+
 /// Every candidate for `obj` over its profiles, best first; whether any footprint fits the box at
 /// all; and what the map checks turned down.
 fn candidates(
@@ -460,14 +745,7 @@ fn candidates(
         let rectangle = ((p.span[1] - p.span[0] + 1) * (p.span[3] - p.span[2] + 1)) as f64;
         let waste = 1.0 - p.samples.len() as f64 / rectangle.max(1.0);
         let area = p.samples.len() as f64 / (map.nx * map.ny) as f64;
-        // Grid positions k: body origin at origin + k * CELL, so sample (mx, my) is cell k + m.
-        let k_range = |origin: f64, half: f64, lo: f64, hi: f64| {
-            let a = ((-half + WALL_GAP - lo - origin) / CELL - 1e-9).ceil() as i64;
-            let b = ((half - WALL_GAP - hi - origin) / CELL + 1e-9).floor() as i64;
-            (a, b)
-        };
-        let (kx0, kx1) = k_range(map.origin[0], hx, p.mins[0], p.maxs[0]);
-        let (ky0, ky1) = k_range(map.origin[1], hy, p.mins[1], p.maxs[1]);
+        let ((kx0, kx1), (ky0, ky1)) = k_ranges(map, p, hx, hy);
         if kx1 < kx0 || ky1 < ky0 {
             continue;
         }
@@ -479,16 +757,7 @@ fn candidates(
         // line, where it reaches farthest): "far side first" counts from there, so a tall object
         // standing is not put off for lying flat farther out.
         let hang = p.height - GRASP_DEPTH.min(p.height / 2.0);
-        let mut far_kx = kx1;
-        while far_kx > kx0 {
-            let x = map.origin[0] + far_kx as f64 * CELL + p.grip_centre[0];
-            let tcp = cell.box_frame
-                * Vector::new(x as Real, 0.0, (depth + CARRY_CLEARANCE + hang) as Real);
-            if motion::reaches(cell, tcp) {
-                break;
-            }
-            far_kx -= 1;
-        }
+        let far_kx = farthest_reached(cell, map, p, kx0, kx1);
         let far_edge = map.origin[0] + far_kx as f64 * CELL + p.maxs[0];
         for &kx in &xs {
             for &ky in &ys {
@@ -547,9 +816,10 @@ fn candidates(
                         && p.com[0] <= shi[0] + m
                         && p.com[1] >= slo[1] - m
                         && p.com[1] <= shi[1] + m);
+                // Not stable by the map: tried only after every stable place, and dropped in
+                // physics first, which has the last word (bread over fruit often stays put).
                 if !stable {
                     dropped.unstable += 1;
-                    continue;
                 }
                 if !fingers_fit(map, p, x, y, top, depth, hx, hy) {
                     dropped.fingers += 1;
@@ -640,9 +910,10 @@ fn candidates(
                     excess,
                     overloads,
                     check: !(on_floor && p.flat_bottom),
+                    stable,
                     carry_bottom,
                 });
-                if search == Search::Any && excess == 0.0 {
+                if search == Search::Any && excess == 0.0 && stable {
                     return (out, true, dropped);
                 }
             }
@@ -662,10 +933,44 @@ fn candidates(
     out.sort_by(|a, b| {
         (a.excess > 0.0)
             .cmp(&(b.excess > 0.0))
+            .then(b.stable.cmp(&a.stable))
             .then(a.excess.total_cmp(&b.excess))
             .then(a.cost.total_cmp(&b.cost))
     });
     (out, fits_footprint, dropped)
+}
+
+/// Grid positions k of the body origin (at `map.origin + k * CELL`, so sample (mx, my) is cell
+/// k + m) that keep the footprint inside the walls, along x and along y.
+fn k_ranges(map: &HeightMap, p: &Profile, hx: f64, hy: f64) -> ((i64, i64), (i64, i64)) {
+    let k_range = |origin: f64, half: f64, lo: f64, hi: f64| {
+        let a = ((-half + WALL_GAP - lo - origin) / CELL - 1e-9).ceil() as i64;
+        let b = ((half - WALL_GAP - hi - origin) / CELL + 1e-9).floor() as i64;
+        (a, b)
+    };
+    (
+        k_range(map.origin[0], hx, p.mins[0], p.maxs[0]),
+        k_range(map.origin[1], hy, p.mins[1], p.maxs[1]),
+    )
+}
+
+/// The farthest grid position along x in `kx0..=kx1` where the arm reaches the TCP of an object
+/// in pose `p` carried in over the rim, on the box's centre line (where it reaches farthest);
+/// `kx0` when it reaches none.
+fn farthest_reached(cell: &Cell, map: &HeightMap, p: &Profile, kx0: i64, kx1: i64) -> i64 {
+    let depth = cell.box_inner().2;
+    let hang = p.height - GRASP_DEPTH.min(p.height / 2.0);
+    let mut far_kx = kx1;
+    while far_kx > kx0 {
+        let x = map.origin[0] + far_kx as f64 * CELL + p.grip_centre[0];
+        let tcp =
+            cell.box_frame * Vector::new(x as Real, 0.0, (depth + CARRY_CLEARANCE + hang) as Real);
+        if motion::reaches(cell, tcp) {
+            break;
+        }
+        far_kx -= 1;
+    }
+    far_kx
 }
 
 /// Grid positions along one axis for a footprint whose samples span cells `span` of the body
