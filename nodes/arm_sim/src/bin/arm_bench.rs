@@ -80,10 +80,13 @@ struct Args {
     /// No physics checks of candidate places.
     #[arg(long)]
     no_verify: bool,
-    /// How the best candidates are compared by what they leave the remaining objects: off,
-    /// rollout, spots.
-    #[arg(long, default_value = "off")]
-    lookahead: String,
+    /// Most drop tests a placement makes.
+    #[arg(long, default_value_t = arm_sim::placement::PlaceParams::default().verify_budget)]
+    drops: usize,
+    /// No lookahead: the best candidates in score order only, even where one takes the last
+    /// place of an object still on the table.
+    #[arg(long)]
+    no_lookahead: bool,
     /// Print the scene figures as one JSON object on stdout (the tables go to stderr).
     #[arg(long)]
     json: bool,
@@ -120,12 +123,8 @@ fn main() -> anyhow::Result<()> {
     config.cell.seed = args.seed;
     config.place.max_above_rim = args.max_above_rim;
     config.place.verify = !args.no_verify;
-    config.place.lookahead = match args.lookahead.as_str() {
-        "off" => arm_sim::placement::Lookahead::Off,
-        "rollout" => arm_sim::placement::Lookahead::Rollout,
-        "spots" => arm_sim::placement::Lookahead::LastSpots,
-        other => anyhow::bail!("unknown lookahead `{other}` (off, rollout, spots)"),
-    };
+    config.place.verify_budget = args.drops;
+    config.place.lookahead = !args.no_lookahead;
     config
         .place
         .weights

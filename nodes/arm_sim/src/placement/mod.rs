@@ -12,10 +12,12 @@
 //!    footprint against a wall or against a step of the height map (where an equal-height region
 //!    ends), on either side of it, and a finger's width away from it; every combination of such x
 //!    and y positions inside the walls (3 mm gap, [`WALL_GAP`]).
-//! 4. Kept when the top stands at most `max_above_rim` over the rim, it is stable (on the floor, or
-//!    its centre of mass over what it touches with at least [`MIN_SUPPORT`] of its flat underside
-//!    supported), and the fingers fit: the strips where they pass down beside the object (12 mm
-//!    thick, 20 mm wide, to 3 cm below its top) are clear of neighbours and walls.
+//! 4. Kept when the top stands at most `max_above_rim` over the rim and the fingers fit: the
+//!    strips where they pass down beside the object (12 mm thick, 20 mm wide, to 3 cm below its
+//!    top) are clear of neighbours and walls. Stable by the map (on the floor, or its centre of
+//!    mass over what it touches with at least [`MIN_SUPPORT`] of its flat underside supported)
+//!    comes first; a place the map calls unstable is still tried after every stable one, since
+//!    the drop test has the last word (bread lying over fruit often stays put).
 //! 5. Score ([`Weights`]), lower first: deepest bottom first with least gap left under it
 //!    (height-map minimisation), a low top (below the rim if it can be), the far end of the box
 //!    (as far as the arm reaches in that pose) and its left side first (people start in a corner
@@ -30,20 +32,25 @@
 //!    The arm must reach the place: carried in with its bottom 2 cm over the rim and over what
 //!    stands around the place, the TCP has to be within reach ([`crate::motion::reaches`]), so
 //!    tall objects go nearer the arm.
-//! 7. Candidates in score order are checked with parry3d against the objects and walls (at least
-//!    2 mm from each, lifted by up to 9 mm); one that does not rest flat on the floor is then dropped in a copy of the world
+//! 7. Lookahead ([`LOOKAHEAD`] best distinct candidates): one that takes the last place of an
+//!    object still on the table goes after those that do not. Each robust object that has a place
+//!    now must still have one with the candidate's footprint raised to its top; the fragile ones,
+//!    which go on top last, must fit together, each taking its best place in turn. The greedy
+//!    score alone gave the last flat patch to whatever came first, and the bread, banana or egg
+//!    carton packed last found nothing ("too high everywhere").
+//! 8. Candidates in that order are checked with parry3d against the objects and walls (at least
+//!    2 mm from each, lifted by up to 9 mm); one that does not rest flat on the floor is then
+//!    dropped in a copy of the world
 //!    ([`verify`]): accepted if it moved less than 2 cm, tilted less than 15 degrees, is in the box
 //!    and overloads nothing fragile; otherwise the next (at most `verify_budget` drops a
 //!    placement; when all fail, the first that at least stayed in the box without an overload).
 
 mod height_map;
 mod load_book;
-pub mod lookahead;
 pub mod verify;
 
 pub use height_map::{HeightMap, Profile, Sample};
 pub use load_book::LoadBook;
-use lookahead::{Block, Pending, Scene};
 pub use verify::Verdict;
 
 use crate::cell::Cell;
@@ -72,17 +79,6 @@ pub const FINGER_WIDTH: f64 = 0.02;
 
 /// How many of the best distinct candidates the lookahead compares.
 pub const LOOKAHEAD: usize = 8;
-
-/// How the best candidates are compared by what they leave the remaining objects.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Lookahead {
-    /// Score order only.
-    Off,
-    /// By the volume a greedy rollout of the remaining objects leaves out ([`lookahead`]).
-    Rollout,
-    /// By the volume of remaining objects whose every place it takes.
-    LastSpots,
-}
 
 /// Cost weights. Lengths in metres, shares 0..1.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -114,6 +110,9 @@ pub struct Weights {
     /// standing to the rim kept tall items standing more often but packed less: 80.2% against
     /// 83.1% of the objects of 20 BoxED scenes in the box.)
     pub bump: f64,
+    /// Distance along the long side (over the half length) of its centre from where people put
+    /// an object at this point of the order ([`people_along`]).
+    pub people: f64,
 }
 
 impl Default for Weights {
@@ -130,6 +129,7 @@ impl Default for Weights {
             waste: 0.01,
             area: 0.03,
             bump: 0.15,
+            people: 0.0,
         }
     }
 }
@@ -158,6 +158,7 @@ impl Weights {
                 "waste" => &mut self.waste,
                 "area" => &mut self.area,
                 "bump" => &mut self.bump,
+                "people" => &mut self.people,
                 other => return Err(format!("unknown weight `{other}`")),
             };
             *slot = v;
@@ -181,8 +182,9 @@ pub struct PlaceParams {
     /// A drop is accepted if the object moved less than this (m) and tilted less than `max_tilt`.
     pub max_move: f64,
     pub max_tilt: f64,
-    /// How the best candidates are compared by what they leave the remaining objects.
-    pub lookahead: Lookahead,
+    /// Put first the best candidates that take no remaining object's last place
+    /// (`Placer::by_last_places`).
+    pub lookahead: bool,
 }
 
 impl Default for PlaceParams {
@@ -191,11 +193,11 @@ impl Default for PlaceParams {
             max_above_rim: 0.10,
             weights: Weights::default(),
             verify: true,
-            verify_budget: 3,
+            verify_budget: 6,
             settle: 0.3,
             max_move: 0.02,
             max_tilt: 15f64.to_radians(),
-            lookahead: Lookahead::Off,
+            lookahead: true,
         }
     }
 }
@@ -323,8 +325,6 @@ pub enum Search {
 pub struct Placer {
     pub params: PlaceParams,
     profiles: Vec<Option<Vec<Profile>>>,
-    /// Each object as the lookahead packs it (its blocks depend only on its shape and the box).
-    pending: Vec<Option<Pending>>,
 }
 
 impl Placer {
@@ -332,61 +332,19 @@ impl Placer {
         Placer {
             params,
             profiles: Vec::new(),
-            pending: Vec::new(),
         }
-    }
-
-    /// Object `obj` as the lookahead packs it: its bounding volume, fragility, and a block for
-    /// each pose turned 0 or 90 degrees, with the last column the arm reaches in that pose.
-    fn pending(&mut self, cell: &Cell, obj: usize, map: &HeightMap) -> Pending {
-        if self.pending.len() < cell.objects.len() {
-            self.pending.resize(cell.objects.len(), None);
-        }
-        if let Some(p) = &self.pending[obj] {
-            return p.clone();
-        }
-        let (hx, hy, _) = cell.box_inner();
-        let mut blocks: Vec<Block> = Vec::new();
-        for p in self.profiles(cell, obj) {
-            let quarter = (p.yaw / std::f64::consts::FRAC_PI_2).round();
-            if (p.yaw - quarter * std::f64::consts::FRAC_PI_2).abs() > 1e-6 {
-                continue;
-            }
-            let ((kx0, kx1), (ky0, ky1)) = k_ranges(map, p, hx, hy);
-            if kx1 < kx0 || ky1 < ky0 {
-                continue;
-            }
-            let far = farthest_reached(cell, map, p, kx0, kx1);
-            let cells = |k: i64, m: i32| (k + m as i64).max(0) as usize;
-            let block = Block {
-                cx: (p.span[1] - p.span[0] + 1) as usize,
-                cy: (p.span[3] - p.span[2] + 1) as usize,
-                height: p.height,
-                columns: (cells(kx0, p.span[0]), cells(far, p.span[1])),
-                rows: (cells(ky0, p.span[2]), cells(ky1, p.span[3])),
-            };
-            if !blocks.contains(&block) {
-                blocks.push(block);
-            }
-        }
-        let o = &cell.objects[obj];
-        let pending = Pending {
-            volume: o.spec.volume(),
-            weight: o.spec.mass * 9.81,
-            capacity: o.spec.load_limit.map(|l| SAFETY * l),
-            blocks,
-        };
-        self.pending[obj] = Some(pending.clone());
-        pending
     }
 
     /// Puts first, of the best [`LOOKAHEAD`] distinct candidates, the ones that take the last
-    /// place of no remaining object: each remaining object that has a place now (the map checks,
-    /// as [`Search::Any`]) is searched again in the height map with the candidate's footprint
-    /// raised to its top; the candidate costs the volume of those that lost every place. Its
-    /// near neighbours (same pose, within 2 cm) go with it, the rest keeps its order after them.
+    /// place of no remaining object: in the height map with the candidate's footprint raised to
+    /// its top, each robust object that has a place now (the map checks, as [`Search::Any`])
+    /// must still have one, and the fragile ones that have one now must fit together (each takes
+    /// its best place in turn, largest first, and raises the map there). The candidate costs the
+    /// volume of those that lost every place; it stops at the first that costs nothing. Each
+    /// candidate's near neighbours (same pose, within 2 cm) go with it, the rest keeps its order
+    /// after them.
     #[allow(clippy::too_many_arguments)] // the search's inputs, as `candidates` takes them
-    fn by_last_spots(
+    fn by_last_places(
         &mut self,
         cell: &Cell,
         obj: usize,
@@ -408,6 +366,20 @@ impl Placer {
         if fitting.is_empty() {
             return candidates;
         }
+        // Robust first (each is checked on its own), then the fragile ones largest first.
+        let mut fitting = fitting;
+        fitting.sort_by(|&a, &b| {
+            let (a, b) = (&cell.objects[a].spec, &cell.objects[b].spec);
+            a.is_fragile()
+                .cmp(&b.is_fragile())
+                .then(b.volume().total_cmp(&a.volume()))
+        });
+        let fragile: Vec<usize> = fitting
+            .iter()
+            .copied()
+            .filter(|&f| cell.objects[f].spec.is_fragile())
+            .collect();
+        let along = people_along(placed.len() as f64 / cell.objects.len().max(1) as f64);
         let near = |a: &Candidate, b: &Candidate| {
             a.orientation == b.orientation && (a.x - b.x).abs() < 0.02 && (a.y - b.y).abs() < 0.02
         };
@@ -419,26 +391,25 @@ impl Placer {
             if picked.iter().any(|&(j, _)| near(&candidates[j], c)) {
                 continue;
             }
-            let p = &profiles[c.orientation];
-            let kx = ((c.x - map.origin[0]) / CELL).round() as i64;
-            let ky = ((c.y - map.origin[1]) / CELL).round() as i64;
             let mut after = map.clone();
-            let (nx, ny) = (map.nx as i64, map.ny as i64);
-            for s in &p.samples {
-                let (ix, iy) = (kx + s.mx as i64, ky + s.my as i64);
-                if ix >= 0 && iy >= 0 && ix < nx && iy < ny {
-                    let i = (ix * ny + iy) as usize;
-                    if c.top > after.height[i] {
-                        after.height[i] = c.top;
-                        after.owner[i] = Some(obj);
+            raise(&mut after, &profiles[c.orientation], c, obj);
+            // A robust object needs a place of its own; the fragile ones, which go on top last,
+            // need theirs together: each takes its best place in turn, largest first.
+            let mut lost = 0.0;
+            for &f in &fitting {
+                let volume = cell.objects[f].spec.volume();
+                if fragile.contains(&f) {
+                    let prof = self.profiles(cell, f);
+                    let (found, _, _) =
+                        self::candidates(cell, f, prof, &after, book, &params, Search::Best, along);
+                    match found.iter().find(|b| b.excess == 0.0 && b.stable) {
+                        Some(b) => raise(&mut after, &prof[b.orientation], b, f),
+                        None => lost += volume,
                     }
+                } else if !fits(self, f, &after) {
+                    lost += volume;
                 }
             }
-            let lost: f64 = fitting
-                .iter()
-                .filter(|&&f| !fits(self, f, &after))
-                .map(|&f| cell.objects[f].spec.volume())
-                .sum();
             picked.push((k, lost));
             if lost == 0.0 {
                 break;
@@ -446,99 +417,6 @@ impl Placer {
         }
         log::debug!(
             "{}: last places taken (m^3) by the best distinct candidates: {:?}",
-            cell.objects[obj].id,
-            picked.iter().map(|&(_, v)| v).collect::<Vec<_>>()
-        );
-        reorder(&mut candidates, &picked, near);
-        candidates
-    }
-
-    /// Puts first, of the best [`LOOKAHEAD`] distinct candidates, the ones after which the
-    /// remaining objects leave the least volume out (see [`lookahead`]); each candidate's near
-    /// neighbours (same pose, within 2 cm) go with it, the rest keeps its order after them.
-    #[allow(clippy::too_many_arguments)] // the search's inputs, as `candidates` takes them
-    fn by_lookahead(
-        &mut self,
-        cell: &Cell,
-        obj: usize,
-        placed: &[usize],
-        profiles: &[Profile],
-        map: &HeightMap,
-        book: &LoadBook,
-        mut candidates: Vec<Candidate>,
-    ) -> Vec<Candidate> {
-        let pending: Vec<Pending> = (0..cell.objects.len())
-            .filter(|i| *i != obj && !placed.contains(i))
-            .map(|i| self.pending(cell, i, map))
-            .collect();
-        if pending.is_empty() {
-            return candidates;
-        }
-        let limit = cell.box_inner().2 + self.params.max_above_rim - 0.001;
-        // The box now: what rests on a fragile object draws on what it may still carry.
-        let mut now = Scene {
-            nx: map.nx,
-            ny: map.ny,
-            height: map.height.clone(),
-            carrier: vec![None; map.height.len()],
-            capacity: Vec::new(),
-        };
-        let mut carrier_of: Vec<(usize, usize)> = Vec::new();
-        for (k, owner) in map.owner.iter().enumerate() {
-            let Some(f) = *owner else { continue };
-            let Some(limit) = cell.objects[f].spec.load_limit else {
-                continue;
-            };
-            let c = match carrier_of.iter().find(|(o, _)| *o == f) {
-                Some(&(_, c)) => c,
-                None => {
-                    now.capacity.push(SAFETY * limit - book.load(f));
-                    carrier_of.push((f, now.capacity.len() - 1));
-                    now.capacity.len() - 1
-                }
-            };
-            now.carrier[k] = Some(c);
-        }
-        let o = &cell.objects[obj];
-        let near = |a: &Candidate, b: &Candidate| {
-            a.orientation == b.orientation && (a.x - b.x).abs() < 0.02 && (a.y - b.y).abs() < 0.02
-        };
-        let mut picked: Vec<(usize, f64)> = Vec::new();
-        for (k, c) in candidates.iter().enumerate() {
-            if picked.len() >= LOOKAHEAD {
-                break;
-            }
-            if picked.iter().any(|&(j, _)| near(&candidates[j], c)) {
-                continue;
-            }
-            let mut scene = now.clone();
-            let supports: Vec<usize> = c
-                .supports
-                .iter()
-                .filter_map(|(s, _)| carrier_of.iter().find(|(f, _)| f == s).map(|&(_, c)| c))
-                .collect();
-            for &s in &supports {
-                scene.capacity[s] -= o.spec.mass * 9.81;
-            }
-            let carrier = match o.spec.load_limit {
-                Some(limit) => {
-                    scene.capacity.push(SAFETY * limit);
-                    Some(scene.capacity.len() - 1)
-                }
-                None => supports.first().copied(),
-            };
-            let p = &profiles[c.orientation];
-            let kx = ((c.x - map.origin[0]) / CELL).round() as i64;
-            let ky = ((c.y - map.origin[1]) / CELL).round() as i64;
-            let cells = p
-                .samples
-                .iter()
-                .map(|s| (kx + s.mx as i64, ky + s.my as i64));
-            scene.raise(cells, c.top, carrier);
-            picked.push((k, lookahead::left_out(scene, limit, &pending)));
-        }
-        log::debug!(
-            "{}: lookahead leaves out {:?} (m^3) for the best distinct candidates",
             cell.objects[obj].id,
             picked.iter().map(|&(_, v)| v).collect::<Vec<_>>()
         );
@@ -583,7 +461,9 @@ impl Placer {
         }
         let map = HeightMap::measure(cell, placed);
         let (candidates, fits_footprint, rejections) =
-            candidates(cell, obj, &profiles, &map, book, &params, search);
+            candidates(cell, obj, &profiles, &map, book, &params, search, {
+                people_along(placed.len() as f64 / cell.objects.len().max(1) as f64)
+            });
         if candidates.is_empty() {
             log::debug!("{}: no candidate\n{}", cell.objects[obj].id, map.ascii());
             return Err(NoPlace {
@@ -617,14 +497,10 @@ impl Placer {
             let pose = candidate_pose(cell, &profiles[c.orientation], c.x, c.y, c.base);
             return Ok(place(c, pose, None));
         }
-        let candidates = match params.lookahead {
-            Lookahead::Off => candidates,
-            Lookahead::Rollout => {
-                self.by_lookahead(cell, obj, placed, &profiles, &map, book, candidates)
-            }
-            Lookahead::LastSpots => {
-                self.by_last_spots(cell, obj, placed, &profiles, &map, book, candidates)
-            }
+        let candidates = if params.lookahead {
+            self.by_last_places(cell, obj, placed, &profiles, &map, book, candidates)
+        } else {
+            candidates
         };
         let mut drops = 0;
         let mut failed: Vec<(usize, f64, f64)> = Vec::new();
@@ -677,6 +553,38 @@ impl Placer {
     }
 }
 
+/// Where people put the objects of an order along the box's long side, by tenths of the order
+/// (the k-th of n objects is in tenth 10 k / n): the median of BoxED's place positions
+/// (`placeTranslation` x, over the inner half length; 4008 first placements of 228 scenes),
+/// with the end people start from at -1. People start in a corner with the tall things (cracker
+/// box, bleach, sugar box) and fill along the long side; this arm stands tall things only in the
+/// half of the box nearer itself, so their end is the arm's (the box's -x).
+pub const PEOPLE_ALONG: [f64; 10] = [
+    -0.58, -0.47, -0.24, 0.04, 0.17, 0.34, 0.40, 0.45, 0.42, 0.42,
+];
+
+/// [`PEOPLE_ALONG`] at `progress` (share of the order packed, 0..1).
+pub fn people_along(progress: f64) -> f64 {
+    PEOPLE_ALONG[((progress * 10.0) as usize).min(9)]
+}
+
+/// Raises `map` under candidate `c` (in pose `p`) to its top, as object `owner`.
+fn raise(map: &mut HeightMap, p: &Profile, c: &Candidate, owner: usize) {
+    let kx = ((c.x - map.origin[0]) / CELL).round() as i64;
+    let ky = ((c.y - map.origin[1]) / CELL).round() as i64;
+    let (nx, ny) = (map.nx as i64, map.ny as i64);
+    for s in &p.samples {
+        let (ix, iy) = (kx + s.mx as i64, ky + s.my as i64);
+        if ix >= 0 && iy >= 0 && ix < nx && iy < ny {
+            let i = (ix * ny + iy) as usize;
+            if c.top > map.height[i] {
+                map.height[i] = c.top;
+                map.owner[i] = Some(owner);
+            }
+        }
+    }
+}
+
 /// Reorders candidates by the lookahead's figure for each `picked` one (candidate index, volume
 /// left out; lower first): each candidate goes with the first picked one it is `near`, those
 /// near none after every group; safe before unsafe and stable before unstable as before, ties
@@ -716,11 +624,13 @@ fn candidates_for(
     params: &PlaceParams,
     search: Search,
 ) -> Vec<Candidate> {
-    candidates(cell, obj, profiles, map, book, params, search).0
+    candidates(cell, obj, profiles, map, book, params, search, 0.0).0
 }
 
 /// Every candidate for `obj` over its profiles, best first; whether any footprint fits the box at
-/// all; and what the map checks turned down.
+/// all; and what the map checks turned down. `along`: where people put an object at this point
+/// of the order ([`people_along`]).
+#[allow(clippy::too_many_arguments)] // the search's inputs
 fn candidates(
     cell: &Cell,
     obj: usize,
@@ -729,6 +639,7 @@ fn candidates(
     book: &LoadBook,
     params: &PlaceParams,
     search: Search,
+    along: f64,
 ) -> (Vec<Candidate>, bool, Rejections) {
     let (hx, hy, depth) = cell.box_inner();
     let o = &cell.objects[obj];
@@ -886,6 +797,7 @@ fn candidates(
                 }
                 let bump = steps / around.max(1) as f64;
                 let far = (far_edge - (x + p.maxs[0])).max(0.0) / (2.0 * hx);
+                let people = ((x + (p.mins[0] + p.maxs[0]) / 2.0) / hx - along).abs();
                 let side = (hy - (y + p.maxs[1])) / (2.0 * hy);
                 let gap = gap / p.samples.len() as f64;
                 let cost = w.gap * gap
@@ -898,6 +810,7 @@ fn candidates(
                     + w.waste * waste
                     + w.area * area
                     + w.bump * bump
+                    + w.people * people
                     + if turned { w.turn } else { 0.0 };
                 out.push(Candidate {
                     cost,
@@ -1165,6 +1078,33 @@ mod tests {
             "top {top} vs {}",
             maxs.z - mins.z
         );
+    }
+
+    /// The table is BoxED's: recomputed from the dataset when it is there.
+    #[test]
+    fn people_along_is_the_median_of_boxed_place_positions_by_tenth_of_the_order() {
+        let Some(dir) = boxed::dataset::shared_for_tests() else {
+            return;
+        };
+        let scenes =
+            boxed::dataset::load_dataset(&dir, Default::default()).expect("the BoxED dataset");
+        let mut tenths: Vec<Vec<f64>> = vec![Vec::new(); 10];
+        for scene in &scenes {
+            let order = scene.order_indices();
+            for (k, &i) in order.iter().enumerate() {
+                let tenth = (10 * k / order.len()).min(9);
+                tenths[tenth].push(scene.placements[i].place.translation[0]);
+            }
+        }
+        for (t, mut xs) in tenths.into_iter().enumerate() {
+            xs.sort_by(f64::total_cmp);
+            let median = xs[xs.len() / 2];
+            assert!(
+                (median - PEOPLE_ALONG[t]).abs() < 0.015,
+                "tenth {t}: median {median:.3} against {}",
+                PEOPLE_ALONG[t]
+            );
+        }
     }
 
     #[test]
