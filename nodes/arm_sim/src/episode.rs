@@ -487,8 +487,9 @@ impl<'a> Run<'a> {
         }
     }
 
-    /// Packs object `i`: `NoRoom` (and the object where it was) when it fits nowhere now.
-    fn pick_and_place(&mut self, i: usize) -> Result<Attempt, String> {
+    /// Packs object `i`: `NoRoom` (and the object where it was) when it fits nowhere now; with
+    /// `may_yield`, `Yield(j)` (and it where it was) when its place takes the last of object j.
+    fn pick_and_place(&mut self, i: usize, may_yield: bool) -> Result<Attempt, String> {
         self.note_leavers(false);
         let axis = self.cell.arm.mount.translation;
         let id = self.cell.objects[i].id.clone();
@@ -519,16 +520,26 @@ impl<'a> Run<'a> {
             .placer
             .choose(&self.cell, i, &self.placed, &self.book, Search::Best)
         {
-            Ok(p) => p,
-            Err(no) => {
-                self.failure[i] = Some(no.cause.label().to_string());
+            Ok(p) if !may_yield || p.displaces.is_empty() => p,
+            result => {
                 // Put it back where it was.
                 self.move_to(plan.tcp, PathKind::Line, &id)?;
                 grasp::release(&mut self.cell, i, joint);
                 self.held = None;
                 self.finger = plan.open;
                 self.move_to(above_pick, PathKind::Line, &id)?;
-                return Ok(Attempt::NoRoom(no.reason));
+                return Ok(match result {
+                    Ok(p) => {
+                        // Not empty: the arm above takes the others.
+                        let j = p.displaces[0];
+                        log::debug!("{id} yields to {}", self.cell.objects[j].id);
+                        Attempt::Yield(j)
+                    }
+                    Err(no) => {
+                        self.failure[i] = Some(no.cause.label().to_string());
+                        Attempt::NoRoom(no.reason)
+                    }
+                });
             }
         };
         if place.orientation.turned {
@@ -773,8 +784,8 @@ impl Packer for Run<'_> {
             .collect()
     }
 
-    fn try_pack(&mut self, i: usize) -> Result<Attempt, String> {
-        self.pick_and_place(i)
+    fn try_pack(&mut self, i: usize, may_yield: bool) -> Result<Attempt, String> {
+        self.pick_and_place(i, may_yield)
     }
 }
 
@@ -1141,8 +1152,9 @@ mod scene_tests {
         pack_p11_s1(false);
     }
 
-    /// The target; not met yet: the bread, packed last, finds no flat spot low enough, and one
-    /// bleach cleanser lies on its side.
+    /// The target; not met yet: the bread, packed last, finds no flat spot low enough (13 of 14),
+    /// and one bleach cleanser lies on its side (upright it reaches only the near half of the
+    /// box).
     #[test]
     #[ignore = "not met yet: 13 of 14 packed, the bread finds no room (see the README)"]
     fn scene_p11_s1_packs_completely_with_the_bleach_upright() {

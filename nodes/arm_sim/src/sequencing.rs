@@ -2,6 +2,9 @@
 //! of the planner's remaining order that does; an object that found no room is tried again once
 //! something new is in the box.
 //!
+//! An object whose every place would take the last place of another still on the table yields
+//! its turn to that one ([`Attempt::Yield`]), then is tried again without yielding.
+//!
 //! The loop asks the planner ([`NextObject`]) with what is actually in the box, so a deviation
 //! from its plan is seen at the next call and it re-plans what is left. The order ends DONE when
 //! everything is in the box, and FAILED when nothing left fits anywhere (with the objects left
@@ -18,14 +21,18 @@ pub enum Attempt {
     Packed,
     /// No room for it now (why); it is still on the table.
     NoRoom(String),
+    /// It would take the last place of object `j`, which fits now: pack `j` first (it is still
+    /// on the table).
+    Yield(usize),
 }
 
 /// The part of the cell the loop drives.
 pub trait Packer {
     /// Catalog name and id (`<name> #k`) of every object of the order.
     fn objects(&self) -> Vec<(String, String)>;
-    /// Tries to pack object `i`; `Err` ends the order (the arm failed).
-    fn try_pack(&mut self, i: usize) -> Result<Attempt, String>;
+    /// Tries to pack object `i`; `Err` ends the order (the arm failed). `may_yield`: it may
+    /// answer [`Attempt::Yield`].
+    fn try_pack(&mut self, i: usize, may_yield: bool) -> Result<Attempt, String>;
 }
 
 /// Packs an order to its end: `Ok` when everything is in the box, else the reason it failed.
@@ -88,7 +95,13 @@ pub fn pack(
                 .collect::<Vec<_>>(),
         );
         let mut packed = false;
-        for i in order {
+        // Objects that yielded their turn this round: tried again after the one they yielded
+        // to, then without yielding.
+        let mut yielded: Vec<usize> = Vec::new();
+        let mut k = 0;
+        while k < order.len() {
+            let i = order[k];
+            k += 1;
             // Nothing new in the box since it found no room: it would not find any now.
             if no_room[i]
                 .as_ref()
@@ -96,7 +109,7 @@ pub fn pack(
             {
                 continue;
             }
-            match packer.try_pack(i)? {
+            match packer.try_pack(i, !yielded.contains(&i))? {
                 Attempt::Packed => {
                     placed.push(i);
                     no_room[i] = None;
@@ -104,6 +117,13 @@ pub fn pack(
                     break;
                 }
                 Attempt::NoRoom(why) => no_room[i] = Some((placed.len(), why)),
+                Attempt::Yield(j) => {
+                    yielded.push(i);
+                    let rest: Vec<usize> = order[k..].iter().copied().filter(|&x| x != j).collect();
+                    order.truncate(k);
+                    order.extend([j, i]);
+                    order.extend(rest.into_iter().filter(|&x| x != i));
+                }
             }
         }
         if !packed {
@@ -133,12 +153,15 @@ mod tests {
     use super::*;
     use crate::policy;
 
-    /// A box of `slots` places where `needs` objects fit only once another object is in.
+    /// A box of `slots` places where `needs` objects fit only once another object is in, and
+    /// `yields` objects would take the last place of another still on the table.
     struct Fake {
         names: Vec<&'static str>,
         slots: usize,
         /// (object, object it needs in the box first).
         needs: Vec<(usize, usize)>,
+        /// (object, object whose last place it would take).
+        yields: Vec<(usize, usize)>,
         packed: Vec<usize>,
         tries: Vec<usize>,
     }
@@ -151,8 +174,15 @@ mod tests {
                 .map(|(i, n)| (n.to_string(), format!("{n} #{i}")))
                 .collect()
         }
-        fn try_pack(&mut self, i: usize) -> Result<Attempt, String> {
+        fn try_pack(&mut self, i: usize, may_yield: bool) -> Result<Attempt, String> {
             self.tries.push(i);
+            if let Some(&(_, j)) = self
+                .yields
+                .iter()
+                .find(|&&(o, j)| may_yield && o == i && !self.packed.contains(&j))
+            {
+                return Ok(Attempt::Yield(j));
+            }
             let blocked = self
                 .needs
                 .iter()
@@ -170,15 +200,15 @@ mod tests {
             names: vec!["004 sugar box", "013 apple", "018 plum"],
             slots,
             needs,
+            yields: Vec::new(),
             packed: Vec::new(),
             tries: Vec::new(),
         }
     }
 
-    #[test]
-    fn an_object_that_fits_nowhere_now_is_skipped_and_packed_later() {
-        // The sugar box (planned first) fits only once the plum is in.
-        let mut packer = fake(3, vec![(0, 2)]);
+    /// Packs the fake's objects in the planner order sugar box, apple, plum: the outcome and the
+    /// objects placed.
+    fn pack_in_order(packer: &mut Fake) -> (Result<(), String>, Vec<usize>) {
         let mut planner = policy::scripted(vec![
             "004 sugar box".into(),
             "013 apple".into(),
@@ -186,11 +216,19 @@ mod tests {
         ]);
         let mut placed = Vec::new();
         let out = pack(
-            &mut packer,
+            packer,
             &mut planner,
             &catalog::Catalog::builtin(),
             &mut placed,
         );
+        (out, placed)
+    }
+
+    #[test]
+    fn an_object_that_fits_nowhere_now_is_skipped_and_packed_later() {
+        // The sugar box (planned first) fits only once the plum is in.
+        let mut packer = fake(3, vec![(0, 2)]);
+        let (out, placed) = pack_in_order(&mut packer);
         assert_eq!(out, Ok(()));
         // Sugar box: no room, so the apple (next in the remaining order) goes in; the planner
         // still says sugar box: tried again (the box changed), still no room, so the plum; then
@@ -200,20 +238,31 @@ mod tests {
     }
 
     #[test]
+    fn an_object_that_would_take_the_last_place_of_another_lets_that_one_go_first() {
+        // The sugar box (planned first) would take the plum's last place.
+        let mut packer = fake(3, vec![]);
+        packer.yields = vec![(0, 2)];
+        let (out, placed) = pack_in_order(&mut packer);
+        assert_eq!(out, Ok(()));
+        assert_eq!(packer.tries, vec![0, 2, 0, 1]);
+        assert_eq!(placed, vec![2, 0, 1]);
+    }
+
+    #[test]
+    fn an_object_that_yielded_to_one_that_found_no_room_is_packed_after_all() {
+        // The sugar box yields to the plum, which fits only once the apple is in.
+        let mut packer = fake(3, vec![(2, 1)]);
+        packer.yields = vec![(0, 2)];
+        let (out, placed) = pack_in_order(&mut packer);
+        assert_eq!(out, Ok(()));
+        assert_eq!(placed, vec![0, 1, 2]);
+        assert_eq!(packer.tries, vec![0, 2, 0, 1, 2]);
+    }
+
+    #[test]
     fn an_order_that_cannot_all_fit_fails_with_the_objects_left_out_and_the_rest_packed() {
         let mut packer = fake(2, vec![]);
-        let mut planner = policy::scripted(vec![
-            "004 sugar box".into(),
-            "013 apple".into(),
-            "018 plum".into(),
-        ]);
-        let mut placed = Vec::new();
-        let out = pack(
-            &mut packer,
-            &mut planner,
-            &catalog::Catalog::builtin(),
-            &mut placed,
-        );
+        let (out, placed) = pack_in_order(&mut packer);
         assert_eq!(
             out,
             Err("no room left in the box for 018 plum #2 (box full); 2 of 3 objects packed".into())

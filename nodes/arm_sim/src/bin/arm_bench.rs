@@ -80,6 +80,10 @@ struct Args {
     /// No physics checks of candidate places.
     #[arg(long)]
     no_verify: bool,
+    /// Let an object whose every place takes the last place of another still on the table yield
+    /// its turn to that one.
+    #[arg(long)]
+    yield_to_displaced: bool,
     /// Most drop tests a placement makes.
     #[arg(long, default_value_t = arm_sim::placement::PlaceParams::default().verify_budget)]
     drops: usize,
@@ -125,6 +129,7 @@ fn main() -> anyhow::Result<()> {
     config.place.verify = !args.no_verify;
     config.place.verify_budget = args.drops;
     config.place.lookahead = !args.no_lookahead;
+    config.place.yield_to_displaced = args.yield_to_displaced;
     config
         .place
         .weights

@@ -185,6 +185,11 @@ pub struct PlaceParams {
     /// Put first the best candidates that take no remaining object's last place
     /// (`Placer::by_last_places`).
     pub lookahead: bool,
+    /// Report the object whose last place even the best candidate takes
+    /// ([`Placement::displaces`]), so that the order loop lets it go first. Off: on 20 BoxED
+    /// scenes it completed more orders (heuristic 15% -> 20-50%) but left more objects out of
+    /// the box (85.6% -> 78.5-84.2%) and overloaded more fragile ones (0 -> 1.5-5.9%).
+    pub yield_to_displaced: bool,
 }
 
 impl Default for PlaceParams {
@@ -198,6 +203,7 @@ impl Default for PlaceParams {
             max_move: 0.02,
             max_tilt: 15f64.to_radians(),
             lookahead: true,
+            yield_to_displaced: false,
         }
     }
 }
@@ -220,6 +226,9 @@ pub struct Placement {
     /// Box-frame height its bottom must clear when carried in above the place: the rim and what
     /// is in the box around the place, plus [`CARRY_CLEARANCE`].
     pub carry_bottom: f64,
+    /// Objects still on the table that have a place now but none after this one: every
+    /// candidate the lookahead compared takes their last place (empty when one takes none).
+    pub displaces: Vec<usize>,
 }
 
 /// Clearance (m) of a carried object's bottom over the rim and what it passes.
@@ -342,7 +351,7 @@ impl Placer {
     /// its best place in turn, largest first, and raises the map there). The candidate costs the
     /// volume of those that lost every place; it stops at the first that costs nothing. Each
     /// candidate's near neighbours (same pose, within 2 cm) go with it, the rest keeps its order
-    /// after them.
+    /// after them. Also returns the objects whose last place even the best of them takes.
     #[allow(clippy::too_many_arguments)] // the search's inputs, as `candidates` takes them
     fn by_last_places(
         &mut self,
@@ -353,18 +362,21 @@ impl Placer {
         map: &HeightMap,
         book: &LoadBook,
         mut candidates: Vec<Candidate>,
-    ) -> Vec<Candidate> {
+    ) -> (Vec<Candidate>, Vec<usize>) {
         let params = self.params.clone();
+        let along = people_along(placed.len() as f64 / cell.objects.len().max(1) as f64);
         let fits = |placer: &mut Placer, f: usize, map: &HeightMap| {
             let prof = placer.profiles(cell, f);
-            !candidates_for(cell, f, prof, map, book, &params, Search::Any).is_empty()
+            let (found, _, _) =
+                self::candidates(cell, f, prof, map, book, &params, Search::Any, along);
+            !found.is_empty()
         };
         let fitting: Vec<usize> = (0..cell.objects.len())
             .filter(|i| *i != obj && !placed.contains(i))
             .filter(|&i| fits(self, i, map))
             .collect();
         if fitting.is_empty() {
-            return candidates;
+            return (candidates, Vec::new());
         }
         // Robust first (each is checked on its own), then the fragile ones largest first.
         let mut fitting = fitting;
@@ -379,11 +391,12 @@ impl Placer {
             .copied()
             .filter(|&f| cell.objects[f].spec.is_fragile())
             .collect();
-        let along = people_along(placed.len() as f64 / cell.objects.len().max(1) as f64);
         let near = |a: &Candidate, b: &Candidate| {
             a.orientation == b.orientation && (a.x - b.x).abs() < 0.02 && (a.y - b.y).abs() < 0.02
         };
         let mut picked: Vec<(usize, f64)> = Vec::new();
+        // What the least-taking candidate so far takes.
+        let mut displaces: Option<(f64, Vec<usize>)> = None;
         for (k, c) in candidates.iter().enumerate() {
             if picked.len() >= LOOKAHEAD {
                 break;
@@ -395,21 +408,25 @@ impl Placer {
             raise(&mut after, &profiles[c.orientation], c, obj);
             // A robust object needs a place of its own; the fragile ones, which go on top last,
             // need theirs together: each takes its best place in turn, largest first.
-            let mut lost = 0.0;
+            let mut lost = Vec::new();
             for &f in &fitting {
-                let volume = cell.objects[f].spec.volume();
                 if fragile.contains(&f) {
                     let prof = self.profiles(cell, f);
                     let (found, _, _) =
                         self::candidates(cell, f, prof, &after, book, &params, Search::Best, along);
                     match found.iter().find(|b| b.excess == 0.0 && b.stable) {
                         Some(b) => raise(&mut after, &prof[b.orientation], b, f),
-                        None => lost += volume,
+                        None => lost.push(f),
                     }
                 } else if !fits(self, f, &after) {
-                    lost += volume;
+                    lost.push(f);
                 }
             }
+            let lost_volume: f64 = lost.iter().map(|&f| cell.objects[f].spec.volume()).sum();
+            if displaces.as_ref().is_none_or(|(v, _)| lost_volume < *v) {
+                displaces = Some((lost_volume, lost.clone()));
+            }
+            let lost = lost_volume;
             picked.push((k, lost));
             if lost == 0.0 {
                 break;
@@ -421,7 +438,39 @@ impl Placer {
             picked.iter().map(|&(_, v)| v).collect::<Vec<_>>()
         );
         reorder(&mut candidates, &picked, near);
-        candidates
+        let mut displaces = displaces.map(|(_, d)| d).unwrap_or_default();
+        // Letting the displaced one go first pays only if this one still has a safe, stable
+        // place after it (else it would be left out, or overload the one let in).
+        if !params.yield_to_displaced {
+            displaces.clear();
+        }
+        if let Some(&j) = displaces.first() {
+            let mut after = map.clone();
+            let prof = self.profiles(cell, j);
+            let (found, _, _) =
+                self::candidates(cell, j, prof, map, book, &params, Search::Best, along);
+            let room = match found.iter().find(|b| b.excess == 0.0 && b.stable) {
+                Some(b) => {
+                    raise(&mut after, &prof[b.orientation], b, j);
+                    let (mine, _, _) = self::candidates(
+                        cell,
+                        obj,
+                        profiles,
+                        &after,
+                        book,
+                        &params,
+                        Search::Any,
+                        along,
+                    );
+                    mine.first().is_some_and(|c| c.excess == 0.0 && c.stable)
+                }
+                None => false,
+            };
+            if !room {
+                displaces.clear();
+            }
+        }
+        (candidates, displaces)
     }
 
     fn profiles(&mut self, cell: &Cell, obj: usize) -> &[Profile] {
@@ -490,6 +539,7 @@ impl Placer {
                 overloads: c.overloads.clone(),
                 verdict,
                 carry_bottom: c.carry_bottom,
+                displaces: Vec::new(),
             }
         };
         if search == Search::Any {
@@ -497,10 +547,14 @@ impl Placer {
             let pose = candidate_pose(cell, &profiles[c.orientation], c.x, c.y, c.base);
             return Ok(place(c, pose, None));
         }
-        let candidates = if params.lookahead {
+        let (candidates, displaces) = if params.lookahead {
             self.by_last_places(cell, obj, placed, &profiles, &map, book, candidates)
         } else {
-            candidates
+            (candidates, Vec::new())
+        };
+        let place = |c: &Candidate, pose: Pose, verdict: Option<Verdict>| Placement {
+            displaces: displaces.clone(),
+            ..place(c, pose, verdict)
         };
         let mut drops = 0;
         let mut failed: Vec<(usize, f64, f64)> = Vec::new();
@@ -612,19 +666,6 @@ fn reorder(
     });
     let mut slots: Vec<Option<Candidate>> = candidates.drain(..).map(Some).collect();
     candidates.extend(order.into_iter().filter_map(|k| slots[k].take()));
-}
-
-/// The candidates alone (see [`candidates`]).
-fn candidates_for(
-    cell: &Cell,
-    obj: usize,
-    profiles: &[Profile],
-    map: &HeightMap,
-    book: &LoadBook,
-    params: &PlaceParams,
-    search: Search,
-) -> Vec<Candidate> {
-    candidates(cell, obj, profiles, map, book, params, search, 0.0).0
 }
 
 /// Every candidate for `obj` over its profiles, best first; whether any footprint fits the box at
