@@ -25,7 +25,8 @@
 //!    supported spots, footprints that waste the corners of their bounding rectangle (a box
 //!    turned 45 degrees), large footprints (a tall item standing leaves floor for the rest), steps
 //!    between its top and the surface around it (a level surface leaves room for wide flat things
-//!    packed last, as bread and bananas are) and regrasps cost extra.
+//!    packed last, as bread and bananas are), a round thing resting with its centre above the rim
+//!    (it rolls off what it tops) and regrasps cost extra.
 //! 6. Loads: the object's weight is shared among the objects under it and passed down through what
 //!    supports them ([`LoadBook`]); a candidate is safe if every fragile object stays below
 //!    [`SAFETY`] of its load limit; unsafe ones come after every safe one.
@@ -110,6 +111,9 @@ pub struct Weights {
     /// standing to the rim kept tall items standing more often but packed less: 80.2% against
     /// 83.1% of the objects of 20 BoxED scenes in the box.)
     pub bump: f64,
+    /// For a round thing (fruit, a ball, a can lying down), how far (m) its centre rests above
+    /// the rim: the walls no longer hold it when it rolls.
+    pub roll: f64,
     /// Distance along the long side (over the half length) of its centre from where people put
     /// an object at this point of the order ([`people_along`]).
     pub people: f64,
@@ -130,6 +134,7 @@ impl Default for Weights {
             area: 0.03,
             bump: 0.15,
             people: 0.0,
+            roll: 1.0,
         }
     }
 }
@@ -159,6 +164,7 @@ impl Weights {
                 "area" => &mut self.area,
                 "bump" => &mut self.bump,
                 "people" => &mut self.people,
+                "roll" => &mut self.roll,
                 other => return Err(format!("unknown weight `{other}`")),
             };
             *slot = v;
@@ -694,6 +700,11 @@ fn candidates(
     let mut dropped = Rejections::default();
     for (oi, p) in profiles.iter().enumerate() {
         let turned = p.rest.angle_between(o.rest) > 1e-3;
+        let rolls = match o.spec.shape {
+            catalog::Shape::Sphere | catalog::Shape::Capsule => true,
+            catalog::Shape::Cylinder => (p.rest * Vector::Z).z.abs() < 0.99,
+            catalog::Shape::Box => false,
+        };
         let rectangle = ((p.span[1] - p.span[0] + 1) * (p.span[3] - p.span[2] + 1)) as f64;
         let waste = 1.0 - p.samples.len() as f64 / rectangle.max(1.0);
         let area = p.samples.len() as f64 / (map.nx * map.ny) as f64;
@@ -852,6 +863,11 @@ fn candidates(
                     + w.area * area
                     + w.bump * bump
                     + w.people * people
+                    + if rolls {
+                        w.roll * (base + p.height / 2.0 - depth).max(0.0)
+                    } else {
+                        0.0
+                    }
                     + if turned { w.turn } else { 0.0 };
                 out.push(Candidate {
                     cost,
