@@ -12,10 +12,12 @@
 //!    footprint against a wall or against a step of the height map (where an equal-height region
 //!    ends), on either side of it, and a finger's width away from it; every combination of such x
 //!    and y positions inside the walls (3 mm gap, [`WALL_GAP`]).
-//! 4. Kept when the top stands at most `max_above_rim` over the rim, it is stable (on the floor, or
-//!    its centre of mass over what it touches with at least [`MIN_SUPPORT`] of its flat underside
-//!    supported), and the fingers fit: the strips where they pass down beside the object (12 mm
-//!    thick, 20 mm wide, to 3 cm below its top) are clear of neighbours and walls.
+//! 4. Kept when the top stands at most `max_above_rim` over the rim and the fingers fit: the
+//!    strips where they pass down beside the object (12 mm thick, 20 mm wide, to 3 cm below its
+//!    top) are clear of neighbours and walls. Stable by the map (on the floor, or its centre of
+//!    mass over what it touches with at least [`MIN_SUPPORT`] of its flat underside supported)
+//!    comes first; a place the map calls unstable is still tried after every stable one, since
+//!    the drop test has the last word (bread lying over fruit often stays put).
 //! 5. Score ([`Weights`]), lower first: deepest bottom first with least gap left under it
 //!    (height-map minimisation), a low top (below the rim if it can be), the far end of the box
 //!    (as far as the arm reaches in that pose) and its left side first (people start in a corner
@@ -23,15 +25,23 @@
 //!    supported spots, footprints that waste the corners of their bounding rectangle (a box
 //!    turned 45 degrees), large footprints (a tall item standing leaves floor for the rest), steps
 //!    between its top and the surface around it (a level surface leaves room for wide flat things
-//!    packed last, as bread and bananas are) and regrasps cost extra.
+//!    packed last, as bread and bananas are), a round thing resting with its centre above the rim
+//!    (it rolls off what it tops) and regrasps cost extra.
 //! 6. Loads: the object's weight is shared among the objects under it and passed down through what
 //!    supports them ([`LoadBook`]); a candidate is safe if every fragile object stays below
 //!    [`SAFETY`] of its load limit; unsafe ones come after every safe one.
 //!    The arm must reach the place: carried in with its bottom 2 cm over the rim and over what
 //!    stands around the place, the TCP has to be within reach ([`crate::motion::reaches`]), so
 //!    tall objects go nearer the arm.
-//! 7. Candidates in score order are checked with parry3d against the objects and walls (at least
-//!    2 mm from each, lifted by up to 9 mm); one that does not rest flat on the floor is then dropped in a copy of the world
+//! 7. Lookahead ([`LOOKAHEAD`] best distinct candidates): one that takes the last place of an
+//!    object still on the table goes after those that do not. Each robust object that has a place
+//!    now must still have one with the candidate's footprint raised to its top; the fragile ones,
+//!    which go on top last, must fit together, each taking its best place in turn. The greedy
+//!    score alone gave the last flat patch to whatever came first, and the bread, banana or egg
+//!    carton packed last found nothing ("too high everywhere").
+//! 8. Candidates in that order are checked with parry3d against the objects and walls (at least
+//!    2 mm from each, lifted by up to 9 mm); one that does not rest flat on the floor is then
+//!    dropped in a copy of the world
 //!    ([`verify`]): accepted if it moved less than 2 cm, tilted less than 15 degrees, is in the box
 //!    and overloads nothing fragile; otherwise the next (at most `verify_budget` drops a
 //!    placement; when all fail, the first that at least stayed in the box without an overload).
@@ -68,6 +78,9 @@ pub const WALL_SLACK: f64 = 0.005;
 pub const FINGER_THICKNESS: f64 = 0.012;
 pub const FINGER_WIDTH: f64 = 0.02;
 
+/// How many of the best distinct candidates the lookahead compares.
+pub const LOOKAHEAD: usize = 8;
+
 /// Cost weights. Lengths in metres, shares 0..1.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Weights {
@@ -98,6 +111,12 @@ pub struct Weights {
     /// standing to the rim kept tall items standing more often but packed less: 80.2% against
     /// 83.1% of the objects of 20 BoxED scenes in the box.)
     pub bump: f64,
+    /// For a round thing (fruit, a ball, a can lying down), how far (m) its centre rests above
+    /// the rim: the walls no longer hold it when it rolls.
+    pub roll: f64,
+    /// Distance along the long side (over the half length) of its centre from where people put
+    /// an object at this point of the order ([`people_along`]).
+    pub people: f64,
 }
 
 impl Default for Weights {
@@ -114,6 +133,8 @@ impl Default for Weights {
             waste: 0.01,
             area: 0.03,
             bump: 0.15,
+            people: 0.0,
+            roll: 1.0,
         }
     }
 }
@@ -142,6 +163,8 @@ impl Weights {
                 "waste" => &mut self.waste,
                 "area" => &mut self.area,
                 "bump" => &mut self.bump,
+                "people" => &mut self.people,
+                "roll" => &mut self.roll,
                 other => return Err(format!("unknown weight `{other}`")),
             };
             *slot = v;
@@ -165,6 +188,14 @@ pub struct PlaceParams {
     /// A drop is accepted if the object moved less than this (m) and tilted less than `max_tilt`.
     pub max_move: f64,
     pub max_tilt: f64,
+    /// Put first the best candidates that take no remaining object's last place
+    /// (`Placer::by_last_places`).
+    pub lookahead: bool,
+    /// Report the object whose last place even the best candidate takes
+    /// ([`Placement::displaces`]), so that the order loop lets it go first. Off: on 20 BoxED
+    /// scenes it completed more orders (heuristic 15% -> 20-50%) but left more objects out of
+    /// the box (85.6% -> 78.5-84.2%) and overloaded more fragile ones (0 -> 1.5-5.9%).
+    pub yield_to_displaced: bool,
 }
 
 impl Default for PlaceParams {
@@ -173,10 +204,12 @@ impl Default for PlaceParams {
             max_above_rim: 0.10,
             weights: Weights::default(),
             verify: true,
-            verify_budget: 3,
+            verify_budget: 6,
             settle: 0.3,
             max_move: 0.02,
             max_tilt: 15f64.to_radians(),
+            lookahead: true,
+            yield_to_displaced: false,
         }
     }
 }
@@ -199,6 +232,9 @@ pub struct Placement {
     /// Box-frame height its bottom must clear when carried in above the place: the rim and what
     /// is in the box around the place, plus [`CARRY_CLEARANCE`].
     pub carry_bottom: f64,
+    /// Objects still on the table that have a place now but none after this one: every
+    /// candidate the lookahead compared takes their last place (empty when one takes none).
+    pub displaces: Vec<usize>,
 }
 
 /// Clearance (m) of a carried object's bottom over the rim and what it passes.
@@ -217,7 +253,77 @@ struct Candidate {
     overloads: Vec<usize>,
     /// Needs a drop test: it does not stand flat on the floor.
     check: bool,
+    /// Stable by the map (on the floor, or enough support under its centre of mass).
+    stable: bool,
     carry_bottom: f64,
+}
+
+/// The check that stopped an object's most promising places when none was left: the map checks
+/// in the order they are made (a position that passes one goes on to the next), then parry3d and
+/// the drop test. The bench counts these per object left out.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cause {
+    /// No graspable pose, or no footprint fits the inner walls at all.
+    NoPose,
+    /// Every position puts its top more than `max_above_rim` over the rim.
+    TooHigh,
+    /// Low enough somewhere, but never stable there.
+    Unstable,
+    /// Low and stable somewhere, but the fingers had no room beside it.
+    Fingers,
+    /// Passed the map checks somewhere, but out of the arm's reach there.
+    Reach,
+    /// Passed the map checks, but parry3d found it touching a neighbour or a wall.
+    Overlap,
+    /// Passed every check, but it moved, tipped or overloaded something when dropped.
+    Drop,
+}
+
+impl Cause {
+    pub fn label(self) -> &'static str {
+        match self {
+            Cause::NoPose => "no pose fits",
+            Cause::TooHigh => "too high everywhere",
+            Cause::Unstable => "unstable",
+            Cause::Fingers => "no room for the fingers",
+            Cause::Reach => "out of reach",
+            Cause::Overlap => "overlaps (parry3d)",
+            Cause::Drop => "failed the drop test",
+        }
+    }
+}
+
+/// Why a search found no place: the reason for people and the check that stopped it.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NoPlace {
+    pub reason: String,
+    pub cause: Cause,
+}
+
+/// Positions turned down by each map check (the first one each failed).
+#[derive(Debug, Clone, Copy, Default)]
+struct Rejections {
+    too_high: usize,
+    unstable: usize,
+    fingers: usize,
+    reach: usize,
+}
+
+impl Rejections {
+    /// The furthest check some position got to and failed.
+    fn cause(&self) -> Cause {
+        if self.reach > 0 {
+            Cause::Reach
+        } else if self.fingers > 0 {
+            Cause::Fingers
+        } else if self.unstable > 0 {
+            Cause::Unstable
+        } else if self.too_high > 0 {
+            Cause::TooHigh
+        } else {
+            Cause::NoPose
+        }
+    }
 }
 
 /// How much searching a call does.
@@ -244,6 +350,135 @@ impl Placer {
         }
     }
 
+    /// Puts first, of the best [`LOOKAHEAD`] distinct candidates, the ones that take the last
+    /// place of no remaining object: in the height map with the candidate's footprint raised to
+    /// its top, each robust object that has a place now (the map checks, as [`Search::Any`])
+    /// must still have one, and the fragile ones that have one now must fit together (each takes
+    /// its best place in turn, largest first, and raises the map there). The candidate costs the
+    /// volume of those that lost every place; it stops at the first that costs nothing. Each
+    /// candidate's near neighbours (same pose, within 2 cm) go with it, the rest keeps its order
+    /// after them. Also returns the objects whose last place even the best of them takes.
+    #[allow(clippy::too_many_arguments)] // the search's inputs, as `candidates` takes them
+    fn by_last_places(
+        &mut self,
+        cell: &Cell,
+        obj: usize,
+        placed: &[usize],
+        profiles: &[Profile],
+        map: &HeightMap,
+        book: &LoadBook,
+        mut candidates: Vec<Candidate>,
+    ) -> (Vec<Candidate>, Vec<usize>) {
+        let params = self.params.clone();
+        let along = people_along(placed.len() as f64 / cell.objects.len().max(1) as f64);
+        let fits = |placer: &mut Placer, f: usize, map: &HeightMap| {
+            let prof = placer.profiles(cell, f);
+            let (found, _, _) =
+                self::candidates(cell, f, prof, map, book, &params, Search::Any, along);
+            !found.is_empty()
+        };
+        let fitting: Vec<usize> = (0..cell.objects.len())
+            .filter(|i| *i != obj && !placed.contains(i))
+            .filter(|&i| fits(self, i, map))
+            .collect();
+        if fitting.is_empty() {
+            return (candidates, Vec::new());
+        }
+        // Robust first (each is checked on its own), then the fragile ones largest first.
+        let mut fitting = fitting;
+        fitting.sort_by(|&a, &b| {
+            let (a, b) = (&cell.objects[a].spec, &cell.objects[b].spec);
+            a.is_fragile()
+                .cmp(&b.is_fragile())
+                .then(b.volume().total_cmp(&a.volume()))
+        });
+        let fragile: Vec<usize> = fitting
+            .iter()
+            .copied()
+            .filter(|&f| cell.objects[f].spec.is_fragile())
+            .collect();
+        let near = |a: &Candidate, b: &Candidate| {
+            a.orientation == b.orientation && (a.x - b.x).abs() < 0.02 && (a.y - b.y).abs() < 0.02
+        };
+        let mut picked: Vec<(usize, f64)> = Vec::new();
+        // What the least-taking candidate so far takes.
+        let mut displaces: Option<(f64, Vec<usize>)> = None;
+        for (k, c) in candidates.iter().enumerate() {
+            if picked.len() >= LOOKAHEAD {
+                break;
+            }
+            if picked.iter().any(|&(j, _)| near(&candidates[j], c)) {
+                continue;
+            }
+            let mut after = map.clone();
+            raise(&mut after, &profiles[c.orientation], c, obj);
+            // A robust object needs a place of its own; the fragile ones, which go on top last,
+            // need theirs together: each takes its best place in turn, largest first.
+            let mut lost = Vec::new();
+            for &f in &fitting {
+                if fragile.contains(&f) {
+                    let prof = self.profiles(cell, f);
+                    let (found, _, _) =
+                        self::candidates(cell, f, prof, &after, book, &params, Search::Best, along);
+                    match found.iter().find(|b| b.excess == 0.0 && b.stable) {
+                        Some(b) => raise(&mut after, &prof[b.orientation], b, f),
+                        None => lost.push(f),
+                    }
+                } else if !fits(self, f, &after) {
+                    lost.push(f);
+                }
+            }
+            let lost_volume: f64 = lost.iter().map(|&f| cell.objects[f].spec.volume()).sum();
+            if displaces.as_ref().is_none_or(|(v, _)| lost_volume < *v) {
+                displaces = Some((lost_volume, lost.clone()));
+            }
+            let lost = lost_volume;
+            picked.push((k, lost));
+            if lost == 0.0 {
+                break;
+            }
+        }
+        log::debug!(
+            "{}: last places taken (m^3) by the best distinct candidates: {:?}",
+            cell.objects[obj].id,
+            picked.iter().map(|&(_, v)| v).collect::<Vec<_>>()
+        );
+        reorder(&mut candidates, &picked, near);
+        let mut displaces = displaces.map(|(_, d)| d).unwrap_or_default();
+        // Letting the displaced one go first pays only if this one still has a safe, stable
+        // place after it (else it would be left out, or overload the one let in).
+        if !params.yield_to_displaced {
+            displaces.clear();
+        }
+        if let Some(&j) = displaces.first() {
+            let mut after = map.clone();
+            let prof = self.profiles(cell, j);
+            let (found, _, _) =
+                self::candidates(cell, j, prof, map, book, &params, Search::Best, along);
+            let room = match found.iter().find(|b| b.excess == 0.0 && b.stable) {
+                Some(b) => {
+                    raise(&mut after, &prof[b.orientation], b, j);
+                    let (mine, _, _) = self::candidates(
+                        cell,
+                        obj,
+                        profiles,
+                        &after,
+                        book,
+                        &params,
+                        Search::Any,
+                        along,
+                    );
+                    mine.first().is_some_and(|c| c.excess == 0.0 && c.stable)
+                }
+                None => false,
+            };
+            if !room {
+                displaces.clear();
+            }
+        }
+        (candidates, displaces)
+    }
+
     fn profiles(&mut self, cell: &Cell, obj: usize) -> &[Profile] {
         if self.profiles.len() < cell.objects.len() {
             self.profiles.resize(cell.objects.len(), None);
@@ -266,25 +501,33 @@ impl Placer {
         placed: &[usize],
         book: &LoadBook,
         search: Search,
-    ) -> Result<Placement, String> {
+    ) -> Result<Placement, NoPlace> {
         let params = self.params.clone();
         let profiles = self.profiles(cell, obj).to_vec();
         let o = &cell.objects[obj];
         if profiles.is_empty() {
-            return Err(format!(
-                "{} cannot be grasped from the top in any pose (wider than the jaws open)",
-                o.id
-            ));
+            return Err(NoPlace {
+                reason: format!(
+                    "{} cannot be grasped from the top in any pose (wider than the jaws open)",
+                    o.id
+                ),
+                cause: Cause::NoPose,
+            });
         }
         let map = HeightMap::measure(cell, placed);
-        let (candidates, fits_footprint) =
-            candidates(cell, obj, &profiles, &map, book, &params, search);
+        let (candidates, fits_footprint, rejections) =
+            candidates(cell, obj, &profiles, &map, book, &params, search, {
+                people_along(placed.len() as f64 / cell.objects.len().max(1) as f64)
+            });
         if candidates.is_empty() {
             log::debug!("{}: no candidate\n{}", cell.objects[obj].id, map.ascii());
-            return Err(if fits_footprint {
-                format!("no room left in the box for {} (box full)", o.id)
-            } else {
-                format!("{} does not fit in the box", o.id)
+            return Err(NoPlace {
+                reason: if fits_footprint {
+                    format!("no room left in the box for {} (box full)", o.id)
+                } else {
+                    format!("{} does not fit in the box", o.id)
+                },
+                cause: rejections.cause(),
             });
         }
         let place = |c: &Candidate, pose: Pose, verdict: Option<Verdict>| {
@@ -302,6 +545,7 @@ impl Placer {
                 overloads: c.overloads.clone(),
                 verdict,
                 carry_bottom: c.carry_bottom,
+                displaces: Vec::new(),
             }
         };
         if search == Search::Any {
@@ -309,6 +553,15 @@ impl Placer {
             let pose = candidate_pose(cell, &profiles[c.orientation], c.x, c.y, c.base);
             return Ok(place(c, pose, None));
         }
+        let (candidates, displaces) = if params.lookahead {
+            self.by_last_places(cell, obj, placed, &profiles, &map, book, candidates)
+        } else {
+            (candidates, Vec::new())
+        };
+        let place = |c: &Candidate, pose: Pose, verdict: Option<Verdict>| Placement {
+            displaces: displaces.clone(),
+            ..place(c, pose, verdict)
+        };
         let mut drops = 0;
         let mut failed: Vec<(usize, f64, f64)> = Vec::new();
         let mut fallback: Option<Placement> = None;
@@ -349,12 +602,82 @@ impl Placer {
                 fallback = Some(place(c, pose, Some(verdict)));
             }
         }
-        fallback.ok_or_else(|| format!("no stable place left in the box for {} (box full)", o.id))
+        fallback.ok_or_else(|| NoPlace {
+            reason: format!("no stable place left in the box for {} (box full)", o.id),
+            cause: if drops > 0 {
+                Cause::Drop
+            } else {
+                Cause::Overlap
+            },
+        })
     }
 }
 
-/// Every candidate for `obj` over its profiles, best first; and whether any footprint fits the
-/// box at all.
+/// Where people put the objects of an order along the box's long side, by tenths of the order
+/// (the k-th of n objects is in tenth 10 k / n): the median of BoxED's place positions
+/// (`placeTranslation` x, over the inner half length; 4008 first placements of 228 scenes),
+/// with the end people start from at -1. People start in a corner with the tall things (cracker
+/// box, bleach, sugar box) and fill along the long side; this arm stands tall things only in the
+/// half of the box nearer itself, so their end is the arm's (the box's -x).
+pub const PEOPLE_ALONG: [f64; 10] = [
+    -0.58, -0.47, -0.24, 0.04, 0.17, 0.34, 0.40, 0.45, 0.42, 0.42,
+];
+
+/// [`PEOPLE_ALONG`] at `progress` (share of the order packed, 0..1).
+pub fn people_along(progress: f64) -> f64 {
+    PEOPLE_ALONG[((progress * 10.0) as usize).min(9)]
+}
+
+/// Raises `map` under candidate `c` (in pose `p`) to its top, as object `owner`.
+fn raise(map: &mut HeightMap, p: &Profile, c: &Candidate, owner: usize) {
+    let kx = ((c.x - map.origin[0]) / CELL).round() as i64;
+    let ky = ((c.y - map.origin[1]) / CELL).round() as i64;
+    let (nx, ny) = (map.nx as i64, map.ny as i64);
+    for s in &p.samples {
+        let (ix, iy) = (kx + s.mx as i64, ky + s.my as i64);
+        if ix >= 0 && iy >= 0 && ix < nx && iy < ny {
+            let i = (ix * ny + iy) as usize;
+            if c.top > map.height[i] {
+                map.height[i] = c.top;
+                map.owner[i] = Some(owner);
+            }
+        }
+    }
+}
+
+/// Reorders candidates by the lookahead's figure for each `picked` one (candidate index, volume
+/// left out; lower first): each candidate goes with the first picked one it is `near`, those
+/// near none after every group; safe before unsafe and stable before unstable as before, ties
+/// in score order.
+fn reorder(
+    candidates: &mut Vec<Candidate>,
+    picked: &[(usize, f64)],
+    near: impl Fn(&Candidate, &Candidate) -> bool,
+) {
+    let keys: Vec<f64> = candidates
+        .iter()
+        .map(|c| {
+            picked
+                .iter()
+                .find(|&&(j, _)| near(&candidates[j], c))
+                .map_or(f64::INFINITY, |&(_, out)| out)
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..candidates.len()).collect();
+    order.sort_by(|&a, &b| {
+        (candidates[a].excess > 0.0)
+            .cmp(&(candidates[b].excess > 0.0))
+            .then(candidates[b].stable.cmp(&candidates[a].stable))
+            .then(keys[a].total_cmp(&keys[b]))
+    });
+    let mut slots: Vec<Option<Candidate>> = candidates.drain(..).map(Some).collect();
+    candidates.extend(order.into_iter().filter_map(|k| slots[k].take()));
+}
+
+/// Every candidate for `obj` over its profiles, best first; whether any footprint fits the box at
+/// all; and what the map checks turned down. `along`: where people put an object at this point
+/// of the order ([`people_along`]).
+#[allow(clippy::too_many_arguments)] // the search's inputs
 fn candidates(
     cell: &Cell,
     obj: usize,
@@ -363,7 +686,8 @@ fn candidates(
     book: &LoadBook,
     params: &PlaceParams,
     search: Search,
-) -> (Vec<Candidate>, bool) {
+    along: f64,
+) -> (Vec<Candidate>, bool, Rejections) {
     let (hx, hy, depth) = cell.box_inner();
     let o = &cell.objects[obj];
     let weight = o.spec.mass * 9.81;
@@ -373,21 +697,18 @@ fn candidates(
     let finger_cells = ((FINGER_THICKNESS + 0.002) / CELL).ceil() as i64;
     let mut out = Vec::new();
     let mut fits_footprint = false;
-    // Debugging: candidates dropped by each check (too high, unstable, fingers, reach).
-    let mut dropped = [0usize; 4];
+    let mut dropped = Rejections::default();
     for (oi, p) in profiles.iter().enumerate() {
         let turned = p.rest.angle_between(o.rest) > 1e-3;
+        let rolls = match o.spec.shape {
+            catalog::Shape::Sphere | catalog::Shape::Capsule => true,
+            catalog::Shape::Cylinder => (p.rest * Vector::Z).z.abs() < 0.99,
+            catalog::Shape::Box => false,
+        };
         let rectangle = ((p.span[1] - p.span[0] + 1) * (p.span[3] - p.span[2] + 1)) as f64;
         let waste = 1.0 - p.samples.len() as f64 / rectangle.max(1.0);
         let area = p.samples.len() as f64 / (map.nx * map.ny) as f64;
-        // Grid positions k: body origin at origin + k * CELL, so sample (mx, my) is cell k + m.
-        let k_range = |origin: f64, half: f64, lo: f64, hi: f64| {
-            let a = ((-half + WALL_GAP - lo - origin) / CELL - 1e-9).ceil() as i64;
-            let b = ((half - WALL_GAP - hi - origin) / CELL + 1e-9).floor() as i64;
-            (a, b)
-        };
-        let (kx0, kx1) = k_range(map.origin[0], hx, p.mins[0], p.maxs[0]);
-        let (ky0, ky1) = k_range(map.origin[1], hy, p.mins[1], p.maxs[1]);
+        let ((kx0, kx1), (ky0, ky1)) = k_ranges(map, p, hx, hy);
         if kx1 < kx0 || ky1 < ky0 {
             continue;
         }
@@ -399,16 +720,7 @@ fn candidates(
         // line, where it reaches farthest): "far side first" counts from there, so a tall object
         // standing is not put off for lying flat farther out.
         let hang = p.height - GRASP_DEPTH.min(p.height / 2.0);
-        let mut far_kx = kx1;
-        while far_kx > kx0 {
-            let x = map.origin[0] + far_kx as f64 * CELL + p.grip_centre[0];
-            let tcp = cell.box_frame
-                * Vector::new(x as Real, 0.0, (depth + CARRY_CLEARANCE + hang) as Real);
-            if motion::reaches(cell, tcp) {
-                break;
-            }
-            far_kx -= 1;
-        }
+        let far_kx = farthest_reached(cell, map, p, kx0, kx1);
         let far_edge = map.origin[0] + far_kx as f64 * CELL + p.maxs[0];
         for &kx in &xs {
             for &ky in &ys {
@@ -431,7 +743,7 @@ fn candidates(
                     }
                 }
                 if !inside {
-                    dropped[0] += 1;
+                    dropped.too_high += 1;
                     continue;
                 }
                 let top = base + p.height;
@@ -467,12 +779,13 @@ fn candidates(
                         && p.com[0] <= shi[0] + m
                         && p.com[1] >= slo[1] - m
                         && p.com[1] <= shi[1] + m);
+                // Not stable by the map: tried only after every stable place, and dropped in
+                // physics first, which has the last word (bread over fruit often stays put).
                 if !stable {
-                    dropped[1] += 1;
-                    continue;
+                    dropped.unstable += 1;
                 }
                 if !fingers_fit(map, p, x, y, top, depth, hx, hy) {
-                    dropped[2] += 1;
+                    dropped.fingers += 1;
                     continue;
                 }
                 // Carried in over the rim and whatever stands within 3 cm of its footprint; the
@@ -496,7 +809,7 @@ fn candidates(
                         (carry_bottom + hang) as Real,
                     );
                 if !motion::reaches(cell, tcp) {
-                    dropped[3] += 1;
+                    dropped.reach += 1;
                     continue;
                 }
                 let n = touching.max(1) as f64;
@@ -536,6 +849,7 @@ fn candidates(
                 }
                 let bump = steps / around.max(1) as f64;
                 let far = (far_edge - (x + p.maxs[0])).max(0.0) / (2.0 * hx);
+                let people = ((x + (p.mins[0] + p.maxs[0]) / 2.0) / hx - along).abs();
                 let side = (hy - (y + p.maxs[1])) / (2.0 * hy);
                 let gap = gap / p.samples.len() as f64;
                 let cost = w.gap * gap
@@ -548,6 +862,12 @@ fn candidates(
                     + w.waste * waste
                     + w.area * area
                     + w.bump * bump
+                    + w.people * people
+                    + if rolls {
+                        w.roll * (base + p.height / 2.0 - depth).max(0.0)
+                    } else {
+                        0.0
+                    }
                     + if turned { w.turn } else { 0.0 };
                 out.push(Candidate {
                     cost,
@@ -560,10 +880,11 @@ fn candidates(
                     excess,
                     overloads,
                     check: !(on_floor && p.flat_bottom),
+                    stable,
                     carry_bottom,
                 });
-                if search == Search::Any && excess == 0.0 {
-                    return (out, true);
+                if search == Search::Any && excess == 0.0 && stable {
+                    return (out, true, dropped);
                 }
             }
         }
@@ -572,20 +893,54 @@ fn candidates(
         "{}: {} candidates; dropped: {} too high, {} unstable, {} no room for the fingers, {} out of reach",
         o.id,
         out.len(),
-        dropped[0],
-        dropped[1],
-        dropped[2],
-        dropped[3]
+        dropped.too_high,
+        dropped.unstable,
+        dropped.fingers,
+        dropped.reach
     );
     // Safe candidates first (by cost); then the least overloading. The sort is stable and the
     // candidates come in a fixed order, so ties always break the same way.
     out.sort_by(|a, b| {
         (a.excess > 0.0)
             .cmp(&(b.excess > 0.0))
+            .then(b.stable.cmp(&a.stable))
             .then(a.excess.total_cmp(&b.excess))
             .then(a.cost.total_cmp(&b.cost))
     });
-    (out, fits_footprint)
+    (out, fits_footprint, dropped)
+}
+
+/// Grid positions k of the body origin (at `map.origin + k * CELL`, so sample (mx, my) is cell
+/// k + m) that keep the footprint inside the walls, along x and along y.
+fn k_ranges(map: &HeightMap, p: &Profile, hx: f64, hy: f64) -> ((i64, i64), (i64, i64)) {
+    let k_range = |origin: f64, half: f64, lo: f64, hi: f64| {
+        let a = ((-half + WALL_GAP - lo - origin) / CELL - 1e-9).ceil() as i64;
+        let b = ((half - WALL_GAP - hi - origin) / CELL + 1e-9).floor() as i64;
+        (a, b)
+    };
+    (
+        k_range(map.origin[0], hx, p.mins[0], p.maxs[0]),
+        k_range(map.origin[1], hy, p.mins[1], p.maxs[1]),
+    )
+}
+
+/// The farthest grid position along x in `kx0..=kx1` where the arm reaches the TCP of an object
+/// in pose `p` carried in over the rim, on the box's centre line (where it reaches farthest);
+/// `kx0` when it reaches none.
+fn farthest_reached(cell: &Cell, map: &HeightMap, p: &Profile, kx0: i64, kx1: i64) -> i64 {
+    let depth = cell.box_inner().2;
+    let hang = p.height - GRASP_DEPTH.min(p.height / 2.0);
+    let mut far_kx = kx1;
+    while far_kx > kx0 {
+        let x = map.origin[0] + far_kx as f64 * CELL + p.grip_centre[0];
+        let tcp =
+            cell.box_frame * Vector::new(x as Real, 0.0, (depth + CARRY_CLEARANCE + hang) as Real);
+        if motion::reaches(cell, tcp) {
+            break;
+        }
+        far_kx -= 1;
+    }
+    far_kx
 }
 
 /// Grid positions along one axis for a footprint whose samples span cells `span` of the body
@@ -780,6 +1135,33 @@ mod tests {
             "top {top} vs {}",
             maxs.z - mins.z
         );
+    }
+
+    /// The table is BoxED's: recomputed from the dataset when it is there.
+    #[test]
+    fn people_along_is_the_median_of_boxed_place_positions_by_tenth_of_the_order() {
+        let Some(dir) = boxed::dataset::shared_for_tests() else {
+            return;
+        };
+        let scenes =
+            boxed::dataset::load_dataset(&dir, Default::default()).expect("the BoxED dataset");
+        let mut tenths: Vec<Vec<f64>> = vec![Vec::new(); 10];
+        for scene in &scenes {
+            let order = scene.order_indices();
+            for (k, &i) in order.iter().enumerate() {
+                let tenth = (10 * k / order.len()).min(9);
+                tenths[tenth].push(scene.placements[i].place.translation[0]);
+            }
+        }
+        for (t, mut xs) in tenths.into_iter().enumerate() {
+            xs.sort_by(f64::total_cmp);
+            let median = xs[xs.len() / 2];
+            assert!(
+                (median - PEOPLE_ALONG[t]).abs() < 0.015,
+                "tenth {t}: median {median:.3} against {}",
+                PEOPLE_ALONG[t]
+            );
+        }
     }
 
     #[test]
