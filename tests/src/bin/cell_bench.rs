@@ -152,43 +152,12 @@ fn planner(count: usize) {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    let mut latencies = Vec::with_capacity(count);
-    let mut last_plan = Vec::new();
-    for i in 0..count {
-        let id = format!("seq-{i}");
-        let sent = Instant::now();
-        orders
-            .publish(Order {
-                stamp: Time::now(),
-                order_id: id.clone(),
-                items: items.clone(),
-            })
-            .unwrap();
-        last_plan = receive_until(&sequences, Duration::from_secs(5), |s| s.order_id == id)
-            .expect("sequence")
-            .objects;
-        latencies.push(sent.elapsed());
-    }
+    let (mut latencies, last_plan) = order_to_sequence(&orders, &sequences, &items, "seq", count);
     let (p50, p99) = percentiles_us(&mut latencies);
     println!("planner: order published -> sequence received over {count} orders (via intake): p50 {p50:.0} us, p99 {p99:.0} us");
 
-    let mut round_trips = Vec::with_capacity(count);
     let last_id = format!("seq-{}", count - 1);
-    for i in 0..count {
-        let placed = last_plan[..i % last_plan.len()].to_vec();
-        let sent = Instant::now();
-        let answer = call(
-            &next,
-            NextObjectRequest {
-                order_id: last_id.clone(),
-                placed,
-            },
-            Duration::from_secs(5),
-        )
-        .expect("answer");
-        round_trips.push(sent.elapsed());
-        assert!(answer.ok);
-    }
+    let mut round_trips = next_object_round_trips(&next, &last_id, &last_plan, count);
     let (p50, p99) = percentiles_us(&mut round_trips);
     println!(
         "planner: /next_object round trip over {count} calls: p50 {p50:.0} us, p99 {p99:.0} us"
@@ -247,37 +216,9 @@ fn secure_against_plain(secure: bool, count: usize) {
     let items: Vec<String> = ["004 sugar box", "013 apple", "101 bread", "011 banana"]
         .map(String::from)
         .to_vec();
-    let mut latencies = Vec::with_capacity(count);
-    let mut plan = Vec::new();
-    for i in 0..count {
-        let id = format!("sec-{i}");
-        let sent = Instant::now();
-        orders
-            .publish(Order {
-                stamp: Time::now(),
-                order_id: id.clone(),
-                items: items.clone(),
-            })
-            .unwrap();
-        plan = receive_until(&sequences, Duration::from_secs(5), |s| s.order_id == id)
-            .expect("sequence")
-            .objects;
-        latencies.push(sent.elapsed());
-    }
-    let mut round_trips = Vec::with_capacity(count);
-    for i in 0..count {
-        let sent = Instant::now();
-        let request = NextObjectRequest {
-            order_id: format!("sec-{}", count - 1),
-            placed: plan[..i % plan.len()].to_vec(),
-        };
-        assert!(
-            call(&next, request, Duration::from_secs(5))
-                .expect("answer")
-                .ok
-        );
-        round_trips.push(sent.elapsed());
-    }
+    let (mut latencies, plan) = order_to_sequence(&orders, &sequences, &items, "sec", count);
+    let last_id = format!("sec-{}", count - 1);
+    let mut round_trips = next_object_round_trips(&next, &last_id, &plan, count);
     let mode = if secure {
         "secure (RTPS encrypted)"
     } else {
@@ -291,4 +232,54 @@ fn secure_against_plain(secure: bool, count: usize) {
          ({count} each)",
         discovery.as_secs_f64()
     );
+}
+
+/// `count` orders of `items`, one at a time: how long each took from published to its sequence
+/// received, and the last plan.
+fn order_to_sequence(
+    orders: &ros2_client::Publisher<Order>,
+    sequences: &ros2_client::Subscription<packing_msgs::msg::PackingSequence>,
+    items: &[String],
+    id_prefix: &str,
+    count: usize,
+) -> (Vec<Duration>, Vec<String>) {
+    let mut latencies = Vec::with_capacity(count);
+    let mut plan = Vec::new();
+    for i in 0..count {
+        let id = format!("{id_prefix}-{i}");
+        let sent = Instant::now();
+        orders
+            .publish(Order {
+                stamp: Time::now(),
+                order_id: id.clone(),
+                items: items.to_vec(),
+            })
+            .unwrap();
+        plan = receive_until(sequences, Duration::from_secs(5), |s| s.order_id == id)
+            .expect("sequence")
+            .objects;
+        latencies.push(sent.elapsed());
+    }
+    (latencies, plan)
+}
+
+/// `count` `/next_object` calls about `order_id`, with ever more of `plan` placed.
+fn next_object_round_trips(
+    next: &ros2_client::Client<NextObjectRequest, packing_msgs::srv::NextObjectResponse>,
+    order_id: &str,
+    plan: &[String],
+    count: usize,
+) -> Vec<Duration> {
+    (0..count)
+        .map(|i| {
+            let request = NextObjectRequest {
+                order_id: order_id.to_string(),
+                placed: plan[..i % plan.len()].to_vec(),
+            };
+            let sent = Instant::now();
+            let answer = call(next, request, Duration::from_secs(5)).expect("answer");
+            assert!(answer.ok);
+            sent.elapsed()
+        })
+        .collect()
 }
