@@ -232,8 +232,10 @@ pub struct Placement {
     /// Box-frame height its bottom must clear when carried in above the place: the rim and what
     /// is in the box around the place, plus [`CARRY_CLEARANCE`].
     pub carry_bottom: f64,
-    /// Objects still on the table that have a place now but none after this one: every
-    /// candidate the lookahead compared takes their last place (empty when one takes none).
+    /// With `yield_to_displaced`: objects still on the table that have a place now but none
+    /// after this one, when every candidate the lookahead compared took some object's last
+    /// place (those of the one taking the least) and this object would still have a safe place
+    /// after the first of them; else empty.
     pub displaces: Vec<usize>,
 }
 
