@@ -90,7 +90,7 @@ pub struct ObjectOutcome {
     pub fragile_below: Vec<FragileLoad>,
     /// Why it is not in the box (`None` when it is): left out, the check that stopped its most
     /// promising places at its last try ([`placement::Cause::label`]); placed, when it left the
-    /// box ("ended outside at its own placement", "pushed out while <id> was packed", "ended
+    /// box ("ended outside at its own placement", `"pushed out while <id> was packed"`, "ended
     /// outside in the final settle").
     pub failure: Option<String>,
 }
