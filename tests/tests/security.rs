@@ -31,6 +31,16 @@ fn packing_order(keystore: Option<&Path>, env: &[(&str, &str)], args: &[&str]) -
     (text, output.status.success())
 }
 
+/// `packing order` for one apple that must not be heard: no DONE, not even ACCEPTED. Its output.
+fn refused_order(keystore: Option<&Path>, env: &[(&str, &str)], id: &str, who: &str) -> String {
+    let (output, done) = packing_order(keystore, env, &["--id", id, "--timeout", "8", "apple"]);
+    assert!(
+        !done && !output.contains("ACCEPTED"),
+        "{who} was heard:\n{output}"
+    );
+    output
+}
+
 /// Every order id the cell announced a status for, as a secure client hears them (latched).
 fn announced_orders(keystore: &Path) -> Vec<String> {
     let mut peer = client_peer(keystore, "packing_cli_test");
@@ -106,11 +116,7 @@ fn participants_without_an_identity_from_the_keystore_are_not_heard() {
     );
 
     // Plain ros2-client (no security at all); the intake says it refused it.
-    let (output, done) = packing_order(None, &[], &["--id", "plain-1", "--timeout", "8", "apple"]);
-    assert!(
-        !done && !output.contains("ACCEPTED"),
-        "a plain peer was heard:\n{output}"
-    );
+    refused_order(None, &[], "plain-1", "a plain peer");
     assert!(
         intake.wait_for_log("WARN DDS Security", Duration::from_secs(5)),
         "the intake did not log the refusal"
@@ -143,14 +149,11 @@ fn participants_without_an_identity_from_the_keystore_are_not_heard() {
     std::fs::create_dir(&other).unwrap();
     let other_keystore = make_keystore(&other);
     let before = intake.log_lines().len();
-    let (output, done) = packing_order(
+    let output = refused_order(
         Some(&other_keystore),
         &[],
-        &["--id", "other-ca-1", "--timeout", "8", "apple"],
-    );
-    assert!(
-        !done && !output.contains("ACCEPTED"),
-        "another CA's client was heard:\n{output}"
+        "other-ca-1",
+        "another CA's client",
     );
     // The side that validates the other's identity first logs the refusal.
     let intake_told = intake.log_lines()[before..]
@@ -176,18 +179,10 @@ fn participants_without_an_identity_from_the_keystore_are_not_heard() {
                 "2021-01-01",
             ]),
     );
-    let (output, done) = packing_order(
-        Some(&expired),
-        &[],
-        &["--id", "expired-1", "--timeout", "8", "apple"],
-    );
-    assert!(
-        !done && !output.contains("ACCEPTED"),
-        "an expired client was heard:\n{output}"
-    );
+    refused_order(Some(&expired), &[], "expired-1", "an expired client");
 
     // The cell goes on working, and announced none of those orders.
-    let (output, done) = packing_order(
+    let (output, _) = packing_order(
         Some(&keystore),
         &[],
         &["--id", "good-1", "--timeout", "30", "apple"],
@@ -196,7 +191,6 @@ fn participants_without_an_identity_from_the_keystore_are_not_heard() {
         output.contains("ACCEPTED"),
         "the cell stopped hearing its client:\n{output}"
     );
-    let _ = done;
     let announced = announced_orders(&keystore);
     assert!(announced.contains(&"good-1".to_string()), "{announced:?}");
     for refused in ["plain-1", "cyclone-1", "other-ca-1", "expired-1"] {
@@ -216,14 +210,11 @@ fn an_enclave_without_permission_to_order_is_refused() {
     let keystore = make_keystore(dir.path());
     let _intake = secure_node("intake", &keystore, &[]);
     // The arm's identity is valid, but the arm may not publish /orders (nor be the CLI).
-    let (output, done) = packing_order(
+    let output = refused_order(
         Some(&keystore),
         &[("ROS_SECURITY_ENCLAVE_OVERRIDE", "/packing_cell/arm_sim")],
-        &["--id", "arm-order-1", "--timeout", "8", "apple"],
-    );
-    assert!(
-        !done && !output.contains("ACCEPTED"),
-        "the arm's enclave ordered:\n{output}"
+        "arm-order-1",
+        "the arm's enclave",
     );
     assert!(output.contains("not allowed by security"), "{output}");
     let mut arm = peer_in_enclave(&keystore, "arm_sim", "/packing_cell/arm_sim").unwrap();

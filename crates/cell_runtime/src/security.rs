@@ -100,6 +100,17 @@ mod tests {
         keystore
     }
 
+    /// Security enabled, with `keystore`.
+    fn enabled_in(keystore: &tempfile::TempDir) -> Vec<(&'static str, String)> {
+        vec![
+            ("ROS_SECURITY_ENABLE", "true".to_string()),
+            (
+                "ROS_SECURITY_KEYSTORE",
+                keystore.path().display().to_string(),
+            ),
+        ]
+    }
+
     #[test]
     fn off_unless_enabled() {
         assert_eq!(security(&[], Some("/a")), Ok(Security::Off));
@@ -110,11 +121,7 @@ mod tests {
     #[test]
     fn the_enclave_folder_is_found_and_the_override_wins() {
         let keystore = keystore_with("packing_cell/intake");
-        let path = keystore.path().display().to_string();
-        let vars = [
-            ("ROS_SECURITY_ENABLE", "true".to_string()),
-            ("ROS_SECURITY_KEYSTORE", path.clone()),
-        ];
+        let vars = enabled_in(&keystore);
         let found = security(&vars, Some("/packing_cell/intake")).unwrap();
         assert_eq!(
             found,
@@ -134,11 +141,7 @@ mod tests {
     #[test]
     fn enforce_refuses_missing_files_and_permissive_warns() {
         let keystore = keystore_with("packing_cell/intake");
-        let path = keystore.path().display().to_string();
-        let vars = [
-            ("ROS_SECURITY_ENABLE", "true".to_string()),
-            ("ROS_SECURITY_KEYSTORE", path),
-        ];
+        let vars = enabled_in(&keystore);
         let refused = security(&vars, Some("/packing_cell/planner")).unwrap_err();
         assert!(refused.contains("lacks identity_ca.cert.pem"), "{refused}");
         assert!(refused.contains("Enforce"), "{refused}");

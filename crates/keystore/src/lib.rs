@@ -134,18 +134,16 @@ fn read(path: &Path) -> Result<Vec<u8>, KeystoreError> {
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<(), KeystoreError> {
-    let io = |source| KeystoreError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    if let Some(parent) = path.parent() {
-        std::fs::create_dir_all(parent).map_err(io)?;
-    }
-    std::fs::write(path, bytes).map_err(io)
+    write_with_mode(path, bytes, 0o644)
 }
 
 /// A private key: readable by its owner only.
 fn write_private(path: &Path, bytes: &[u8]) -> Result<(), KeystoreError> {
+    write_with_mode(path, bytes, 0o600)
+}
+
+/// Writes a new file (an old one is replaced, so its mode cannot linger), making its folder.
+fn write_with_mode(path: &Path, bytes: &[u8], mode: u32) -> Result<(), KeystoreError> {
     use std::io::Write;
     use std::os::unix::fs::OpenOptionsExt;
     let io = |source| KeystoreError::Io {
@@ -159,7 +157,7 @@ fn write_private(path: &Path, bytes: &[u8]) -> Result<(), KeystoreError> {
     let mut file = std::fs::OpenOptions::new()
         .write(true)
         .create_new(true)
-        .mode(0o600)
+        .mode(mode)
         .open(path)
         .map_err(io)?;
     file.write_all(bytes).map_err(io)

@@ -66,7 +66,7 @@ fn intake(count: usize) {
         .subscribe(topics::ORDER_STATUS.with_qos(Qos::Reliable(1000)))
         .unwrap();
     wait_for_subscriber(&peer, &orders, Duration::from_secs(20));
-    std::thread::sleep(Duration::from_millis(300));
+    std::thread::sleep(DISCOVERY_SETTLES);
 
     let mut latencies = Vec::with_capacity(count);
     for i in 0..count {
@@ -126,18 +126,8 @@ fn planner(count: usize) {
     let intake = NodeProcess::start("intake", &[]);
     assert!(intake.wait_for_log("ready", Duration::from_secs(20)));
     let mut peer = test_peer("planner_bench");
-    let orders = peer
-        .advertise(topics::ORDERS.with_qos(Qos::Reliable(1000)))
-        .unwrap();
-    let sequences = peer
-        .subscribe(topics::PACKING_SEQUENCE.with_qos(Qos::Reliable(1000)))
-        .unwrap();
-    let next = peer
-        .client_of(topics::NEXT_OBJECT, ServiceMapping::Enhanced)
-        .unwrap();
-    wait_for_subscriber(&peer, &orders, Duration::from_secs(20));
-    wait_for_service(&peer, &next, Duration::from_secs(20));
-    std::thread::sleep(Duration::from_millis(300));
+    let (orders, sequences, next) = planner_endpoints(&mut peer);
+    std::thread::sleep(DISCOVERY_SETTLES);
 
     let items: Vec<String> = [
         "101 bread",
@@ -199,19 +189,9 @@ fn secure_against_plain(secure: bool, count: usize) {
     } else {
         test_peer("packing_cli_bench")
     };
-    let orders = peer
-        .advertise(topics::ORDERS.with_qos(Qos::Reliable(1000)))
-        .unwrap();
-    let sequences = peer
-        .subscribe(topics::PACKING_SEQUENCE.with_qos(Qos::Reliable(1000)))
-        .unwrap();
-    let next = peer
-        .client_of(topics::NEXT_OBJECT, ServiceMapping::Enhanced)
-        .unwrap();
-    wait_for_subscriber(&peer, &orders, Duration::from_secs(30));
-    wait_for_service(&peer, &next, Duration::from_secs(30));
+    let (orders, sequences, next) = planner_endpoints(&mut peer);
     let discovery = started.elapsed();
-    std::thread::sleep(Duration::from_millis(300));
+    std::thread::sleep(DISCOVERY_SETTLES);
 
     let items: Vec<String> = ["004 sugar box", "013 apple", "101 bread", "011 banana"]
         .map(String::from)
@@ -232,6 +212,35 @@ fn secure_against_plain(secure: bool, count: usize) {
          ({count} each)",
         discovery.as_secs_f64()
     );
+}
+
+/// Let the rest of discovery (the other endpoints' matches) finish before measuring.
+const DISCOVERY_SETTLES: Duration = Duration::from_millis(300);
+
+type NextObjectClient =
+    ros2_client::Client<NextObjectRequest, packing_msgs::srv::NextObjectResponse>;
+
+/// The peer's orders writer, sequences reader and `/next_object` client, once the intake and the
+/// planner have matched them.
+fn planner_endpoints(
+    peer: &mut cell_runtime::CellNode,
+) -> (
+    ros2_client::Publisher<Order>,
+    ros2_client::Subscription<packing_msgs::msg::PackingSequence>,
+    NextObjectClient,
+) {
+    let orders = peer
+        .advertise(topics::ORDERS.with_qos(Qos::Reliable(1000)))
+        .unwrap();
+    let sequences = peer
+        .subscribe(topics::PACKING_SEQUENCE.with_qos(Qos::Reliable(1000)))
+        .unwrap();
+    let next = peer
+        .client_of(topics::NEXT_OBJECT, ServiceMapping::Enhanced)
+        .unwrap();
+    wait_for_subscriber(peer, &orders, Duration::from_secs(30));
+    wait_for_service(peer, &next, Duration::from_secs(30));
+    (orders, sequences, next)
 }
 
 /// `count` orders of `items`, one at a time: how long each took from published to its sequence
@@ -265,7 +274,7 @@ fn order_to_sequence(
 
 /// `count` `/next_object` calls about `order_id`, with ever more of `plan` placed.
 fn next_object_round_trips(
-    next: &ros2_client::Client<NextObjectRequest, packing_msgs::srv::NextObjectResponse>,
+    next: &NextObjectClient,
     order_id: &str,
     plan: &[String],
     count: usize,
