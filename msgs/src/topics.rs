@@ -83,14 +83,16 @@ impl<S> Service<S> {
     }
 }
 
-// Orders, plans and their execution. Statuses and plans are latched: a late joiner gets them.
+// Orders, plans and their execution. Statuses, plans and placements are latched: a late joiner
+// gets them (a client whose discovery of the arm ends after the order did still hears where
+// everything went; with DDS Security that discovery takes a second or two).
 pub const ORDERS: Topic<Order> = Topic::new("orders", Qos::Reliable(1000));
 pub const ORDERS_ACCEPTED: Topic<Order> = Topic::new("orders/accepted", Qos::Latched(100));
 pub const ORDER_STATUS: Topic<OrderStatus> = Topic::new("order_status", Qos::Latched(100));
 pub const PACKING_SEQUENCE: Topic<PackingSequence> =
     Topic::new("packing_sequence", Qos::Latched(100));
 pub const NEXT_OBJECT: Service<NextObject> = Service::new("next_object");
-pub const PLACEMENTS: Topic<PlacementResult> = Topic::new("placements", Qos::Reliable(1000));
+pub const PLACEMENTS: Topic<PlacementResult> = Topic::new("placements", Qos::Latched(1000));
 
 // The arm's state, at the rate the simulation publishes it.
 pub const JOINT_STATES: Topic<sensor_msgs::JointState> =

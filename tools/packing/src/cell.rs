@@ -78,7 +78,7 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
     let orders = cell.advertise(topics::ORDERS.with_qos(Qos::Reliable(10)))?;
     let statuses = cell.subscribe(topics::ORDER_STATUS)?;
     let sequences = cell.subscribe(topics::PACKING_SEQUENCE)?;
-    let placements = cell.subscribe(topics::PLACEMENTS.with_qos(Qos::Reliable(200)))?;
+    let placements = cell.subscribe(topics::PLACEMENTS.with_qos(Qos::Latched(200)))?;
     let id = args
         .id
         .unwrap_or_else(|| format!("order-{}", Time::now().as_nanos() / 1_000_000));
