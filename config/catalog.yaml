@@ -6,6 +6,7 @@
 #   box: the size itself; cylinder: axis z, radius = max(x, y) / 2, height = z;
 #   sphere: radius = max(x, y, z) / 2; capsule: axis along the longest side, radius = middle side / 2.
 # `load_limit` (N) marks fragile items: the most weight that may rest on them; absent = robust.
+# `upright_only: true` keeps an item as it stands on the table (never turned onto another face).
 # `fragile: true` may be written too (it then requires a `load_limit`); `estimated: true` marks
 # sizes that were estimated, not measured.
 #
@@ -30,7 +31,7 @@ objects:
   - { name: 007 tuna fish can,   size: [0.086, 0.086, 0.034], mass: 0.2,  shape: cylinder }
   - { name: 008 pudding box,     size: [0.138, 0.129, 0.039], mass: 0.2,  shape: box }
   - { name: 010 potted meat can, size: [0.102, 0.060, 0.084], mass: 0.5,  shape: box }
-  - { name: 011 banana,          size: [0.109, 0.178, 0.037], mass: 0.15, shape: box,      load_limit: 2.0 }
+  - { name: 011 banana,          size: [0.109, 0.178, 0.037], mass: 0.15, shape: box,      load_limit: 2.0, upright_only: true }
   - { name: 012 strawberry,      size: [0.045, 0.045, 0.046], mass: 0.05, shape: sphere,   load_limit: 1.0 }
   - { name: 013 apple,           size: [0.075, 0.075, 0.072], mass: 0.1,  shape: sphere,   load_limit: 10.0 }
   - { name: 014 lemon,           size: [0.061, 0.059, 0.053], mass: 0.15, shape: sphere }
@@ -43,7 +44,7 @@ objects:
   - { name: 057 racquetball,     size: [0.056, 0.056, 0.056], mass: 0.1,  shape: sphere }
   - { name: 058 golf ball,       size: [0.043, 0.043, 0.043], mass: 0.1,  shape: sphere }
   # Not measured in BoxED (no model): a half-dozen carton is about 15.5 x 10.5 x 7 cm; eggs crack.
-  - { name: 100 half egg carton, size: [0.155, 0.105, 0.070], mass: 0.25, shape: box,      load_limit: 3.0, estimated: true }
+  - { name: 100 half egg carton, size: [0.155, 0.105, 0.070], mass: 0.25, shape: box,      load_limit: 3.0, estimated: true, upright_only: true }
   - { name: 101 bread,           size: [0.088, 0.186, 0.066], mass: 0.1,  shape: box,      load_limit: 2.0 }
   # BoxED measured toothpaste and brush together (0.203 x 0.071 x 0.054); each alone is estimated.
   - { name: 102 toothbrush,      size: [0.190, 0.025, 0.022], mass: 0.05, shape: box,      estimated: true }

@@ -51,6 +51,10 @@ pub struct ObjectSpec {
     /// forbids one. Absent: fragile exactly when a `load_limit` is given.
     #[serde(default)]
     pub fragile: Option<bool>,
+    /// True for an item that may rest only as it stands on the table (eggs in their carton, a
+    /// banana): it is never turned onto another face.
+    #[serde(default)]
+    pub upright_only: bool,
 }
 
 impl ObjectSpec {

@@ -6,8 +6,9 @@
 //!   mesh hull, whose opposite faces differ);
 //! - a can or bottle (cylinder): upright, upside down (hulls only: a mug on its rim), and on its
 //!   side when it is longer than wide (a tuna can or a mug on its side would stand on an edge);
-//! - fruit, balls and everything fragile: as on the table only (a hull settles the way it lies;
-//!   bread, a banana or eggs are not stood on end).
+//! - a fragile box (bread): as on the table or on a side, never on end;
+//! - fruit, balls, other fragile things and what the catalog marks `upright_only` (eggs, a
+//!   banana): as on the table only (a hull settles the way it lies).
 //!
 //! Yaws: 8 (every 45 degrees), fewer where the shape repeats itself: a primitive cuboid or lying
 //! cylinder looks the same after half a turn (4 yaws), an upright cylinder or a ball after any (1),
@@ -41,10 +42,28 @@ pub struct Orientation {
 pub fn rests(o: &CellObject) -> Vec<Rotation> {
     let size = o.spec.size;
     let mut out = vec![Rotation::IDENTITY];
-    if o.spec.is_fragile() {
+    if o.spec.upright_only {
         return out;
     }
+    let fragile = o.spec.is_fragile();
     match o.spec.shape {
+        // A fragile box (bread) may lie on its side, never stand on end on its smallest face.
+        Shape::Box if fragile => {
+            let longest = size[0].max(size[1]).max(size[2]);
+            if size[0] < longest {
+                out.push(Rotation::from_rotation_y(FRAC_PI_2));
+                if o.from_mesh {
+                    out.push(Rotation::from_rotation_y(-FRAC_PI_2));
+                }
+            }
+            if size[1] < longest {
+                out.push(Rotation::from_rotation_x(FRAC_PI_2));
+                if o.from_mesh {
+                    out.push(Rotation::from_rotation_x(-FRAC_PI_2));
+                }
+            }
+        }
+        _ if fragile => {}
         Shape::Box => {
             out.push(Rotation::from_rotation_y(FRAC_PI_2));
             out.push(Rotation::from_rotation_x(FRAC_PI_2));
@@ -157,7 +176,8 @@ mod tests {
     }
 
     #[test]
-    fn cans_lie_on_their_side_only_when_longer_than_wide_and_fruit_and_fragile_stay_as_they_are() {
+    fn cans_lie_on_their_side_only_when_longer_than_wide_and_fruit_and_upright_only_stay_as_they_are(
+    ) {
         let c = cell(&[
             "005 tomato soup can",
             "007 tuna fish can",
@@ -171,7 +191,14 @@ mod tests {
         assert_eq!(heights(&c.objects[1]), vec![34]);
         assert_eq!(heights(&c.objects[2]), vec![81]);
         assert_eq!(orientations(&c.objects[3], Rotation::IDENTITY).len(), 1);
-        assert_eq!(rests(&c.objects[4]).len(), 1, "fragile");
-        assert_eq!(rests(&c.objects[5]).len(), 1, "fragile");
+        assert_eq!(rests(&c.objects[4]).len(), 1, "upright only");
+        assert_eq!(rests(&c.objects[5]).len(), 1, "upright only");
+    }
+
+    #[test]
+    fn bread_lies_flat_or_on_its_side_but_never_stands_on_end() {
+        let c = cell(&["101 bread"]);
+        // 8.8 x 18.6 x 6.6 cm: flat 6.6 cm high, on its side 8.8 cm; on end (18.6) left out.
+        assert_eq!(heights(&c.objects[0]), vec![66, 88]);
     }
 }

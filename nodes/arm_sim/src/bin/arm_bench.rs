@@ -105,6 +105,28 @@ struct Args {
     /// side, coloured by packing order, with the rim and what was left out).
     #[arg(long)]
     svg_dir: Option<PathBuf>,
+    /// Pack only the BoxED scenes with these keys (`p19_s1,p25_s2`), of those `--scenes` picks.
+    #[arg(long, value_delimiter = ',')]
+    only: Vec<String>,
+    /// Print the arm simulation's log records up to this level on stderr (`debug`: every
+    /// placement's candidates and drop tests).
+    #[arg(long)]
+    log: Option<log::Level>,
+}
+
+/// Prints the arm simulation's log records on stderr.
+struct StderrLog;
+
+impl log::Log for StderrLog {
+    fn enabled(&self, metadata: &log::Metadata) -> bool {
+        metadata.target().starts_with("arm_sim")
+    }
+    fn log(&self, record: &log::Record) {
+        if self.enabled(record.metadata()) {
+            eprintln!("{} {}", record.level(), record.args());
+        }
+    }
+    fn flush(&self) {}
 }
 
 /// Prints to stdout, or to stderr when stdout carries the JSON.
@@ -116,6 +138,11 @@ macro_rules! say {
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
+    if let Some(level) = args.log {
+        if log::set_logger(&StderrLog).is_ok() {
+            log::set_max_level(level.to_level_filter());
+        }
+    }
     let catalog = Catalog::builtin();
     let meshes = args
         .meshes
@@ -187,7 +214,10 @@ fn main() -> anyhow::Result<()> {
         }
         match args.dataset.clone().or_else(boxed::dataset::default_dir) {
             Some(dir) if args.scenes > 0 => {
-                let orders = scene_orders(&dir, args.scenes, &catalog)?;
+                let mut orders = scene_orders(&dir, args.scenes, &catalog)?;
+                if !args.only.is_empty() {
+                    orders.retain(|o| args.only.contains(&o.id));
+                }
                 let title = format!(
                     "{} BoxED scenes from {} (their tables mapped into reach",
                     orders.len(),

@@ -600,7 +600,7 @@ impl Placer {
                 return Ok(place(c, pose, Some(verdict)));
             }
             failed.push((c.orientation, c.x, c.y));
-            if fallback.is_none() && verdict.in_box && !verdict.overload {
+            if fallback.is_none() && verdict.harmless() {
                 fallback = Some(place(c, pose, Some(verdict)));
             }
         }

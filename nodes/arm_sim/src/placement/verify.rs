@@ -1,11 +1,13 @@
 //! The physics check of a candidate place: drop the object there in a copy of the world, let it
 //! settle, and see where it went.
 //!
-//! The copy ([`Cell::fork`]) has the episode's bodies, contacts and sleep states; the held object
+//! The copy ([`Cell::fork`]) has the episode's bodies, contacts and sleep states, less the arm; the held object
 //! is let go at its release pose (4 mm above its resting height, as the arm releases it) and the
 //! copy runs `settle` seconds of simulated time. The episode's own world is not touched, and the
 //! copy is stepped on this thread, so the check is as deterministic as the episode.
 
+#[cfg(test)]
+use super::CLEARANCE;
 use super::{box_fit, PlaceParams};
 use crate::cell::Cell;
 use crate::{grasp, loads};
@@ -20,15 +22,27 @@ pub struct Verdict {
     /// It ended in the box (the success criterion with the parameters' `max_above_rim`).
     pub in_box: bool,
     /// A fragile object in the box carried more than its load limit at the end (mean of the last
-    /// 0.05 s).
+    /// 0.05 s), and more than before the drop ([`ADDED_LOAD`]): one already over its limit does
+    /// not condemn every later place in the box, only those that add to it.
     pub overload: bool,
+    /// It knocked an object that was in the box out of it (a ball off the top of a can).
+    pub displaces: bool,
 }
 
 impl Verdict {
     pub fn accepted(&self, params: &PlaceParams) -> bool {
-        self.moved < params.max_move && self.tilt < params.max_tilt && self.in_box && !self.overload
+        self.moved < params.max_move && self.tilt < params.max_tilt && self.harmless()
+    }
+
+    /// It stayed in the box, overloaded nothing and knocked nothing out.
+    pub fn harmless(&self) -> bool {
+        self.in_box && !self.overload && !self.displaces
     }
 }
+
+/// Least load (N) a drop must add to a fragile object, plus a tenth of the dropped object's
+/// weight, to count as overloading it: below that it is the solver's noise on a settled pile.
+pub const ADDED_LOAD: f64 = 0.1;
 
 /// Drops object `obj` (held or on the table) at body pose `pose` in a copy of the cell.
 pub fn drop_test(
@@ -43,6 +57,11 @@ pub fn drop_test(
     fork.world
         .impulse_joints
         .remove_joints_attached_to_rigid_body(body);
+    // The arm stays above the table during the test, and its multibody costs more to step than
+    // the box (rapier updates its mass matrix every step, kinematic or not).
+    for &(_, link) in &cell.arm.links {
+        fork.world.remove_body(link);
+    }
     grasp::set_touches_static(&mut fork, obj, true);
     {
         let b = &mut fork.world.bodies[body];
@@ -52,15 +71,25 @@ pub fn drop_test(
     }
     let steps = ((params.settle / fork.dt).ceil() as usize).max(1);
     let window = ((0.05 / fork.dt).ceil() as usize).clamp(1, steps);
-    let fragile: Vec<(usize, f64)> = placed
+    // Each fragile object's limit and the load it carries now, before the drop.
+    let fragile: Vec<(usize, f64, f64)> = placed
         .iter()
-        .filter_map(|&f| fork.objects[f].spec.load_limit.map(|l| (f, l)))
+        .filter_map(|&f| {
+            let limit = fork.objects[f].spec.load_limit?;
+            Some((f, limit, loads::load_on(cell, f)))
+        })
+        .collect();
+    let added = ADDED_LOAD + 0.1 * fork.objects[obj].spec.mass * 9.81;
+    let in_box_before: Vec<usize> = placed
+        .iter()
+        .copied()
+        .filter(|&i| box_fit(&fork, i).in_box(params.max_above_rim))
         .collect();
     let mut load = vec![0.0; fragile.len()];
     for k in 0..steps {
         fork.world.step();
         if k + window >= steps {
-            for (sum, (f, _)) in load.iter_mut().zip(&fragile) {
+            for (sum, (f, _, _)) in load.iter_mut().zip(&fragile) {
                 *sum += loads::load_on(&fork, *f);
             }
         }
@@ -76,9 +105,50 @@ pub fn drop_test(
             end.rotation.angle_between(pose.rotation) as f64
         },
         in_box: box_fit(&fork, obj).in_box(params.max_above_rim),
-        overload: load
+        overload: load.iter().zip(&fragile).any(|(sum, (_, limit, before))| {
+            let after = sum / window as f64;
+            after > *limit && after > before + added
+        }),
+        displaces: in_box_before
             .iter()
-            .zip(&fragile)
-            .any(|(sum, (_, limit))| sum / window as f64 > *limit),
+            .any(|&i| !box_fit(&fork, i).in_box(params.max_above_rim)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cell::{Cell, CellConfig};
+
+    /// Object `i`'s pose resting in the box at box (x, y) with its lowest point at height z.
+    fn resting(c: &Cell, i: usize, x: f32, y: f32, z: f32) -> Pose {
+        let (mins, _) = c.objects[i].aabb_at(0.0);
+        c.box_frame * Pose::from_parts(Vector::new(x, y, z - mins.z), c.objects[i].rest)
+    }
+
+    #[test]
+    fn an_egg_carton_already_overloaded_does_not_fail_a_drop_that_adds_nothing_to_it() {
+        let items = [
+            "100 half egg carton",
+            "006 mustard bottle",
+            "012 strawberry",
+        ]
+        .map(String::from)
+        .to_vec();
+        let mut c =
+            Cell::new(&CellConfig::default(), &catalog::Catalog::builtin(), &items).expect("cell");
+        // The mustard (1 kg) stands on the carton (load limit 3 N).
+        for (i, z) in [(0, 0.0), (1, 0.0705)] {
+            let pose = resting(&c, i, -0.08, 0.0, z);
+            c.world.bodies[c.objects[i].body].set_position(pose, true);
+        }
+        for _ in 0..240 {
+            c.step();
+        }
+        assert!(loads::load_on(&c, 0) > 3.0, "the carton is overloaded");
+        let params = PlaceParams::default();
+        let far_corner = resting(&c, 2, 0.14, 0.08, CLEARANCE as f32);
+        let v = drop_test(&c, 2, &far_corner, &[0, 1], &params);
+        assert!(v.accepted(&params), "{v:?}");
     }
 }
