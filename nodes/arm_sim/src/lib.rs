@@ -24,6 +24,7 @@ pub mod next_object;
 pub mod orient;
 pub mod placement;
 pub mod policy;
+pub mod replay;
 pub mod scene;
 pub mod sequencing;
 

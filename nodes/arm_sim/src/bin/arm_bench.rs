@@ -8,7 +8,10 @@
 //!    and below the rim, of orders completed, and of fragile objects loaded beyond their limit;
 //! 4. the same over real BoxED scenes, when the dataset is there: each scene's table objects as the
 //!    order, laid out as on its table (mapped into the arm's reach); `--json` prints these figures
-//!    as one JSON object on stdout (the tables go to stderr then).
+//!    as one JSON object on stdout (the tables go to stderr then). Policy `people_order` packs each
+//!    scene's own order with our placer; `people` is no packing at all but the person's own
+//!    placements replayed in our box ([`arm_sim::replay`]), the anchor the others are measured
+//!    against.
 //!
 //! Orders are packed on `--jobs` threads (default 2), one world each; every order's result is the
 //! same as when packed alone, so the figures do not depend on the number of threads.
@@ -18,6 +21,7 @@
 use arm_sim::cell::Layout;
 use arm_sim::episode::{run_order, EpisodeConfig, EpisodeOutcome, NoObserver, OrderOutcome};
 use arm_sim::policy;
+use arm_sim::replay::{self, Release};
 use arm_sim::scene::SceneTable;
 use catalog::Catalog;
 use clap::Parser;
@@ -41,11 +45,12 @@ struct Args {
     /// Order policies to compare: random; heuristic (large first, fragile last); beam3 (the
     /// paper's, from the `sequence` crate's built-in model); planner (the planner's default,
     /// choice_medoid, from the same model); both asked after every placement like /next_object;
-    /// people (each BoxED scene's own order, scenes only).
+    /// people_order (each BoxED scene's own order, packed by our placer, scenes only); people
+    /// (each scene's own placements replayed in our box, no arm, scenes only).
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "random,heuristic,beam3,planner,people"
+        default_value = "random,heuristic,beam3,planner,people_order,people"
     )]
     policy: Vec<String>,
     /// Seed of the order draw and the table layouts.
@@ -77,6 +82,10 @@ struct Args {
     /// support, turn).
     #[arg(long, default_value = "")]
     weights: String,
+    /// Objects of the BoxED scenes as convex hulls of the meshes (`--meshes`), for every policy
+    /// (default: catalog primitives, as the drawn orders).
+    #[arg(long)]
+    hulls: bool,
     /// No physics checks of candidate places.
     #[arg(long)]
     no_verify: bool,
@@ -117,11 +126,7 @@ macro_rules! say {
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     let catalog = Catalog::builtin();
-    let meshes = args
-        .meshes
-        .clone()
-        .or_else(boxed::dataset::default_meshes_dir)
-        .filter(|d| d.is_dir());
+    let meshes = mesh_dir(&args);
     let mut config = EpisodeConfig::default();
     config.cell.dt = 1.0 / args.rate;
     config.cell.seed = args.seed;
@@ -177,6 +182,7 @@ fn main() -> anyhow::Result<()> {
                     items,
                     layout: Layout::Auto,
                     people: None,
+                    scene: None,
                 })
                 .collect();
             let title = format!(
@@ -188,6 +194,12 @@ fn main() -> anyhow::Result<()> {
         match args.dataset.clone().or_else(boxed::dataset::default_dir) {
             Some(dir) if args.scenes > 0 => {
                 let orders = scene_orders(&dir, args.scenes, &catalog)?;
+                let mut config = config.clone();
+                if args.hulls {
+                    config.cell.mesh_dir = Some(meshes.clone().ok_or_else(|| {
+                        anyhow::anyhow!("--hulls needs the BoxED meshes (pass --meshes DIR)")
+                    })?);
+                }
                 let title = format!(
                     "{} BoxED scenes from {} (their tables mapped into reach",
                     orders.len(),
@@ -219,6 +231,9 @@ fn main() -> anyhow::Result<()> {
                         "fragile_over": s.fragile_over as f64 / s.fragile.max(1) as f64,
                         "wall_s": s.wall_s,
                         "not_in_box": s.causes.iter().map(|(k, n)| (k.clone(), serde_json::json!(n))).collect::<serde_json::Map<_, _>>(),
+                        "releases": s.releases,
+                        "releases_overlapping": s.overlapping,
+                        "worst_start_penetration_m": s.worst_start.0,
                     }),
                 )
             })
@@ -231,13 +246,25 @@ fn main() -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The BoxED mesh folder: `--meshes`, else `$BOXED_MESHES` or `shared/boxed/meshes` above here.
+fn mesh_dir(args: &Args) -> Option<PathBuf> {
+    args.meshes
+        .clone()
+        .or_else(boxed::dataset::default_meshes_dir)
+        .filter(|d| d.is_dir())
+}
+
+/// A release in the people replay that starts this deep (m) or deeper in something overlaps.
+const OVERLAP: f64 = 0.002;
+
 /// One order of a packing run: its items (on the table in this order), how they lie there, and
-/// the order the person packed them in (BoxED scenes).
+/// for BoxED scenes the order the person packed them in and the scene itself (for the replay).
 struct BenchOrder {
     id: String,
     items: Vec<String>,
     layout: Layout,
     people: Option<Vec<String>>,
+    scene: Option<boxed::dataset::Scene>,
 }
 
 /// `n` scenes spread evenly over a BoxED dataset, each as its table's objects in its layout.
@@ -264,12 +291,17 @@ fn scene_orders(dir: &Path, n: usize, catalog: &Catalog) -> anyhow::Result<Vec<B
                 items,
                 layout,
                 people: Some(people),
+                scene: Some(scene.clone()),
             })
         })
         .collect()
 }
 
-/// Packs one order with one policy.
+/// An order's outcome, and for the people replay its releases.
+type Packed = (EpisodeOutcome, Vec<Release>);
+
+/// Packs one order with one policy (`None`: the policy does not apply to it; `Err`: the people
+/// replay refused the scene's data).
 fn pack_one(
     name: &str,
     k: usize,
@@ -278,11 +310,20 @@ fn pack_one(
     config: &EpisodeConfig,
     catalog: &Catalog,
     model: Option<&sequence::Model>,
-) -> Option<EpisodeOutcome> {
+) -> Option<Result<Packed, String>> {
     let items = &order.items;
     let mut cfg = config.clone();
     cfg.cell.seed = args.seed.wrapping_add(k as u64);
     cfg.cell.layout = order.layout.clone();
+    if name == "people" {
+        let scene = order.scene.as_ref()?;
+        let meshes = mesh_dir(args);
+        return Some(
+            replay::replay_scene(&cfg, catalog, scene, items, meshes.as_deref())
+                .map(|r| (r.outcome, r.releases))
+                .map_err(|e| e.to_string()),
+        );
+    }
     let mut planner: Box<dyn arm_sim::NextObject + '_> = match name {
         "random" => Box::new(policy::scripted(policy::random(
             items,
@@ -299,17 +340,18 @@ fn pack_one(
             .to_string(),
             items: items.clone(),
         }),
-        "people" => Box::new(policy::scripted(order.people.clone()?)),
+        "people_order" => Box::new(policy::scripted(order.people.clone()?)),
         _ => return None,
     };
-    Some(run_order(
+    let out = run_order(
         &cfg,
         catalog,
         &order.id,
         items,
         planner.as_mut(),
         &mut NoObserver,
-    ))
+    );
+    Some(Ok((out, Vec::new())))
 }
 
 /// Packs every order with every policy and prints one line of shares per policy; returns each
@@ -346,17 +388,25 @@ fn packing_outcome(
         .any(|p| p == "beam3" || p == "planner")
         .then(sequence::Model::builtin);
     let mut figures = Vec::new();
+    const POLICIES: [&str; 6] = [
+        "random",
+        "heuristic",
+        "beam3",
+        "planner",
+        "people_order",
+        "people",
+    ];
     for name in &args.policy {
-        if !["random", "heuristic", "beam3", "planner", "people"].contains(&name.as_str()) {
-            anyhow::bail!("unknown policy `{name}` (random, heuristic, beam3, planner, people)");
+        if !POLICIES.contains(&name.as_str()) {
+            anyhow::bail!("unknown policy `{name}` ({})", POLICIES.join(", "));
         }
-        if name == "people" && orders.iter().any(|o| o.people.is_none()) {
+        if name.starts_with("people") && orders.iter().any(|o| o.scene.is_none()) {
             say!(args, "{name:<10} (only BoxED scenes have people's orders)");
             continue;
         }
         let start = Instant::now();
         let next = AtomicUsize::new(0);
-        let mut outs: Vec<(usize, EpisodeOutcome)> = std::thread::scope(|scope| {
+        let outs: Vec<(usize, Result<Packed, String>)> = std::thread::scope(|scope| {
             let workers: Vec<_> = (0..jobs)
                 .map(|_| {
                     scope.spawn(|| {
@@ -379,10 +429,17 @@ fn packing_outcome(
                 .flat_map(|w| w.join().unwrap_or_default())
                 .collect()
         });
+        let mut outs: Vec<(usize, Packed)> = outs
+            .into_iter()
+            .map(|(k, r)| {
+                r.map(|p| (k, p))
+                    .map_err(|e| anyhow::anyhow!("{name} on {}: {e}", orders[k].id))
+            })
+            .collect::<anyhow::Result<_>>()?;
         outs.sort_by_key(|(k, _)| *k);
         if let Some(dir) = &args.svg_dir {
             std::fs::create_dir_all(dir)?;
-            for (k, out) in &outs {
+            for (k, (out, _)) in &outs {
                 let id = &orders[*k].id;
                 let placements = arm_sim::executor::placement_results(out, args.max_above_rim);
                 let picture = box_picture::packed_box(id, catalog, &placements);
@@ -400,7 +457,20 @@ fn packing_outcome(
             }
         }
         let mut stats = Stats::default();
-        for (k, out) in &outs {
+        for (k, (out, releases)) in &outs {
+            stats.add_releases(releases);
+            if args.verbose {
+                for r in releases.iter().filter(|r| r.depth >= OVERLAP) {
+                    say!(
+                        args,
+                        "  {name} {}: {} released {:.1} mm into {}",
+                        orders[*k].id,
+                        r.object,
+                        r.depth * 1000.0,
+                        r.with
+                    );
+                }
+            }
             if args.verbose {
                 let (in_box, below) = out.in_box_count();
                 let filled: f64 = out
@@ -461,6 +531,18 @@ fn packing_outcome(
             for ((object, cause), n) in by_object {
                 say!(args, "{:<10}   {n:>3} {object}: {cause}", "");
             }
+            if stats.releases > 0 {
+                say!(
+                    args,
+                    "{:<10} releases starting {:.0} mm or more inside an object or a wall: {} of {} (deepest {:.1} mm: {})",
+                    "",
+                    OVERLAP * 1000.0,
+                    stats.overlapping,
+                    stats.releases,
+                    stats.worst_start.0 * 1000.0,
+                    stats.worst_start.1
+                );
+            }
         }
         figures.push((name.clone(), stats));
     }
@@ -485,6 +567,11 @@ struct Stats {
     causes: Vec<(String, usize)>,
     by_object: Vec<((String, String), usize)>,
     wall_s: f64,
+    /// People replay: releases, those starting [`OVERLAP`] or deeper in something, and the
+    /// deepest start (m) with what it was.
+    releases: usize,
+    overlapping: usize,
+    worst_start: (f64, String),
 }
 
 /// Adds one to `key`'s count.
@@ -496,6 +583,16 @@ fn count<K: PartialEq>(counts: &mut Vec<(K, usize)>, key: K) {
 }
 
 impl Stats {
+    fn add_releases(&mut self, releases: &[Release]) {
+        self.releases += releases.len();
+        for r in releases {
+            self.overlapping += (r.depth >= OVERLAP) as usize;
+            if r.depth > self.worst_start.0 {
+                self.worst_start = (r.depth, format!("{} into {}", r.object, r.with));
+            }
+        }
+    }
+
     fn add(&mut self, out: &EpisodeOutcome, catalog: &Catalog) {
         self.volume_in_box += out
             .objects

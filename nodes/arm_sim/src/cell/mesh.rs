@@ -12,14 +12,19 @@ pub fn mesh_file(dir: &Path, spec: &ObjectSpec) -> Option<PathBuf> {
     boxed::dataset::mesh_file(dir, &spec.name)
 }
 
-/// Convex hull of an object's mesh, in the catalog's upright frame: Y-up meshes (`101 Bread`) are
-/// turned z-up, the points are centred on their bounding box and scaled per axis to the catalog
-/// size, and the hull is simplified to at most 64 points (farthest-point sampling, deterministic).
-pub fn hull_from_mesh(dir: &Path, spec: &ObjectSpec) -> Option<SharedShape> {
+/// True for the BoxED meshes stored Y-up (`101 Bread`); the others are z-up.
+pub fn y_up(name: &str) -> bool {
+    name.starts_with("101 ")
+}
+
+/// The vertices of an object's mesh in the catalog's upright axes (a Y-up mesh turned z-up:
+/// file `(x, y, z)` becomes `(x, -z, y)`), unscaled and not centred. `None` without a mesh file
+/// or with fewer than 4 finite vertices.
+fn upright_vertices(dir: &Path, spec: &ObjectSpec) -> Option<Vec<Vector>> {
     let path = mesh_file(dir, spec)?;
     let text = std::fs::read_to_string(&path).ok()?;
-    let y_up = spec.name.starts_with("101 ");
-    let mut points: Vec<Vector> = text
+    let y_up = y_up(&spec.name);
+    let points: Vec<Vector> = text
         .lines()
         .filter_map(|l| l.strip_prefix("v "))
         .filter_map(|l| {
@@ -39,18 +44,86 @@ pub fn hull_from_mesh(dir: &Path, spec: &ObjectSpec) -> Option<SharedShape> {
             })
         })
         .collect();
-    if points.len() < 4 {
-        return None;
-    }
+    (points.len() >= 4).then_some(points)
+}
+
+/// Bounding box (min, max) of a point set; `None` when it is flat along an axis.
+fn bounds(points: &[Vector]) -> Option<(Vector, Vector)> {
     let (mut lo, mut hi) = (points[0], points[0]);
-    for p in &points {
+    for p in points {
         lo = lo.min(*p);
         hi = hi.max(*p);
     }
-    let ext = hi - lo;
-    if ext.min_element() <= 0.0 {
+    ((hi - lo).min_element() > 0.0).then_some((lo, hi))
+}
+
+/// Where the mesh file's origin lies in the body frame of [`hull_from_mesh`]'s hull (centred on
+/// the mesh's bounding box, scaled per axis to the catalog size): the object's pivot in Unity,
+/// which BoxED's poses give. `None` without a usable mesh.
+pub fn mesh_origin_in_body(dir: &Path, spec: &ObjectSpec) -> Option<Vector> {
+    let points = upright_vertices(dir, spec)?;
+    let (lo, hi) = bounds(&points)?;
+    let target = convert::vector(spec.size);
+    Some(-(hi + lo) * 0.5 / (hi - lo) * target)
+}
+
+/// BoxED's one model of the toothbrush and the toothpaste together: Y-up, in units of
+/// [`TOOTH_MODEL_SCALE`] m, each object a group of faces (the toothbrush's group is named so).
+pub const TOOTH_MODEL: &str = "Toothpaste and Brush.obj";
+pub const TOOTH_MODEL_SCALE: f64 = 0.003;
+
+/// Where the shared model's origin (the Unity pivot of both the toothbrush and the toothpaste)
+/// lies in the body frame of `102 toothbrush` or `103 toothpaste`: minus the centre of the
+/// bounding box of that object's faces, turned z-up, in metres. `None` for other objects or
+/// without the model.
+pub fn tooth_origin_in_body(dir: &Path, name: &str) -> Option<Vector> {
+    let brush = match name {
+        "102 toothbrush" => true,
+        "103 toothpaste" => false,
+        _ => return None,
+    };
+    let text = std::fs::read_to_string(dir.join(TOOTH_MODEL)).ok()?;
+    let mut vertices: Vec<Vector> = Vec::new();
+    let mut used: Vec<Vector> = Vec::new();
+    let mut in_brush = None;
+    for line in text.lines() {
+        if let Some(v) = line.strip_prefix("v ") {
+            let v: Vec<Real> = v
+                .split_whitespace()
+                .take(3)
+                .filter_map(|t| t.parse::<Real>().ok())
+                .collect();
+            if let [x, y, z] = v[..] {
+                vertices.push(Vector::new(x, -z, y) * TOOTH_MODEL_SCALE as Real);
+            }
+        } else if let Some(g) = line.strip_prefix("g ") {
+            in_brush = Some(g.to_ascii_lowercase().contains("toothbrush"));
+        } else if let (Some(f), Some(b)) = (line.strip_prefix("f "), in_brush) {
+            if b != brush {
+                continue;
+            }
+            for corner in f.split_whitespace() {
+                let k: i64 = corner.split('/').next()?.parse().ok()?;
+                let k = if k < 0 { vertices.len() as i64 + k } else { k - 1 };
+                used.extend(usize::try_from(k).ok().and_then(|k| vertices.get(k)));
+            }
+        }
+    }
+    used.retain(|v| v.is_finite());
+    if used.len() < 4 {
         return None;
     }
+    let (lo, hi) = bounds(&used)?;
+    Some(-(hi + lo) * 0.5)
+}
+
+/// Convex hull of an object's mesh, in the catalog's upright frame: Y-up meshes (`101 Bread`) are
+/// turned z-up, the points are centred on their bounding box and scaled per axis to the catalog
+/// size, and the hull is simplified to at most 64 points (farthest-point sampling, deterministic).
+pub fn hull_from_mesh(dir: &Path, spec: &ObjectSpec) -> Option<SharedShape> {
+    let mut points = upright_vertices(dir, spec)?;
+    let (lo, hi) = bounds(&points)?;
+    let ext = hi - lo;
     let target = convert::vector(spec.size);
     let centre = (hi + lo) * 0.5;
     for p in &mut points {

@@ -19,7 +19,7 @@ mod mesh;
 mod object;
 mod urdf;
 
-pub use mesh::{hull_from_mesh, mesh_file};
+pub use mesh::{hull_from_mesh, mesh_file, mesh_origin_in_body, tooth_origin_in_body, y_up};
 pub use object::CellObject;
 pub use urdf::{Arm, ArmJoint};
 
