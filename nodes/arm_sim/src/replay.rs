@@ -34,10 +34,12 @@
 //! object's lowest point on the initial tables is at 0.700-0.707 m (mirroring z instead: 0.50-0.78 m),
 //! and 94.2% of the 3826 released mesh objects lie within the box walls (1 cm tolerance) at
 //! release, against 49.2% when the pivot is taken as the bounding-box centre (the mesh origins lie up
-//! to 12 cm off it). Objects without a mesh of their own (toothbrush, toothpaste, egg carton)
-//! are taken as Y-up files whose pivot sits over the body centre at the height the table gives:
-//! on the table (top at [`TABLE_TOP`]) the body centre is half its height above the top.
-//! Without a mesh folder every object is treated that way.
+//! to 12 cm off it). With the x mirror on another axis: 64.1% (y), 39.7% (z). The toothbrush and
+//! the toothpaste share one Y-up model ([`crate::cell::TOOTH_MODEL`]); each one's pivot is that
+//! model's origin, placed by the bounding box of its own faces. The egg carton has no model:
+//! Y-up as Unity's own models, its pivot fitted on the data ([`EGG_CARTON_PIVOT`]). Without a
+//! mesh folder an object's pivot is taken over its body centre, at the height its table pose
+//! gives (on the table, top at [`TABLE_TOP`], the body centre is half its height above the top).
 //!
 //! Every release is checked against the objects and walls with parry3d; the deepest initial
 //! penetration is kept per release ([`Release`]), nothing is nudged. Same inputs give bitwise the
@@ -90,10 +92,15 @@ pub enum ReplayError {
 pub struct Release {
     /// Object id (`<name> #k`).
     pub object: String,
-    /// Deepest initial penetration (m; 0 when it touches nothing) and what with (an object id,
-    /// or "box").
+    /// Its body pose at release (world).
+    pub pose: FramePose,
+    /// Deepest initial penetration (m; 0 when it touches nothing) into the walls or the objects
+    /// where our physics has them now, and what with (an object id, or "box").
     pub depth: f64,
     pub with: String,
+    /// The same against the walls and the other objects where the person released them (their
+    /// latest release, as if nothing had moved since): what the mapping alone gives.
+    pub depth_at_release: f64,
 }
 
 /// A replayed scene: the figures as for an episode, and every release.
@@ -125,6 +132,7 @@ pub fn replay_scene(
         failure: vec![None; cell.objects.len()],
         placed: Vec::new(),
         releases: Vec::new(),
+        released_at: vec![None; cell.objects.len()],
         max_above_rim: config.place.max_above_rim,
         cell,
     };
@@ -179,7 +187,10 @@ fn release_poses(
         };
         let pivot = pivot_in_body(cell, i, scene, mesh_dir);
         let rotation = frame::mul(
-            &frame::mul(&transpose_of_box_turn(), &Rigid::from_unity(&p.place).rotation),
+            &frame::mul(
+                &transpose_of_box_turn(),
+                &Rigid::from_unity(&p.place).rotation,
+            ),
             &body_axes(&spec.name),
         );
         let turned = frame::apply(&rotation, pivot);
@@ -283,6 +294,8 @@ struct Replayer {
     /// Objects released, in the order of their first release.
     placed: Vec<usize>,
     releases: Vec<Release>,
+    /// Each object's latest release pose.
+    released_at: Vec<Option<Pose>>,
     max_above_rim: f64,
 }
 
@@ -298,30 +311,42 @@ impl Replayer {
         }
         // Released again: its earlier exit no longer says why it ends outside.
         self.failure[i] = None;
-        let (depth, with) = self.deepest_penetration(i);
+        self.released_at[i] = Some(pose);
+        let now = |j: usize| Some(self.cell.object_pose(j));
+        let (depth, with) = self.deepest_penetration(i, now);
+        let (depth_at_release, _) = self.deepest_penetration(i, |j| self.released_at[j]);
         self.releases.push(Release {
             object: self.cell.objects[i].id.clone(),
+            pose: convert::frame_pose(&pose),
             depth,
             with,
+            depth_at_release,
         });
     }
 
-    /// Deepest penetration (m) of object `i` into another object or the box, and what.
-    fn deepest_penetration(&self, i: usize) -> (f64, String) {
+    /// Deepest penetration (m) of object `i` into the box or another object at body pose
+    /// `body(j)` (`None`: not there), and what.
+    fn deepest_penetration(&self, i: usize, body: impl Fn(usize) -> Option<Pose>) -> (f64, String) {
         let cell = &self.cell;
         let o = &cell.objects[i];
         let at = cell.shape_pose(i);
-        let depth = |p2: &Pose, s2: &dyn rapier3d::parry::shape::Shape| {
-            match parry3d::query::contact(&at, o.shape.as_ref(), p2, s2, 0.0) {
+        let depth =
+            |p2: &Pose, s2: &dyn rapier3d::parry::shape::Shape| match parry3d::query::contact(
+                &at,
+                o.shape.as_ref(),
+                p2,
+                s2,
+                0.0,
+            ) {
                 Ok(Some(c)) => (-c.dist as f64).max(0.0),
                 _ => 0.0,
-            }
-        };
-        let objects = (0..cell.objects.len()).filter(|&j| j != i).map(|j| {
-            (
-                depth(&cell.shape_pose(j), cell.objects[j].shape.as_ref()),
+            };
+        let objects = (0..cell.objects.len()).filter(|&j| j != i).filter_map(|j| {
+            let shape_pose = body(j)? * cell.objects[j].shape_local;
+            Some((
+                depth(&shape_pose, cell.objects[j].shape.as_ref()),
                 cell.objects[j].id.clone(),
-            )
+            ))
         });
         let walls = cell.box_colliders.iter().map(|&c| {
             let col = &cell.world.colliders[c];
@@ -424,4 +449,270 @@ pub fn body_rotation(name: &str, unity: &dataset::Pose) -> Rotation {
     let m = frame::mul(&Rigid::from_unity(unity).rotation, &body_axes(name));
     let [x, y, z, w] = frame::quaternion(&m);
     Rotation::from_xyzw(x as Real, y as Real, z as Real, w as Real).normalize()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::SceneTable;
+    use boxed::dataset::{InitialObject, Placement, Pose as UnityPose};
+
+    const IDENTITY: Matrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    /// The sugar box's rotation on BoxED's tables (upright).
+    const SUGAR_UPRIGHT: Matrix = [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]];
+
+    fn on_table(name: &str, x: f64, rotation: Matrix) -> InitialObject {
+        InitialObject {
+            raw_name: format!("{name}-1"),
+            name: name.to_string(),
+            instance: 1,
+            // The pivot at the bottom: on the table top.
+            pose: UnityPose {
+                rotation,
+                translation: [x, TABLE_TOP, -0.5],
+            },
+        }
+    }
+
+    /// A release at box-normalised `(along, up, across)`, the rotation it had on the table.
+    fn placement(id: &str, at: [f64; 3], rotation: Matrix) -> Placement {
+        let (name, instance) = dataset::parse_id(id).expect("a BoxED id");
+        let pose = UnityPose {
+            rotation,
+            translation: at,
+        };
+        Placement {
+            id: id.to_string(),
+            name,
+            instance,
+            pick: pose,
+            place: pose,
+        }
+    }
+
+    /// A sugar box placed at the arm's end, then moved to the far end; a tuna can never placed.
+    fn scene() -> Scene {
+        Scene {
+            participant: 1,
+            scene: 1,
+            dir: "p1_s1".into(),
+            placements: vec![
+                placement("004 sugar box(Clone)-7", [-0.5, 0.01, 0.0], SUGAR_UPRIGHT),
+                placement("004 sugar box(Clone)-7", [0.5, 0.01, 0.5], SUGAR_UPRIGHT),
+            ],
+            initial_objects: vec![
+                on_table("004 sugar box", 1.5, SUGAR_UPRIGHT),
+                on_table("007 tuna fish can", 1.6, IDENTITY),
+            ],
+            trajectories: Vec::new(),
+            camera: None,
+        }
+    }
+
+    fn replay(scene: &Scene) -> Result<Replay, ReplayError> {
+        let catalog = Catalog::builtin();
+        let table = SceneTable::from_scene(scene, &catalog).expect("its table");
+        let items = table.items();
+        let mut config = EpisodeConfig::default();
+        config.cell.layout = table.layout_for(&items, &catalog).expect("its layout");
+        replay_scene(&config, &catalog, scene, &items, None)
+    }
+
+    #[test]
+    fn a_replayed_object_ends_where_its_last_release_put_it_and_the_unplaced_stay_out() {
+        let r = replay(&scene()).expect("a valid scene");
+        let out = &r.outcome;
+        assert_eq!(r.releases.len(), 2);
+        assert!(
+            r.releases.iter().all(|s| s.depth < 0.002),
+            "{:?}",
+            r.releases
+        );
+        let sugar = &out.objects[0];
+        assert_eq!(sugar.object, "004 sugar box #1");
+        assert!(sugar.placed && sugar.in_box, "{sugar:?}");
+        // Along +0.5 of the half length is the cell's +x (away from the arm), across +0.5 its
+        // +y; upright, its centre half its height over the floor.
+        let b = Cell::new(&Default::default(), &Catalog::builtin(), &[])
+            .expect("an empty cell")
+            .box_frame;
+        let local = b.inv_mul(&convert::pose(&sugar.pose));
+        let (x, y, z) = (
+            local.translation.x,
+            local.translation.y,
+            local.translation.z,
+        );
+        assert!(
+            (x - 0.086).abs() < 0.005 && (y - 0.057).abs() < 0.005,
+            "{local:?}"
+        );
+        assert!((z - 0.088).abs() < 0.005, "{local:?}");
+        assert!((local.rotation * Vector::Z).z > 0.99, "upright: {local:?}");
+        let tuna = &out.objects[1];
+        assert!(!tuna.placed && !tuna.in_box);
+        assert_eq!(tuna.failure.as_deref(), Some("never placed"));
+        assert!(matches!(out.outcome, OrderOutcome::Failed(_)));
+    }
+
+    #[test]
+    fn the_same_scene_twice_gives_bitwise_the_same_poses() {
+        let bits = |r: &Replay| -> Vec<u64> {
+            r.outcome
+                .objects
+                .iter()
+                .flat_map(|o| o.pose.position.iter().chain(&o.pose.orientation))
+                .map(|v| v.to_bits())
+                .collect()
+        };
+        let (a, b) = (replay(&scene()).unwrap(), replay(&scene()).unwrap());
+        assert_eq!(bits(&a), bits(&b));
+        assert_eq!(a.outcome.steps, b.outcome.steps);
+    }
+
+    #[test]
+    fn bad_scenes_are_refused_with_the_reason() {
+        let catalog = Catalog::builtin();
+        let config = EpisodeConfig::default();
+        let items = vec!["004 sugar box".to_string(), "007 tuna fish can".to_string()];
+        let mut s = scene();
+        s.placements.push(placement(
+            "004 sugar box(Clone)-8",
+            [0.0, 0.1, 0.0],
+            SUGAR_UPRIGHT,
+        ));
+        let err = replay_scene(&config, &catalog, &s, &items, None).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("placement 2 (004 sugar box(Clone)-8): no 004 sugar box left on the table (it has 1)"),
+            "{err}"
+        );
+        let mut s = scene();
+        s.placements
+            .push(placement("999 anvil(Clone)-9", [0.0, 0.1, 0.0], IDENTITY));
+        let err = replay_scene(&config, &catalog, &s, &items, None).unwrap_err();
+        assert!(
+            err.to_string().contains("999 anvil is not in the catalog"),
+            "{err}"
+        );
+        let mut s = scene();
+        s.placements[1].place.rotation = [[0.0; 3]; 3];
+        let err = replay_scene(&config, &catalog, &s, &items, None).unwrap_err();
+        assert!(err.to_string().contains("not a finite pose"), "{err}");
+    }
+
+    #[test]
+    fn objects_stand_upright_in_our_axes_with_their_boxed_table_rotations() {
+        // Rotations as BoxED's tables hold them (one per object, all copies alike).
+        let tables: [(&str, Matrix); 5] = [
+            (
+                "002 masterchef can",
+                [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]],
+            ),
+            ("004 sugar box", SUGAR_UPRIGHT),
+            ("101 bread", IDENTITY),
+            ("102 toothbrush", IDENTITY),
+            (
+                "100 half egg carton",
+                [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -1.0]],
+            ),
+        ];
+        for (name, rotation) in tables {
+            assert!((frame::det(&body_axes(name)) - 1.0).abs() < 1e-12, "{name}");
+            let pose = UnityPose {
+                rotation,
+                translation: [0.0; 3],
+            };
+            let up = body_rotation(name, &pose) * Vector::Z;
+            assert!(up.z > 0.99, "{name}: body z points {up:?}");
+        }
+    }
+
+    /// BoxED's box axes in ROS world axes are a turn of pi about z: the box-frame position
+    /// turned and moved to the box's floor centre is the world release position.
+    #[test]
+    fn place_in_box_is_the_world_release_in_a_box_frame_turned_by_pi() {
+        let Some(dir) = dataset::shared_for_tests() else {
+            return;
+        };
+        let s = dataset::load_scene(&dir.join("p10_s1"), Default::default()).unwrap();
+        let floor = frame::apply(&frame::C, dataset::BOX_INNER.floor_centre);
+        let turn = frame::transpose(&transpose_of_box_turn());
+        for p in &s.placements {
+            let world = Rigid::from_unity(&p.place_world()).translation;
+            let local = frame::apply(&turn, p.place_in_box());
+            for k in 0..3 {
+                assert!((world[k] - floor[k] - local[k]).abs() < 1e-9, "{}", p.id);
+            }
+        }
+    }
+
+    /// Shared scenes (skipped without the dataset): releases with hulls start inside the box
+    /// and end there, and the egg carton's pivot keeps most of its releases inside the walls.
+    #[test]
+    fn shared_scenes_replay_into_the_box_and_the_egg_carton_pivot_fits_them() {
+        let (Some(dir), Some(meshes)) = (
+            dataset::shared_for_tests(),
+            dataset::default_meshes_dir().filter(|d| d.is_dir()),
+        ) else {
+            return;
+        };
+        let catalog = Catalog::builtin();
+        let scene = dataset::load_scene(&dir.join("p10_s1"), Default::default()).unwrap();
+        let table = SceneTable::from_scene(&scene, &catalog).unwrap();
+        let items = table.items();
+        let mut config = EpisodeConfig::default();
+        config.cell.layout = table.layout_for(&items, &catalog).unwrap();
+        config.cell.mesh_dir = Some(meshes.clone());
+        let r = replay_scene(&config, &catalog, &scene, &items, Some(&meshes)).unwrap();
+        let (in_box, _) = r.outcome.in_box_count();
+        assert!(
+            in_box * 10 >= items.len() * 9,
+            "{in_box} of {}",
+            items.len()
+        );
+        // Every release starts with its centre inside the walls, over the floor.
+        let b = Cell::new(&Default::default(), &catalog, &[]).unwrap();
+        let (hx, hy, depth) = b.box_inner();
+        for s in &r.releases {
+            let p = b.box_frame.inv_mul(&convert::pose(&s.pose)).translation;
+            let inside = (p.x as f64).abs() < hx && (p.y as f64).abs() < hy;
+            assert!(inside && p.z > 0.0 && (p.z as f64) < depth + 0.1, "{s:?}");
+        }
+
+        // The egg carton's catalog box at release against BoxED's walls and floor.
+        let spec = catalog.get("100 half egg carton").unwrap();
+        let half = [0.1723, 0.1135];
+        let (mut n, mut out) = (0, 0);
+        for s in dataset::load_dataset(&dir, Default::default()).unwrap() {
+            for p in s.placements.iter().filter(|p| p.name == spec.name) {
+                let r = frame::mul(
+                    &frame::mul(
+                        &transpose_of_box_turn(),
+                        &Rigid::from_unity(&p.place).rotation,
+                    ),
+                    &body_axes(&spec.name),
+                );
+                let at = p.place_in_box();
+                let mut excess: f64 = 0.0;
+                for corner in 0..8 {
+                    let c = [0, 1, 2].map(|k| {
+                        let sign = if corner >> k & 1 == 1 { 1.0 } else { -1.0 };
+                        sign * spec.size[k] / 2.0 - EGG_CARTON_PIVOT[k]
+                    });
+                    let w = frame::apply(&r, c);
+                    let w = [0, 1, 2].map(|k| w[k] + at[k]);
+                    excess = excess
+                        .max(w[0].abs() - half[0])
+                        .max(w[1].abs() - half[1])
+                        .max(-w[2]);
+                }
+                n += 1;
+                out += (excess > 0.01) as usize;
+            }
+        }
+        assert!(
+            n > 100 && out * 5 <= n,
+            "{out} of {n} egg cartons 1 cm outside"
+        );
+    }
 }

@@ -233,6 +233,7 @@ fn main() -> anyhow::Result<()> {
                         "not_in_box": s.causes.iter().map(|(k, n)| (k.clone(), serde_json::json!(n))).collect::<serde_json::Map<_, _>>(),
                         "releases": s.releases,
                         "releases_overlapping": s.overlapping,
+                        "releases_overlapping_where_released": s.overlapping_at_release,
                         "worst_start_penetration_m": s.worst_start.0,
                     }),
                 )
@@ -463,11 +464,12 @@ fn packing_outcome(
                 for r in releases.iter().filter(|r| r.depth >= OVERLAP) {
                     say!(
                         args,
-                        "  {name} {}: {} released {:.1} mm into {}",
+                        "  {name} {}: {} released {:.1} mm into {} ({:.1} mm where the others were released)",
                         orders[*k].id,
                         r.object,
                         r.depth * 1000.0,
-                        r.with
+                        r.with,
+                        r.depth_at_release * 1000.0
                     );
                 }
             }
@@ -534,11 +536,12 @@ fn packing_outcome(
             if stats.releases > 0 {
                 say!(
                     args,
-                    "{:<10} releases starting {:.0} mm or more inside an object or a wall: {} of {} (deepest {:.1} mm: {})",
+                    "{:<10} releases starting {:.0} mm or more inside an object or a wall: {} of {}; against the others where they were released: {} (deepest {:.1} mm: {})",
                     "",
                     OVERLAP * 1000.0,
                     stats.overlapping,
                     stats.releases,
+                    stats.overlapping_at_release,
                     stats.worst_start.0 * 1000.0,
                     stats.worst_start.1
                 );
@@ -571,6 +574,8 @@ struct Stats {
     /// deepest start (m) with what it was.
     releases: usize,
     overlapping: usize,
+    /// Releases starting [`OVERLAP`] or deeper in something where the person released it.
+    overlapping_at_release: usize,
     worst_start: (f64, String),
 }
 
@@ -587,6 +592,7 @@ impl Stats {
         self.releases += releases.len();
         for r in releases {
             self.overlapping += (r.depth >= OVERLAP) as usize;
+            self.overlapping_at_release += (r.depth_at_release >= OVERLAP) as usize;
             if r.depth > self.worst_start.0 {
                 self.worst_start = (r.depth, format!("{} into {}", r.object, r.with));
             }

@@ -104,7 +104,11 @@ pub fn tooth_origin_in_body(dir: &Path, name: &str) -> Option<Vector> {
             }
             for corner in f.split_whitespace() {
                 let k: i64 = corner.split('/').next()?.parse().ok()?;
-                let k = if k < 0 { vertices.len() as i64 + k } else { k - 1 };
+                let k = if k < 0 {
+                    vertices.len() as i64 + k
+                } else {
+                    k - 1
+                };
                 used.extend(usize::try_from(k).ok().and_then(|k| vertices.get(k)));
             }
         }
@@ -182,6 +186,41 @@ mod tests {
         assert!(hull_from_mesh(&dir, spec).is_some());
         std::fs::write(dir.join("013 Apple.obj"), "v nan nan nan\nv 1 2\nf 1 2 3\n").unwrap();
         assert!(hull_from_mesh(&dir, spec).is_none());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn pivots_are_the_file_origin_in_the_body_frame() {
+        let dir = std::env::temp_dir().join(format!("mesh_pivot_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let catalog = catalog::Catalog::builtin();
+        let Some(apple) = catalog.get("013 apple") else {
+            panic!("the built-in catalog has the apple")
+        };
+        // A box from (0, 0, 0) to (2, 2, 1), scaled to the apple's size: the origin is a bottom
+        // corner, half the size off the centre on every axis.
+        let cube = "v 0 0 0\nv 2 0 0\nv 0 2 0\nv 0 0 1\nv 2 2 1\n";
+        std::fs::write(dir.join("013 Apple.obj"), cube).unwrap();
+        let p = mesh_origin_in_body(&dir, apple).unwrap();
+        let half = convert::vector(apple.size) * 0.5;
+        assert!((p + half).length() < 1e-6, "{p:?}");
+        // The shared model, Y-up in units of 3 mm: each object's pivot from its own faces.
+        let model = "v 0 0 0\nv 10 0 0\nv 0 10 20\nv 10 10 20\nv 100 10 20\n\
+            g Toothbrush:toothbrush\nf 1 2 3 4\ng Tube\nf 2/1 4/2 5/3 2/1\n";
+        std::fs::write(dir.join(TOOTH_MODEL), model).unwrap();
+        let brush = tooth_origin_in_body(&dir, "102 toothbrush").unwrap();
+        let paste = tooth_origin_in_body(&dir, "103 toothpaste").unwrap();
+        // Turned z-up, (x, y, z) -> (x, -z, y): the brush spans x 0..10, y -20..0, z 0..10.
+        let s = TOOTH_MODEL_SCALE as Real;
+        assert!(
+            (brush - Vector::new(-5.0, 10.0, -5.0) * s).length() < 1e-6,
+            "{brush:?}"
+        );
+        assert!(
+            (paste - Vector::new(-55.0, 10.0, -5.0) * s).length() < 1e-6,
+            "{paste:?}"
+        );
+        assert!(tooth_origin_in_body(&dir, "013 apple").is_none());
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -19,7 +19,9 @@ mod mesh;
 mod object;
 mod urdf;
 
-pub use mesh::{hull_from_mesh, mesh_file, mesh_origin_in_body, tooth_origin_in_body, y_up};
+pub use mesh::{
+    hull_from_mesh, mesh_file, mesh_origin_in_body, tooth_origin_in_body, y_up, TOOTH_MODEL,
+};
 pub use object::CellObject;
 pub use urdf::{Arm, ArmJoint};
 
