@@ -21,6 +21,7 @@ mod urdf;
 
 pub use mesh::{
     hull_from_mesh, mesh_file, mesh_origin_in_body, tooth_origin_in_body, y_up, TOOTH_MODEL,
+    TOOTH_MODEL_SCALE,
 };
 pub use object::CellObject;
 pub use urdf::{Arm, ArmJoint};
