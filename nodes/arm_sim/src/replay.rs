@@ -31,7 +31,7 @@
 //! `(C R C^T) (C F M^T)` ([`body_axes`]: `C` the Unity-to-ROS axes, `F` the x mirror, `M` the file-to-body
 //! axes), and the body centre is the pivot minus that rotation applied to the pivot's place in
 //! the body ([`crate::cell::mesh_origin_in_body`]). Checked on the data: with this map every mesh
-//! object's lowest point on the initial tables is at 0.700-0.707 m (mirroring z instead: 0.50-0.78 m),
+//! object's lowest point on the initial tables is at 0.700-0.707 m (mirroring z instead: 0.50-0.78 m, 5th to 95th percentile),
 //! and 94.2% of the 3826 released mesh objects lie within the box walls (1 cm tolerance) at
 //! release, against 49.2% when the pivot is taken as the bounding-box centre (the mesh origins lie up
 //! to 12 cm off it). With the x mirror on another axis: 64.1% (y), 39.7% (z). The toothbrush and
@@ -42,7 +42,10 @@
 //! gives (on the table, top at [`TABLE_TOP`], the body centre is half its height above the top).
 //!
 //! Every release is checked against the objects and walls with parry3d; the deepest initial
-//! penetration is kept per release ([`Release`]), nothing is nudged. Same inputs give bitwise the
+//! penetration is kept per release ([`Release`]), nothing is nudged: about half the releases
+//! start 2 mm or more inside something, as often against the others' own release poses, so
+//! it is in the data (held objects went through others in VR), and rapier pushes them apart
+//! (the README has the figures). Same inputs give bitwise the
 //! same poses (one thread, no randomness); bad data gives a [`ReplayError`], never a panic.
 
 use crate::cell::{self, Cell};
