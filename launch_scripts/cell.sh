@@ -9,7 +9,8 @@
 # Demonstrations are recorded apart from the cell, by launch_scripts/record_demos.sh:
 #   vr_sim -> /vr/*, /demo/* -> recorder -> bags -> packing train --bags
 #
-# Usage: launch_scripts/cell.sh [--record DIR] [--catalog FILE] [--secure KEYSTORE] [NAMESPACE]
+# Usage: launch_scripts/cell.sh [--record DIR] [--catalog FILE] [--secure KEYSTORE]
+#                               [--param NODE NAME:=VALUE]... [NAMESPACE]
 #   e.g. launch_scripts/cell.sh /cell1
 #   --record DIR: the recorder writes the cell's own topics (the arm, the scene, the orders) into
 #   one rosbag2 bag at DIR for the run (closed when the cell stops); Foxglove or rosbags read it.
@@ -19,6 +20,8 @@
 #   /packing_cell/<node> of KEYSTORE (`packing keystore create KEYSTORE --enclaves` makes one);
 #   only participants with an identity from its CA join, each allowed only what
 #   config/security/policy.xml says. Clients use the /packing_cell/client enclave.
+#   --param NODE NAME:=VALUE: one ROS parameter for one node, after its params file (so it wins),
+#   repeatable; e.g. --param arm_sim scene:=../shared/boxed/Dataset/p11_s1 (no spaces in VALUE).
 # Every log line is prefixed with its node's name; Ctrl-C (or SIGTERM) stops every node.
 # Nodes whose binary is not built are skipped, and so are those named in PACKING_SKIP
 # (e.g. PACKING_SKIP="viz cell_description"). Each node gets its params file from config/, or from
@@ -29,6 +32,7 @@ bin="${PACKING_BIN:-${CARGO_TARGET_DIR:-$root/target}/release}"
 record=""
 catalog=""
 keystore=""
+declare -A node_params=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --record)
@@ -40,6 +44,13 @@ while [ $# -gt 0 ]; do
     --secure)
       [ -f "${2:-}/public/ca.cert.pem" ] || { echo "cell: --secure needs a keystore folder (packing keystore create DIR --enclaves)" >&2; exit 2; }
       keystore="$(cd "$2" && pwd)"; shift 2 ;;
+    --param)
+      case " intake planner arm_sim cell_description viz recorder " in
+        *" ${2:-} "*) ;;
+        *) echo "cell: --param needs a node (intake, planner, arm_sim, cell_description, viz, recorder), not '${2:-}'" >&2; exit 2 ;;
+      esac
+      [[ "${3:-}" == ?*:=* && "${3:-}" != *" "* ]] || { echo "cell: --param $2 needs NAME:=VALUE (no spaces), not '${3:-}'" >&2; exit 2; }
+      node_params[$2]="${node_params[$2]:-} -p $3"; shift 3 ;;
     *) break ;;
   esac
 done
@@ -101,6 +112,7 @@ for entry in "${NODES[@]}"; do
   case " intake planner arm_sim cell_description " in
     *" $name "*) [ -n "$catalog" ] && extra="$extra -p catalog:=$catalog" ;;
   esac
+  extra="$extra ${node_params[$name]:-}"
   [ -n "$keystore" ] && extra="$extra --enclave /packing_cell/$name"
   # shellcheck disable=SC2086
   "$bin/$name" --ros-args -r "__ns:=$namespace" "${params[@]}" $extra \
