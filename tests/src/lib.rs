@@ -27,7 +27,9 @@ pub fn isolated(test_name: &str) -> bool {
         return true;
     }
     let output = this_process_in_private_network()
-        .args([test_name, "--exact", "--nocapture", "--test-threads", "1"])
+        // An ignored test runs only when asked for (`--ignored`), so inside it runs anyway.
+        .args([test_name, "--exact", "--include-ignored", "--nocapture"])
+        .args(["--test-threads", "1"])
         .output()
         .expect("`unshare` (util-linux) runs each DDS test in a private network namespace");
     let stdout = String::from_utf8_lossy(&output.stdout);
