@@ -13,7 +13,7 @@ const WAIT: Duration = Duration::from_secs(30);
 
 /// The cell as the launch script starts it, and a customer.
 struct Cell {
-    _launch: NodeProcess,
+    launch: NodeProcess,
     _home: tempfile::TempDir,
     customer: Customer,
 }
@@ -40,7 +40,7 @@ impl Cell {
             );
         }
         Cell {
-            _launch: launch,
+            launch,
             _home: home,
             customer: Customer::new(),
         }
@@ -188,4 +188,108 @@ fn a_product_added_to_the_catalog_at_launch_is_accepted_planned_and_packed() {
     assert_eq!(end.state, OrderStatus::DONE, "{end:?}");
     let flour = placed.iter().find(|p| p.object == "200 flour bag");
     assert!(flour.is_some_and(|p| p.in_box), "{placed:?}");
+}
+
+/// BoxED scene p11_s1 of the `dataset` packed by the cell as `cell.sh` starts it, `arm_sim`
+/// given the scene's table (`scene`) and the object meshes (`mesh_dir`): its 14 table objects
+/// (two bleach cleansers, mustard, cracker box, bread among them) as the order, planned by the
+/// planner. The final status and the placements.
+fn pack_scene_p11_s1(dataset: &std::path::Path) -> (OrderStatus, Vec<PlacementResult>) {
+    let meshes =
+        boxed::dataset::default_meshes_dir().unwrap_or_else(|| dataset.with_file_name("meshes"));
+    let scene = dataset.join("p11_s1");
+    // The scene's table objects, as arm_sim's `SceneTable::items` names them.
+    let catalog = catalog::Catalog::builtin();
+    let items: Vec<String> = boxed::dataset::load_scene(&scene, Default::default())
+        .unwrap()
+        .initial_objects
+        .iter()
+        .map(|o| catalog.lookup(&o.name).unwrap().name.clone())
+        .collect();
+    assert_eq!(items.len(), 14, "{items:?}");
+    let cell = Cell::launch_with(&[
+        "--param",
+        "arm_sim",
+        &format!("scene:={}", scene.display()),
+        "--param",
+        "arm_sim",
+        &format!("mesh_dir:={}", meshes.display()),
+    ]);
+    // arm_sim logs a scene it cannot read and lays the table out automatically instead.
+    let log = cell.launch.log_lines().join("\n");
+    let meshes_used = log.contains(&format!("shapes from {}", meshes.display()));
+    assert!(meshes_used && !log.contains("parameter scene"), "{log}");
+    let items: Vec<&str> = items.iter().map(String::as_str).collect();
+    cell.pack("p11_s1", &items)
+}
+
+/// How far (degrees) a pose's z axis is from the world's vertical.
+fn tilt_deg(p: &PlacementResult) -> f64 {
+    let q = &p.pose.orientation;
+    (1.0 - 2.0 * (q.x * q.x + q.y * q.y))
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
+}
+
+fn bleach(placements: &[PlacementResult]) -> Vec<&PlacementResult> {
+    let bleach: Vec<_> = placements
+        .iter()
+        .filter(|p| p.object == "021 bleach cleanser")
+        .collect();
+    assert_eq!(bleach.len(), 2, "{placements:?}");
+    bleach
+}
+
+#[test]
+fn a_boxed_scene_of_14_objects_is_packed_at_least_12_with_both_bleach_cleansers_in_the_box() {
+    // Without the dataset: skipped, said plainly; a failure with PACKING_REQUIRE_DATASET=1.
+    let Some(dataset) = boxed::dataset::shared_for_tests() else {
+        return;
+    };
+    if !isolated(
+        "a_boxed_scene_of_14_objects_is_packed_at_least_12_with_both_bleach_cleansers_in_the_box",
+    ) {
+        return;
+    }
+    let (end, placements) = pack_scene_p11_s1(&dataset);
+    assert!(
+        matches!(end.state, OrderStatus::DONE | OrderStatus::FAILED),
+        "{end:?}"
+    );
+    assert_eq!(placements.len(), 14, "{end:?} {placements:?}");
+    let in_box = placements.iter().filter(|p| p.in_box).count();
+    assert!(
+        in_box >= 12,
+        "{in_box} of 14 in the box: {end:?} {placements:?}"
+    );
+    for b in bleach(&placements) {
+        assert!(b.in_box, "bleach not in the box: {b:?}");
+    }
+}
+
+/// The target. Not met yet: with the meshes the order ends DONE, all 14 in the box, but the
+/// arm turns the first bleach cleanser onto its side (a modelled regrasp); with the catalog's
+/// primitives (arm_sim's `pack_p11_s1`) the bread finds no room as well.
+#[test]
+#[ignore = "not met yet: DONE, 14 of 14 in the box, but one bleach cleanser lies on its side"]
+fn a_boxed_scene_of_14_objects_is_packed_completely_with_the_bleach_upright() {
+    let Some(dataset) = boxed::dataset::shared_for_tests() else {
+        return;
+    };
+    if !isolated("a_boxed_scene_of_14_objects_is_packed_completely_with_the_bleach_upright") {
+        return;
+    }
+    let (end, placements) = pack_scene_p11_s1(&dataset);
+    assert_eq!(end.state, OrderStatus::DONE, "{end:?} {placements:?}");
+    assert_eq!(placements.len(), 14, "{placements:?}");
+    let outside: Vec<_> = placements.iter().filter(|p| !p.in_box).collect();
+    assert!(outside.is_empty(), "not in the box: {outside:?}");
+    for b in bleach(&placements) {
+        assert!(
+            tilt_deg(b) <= 8.0,
+            "bleach tilted {:.1} deg: {b:?}",
+            tilt_deg(b)
+        );
+    }
 }
