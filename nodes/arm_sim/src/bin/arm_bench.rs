@@ -86,6 +86,10 @@ struct Args {
     /// meshes, `--meshes`, for every policy; the drawn orders always use primitives).
     #[arg(long)]
     primitives: bool,
+    /// A folder with `arm.urdf` and `cell.urdf` to use instead of the built-in ones (another
+    /// cell layout).
+    #[arg(long)]
+    urdf_dir: Option<PathBuf>,
     /// No physics checks of candidate places.
     #[arg(long)]
     no_verify: bool,
@@ -157,6 +161,7 @@ fn main() -> anyhow::Result<()> {
     let mut config = EpisodeConfig::default();
     config.cell.dt = 1.0 / args.rate;
     config.cell.seed = args.seed;
+    config.cell.urdf_dir = args.urdf_dir.clone();
     config.place.max_above_rim = args.max_above_rim;
     config.place.verify = !args.no_verify;
     config.place.verify_budget = args.drops;
@@ -568,6 +573,9 @@ fn packing_outcome(
             for ((object, cause), n) in by_object {
                 say!(args, "{:<10}   {n:>3} {object}: {cause}", "");
             }
+            if !stats.overloaded.is_empty() {
+                say!(args, "{:<10} overloaded (peak/limit): {}", "", stats.overloaded.join(", "));
+            }
             if stats.releases > 0 {
                 say!(
                     args,
@@ -604,6 +612,8 @@ struct Stats {
     /// (object name, cause).
     causes: Vec<(String, usize)>,
     by_object: Vec<((String, String), usize)>,
+    /// Fragile objects over their limit, per order and object id, with the peak and the limit (N).
+    overloaded: Vec<String>,
     wall_s: f64,
     /// People replay: releases, those starting [`OVERLAP`] or deeper in something, and the
     /// deepest start (m) with what it was.
@@ -663,6 +673,12 @@ impl Stats {
         self.below_rim += below;
         self.fragile += out.fragile.len();
         let over = out.violations().len();
+        for f in out.violations() {
+            self.overloaded.push(format!(
+                "{} {} {:.1}/{:.1} N",
+                out.order_id, f.object, f.peak_load, f.limit
+            ));
+        }
         self.fragile_over += over;
         self.orders_over += (over > 0) as usize;
     }
