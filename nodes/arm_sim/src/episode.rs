@@ -266,8 +266,9 @@ impl<'a> Run<'a> {
             Vec::with_capacity(4 + self.cell.arm.links.len() + self.cell.objects.len());
         frames.push(("table".to_string(), convert::frame_pose(&self.cell.table)));
         frames.push(("box".to_string(), convert::frame_pose(&self.cell.box_frame)));
-        for (name, h) in &self.cell.arm.links {
-            frames.push((name.clone(), convert::frame_pose(&self.cell.body_pose(*h))));
+        for (name, link) in &self.cell.arm.links {
+            let pose = self.cell.arm.link_pose(*link);
+            frames.push((name.clone(), convert::frame_pose(&pose)));
         }
         for (i, o) in self.cell.objects.iter().enumerate() {
             frames.push((o.id.clone(), convert::frame_pose(&self.cell.object_pose(i))));
@@ -711,10 +712,6 @@ impl<'a> Run<'a> {
         b.set_position(here * new_rel, true);
         b.set_linvel(Vector::ZERO, true);
         b.set_angvel(Vector::ZERO, true);
-        // Held still that long, the arm falls asleep and would ignore its joint velocities.
-        for (_, h) in &self.cell.arm.links {
-            self.cell.world.bodies[*h].wake_up(true);
-        }
         let (joint, rel) = grasp::attach(&mut self.cell, i);
         self.held = Some((i, rel));
         self.finger = closed;

@@ -2,9 +2,9 @@
 //! multibody inverse kinematics.
 //!
 //! Each physics step, [`track`] solves the IK for the path's pose at the next step, seeded with the
-//! arm's current joints (damping 0.05), and commands the joints' velocities so that the kinematic
-//! multibody reaches the solution at the end of the step; the fingers are driven to their opening
-//! the same way. Paths are [`Move`]s: straight lines (approach, lift, descend) or arcs around the
+//! arm's current joints (damping 0.05), moves the joints (and the fingers, to their opening) there
+//! in the arm's multibody, which is not in the stepped world, and gives the TCP's kinematic body in
+//! the world the new TCP pose as its next position, so the step moves a held object with it. Paths are [`Move`]s: straight lines (approach, lift, descend) or arcs around the
 //! arm's base axis (transfers), so the wrist never sweeps over the base, with a smooth
 //! (zero-velocity ends) time law.
 
@@ -165,11 +165,7 @@ pub fn tcp_pose(cell: &Cell) -> Pose {
 
 /// Current joint values, in the order of `cell.arm.joints`.
 pub fn joint_positions(cell: &Cell) -> Vec<f64> {
-    let mb = cell
-        .world
-        .multibody_joints
-        .get_multibody(cell.arm.multibody)
-        .expect("arm multibody");
+    let mb = cell.arm.multibody();
     cell.arm
         .joints
         .iter()
@@ -180,37 +176,41 @@ pub fn joint_positions(cell: &Cell) -> Vec<f64> {
         .collect()
 }
 
+/// Moves the arm's joints by `disp` (generalized coordinates) and the TCP body in the world after
+/// them: there at once (`jump`), else by the coming physics step, so a held object gets the TCP's
+/// velocity. Returns the new TCP pose.
+fn displace(cell: &mut Cell, disp: &[Real], jump: bool) -> Pose {
+    let (mb, bodies) = cell.arm.multibody_mut();
+    mb.apply_displacements(disp);
+    mb.forward_kinematics(bodies, false);
+    let tcp = cell.arm.link_pose(cell.arm.tcp_link);
+    let body = &mut cell.world.bodies[cell.arm.tcp_body];
+    if jump {
+        body.set_position(tcp, true);
+    } else {
+        body.set_next_kinematic_position(tcp);
+    }
+    tcp
+}
+
 /// Sets the joints directly (no physics step), e.g. for the initial pose; `q` in `arm.joints` order.
 pub fn set_joint_positions(cell: &mut Cell, q: &[f64]) {
     let current = joint_positions(cell);
-    let mb = cell
-        .world
-        .multibody_joints
-        .get_multibody_mut(cell.arm.multibody)
-        .expect("arm multibody");
-    let mut disp = convert::dvector_zeros(mb.ndofs());
+    let mut disp = convert::dvector_zeros(cell.arm.multibody().ndofs());
     for (j, (target, now)) in cell.arm.joints.iter().zip(q.iter().zip(current)) {
         disp[j.dof] = (target - now) as Real;
     }
-    mb.apply_displacements(disp.as_slice());
-    mb.forward_kinematics(&cell.world.bodies, false);
-    mb.update_rigid_bodies(&mut cell.world.bodies, true);
+    displace(cell, disp.as_slice(), true);
 }
 
 /// Solves the IK for `target` from the current joints and jumps there (no physics step).
 /// Returns the remaining position error (m).
 pub fn jump_to(cell: &mut Cell, target: &Pose, rounds: usize) -> f64 {
-    let fingers = cell.arm.finger_links();
+    let (fingers, tcp) = (cell.arm.finger_links(), cell.arm.tcp_link);
     for _ in 0..rounds {
-        let mb = cell
-            .world
-            .multibody_joints
-            .get_multibody_mut(cell.arm.multibody)
-            .expect("arm multibody");
-        let disp = ik_displacement(mb, &cell.world.bodies, cell.arm.tcp_link, &fingers, target);
-        mb.apply_displacements(disp.as_slice());
-        mb.forward_kinematics(&cell.world.bodies, false);
-        mb.update_rigid_bodies(&mut cell.world.bodies, true);
+        let (mb, bodies) = cell.arm.multibody_mut();
+        let disp = ik_displacement(mb, bodies, tcp, &fingers, target);
+        displace(cell, disp.as_slice(), true);
     }
     (tcp_pose(cell).translation - target.translation).length() as f64
 }
@@ -218,7 +218,7 @@ pub fn jump_to(cell: &mut Cell, target: &Pose, rounds: usize) -> f64 {
 /// One damped IK solve for the tool-centre point from the current joints, the fingers held still:
 /// the joint displacement that reaches `target`.
 fn ik_displacement(
-    mb: &mut rapier3d::dynamics::Multibody,
+    mb: &rapier3d::dynamics::Multibody,
     bodies: &rapier3d::dynamics::RigidBodySet,
     tcp_link: usize,
     fingers: &[usize],
@@ -253,47 +253,64 @@ pub fn home_pose(cell: &Cell) -> Pose {
 }
 
 /// Commands one physics step of tracking: solves the IK for `target` (the path pose at the end of
-/// the coming step) seeded from the current joints, and sets the joint velocities that get there in
-/// one step. `finger` is each finger's target opening (m), clamped to the URDF range. Returns the
-/// position error the IK could not remove (m).
+/// the coming step) seeded from the current joints, moves the joints there, and the TCP body in
+/// the world by the coming step. `finger` is each finger's target opening (m), clamped to the
+/// URDF range. Returns the position error the IK could not remove (m).
 pub fn track(cell: &mut Cell, target: &Pose, finger: f64) -> f64 {
-    let dt = cell.dt as Real;
     let q = joint_positions(cell);
-    let fingers = cell.arm.finger_links();
-    let mb = cell
-        .world
-        .multibody_joints
-        .get_multibody_mut(cell.arm.multibody)
-        .expect("arm multibody");
-    let disp = ik_displacement(mb, &cell.world.bodies, cell.arm.tcp_link, &fingers, target);
-    let reached = {
-        let branch = mb.kinematic_branch(cell.arm.tcp_link);
-        mb.forward_kinematics_single_branch(
-            &cell.world.bodies,
-            &branch,
-            Some(disp.as_slice()),
-            None,
-        )
-    };
+    let (fingers, tcp) = (cell.arm.finger_links(), cell.arm.tcp_link);
+    let (mb, bodies) = cell.arm.multibody_mut();
+    let ik = ik_displacement(mb, bodies, tcp, &fingers, target);
     let finger = finger.clamp(0.0, FINGER_MAX);
-    let mut vel = mb.generalized_velocity_mut();
-    vel.fill(0.0);
+    let mut disp = convert::dvector_zeros(ik.len());
     for (j, now) in cell.arm.joints.iter().zip(q) {
-        vel[j.dof] = if j.is_finger {
-            (finger - now) as Real / dt
+        disp[j.dof] = if j.is_finger {
+            (finger - now) as Real
         } else {
-            disp[j.dof] / dt
+            ik[j.dof]
         };
     }
+    let reached = displace(cell, disp.as_slice(), false);
     (reached.translation - target.translation).length() as f64
 }
 
-/// Stops the arm (zero joint velocities).
-pub fn hold(cell: &mut Cell) {
-    let mb = cell
-        .world
-        .multibody_joints
-        .get_multibody_mut(cell.arm.multibody)
-        .expect("arm multibody");
-    mb.generalized_velocity_mut().fill(0.0);
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cell::CellConfig;
+
+    #[test]
+    fn the_tcp_body_in_the_world_follows_the_arm_model_with_its_velocity() {
+        let catalog = catalog::Catalog::builtin();
+        let mut cell = Cell::new(&CellConfig::default(), &catalog, &[]).expect("cell");
+        let home = go_home(&mut cell);
+        let tcp = cell.arm.tcp_link;
+        assert_eq!(tcp_pose(&cell), cell.arm.link_pose(tcp));
+        let to = Pose::from_parts(
+            home.translation + Vector::new(0.1, 0.1, -0.1),
+            tool_down(0.5),
+        );
+        let mv = Move::new(home, to, PathKind::Line, Speeds::default());
+        let dt = cell.dt;
+        for k in 1..=(mv.duration / dt).ceil() as usize {
+            let before = tcp_pose(&cell);
+            let err = track(&mut cell, &mv.at(k as f64 * dt), 0.02);
+            assert!(err < 1e-3, "step {k}: the IK is {err} m off the path");
+            cell.step();
+            let after = tcp_pose(&cell);
+            assert_eq!(after, cell.arm.link_pose(tcp), "step {k}");
+            let linvel = cell.world.bodies[cell.arm.tcp_body].linvel();
+            let expected = (after.translation - before.translation) / dt as Real;
+            assert!(
+                (linvel - expected).length() < 1e-3,
+                "step {k}: {linvel} vs {expected}"
+            );
+        }
+        let q = joint_positions(&cell);
+        assert!(
+            (q[6] - 0.02).abs() < 1e-6 && (q[7] - 0.02).abs() < 1e-6,
+            "fingers {q:?}"
+        );
+        assert!((tcp_pose(&cell).translation - to.translation).length() < 1e-3);
+    }
 }

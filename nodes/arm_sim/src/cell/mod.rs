@@ -1,8 +1,9 @@
 //! Builds the simulated cell: the rapier world, the arm from `urdf/arm.urdf`, the table and box from
 //! `urdf/cell.urdf`, and the order's objects from the catalog, laid out on the table.
 //!
-//! The arm is one kinematic multibody (its joints follow the IK exactly, forces do not move it).
-//! Its colliders are members of [`groups::ARM`] and touch nothing: objects are held by a fixed joint
+//! The arm is one kinematic multibody (its joints follow the IK exactly, forces do not move it),
+//! kept apart from the stepped world: there it is one kinematic body without colliders, the TCP,
+//! which follows the multibody's TCP link (see [`Arm`]). Objects are held to it by a fixed joint
 //! (see [`crate::grasp`]), so the arm cannot knock over what stands on the table. A held object
 //! touches other objects but not the box or the table. Objects collide with
 //! each other, the table and the box. Objects are primitives from the catalog, or convex hulls of the
@@ -39,7 +40,6 @@ pub mod groups {
     use rapier3d::prelude::Group;
     pub const STATIC: Group = Group::GROUP_1;
     pub const OBJECT: Group = Group::GROUP_2;
-    pub const ARM: Group = Group::GROUP_3;
 }
 
 /// The `/tf` frame of an object id (`packing_msgs::object_frame_id`).
@@ -221,8 +221,9 @@ impl Cell {
         *self.world.bodies[h].position()
     }
 
-    /// A copy of the cell with its own physics world (same bodies, contacts and sleep states), for
-    /// trying a placement without touching the episode: stepping the copy never changes this cell.
+    /// A copy of the cell with its own physics world (same bodies, contacts and sleep states) and
+    /// arm, for trying a placement without touching the episode: stepping the copy never changes
+    /// this cell.
     pub fn fork(&self) -> Cell {
         let w = &self.world;
         let mut world = PhysicsWorld::new();

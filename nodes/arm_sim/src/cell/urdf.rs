@@ -1,6 +1,7 @@
 //! The fixed part of the cell, read from URDF with rapier3d-urdf: `urdf/cell.urdf` (table, box and
 //! arm mount, each link with collision geometry a fixed body) and `urdf/arm.urdf` (the arm, one
-//! kinematic multibody whose joints follow the IK exactly).
+//! kinematic multibody whose joints follow the IK exactly, kept out of the stepped world: see
+//! [`Arm`]).
 
 use super::groups;
 use rapier3d::math::Pose;
@@ -24,18 +25,26 @@ pub struct ArmJoint {
     pub is_finger: bool,
 }
 
-/// The arm as it sits in the world.
+/// The arm: its kinematic model, a multibody in body and joint sets of its own that the world
+/// never steps (rapier would update its mass matrix every step, kinematic or not: 40% of the
+/// episode's time), and one kinematic body in the world, the TCP, that follows the model's TCP
+/// link and holds objects. The model answers the IK and the links' poses (`/tf`).
 #[derive(Debug, Clone)]
 pub struct Arm {
-    /// URDF link name and rigid body, for every link.
-    pub links: Vec<(String, RigidBodyHandle)>,
+    /// URDF link name and multibody link id, for every link.
+    pub links: Vec<(String, usize)>,
     /// Movable joints in URDF order (6 arm joints, 2 fingers).
     pub joints: Vec<ArmJoint>,
-    pub multibody: MultibodyIndex,
     pub tcp_link: usize,
+    /// The TCP in the world: a position-based kinematic body without colliders, moved to the
+    /// model's TCP link (`motion`).
     pub tcp_body: RigidBodyHandle,
     /// Pose of `base_link` in the world.
     pub mount: Pose,
+    /// The model's link bodies (their mass properties; never stepped, poses not kept up to date).
+    bodies: RigidBodySet,
+    multibodies: MultibodyJointSet,
+    multibody: MultibodyIndex,
 }
 
 impl Arm {
@@ -46,6 +55,29 @@ impl Arm {
             .filter(|j| j.is_finger)
             .map(|j| j.link_id)
             .collect()
+    }
+
+    /// The arm's multibody (the model, not in the world).
+    pub fn multibody(&self) -> &Multibody {
+        self.multibodies
+            .get_multibody(self.multibody)
+            .expect("the arm's multibody")
+    }
+
+    /// The arm's multibody to change, and the model's bodies its kinematics read.
+    pub fn multibody_mut(&mut self) -> (&mut Multibody, &RigidBodySet) {
+        let mb = self
+            .multibodies
+            .get_multibody_mut(self.multibody)
+            .expect("the arm's multibody");
+        (mb, &self.bodies)
+    }
+
+    /// World pose of a multibody link, as of the last forward kinematics.
+    pub fn link_pose(&self, link: usize) -> Pose {
+        self.multibody()
+            .link(link)
+            .map_or(self.mount, |l| *l.local_to_world())
     }
 }
 
@@ -141,23 +173,18 @@ pub(super) fn load_cell_urdf(
     Ok((frames, box_colliders))
 }
 
-/// Loads `arm.urdf` as a kinematic multibody at `mount`. Joint limits are cleared (an all-kinematic
-/// multibody with limits panics in rapier 0.36); the motion module enforces the finger range.
+/// Loads `arm.urdf` as a kinematic multibody at `mount`, in sets of its own, and puts its TCP
+/// into the world as a kinematic body. Joint limits are cleared (an all-kinematic multibody with
+/// limits panics in rapier 0.36); the motion module enforces the finger range.
 pub(super) fn load_arm(
     world: &mut PhysicsWorld,
     dir: Option<&Path>,
     mount: Pose,
 ) -> Result<Arm, CellError> {
-    let blueprint =
-        ColliderBuilder::default()
-            .density(0.0)
-            .collision_groups(InteractionGroups::new(
-                groups::ARM,
-                Group::NONE,
-                InteractionTestMode::And,
-            ));
+    // The links' colliders would touch nothing: the model has none.
     let options = UrdfLoaderOptions {
-        collider_blueprint: blueprint,
+        create_colliders_from_collision_shapes: false,
+        create_colliders_from_visual_shapes: false,
         make_roots_fixed: true,
         shift: mount,
         ..Default::default()
@@ -182,35 +209,38 @@ pub(super) fn load_arm(
             )
         })
         .collect();
+    let mut bodies = RigidBodySet::new();
+    let mut multibodies = MultibodyJointSet::new();
     let handles = robot.insert_using_multibody_joints(
-        &mut world.bodies,
-        &mut world.colliders,
-        &mut world.multibody_joints,
+        &mut bodies,
+        &mut ColliderSet::new(),
+        &mut multibodies,
         UrdfMultibodyOptions::JOINTS_ARE_KINEMATIC | UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
     );
-    let links: Vec<(String, RigidBodyHandle)> = link_names
+    let link_of = |body: RigidBodyHandle, multibodies: &MultibodyJointSet| {
+        multibodies.rigid_body_link(body).copied()
+    };
+    let tcp = link_names
         .iter()
-        .cloned()
-        .zip(handles.links.iter().map(|l| l.body))
-        .collect();
-    let body_of = |name: &str| links.iter().find(|(n, _)| n == name).map(|(_, h)| *h);
-    let tcp_body =
-        body_of("tcp").ok_or_else(|| CellError::Invalid("arm.urdf has no link `tcp`".into()))?;
-    let tcp = *world
-        .multibody_joints
-        .rigid_body_link(tcp_body)
+        .position(|n| n == "tcp")
+        .ok_or_else(|| CellError::Invalid("arm.urdf has no link `tcp`".into()))?;
+    let tcp = link_of(handles.links[tcp].body, &multibodies)
         .ok_or_else(|| CellError::Invalid("`tcp` is not part of the arm's multibody".into()))?;
+    let mut links = Vec::new();
+    for (name, l) in link_names.iter().zip(&handles.links) {
+        let link = link_of(l.body, &multibodies)
+            .filter(|l| l.multibody == tcp.multibody)
+            .ok_or_else(|| CellError::Invalid(format!("arm.urdf link {name} is not in the arm")))?;
+        links.push((name.clone(), link.id));
+    }
     // The first forward kinematics turns the fixed root's free joint into a fixed one, which
     // renumbers the generalized coordinates: do it before reading them.
     let no_multibody = || CellError::Invalid("the arm's multibody is missing".into());
-    let mb = world
-        .multibody_joints
+    multibodies
         .get_multibody_mut(tcp.multibody)
-        .ok_or_else(no_multibody)?;
-    mb.forward_kinematics(&world.bodies, true);
-    mb.update_rigid_bodies(&mut world.bodies, true);
-    let mb = world
-        .multibody_joints
+        .ok_or_else(no_multibody)?
+        .forward_kinematics(&bodies, true);
+    let mb = multibodies
         .get_multibody(tcp.multibody)
         .ok_or_else(no_multibody)?;
     let mut joints = Vec::new();
@@ -219,9 +249,7 @@ pub(super) fn load_arm(
             continue;
         }
         let bad = |what: &str| CellError::Invalid(format!("arm.urdf joint {name}: {what}"));
-        let link_id = world
-            .multibody_joints
-            .rigid_body_link(jh.link2)
+        let link_id = link_of(jh.link2, &multibodies)
             .ok_or_else(|| bad("its link is not in the multibody"))?
             .id;
         let link = mb.link(link_id).ok_or_else(|| bad("no such link"))?;
@@ -237,12 +265,18 @@ pub(super) fn load_arm(
             coord,
         });
     }
+    let tcp_pose = *mb.link(tcp.id).ok_or_else(no_multibody)?.local_to_world();
+    let tcp_body = world
+        .bodies
+        .insert(RigidBodyBuilder::kinematic_position_based().pose(tcp_pose));
     Ok(Arm {
         links,
         joints,
-        multibody: tcp.multibody,
         tcp_link: tcp.id,
         tcp_body,
         mount,
+        bodies,
+        multibodies,
+        multibody: tcp.multibody,
     })
 }

@@ -57,11 +57,6 @@ pub fn drop_test(
     fork.world
         .impulse_joints
         .remove_joints_attached_to_rigid_body(body);
-    // The arm stays above the table during the test, and its multibody costs more to step than
-    // the box (rapier updates its mass matrix every step, kinematic or not).
-    for &(_, link) in &cell.arm.links {
-        fork.world.remove_body(link);
-    }
     grasp::set_touches_static(&mut fork, obj, true);
     {
         let b = &mut fork.world.bodies[body];
