@@ -21,9 +21,11 @@ pub struct Verdict {
     pub tilt: f64,
     /// It ended in the box (the success criterion with the parameters' `max_above_rim`).
     pub in_box: bool,
-    /// A fragile object in the box carried more than its load limit at the end (mean of the last
-    /// 0.05 s), and more than before the drop ([`ADDED_LOAD`]): one already over its limit does
-    /// not condemn every later place in the box, only those that add to it.
+    /// A fragile object in the box carried more than its load limit during the drop (the peak of
+    /// the load averaged as the episode averages it, [`loads::WINDOW`]); or, for one already over
+    /// its limit, more at the end (mean of the last 0.05 s) than before the drop
+    /// ([`ADDED_LOAD`]): it does not condemn every later place in the box, only those that add
+    /// to it.
     pub overload: bool,
     /// It knocked an object that was in the box out of it (a ball off the top of a can).
     pub displaces: bool,
@@ -81,8 +83,11 @@ pub fn drop_test(
         .filter(|&i| box_fit(&fork, i).in_box(params.max_above_rim))
         .collect();
     let mut load = vec![0.0; fragile.len()];
+    // Peaks as the episode measures them: a tipping bottle that hits a peach overloads it.
+    let mut monitor = loads::LoadMonitor::new(&fork);
     for k in 0..steps {
         fork.world.step();
+        monitor.update(&fork);
         if k + window >= steps {
             for (sum, (f, _, _)) in load.iter_mut().zip(&fragile) {
                 *sum += loads::load_on(&fork, *f);
@@ -100,9 +105,12 @@ pub fn drop_test(
             end.rotation.angle_between(pose.rotation) as f64
         },
         in_box: box_fit(&fork, obj).in_box(params.max_above_rim),
-        overload: load.iter().zip(&fragile).any(|(sum, (_, limit, before))| {
-            let after = sum / window as f64;
-            after > *limit && after > before + added
+        overload: load.iter().zip(&fragile).any(|(sum, &(f, limit, before))| {
+            if before > limit {
+                sum / window as f64 > before + added
+            } else {
+                monitor.peak(&fork, f).is_some_and(|p| p.peak_load > limit)
+            }
         }),
         displaces: in_box_before
             .iter()
