@@ -453,6 +453,29 @@ impl<'a> Run<'a> {
         motion::max_tool_down_z(&self.cell, r).map_or(p.z as f64, |m| m - 0.005)
     }
 
+    /// Draws the held object in towards the base, at its height, until the arm reaches a TCP
+    /// height of `z` (it reaches higher nearer in), or as near as 0.28 m from the base axis.
+    /// Returns the TCP pose there.
+    fn draw_in(&mut self, z: f64, what: &str) -> Result<Pose, String> {
+        let here = motion::tcp_pose(&self.cell);
+        let axis = self.cell.arm.mount.translation;
+        let d = here.translation - axis;
+        let r = ((d.x * d.x + d.y * d.y) as f64).sqrt().max(1e-6);
+        let mut r_in = r;
+        while r_in > 0.28
+            && motion::max_tool_down_z(&self.cell, r_in).is_none_or(|top| top - 0.005 < z)
+        {
+            r_in -= 0.01;
+        }
+        let k = (r_in / r) as Real;
+        let inward = Pose::from_parts(
+            Vector::new(axis.x + d.x * k, axis.y + d.y * k, here.translation.z),
+            here.rotation,
+        );
+        self.move_to(inward, PathKind::Line, what)?;
+        Ok(motion::tcp_pose(&self.cell))
+    }
+
     /// The TCP at `p` raised to world height `z`, or as high as the arm reaches there.
     fn raised(&self, p: Pose, z: f64) -> Pose {
         let d = p.translation - self.cell.arm.mount.translation;
@@ -568,22 +591,7 @@ impl<'a> Run<'a> {
         let transfer = (self.swept_bottom(i, here.translation, tcp_place.translation) + hang)
             .min(self.reach_z(tcp_place.translation));
         if transfer > self.reach_z(here.translation) {
-            let axis = self.cell.arm.mount.translation;
-            let d = here.translation - axis;
-            let r = ((d.x * d.x + d.y * d.y) as f64).sqrt().max(1e-6);
-            let mut r_in = r;
-            while r_in > 0.28
-                && motion::max_tool_down_z(&self.cell, r_in).is_none_or(|z| z - 0.005 < transfer)
-            {
-                r_in -= 0.01;
-            }
-            let k = (r_in / r) as Real;
-            let inward = Pose::from_parts(
-                Vector::new(axis.x + d.x * k, axis.y + d.y * k, here.translation.z),
-                here.rotation,
-            );
-            self.move_to(inward, PathKind::Line, &id)?;
-            here = motion::tcp_pose(&self.cell);
+            here = self.draw_in(transfer, &id)?;
         }
         if transfer > here.translation.z as f64 + 1e-4 {
             self.move_to(self.raised(here, transfer), PathKind::Line, &id)?;
@@ -687,8 +695,14 @@ impl<'a> Run<'a> {
         };
         let old_hang = self.hang(i, tcp.translation.z as f64);
         let mut here = tcp;
-        let high = self.raised(tcp, lift + new_hang.max(old_hang));
-        if high.translation.z > tcp.translation.z + 1e-4 {
+        // Where the arm does not reach that high, it first draws the object in towards the
+        // base: turned low, the object would end up inside its neighbours on the table.
+        let clear = lift + new_hang.max(old_hang);
+        if clear > self.reach_z(tcp.translation) {
+            here = self.draw_in(clear, id)?;
+        }
+        let high = self.raised(here, clear);
+        if high.translation.z > here.translation.z + 1e-4 {
             self.move_to(high, PathKind::Line, id)?;
             here = motion::tcp_pose(&self.cell);
         }

@@ -42,9 +42,11 @@
 //! 8. Candidates in that order are checked with parry3d against the objects and walls (at least
 //!    2 mm from each, lifted by up to 9 mm); one that does not rest flat on the floor is then
 //!    dropped in a copy of the world
-//!    ([`verify`]): accepted if it moved less than 2 cm, tilted less than 15 degrees, is in the box
-//!    and overloads nothing fragile; otherwise the next (at most `verify_budget` drops a
-//!    placement; when all fail, the first that at least stayed in the box without an overload).
+//!    ([`verify`]): accepted if it moved less than 2 cm, tilted less than 15 degrees, is in the box,
+//!    overloads nothing fragile (at the peak of the load as the episode measures it; one already
+//!    over its limit only if the drop adds to it) and knocks nothing out of the box; otherwise
+//!    the next (at most `verify_budget` drops a placement; when all fail, the first that at
+//!    least stayed in the box and did no harm).
 
 mod height_map;
 mod load_book;
