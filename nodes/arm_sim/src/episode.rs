@@ -1106,7 +1106,8 @@ mod scene_tests {
     use super::*;
 
     /// BoxED scene p11_s1 (14 objects, two bleach cleansers, mustard and cracker box among them),
-    /// laid out as on its table and ordered by the planner's default method: `complete` asks for
+    /// laid out as on its table, as mesh hulls (when the meshes are there) and ordered by the
+    /// planner's default method: `complete` asks for
     /// every object in the box with every bleach cleanser upright, else at least 12 of the 14 in
     /// the box, the bleach cleansers among them. Skipped with a message when the dataset is
     /// absent, unless PACKING_REQUIRE_DATASET=1.
@@ -1124,6 +1125,8 @@ mod scene_tests {
         assert_eq!(items.len(), 14);
         let mut config = EpisodeConfig::default();
         config.cell.layout = table.layout_for(&items, &catalog).expect("its own table");
+        // The objects' real shapes, as the cell test and the bench pack the scenes.
+        config.cell.mesh_dir = boxed::dataset::default_meshes_dir();
         let model = sequence::Model::builtin();
         let mut planner = crate::policy::ModelPlanner {
             model: &model,

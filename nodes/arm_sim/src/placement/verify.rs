@@ -46,6 +46,10 @@ impl Verdict {
 /// weight, to count as overloading it: below that it is the solver's noise on a settled pile.
 pub const ADDED_LOAD: f64 = 0.1;
 
+/// Share of a fragile object's load limit a drop's peak may reach: a pile settles on after the
+/// test (a tin leaning a little more onto an egg carton), so the test keeps a margin.
+pub const PEAK_SHARE: f64 = 0.85;
+
 /// Drops object `obj` (held or on the table) at body pose `pose` in a copy of the cell.
 pub fn drop_test(
     cell: &Cell,
@@ -109,7 +113,9 @@ pub fn drop_test(
             if before > limit {
                 sum / window as f64 > before + added
             } else {
-                monitor.peak(&fork, f).is_some_and(|p| p.peak_load > limit)
+                monitor
+                    .peak(&fork, f)
+                    .is_some_and(|p| p.peak_load > PEAK_SHARE * limit)
             }
         }),
         displaces: in_box_before
