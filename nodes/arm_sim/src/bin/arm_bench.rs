@@ -574,7 +574,12 @@ fn packing_outcome(
                 say!(args, "{:<10}   {n:>3} {object}: {cause}", "");
             }
             if !stats.overloaded.is_empty() {
-                say!(args, "{:<10} overloaded (peak/limit): {}", "", stats.overloaded.join(", "));
+                say!(
+                    args,
+                    "{:<10} overloaded (peak/limit): {}",
+                    "",
+                    stats.overloaded.join(", ")
+                );
             }
             if stats.releases > 0 {
                 say!(
