@@ -1166,11 +1166,11 @@ mod scene_tests {
         pack_p11_s1(false);
     }
 
-    /// The target; not met yet: the bread, packed last, finds no flat spot low enough (13 of 14),
-    /// and one bleach cleanser lies on its side (upright it reaches only the near half of the
-    /// box).
+    /// The target; not met yet: with the mesh hulls all 14 end in the box (DONE), but the first
+    /// bleach cleanser lies flat on the floor (standing, a bleach cleanser is reached only in
+    /// the near part of the box).
     #[test]
-    #[ignore = "not met yet: 13 of 14 packed, the bread finds no room (see the README)"]
+    #[ignore = "not met yet: 14 of 14 in the box, one bleach cleanser lies flat (see the README)"]
     fn scene_p11_s1_packs_completely_with_the_bleach_upright() {
         pack_p11_s1(true);
     }
