@@ -488,27 +488,13 @@ impl<'a> Run<'a> {
         )
     }
 
-    /// Notes the placed objects that have left the box since the last look, and why: the last
-    /// one placed fell out at its own placement, the others were pushed out while packing it.
+    /// Notes the placed objects that have left the box since the last look, and why.
     fn note_leavers(&mut self, final_settle: bool) {
-        let Some(&last) = self.placed.last() else {
-            return;
-        };
-        for k in 0..self.placed.len() {
-            let j = self.placed[k];
-            if self.failure[j].is_some()
-                || placement::in_box(&self.cell, j, self.config.place.max_above_rim)
-            {
-                continue;
-            }
-            self.failure[j] = Some(if final_settle {
-                "ended outside in the final settle".to_string()
-            } else if j == last {
-                "ended outside at its own placement".to_string()
-            } else {
-                format!("pushed out while {} was packed", self.cell.objects[last].id)
-            });
-        }
+        let max = self.config.place.max_above_rim;
+        let cell = &self.cell;
+        note_leavers(cell, &self.placed, &mut self.failure, final_settle, |j| {
+            !placement::in_box(cell, j, max)
+        });
     }
 
     /// Packs object `i`: `NoRoom` (and the object where it was) when it fits nowhere now; with
@@ -748,31 +734,16 @@ impl<'a> Run<'a> {
         let cell = &self.cell;
         let mut order: Vec<usize> = self.placed.clone();
         order.extend((0..cell.objects.len()).filter(|i| !self.placed.contains(i)));
+        let max = self.config.place.max_above_rim;
         let objects = order
             .iter()
             .map(|&i| {
                 let placed = self.placed.contains(&i);
-                let fit = placement::box_fit(cell, i);
-                let max = self.config.place.max_above_rim;
-                ObjectOutcome {
-                    object: cell.objects[i].id.clone(),
-                    name: cell.objects[i].spec.name.clone(),
-                    pose: convert::frame_pose(&cell.object_pose(i)),
-                    in_box: placed && fit.in_box(max),
-                    below_rim: placed && fit.below_rim(max),
-                    above_rim: fit.above_rim,
-                    placed,
-                    turned: self.turned.contains(&i),
-                    failure: if placed && fit.in_box(max) {
-                        None
-                    } else {
-                        self.failure[i].clone()
-                    },
-                    fragile_below: loads::below(cell, i)
-                        .into_iter()
-                        .filter_map(|f| self.monitor.peak(cell, f))
-                        .collect(),
-                }
+                let mut o = object_outcome(cell, &self.monitor, i, placed, max, |_| {
+                    self.failure[i].clone()
+                });
+                o.turned = self.turned.contains(&i);
+                o
             })
             .collect();
         EpisodeOutcome {
@@ -783,6 +754,62 @@ impl<'a> Run<'a> {
             sim_time: cell.time,
             steps: cell.steps,
         }
+    }
+}
+
+/// Notes why each object of `placed` that `gone` says has left the box has left it, unless that
+/// is noted already: the last one placed fell out at its own placement, the others were pushed
+/// out while packing it, or all in the final settle.
+pub(crate) fn note_leavers(
+    cell: &Cell,
+    placed: &[usize],
+    failure: &mut [Option<String>],
+    final_settle: bool,
+    gone: impl Fn(usize) -> bool,
+) {
+    let Some(&last) = placed.last() else {
+        return;
+    };
+    for &j in placed {
+        if failure[j].is_some() || !gone(j) {
+            continue;
+        }
+        failure[j] = Some(if final_settle {
+            "ended outside in the final settle".to_string()
+        } else if j == last {
+            "ended outside at its own placement".to_string()
+        } else {
+            format!("pushed out while {} was packed", cell.objects[last].id)
+        });
+    }
+}
+
+/// How object `i` ended, as the bench and the executor count it: in the box only if `placed`;
+/// when it is not, `failure` (given where it is against the box) says why.
+pub(crate) fn object_outcome(
+    cell: &Cell,
+    monitor: &LoadMonitor,
+    i: usize,
+    placed: bool,
+    max_above_rim: f64,
+    failure: impl FnOnce(&placement::BoxFit) -> Option<String>,
+) -> ObjectOutcome {
+    let fit = placement::box_fit(cell, i);
+    let in_box = placed && fit.in_box(max_above_rim);
+    ObjectOutcome {
+        object: cell.objects[i].id.clone(),
+        name: cell.objects[i].spec.name.clone(),
+        pose: convert::frame_pose(&cell.object_pose(i)),
+        in_box,
+        below_rim: placed && fit.below_rim(max_above_rim),
+        above_rim: fit.above_rim,
+        placed,
+        turned: false,
+        failure: if in_box { None } else { failure(&fit) },
+        fragile_below: loads::below(cell, i)
+            .into_iter()
+            .filter_map(|f| monitor.peak(cell, f))
+            .collect(),
     }
 }
 

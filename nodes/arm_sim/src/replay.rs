@@ -50,7 +50,7 @@
 
 use crate::cell::{self, Cell};
 use crate::convert::{self, FramePose};
-use crate::episode::{EpisodeConfig, EpisodeOutcome, ObjectOutcome, OrderOutcome};
+use crate::episode::{self, EpisodeConfig, EpisodeOutcome, ObjectOutcome, OrderOutcome};
 use crate::loads::{self, LoadMonitor};
 use crate::{motion, placement};
 use boxed::dataset::{self, Scene};
@@ -368,30 +368,12 @@ impl Replayer {
         }
     }
 
-    /// Within the walls and resting on the box or on what is in it (the height not counted).
-    fn inside(&self, j: usize) -> bool {
-        let fit = placement::box_fit(&self.cell, j);
-        fit.within_walls && fit.supported
-    }
-
     /// Notes the released objects that have left the box since the last look, and why.
     fn note_leavers(&mut self, final_settle: bool) {
-        let Some(&last) = self.placed.last() else {
-            return;
-        };
-        for k in 0..self.placed.len() {
-            let j = self.placed[k];
-            if self.failure[j].is_some() || self.inside(j) {
-                continue;
-            }
-            self.failure[j] = Some(if final_settle {
-                "ended outside in the final settle".to_string()
-            } else if j == last {
-                "ended outside".to_string()
-            } else {
-                format!("pushed out while {} was placed", self.cell.objects[last].id)
-            });
-        }
+        let cell = &self.cell;
+        episode::note_leavers(cell, &self.placed, &mut self.failure, final_settle, |j| {
+            !placement::box_fit(cell, j).inside()
+        });
     }
 
     fn finish(self, key: &str) -> EpisodeOutcome {
@@ -403,32 +385,15 @@ impl Replayer {
             .iter()
             .map(|&i| {
                 let placed = self.placed.contains(&i);
-                let fit = placement::box_fit(cell, i);
-                let in_box = placed && fit.in_box(max);
-                let failure = if in_box {
-                    None
-                } else if !placed {
-                    Some("never placed".to_string())
-                } else if fit.within_walls && fit.supported {
-                    Some("its top over the limit".to_string())
-                } else {
-                    self.failure[i].clone()
-                };
-                ObjectOutcome {
-                    object: cell.objects[i].id.clone(),
-                    name: cell.objects[i].spec.name.clone(),
-                    pose: convert::frame_pose(&cell.object_pose(i)),
-                    in_box,
-                    below_rim: placed && fit.below_rim(max),
-                    above_rim: fit.above_rim,
-                    placed,
-                    turned: false,
-                    fragile_below: loads::below(cell, i)
-                        .into_iter()
-                        .filter_map(|f| self.monitor.peak(cell, f))
-                        .collect(),
-                    failure,
-                }
+                episode::object_outcome(cell, &self.monitor, i, placed, max, |fit| {
+                    if !placed {
+                        Some("never placed".to_string())
+                    } else if fit.inside() {
+                        Some("its top over the limit".to_string())
+                    } else {
+                        self.failure[i].clone()
+                    }
+                })
             })
             .collect();
         let outcome = if objects.iter().all(|o| o.in_box) {

@@ -1063,7 +1063,12 @@ impl BoxFit {
     /// In the box, as people and the literature count it: within the walls, resting on the box
     /// or on what is in it, the top at most `max_above_rim` over the rim.
     pub fn in_box(&self, max_above_rim: f64) -> bool {
-        self.within_walls && self.supported && self.above_rim <= max_above_rim + 1e-6
+        self.inside() && self.above_rim <= max_above_rim + 1e-6
+    }
+
+    /// Within the walls and resting on the box or on what is in it, however high its top.
+    pub fn inside(&self) -> bool {
+        self.within_walls && self.supported
     }
 
     /// In the box with its top at most [`RIM_TOLERANCE`] over the rim.

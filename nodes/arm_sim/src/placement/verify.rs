@@ -1,13 +1,11 @@
 //! The physics check of a candidate place: drop the object there in a copy of the world, let it
 //! settle, and see where it went.
 //!
-//! The copy ([`Cell::fork`]) has the episode's bodies, contacts and sleep states, less the arm; the held object
+//! The copy ([`Cell::fork`]) has the episode's bodies, contacts and sleep states; the held object
 //! is let go at its release pose (4 mm above its resting height, as the arm releases it) and the
 //! copy runs `settle` seconds of simulated time. The episode's own world is not touched, and the
 //! copy is stepped on this thread, so the check is as deterministic as the episode.
 
-#[cfg(test)]
-use super::CLEARANCE;
 use super::{box_fit, PlaceParams};
 use crate::cell::Cell;
 use crate::{grasp, loads};
@@ -128,6 +126,7 @@ pub fn drop_test(
 mod tests {
     use super::*;
     use crate::cell::{Cell, CellConfig};
+    use crate::placement::CLEARANCE;
 
     /// Object `i`'s pose resting in the box at box (x, y) with its lowest point at height z.
     fn resting(c: &Cell, i: usize, x: f32, y: f32, z: f32) -> Pose {
