@@ -51,7 +51,7 @@
 use crate::cell::{self, Cell};
 use crate::convert::{self, FramePose};
 use crate::episode::{self, EpisodeConfig, EpisodeOutcome, ObjectOutcome, OrderOutcome};
-use crate::loads::{self, LoadMonitor};
+use crate::loads::LoadMonitor;
 use crate::{motion, placement};
 use boxed::dataset::{self, Scene};
 use boxed::frame::{self, Matrix, Rigid};
