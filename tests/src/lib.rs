@@ -258,7 +258,9 @@ pub fn wait_for_subscriber<T: serde::Serialize>(
     publisher: &Publisher<T>,
     timeout: Duration,
 ) {
-    let matched = within(timeout, publisher.wait_for_subscription(&peer.node)).is_some();
+    let matched = smol::block_on(cell_runtime::matched::subscriber(
+        &peer.node, publisher, timeout,
+    ));
     assert!(matched, "no subscriber matched within {timeout:?}");
 }
 
@@ -355,7 +357,7 @@ pub fn wait_for_service<Req, Resp>(
     Req: ros2_client::Message + Clone + 'static,
     Resp: ros2_client::Message + 'static,
 {
-    let matched = within(timeout, client.wait_for_service(&peer.node)).is_some();
+    let matched = smol::block_on(cell_runtime::matched::server(&peer.node, client, timeout));
     assert!(matched, "no service server matched within {timeout:?}");
 }
 

@@ -9,6 +9,7 @@ pub mod dds_env;
 pub mod dds_log;
 pub mod journal;
 pub mod logger;
+pub mod matched;
 pub mod netns;
 pub mod node;
 pub mod params;

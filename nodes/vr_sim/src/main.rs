@@ -6,6 +6,7 @@
 
 use anyhow::{anyhow, Context as _, Result};
 use boxed::dataset::{load_scene, LoadOptions};
+use cell_runtime::matched::subscriber;
 use cell_runtime::params::check;
 use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use futures::StreamExt;
@@ -143,15 +144,16 @@ fn run() -> Result<()> {
     });
     let work = async {
         if wait_for_subscribers || settings.wait_for_recorder {
-            let matched = within(settings.timeout, async {
-                outputs.scene.wait_for_subscription(&cell.node).await;
-                outputs.place.wait_for_subscription(&cell.node).await;
-                outputs.pick.wait_for_subscription(&cell.node).await;
-                outputs.grip.wait_for_subscription(&cell.node).await;
-                outputs.controller.wait_for_subscription(&cell.node).await;
-                outputs.headset.wait_for_subscription(&cell.node).await;
-            })
-            .await;
+            // One deadline for all six streams.
+            let deadline = Instant::now() + settings.timeout;
+            let left = || deadline.saturating_duration_since(Instant::now());
+            let node = &cell.node;
+            let matched = subscriber(node, &outputs.scene, left()).await
+                && subscriber(node, &outputs.place, left()).await
+                && subscriber(node, &outputs.pick, left()).await
+                && subscriber(node, &outputs.grip, left()).await
+                && subscriber(node, &outputs.controller, left()).await
+                && subscriber(node, &outputs.headset, left()).await;
             if !matched {
                 log.warn("no subscriber on every stream yet; replaying anyway");
             }
@@ -303,20 +305,6 @@ fn publish<T: serde::Serialize + std::fmt::Debug>(
     if let Err(e) = publisher.publish(m) {
         error!(log, "could not publish: {e:?}");
     }
-}
-
-async fn within(timeout: Duration, f: impl std::future::Future<Output = ()>) -> bool {
-    smol::future::or(
-        async {
-            f.await;
-            true
-        },
-        async {
-            smol::Timer::after(timeout).await;
-            false
-        },
-    )
-    .await
 }
 
 async fn wait_until(timeout: Duration, condition: impl Fn() -> bool) -> bool {

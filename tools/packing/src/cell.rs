@@ -84,15 +84,9 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
         .unwrap_or_else(|| format!("order-{}", Time::now().as_nanos() / 1_000_000));
     let deadline = Instant::now() + args.timeout;
 
-    let matched = smol::block_on(smol::future::or(
-        async {
-            orders.wait_for_subscription(&cell.node).await;
-            true
-        },
-        async {
-            smol::Timer::after(args.timeout.min(Duration::from_secs(30))).await;
-            false
-        },
+    let discovery = args.timeout.min(Duration::from_secs(30));
+    let matched = smol::block_on(cell_runtime::matched::subscriber(
+        &cell.node, &orders, discovery,
     ));
     if !matched {
         anyhow::bail!(
