@@ -3,6 +3,7 @@ planner:
   ros__parameters:
     model: ""                 # path of a model file from `packing train`; "" = the built-in config/model.json
     method: choice_medoid     # the best on held-out people; or beam3 (the paper), beamN, greedy, choice, choice_mean, choice_sample, choice_consensus (best Kendall tau), frequency
+    careful: true             # each fragile item after whatever would crush it (people in VR broke nothing); false = the plan as learned
     beam_width: 5
     chunk_length: 3           # Beam-3's chunk
     # state_dir: ~/.ros/packing_cell/planner by default; orders and plans survive restarts there

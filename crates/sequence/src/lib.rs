@@ -8,6 +8,7 @@
 //! - [`attributes`]: what an object is (catalog size, mass, shape, fragility) as features, and
 //!   the similarity that lets an object no demonstration showed be planned from them.
 //! - [`beam`]: the modified beam search (greedy, Beam-N, Beam-3) over any step model.
+//! - [`careful`]: a plan with each fragile object after whatever would crush it.
 //! - [`choice`]: the better model, a regularised conditional-logit choice model.
 //! - [`model`]: [`Model`] (everything trained) and [`train`].
 //! - [`method`]: [`Method`], the planning methods by name.
@@ -26,6 +27,7 @@
 
 pub mod attributes;
 pub mod beam;
+pub mod careful;
 pub mod chain;
 pub mod choice;
 mod choice_plans;

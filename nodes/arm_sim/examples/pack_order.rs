@@ -76,6 +76,7 @@ fn main() {
             model: &model,
             method: "choice_medoid".into(),
             items: items.clone(),
+            careful: Some(&catalog),
         };
         run_order(
             &config,
@@ -95,6 +96,7 @@ fn main() {
                 model: &model,
                 method: "choice_medoid".into(),
                 items: items.clone(),
+                careful: Some(&catalog),
             };
             run_order(
                 &config,

@@ -1159,6 +1159,7 @@ mod scene_tests {
             model: &model,
             method: "choice_medoid".into(),
             items: items.clone(),
+            careful: Some(&catalog),
         };
         let out = run_order(
             &config,

@@ -68,6 +68,9 @@ pub struct ModelPlanner<'a> {
     pub method: String,
     /// The order's items (canonical names).
     pub items: Vec<String>,
+    /// Careful as the planner node is by default: each plan with every fragile object after
+    /// whatever would crush it ([`sequence::careful`]).
+    pub careful: Option<&'a Catalog>,
 }
 
 impl NextObject for ModelPlanner<'_> {
@@ -85,6 +88,10 @@ impl NextObject for ModelPlanner<'_> {
             .model
             .plan(&self.method, placed, &left)
             .map_err(|e| e.to_string())?;
+        let plan = match self.careful {
+            Some(catalog) => sequence::careful::careful(plan, catalog),
+            None => plan,
+        };
         let mut objects = plan.objects.into_iter();
         Ok(NextAnswer {
             object: objects.next(),

@@ -19,6 +19,8 @@ pub struct Planner {
     method: Method,
     catalog: catalog::Catalog,
     store: OrderStore,
+    /// Plan new orders carefully ([`sequence::careful`]).
+    careful: bool,
 }
 
 /// What became of an accepted order.
@@ -39,6 +41,7 @@ impl Planner {
             method,
             catalog,
             store,
+            careful: true,
         }
     }
 
@@ -50,9 +53,17 @@ impl Planner {
         self
     }
 
-    /// Changes how new orders are planned (orders already planned keep their method).
-    pub fn configure(&mut self, method: Method, beam_width: usize, chunk_length: usize) {
+    /// Changes how new orders are planned (orders already planned keep their method and
+    /// carefulness).
+    pub fn configure(
+        &mut self,
+        method: Method,
+        beam_width: usize,
+        chunk_length: usize,
+        careful: bool,
+    ) {
         self.method = method;
+        self.careful = careful;
         self.model.params.beam_width = beam_width.max(1);
         self.model.params.chunk = chunk_length.max(1);
     }
@@ -70,10 +81,12 @@ impl Planner {
             return Ok(Planned::Known);
         }
         let plan = self.model.plan_with(self.method, &[], &order.items);
+        let plan = self.careful_if(self.careful, plan);
         let stored = StoredOrder {
             order_id: order.order_id.clone(),
             items: order.items.clone(),
             method: self.method.to_string(),
+            careful: self.careful,
             objects: plan.objects,
             scores: plan.scores,
         };
@@ -85,6 +98,14 @@ impl Planner {
             objects: stored.objects,
             scores: stored.scores,
         }))
+    }
+
+    fn careful_if(&self, careful: bool, plan: sequence::Plan) -> sequence::Plan {
+        if careful {
+            sequence::careful::careful(plan, &self.catalog)
+        } else {
+            plan
+        }
     }
 
     pub fn next_object(&self, request: &NextObjectRequest) -> NextObjectResponse {
@@ -143,10 +164,11 @@ impl Planner {
         let rest = if order.objects.starts_with(&placed) {
             order.objects[placed.len()..].to_vec()
         } else {
-            self.model
+            let plan = self
+                .model
                 .plan(&order.method, &placed, &remaining)
-                .map_err(|e| e.to_string())?
-                .objects
+                .map_err(|e| e.to_string())?;
+            self.careful_if(order.careful, plan).objects
         };
         Ok(NextObjectResponse {
             ok: true,
@@ -214,6 +236,54 @@ mod tests {
         let at = |o: &str| seq.objects.iter().position(|x| x == o).unwrap();
         assert!(at("200 flour bag") < at("101 bread"), "{:?}", seq.objects);
         assert!(seq.scores[at("200 flour bag")] > 0.0);
+    }
+
+    #[test]
+    fn egg_cartons_are_planned_after_the_cans_that_would_crush_them_unless_told_otherwise() {
+        // The learned plan puts the three cartons first (people did so in BoxED's p19_s1 set).
+        let items = [
+            "100 half egg carton",
+            "100 half egg carton",
+            "100 half egg carton",
+            "002 masterchef can",
+            "002 masterchef can",
+            "005 tomato soup can",
+            "007 tuna fish can",
+            "103 toothpaste",
+        ];
+        let carton = |objects: &[String]| {
+            objects
+                .iter()
+                .position(|o| o == "100 half egg carton")
+                .unwrap()
+        };
+        let last_can = |objects: &[String]| {
+            objects
+                .iter()
+                .rposition(|o| o == "002 masterchef can" || o == "005 tomato soup can")
+                .unwrap()
+        };
+        for careful in [true, false] {
+            let dir = tempfile::tempdir().unwrap();
+            let mut p = planner_with(dir.path(), "choice_medoid");
+            p.configure(Method::ChoiceMedoid, 5, 3, careful);
+            let Planned::New(seq) = p.plan_order(&order("o-eggs", &items)).unwrap() else {
+                panic!("not planned")
+            };
+            assert_eq!(
+                carton(&seq.objects) > last_can(&seq.objects),
+                careful,
+                "{seq:?}"
+            );
+            if careful {
+                // A deviation is re-planned carefully too.
+                let placed = vec!["103 toothpaste".to_string()];
+                let answer = ask(&p, "o-eggs", &placed);
+                let mut rest = vec![answer.object.clone()];
+                rest.extend(answer.remaining);
+                assert!(carton(&rest) > last_can(&rest), "{rest:?}");
+            }
+        }
     }
 
     #[test]

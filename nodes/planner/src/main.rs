@@ -36,18 +36,20 @@ fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
         ("service_mapping", ParamValue::String(m)) if m == "enhanced" || m == "cyclone" => Ok(()),
         ("service_mapping", _) => Err("must be enhanced or cyclone".into()),
         ("order_memory_s", value) => check::number(value, 0.0..=3.0e8).map(drop),
+        ("careful", value) => check::boolean(value).map(drop),
         ("model" | "state_dir" | "catalog", ParamValue::String(_)) => Ok(()),
         (_, _) => Err("must be a string".into()),
     }
 }
 
-/// Method, beam width and chunk length are read for every order, so setting them at run time
+/// Method, carefulness, beam width and chunk length are read for every order, so setting them at run time
 /// (`ros2 param set /planner method choice`) changes how the next order is planned.
 fn configure(cell: &CellNode, planner: &mut Planner) -> anyhow::Result<()> {
     let method: Method = cell.param_str("method").parse()?;
     let width = cell.param_i64("beam_width").unwrap_or(5) as usize;
     let chunk = cell.param_i64("chunk_length").unwrap_or(3) as usize;
-    planner.configure(method, width, chunk);
+    let careful = cell.param_bool("careful").unwrap_or(true);
+    planner.configure(method, width, chunk, careful);
     Ok(())
 }
 
@@ -64,6 +66,7 @@ fn run() -> anyhow::Result<()> {
         &[
             ("model", text("")),
             ("method", text("choice_medoid")),
+            ("careful", ParamValue::Boolean(true)),
             ("beam_width", ParamValue::Integer(5)),
             ("chunk_length", ParamValue::Integer(3)),
             ("state_dir", text(&default_state_dir())),

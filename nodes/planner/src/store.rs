@@ -23,6 +23,10 @@ pub struct StoredOrder {
     /// Canonical item names, as accepted.
     pub items: Vec<String>,
     pub method: String,
+    /// Planned carefully: each fragile object after whatever would crush it
+    /// (`sequence::careful`); false in logs written before there was a choice.
+    #[serde(default)]
+    pub careful: bool,
     /// The published packing sequence and its scores.
     pub objects: Vec<String>,
     pub scores: Vec<f64>,
@@ -148,6 +152,7 @@ mod tests {
             order_id: id.into(),
             items: vec!["013 apple".into(), "101 bread".into()],
             method: "beam3".into(),
+            careful: true,
             objects: vec!["013 apple".into(), "101 bread".into()],
             scores: vec![0.5, 0.25],
         }

@@ -97,6 +97,10 @@ struct Args {
     /// its turn to that one.
     #[arg(long)]
     yield_to_displaced: bool,
+    /// Plan beam3 and planner orders as learned from people, without the planner node's careful
+    /// step (each fragile object after whatever would crush it, `sequence::careful`).
+    #[arg(long)]
+    careless: bool,
     /// Most drop tests a placement makes.
     #[arg(long, default_value_t = arm_sim::placement::PlaceParams::default().verify_budget)]
     drops: usize,
@@ -380,6 +384,7 @@ fn pack_one(
             }
             .to_string(),
             items: items.clone(),
+            careful: (!args.careless).then_some(catalog),
         }),
         "people_order" => Box::new(policy::scripted(order.people.clone()?)),
         _ => return None,
@@ -529,6 +534,19 @@ fn packing_outcome(
                     100.0 * filled / catalog.box_spec.volume(),
                     out.outcome
                 );
+                for o in out.objects.iter().filter(|o| o.placed && !o.in_box) {
+                    let p = &o.pose.position;
+                    say!(
+                        args,
+                        "    {}: {}, its top {:+.3} m over the rim, at ({:.3}, {:.3}, {:.3})",
+                        o.object,
+                        o.failure.as_deref().unwrap_or("not in the box"),
+                        o.above_rim,
+                        p[0],
+                        p[1],
+                        p[2]
+                    );
+                }
             }
             stats.add(out, catalog);
         }
