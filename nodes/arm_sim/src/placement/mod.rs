@@ -206,7 +206,7 @@ impl Default for PlaceParams {
             max_above_rim: 0.10,
             weights: Weights::default(),
             verify: true,
-            verify_budget: 6,
+            verify_budget: 10,
             settle: 0.3,
             max_move: 0.02,
             max_tilt: 15f64.to_radians(),
