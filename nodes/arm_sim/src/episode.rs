@@ -8,7 +8,9 @@
 //! the box has settled while the arm was away), turn it into the chosen resting pose if that
 //! differs from the table's (a modelled regrasp, [`REGRASP_TIME`]), carry it on an arc around the
 //! base to above the place, lower, release, and leave it to settle while the arm fetches the next.
-//! No place after all: it is put back where it was. At the end the arm goes home and the box
+//! No place after all: it is put back where it was. A packed object that a later placement
+//! knocked out onto the table, where the arm reaches it, is picked again (once; not at the place
+//! it fell from) as the order loop asks for it. At the end the arm goes home and the box
 //! settles for [`EpisodeConfig::final_settle`] seconds; then every object's final pose, whether it
 //! is in the box and below the rim ([`placement::BoxFit`]), and the peak load measured on each
 //! fragile object below it ([`crate::loads`]) are reported.
@@ -25,6 +27,7 @@ use crate::grasp;
 use crate::loads::{self, FragileLoad, LoadMonitor};
 use crate::motion::{self, Move, PathKind, Speeds};
 use crate::next_object::NextObject;
+use crate::orient;
 use crate::placement::{self, PlaceParams, Placement, Placer, Search};
 use crate::sequencing::{self, Attempt, Packer};
 use catalog::Catalog;
@@ -44,6 +47,8 @@ pub struct EpisodeConfig {
     pub max_tracking_error: f64,
     /// The placement search (`max_above_rim`, weights, physics checks).
     pub place: PlaceParams,
+    /// Pick again, once each, packed objects knocked out of the box onto the table.
+    pub repick_fallen: bool,
 }
 
 impl Default for EpisodeConfig {
@@ -55,6 +60,7 @@ impl Default for EpisodeConfig {
             final_settle: 1.0,
             max_tracking_error: 0.005,
             place: PlaceParams::default(),
+            repick_fallen: true,
         }
     }
 }
@@ -228,9 +234,12 @@ struct Run<'a> {
     placer: Placer,
     /// Why each object is not in the box, once known (see [`ObjectOutcome::failure`]).
     failure: Vec<Option<String>>,
-    /// Debugging: placed objects seen tipped over, and each placed object's rotation at release.
+    /// Objects picked again after they fell out of the box (once each at most).
+    repicked: Vec<usize>,
+    /// Each placed object's pose at release.
+    placed_pose: Vec<Pose>,
+    /// Debugging: placed objects seen tipped over.
     tipped: Vec<usize>,
-    placed_rotation: Vec<Rotation>,
 }
 
 impl<'a> Run<'a> {
@@ -253,8 +262,9 @@ impl<'a> Run<'a> {
             turned: Vec::new(),
             placer: Placer::new(config.place.clone()),
             failure: vec![None; n],
+            repicked: Vec::new(),
+            placed_pose: Vec::new(),
             tipped: Vec::new(),
-            placed_rotation: Vec::new(),
         };
         run.observe();
         run
@@ -353,10 +363,10 @@ impl<'a> Run<'a> {
         for k in 0..self.placed.len() {
             let j = self.placed[k];
             let now = self.cell.object_pose(j).rotation;
-            let Some(was) = self.placed_rotation.get(k) else {
+            let Some(was) = self.placed_pose.get(k) else {
                 continue;
             };
-            let tilt = (now * Vector::Z).angle_between(*was * Vector::Z);
+            let tilt = (now * Vector::Z).angle_between(was.rotation * Vector::Z);
             if tilt > 0.2 && !self.tipped.contains(&j) {
                 self.tipped.push(j);
                 log::debug!(
@@ -486,6 +496,48 @@ impl<'a> Run<'a> {
             Vector::new(p.translation.x, p.translation.y, z as Real),
             p.rotation,
         )
+    }
+
+    /// True when placed object `j` has come to rest on the table outside the box, where a
+    /// top-down grasp reaches it as it lies.
+    fn lies_on_the_table_within_reach(&self, j: usize) -> bool {
+        let fit = placement::box_fit(&self.cell, j);
+        let o = &self.cell.objects[j];
+        let aabb = o.shape.compute_aabb(&self.cell.shape_pose(j));
+        let body = &self.cell.world.bodies[o.body];
+        let still = body.linvel().length() < 0.01 && body.angvel().length() < 0.1;
+        let on_table = (aabb.mins.z as f64 - self.cell.table_top()).abs() < 0.01;
+        let top = Vector::new(
+            (aabb.mins.x + aabb.maxs.x) * 0.5,
+            (aabb.mins.y + aabb.maxs.y) * 0.5,
+            aabb.maxs.z,
+        );
+        !fit.within_walls
+            && still
+            && on_table
+            && orient::graspable(o, self.lying(j).1)
+            && motion::reaches(&self.cell, top)
+    }
+
+    /// Object `j`'s yaw and resting pose (before yaw) as it lies now: the yaw of its most
+    /// nearly horizontal axis.
+    fn lying(&self, j: usize) -> (f64, Rotation) {
+        let r = self.cell.object_pose(j).rotation;
+        let axis = [Vector::X, Vector::Y, Vector::Z]
+            .into_iter()
+            .map(|a| r * a)
+            .max_by(|a, b| a.z.abs().total_cmp(&b.z.abs()).reverse())
+            .unwrap_or(Vector::X);
+        let yaw = (axis.y as f64).atan2(axis.x as f64);
+        (yaw, Rotation::from_rotation_z(-yaw as Real) * r)
+    }
+
+    /// Makes object `j`'s pose as it lies now its table pose, for the next pick.
+    fn reseat(&mut self, j: usize) {
+        let (yaw, rest) = self.lying(j);
+        let o = &mut self.cell.objects[j];
+        o.table_yaw = yaw;
+        o.rest = rest;
     }
 
     /// Notes the placed objects that have left the box since the last look, and why.
@@ -634,7 +686,7 @@ impl<'a> Run<'a> {
         self.cell.objects[i].rest = place.orientation.rest;
         placement::commit(&mut self.book, &self.cell, i, &place);
         self.placed.push(i);
-        self.placed_rotation.push(place.pose.rotation);
+        self.placed_pose.push(place.pose);
         let up = self.raised(tcp_place, tcp_place.translation.z as f64 + 0.08);
         self.move_to(up, PathKind::Line, "above the box")?;
         Ok(Attempt::Packed)
@@ -824,6 +876,33 @@ impl Packer for Run<'_> {
 
     fn try_pack(&mut self, i: usize, may_yield: bool) -> Result<Attempt, String> {
         self.pick_and_place(i, may_yield)
+    }
+
+    fn fallen(&mut self) -> Vec<usize> {
+        let mut out = Vec::new();
+        if !self.config.repick_fallen {
+            return out;
+        }
+        for k in (0..self.placed.len()).rev() {
+            let j = self.placed[k];
+            if self.repicked.contains(&j) || !self.lies_on_the_table_within_reach(j) {
+                continue;
+            }
+            log::debug!(
+                "{} fell out onto the table: packed again",
+                self.cell.objects[j].id
+            );
+            self.placed.remove(k);
+            let from = self.placed_pose.remove(k);
+            self.placer.fell_from(&self.cell, j, from);
+            self.turned.retain(|&x| x != j);
+            placement::uncommit(&mut self.book, &self.cell, j);
+            self.failure[j] = None;
+            self.repicked.push(j);
+            self.reseat(j);
+            out.push(j);
+        }
+        out
     }
 }
 

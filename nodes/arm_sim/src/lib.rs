@@ -22,6 +22,7 @@ pub mod loads;
 pub mod motion;
 pub mod next_object;
 pub mod orient;
+pub mod people_faces;
 pub mod placement;
 pub mod policy;
 pub mod replay;

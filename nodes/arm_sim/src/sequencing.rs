@@ -5,6 +5,9 @@
 //! An object whose every place would take the last place of another still on the table yields
 //! its turn to that one ([`Attempt::Yield`]), then is tried again without yielding.
 //!
+//! An object knocked out of the box onto the table by a later placement is picked and packed
+//! again ([`Packer::fallen`]).
+//!
 //! The loop asks the planner ([`NextObject`]) with what is actually in the box, so a deviation
 //! from its plan is seen at the next call and it re-plans what is left. The order ends DONE when
 //! everything is in the box, and FAILED when nothing left fits anywhere (with the objects left
@@ -33,6 +36,11 @@ pub trait Packer {
     /// Tries to pack object `i`; `Err` ends the order (the arm failed). `may_yield`: it may
     /// answer [`Attempt::Yield`].
     fn try_pack(&mut self, i: usize, may_yield: bool) -> Result<Attempt, String>;
+    /// Packed objects that have since fallen out of the box onto the table, where the arm can
+    /// pick them again: they count as not packed from now on.
+    fn fallen(&mut self) -> Vec<usize> {
+        Vec::new()
+    }
 }
 
 /// Packs an order to its end: `Ok` when everything is in the box, else the reason it failed.
@@ -48,6 +56,11 @@ pub fn pack(
     // For each object that found no room: how many were packed then, and why.
     let mut no_room: Vec<Option<(usize, String)>> = vec![None; n];
     loop {
+        // Knocked out onto the table: packed again (the planner re-plans with it left).
+        for j in packer.fallen() {
+            placed.retain(|&x| x != j);
+            no_room[j] = None;
+        }
         let names: Vec<String> = placed.iter().map(|&i| objects[i].0.clone()).collect();
         let answer = next
             .next_object(&names)
@@ -162,6 +175,8 @@ mod tests {
         needs: Vec<(usize, usize)>,
         /// (object, object whose last place it would take).
         yields: Vec<(usize, usize)>,
+        /// (object, object whose packing knocks it out onto the table).
+        falls: Vec<(usize, usize)>,
         packed: Vec<usize>,
         tries: Vec<usize>,
     }
@@ -193,6 +208,18 @@ mod tests {
             self.packed.push(i);
             Ok(Attempt::Packed)
         }
+        fn fallen(&mut self) -> Vec<usize> {
+            let last = self.packed.last().copied();
+            let out: Vec<usize> = self
+                .falls
+                .iter()
+                .filter(|&&(o, by)| Some(by) == last && self.packed.contains(&o))
+                .map(|&(o, _)| o)
+                .collect();
+            self.packed.retain(|p| !out.contains(p));
+            self.falls.retain(|(o, _)| !out.contains(o));
+            out
+        }
     }
 
     fn fake(slots: usize, needs: Vec<(usize, usize)>) -> Fake {
@@ -201,6 +228,7 @@ mod tests {
             slots,
             needs,
             yields: Vec::new(),
+            falls: Vec::new(),
             packed: Vec::new(),
             tries: Vec::new(),
         }
@@ -257,6 +285,17 @@ mod tests {
         assert_eq!(out, Ok(()));
         assert_eq!(placed, vec![0, 1, 2]);
         assert_eq!(packer.tries, vec![0, 2, 0, 1, 2]);
+    }
+
+    #[test]
+    fn an_object_knocked_out_onto_the_table_is_packed_again() {
+        // Packing the apple knocks the sugar box out of the box.
+        let mut packer = fake(3, vec![]);
+        packer.falls = vec![(0, 1)];
+        let (out, placed) = pack_in_order(&mut packer);
+        assert_eq!(out, Ok(()));
+        assert_eq!(packer.tries, vec![0, 1, 0, 2]);
+        assert_eq!(placed, vec![1, 0, 2]);
     }
 
     #[test]

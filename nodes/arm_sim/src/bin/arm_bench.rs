@@ -79,7 +79,7 @@ struct Args {
     #[arg(long, default_value_t = 0.10)]
     max_above_rim: f64,
     /// Placement weights to override, `name=value,...` (gap, base, top, above, far, side,
-    /// support, turn).
+    /// support, turn, waste, area, bump, people, pose, roll).
     #[arg(long, default_value = "")]
     weights: String,
     /// Pack the BoxED scenes with the catalog primitives (default: the convex hulls of the
@@ -101,6 +101,10 @@ struct Args {
     /// step (each fragile object after whatever would crush it, `sequence::careful`).
     #[arg(long)]
     careless: bool,
+    /// Leave packed objects that were knocked out onto the table where they fell (default: the
+    /// arm picks each again, once).
+    #[arg(long)]
+    no_repick: bool,
     /// Most drop tests a placement makes.
     #[arg(long, default_value_t = arm_sim::placement::PlaceParams::default().verify_budget)]
     drops: usize,
@@ -169,6 +173,7 @@ fn main() -> anyhow::Result<()> {
     config.place.max_above_rim = args.max_above_rim;
     config.place.verify = !args.no_verify;
     config.place.verify_budget = args.drops;
+    config.repick_fallen = !args.no_repick;
     config.place.lookahead = !args.no_lookahead;
     config.place.yield_to_displaced = args.yield_to_displaced;
     config

@@ -59,4 +59,19 @@ impl LoadBook {
         }
         self.supports.push((obj, supports));
     }
+
+    /// Takes back [`LoadBook::commit`] of `obj` (weight `w`): it has left the box.
+    pub(super) fn remove(&mut self, obj: usize, w: f64) {
+        let Some(k) = self.supports.iter().position(|(o, _)| *o == obj) else {
+            return;
+        };
+        let (_, supports) = self.supports.remove(k);
+        let mut adds = Vec::new();
+        self.spread(&supports, w, &mut adds, 0);
+        for (o, a) in adds {
+            if let Some(e) = self.load.iter_mut().find(|(x, _)| *x == o) {
+                e.1 = (e.1 - a).max(0.0);
+            }
+        }
+    }
 }

@@ -26,7 +26,9 @@
 //!    turned 45 degrees), large footprints (a tall item standing leaves floor for the rest), steps
 //!    between its top and the surface around it (a level surface leaves room for wide flat things
 //!    packed last, as bread and bananas are), a round thing resting with its centre above the rim
-//!    (it rolls off what it tops) and regrasps cost extra.
+//!    (it rolls off what it tops) and regrasps cost extra; `pose` (off by default) adds the share
+//!    of people's releases that had another face up ([`crate::people_faces`]).
+//!    A place an object fell out of before is not chosen for it again ([`Placer::fell_from`]).
 //! 6. Loads: the object's weight is shared among the objects under it and passed down through what
 //!    supports them ([`LoadBook`]); a candidate is safe if every fragile object stays below
 //!    [`SAFETY`] of its load limit; unsafe ones come after every safe one.
@@ -113,6 +115,9 @@ pub struct Weights {
     /// standing to the rim kept tall items standing more often but packed less: 80.2% against
     /// 83.1% of the objects of 20 BoxED scenes in the box.)
     pub bump: f64,
+    /// Share of people's releases of the product that had another face up than this resting
+    /// pose ([`crate::people_faces`]; only for objects with more than one resting pose).
+    pub pose: f64,
     /// For a round thing (fruit, a ball, a can lying down), how far (m) its centre rests above
     /// the rim: the walls no longer hold it when it rolls.
     pub roll: f64,
@@ -136,6 +141,7 @@ impl Default for Weights {
             area: 0.03,
             bump: 0.15,
             people: 0.0,
+            pose: 0.0,
             roll: 1.0,
         }
     }
@@ -166,6 +172,7 @@ impl Weights {
                 "area" => &mut self.area,
                 "bump" => &mut self.bump,
                 "people" => &mut self.people,
+                "pose" => &mut self.pose,
                 "roll" => &mut self.roll,
                 other => return Err(format!("unknown weight `{other}`")),
             };
@@ -193,6 +200,8 @@ pub struct PlaceParams {
     /// Put first the best candidates that take no remaining object's last place
     /// (`Placer::by_last_places`).
     pub lookahead: bool,
+    /// Which way up people packed each product (the `pose` weight).
+    pub faces: std::sync::Arc<crate::people_faces::PeopleFaces>,
     /// Report the object whose last place even the best candidate takes
     /// ([`Placement::displaces`]), so that the order loop lets it go first. Off: on 20 BoxED
     /// scenes it completed more orders (heuristic 15% -> 20-50%) but left more objects out of
@@ -211,6 +220,7 @@ impl Default for PlaceParams {
             max_move: 0.02,
             max_tilt: 15f64.to_radians(),
             lookahead: true,
+            faces: std::sync::Arc::new(crate::people_faces::PeopleFaces::builtin()),
             yield_to_displaced: false,
         }
     }
@@ -344,6 +354,9 @@ pub enum Search {
 pub struct Placer {
     pub params: PlaceParams,
     profiles: Vec<Option<Vec<Profile>>>,
+    /// Places objects fell out of (object, body pose in the box frame): not taken again, in any
+    /// orientation.
+    fell_from: Vec<(usize, Pose)>,
 }
 
 impl Placer {
@@ -351,7 +364,14 @@ impl Placer {
         Placer {
             params,
             profiles: Vec::new(),
+            fell_from: Vec::new(),
         }
+    }
+
+    /// Object `obj` fell out of the box from its placement at world body pose `pose`: that
+    /// place (within 2 cm) is not chosen for it again.
+    pub fn fell_from(&mut self, cell: &Cell, obj: usize, pose: Pose) {
+        self.fell_from.push((obj, cell.box_frame.inv_mul(&pose)));
     }
 
     /// Puts first, of the best [`LOOKAHEAD`] distinct candidates, the ones that take the last
@@ -567,7 +587,15 @@ impl Placer {
             ..place(c, pose, verdict)
         };
         let mut drops = 0;
-        let mut failed: Vec<(usize, f64, f64)> = Vec::new();
+        // Where it fell from before counts as a failed drop.
+        let mut failed: Vec<(usize, f64, f64)> = self
+            .fell_from
+            .iter()
+            .filter(|(o, _)| *o == obj)
+            .flat_map(|(_, at)| {
+                (0..profiles.len()).map(|k| (k, at.translation.x as f64, at.translation.y as f64))
+            })
+            .collect();
         let mut fallback: Option<Placement> = None;
         for c in candidates.iter().take(200) {
             let near = |f: &&(usize, f64, f64)| {
@@ -702,8 +730,13 @@ fn candidates(
     let mut out = Vec::new();
     let mut fits_footprint = false;
     let mut dropped = Rejections::default();
+    let several_rests = orient::rests(o).len() > 1;
     for (oi, p) in profiles.iter().enumerate() {
         let turned = p.rest.angle_between(o.rest) > 1e-3;
+        let unlike_people = match params.faces.share(&o.spec.name, p.rest) {
+            Some(share) if several_rests => 1.0 - share,
+            _ => 0.0,
+        };
         let rolls = match o.spec.shape {
             catalog::Shape::Sphere | catalog::Shape::Capsule => true,
             catalog::Shape::Cylinder => (p.rest * Vector::Z).z.abs() < 0.99,
@@ -867,6 +900,7 @@ fn candidates(
                     + w.area * area
                     + w.bump * bump
                     + w.people * people
+                    + w.pose * unlike_people
                     + if rolls {
                         w.roll * (base + p.height / 2.0 - depth).max(0.0)
                     } else {
@@ -1011,6 +1045,11 @@ pub fn commit(book: &mut LoadBook, cell: &Cell, obj: usize, placement: &Placemen
         placement.supports.clone(),
         cell.objects[obj].spec.mass * 9.81,
     );
+}
+
+/// Takes a placement's record out of the load book: object `obj` has left the box.
+pub fn uncommit(book: &mut LoadBook, cell: &Cell, obj: usize) {
+    book.remove(obj, cell.objects[obj].spec.mass * 9.81);
 }
 
 /// World body pose with the profile's body origin at box (x, y) and its lowest point at box
