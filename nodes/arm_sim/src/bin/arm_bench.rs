@@ -105,6 +105,9 @@ struct Args {
     /// arm picks each again, once).
     #[arg(long)]
     no_repick: bool,
+    /// Simulated settling time (s) of a drop test.
+    #[arg(long, default_value_t = arm_sim::placement::PlaceParams::default().settle)]
+    settle: f64,
     /// Most drop tests a placement makes.
     #[arg(long, default_value_t = arm_sim::placement::PlaceParams::default().verify_budget)]
     drops: usize,
@@ -173,6 +176,7 @@ fn main() -> anyhow::Result<()> {
     config.place.max_above_rim = args.max_above_rim;
     config.place.verify = !args.no_verify;
     config.place.verify_budget = args.drops;
+    config.place.settle = args.settle;
     config.repick_fallen = !args.no_repick;
     config.place.lookahead = !args.no_lookahead;
     config.place.yield_to_displaced = args.yield_to_displaced;

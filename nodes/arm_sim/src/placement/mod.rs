@@ -759,6 +759,10 @@ fn candidates(
         let hang = p.height - GRASP_DEPTH.min(p.height / 2.0);
         let far_kx = farthest_reached(cell, map, p, kx0, kx1);
         let far_edge = map.origin[0] + far_kx as f64 * CELL + p.maxs[0];
+        // A pose the arm does not carry to the far wall (a tall item standing) fills from the
+        // arm's wall out instead, so the next such item still finds a reachable place.
+        let near_edge = map.origin[0] + kx0 as f64 * CELL + p.mins[0];
+        let reach_limited = far_kx < kx1;
         for &kx in &xs {
             for &ky in &ys {
                 let cell_of = |s: &Sample| {
@@ -885,7 +889,11 @@ fn candidates(
                     }
                 }
                 let bump = steps / around.max(1) as f64;
-                let far = (far_edge - (x + p.maxs[0])).max(0.0) / (2.0 * hx);
+                let far = if reach_limited {
+                    ((x + p.mins[0]) - near_edge).max(0.0) / (2.0 * hx)
+                } else {
+                    (far_edge - (x + p.maxs[0])).max(0.0) / (2.0 * hx)
+                };
                 let people = ((x + (p.mins[0] + p.maxs[0]) / 2.0) / hx - along).abs();
                 let side = (hy - (y + p.maxs[1])) / (2.0 * hy);
                 let gap = gap / p.samples.len() as f64;
