@@ -2,7 +2,8 @@
 //! `cargo run --release -p arm_sim --example pack_order -- [--seed N] [--planner] item...` packs
 //! the items in the given sequence (`--planner`: in the planner's default order, as the node does); `... -- --scene DIR` packs a BoxED scene's table in the planner's default
 //! order (`choice_medoid`, re-asked after every placement). `PACK_ORDER_DEBUG=1` prints the
-//! library's debug log (every placement, drop test and load peak).
+//! library's debug log (every placement, drop test and load peak); `PACK_ORDER_WEIGHTS=turn=1.0`
+//! overrides placement weights.
 
 use arm_sim::episode::{run_order, EpisodeConfig, NoObserver};
 use arm_sim::policy;
@@ -29,6 +30,13 @@ fn main() {
     }
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let mut config = EpisodeConfig::default();
+    // Placement weights to override, as `arm_bench --weights` takes them.
+    if let Ok(w) = std::env::var("PACK_ORDER_WEIGHTS") {
+        if let Err(e) = config.place.weights.set(&w) {
+            eprintln!("PACK_ORDER_WEIGHTS: {e}");
+            return;
+        }
+    }
     let catalog = Catalog::builtin();
     let mut scene = None;
     let mut planner_order = false;

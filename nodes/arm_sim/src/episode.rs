@@ -1033,12 +1033,14 @@ mod tests {
             "003 cracker box",
             "006 mustard bottle",
         ]);
-        // No regrasps: everything goes in as it stands on the table, upright.
+        // No regrasps: everything goes in as it stands on the table, upright. The bleach goes
+        // first: after the cracker box, which stands against the arm's wall, no place the arm
+        // carries a standing bleach to is left, and it lies down.
         let catalog = Catalog::builtin();
         let mut config = EpisodeConfig::default();
         config.cell.seed = 2;
         config.place.weights.turn = 1.0;
-        let order = policy::heuristic(&catalog, &items);
+        let order = items.clone();
         let out = run_order(
             &config,
             &catalog,
