@@ -20,7 +20,8 @@
 //!    the drop test has the last word (bread lying over fruit often stays put).
 //! 5. Score ([`Weights`]), lower first: deepest bottom first with least gap left under it
 //!    (height-map minimisation), a low top (below the rim if it can be), the far end of the box
-//!    (as far as the arm reaches in that pose) and its left side first (people start in a corner
+//!    (as far as the arm reaches in that pose; a pose it does not carry to the far wall, a tall
+//!    item standing, from the arm's wall out) and its left side first (people start in a corner
 //!    and fill along the long side); poorly
 //!    supported spots, footprints that waste the corners of their bounding rectangle (a box
 //!    turned 45 degrees), large footprints (a tall item standing leaves floor for the rest), steps
