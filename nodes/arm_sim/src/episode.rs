@@ -1275,11 +1275,12 @@ mod scene_tests {
         pack_p11_s1(false);
     }
 
-    /// The target; not met yet: with the mesh hulls all 14 end in the box (DONE), but the first
-    /// bleach cleanser lies flat on the floor (standing, a bleach cleanser is reached only in
-    /// the near part of the box).
+    /// The target; not met yet: with the mesh hulls the order ends DONE with 13 of 14 in the
+    /// box (a bread ends outside at its own placement), and the first bleach cleanser lies flat
+    /// on the floor (standing, a bleach cleanser is reached only in the near half of the box;
+    /// through the launch script all 14 end in the box, the bleach lying the same way).
     #[test]
-    #[ignore = "not met yet: 14 of 14 in the box, one bleach cleanser lies flat (see the README)"]
+    #[ignore = "not met yet: 13 of 14 in the box, one bleach cleanser lies flat (see the README)"]
     fn scene_p11_s1_packs_completely_with_the_bleach_upright() {
         pack_p11_s1(true);
     }
