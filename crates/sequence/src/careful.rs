@@ -6,11 +6,9 @@
 //! 187 scenes with one, and a plan learned from them does so too; the arm then has to leave
 //! the cans (0.4 kg on a 3 N carton) on the table or overload the eggs.
 
+use crate::attributes::Attributes;
 use crate::plan::Plan;
 use catalog::Catalog;
-
-/// Standard gravity (N per kg).
-const G: f64 = 9.81;
 
 /// `plan` with each fragile object moved after the last object of the plan whose weight is
 /// above its load limit (the objects keep their scores; objects the catalog does not know are
@@ -21,7 +19,7 @@ pub fn careful(plan: Plan, catalog: &Catalog) -> Plan {
     let weight: Vec<f64> = plan
         .objects
         .iter()
-        .map(|o| spec(o).map_or(0.0, |s| s.mass * G))
+        .map(|o| spec(o).map_or(0.0, |s| Attributes::from_spec(s).weight()))
         .collect();
     let limit: Vec<Option<f64>> = plan
         .objects

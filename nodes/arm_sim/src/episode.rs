@@ -501,7 +501,6 @@ impl<'a> Run<'a> {
     /// True when placed object `j` has come to rest on the table outside the box, where a
     /// top-down grasp reaches it as it lies.
     fn lies_on_the_table_within_reach(&self, j: usize) -> bool {
-        let fit = placement::box_fit(&self.cell, j);
         let o = &self.cell.objects[j];
         let aabb = o.shape.compute_aabb(&self.cell.shape_pose(j));
         let body = &self.cell.world.bodies[o.body];
@@ -512,9 +511,9 @@ impl<'a> Run<'a> {
             (aabb.mins.y + aabb.maxs.y) * 0.5,
             aabb.maxs.z,
         );
-        !fit.within_walls
-            && still
+        still
             && on_table
+            && !placement::box_fit(&self.cell, j).within_walls
             && orient::graspable(o, self.lying(j).1)
             && motion::reaches(&self.cell, top)
     }

@@ -723,7 +723,7 @@ fn candidates(
 ) -> (Vec<Candidate>, bool, Rejections) {
     let (hx, hy, depth) = cell.box_inner();
     let o = &cell.objects[obj];
-    let weight = o.spec.mass * 9.81;
+    let weight = weight_of(cell, obj);
     let w = params.weights;
     let limit = depth + params.max_above_rim - 0.001;
     let (col_steps, row_steps) = map.steps();
@@ -1049,16 +1049,17 @@ fn fingers_fit(
 
 /// Records a placement in the load book.
 pub fn commit(book: &mut LoadBook, cell: &Cell, obj: usize, placement: &Placement) {
-    book.commit(
-        obj,
-        placement.supports.clone(),
-        cell.objects[obj].spec.mass * 9.81,
-    );
+    book.commit(obj, placement.supports.clone(), weight_of(cell, obj));
 }
 
 /// Takes a placement's record out of the load book: object `obj` has left the box.
 pub fn uncommit(book: &mut LoadBook, cell: &Cell, obj: usize) {
-    book.remove(obj, cell.objects[obj].spec.mass * 9.81);
+    book.remove(obj, weight_of(cell, obj));
+}
+
+/// Object `obj`'s weight (N).
+fn weight_of(cell: &Cell, obj: usize) -> f64 {
+    cell.objects[obj].spec.mass * 9.81
 }
 
 /// World body pose with the profile's body origin at box (x, y) and its lowest point at box
