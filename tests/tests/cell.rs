@@ -268,11 +268,8 @@ fn a_boxed_scene_of_14_objects_is_packed_at_least_12_with_both_bleach_cleansers_
     }
 }
 
-/// The target. Not met yet: with the meshes the order ends DONE, all 14 in the box, but the
-/// arm turns the first bleach cleanser onto its side (a modelled regrasp); with the catalog's
-/// primitives (arm_sim's `pack_p11_s1`) the bread finds no room as well.
+/// The target: DONE, all 14 in the box, both bleach cleansers standing upright.
 #[test]
-#[ignore = "not met yet: DONE, 14 of 14 in the box, but one bleach cleanser lies on its side"]
 fn a_boxed_scene_of_14_objects_is_packed_completely_with_the_bleach_upright() {
     let Some(dataset) = boxed::dataset::shared_for_tests() else {
         return;

@@ -34,6 +34,12 @@ use catalog::Catalog;
 use rapier3d::math::{Pose, Real, Rotation, Vector};
 use rapier3d::prelude::{ColliderHandle, ImpulseJointHandle, RigidBodyType};
 
+/// Distance (m) from the base axis at which the arm turns round the base between the table and
+/// the box: in front of the base the table is kept free, the arm reaches high, and the wrist
+/// stays clear of the base axis (nearer in, some tool yaws put it there and the IK loses the
+/// path).
+pub const TURN_RADIUS: f64 = 0.36;
+
 /// What shapes an episode.
 #[derive(Debug, Clone)]
 pub struct EpisodeConfig {
@@ -344,6 +350,13 @@ impl<'a> Run<'a> {
                 (motion::tcp_pose(&self.cell).translation - target.translation).length() as f64;
             worst = worst.max(actual);
             if actual > self.config.max_tracking_error {
+                log::debug!(
+                    "{what}: tracking lost at step {k}/{n} of {:?} from {:?} to {:?}, at {:?}",
+                    mv.kind,
+                    mv.from.translation,
+                    mv.to.translation,
+                    target.translation
+                );
                 let p = mv.to.translation;
                 return Err(format!(
                     "cannot reach {what}: the arm cannot follow the path to ({:.3}, {:.3}, {:.3}) m (tracking error {:.1} mm)",
@@ -414,48 +427,6 @@ impl<'a> Run<'a> {
         near + placement::CARRY_CLEARANCE
     }
 
-    /// Height (world z) the bottom of held object `i` must clear on its way from `from` to `to`
-    /// (TCP positions): the rim and every other object, on the table or in the box, under the
-    /// arc around the base between them (bearing and radius, with margins).
-    fn swept_bottom(&self, i: usize, from: Vector, to: Vector) -> f64 {
-        let axis = self.cell.arm.mount.translation;
-        let polar = |p: Vector| {
-            let d = p - axis;
-            (
-                ((d.x * d.x + d.y * d.y) as f64).sqrt(),
-                (d.y as f64).atan2(d.x as f64),
-            )
-        };
-        let wrap = |a: f64| {
-            (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI
-        };
-        let ((r0, a0), (r1, a1)) = (polar(from), polar(to));
-        let span = wrap(a1 - a0);
-        let (rlo, rhi) = (r0.min(r1) - 0.12, r0.max(r1) + 0.12);
-        (0..self.cell.objects.len())
-            .filter(|&j| j != i)
-            .filter(|&j| {
-                let (r, a) = polar(self.cell.object_pose(j).translation);
-                // How far along the arc the object's bearing is (0..1), with a margin.
-                let t = if span.abs() < 1e-6 {
-                    0.0
-                } else {
-                    wrap(a - a0) / span
-                };
-                let margin = 0.15 / span.abs().max(0.15);
-                r >= rlo && r <= rhi && t >= -margin && t <= 1.0 + margin
-            })
-            .map(|j| {
-                self.cell.objects[j]
-                    .shape
-                    .compute_aabb(&self.cell.shape_pose(j))
-                    .maxs
-                    .z as f64
-            })
-            .fold(self.cell.rim_z(), f64::max)
-            + placement::CARRY_CLEARANCE
-    }
-
     /// Highest world z the TCP reaches pointing down at `p`'s horizontal position.
     fn reach_z(&self, p: Vector) -> f64 {
         let d = p - self.cell.arm.mount.translation;
@@ -464,25 +435,38 @@ impl<'a> Run<'a> {
     }
 
     /// Draws the held object in towards the base, at its height, until the arm reaches a TCP
-    /// height of `z` (it reaches higher nearer in), or as near as 0.28 m from the base axis.
-    /// Returns the TCP pose there.
+    /// height of `z` (it reaches higher nearer in), or as near as [`motion::NEAREST`]. Returns
+    /// the TCP pose there.
     fn draw_in(&mut self, z: f64, what: &str) -> Result<Pose, String> {
         let here = motion::tcp_pose(&self.cell);
-        let axis = self.cell.arm.mount.translation;
-        let d = here.translation - axis;
-        let r = ((d.x * d.x + d.y * d.y) as f64).sqrt().max(1e-6);
-        let mut r_in = r;
-        while r_in > 0.28
+        let d = here.translation - self.cell.arm.mount.translation;
+        let mut r_in = ((d.x * d.x + d.y * d.y) as f64).sqrt();
+        let r = r_in;
+        while r_in > motion::NEAREST
             && motion::max_tool_down_z(&self.cell, r_in).is_none_or(|top| top - 0.005 < z)
         {
             r_in -= 0.01;
         }
-        let k = (r_in / r) as Real;
-        let inward = Pose::from_parts(
-            Vector::new(axis.x + d.x * k, axis.y + d.y * k, here.translation.z),
+        if r_in >= r {
+            return Ok(here);
+        }
+        self.move_to_radius(r_in, what)
+    }
+
+    /// Moves the TCP straight towards or away from the base axis, at its height, to `r` from
+    /// it. Returns the TCP pose there.
+    fn move_to_radius(&mut self, r: f64, what: &str) -> Result<Pose, String> {
+        let here = motion::tcp_pose(&self.cell);
+        let axis = self.cell.arm.mount.translation;
+        let d = here.translation - axis;
+        if (((d.x * d.x + d.y * d.y) as f64).sqrt() - r).abs() < 1e-4 {
+            return Ok(here);
+        }
+        let there = Pose::from_parts(
+            motion::at_radius(axis, here.translation, r, here.translation.z),
             here.rotation,
         );
-        self.move_to(inward, PathKind::Line, what)?;
+        self.move_to(there, PathKind::Line, what)?;
         Ok(motion::tcp_pose(&self.cell))
     }
 
@@ -614,33 +598,44 @@ impl<'a> Run<'a> {
             let local = self.cell.box_frame.inv_mul(&(place.pose * o.shape_local));
             o.shape.compute_aabb(&local).mins.z as f64
         };
-        let mut above_place = Pose::from_parts(
+        let above_place = Pose::from_parts(
             tcp_place.translation
                 + Vector::new(0.0, 0.0, (place.carry_bottom - release_bottom) as Real),
             tcp_place.rotation,
         );
-        // Over everything on the way, as far as the arm reaches above the place. Where the arm
-        // does not reach that high above the pick, it first draws the object in towards the base
-        // (the arm reaches higher nearer in), then rises. From there to above the place it
-        // reaches at least as high all along: the reach falls off concavely with the radius.
-        let mut here = motion::tcp_pose(&self.cell);
-        let hang = self.hang(i, here.translation.z as f64);
-        let transfer = (self.swept_bottom(i, here.translation, tcp_place.translation) + hang)
-            .min(self.reach_z(tcp_place.translation));
-        if transfer > self.reach_z(here.translation) {
-            here = self.draw_in(transfer, &id)?;
-        }
-        if transfer > here.translation.z as f64 + 1e-4 {
-            self.move_to(self.raised(here, transfer), PathKind::Line, &id)?;
-        }
-        if (above_place.translation.z as f64) < transfer {
-            above_place.translation.z = transfer as Real;
+        // Carried in along the place's bearing: drawn in towards the base to [`TURN_RADIUS`],
+        // turned round the base there above what the turn passes, then out to above the place.
+        // On the way out it passes over only what stands between the arm's wall and the place,
+        // which `carry_bottom` clears (the placement made sure the arm reaches that high
+        // there): tall things beside the way are not swept over, as a direct arc from the table
+        // swept over them. Near the base the arm reaches highest, and the reach falls off
+        // concavely with the radius, so it reaches every point of the line out.
+        let hang = self.hang(i, motion::tcp_pose(&self.cell).translation.z as f64);
+        let inner = self.move_to_radius(TURN_RADIUS, &id)?;
+        let inner_place = Pose::from_parts(
+            motion::at_radius(
+                axis,
+                tcp_place.translation,
+                TURN_RADIUS,
+                inner.translation.z,
+            ),
+            tcp_place.rotation,
+        );
+        let turn_z = (motion::Sweep::of(&self.cell, i)
+            .top(inner.translation, inner_place.translation)
+            + placement::CARRY_CLEARANCE
+            + hang)
+            .max(above_place.translation.z as f64);
+        let high = self.raised(inner, turn_z);
+        if high.translation.z > inner.translation.z + 1e-4 {
+            self.move_to(high, PathKind::Line, &id)?;
         }
         self.move_to(
-            above_place,
+            self.raised(inner_place, turn_z),
             PathKind::Arc { axis },
             &format!("the box with {id}"),
         )?;
+        self.move_to(above_place, PathKind::Line, &format!("the box with {id}"))?;
         // Lower it; if it touches something on the way (a neighbour moved since the plan), let go there.
         let from = motion::tcp_pose(&self.cell);
         let descend = Move::new(from, tcp_place, PathKind::Line, self.config.speeds);
@@ -686,8 +681,20 @@ impl<'a> Run<'a> {
         placement::commit(&mut self.book, &self.cell, i, &place);
         self.placed.push(i);
         self.placed_pose.push(place.pose);
-        let up = self.raised(tcp_place, tcp_place.translation.z as f64 + 0.08);
+        // Back the way it came: up, then in towards the base, clear of what stands beside the way.
+        let up = self.raised(
+            tcp_place,
+            above_place
+                .translation
+                .z
+                .max(tcp_place.translation.z + 0.08) as f64,
+        );
         self.move_to(up, PathKind::Line, "above the box")?;
+        let back = Pose::from_parts(
+            motion::at_radius(axis, up.translation, TURN_RADIUS, up.translation.z),
+            up.rotation,
+        );
+        self.move_to(back, PathKind::Line, "above the box")?;
         Ok(Attempt::Packed)
     }
 
@@ -1274,12 +1281,10 @@ mod scene_tests {
         pack_p11_s1(false);
     }
 
-    /// The target; not met yet: with the mesh hulls the order ends DONE with 13 of 14 in the
-    /// box (a bread ends outside at its own placement), and the first bleach cleanser lies flat
-    /// on the floor (standing, a bleach cleanser is reached only in the near half of the box;
-    /// through the launch script all 14 end in the box, the bleach lying the same way).
+    /// The target: the order ends DONE, all 14 in the box, both bleach cleansers upright (the
+    /// cracker box stands along the side wall, the two bleach cleansers beside each other at
+    /// the arm's wall).
     #[test]
-    #[ignore = "not met yet: 13 of 14 in the box, one bleach cleanser lies flat (see the README)"]
     fn scene_p11_s1_packs_completely_with_the_bleach_upright() {
         pack_p11_s1(true);
     }

@@ -51,6 +51,80 @@ pub fn reaches(cell: &Cell, p: Vector) -> bool {
     max_tool_down_z(cell, r).is_some_and(|z| p.z as f64 <= z)
 }
 
+/// Nearest (m) the TCP is drawn in to the base axis (to reach higher).
+pub const NEAREST: f64 = 0.28;
+
+/// The point at horizontal distance `r` from the vertical axis through `axis`, on `p`'s bearing,
+/// at height `z`.
+pub fn at_radius(axis: Vector, p: Vector, r: f64, z: Real) -> Vector {
+    let (_, a, _) = cylindrical(p, axis);
+    Vector::new(
+        axis.x + (r * a.cos()) as Real,
+        axis.y + (r * a.sin()) as Real,
+        z,
+    )
+}
+
+/// What a transfer passes over: the bearing and radius (around the base axis), horizontal
+/// half size and top (world z) of every object but the held one, and the held one's half size,
+/// so that the executor and the placement judge a transfer arc alike.
+pub struct Sweep {
+    axis: Vector,
+    /// (radius, bearing, half size, top) of each other object's bounding box.
+    others: Vec<(f64, f64, f64, f64)>,
+    /// Horizontal half size (m) of the held object's bounding box.
+    held: f64,
+    rim: f64,
+}
+
+impl Sweep {
+    /// Every object of the cell but `held`, as they are now.
+    pub fn of(cell: &Cell, held: usize) -> Sweep {
+        let axis = cell.arm.mount.translation;
+        let extent = |j: usize| cell.objects[j].shape.compute_aabb(&cell.shape_pose(j));
+        let half = |b: &rapier3d::parry::bounding_volume::Aabb| {
+            let d = b.maxs - b.mins;
+            0.5 * ((d.x * d.x + d.y * d.y) as f64).sqrt()
+        };
+        let others = (0..cell.objects.len())
+            .filter(|&j| j != held)
+            .map(|j| {
+                let b = extent(j);
+                let (r, a, _) = cylindrical(b.center(), axis);
+                (r, a, half(&b), b.maxs.z as f64)
+            })
+            .collect();
+        Sweep {
+            axis,
+            others,
+            held: half(&extent(held)),
+            rim: cell.rim_z(),
+        }
+    }
+
+    /// Highest top (world z), and at least the rim, of the objects under the arc around the
+    /// base from TCP position `from` to `to`: within its radii and bearings, widened by the two
+    /// objects' half sizes and 2 cm (at least 12 cm and 0.15 rad).
+    pub fn top(&self, from: Vector, to: Vector) -> f64 {
+        let (r0, a0, _) = cylindrical(from, self.axis);
+        let (r1, a1, _) = cylindrical(to, self.axis);
+        let span = wrap(a1 - a0);
+        self.others
+            .iter()
+            .filter(|&&(r, a, half, _)| {
+                let margin = (self.held + half + 0.02).max(0.12);
+                let turn = (margin / r.max(0.1)).max(0.15);
+                // Where along the arc the object's bearing is, in radians from its start.
+                let along = wrap(a - a0) * span.signum();
+                r >= r0.min(r1) - margin
+                    && r <= r0.max(r1) + margin
+                    && along >= -turn
+                    && along <= span.abs() + turn
+            })
+            .fold(self.rim, |m, &(_, _, _, top)| m.max(top))
+    }
+}
+
 /// Speed limits of the time law.
 #[derive(Debug, Clone, Copy)]
 pub struct Speeds {
@@ -89,16 +163,20 @@ pub struct Move {
 
 impl Move {
     pub fn new(from: Pose, to: Pose, kind: PathKind, speeds: Speeds) -> Move {
-        let length = match kind {
-            PathKind::Line => (to.translation - from.translation).length() as f64,
+        // Length of the path, and how far the base turns along it.
+        let (length, turn) = match kind {
+            PathKind::Line => ((to.translation - from.translation).length() as f64, 0.0),
             PathKind::Arc { axis } => {
                 let (r0, a0, z0) = cylindrical(from.translation, axis);
                 let (r1, a1, z1) = cylindrical(to.translation, axis);
                 let da = wrap(a1 - a0);
-                ((r1 - r0).powi(2) + (0.5 * (r0 + r1) * da).powi(2) + (z1 - z0).powi(2)).sqrt()
+                let length =
+                    ((r1 - r0).powi(2) + (0.5 * (r0 + r1) * da).powi(2) + (z1 - z0).powi(2)).sqrt();
+                (length, da.abs())
             }
         };
-        let angle = from.rotation.angle_between(to.rotation) as f64;
+        // Near the base a short arc turns the base far: its turn is limited like the tool's.
+        let angle = (from.rotation.angle_between(to.rotation) as f64).max(turn);
         let duration = (length / speeds.linear)
             .max(angle / speeds.angular)
             .max(0.15);
@@ -134,6 +212,7 @@ impl Move {
     }
 }
 
+/// Radius, bearing and height of `p` around the vertical axis through `axis`.
 fn cylindrical(p: Vector, axis: Vector) -> (f64, f64, f64) {
     let d = p - axis;
     (
@@ -270,7 +349,19 @@ pub fn track(cell: &mut Cell, target: &Pose, finger: f64) -> f64 {
             ik[j.dof]
         };
     }
-    let reached = displace(cell, disp.as_slice(), false);
+    let mut reached = displace(cell, disp.as_slice(), false);
+    // Near a singularity one damped solve falls behind the path: a few more from where it got.
+    for _ in 0..3 {
+        if ((reached.translation - target.translation).length() as f64) < 1e-3 {
+            break;
+        }
+        let (mb, bodies) = cell.arm.multibody_mut();
+        let mut more = ik_displacement(mb, bodies, tcp, &fingers, target);
+        for j in cell.arm.joints.iter().filter(|j| j.is_finger) {
+            more[j.dof] = 0.0;
+        }
+        reached = displace(cell, more.as_slice(), false);
+    }
     (reached.translation - target.translation).length() as f64
 }
 

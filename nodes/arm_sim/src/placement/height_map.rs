@@ -107,6 +107,29 @@ impl HeightMap {
         (cols, rows)
     }
 
+    /// For each cell, the highest surface on the straight way to it from the arm's wall: along
+    /// the line from the cell towards box-frame point `base` (the arm's base axis, beyond the
+    /// wall at -x), the cell itself included. An object carried out from the base along its
+    /// place's bearing passes over these.
+    pub fn approach(&self, base: [f64; 2]) -> Vec<f64> {
+        let mut out = self.height.clone();
+        for ix in 1..self.nx {
+            let x = self.origin[0] + ix as f64 * CELL;
+            // One column nearer the base, the line towards it is this much nearer its y.
+            let k = CELL / (x - base[0]).max(CELL);
+            for iy in 0..self.ny {
+                let y = self.origin[1] + iy as f64 * CELL;
+                let y_in = y + (base[1] - y) * k;
+                let iy_in = ((y_in - self.origin[1]) / CELL)
+                    .round()
+                    .clamp(0.0, (self.ny - 1) as f64) as usize;
+                let i = ix * self.ny + iy;
+                out[i] = out[i].max(out[(ix - 1) * self.ny + iy_in]);
+            }
+        }
+        out
+    }
+
     /// Heights in cm, one character a 2x2 block of cells (debugging).
     pub fn ascii(&self) -> String {
         let mut s = String::new();
@@ -233,5 +256,41 @@ impl Profile {
             jaw,
             half_width: ex.min(ey) / 2.0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A flat 20 x 11 cell map with one 20 cm column at cell (4, 5).
+    fn map_with_a_column() -> HeightMap {
+        let (nx, ny) = (20, 11);
+        let mut height = vec![0.0; nx * ny];
+        height[4 * ny + 5] = 0.2;
+        HeightMap {
+            nx,
+            ny,
+            origin: [0.0, -5.0 * CELL],
+            height,
+            owner: vec![None; nx * ny],
+        }
+    }
+
+    #[test]
+    fn the_way_from_the_arm_passes_over_what_stands_between_and_not_beside() {
+        let map = map_with_a_column();
+        // The base straight behind the column, on the map's centre line.
+        let way = map.approach([-0.3, 0.0]);
+        let at = |ix: usize, iy: usize| way[ix * map.ny + iy];
+        assert_eq!(at(3, 5), 0.0, "nearer the arm than the column");
+        assert_eq!(at(4, 5), 0.2, "the column itself");
+        assert_eq!(at(19, 5), 0.2, "behind the column");
+        assert_eq!(at(19, 7), 0.0, "beside the way");
+        // From a base off to the side, the way runs diagonally: the shadow turns with it.
+        let way = map.approach([-0.1, -0.1]);
+        let at = |ix: usize, iy: usize| way[ix * map.ny + iy];
+        assert_eq!(at(9, 10), 0.2);
+        assert_eq!(at(9, 5), 0.0);
     }
 }

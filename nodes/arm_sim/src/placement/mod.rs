@@ -22,20 +22,24 @@
 //!    (height-map minimisation), a low top (below the rim if it can be), the far end of the box
 //!    (as far as the arm reaches in that pose; a pose it does not carry to the far wall, a tall
 //!    item standing, from the arm's wall out) and its left side first (people start in a corner
-//!    and fill along the long side); poorly
+//!    and fill along the long side; in a pose that reaches only near the arm's wall, its centre
+//!    nearest the left wall); poorly
 //!    supported spots, footprints that waste the corners of their bounding rectangle (a box
 //!    turned 45 degrees), large footprints (a tall item standing leaves floor for the rest), steps
 //!    between its top and the surface around it (a level surface leaves room for wide flat things
 //!    packed last, as bread and bananas are), a round thing resting with its centre above the rim
-//!    (it rolls off what it tops) and regrasps cost extra; `pose` (off by default) adds the share
-//!    of people's releases that had another face up ([`crate::people_faces`]).
+//!    (it rolls off what it tops) and regrasps cost extra; and `pose` adds the share of people's
+//!    releases that had another face up ([`crate::people_faces`]): a bleach cleanser lying
+//!    flat leaves a level surface, but people stood it upright 95% of the time, and the floor it
+//!    would take is what the rest of the order needs.
 //!    A place an object fell out of before is not chosen for it again ([`Placer::fell_from`]).
 //! 6. Loads: the object's weight is shared among the objects under it and passed down through what
 //!    supports them ([`LoadBook`]); a candidate is safe if every fragile object stays below
 //!    [`SAFETY`] of its load limit; unsafe ones come after every safe one.
-//!    The arm must reach the place: carried in with its bottom 2 cm over the rim and over what
-//!    stands around the place, the TCP has to be within reach ([`crate::motion::reaches`]), so
-//!    tall objects go nearer the arm.
+//!    The arm must reach the place: carried out from the base along the place's bearing with its
+//!    bottom 2 cm over the rim, over what stands between the arm's wall and the place
+//!    ([`HeightMap::approach`]) and over what stands within 1 cm of it, the TCP has to be within
+//!    reach ([`crate::motion::reaches`]), so tall objects go nearer the arm.
 //! 7. Lookahead ([`LOOKAHEAD`] best distinct candidates): one that takes the last place of an
 //!    object still on the table goes after those that do not. Each robust object that has a place
 //!    now must still have one with the candidate's footprint raised to its top; the fragile ones,
@@ -117,7 +121,9 @@ pub struct Weights {
     /// 83.1% of the objects of 20 BoxED scenes in the box.)
     pub bump: f64,
     /// Share of people's releases of the product that had another face up than this resting
-    /// pose ([`crate::people_faces`]; only for objects with more than one resting pose).
+    /// pose ([`crate::people_faces`]; only for objects with more than one resting pose). 0.02
+    /// on 50 BoxED scenes: 96.5% in the box, 86% completed, 1 of 317 fragile objects overloaded;
+    /// 0: 96.9%, 86%, 3; 0.03: 95.4%, 84%, 3.
     pub pose: f64,
     /// For a round thing (fruit, a ball, a can lying down), how far (m) its centre rests above
     /// the rim: the walls no longer hold it when it rolls.
@@ -142,7 +148,7 @@ impl Default for Weights {
             area: 0.03,
             bump: 0.15,
             people: 0.0,
-            pose: 0.0,
+            pose: 0.02,
             roll: 1.0,
         }
     }
@@ -254,6 +260,9 @@ pub struct Placement {
 
 /// Clearance (m) of a carried object's bottom over the rim and what it passes.
 pub const CARRY_CLEARANCE: f64 = 0.02;
+/// Cells (1 cm) around a place that a carried object's bottom clears as well, for its sway.
+/// It comes in along the place's bearing, so neighbours beside the way are not passed over.
+const CARRY_AROUND: i64 = 2;
 
 struct Candidate {
     cost: f64,
@@ -732,6 +741,11 @@ fn candidates(
     let mut fits_footprint = false;
     let mut dropped = Rejections::default();
     let several_rests = orient::rests(o).len() > 1;
+    // What an object carried out from the base along its place's bearing passes over.
+    let approach = {
+        let base = cell.box_frame.inv_mul(&cell.arm.mount).translation;
+        map.approach([base.x as f64, base.y as f64])
+    };
     for (oi, p) in profiles.iter().enumerate() {
         let turned = p.rest.angle_between(o.rest) > 1e-3;
         let unlike_people = match params.faces.share(&o.spec.name, p.rest) {
@@ -830,9 +844,9 @@ fn candidates(
                     dropped.fingers += 1;
                     continue;
                 }
-                // Carried in over the rim and whatever stands within 3 cm of its footprint; the
+                // Carried in over the rim and whatever stands within 1 cm of its footprint; the
                 // arm must reach the TCP there (tall objects go nearer the arm).
-                let around = 6;
+                let around = CARRY_AROUND;
                 let mut carry_bottom = depth;
                 for ix in (kx + p.span[0] as i64 - around).max(0)
                     ..=(kx + p.span[1] as i64 + around).min(nx - 1)
@@ -843,7 +857,14 @@ fn candidates(
                         carry_bottom = carry_bottom.max(map.height[(ix * ny + iy) as usize]);
                     }
                 }
-                let carry_bottom = carry_bottom + CARRY_CLEARANCE;
+                // And over what stands between the arm's wall and the place: it comes in from
+                // the base along the place's bearing.
+                let on_the_way = p
+                    .samples
+                    .iter()
+                    .filter_map(cell_of)
+                    .fold(0.0, |m: f64, k| m.max(approach[k]));
+                let carry_bottom = carry_bottom.max(on_the_way) + CARRY_CLEARANCE;
                 let tcp = cell.box_frame
                     * Vector::new(
                         (x + p.grip_centre[0]) as Real,
@@ -896,7 +917,15 @@ fn candidates(
                     (far_edge - (x + p.maxs[0])).max(0.0) / (2.0 * hx)
                 };
                 let people = ((x + (p.mins[0] + p.maxs[0]) / 2.0) / hx - along).abs();
-                let side = (hy - (y + p.maxs[1])) / (2.0 * hy);
+                // A pose the arm reaches only near its wall fills that wall from the left corner
+                // by its centre, not its far side: a tall item stands along the side wall and
+                // leaves the arm's wall to the next one (a cracker box across it took all the
+                // reachable standing room of p11_s1's two bleach cleansers).
+                let side = if reach_limited {
+                    (hy - (y + (p.mins[1] + p.maxs[1]) / 2.0)) / (2.0 * hy)
+                } else {
+                    (hy - (y + p.maxs[1])) / (2.0 * hy)
+                };
                 let gap = gap / p.samples.len() as f64;
                 let cost = w.gap * gap
                     + w.base * base
@@ -954,6 +983,29 @@ fn candidates(
             .then(a.excess.total_cmp(&b.excess))
             .then(a.cost.total_cmp(&b.cost))
     });
+    // The best candidate of each pose, for comparing orientations (`--log trace`).
+    if search == Search::Best && log::log_enabled!(log::Level::Trace) {
+        let mut seen: Vec<usize> = Vec::new();
+        for c in &out {
+            if !seen.contains(&c.orientation) {
+                seen.push(c.orientation);
+                let p = &profiles[c.orientation];
+                log::trace!(
+                    "{}: best in pose {} ({:.3} m high): cost {:.4} at ({:.3}, {:.3}), top {:.3}, \
+                     excess {:.2}, stable {}",
+                    o.id,
+                    c.orientation,
+                    p.height,
+                    c.cost,
+                    c.x,
+                    c.y,
+                    c.top,
+                    c.excess,
+                    c.stable
+                );
+            }
+        }
+    }
     (out, fits_footprint, dropped)
 }
 
