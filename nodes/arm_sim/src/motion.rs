@@ -65,9 +65,9 @@ pub fn at_radius(axis: Vector, p: Vector, r: f64, z: Real) -> Vector {
     )
 }
 
-/// What a transfer passes over: the bearing and radius (around the base axis), horizontal
-/// half size and top (world z) of every object but the held one, and the held one's half size,
-/// so that the executor and the placement judge a transfer arc alike.
+/// What a transfer arc round the base passes over: the bearing and radius (around the base
+/// axis), horizontal half size and top (world z) of every object but the held one, and the held
+/// one's half size.
 pub struct Sweep {
     axis: Vector,
     /// (radius, bearing, half size, top) of each other object's bounding box.
@@ -369,6 +369,30 @@ pub fn track(cell: &mut Cell, target: &Pose, finger: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::cell::CellConfig;
+
+    #[test]
+    fn a_transfer_arc_passes_over_what_stands_between_its_ends_and_not_beside() {
+        let catalog = catalog::Catalog::builtin();
+        let items = ["007 tuna fish can", "021 bleach cleanser"].map(String::from);
+        let mut cell = Cell::new(&CellConfig::default(), &catalog, &items).expect("cell");
+        let axis = cell.arm.mount.translation;
+        let at =
+            |r: f64, a: f64| axis + Vector::new((r * a.cos()) as Real, (r * a.sin()) as Real, 0.0);
+        // The bleach cleanser stands on the table 0.5 m from the base at bearing 0.6 rad.
+        let (mins, maxs) = cell.objects[1].aabb_at(0.0);
+        let mut p = at(0.5, 0.6);
+        p.z = cell.table_top() as Real - mins.z;
+        let pose = Pose::from_parts(p, cell.objects[1].rest);
+        cell.world.bodies[cell.objects[1].body].set_position(pose, true);
+        cell.world.step();
+        let top = cell.table_top() + (maxs.z - mins.z) as f64;
+        let sweep = Sweep::of(&cell, 0);
+        // From bearing 1.2 to 0 it passes over it; from 1.6 to 1.2, or over the far side of
+        // the base, it does not.
+        assert!((sweep.top(at(0.5, 1.2), at(0.5, 0.0)) - top).abs() < 0.005);
+        assert_eq!(sweep.top(at(0.5, 1.6), at(0.5, 1.2)), cell.rim_z());
+        assert_eq!(sweep.top(at(0.5, -0.2), at(0.5, -1.0)), cell.rim_z());
+    }
 
     #[test]
     fn the_tcp_body_in_the_world_follows_the_arm_model_with_its_velocity() {
