@@ -131,9 +131,26 @@ impl CellNode {
         let spinner = node
             .spinner()
             .map_err(|e| anyhow!("cannot start spinner: {e:?}"))?;
+        // The spinner makes its own two subscriptions in its first poll, before its loop's
+        // first await; the node makes its endpoints only after that. With DDS security on,
+        // RustDDS 0.15 can deadlock when two threads make endpoints at once: one holds the
+        // participant's lock and waits for the security plugins', the other the reverse (seen
+        // as a secure test hanging in `create_topic` while the spinner was in
+        // `create_subscription`).
+        let (started, on_start) = std::sync::mpsc::channel();
         std::thread::Builder::new()
             .name("spinner".into())
-            .spawn(move || smol::block_on(spinner.spin()))?;
+            .spawn(move || {
+                smol::block_on(async move {
+                    let mut spin = Box::pin(spinner.spin());
+                    let first = futures::poll!(spin.as_mut());
+                    let _ = started.send(());
+                    if first.is_pending() {
+                        let _ = spin.await;
+                    }
+                })
+            })?;
+        let _ = on_start.recv();
         let logger = Logger::new(&name, node.logging_handle());
         match &security {
             Security::Off => {}
