@@ -248,8 +248,9 @@ pub struct Placement {
     pub overloads: Vec<usize>,
     /// The drop test, when one was made.
     pub verdict: Option<Verdict>,
-    /// Box-frame height its bottom must clear when carried in above the place: the rim and what
-    /// is in the box around the place, plus [`CARRY_CLEARANCE`].
+    /// Box-frame height its bottom must clear when carried out from the base to above the
+    /// place: the rim, what stands between the arm's wall and the place and within 1 cm of it,
+    /// plus [`CARRY_CLEARANCE`].
     pub carry_bottom: f64,
     /// With `yield_to_displaced`: objects still on the table that have a place now but none
     /// after this one, when every candidate the lookahead compared took some object's last
