@@ -429,8 +429,7 @@ impl<'a> Run<'a> {
 
     /// Highest world z the TCP reaches pointing down at `p`'s horizontal position.
     fn reach_z(&self, p: Vector) -> f64 {
-        let d = p - self.cell.arm.mount.translation;
-        let r = ((d.x * d.x + d.y * d.y) as f64).sqrt();
+        let r = motion::radius(&self.cell, p);
         motion::max_tool_down_z(&self.cell, r).map_or(p.z as f64, |m| m - 0.005)
     }
 
@@ -438,30 +437,23 @@ impl<'a> Run<'a> {
     /// height of `z` (it reaches higher nearer in), or as near as [`motion::NEAREST`]. Returns
     /// the TCP pose there.
     fn draw_in(&mut self, z: f64, what: &str) -> Result<Pose, String> {
-        let here = motion::tcp_pose(&self.cell);
-        let d = here.translation - self.cell.arm.mount.translation;
-        let mut r_in = ((d.x * d.x + d.y * d.y) as f64).sqrt();
-        let r = r_in;
+        let mut r_in = motion::radius(&self.cell, motion::tcp_pose(&self.cell).translation);
         while r_in > motion::NEAREST
             && motion::max_tool_down_z(&self.cell, r_in).is_none_or(|top| top - 0.005 < z)
         {
             r_in -= 0.01;
         }
-        if r_in >= r {
-            return Ok(here);
-        }
         self.move_to_radius(r_in, what)
     }
 
     /// Moves the TCP straight towards or away from the base axis, at its height, to `r` from
-    /// it. Returns the TCP pose there.
+    /// it (not at all if it is there). Returns the TCP pose there.
     fn move_to_radius(&mut self, r: f64, what: &str) -> Result<Pose, String> {
         let here = motion::tcp_pose(&self.cell);
-        let axis = self.cell.arm.mount.translation;
-        let d = here.translation - axis;
-        if (((d.x * d.x + d.y * d.y) as f64).sqrt() - r).abs() < 1e-4 {
+        if (motion::radius(&self.cell, here.translation) - r).abs() < 1e-4 {
             return Ok(here);
         }
+        let axis = self.cell.arm.mount.translation;
         let there = Pose::from_parts(
             motion::at_radius(axis, here.translation, r, here.translation.z),
             here.rotation,
@@ -472,8 +464,7 @@ impl<'a> Run<'a> {
 
     /// The TCP at `p` raised to world height `z`, or as high as the arm reaches there.
     fn raised(&self, p: Pose, z: f64) -> Pose {
-        let d = p.translation - self.cell.arm.mount.translation;
-        let r = ((d.x * d.x + d.y * d.y) as f64).sqrt();
+        let r = motion::radius(&self.cell, p.translation);
         let top = motion::max_tool_down_z(&self.cell, r).map_or(z, |m| m - 0.005);
         let z = z.min(top).max(p.translation.z as f64);
         Pose::from_parts(

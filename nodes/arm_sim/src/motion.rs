@@ -44,11 +44,14 @@ pub fn max_tool_down_z(cell: &Cell, r: f64) -> Option<f64> {
         .then(|| cell.arm.mount.translation.z as f64 + SHOULDER_Z + rise.sqrt() - WRIST_ABOVE_TCP)
 }
 
+/// Horizontal distance (m) of world position `p` from the base axis.
+pub fn radius(cell: &Cell, p: Vector) -> f64 {
+    cylindrical(p, cell.arm.mount.translation).0
+}
+
 /// True when the TCP can point down at world position `p`.
 pub fn reaches(cell: &Cell, p: Vector) -> bool {
-    let d = p - cell.arm.mount.translation;
-    let r = ((d.x * d.x + d.y * d.y) as f64).sqrt();
-    max_tool_down_z(cell, r).is_some_and(|z| p.z as f64 <= z)
+    max_tool_down_z(cell, radius(cell, p)).is_some_and(|z| p.z as f64 <= z)
 }
 
 /// Nearest (m) the TCP is drawn in to the base axis (to reach higher).
