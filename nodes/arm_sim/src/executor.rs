@@ -8,12 +8,14 @@
 //! `PlacementResult` per object whose `note` says where it is (in the box, below the rim or how
 //! far above it, turned by a regrasp, or why it is not in the box).
 
-use crate::cell::tf_frame_id;
-use crate::episode::{run_order, EpisodeConfig, EpisodeOutcome, Observer, OrderOutcome, Snapshot};
-use crate::next_object::NextObject;
-use crate::scene::SceneTable;
-use crate::FramePose;
+use arm_episode::episode::{
+    run_order, EpisodeConfig, EpisodeOutcome, Observer, OrderOutcome, Snapshot,
+};
+use arm_episode::next_object::NextObject;
 use catalog::Catalog;
+use cell_world::cell::tf_frame_id;
+use cell_world::scene::SceneTable;
+use cell_world::FramePose;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::geometry_msgs;
 use packing_msgs::msg::{OrderStatus, PlacementResult};
@@ -228,8 +230,8 @@ pub fn placement_results(out: &EpisodeOutcome, max_above_rim: f64) -> Vec<Placem
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::episode::NoObserver;
-    use crate::policy;
+    use arm_episode::episode::NoObserver;
+    use arm_episode::policy;
 
     #[test]
     fn an_order_ends_with_a_status_and_one_placement_per_object_and_the_clock_runs_on() {

@@ -7,14 +7,14 @@
 //! `/clock` at `joint_state_hz` of simulated time. The physics is the `arm_sim` library; this file
 //! only turns its results into messages.
 
-use arm_sim::episode::{EpisodeConfig, Snapshot};
+use arm_episode::episode::{EpisodeConfig, Snapshot};
+use arm_episode::{NextAnswer, NextObject};
 use arm_sim::execution_log::{ExecutionLog, INTERRUPTED};
 use arm_sim::executor::{self, Executor};
-use arm_sim::scene::SceneTable;
-use arm_sim::{NextAnswer, NextObject};
 use cell_runtime::call::{call_until_answered, CallError};
 use cell_runtime::params::check;
 use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
+use cell_world::scene::SceneTable;
 use futures::StreamExt;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::msg::OrderStatus;
@@ -323,12 +323,7 @@ impl NextObject for Planner<'_> {
                 self.timeout.as_secs_f64()
             )),
             Err(e) => Err(format!("/next_object {e}")),
-            Ok(a) if !a.ok => Err(a.error),
-            Ok(a) if a.done || a.object.is_empty() => Ok(NextAnswer::default()),
-            Ok(a) => Ok(NextAnswer {
-                object: Some(a.object),
-                remaining: a.remaining,
-            }),
+            Ok(a) => NextAnswer::from_response(a),
         }
     }
 }

@@ -59,47 +59,6 @@ impl NextObject for Scripted {
     }
 }
 
-/// A planner like the cell's: a learnt model (`sequence`) asked after every placement with what is
-/// in the box, answering its plan's first object and the rest as the remaining order, as
-/// `/next_object` does.
-pub struct ModelPlanner<'a> {
-    pub model: &'a sequence::Model,
-    /// Planning method (`choice_medoid`, the planner's default; `beam3`, the paper's).
-    pub method: String,
-    /// The order's items (canonical names).
-    pub items: Vec<String>,
-    /// Careful as the planner node is by default: each plan with every fragile object after
-    /// whatever would crush it ([`sequence::careful`]).
-    pub careful: Option<&'a Catalog>,
-}
-
-impl NextObject for ModelPlanner<'_> {
-    fn next_object(&mut self, placed: &[String]) -> Result<NextAnswer, String> {
-        let mut left = self.items.clone();
-        for p in placed {
-            if let Some(i) = left.iter().position(|x| x == p) {
-                left.remove(i);
-            }
-        }
-        if left.is_empty() {
-            return Ok(NextAnswer::default());
-        }
-        let plan = self
-            .model
-            .plan(&self.method, placed, &left)
-            .map_err(|e| e.to_string())?;
-        let plan = match self.careful {
-            Some(catalog) => sequence::careful::careful(plan, catalog),
-            None => plan,
-        };
-        let mut objects = plan.objects.into_iter();
-        Ok(NextAnswer {
-            object: objects.next(),
-            remaining: objects.collect(),
-        })
-    }
-}
-
 /// 20 small and medium objects that fit the box together (about 60% of its volume): the bench's
 /// and the hull test's episode.
 pub fn twenty_small_items() -> Vec<String> {

@@ -2,12 +2,14 @@
 //! between the tool-centre point and the object (as the BoxED VR rig attached objects to the hand).
 //!
 //! The joint is made when the TCP reaches the grasp pose and removed on release; the fingers close
-//! to the object's width for the picture, but do not collide (see [`crate::cell`]). Held with a
+//! to the object's width for the picture, but do not collide (see [`cell_world::cell`]). Held with a
 //! fixed joint, an object slips well under a millimetre while carried.
 
-use crate::cell::{groups, Cell, CellObject};
-use crate::convert;
 use crate::motion::{tool_down, FINGER_MAX};
+use cell_world::cell::{Cell, CellObject};
+use cell_world::convert;
+pub use cell_world::reach::GRASP_DEPTH;
+pub use cell_world::touch::{set_touches_nothing, set_touches_static};
 use rapier3d::math::{Pose, Real, Rotation, Vector};
 use rapier3d::prelude::*;
 
@@ -24,9 +26,6 @@ pub struct GraspPlan {
 
 /// Widest object side (m) the open jaws pass around with their approach margin.
 pub const MAX_WIDTH: f64 = 2.0 * (FINGER_MAX - 0.015);
-
-/// How deep (m) the finger tips reach below the object's top at most.
-pub const GRASP_DEPTH: f64 = 0.03;
 
 /// A top-down grasp of object `i` as it lies now. `current_yaw` is the tool's yaw: of the two
 /// equivalent jaw orientations the nearer one is taken, so the wrist turns less.
@@ -86,23 +85,6 @@ pub fn release(cell: &mut Cell, i: usize, joint: ImpulseJointHandle) {
     set_touches_static(cell, i, true);
 }
 
-/// While held, an object touches other objects but not the box or the table: lowered 3 mm from a
-/// wall, its bottom edge would catch the wall's top edge (speculative contacts) and twist it out of
-/// the gripper's hold. The placement is planned inside the walls, and the descent is vertical.
-pub(crate) fn set_touches_static(cell: &mut Cell, i: usize, touches: bool) {
-    let c = &mut cell.world.colliders[cell.objects[i].collider];
-    c.set_collision_groups(groups_of(touches));
-}
-
-fn groups_of(touches_static: bool) -> InteractionGroups {
-    let filter = if touches_static {
-        groups::OBJECT | groups::STATIC
-    } else {
-        groups::OBJECT
-    };
-    InteractionGroups::new(groups::OBJECT, filter, InteractionTestMode::And)
-}
-
 /// The object's pose in the TCP frame when held top-down in resting pose `rest` at world yaw
 /// `yaw`: the TCP over the centre of its footprint, [`GRASP_DEPTH`] below its top (at most half
 /// its height), the jaws across its narrower side. Of the two jaw orientations the one nearer
@@ -143,16 +125,6 @@ pub fn hold_in(o: &CellObject, rest: Rotation, yaw: f64, tool_yaw: f64) -> (Pose
         tcp.inv_mul(&Pose::from_rotation(rest)),
         (narrow / 2.0).min(FINGER_MAX),
     )
-}
-
-/// While an object is turned in the gripper (a modelled regrasp) it touches nothing.
-pub(crate) fn set_touches_nothing(cell: &mut Cell, i: usize) {
-    let c = &mut cell.world.colliders[cell.objects[i].collider];
-    c.set_collision_groups(InteractionGroups::new(
-        groups::OBJECT,
-        Group::NONE,
-        InteractionTestMode::And,
-    ));
 }
 
 /// Tool yaw of a TCP pose pointing down.

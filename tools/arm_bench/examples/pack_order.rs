@@ -1,14 +1,15 @@
 //! Packs one order and prints where everything ended (debugging the placement):
-//! `cargo run --release -p arm_sim --example pack_order -- [--seed N] [--planner] item...` packs
+//! `cargo run --release -p arm_bench --example pack_order -- [--seed N] [--planner] item...` packs
 //! the items in the given sequence (`--planner`: in the planner's default order, as the node does); `... -- --scene DIR` packs a BoxED scene's table in the planner's default
-//! order (`choice_medoid`, re-asked after every placement). `PACK_ORDER_DEBUG=1` prints the
+//! order (`choice_medoid`, by the planner node's own library). `PACK_ORDER_DEBUG=1` prints the
 //! library's debug log (every placement, drop test and load peak); `PACK_ORDER_WEIGHTS=turn=1.0`
 //! overrides placement weights.
 
-use arm_sim::episode::{run_order, EpisodeConfig, NoObserver};
-use arm_sim::policy;
-use arm_sim::scene::SceneTable;
+use arm_bench::CellPlanner;
+use arm_episode::episode::{run_order, EpisodeConfig, NoObserver};
+use arm_episode::policy;
 use catalog::Catalog;
+use cell_world::scene::SceneTable;
 
 /// Prints `log::debug!` lines to stderr when `PACK_ORDER_DEBUG` is set.
 struct Stderr;
@@ -80,18 +81,20 @@ fn main() {
                 return;
             }
         }
-        let mut planner = policy::ModelPlanner {
-            model: &model,
-            method: "choice_medoid".into(),
-            items: items.clone(),
-            careful: Some(&catalog),
+        let planner = match CellPlanner::new(&model, "choice_medoid", true, &table.key, &items) {
+            Ok(p) => p,
+            Err(e) => {
+                eprintln!("{e:#}");
+                return;
+            }
         };
+        let mut asked = planner.asked(&table.key);
         run_order(
             &config,
             &catalog,
             &table.key,
             &items,
-            &mut planner,
+            &mut asked,
             &mut NoObserver,
         )
     } else {
@@ -100,18 +103,20 @@ fn main() {
             .map(|a| catalog.lookup(a).map_or(a.clone(), |s| s.name.clone()))
             .collect();
         if planner_order {
-            let mut planner = policy::ModelPlanner {
-                model: &model,
-                method: "choice_medoid".into(),
-                items: items.clone(),
-                careful: Some(&catalog),
+            let planner = match CellPlanner::new(&model, "choice_medoid", true, "debug", &items) {
+                Ok(p) => p,
+                Err(e) => {
+                    eprintln!("{e:#}");
+                    return;
+                }
             };
+            let mut asked = planner.asked("debug");
             run_order(
                 &config,
                 &catalog,
                 "debug",
                 &items,
-                &mut planner,
+                &mut asked,
                 &mut NoObserver,
             )
         } else {

@@ -28,7 +28,7 @@ impl LoadBook {
     }
 
     /// Adds `w` newtons onto object `i` and everything under it; returns the per-object additions.
-    pub(super) fn spread(
+    pub(crate) fn spread(
         &self,
         supports: &[(usize, f64)],
         w: f64,
@@ -48,7 +48,7 @@ impl LoadBook {
         }
     }
 
-    pub(super) fn commit(&mut self, obj: usize, supports: Vec<(usize, f64)>, w: f64) {
+    pub(crate) fn commit(&mut self, obj: usize, supports: Vec<(usize, f64)>, w: f64) {
         let mut adds = Vec::new();
         self.spread(&supports, w, &mut adds, 0);
         for (o, a) in adds {
@@ -61,7 +61,7 @@ impl LoadBook {
     }
 
     /// Takes back [`LoadBook::commit`] of `obj` (weight `w`): it has left the box.
-    pub(super) fn remove(&mut self, obj: usize, w: f64) {
+    pub(crate) fn remove(&mut self, obj: usize, w: f64) {
         let Some(k) = self.supports.iter().position(|(o, _)| *o == obj) else {
             return;
         };

@@ -4,7 +4,7 @@
 //! The arm is one kinematic multibody (its joints follow the IK exactly, forces do not move it),
 //! kept apart from the stepped world: there it is one kinematic body without colliders, the TCP,
 //! which follows the multibody's TCP link (see [`Arm`]). Objects are held to it by a fixed joint
-//! (see [`crate::grasp`]), so the arm cannot knock over what stands on the table. A held object
+//! (see `arm_motion::grasp`), so the arm cannot knock over what stands on the table. A held object
 //! touches other objects but not the box or the table. Objects collide with
 //! each other, the table and the box. Objects are primitives from the catalog, or convex hulls of the
 //! BoxED meshes (<= 64 points, scaled to the catalog size) when a mesh folder is given.
@@ -333,18 +333,18 @@ impl Cell {
 }
 
 /// Footprint at yaw 0 of an object in its rest orientation, and the farthest ring the arm picks
-/// it from: its grasp (the TCP [`crate::grasp::GRASP_DEPTH`] below its top) lifted 6 cm, and
+/// it from: its grasp (the TCP [`crate::reach::GRASP_DEPTH`] below its top) lifted 6 cm, and
 /// lifted until its bottom clears the box rim by 3 cm, must be within reach
-/// ([`crate::motion::max_tool_down_z`]): tall objects stand nearer the base.
+/// ([`crate::reach::max_tool_down_z`]): tall objects stand nearer the base.
 fn footprint(cell: &Cell, o: &CellObject) -> layout::Footprint {
     let (mins, maxs) = o.aabb_at(0.0);
     let (half, centre) = ((maxs - mins) * 0.5, (maxs + mins) * 0.5);
     let height = (maxs.z - mins.z) as f64;
-    let hang = height - crate::grasp::GRASP_DEPTH.min(height / 2.0);
+    let hang = height - crate::reach::GRASP_DEPTH.min(height / 2.0);
     let need = (cell.table_top() + hang + 0.06).max(cell.rim_z() + 0.03 + hang);
     let mut max_radius = 0.3;
     while max_radius < 1.0
-        && crate::motion::max_tool_down_z(cell, max_radius + 0.005).is_some_and(|z| z >= need)
+        && crate::reach::max_tool_down_z(cell, max_radius + 0.005).is_some_and(|z| z >= need)
     {
         max_radius += 0.005;
     }

@@ -1,12 +1,12 @@
 //! Derives `config/people_faces.json` from the BoxED scenes: for each product, the share of
-//! people's releases with each of its body axes up ([`arm_sim::people_faces`]).
+//! people's releases with each of its body axes up ([`placement::people_faces`]).
 //!
-//! `cargo run --release -p arm_sim --bin people_faces -- [DATASET] > config/people_faces.json`
+//! `cargo run --release -p arm_bench --bin people_faces -- [DATASET] > config/people_faces.json`
 //! (DATASET: default `$BOXED_DATASET`, else `shared/boxed/Dataset` here or above).
 
-use arm_sim::people_faces::PeopleFaces;
-use arm_sim::replay::body_rotation;
+use arm_bench::replay::body_rotation;
 use boxed::dataset::{self, LoadOptions};
+use placement::people_faces::PeopleFaces;
 
 fn main() -> anyhow::Result<()> {
     let dir = match std::env::args_os().nth(1) {

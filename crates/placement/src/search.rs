@@ -39,7 +39,7 @@
 //!    The arm must reach the place: carried out from the base along the place's bearing with its
 //!    bottom 2 cm over the rim, over what stands between the arm's wall and the place
 //!    ([`HeightMap::approach`]) and over what stands within 1 cm of it, the TCP has to be within
-//!    reach ([`crate::motion::reaches`]), so tall objects go nearer the arm.
+//!    reach ([`cell_world::reach::reaches`]), so tall objects go nearer the arm.
 //! 7. Lookahead ([`LOOKAHEAD`] best distinct candidates): one that takes the last place of an
 //!    object still on the table goes after those that do not. Each robust object that has a place
 //!    now must still have one with the candidate's footprint raised to its top; the fragile ones,
@@ -55,18 +55,13 @@
 //!    the next (at most `verify_budget` drops a placement; when all fail, the first that at
 //!    least stayed in the box and did no harm).
 
-mod height_map;
-mod load_book;
-pub mod verify;
+use crate::height_map::{HeightMap, Profile, Sample};
+use crate::load_book::LoadBook;
+use crate::verify::{self, Verdict};
 
-pub use height_map::{HeightMap, Profile, Sample};
-pub use load_book::LoadBook;
-pub use verify::Verdict;
-
-use crate::cell::Cell;
-use crate::grasp::GRASP_DEPTH;
-use crate::motion;
 use crate::orient::{self, Orientation};
+use cell_world::cell::Cell;
+use cell_world::reach::{self, GRASP_DEPTH};
 use rapier3d::math::{Pose, Real, Vector};
 
 /// Height-map cell size and candidate grid (m).
@@ -79,10 +74,6 @@ pub const WALL_GAP: f64 = 0.003;
 pub const MIN_SUPPORT: f64 = 0.3;
 /// How far above its resting height an object is released (m).
 pub const CLEARANCE: f64 = 0.004;
-/// How far (m) an object's top may stand above the rim and still count as below it.
-pub const RIM_TOLERANCE: f64 = 0.01;
-/// Slack (m) of the inner walls for "in the box".
-pub const WALL_SLACK: f64 = 0.005;
 /// A finger: thickness across the jaws and width along them (m, `urdf/arm.urdf`).
 pub const FINGER_THICKNESS: f64 = 0.012;
 pub const FINGER_WIDTH: f64 = 0.02;
@@ -872,7 +863,7 @@ fn candidates(
                         (y + p.grip_centre[1]) as Real,
                         (carry_bottom + hang) as Real,
                     );
-                if !motion::reaches(cell, tcp) {
+                if !reach::reaches(cell, tcp) {
                     dropped.reach += 1;
                     continue;
                 }
@@ -1035,7 +1026,7 @@ fn farthest_reached(cell: &Cell, map: &HeightMap, p: &Profile, kx0: i64, kx1: i6
         let x = map.origin[0] + far_kx as f64 * CELL + p.grip_centre[0];
         let tcp =
             cell.box_frame * Vector::new(x as Real, 0.0, (depth + CARRY_CLEARANCE + hang) as Real);
-        if motion::reaches(cell, tcp) {
+        if reach::reaches(cell, tcp) {
             break;
         }
         far_kx -= 1;
@@ -1149,81 +1140,10 @@ pub fn intersects(cell: &Cell, obj: usize, pose: &Pose, placed: &[usize]) -> boo
         })
 }
 
-/// Where an object ended relative to the box.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BoxFit {
-    /// Its bounding box inside the inner walls ([`WALL_SLACK`]) and not below the floor.
-    pub within_walls: bool,
-    /// It rests on the box floor or touches an object that is within the walls (so it is not
-    /// lying on a wall top or on the table).
-    pub supported: bool,
-    /// How far (m) its top stands above the rim (negative: below).
-    pub above_rim: f64,
-}
-
-impl BoxFit {
-    /// In the box, as people and the literature count it: within the walls, resting on the box
-    /// or on what is in it, the top at most `max_above_rim` over the rim.
-    pub fn in_box(&self, max_above_rim: f64) -> bool {
-        self.inside() && self.above_rim <= max_above_rim + 1e-6
-    }
-
-    /// Within the walls and resting on the box or on what is in it, however high its top.
-    pub fn inside(&self) -> bool {
-        self.within_walls && self.supported
-    }
-
-    /// In the box with its top at most [`RIM_TOLERANCE`] over the rim.
-    pub fn below_rim(&self, max_above_rim: f64) -> bool {
-        self.in_box(max_above_rim) && self.above_rim <= RIM_TOLERANCE
-    }
-}
-
-/// Where object `i` is now relative to the box.
-pub fn box_fit(cell: &Cell, i: usize) -> BoxFit {
-    let (hx, hy, depth) = cell.box_inner();
-    let walls = |j: usize| {
-        let local = cell.box_frame.inv_mul(&cell.shape_pose(j));
-        let aabb = cell.objects[j].shape.compute_aabb(&local);
-        let (lo, hi) = (aabb.mins.as_dvec3(), aabb.maxs.as_dvec3());
-        let s = WALL_SLACK;
-        let within =
-            lo.x >= -hx - s && hi.x <= hx + s && lo.y >= -hy - s && hi.y <= hy + s && lo.z >= -s;
-        (within, lo.z, hi.z)
-    };
-    let (within_walls, bottom, top) = walls(i);
-    let collider = cell.objects[i].collider;
-    let supported = bottom < 0.003
-        || cell
-            .world
-            .narrow_phase
-            .contact_pairs_with(collider)
-            .filter(|pair| pair.has_any_active_contact())
-            .any(|pair| {
-                let other = if pair.collider1 == collider {
-                    pair.collider2
-                } else {
-                    pair.collider1
-                };
-                cell.box_colliders.contains(&other)
-                    || cell.object_of(other).is_some_and(|j| j != i && walls(j).0)
-            });
-    BoxFit {
-        within_walls,
-        supported,
-        above_rim: top - depth,
-    }
-}
-
-/// True when object `i` is in the box (see [`BoxFit::in_box`]).
-pub fn in_box(cell: &Cell, i: usize, max_above_rim: f64) -> bool {
-    box_fit(cell, i).in_box(max_above_rim)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cell::{Cell, CellConfig};
+    use cell_world::cell::{Cell, CellConfig};
 
     #[test]
     fn height_map_sees_an_object_top() {

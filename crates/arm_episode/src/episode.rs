@@ -4,7 +4,7 @@
 //! order loop ([`crate::sequencing`]), which asks the planner ([`NextObject`]) what comes next and,
 //! when that fits nowhere now, takes the next of its remaining order. Packing one object
 //! (`Run::pick_and_place`): is there room at all (a quick search, before the arm moves); grasp it from
-//! the top ([`crate::grasp`]), lift it above everything, choose the place ([`crate::placement`]:
+//! the top ([`arm_motion::grasp`]), lift it above everything, choose the place ([`placement`]:
 //! the box has settled while the arm was away), turn it into the chosen resting pose if that
 //! differs from the table's (a modelled regrasp, [`REGRASP_TIME`]), carry it on an arc around the
 //! base to above the place, lower, release, and leave it to settle while the arm fetches the next.
@@ -12,8 +12,8 @@
 //! knocked out onto the table, where the arm reaches it, is picked again (once; not at the place
 //! it fell from) as the order loop asks for it. At the end the arm goes home and the box
 //! settles for [`EpisodeConfig::final_settle`] seconds; then every object's final pose, whether it
-//! is in the box and below the rim ([`placement::BoxFit`]), and the peak load measured on each
-//! fragile object below it ([`crate::loads`]) are reported.
+//! is in the box and below the rim ([`BoxFit`]), and the peak load measured on each
+//! fragile object below it ([`cell_world::loads`]) are reported.
 //!
 //! The order fails (with the reason) when an item is unknown or not on the table, when the planner
 //! fails, when what is left fits nowhere (box full), or when the arm cannot follow a path
@@ -21,16 +21,17 @@
 //! Same config, items and planner answers give bitwise-identical results (the placement's physics
 //! checks run in copies of the world, on this thread).
 
-use crate::cell::{Cell, CellConfig, CellError};
-use crate::convert::{self, FramePose};
-use crate::grasp;
-use crate::loads::{self, FragileLoad, LoadMonitor};
-use crate::motion::{self, Move, PathKind, Speeds};
 use crate::next_object::NextObject;
-use crate::orient;
-use crate::placement::{self, PlaceParams, Placement, Placer, Search};
 use crate::sequencing::{self, Attempt, Packer};
+use arm_motion::grasp;
+use arm_motion::motion::{self, Move, PathKind, Speeds};
 use catalog::Catalog;
+use cell_world::box_fit::{self, BoxFit};
+use cell_world::cell::{Cell, CellConfig, CellError};
+use cell_world::convert::{self, FramePose};
+use cell_world::loads::{self, FragileLoad, LoadMonitor};
+use cell_world::touch;
+use placement::{self, orient, PlaceParams, Placement, Placer, Search};
 use rapier3d::math::{Pose, Real, Rotation, Vector};
 use rapier3d::prelude::{ColliderHandle, ImpulseJointHandle, RigidBodyType};
 
@@ -488,7 +489,7 @@ impl<'a> Run<'a> {
         );
         still
             && on_table
-            && !placement::box_fit(&self.cell, j).within_walls
+            && !box_fit::box_fit(&self.cell, j).within_walls
             && orient::graspable(o, self.lying(j).1)
             && motion::reaches(&self.cell, top)
     }
@@ -519,7 +520,7 @@ impl<'a> Run<'a> {
         let max = self.config.place.max_above_rim;
         let cell = &self.cell;
         note_leavers(cell, &self.placed, &mut self.failure, final_settle, |j| {
-            !placement::in_box(cell, j, max)
+            !box_fit::in_box(cell, j, max)
         });
     }
 
@@ -653,7 +654,7 @@ impl<'a> Run<'a> {
             let moved: Vec<String> = self
                 .placed
                 .iter()
-                .filter(|&&j| !placement::in_box(&self.cell, j, self.config.place.max_above_rim))
+                .filter(|&&j| !box_fit::in_box(&self.cell, j, self.config.place.max_above_rim))
                 .map(|&j| self.cell.objects[j].id.clone())
                 .collect();
             log::debug!(
@@ -742,7 +743,7 @@ impl<'a> Run<'a> {
             here = motion::tcp_pose(&self.cell);
         }
         grasp::release(&mut self.cell, i, joint);
-        grasp::set_touches_nothing(&mut self.cell, i);
+        touch::set_touches_nothing(&mut self.cell, i);
         let body = self.cell.objects[i].body;
         self.cell.world.bodies[body].set_body_type(RigidBodyType::KinematicPositionBased, true);
         let n = ((REGRASP_TIME / self.cell.dt).ceil() as usize).max(1);
@@ -809,7 +810,7 @@ impl<'a> Run<'a> {
 /// Notes why each object of `placed` that `gone` says has left the box has left it, unless that
 /// is noted already: the last one placed fell out at its own placement, the others were pushed
 /// out while packing it, or all in the final settle.
-pub(crate) fn note_leavers(
+pub fn note_leavers(
     cell: &Cell,
     placed: &[usize],
     failure: &mut [Option<String>],
@@ -835,15 +836,15 @@ pub(crate) fn note_leavers(
 
 /// How object `i` ended, as the bench and the executor count it: in the box only if `placed`;
 /// when it is not, `failure` (given where it is against the box) says why.
-pub(crate) fn object_outcome(
+pub fn object_outcome(
     cell: &Cell,
     monitor: &LoadMonitor,
     i: usize,
     placed: bool,
     max_above_rim: f64,
-    failure: impl FnOnce(&placement::BoxFit) -> Option<String>,
+    failure: impl FnOnce(&BoxFit) -> Option<String>,
 ) -> ObjectOutcome {
-    let fit = placement::box_fit(cell, i);
+    let fit = box_fit::box_fit(cell, i);
     let in_box = placed && fit.in_box(max_above_rim);
     ObjectOutcome {
         object: cell.objects[i].id.clone(),
@@ -1131,7 +1132,7 @@ mod tests {
         // Put the only object far out of reach on the table.
         let catalog = Catalog::builtin();
         let mut config = EpisodeConfig::default();
-        config.cell.layout = crate::cell::Layout::Given(vec![([0.85, 0.45], 0.0)]);
+        config.cell.layout = cell_world::cell::Layout::Given(vec![([0.85, 0.45], 0.0)]);
         let items = names(&["007 tuna fish can"]);
         let out = run_order(
             &config,
@@ -1225,19 +1226,29 @@ mod scene_tests {
             return;
         };
         let catalog = Catalog::builtin();
-        let table = crate::scene::SceneTable::load(&dir.join("p11_s1"), &catalog).expect("p11_s1");
+        let table =
+            cell_world::scene::SceneTable::load(&dir.join("p11_s1"), &catalog).expect("p11_s1");
         let items = table.items();
         assert_eq!(items.len(), 14);
         let mut config = EpisodeConfig::default();
         config.cell.layout = table.layout_for(&items, &catalog).expect("its own table");
         // The objects' real shapes, as the cell test and the bench pack the scenes.
         config.cell.mesh_dir = boxed::dataset::default_meshes_dir();
-        let model = sequence::Model::builtin();
-        let mut planner = crate::policy::ModelPlanner {
-            model: &model,
-            method: "choice_medoid".into(),
+        // The planner node's own library, as the cell plans: the published sequence,
+        // re-planned only after a deviation.
+        let state = tempfile::tempdir().expect("a temporary folder");
+        let (store, _) = planner::store::OrderStore::open(state.path()).expect("a store");
+        let method = "choice_medoid".parse().expect("a method");
+        let mut cell_planner = planner::Planner::new(sequence::Model::builtin(), method, store);
+        let order = packing_msgs::msg::Order {
+            order_id: "p11_s1".into(),
             items: items.clone(),
-            careful: Some(&catalog),
+            ..Default::default()
+        };
+        cell_planner.plan_order(&order).expect("planned");
+        let mut planner = crate::next_object::Service {
+            order_id: "p11_s1".into(),
+            call: |r: &packing_msgs::srv::NextObjectRequest| Ok(cell_planner.next_object(r)),
         };
         let out = run_order(
             &config,

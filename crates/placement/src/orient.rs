@@ -18,9 +18,9 @@
 //! [`crate::grasp::plan`] does), which must be at most [`MAX_JAW`]. A pose other than the table's
 //! needs a regrasp (see `episode`).
 
-use crate::cell::CellObject;
-use crate::motion::FINGER_MAX;
 use catalog::Shape;
+use cell_world::cell::CellObject;
+use cell_world::reach::FINGER_MAX;
 use rapier3d::math::{Pose, Real, Rotation};
 use std::f32::consts::{FRAC_PI_2, PI};
 
@@ -140,8 +140,8 @@ pub fn rotation(rest: Rotation, yaw: f64) -> Rotation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cell::{Cell, CellConfig};
     use catalog::Catalog;
+    use cell_world::cell::{Cell, CellConfig};
 
     fn cell(items: &[&str]) -> Cell {
         let items: Vec<String> = items.iter().map(|s| s.to_string()).collect();

@@ -3,9 +3,9 @@
 //! 5 mm grid, so that the object's resting height at a grid position is the largest difference
 //! between the two over its footprint.
 
-use super::CELL;
-use crate::cell::Cell;
 use crate::orient;
+use crate::search::CELL;
+use cell_world::cell::Cell;
 use rapier3d::math::{Pose, Real, Rotation, Vector};
 use rapier3d::parry::bounding_volume::Aabb;
 use rapier3d::parry::query::Ray;

@@ -8,66 +8,18 @@
 //! arm's base axis (transfers), so the wrist never sweeps over the base, with a smooth
 //! (zero-velocity ends) time law.
 
-use crate::cell::Cell;
-use crate::convert;
+use cell_world::cell::Cell;
+use cell_world::convert;
+pub use cell_world::reach::{
+    at_radius, cylindrical, max_tool_down_z, radius, reaches, tool_down, FINGER_MAX, NEAREST,
+};
 use rapier3d::dynamics::InverseKinematicsOption;
-use rapier3d::math::{Pose, Real, Rotation, Vector};
+use rapier3d::math::{Pose, Real, Vector};
 use rapier3d::prelude::JointAxesMask;
 
 /// Joint seed for the home pose: upper arm up, forearm forward, wrist turned so the tool points
 /// down (wrist 2 at -pi/2 keeps the wrist away from its singularity).
 pub const HOME_SEED: [f64; 6] = [0.0, 0.0, 1.9, -0.33, -std::f64::consts::FRAC_PI_2, 0.0];
-/// Widest finger opening (m, each finger; the URDF limit).
-pub const FINGER_MAX: f64 = 0.075;
-
-/// Tool orientation pointing straight down with the jaws closing along `yaw` + 90 degrees
-/// (tool y axis at bearing `yaw` + pi/2 ... i.e. the jaw line is perpendicular to `yaw`).
-pub fn tool_down(yaw: f64) -> Rotation {
-    Rotation::from_rotation_z(yaw as Real) * Rotation::from_rotation_x(std::f32::consts::PI)
-}
-
-/// The arm's reach with the tool pointing down, from `urdf/arm.urdf` (UR5 link lengths): the
-/// shoulder's height over the base, the wrist's sideways offset from the arm's plane, how far the
-/// first wrist joint is above the TCP, and the longest shoulder-to-wrist distance (upper arm plus
-/// forearm, less 2 cm so the elbow is never straight).
-const SHOULDER_Z: f64 = 0.089159;
-const WRIST_OFFSET: f64 = 0.13585 - 0.1197 + 0.093;
-const WRIST_ABOVE_TCP: f64 = 0.09465 + 0.0823 + 0.14;
-const REACH: f64 = 0.425 + 0.39225 - 0.02;
-
-/// Highest world z the TCP reaches pointing down at horizontal distance `r` (m) from the base
-/// axis; `None` when out of reach at any height.
-pub fn max_tool_down_z(cell: &Cell, r: f64) -> Option<f64> {
-    let planar = r * r - WRIST_OFFSET * WRIST_OFFSET;
-    let rise = REACH * REACH - planar.max(0.0);
-    (rise >= 0.0)
-        .then(|| cell.arm.mount.translation.z as f64 + SHOULDER_Z + rise.sqrt() - WRIST_ABOVE_TCP)
-}
-
-/// Horizontal distance (m) of world position `p` from the base axis.
-pub fn radius(cell: &Cell, p: Vector) -> f64 {
-    cylindrical(p, cell.arm.mount.translation).0
-}
-
-/// True when the TCP can point down at world position `p`.
-pub fn reaches(cell: &Cell, p: Vector) -> bool {
-    max_tool_down_z(cell, radius(cell, p)).is_some_and(|z| p.z as f64 <= z)
-}
-
-/// Nearest (m) the TCP is drawn in to the base axis (to reach higher).
-pub const NEAREST: f64 = 0.28;
-
-/// The point at horizontal distance `r` from the vertical axis through `axis`, on `p`'s bearing,
-/// at height `z`.
-pub fn at_radius(axis: Vector, p: Vector, r: f64, z: Real) -> Vector {
-    let (_, a, _) = cylindrical(p, axis);
-    Vector::new(
-        axis.x + (r * a.cos()) as Real,
-        axis.y + (r * a.sin()) as Real,
-        z,
-    )
-}
-
 /// What a transfer arc round the base passes over: the bearing and radius (around the base
 /// axis), horizontal half size and top (world z) of every object but the held one, and the held
 /// one's half size.
@@ -213,16 +165,6 @@ impl Move {
         };
         Pose::from_parts(translation, rotation)
     }
-}
-
-/// Radius, bearing and height of `p` around the vertical axis through `axis`.
-fn cylindrical(p: Vector, axis: Vector) -> (f64, f64, f64) {
-    let d = p - axis;
-    (
-        ((d.x * d.x + d.y * d.y) as f64).sqrt(),
-        (d.y as f64).atan2(d.x as f64),
-        p.z as f64,
-    )
 }
 
 fn wrap(a: f64) -> f64 {
@@ -371,7 +313,7 @@ pub fn track(cell: &mut Cell, target: &Pose, finger: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cell::CellConfig;
+    use cell_world::cell::CellConfig;
 
     #[test]
     fn a_transfer_arc_passes_over_what_stands_between_its_ends_and_not_beside() {

@@ -6,9 +6,10 @@
 //! copy runs `settle` seconds of simulated time. The episode's own world is not touched, and the
 //! copy is stepped on this thread, so the check is as deterministic as the episode.
 
-use super::{box_fit, PlaceParams};
-use crate::cell::Cell;
-use crate::{grasp, loads};
+use crate::search::PlaceParams;
+use cell_world::box_fit::box_fit;
+use cell_world::cell::Cell;
+use cell_world::{loads, touch};
 use rapier3d::math::{Pose, Vector};
 
 /// What happened to a dropped object.
@@ -61,7 +62,7 @@ pub fn drop_test(
     fork.world
         .impulse_joints
         .remove_joints_attached_to_rigid_body(body);
-    grasp::set_touches_static(&mut fork, obj, true);
+    touch::set_touches_static(&mut fork, obj, true);
     {
         let b = &mut fork.world.bodies[body];
         b.set_position(*pose, true);
@@ -125,8 +126,8 @@ pub fn drop_test(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cell::{Cell, CellConfig};
-    use crate::placement::CLEARANCE;
+    use crate::search::CLEARANCE;
+    use cell_world::cell::{Cell, CellConfig};
 
     /// Object `i`'s pose resting in the box at box (x, y) with its lowest point at height z.
     fn resting(c: &Cell, i: usize, x: f32, y: f32, z: f32) -> Pose {

@@ -19,7 +19,7 @@ pub struct CellObject {
     pub shape_local: Pose,
     /// Orientation (before yaw) relative to the catalog's upright: on the table the catalog's
     /// upright, as objects stood on BoxED's tables; in the box the resting pose the placement chose
-    /// (see [`crate::orient`]).
+    /// (see `placement::orient`).
     pub rest: Rotation,
     /// True when the shape is a hull from a mesh.
     pub from_mesh: bool,

@@ -7,7 +7,7 @@
 //! a free body at rest; the world runs [`RUN_AFTER_RELEASE`] before the next release, then settles
 //! like an episode ([`EpisodeConfig::final_settle`]). Objects the person never placed stay on
 //! the table. The result is an [`EpisodeOutcome`], so it is counted like every other policy: in
-//! the box and below the rim by [`placement::box_fit`], the peak loads on fragile objects by
+//! the box and below the rim by [`cell_world::box_fit`], the peak loads on fragile objects by
 //! [`LoadMonitor`], and why an object is not in the box.
 //!
 //! **The release pose.** The position is `placeTranslation` in BoxED's box frame
@@ -25,17 +25,17 @@
 //! (0.3446 x 0.227 x 0.1646 against 0.346 x 0.228 x 0.165); positions are not scaled.
 //!
 //! **Object frame.** Our body frame is the centre of the catalog's upright bounding box, axes as
-//! the mesh file's (a Y-up file turned z-up, [`crate::cell::y_up`]); Unity's object frame is the
+//! the mesh file's (a Y-up file turned z-up, [`cell_world::cell::y_up`]); Unity's object frame is the
 //! mesh file's origin, with x mirrored (Unity's OBJ import turns the right-handed file
 //! left-handed by negating x). So a Unity rotation `R` is our body rotation
 //! `(C R C^T) (C F M^T)` ([`body_axes`]: `C` the Unity-to-ROS axes, `F` the x mirror, `M` the file-to-body
 //! axes), and the body centre is the pivot minus that rotation applied to the pivot's place in
-//! the body ([`crate::cell::mesh_origin_in_body`]). Checked on the data: with this map every mesh
+//! the body ([`cell_world::cell::mesh_origin_in_body`]). Checked on the data: with this map every mesh
 //! object's lowest point on the initial tables is at 0.700-0.707 m (mirroring z instead: 0.50-0.78 m, 5th to 95th percentile),
 //! and 94.2% of the 3826 released mesh objects lie within the box walls (1 cm tolerance) at
 //! release, against 49.2% when the pivot is taken as the bounding-box centre (the mesh origins lie up
 //! to 12 cm off it). With the x mirror on another axis: 64.1% (y), 39.7% (z). The toothbrush and
-//! the toothpaste share one Y-up model ([`crate::cell::TOOTH_MODEL`]); each one's pivot is that
+//! the toothpaste share one Y-up model ([`cell_world::cell::TOOTH_MODEL`]); each one's pivot is that
 //! model's origin, placed by the bounding box of its own faces. The egg carton has no model:
 //! Y-up as Unity's own models, its pivot fitted on the data ([`EGG_CARTON_PIVOT`]). Without a
 //! mesh folder an object's pivot is taken over its body centre, at the height its table pose
@@ -48,14 +48,15 @@
 //! (the README has the figures). Same inputs give bitwise the
 //! same poses (one thread, no randomness); bad data gives a [`ReplayError`], never a panic.
 
-use crate::cell::{self, Cell};
-use crate::convert::{self, FramePose};
-use crate::episode::{self, EpisodeConfig, EpisodeOutcome, ObjectOutcome, OrderOutcome};
-use crate::loads::LoadMonitor;
-use crate::{motion, placement};
+use arm_episode::episode::{self, EpisodeConfig, EpisodeOutcome, ObjectOutcome, OrderOutcome};
+use arm_motion::motion;
 use boxed::dataset::{self, Scene};
 use boxed::frame::{self, Matrix, Rigid};
 use catalog::Catalog;
+use cell_world::box_fit;
+use cell_world::cell::{self, Cell};
+use cell_world::convert::{self, FramePose};
+use cell_world::loads::LoadMonitor;
 use rapier3d::math::{Pose, Real, Rotation, Vector};
 use std::path::Path;
 
@@ -114,7 +115,7 @@ pub struct Replay {
 }
 
 /// Replays scene `scene` in a cell built from `config.cell` with `items` (the scene's table
-/// objects, as [`crate::scene::SceneTable::items`] gives them) on the table. `mesh_dir`: the
+/// objects, as [`cell_world::scene::SceneTable::items`] gives them) on the table. `mesh_dir`: the
 /// BoxED meshes, for the pivots (whether or not the cell's shapes are hulls).
 pub fn replay_scene(
     config: &EpisodeConfig,
@@ -372,7 +373,7 @@ impl Replayer {
     fn note_leavers(&mut self, final_settle: bool) {
         let cell = &self.cell;
         episode::note_leavers(cell, &self.placed, &mut self.failure, final_settle, |j| {
-            !placement::box_fit(cell, j).inside()
+            !box_fit::box_fit(cell, j).inside()
         });
     }
 
@@ -422,8 +423,8 @@ pub fn body_rotation(name: &str, unity: &dataset::Pose) -> Rotation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::SceneTable;
     use boxed::dataset::{InitialObject, Placement, Pose as UnityPose};
+    use cell_world::scene::SceneTable;
 
     const IDENTITY: Matrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     /// The sugar box's rotation on BoxED's tables (upright).

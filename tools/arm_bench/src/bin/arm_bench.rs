@@ -10,20 +10,20 @@
 //!    order, laid out as on its table (mapped into the arm's reach); `--json` prints these figures
 //!    as one JSON object on stdout (the tables go to stderr then). Policy `people_order` packs each
 //!    scene's own order with our placer; `people` is no packing at all but the person's own
-//!    placements replayed in our box ([`arm_sim::replay`]), the anchor the others are measured
+//!    placements replayed in our box ([`arm_bench::replay`]), the anchor the others are measured
 //!    against.
 //!
 //! Orders are packed on `--jobs` threads (default 2), one world each; every order's result is the
 //! same as when packed alone, so the figures do not depend on the number of threads.
 //!
-//! `cargo run --release -p arm_sim --bin arm_bench -- --help`
+//! `cargo run --release -p arm_bench --bin arm_bench -- --help`
 
-use arm_sim::cell::Layout;
-use arm_sim::episode::{run_order, EpisodeConfig, EpisodeOutcome, NoObserver, OrderOutcome};
-use arm_sim::policy;
-use arm_sim::replay::{self, Release};
-use arm_sim::scene::SceneTable;
+use arm_bench::replay::{self, Release};
+use arm_episode::episode::{run_order, EpisodeConfig, EpisodeOutcome, NoObserver, OrderOutcome};
+use arm_episode::policy;
 use catalog::Catalog;
+use cell_world::cell::Layout;
+use cell_world::scene::SceneTable;
 use clap::Parser;
 use rand::{seq::SliceRandom, Rng, SeedableRng};
 use std::path::{Path, PathBuf};
@@ -44,7 +44,8 @@ struct Args {
     orders: usize,
     /// Order policies to compare: random; heuristic (large first, fragile last); beam3 (the
     /// paper's, from the `sequence` crate's built-in model); planner (the planner's default,
-    /// choice_medoid, from the same model); both asked after every placement like /next_object;
+    /// choice_medoid, from the same model); both planned by the planner node's own library and asked
+    /// after every placement as /next_object is;
     /// people_order (each BoxED scene's own order, packed by our placer, scenes only); people
     /// (each scene's own placements replayed in our box, no arm, scenes only).
     #[arg(
@@ -106,10 +107,10 @@ struct Args {
     #[arg(long)]
     no_repick: bool,
     /// Simulated settling time (s) of a drop test.
-    #[arg(long, default_value_t = arm_sim::placement::PlaceParams::default().settle)]
+    #[arg(long, default_value_t = placement::PlaceParams::default().settle)]
     settle: f64,
     /// Most drop tests a placement makes.
-    #[arg(long, default_value_t = arm_sim::placement::PlaceParams::default().verify_budget)]
+    #[arg(long, default_value_t = placement::PlaceParams::default().verify_budget)]
     drops: usize,
     /// No lookahead: the best candidates in score order only, even where one takes the last
     /// place of an object still on the table.
@@ -143,7 +144,9 @@ struct StderrLog;
 
 impl log::Log for StderrLog {
     fn enabled(&self, metadata: &log::Metadata) -> bool {
-        metadata.target().starts_with("arm_sim")
+        ["arm_episode", "placement", "arm_motion", "cell_world"]
+            .iter()
+            .any(|t| metadata.target().starts_with(t))
     }
     fn log(&self, record: &log::Record) {
         if self.enabled(record.metadata()) {
@@ -187,7 +190,7 @@ fn main() -> anyhow::Result<()> {
         .map_err(anyhow::Error::msg)?;
 
     if !args.skip_speed {
-        let items = arm_sim::policy::twenty_small_items();
+        let items = arm_episode::policy::twenty_small_items();
         say!(args, "== 20-object episode at {} Hz ==", args.rate);
         let prim = timed_episode(&config, &catalog, &items);
         report_speed(&args, "primitives", &prim);
@@ -378,23 +381,28 @@ fn pack_one(
                 .map_err(|e| e.to_string()),
         );
     }
-    let mut planner: Box<dyn arm_sim::NextObject + '_> = match name {
+    let planner_of_order: Option<arm_bench::CellPlanner>;
+    let mut planner: Box<dyn arm_episode::NextObject + '_> = match name {
         "random" => Box::new(policy::scripted(policy::random(
             items,
             args.seed.wrapping_mul(31).wrapping_add(k as u64),
         ))),
         "heuristic" => Box::new(policy::scripted(policy::heuristic(catalog, items))),
-        "beam3" | "planner" => Box::new(policy::ModelPlanner {
-            model: model?,
-            method: if name == "beam3" {
+        "beam3" | "planner" => {
+            let method = if name == "beam3" {
                 "beam3"
             } else {
                 "choice_medoid"
+            };
+            match arm_bench::CellPlanner::new(model?, method, !args.careless, &order.id, items) {
+                Ok(cell) => {
+                    planner_of_order = Some(cell);
+                    let cell = planner_of_order.as_ref()?;
+                    Box::new(cell.asked(&order.id))
+                }
+                Err(e) => return Some(Err(format!("cannot plan {}: {e:#}", order.id))),
             }
-            .to_string(),
-            items: items.clone(),
-            careful: (!args.careless).then_some(catalog),
-        }),
+        }
         "people_order" => Box::new(policy::scripted(order.people.clone()?)),
         _ => return None,
     };
@@ -640,7 +648,7 @@ struct Stats {
     /// Sum of the bounding volumes (m^3) of the objects that ended in the box.
     volume_in_box: f64,
     reasons: Vec<String>,
-    /// Objects not in the box per cause ([`arm_sim::episode::ObjectOutcome::failure`]), and per
+    /// Objects not in the box per cause ([`arm_episode::episode::ObjectOutcome::failure`]), and per
     /// (object name, cause).
     causes: Vec<(String, usize)>,
     by_object: Vec<((String, String), usize)>,
@@ -719,12 +727,12 @@ impl Stats {
 /// Physics step time (s) with the arm and 20 objects dropped in a heap into the box: 10 s at the
 /// configured rate, timing `world.step()` alone. Returns it and how many objects rest in the box.
 fn pile_step_time(config: &EpisodeConfig, catalog: &Catalog, items: &[String]) -> (f64, usize) {
-    use arm_sim::cell::Cell;
+    use cell_world::cell::Cell;
     use rapier3d::math::{Pose, Real, Vector};
     let mut cfg = config.cell.clone();
     cfg.layout = Layout::Auto;
     let mut cell = Cell::new(&cfg, catalog, items).expect("the bench items fit on the table");
-    arm_sim::motion::go_home(&mut cell);
+    arm_motion::motion::go_home(&mut cell);
     let b = cell.box_frame.translation;
     for i in 0..cell.objects.len() {
         let (col, row, layer) = (i % 3, (i / 3) % 2, i / 6);
@@ -743,7 +751,7 @@ fn pile_step_time(config: &EpisodeConfig, catalog: &Catalog, items: &[String]) -
     }
     let per_step = start.elapsed().as_secs_f64() / steps as f64;
     let in_box = (0..cell.objects.len())
-        .filter(|&i| arm_sim::placement::in_box(&cell, i, config.place.max_above_rim))
+        .filter(|&i| cell_world::box_fit::in_box(&cell, i, config.place.max_above_rim))
         .count();
     (per_step, in_box)
 }

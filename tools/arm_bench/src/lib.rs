@@ -1,0 +1,62 @@
+//! What the arm bench needs besides the cell's own libraries: the planner node's own library
+//! with one order planned ([`CellPlanner`]), and people's own placements of a BoxED scene
+//! replayed in our box, counted as an episode ([`replay`]).
+
+pub mod replay;
+
+use packing_msgs::msg::Order;
+use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};
+
+/// The planner node's own library with one order planned, as the node plans it (the published
+/// sequence, careful unless told otherwise), so `/next_object` answers here as in the cell: the
+/// sequence while execution follows it, re-planned after a deviation.
+pub struct CellPlanner {
+    planner: planner::Planner,
+    /// The planner's state folder, removed with it.
+    _state: tempfile::TempDir,
+}
+
+impl CellPlanner {
+    /// Order `order_id` of `items` planned by `method` (`choice_medoid`, the node's default;
+    /// `beam3`, the paper's) with the node's default beam width and chunk length.
+    pub fn new(
+        model: &sequence::Model,
+        method: &str,
+        careful: bool,
+        order_id: &str,
+        items: &[String],
+    ) -> anyhow::Result<CellPlanner> {
+        let state = tempfile::tempdir()?;
+        let (store, _) = planner::store::OrderStore::open(state.path())?;
+        let mut planner = planner::Planner::new(model.clone(), method.parse()?, store);
+        planner.configure(method.parse()?, 5, 3, careful);
+        let order = Order {
+            order_id: order_id.to_string(),
+            items: items.to_vec(),
+            ..Default::default()
+        };
+        planner.plan_order(&order)?;
+        Ok(CellPlanner {
+            planner,
+            _state: state,
+        })
+    }
+
+    /// The planner's answer, as `/next_object` gives it.
+    pub fn next_object(&self, request: &NextObjectRequest) -> NextObjectResponse {
+        self.planner.next_object(request)
+    }
+
+    /// Asks this planner before every pick of its order, as the node's executor asks.
+    pub fn asked(
+        &self,
+        order_id: &str,
+    ) -> arm_episode::next_object::Service<
+        impl FnMut(&NextObjectRequest) -> Result<NextObjectResponse, String> + '_,
+    > {
+        arm_episode::next_object::Service {
+            order_id: order_id.to_string(),
+            call: move |r: &NextObjectRequest| Ok(self.next_object(r)),
+        }
+    }
+}
