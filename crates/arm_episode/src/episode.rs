@@ -22,6 +22,7 @@
 //! checks run in copies of the world, on this thread).
 
 use crate::next_object::NextObject;
+use crate::place::{self, PlaceObject};
 use crate::sequencing::{self, Attempt, Packer};
 use arm_motion::grasp;
 use arm_motion::motion::{self, Move, PathKind, Speeds};
@@ -31,15 +32,12 @@ use cell_world::cell::{Cell, CellConfig, CellError};
 use cell_world::convert::{self, FramePose};
 use cell_world::loads::{self, FragileLoad, LoadMonitor};
 use cell_world::touch;
-use placement::{self, orient, PlaceParams, Placement, Placer, Search};
+use placement::service::{resting_rotation, NoRoom, Place, Placer};
+use placement::{self, orient, PlaceParams};
 use rapier3d::math::{Pose, Real, Rotation, Vector};
 use rapier3d::prelude::{ColliderHandle, ImpulseJointHandle, RigidBodyType};
 
-/// Distance (m) from the base axis at which the arm turns round the base between the table and
-/// the box: in front of the base the table is kept free, the arm reaches high, and the wrist
-/// stays clear of the base axis (nearer in, some tool yaws put it there and the IK loses the
-/// path).
-pub const TURN_RADIUS: f64 = 0.36;
+pub use cell_world::reach::TURN_RADIUS;
 
 /// What shapes an episode.
 #[derive(Debug, Clone)]
@@ -182,13 +180,38 @@ impl Observer for NoObserver {
 
 /// Runs one order. `items` are the order's objects (catalog names, or what people type; repeat for
 /// copies); they are laid out on the table. `next_object` gets the names placed so far and answers
-/// the next name (and its remaining plan), `None` when done, or an error.
+/// the next name (and its remaining plan), `None` when done, or an error. The placer library
+/// answers in-process where each object goes ([`run_order_placing`] takes another placer).
 pub fn run_order(
     config: &EpisodeConfig,
     catalog: &Catalog,
     order_id: &str,
     items: &[String],
     next_object: &mut dyn NextObject,
+    observer: &mut dyn Observer,
+) -> EpisodeOutcome {
+    match Placer::new(catalog.clone(), config.cell.clone(), config.place.clone()) {
+        Ok(mut placer) => run_order_placing(
+            config,
+            catalog,
+            order_id,
+            items,
+            next_object,
+            &mut placer,
+            observer,
+        ),
+        Err(e) => failed(order_id, format!("cannot build the placer: {e}")),
+    }
+}
+
+/// [`run_order`] with `placer` answering where each object goes.
+pub fn run_order_placing(
+    config: &EpisodeConfig,
+    catalog: &Catalog,
+    order_id: &str,
+    items: &[String],
+    next_object: &mut dyn NextObject,
+    placer: &mut dyn PlaceObject,
     observer: &mut dyn Observer,
 ) -> EpisodeOutcome {
     let cell = match Cell::new(&config.cell, catalog, items) {
@@ -198,23 +221,64 @@ pub fn run_order(
                 CellError::UnknownObject(_) | CellError::TableFull(_) => e.to_string(),
                 _ => format!("cannot build the cell: {e}"),
             };
-            return EpisodeOutcome {
-                order_id: order_id.to_string(),
-                outcome: OrderOutcome::Failed(reason),
-                objects: Vec::new(),
-                fragile: Vec::new(),
-                sim_time: 0.0,
-                steps: 0,
-            };
+            return failed(order_id, reason);
         }
     };
-    let mut run = Run::new(config, cell, observer);
+    let mut run = Run::new(config, cell, placer, observer);
     let mut placed = Vec::new();
     let outcome = match sequencing::pack(&mut run, next_object, catalog, &mut placed) {
         Ok(()) => OrderOutcome::Done,
         Err(reason) => OrderOutcome::Failed(reason),
     };
     run.finish(order_id, outcome)
+}
+
+/// An order that failed before anything moved.
+fn failed(order_id: &str, reason: String) -> EpisodeOutcome {
+    EpisodeOutcome {
+        order_id: order_id.to_string(),
+        outcome: OrderOutcome::Failed(reason),
+        objects: Vec::new(),
+        fragile: Vec::new(),
+        sim_time: 0.0,
+        steps: 0,
+    }
+}
+
+/// What the episode takes from the placer's answer (world frame).
+#[derive(Debug, Clone)]
+struct Chosen {
+    /// Body pose at release.
+    pose: Pose,
+    /// Resting pose before the yaw, and the yaw in the box frame.
+    rest: Rotation,
+    yaw: f64,
+    turned: bool,
+    carry_bottom: f64,
+    top_above_rim: f64,
+    /// Cell indices of the objects whose last place it takes (see [`Place::displaces`]).
+    displaces: Vec<usize>,
+    drop: Option<placement::service::DropSeen>,
+}
+
+impl Chosen {
+    /// `place` of a request made in the world frame whose objects to come are `to_come`.
+    fn of(place: &Place, to_come: &[usize]) -> Chosen {
+        Chosen {
+            pose: convert::pose(&place.release),
+            rest: resting_rotation(place),
+            yaw: place.yaw,
+            turned: place.regrasp,
+            carry_bottom: place.carry_bottom,
+            top_above_rim: place.top_above_rim,
+            displaces: place
+                .displaces
+                .iter()
+                .filter_map(|&k| to_come.get(k).copied())
+                .collect(),
+            drop: place.drop,
+        }
+    }
 }
 
 /// Simulated time (s) charged for a regrasp: turning an object into another resting pose. The
@@ -232,13 +296,14 @@ struct Run<'a> {
     joint_names: Vec<String>,
     /// Objects placed, in order (cell indices).
     placed: Vec<usize>,
-    book: placement::LoadBook,
     finger: f64,
     /// The object held and its pose in the TCP frame.
     held: Option<(usize, Pose)>,
     /// Objects packed in another resting pose than on the table.
     turned: Vec<usize>,
-    placer: Placer,
+    placer: &'a mut dyn PlaceObject,
+    /// Release poses (world) each object fell out of the box from.
+    fell_from: Vec<(usize, Pose)>,
     /// Why each object is not in the box, once known (see [`ObjectOutcome::failure`]).
     failure: Vec<Option<String>>,
     /// Objects picked again after they fell out of the box (once each at most).
@@ -250,7 +315,12 @@ struct Run<'a> {
 }
 
 impl<'a> Run<'a> {
-    fn new(config: &'a EpisodeConfig, mut cell: Cell, observer: &'a mut dyn Observer) -> Run<'a> {
+    fn new(
+        config: &'a EpisodeConfig,
+        mut cell: Cell,
+        placer: &'a mut dyn PlaceObject,
+        observer: &'a mut dyn Observer,
+    ) -> Run<'a> {
         motion::go_home(&mut cell);
         let n = cell.objects.len();
         let monitor = LoadMonitor::new(&cell);
@@ -263,11 +333,11 @@ impl<'a> Run<'a> {
             next_observe: 0.0,
             joint_names,
             placed: Vec::new(),
-            book: placement::LoadBook::default(),
             finger: 0.04,
             held: None,
             turned: Vec::new(),
-            placer: Placer::new(config.place.clone()),
+            placer,
+            fell_from: Vec::new(),
             failure: vec![None; n],
             repicked: Vec::new(),
             placed_pose: Vec::new(),
@@ -497,14 +567,7 @@ impl<'a> Run<'a> {
     /// Object `j`'s yaw and resting pose (before yaw) as it lies now: the yaw of its most
     /// nearly horizontal axis.
     fn lying(&self, j: usize) -> (f64, Rotation) {
-        let r = self.cell.object_pose(j).rotation;
-        let axis = [Vector::X, Vector::Y, Vector::Z]
-            .into_iter()
-            .map(|a| r * a)
-            .max_by(|a, b| a.z.abs().total_cmp(&b.z.abs()).reverse())
-            .unwrap_or(Vector::X);
-        let yaw = (axis.y as f64).atan2(axis.x as f64);
-        (yaw, Rotation::from_rotation_z(-yaw as Real) * r)
+        cell_world::cell::yaw_and_rest(self.cell.object_pose(j).rotation)
     }
 
     /// Makes object `j`'s pose as it lies now its table pose, for the next pick.
@@ -531,10 +594,7 @@ impl<'a> Run<'a> {
         let axis = self.cell.arm.mount.translation;
         let id = self.cell.objects[i].id.clone();
         // Room at all? Asked before the arm moves, so an object that fits nowhere costs no motion.
-        if let Err(no) = self
-            .placer
-            .choose(&self.cell, i, &self.placed, &self.book, Search::Any)
-        {
+        if let Err(no) = self.place(i, true)? {
             self.failure[i] = Some(no.cause.label().to_string());
             return Ok(Attempt::NoRoom(no.reason));
         }
@@ -553,10 +613,7 @@ impl<'a> Run<'a> {
         self.move_to(above_pick, PathKind::Line, &id)?;
 
         // Where to? The box has settled while the arm was away.
-        let place = match self
-            .placer
-            .choose(&self.cell, i, &self.placed, &self.book, Search::Best)
-        {
+        let place = match self.place(i, false)? {
             Ok(p) if !may_yield || p.displaces.is_empty() => p,
             result => {
                 // Put it back where it was.
@@ -579,7 +636,7 @@ impl<'a> Run<'a> {
                 });
             }
         };
-        if place.orientation.turned {
+        if place.turned {
             (joint, obj_in_tcp) = self.regrasp(i, joint, &place, lift, &id)?;
             self.turned.push(i);
         }
@@ -647,7 +704,7 @@ impl<'a> Run<'a> {
             held.translation,
             (held.translation - place.pose.translation).length(),
             self.cell.object_pose(i).translation,
-            place.verdict
+            place.drop
         );
         if log::log_enabled!(log::Level::Debug) {
             let now = self.cell.object_pose(i);
@@ -658,19 +715,17 @@ impl<'a> Run<'a> {
                 .map(|&j| self.cell.objects[j].id.clone())
                 .collect();
             log::debug!(
-                "{id} placed at t {:.2}: yaw {:.2} turned {} base {:.3} top {:.3} at {:.3?}, released {:.3?}; out of the box now: {moved:?}",
+                "{id} placed at t {:.2}: yaw {:.2} turned {} top {:+.3} over the rim at {:.3?}, released {:.3?}; out of the box now: {moved:?}",
                 self.cell.time,
-                place.orientation.yaw,
-                place.orientation.turned,
-                place.base,
-                place.top,
+                place.yaw,
+                place.turned,
+                place.top_above_rim,
                 place.pose.translation,
                 now.translation
             );
         }
         self.failure[i] = None;
-        self.cell.objects[i].rest = place.orientation.rest;
-        placement::commit(&mut self.book, &self.cell, i, &place);
+        self.cell.objects[i].rest = place.rest;
         self.placed.push(i);
         self.placed_pose.push(place.pose);
         // Back the way it came: up, then in towards the base, clear of what stands beside the way.
@@ -688,6 +743,24 @@ impl<'a> Run<'a> {
         );
         self.move_to(back, PathKind::Line, "above the box")?;
         Ok(Attempt::Packed)
+    }
+
+    /// Asks the placer where object `i` goes (`quick`: only whether it fits anywhere now).
+    /// `Err`: the placer refused the request or did not answer, and the order ends.
+    fn place(&mut self, i: usize, quick: bool) -> Result<Result<Chosen, NoRoom>, String> {
+        let avoid: Vec<Pose> = self
+            .fell_from
+            .iter()
+            .filter(|(j, _)| *j == i)
+            .map(|&(_, p)| p)
+            .collect();
+        let max = self.config.place.max_above_rim;
+        let (request, to_come) = place::request(&self.cell, i, &self.placed, &avoid, max, quick);
+        let answer = self
+            .placer
+            .place_object(&request)
+            .map_err(|e| format!("placer: {e}"))?;
+        Ok(answer.map(|p| Chosen::of(&p, &to_come)))
     }
 
     /// How far (m) object i's bottom hangs below a TCP at height `tcp_z` holding it as it is now.
@@ -710,15 +783,15 @@ impl<'a> Run<'a> {
         &mut self,
         i: usize,
         joint: ImpulseJointHandle,
-        place: &Placement,
+        place: &Chosen,
         lift: f64,
         id: &str,
     ) -> Result<(ImpulseJointHandle, Pose), String> {
         let tcp = motion::tcp_pose(&self.cell);
-        let world_yaw = convert::yaw(self.cell.box_frame.rotation) + place.orientation.yaw;
+        let world_yaw = convert::yaw(self.cell.box_frame.rotation) + place.yaw;
         let (new_rel, closed) = grasp::hold_in(
             &self.cell.objects[i],
-            place.orientation.rest,
+            place.rest,
             world_yaw,
             grasp::tool_yaw(&tcp),
         );
@@ -892,9 +965,8 @@ impl Packer for Run<'_> {
             );
             self.placed.remove(k);
             let from = self.placed_pose.remove(k);
-            self.placer.fell_from(&self.cell, j, from);
+            self.fell_from.push((j, from));
             self.turned.retain(|&x| x != j);
-            placement::uncommit(&mut self.book, &self.cell, j);
             self.failure[j] = None;
             self.repicked.push(j);
             self.reseat(j);
@@ -1204,90 +1276,5 @@ mod hull_tests {
         assert_eq!(out.outcome, OrderOutcome::Done);
         let outside = out.outside_box();
         assert!(outside.is_empty(), "outside the box: {outside:?}");
-    }
-}
-
-#[cfg(test)]
-mod scene_tests {
-    use super::*;
-
-    /// BoxED scene p11_s1 (14 objects, two bleach cleansers, mustard and cracker box among them),
-    /// laid out as on its table, as mesh hulls (when the meshes are there) and ordered by the
-    /// planner's default method: `complete` asks for
-    /// every object in the box with every bleach cleanser upright, else at least 12 of the 14 in
-    /// the box, the bleach cleansers among them. Skipped with a message when the dataset is
-    /// absent, unless PACKING_REQUIRE_DATASET=1.
-    fn pack_p11_s1(complete: bool) {
-        let Some(dir) = boxed::dataset::shared_for_tests() else {
-            assert!(
-                std::env::var("PACKING_REQUIRE_DATASET").as_deref() != Ok("1"),
-                "PACKING_REQUIRE_DATASET=1 but the BoxED dataset is absent"
-            );
-            return;
-        };
-        let catalog = Catalog::builtin();
-        let table =
-            cell_world::scene::SceneTable::load(&dir.join("p11_s1"), &catalog).expect("p11_s1");
-        let items = table.items();
-        assert_eq!(items.len(), 14);
-        let mut config = EpisodeConfig::default();
-        config.cell.layout = table.layout_for(&items, &catalog).expect("its own table");
-        // The objects' real shapes, as the cell test and the bench pack the scenes.
-        config.cell.mesh_dir = boxed::dataset::default_meshes_dir();
-        // The planner node's own library, as the cell plans: the published sequence,
-        // re-planned only after a deviation.
-        let state = tempfile::tempdir().expect("a temporary folder");
-        let (store, _) = planner::store::OrderStore::open(state.path()).expect("a store");
-        let method = "choice_medoid".parse().expect("a method");
-        let mut cell_planner = planner::Planner::new(sequence::Model::builtin(), method, store);
-        let order = packing_msgs::msg::Order {
-            order_id: "p11_s1".into(),
-            items: items.clone(),
-            ..Default::default()
-        };
-        cell_planner.plan_order(&order).expect("planned");
-        let mut planner = crate::next_object::Service {
-            order_id: "p11_s1".into(),
-            call: |r: &packing_msgs::srv::NextObjectRequest| Ok(cell_planner.next_object(r)),
-        };
-        let out = run_order(
-            &config,
-            &catalog,
-            "p11_s1",
-            &items,
-            &mut planner,
-            &mut NoObserver,
-        );
-        let (in_box, _) = out.in_box_count();
-        if complete {
-            assert_eq!(out.outcome, OrderOutcome::Done, "{:?}", out.outside_box());
-            assert!(out.outside_box().is_empty(), "{:?}", out.outside_box());
-        } else {
-            assert!(in_box >= 12, "{in_box} of 14 in the box: {:?}", out.outcome);
-        }
-        let bleach: Vec<&ObjectOutcome> = out
-            .objects
-            .iter()
-            .filter(|o| o.name == "021 bleach cleanser")
-            .collect();
-        assert_eq!(bleach.len(), 2);
-        for b in bleach {
-            let up = convert::pose(&b.pose).rotation * Vector::Z;
-            assert!(b.in_box, "bleach not in the box: {b:?}");
-            assert!(!complete || up.z.abs() > 0.99, "bleach not upright: {b:?}");
-        }
-    }
-
-    #[test]
-    fn scene_p11_s1_packs_at_least_12_of_14_the_bleach_among_them() {
-        pack_p11_s1(false);
-    }
-
-    /// The target: the order ends DONE, all 14 in the box, both bleach cleansers upright (the
-    /// cracker box stands along the side wall, the two bleach cleansers beside each other at
-    /// the arm's wall).
-    #[test]
-    fn scene_p11_s1_packs_completely_with_the_bleach_upright() {
-        pack_p11_s1(true);
     }
 }

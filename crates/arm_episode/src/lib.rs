@@ -11,10 +11,12 @@
 
 pub mod episode;
 pub mod next_object;
+pub mod place;
 pub mod policy;
 pub mod sequencing;
 
 pub use episode::{
-    run_order, EpisodeConfig, EpisodeOutcome, ObjectOutcome, Observer, OrderOutcome, Snapshot,
+    run_order, run_order_placing, EpisodeConfig, EpisodeOutcome, ObjectOutcome, Observer,
+    OrderOutcome, Snapshot,
 };
 pub use next_object::{NextAnswer, NextObject};

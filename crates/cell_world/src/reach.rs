@@ -44,6 +44,12 @@ pub fn reaches(cell: &Cell, p: Vector) -> bool {
     max_tool_down_z(cell, radius(cell, p)).is_some_and(|z| p.z as f64 <= z)
 }
 
+/// Distance (m) from the base axis at which the arm turns round the base between the table and
+/// the box: in front of the base the table is kept free, the arm reaches high, and the wrist
+/// stays clear of the base axis (nearer in, some tool yaws put it there and the IK loses the
+/// path).
+pub const TURN_RADIUS: f64 = 0.36;
+
 /// Nearest (m) the TCP is drawn in to the base axis (to reach higher).
 pub const NEAREST: f64 = 0.28;
 

@@ -12,7 +12,9 @@ pub mod height_map;
 pub mod load_book;
 pub mod orient;
 pub mod people_faces;
+pub mod rebuild;
 pub mod search;
+pub mod service;
 pub mod verify;
 
 pub use height_map::{HeightMap, Profile, Sample};

@@ -1,6 +1,12 @@
 //! Estimated static loads on the objects in the box, kept across the placements of an episode: a
 //! new object's weight is shared among what it rests on and passed down the support graph.
 
+use cell_world::cell::Cell;
+use cell_world::loads;
+
+/// Gravity (m/s^2) of the cell's world.
+pub const GRAVITY: f64 = 9.81;
+
 /// Estimated static loads, kept across placements of an episode.
 #[derive(Debug, Clone, Default)]
 pub struct LoadBook {
@@ -12,6 +18,32 @@ pub struct LoadBook {
 }
 
 impl LoadBook {
+    /// The loads as the pile carries them now, from the contact forces of the cell's last step:
+    /// each placed object rests on those it pushes down, each carrying the share of the force
+    /// it passes on, and the weight on each is what presses on it from above.
+    pub fn from_contacts(cell: &Cell, placed: &[usize]) -> LoadBook {
+        let mut book = LoadBook::default();
+        for &j in placed {
+            let pushes: Vec<(usize, f64)> = placed
+                .iter()
+                .filter(|&&i| i != j)
+                .map(|&i| (i, loads::downward_force(cell, i, j)))
+                .filter(|&(_, f)| f > 0.01)
+                .collect();
+            let through = cell.objects[j].spec.mass * GRAVITY + loads::load_on(cell, j);
+            let supports = pushes
+                .into_iter()
+                .map(|(i, f)| (i, (f / through.max(1e-9)).min(1.0)))
+                .collect();
+            book.supports.push((j, supports));
+            let load = loads::load_on(cell, j);
+            if load > 0.0 {
+                book.load.push((j, load));
+            }
+        }
+        book
+    }
+
     fn supports_of(&self, i: usize) -> &[(usize, f64)] {
         self.supports
             .iter()

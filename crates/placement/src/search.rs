@@ -509,13 +509,16 @@ impl Placer {
         if self.profiles.len() < cell.objects.len() {
             self.profiles.resize(cell.objects.len(), None);
         }
-        self.profiles[obj].get_or_insert_with(|| {
-            let o = &cell.objects[obj];
-            orient::orientations(o, o.rest)
-                .into_iter()
-                .map(|p| Profile::of(cell, obj, p.rest, p.yaw))
-                .collect()
-        })
+        self.profiles[obj].get_or_insert_with(|| profiles_of(cell, obj))
+    }
+
+    /// Gives object `obj` the profiles [`profiles_of`] makes for it (sampled before, for an
+    /// object of the same shape resting the same way on the table).
+    pub fn set_profiles(&mut self, obj: usize, profiles: Vec<Profile>) {
+        if self.profiles.len() <= obj {
+            self.profiles.resize(obj + 1, None);
+        }
+        self.profiles[obj] = Some(profiles);
     }
 
     /// Chooses where object `obj` goes, given the objects already in the box. `Err` says why
@@ -645,6 +648,16 @@ impl Placer {
             },
         })
     }
+}
+
+/// Object `obj`'s profiles: one per orientation it may be packed in ([`orient::orientations`]
+/// from its resting pose on the table). They depend only on its shape and that resting pose.
+pub fn profiles_of(cell: &Cell, obj: usize) -> Vec<Profile> {
+    let o = &cell.objects[obj];
+    orient::orientations(o, o.rest)
+        .into_iter()
+        .map(|p| Profile::of(cell, obj, p.rest, p.yaw))
+        .collect()
 }
 
 /// Where people put the objects of an order along the box's long side, by tenths of the order
@@ -1103,7 +1116,7 @@ pub fn uncommit(book: &mut LoadBook, cell: &Cell, obj: usize) {
 
 /// Object `obj`'s weight (N).
 fn weight_of(cell: &Cell, obj: usize) -> f64 {
-    cell.objects[obj].spec.mass * 9.81
+    cell.objects[obj].spec.mass * crate::load_book::GRAVITY
 }
 
 /// World body pose with the profile's body origin at box (x, y) and its lowest point at box

@@ -28,6 +28,10 @@ pub struct Verdict {
     pub overload: bool,
     /// It knocked an object that was in the box out of it (a ball off the top of a can).
     pub displaces: bool,
+    /// Its body pose (world) when the test ended: where it is expected to settle.
+    pub settled: Pose,
+    /// The highest peak load on a fragile object in the box, as a share of its limit (0: none).
+    pub peak_share: f64,
 }
 
 impl Verdict {
@@ -120,6 +124,11 @@ pub fn drop_test(
         displaces: in_box_before
             .iter()
             .any(|&i| !box_fit(&fork, i).in_box(params.max_above_rim)),
+        settled: end,
+        peak_share: fragile
+            .iter()
+            .filter_map(|&(f, limit, _)| monitor.peak(&fork, f).map(|p| p.peak_load / limit))
+            .fold(0.0, f64::max),
     }
 }
 

@@ -13,12 +13,12 @@ use arm_episode::episode::{
 };
 use arm_episode::next_object::NextObject;
 use catalog::Catalog;
-use cell_world::cell::tf_frame_id;
 use cell_world::scene::SceneTable;
 use cell_world::FramePose;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::geometry_msgs;
 use packing_msgs::msg::{OrderStatus, PlacementResult};
+use packing_msgs::object_frame_id as tf_frame_id;
 
 /// Executes orders one after another in fresh cells.
 pub struct Executor {

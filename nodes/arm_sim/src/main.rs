@@ -323,7 +323,7 @@ impl NextObject for Planner<'_> {
                 self.timeout.as_secs_f64()
             )),
             Err(e) => Err(format!("/next_object {e}")),
-            Ok(a) => NextAnswer::from_response(a),
+            Ok(a) => arm_sim::planner_call::answer_of(a),
         }
     }
 }

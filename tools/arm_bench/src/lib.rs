@@ -51,10 +51,10 @@ impl CellPlanner {
     pub fn asked(
         &self,
         order_id: &str,
-    ) -> arm_episode::next_object::Service<
+    ) -> arm_sim::planner_call::Service<
         impl FnMut(&NextObjectRequest) -> Result<NextObjectResponse, String> + '_,
     > {
-        arm_episode::next_object::Service {
+        arm_sim::planner_call::Service {
             order_id: order_id.to_string(),
             call: move |r: &NextObjectRequest| Ok(self.next_object(r)),
         }

@@ -24,7 +24,7 @@ pub use mesh::{
     hull_from_mesh, mesh_file, mesh_origin_in_body, tooth_origin_in_body, y_up, TOOTH_MODEL,
     TOOTH_MODEL_SCALE,
 };
-pub use object::CellObject;
+pub use object::{yaw_and_rest, CellObject};
 pub use urdf::{Arm, ArmJoint};
 
 use crate::layout;
@@ -41,9 +41,6 @@ pub mod groups {
     pub const STATIC: Group = Group::GROUP_1;
     pub const OBJECT: Group = Group::GROUP_2;
 }
-
-/// The `/tf` frame of an object id (`packing_msgs::object_frame_id`).
-pub use packing_msgs::object_frame_id as tf_frame_id;
 
 /// Relative motion (m) after which rapier recomputes a pair's contacts instead of reusing them.
 pub const CONTACT_RECYCLE_DISTANCE: Real = 0.005;
@@ -133,6 +130,32 @@ impl Cell {
         catalog: &Catalog,
         items: &[String],
     ) -> Result<Cell, CellError> {
+        let mut cell = Cell::empty(config, catalog)?;
+        let mut meshes_used = 0;
+        for item in items {
+            let spec = catalog
+                .lookup(item)
+                .ok_or_else(|| CellError::UnknownObject(item.clone()))?;
+            let hull = config
+                .mesh_dir
+                .as_deref()
+                .and_then(|dir| hull_from_mesh(dir, spec));
+            meshes_used += hull.is_some() as usize;
+            cell.add_object(catalog, spec, hull);
+        }
+        if let Some(dir) = &config.mesh_dir {
+            cell.shapes_note = format!(
+                "convex hulls (<= 64 points) from {} for {meshes_used} of {} objects, primitives for the rest",
+                dir.display(),
+                cell.objects.len()
+            );
+        }
+        cell.lay_out(&config.layout, config.seed)?;
+        Ok(cell)
+    }
+
+    /// The cell without objects: the arm, the table and the box.
+    pub fn empty(config: &CellConfig, catalog: &Catalog) -> Result<Cell, CellError> {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, 0.0, -9.81);
         world.integration_parameters.dt = config.dt as Real;
@@ -142,42 +165,13 @@ impl Cell {
         world
             .integration_parameters
             .normalized_contact_recycle_distance = CONTACT_RECYCLE_DISTANCE;
-
         let urdf_dir = config.urdf_dir.as_deref();
         let (frames, box_colliders) = load_cell_urdf(&mut world, urdf_dir, catalog)?;
         let arm = load_arm(&mut world, urdf_dir, frames.mount)?;
-
-        let mut objects = Vec::new();
-        let mut meshes_used = 0;
-        for (i, item) in items.iter().enumerate() {
-            let spec = catalog
-                .lookup(item)
-                .ok_or_else(|| CellError::UnknownObject(item.clone()))?;
-            let k = items[..i]
-                .iter()
-                .filter(|o| catalog.lookup(o).map(|s| &s.name) == Some(&spec.name))
-                .count()
-                + 1;
-            let id = format!("{} #{}", spec.name, k);
-            let hull = config
-                .mesh_dir
-                .as_deref()
-                .and_then(|dir| hull_from_mesh(dir, spec));
-            meshes_used += hull.is_some() as usize;
-            objects.push(make_object(&mut world, catalog, spec, id, hull));
-        }
-        let shapes_note = match &config.mesh_dir {
-            None => "primitives".to_string(),
-            Some(dir) => format!(
-                "convex hulls (<= 64 points) from {} for {meshes_used} of {} objects, primitives for the rest",
-                dir.display(),
-                objects.len()
-            ),
-        };
-        let mut cell = Cell {
+        Ok(Cell {
             world,
             arm,
-            objects,
+            objects: Vec::new(),
             table: frames.table,
             box_frame: frames.box_frame,
             box_spec: catalog.box_spec.clone(),
@@ -185,10 +179,28 @@ impl Cell {
             dt: config.dt,
             time: 0.0,
             steps: 0,
-            shapes_note,
-        };
-        cell.lay_out(&config.layout, config.seed)?;
-        Ok(cell)
+            shapes_note: "primitives".to_string(),
+        })
+    }
+
+    /// Adds an object of `spec` (a mesh hull, or `None`: the catalog primitive) at the world
+    /// origin, upright, and returns its index; its id is `<name> #k`, k counting the copies.
+    pub fn add_object(
+        &mut self,
+        catalog: &Catalog,
+        spec: &catalog::ObjectSpec,
+        hull: Option<SharedShape>,
+    ) -> usize {
+        let k = self
+            .objects
+            .iter()
+            .filter(|o| o.spec.name == spec.name)
+            .count()
+            + 1;
+        let id = format!("{} #{}", spec.name, k);
+        let object = make_object(&mut self.world, catalog, spec, id, hull);
+        self.objects.push(object);
+        self.objects.len() - 1
     }
 
     /// Table top height in the world.

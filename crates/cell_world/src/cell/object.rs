@@ -39,6 +39,18 @@ impl CellObject {
     }
 }
 
+/// The yaw and the resting pose (before yaw) of a body with rotation `r`: the yaw of its most
+/// nearly horizontal axis, and `Rz(-yaw) * r`.
+pub fn yaw_and_rest(r: Rotation) -> (f64, Rotation) {
+    let axis = [Vector::X, Vector::Y, Vector::Z]
+        .into_iter()
+        .map(|a| r * a)
+        .max_by(|a, b| a.z.abs().total_cmp(&b.z.abs()).reverse())
+        .unwrap_or(Vector::X);
+    let yaw = (axis.y as f64).atan2(axis.x as f64);
+    (yaw, Rotation::from_rotation_z(-yaw as Real) * r)
+}
+
 /// Collider for an object: a hull when given, else the catalog primitive (axes as in the catalog:
 /// cylinders along z, capsules along the longest side).
 pub(super) fn make_object(

@@ -1,0 +1,167 @@
+//! The box as a request describes it, rebuilt in a fresh world: what a real cell gives the
+//! placer (perception), never state kept from an earlier call.
+//!
+//! The contents stand at their poses and settle for [`SETTLE`] s; the object to place and those
+//! still to come keep their resting poses (the ones a place without a regrasp keeps, and the
+//! lookahead's), parked where they touch nothing; the search drops the object itself.
+
+use crate::service::{Frame, PlaceRequest, Placer, RequestError, MAX_OBJECTS, SETTLE};
+use cell_world::cell::{yaw_and_rest, Cell};
+use cell_world::convert::{self, FramePose};
+use cell_world::touch;
+use rapier3d::math::Pose;
+use rapier3d::prelude::RigidBodyType;
+
+/// How far (m) a content may reach past the inner walls (or below the floor) and still count as
+/// in the box: a settled object leans on a wall by a few millimetres.
+pub const OUTSIDE_SLACK: f64 = 0.01;
+/// Deepest overlap (m) between two contents that the rebuild accepts: settled neighbours touch.
+pub const MAX_OVERLAP: f64 = 0.005;
+
+/// The rebuilt cell: the contents first (in packing order), then the object, then what is to come.
+pub struct Rebuilt {
+    pub cell: Cell,
+    /// Cell index of the object to place.
+    pub object: usize,
+    /// Cell indices of the contents.
+    pub placed: Vec<usize>,
+    /// World release poses the object fell out of before.
+    pub avoid: Vec<Pose>,
+}
+
+impl Rebuilt {
+    /// Index into the request's `to_come` of cell object `i`.
+    pub fn to_come_index(&self, i: usize) -> Option<usize> {
+        i.checked_sub(self.object + 1)
+    }
+}
+
+/// Rebuilds the cell `request` describes, or says what is wrong with it.
+pub fn rebuild(placer: &Placer, request: &PlaceRequest) -> Result<Rebuilt, RequestError> {
+    let n = request.contents.len() + 1 + request.to_come.len();
+    if n > MAX_OBJECTS {
+        return Err(RequestError::TooMany(n));
+    }
+    let mut cell = placer.empty_cell();
+    let items = request
+        .contents
+        .iter()
+        .chain(std::iter::once(&request.object))
+        .chain(&request.to_come);
+    let mut poses = Vec::with_capacity(n);
+    for item in items {
+        let spec = placer.lookup(&item.name)?;
+        let i = cell.add_object(placer.catalog(), spec, placer.hull(spec));
+        let pose = world_pose(&cell, request.frame, &item.pose)
+            .ok_or_else(|| RequestError::BadPose(cell.objects[i].id.clone()))?;
+        poses.push(pose);
+    }
+    let placed: Vec<usize> = (0..request.contents.len()).collect();
+    let object = request.contents.len();
+    let avoid = request
+        .avoid
+        .iter()
+        .map(|p| {
+            world_pose(&cell, request.frame, p)
+                .ok_or_else(|| RequestError::BadPose("a place to avoid".into()))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    for (i, pose) in poses.iter().enumerate() {
+        set_pose(&mut cell, i, pose);
+        if i >= object {
+            park(&mut cell, i);
+        }
+    }
+    check_contents(&cell, &placed)?;
+    let steps = (SETTLE / cell.dt).ceil() as usize;
+    for _ in 0..steps {
+        cell.step();
+    }
+    // Dynamic again, touching nothing: the drop tests let it go where they try it.
+    let body = cell.objects[object].body;
+    cell.world.bodies[body].set_body_type(RigidBodyType::Dynamic, true);
+    Ok(Rebuilt {
+        cell,
+        object,
+        placed,
+        avoid,
+    })
+}
+
+/// `pose` (in `frame`) in the world, `None` unless finite with a unit quaternion.
+fn world_pose(cell: &Cell, frame: Frame, pose: &FramePose) -> Option<Pose> {
+    let finite = pose
+        .position
+        .iter()
+        .chain(&pose.orientation)
+        .all(|v| v.is_finite() && v.abs() < 1e3);
+    let norm = pose.orientation.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if !finite || (norm - 1.0).abs() > 1e-3 {
+        return None;
+    }
+    let p = convert::pose(pose);
+    Some(match frame {
+        Frame::World => p,
+        Frame::Box => cell.box_frame * p,
+    })
+}
+
+/// World pose `pose` in `frame`.
+pub fn to_frame(cell: &Cell, frame: Frame, pose: &Pose) -> FramePose {
+    convert::frame_pose(&match frame {
+        Frame::World => *pose,
+        Frame::Box => cell.box_frame.inv_mul(pose),
+    })
+}
+
+/// Puts object `i` at `pose`, at rest, with the resting pose and yaw it has there.
+fn set_pose(cell: &mut Cell, i: usize, pose: &Pose) {
+    let (yaw, rest) = yaw_and_rest(pose.rotation);
+    let o = &mut cell.objects[i];
+    o.rest = rest;
+    o.table_yaw = yaw;
+    let body = &mut cell.world.bodies[o.body];
+    body.set_position(*pose, true);
+    body.set_linvel(rapier3d::math::Vector::ZERO, true);
+    body.set_angvel(rapier3d::math::Vector::ZERO, true);
+}
+
+/// Object `i` held still where it is, touching nothing, while the box settles.
+fn park(cell: &mut Cell, i: usize) {
+    touch::set_touches_nothing(cell, i);
+    let body = cell.objects[i].body;
+    cell.world.bodies[body].set_body_type(RigidBodyType::Fixed, true);
+}
+
+/// Each content within the box walls (with [`OUTSIDE_SLACK`]) and no two overlapping by more
+/// than [`MAX_OVERLAP`].
+fn check_contents(cell: &Cell, placed: &[usize]) -> Result<(), RequestError> {
+    let (hx, hy, _) = cell.box_inner();
+    let s = OUTSIDE_SLACK;
+    for &i in placed {
+        let local = cell.box_frame.inv_mul(&cell.shape_pose(i));
+        let aabb = cell.objects[i].shape.compute_aabb(&local);
+        let (lo, hi) = (aabb.mins.as_dvec3(), aabb.maxs.as_dvec3());
+        if lo.x < -hx - s || hi.x > hx + s || lo.y < -hy - s || hi.y > hy + s || lo.z < -s {
+            return Err(RequestError::Outside(cell.objects[i].id.clone()));
+        }
+    }
+    for (k, &a) in placed.iter().enumerate() {
+        for &b in &placed[k + 1..] {
+            let (oa, ob) = (&cell.objects[a], &cell.objects[b]);
+            let contact = parry3d::query::contact(
+                &cell.shape_pose(a),
+                oa.shape.as_ref(),
+                &cell.shape_pose(b),
+                ob.shape.as_ref(),
+                0.0,
+            );
+            if let Ok(Some(c)) = contact {
+                if (c.dist as f64) < -MAX_OVERLAP {
+                    return Err(RequestError::Overlap(oa.id.clone(), ob.id.clone()));
+                }
+            }
+        }
+    }
+    Ok(())
+}

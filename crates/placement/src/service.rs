@@ -1,0 +1,367 @@
+//! `/place_object` as a function: where and how to put an object in the box, from a request that
+//! says everything the answer depends on.
+//!
+//! [`Placer::answer`] rebuilds the box from the request ([`crate::rebuild`]: the catalog's shapes
+//! or the BoxED mesh hulls, each content at its pose, settled for [`SETTLE`] s so contacts and
+//! loads are the pile's own), runs the placement search ([`crate::search`]) and answers with the
+//! release pose, the predicted settled pose, the grasp, the approach and what the drop test saw.
+//! Nothing is kept between requests but caches of what depends on shapes alone (mesh hulls and
+//! the objects' underside profiles), so the same request gives the same answer, bit for bit, on
+//! any placer, after any restart.
+
+use crate::height_map::Profile;
+use crate::rebuild::{self, Rebuilt};
+use crate::search::{self, Cause, PlaceParams, Placement, Search};
+use arm_motion::grasp;
+use catalog::Catalog;
+use cell_world::cell::{Cell, CellConfig, CellError};
+use cell_world::convert::{self, FramePose};
+use cell_world::reach::{self, TURN_RADIUS};
+use rapier3d::math::{Pose, Real, Rotation, Vector};
+use rapier3d::prelude::SharedShape;
+use std::cell::RefCell;
+use std::collections::HashMap;
+
+/// Simulated time (s) the rebuilt box settles before the search: its contacts and the loads
+/// they carry are the pile's own.
+pub const SETTLE: f64 = 0.1;
+
+/// Most objects a request may name (in the box, the object, still to come).
+pub const MAX_OBJECTS: usize = 100;
+
+/// The frame of a request's poses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Frame {
+    /// The cell's world (REP 103, the floor under the arm base).
+    World,
+    /// The box: the centre of its inner floor, x along its long side away from the arm.
+    Box,
+}
+
+impl Frame {
+    pub fn parse(name: &str) -> Result<Frame, RequestError> {
+        match name {
+            "world" => Ok(Frame::World),
+            "box" => Ok(Frame::Box),
+            other => Err(RequestError::Frame(other.to_string())),
+        }
+    }
+}
+
+/// An object and its body pose (the centre of its catalog bounding box, turned as it lies).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Item {
+    /// Catalog name, as people type it.
+    pub name: String,
+    pub pose: FramePose,
+}
+
+/// Everything a placement depends on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlaceRequest {
+    /// The object to place and where it is now (on the table, or held): its resting pose there
+    /// is the one a place without a regrasp keeps.
+    pub object: Item,
+    pub frame: Frame,
+    /// What is in the box, in the order it was packed, as it lies now.
+    pub contents: Vec<Item>,
+    /// What is still to come after it (on the table), in planned order: the lookahead keeps a
+    /// place for each.
+    pub to_come: Vec<Item>,
+    /// Release poses this object fell out of the box from before: not chosen again.
+    pub avoid: Vec<FramePose>,
+    /// How far (m) a top may stand above the rim; `None`: the placer's.
+    pub max_above_rim: Option<f64>,
+    /// Most drop tests; `None`: the placer's.
+    pub drop_tests: Option<usize>,
+    /// Only whether there is room: the first place that passes the map checks, no drop test.
+    pub quick: bool,
+}
+
+/// A request the placer refuses, with why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RequestError {
+    #[error("{name:?} is not in the catalog{}", closest.as_ref().map(|c| format!(" (closest: {c:?})")).unwrap_or_default())]
+    UnknownObject {
+        name: String,
+        closest: Option<String>,
+    },
+    #[error("unknown frame {0:?}: poses are in \"world\" or \"box\"")]
+    Frame(String),
+    #[error("the pose of {0} is not a finite pose with a unit quaternion")]
+    BadPose(String),
+    #[error("{0} lies outside the box")]
+    Outside(String),
+    #[error("{0} and {1} overlap by more than 5 mm")]
+    Overlap(String, String),
+    #[error("{0} objects in one request: at most {MAX_OBJECTS}")]
+    TooMany(usize),
+    #[error("max_above_rim {0} is not a height from 0 to 0.5 m")]
+    MaxAboveRim(f64),
+    #[error("the cell cannot be built: {0}")]
+    Cell(String),
+}
+
+/// How the object is held: the tool-centre point's pose in the object's body frame (pointing
+/// down, the jaws across its narrower side) and each finger's opening when closed on it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Grasp {
+    pub tcp_in_object: FramePose,
+    pub finger_opening: f64,
+}
+
+/// What the drop test saw.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DropSeen {
+    /// How far (m) the object moved from its release pose and how much it turned (rad).
+    pub moved: f64,
+    pub tilt: f64,
+    /// The highest peak load on a fragile object in the box, as a share of its limit.
+    pub peak_share: f64,
+}
+
+/// Where and how to put the object. Poses are in the request's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Place {
+    /// Body pose at release, a few millimetres above its resting height.
+    pub release: FramePose,
+    /// Where it is expected to settle (the drop test's end; the release pose when none was made).
+    pub settled: FramePose,
+    /// Its resting pose before the yaw, relative to the catalog's upright (quaternion).
+    pub resting: [f64; 4],
+    /// Its yaw (rad) in the box frame.
+    pub yaw: f64,
+    /// The resting pose differs from the one it has now: it must be regrasped.
+    pub regrasp: bool,
+    /// Its body axis pointing up at the place: `+x`, `-x`, `+y`, `-y`, `+z` (upright) or `-z`.
+    pub face_up: String,
+    /// The grasp in the resting pose at the place.
+    pub grasp: Grasp,
+    /// Tool-centre-point waypoints the reach check assumed: at [`TURN_RADIUS`] from the base
+    /// axis on the place's bearing, above the place, at release; carried at `carry_bottom`.
+    pub approach: Vec<FramePose>,
+    /// Box-frame height (m) the object's bottom clears while carried in along the bearing.
+    pub carry_bottom: f64,
+    /// How far (m) its top stands above the rim once resting (negative: below).
+    pub top_above_rim: f64,
+    pub below_rim: bool,
+    pub drop: Option<DropSeen>,
+    /// Indices into `to_come` of the objects whose last place this one takes (empty unless
+    /// the placer yields to them, `PlaceParams::yield_to_displaced`).
+    pub displaces: Vec<usize>,
+}
+
+/// No place now: the check that stopped the best candidates, and why for people.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NoRoom {
+    pub cause: Cause,
+    pub reason: String,
+}
+
+pub type PlaceAnswer = Result<Place, NoRoom>;
+
+/// A catalog name and the bits of a resting pose on the table: what an object's profiles depend on.
+type ShapeAtRest = (String, [u32; 4]);
+
+/// A placer: the catalog, the cell's geometry and the search's parameters, and caches of what
+/// depends on shapes alone.
+pub struct Placer {
+    catalog: Catalog,
+    config: CellConfig,
+    params: PlaceParams,
+    template: Cell,
+    hulls: RefCell<HashMap<String, Option<SharedShape>>>,
+    profiles: RefCell<HashMap<ShapeAtRest, Vec<Profile>>>,
+}
+
+impl Placer {
+    /// A placer for the cell `config` describes (its URDF, its mesh folder), searching with
+    /// `params`.
+    pub fn new(
+        catalog: Catalog,
+        config: CellConfig,
+        params: PlaceParams,
+    ) -> Result<Placer, CellError> {
+        let template = Cell::empty(&config, &catalog)?;
+        Ok(Placer {
+            catalog,
+            config,
+            params,
+            template,
+            hulls: RefCell::new(HashMap::new()),
+            profiles: RefCell::new(HashMap::new()),
+        })
+    }
+
+    pub fn params(&self) -> &PlaceParams {
+        &self.params
+    }
+
+    pub fn catalog(&self) -> &Catalog {
+        &self.catalog
+    }
+
+    /// The answer to `request`, or why it is refused.
+    pub fn answer(&self, request: &PlaceRequest) -> Result<PlaceAnswer, RequestError> {
+        let params = self.params_for(request)?;
+        let rebuilt = rebuild::rebuild(self, request)?;
+        let Rebuilt {
+            cell,
+            object,
+            placed,
+            avoid,
+        } = &rebuilt;
+        let mut search_placer = search::Placer::new(params.clone());
+        for i in 0..cell.objects.len() {
+            search_placer.set_profiles(i, self.profiles(cell, i));
+        }
+        for at in avoid {
+            search_placer.fell_from(cell, *object, *at);
+        }
+        let book = crate::LoadBook::from_contacts(cell, placed);
+        let search = if request.quick {
+            Search::Any
+        } else {
+            Search::Best
+        };
+        Ok(
+            match search_placer.choose(cell, *object, placed, &book, search) {
+                Ok(p) => Ok(self.place_of(&rebuilt, request, &p, &params)),
+                Err(no) => Err(NoRoom {
+                    cause: no.cause,
+                    reason: no.reason,
+                }),
+            },
+        )
+    }
+
+    fn params_for(&self, request: &PlaceRequest) -> Result<PlaceParams, RequestError> {
+        let mut params = self.params.clone();
+        if let Some(m) = request.max_above_rim {
+            if !(0.0..=0.5).contains(&m) {
+                return Err(RequestError::MaxAboveRim(m));
+            }
+            params.max_above_rim = m;
+        }
+        if let Some(n) = request.drop_tests {
+            params.verify_budget = n;
+            params.verify = n > 0;
+        }
+        Ok(params)
+    }
+
+    /// The catalog, for the rebuild.
+    pub(crate) fn lookup(&self, name: &str) -> Result<&catalog::ObjectSpec, RequestError> {
+        self.catalog
+            .lookup(name)
+            .ok_or_else(|| RequestError::UnknownObject {
+                name: name.to_string(),
+                closest: self.catalog.closest(name).map(|s| s.name.clone()),
+            })
+    }
+
+    /// The shape of `spec`: its mesh hull when the cell packs hulls and it has one.
+    pub(crate) fn hull(&self, spec: &catalog::ObjectSpec) -> Option<SharedShape> {
+        let dir = self.config.mesh_dir.as_deref()?;
+        self.hulls
+            .borrow_mut()
+            .entry(spec.name.clone())
+            .or_insert_with(|| cell_world::cell::hull_from_mesh(dir, spec))
+            .clone()
+    }
+
+    /// A fork of the empty cell, for the rebuild.
+    pub(crate) fn empty_cell(&self) -> Cell {
+        self.template.fork()
+    }
+
+    /// Object `i`'s profiles, sampled once per shape and resting pose on the table.
+    fn profiles(&self, cell: &Cell, i: usize) -> Vec<Profile> {
+        let o = &cell.objects[i];
+        let key = (o.spec.name.clone(), o.rest.to_array().map(f32::to_bits));
+        self.profiles
+            .borrow_mut()
+            .entry(key)
+            .or_insert_with(|| search::profiles_of(cell, i))
+            .clone()
+    }
+
+    fn place_of(
+        &self,
+        rebuilt: &Rebuilt,
+        request: &PlaceRequest,
+        p: &Placement,
+        params: &PlaceParams,
+    ) -> Place {
+        let cell = &rebuilt.cell;
+        let o = &cell.objects[rebuilt.object];
+        let out = |pose: &Pose| rebuild::to_frame(cell, request.frame, pose);
+        let world_yaw = convert::yaw(cell.box_frame.rotation) + p.orientation.yaw;
+        let (object_in_tcp, opening) = grasp::hold_in(o, p.orientation.rest, world_yaw, 0.0);
+        let tcp = p.pose * object_in_tcp.inverse();
+        let release_bottom = {
+            let local = cell.box_frame.inv_mul(&(p.pose * o.shape_local));
+            o.shape.compute_aabb(&local).mins.z as f64
+        };
+        let above = Pose::from_parts(
+            tcp.translation + Vector::new(0.0, 0.0, (p.carry_bottom - release_bottom) as Real),
+            tcp.rotation,
+        );
+        let axis = cell.arm.mount.translation;
+        let turn = Pose::from_parts(
+            reach::at_radius(axis, tcp.translation, TURN_RADIUS, above.translation.z),
+            tcp.rotation,
+        );
+        let up = p.pose.rotation.inverse() * Vector::Z;
+        let top_above_rim = p.top - cell.box_inner().2;
+        Place {
+            release: out(&p.pose),
+            settled: out(&p.verdict.map_or(p.pose, |v| v.settled)),
+            resting: p.orientation.rest.to_array().map(f64::from),
+            yaw: p.orientation.yaw,
+            regrasp: p.orientation.turned,
+            face_up: face_up(up).to_string(),
+            grasp: Grasp {
+                tcp_in_object: convert::frame_pose(&object_in_tcp.inverse()),
+                finger_opening: opening,
+            },
+            approach: vec![out(&turn), out(&above), out(&tcp)],
+            carry_bottom: p.carry_bottom,
+            top_above_rim,
+            below_rim: top_above_rim <= cell_world::box_fit::RIM_TOLERANCE
+                && top_above_rim <= params.max_above_rim,
+            drop: p.verdict.map(|v| DropSeen {
+                moved: v.moved,
+                tilt: v.tilt,
+                peak_share: v.peak_share,
+            }),
+            displaces: p
+                .displaces
+                .iter()
+                .filter_map(|&j| rebuilt.to_come_index(j))
+                .collect(),
+        }
+    }
+}
+
+/// The body axis nearest to pointing up, for a direction `up` in the body frame.
+fn face_up(up: Vector) -> &'static str {
+    let names = [
+        (Vector::X, "+x"),
+        (Vector::NEG_X, "-x"),
+        (Vector::Y, "+y"),
+        (Vector::NEG_Y, "-y"),
+        (Vector::Z, "+z"),
+        (Vector::NEG_Z, "-z"),
+    ];
+    names
+        .iter()
+        .max_by(|a, b| a.0.dot(up).total_cmp(&b.0.dot(up)))
+        .map_or("+z", |&(_, n)| n)
+}
+
+/// The resting pose of a [`Place`] as a rotation.
+pub fn resting_rotation(place: &Place) -> Rotation {
+    let [x, y, z, w] = place.resting.map(|v| v as Real);
+    Rotation::from_xyzw(x, y, z, w)
+}

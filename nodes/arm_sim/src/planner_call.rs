@@ -1,0 +1,42 @@
+//! `/next_object` as the executor asks it: a request with what is packed, the planner's response
+//! turned into the episode's [`NextAnswer`]. The node sends the request over DDS
+//! (`cell_runtime::call`, sent again until a timeout: the planner answers from the order and what
+//! is placed alone); the bench hands it to the planner node's own library.
+
+use arm_episode::{NextAnswer, NextObject};
+use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};
+
+/// The answer a `/next_object` response gives: `Err` with the planner's error when it refused,
+/// no object when it says done.
+pub fn answer_of(response: NextObjectResponse) -> Result<NextAnswer, String> {
+    if !response.ok {
+        return Err(response.error);
+    }
+    if response.done || response.object.is_empty() {
+        return Ok(NextAnswer::default());
+    }
+    Ok(NextAnswer {
+        object: Some(response.object),
+        remaining: response.remaining,
+    })
+}
+
+/// Order `order_id` planned by whoever answers `call` (a `/next_object` request -> its response,
+/// or why there was none).
+pub struct Service<F> {
+    pub order_id: String,
+    pub call: F,
+}
+
+impl<F> NextObject for Service<F>
+where
+    F: FnMut(&NextObjectRequest) -> Result<NextObjectResponse, String>,
+{
+    fn next_object(&mut self, placed: &[String]) -> Result<NextAnswer, String> {
+        let request = NextObjectRequest {
+            order_id: self.order_id.clone(),
+            placed: placed.to_vec(),
+        };
+        answer_of((self.call)(&request)?)
+    }
+}
