@@ -7,7 +7,7 @@
 use crate::msg::{
     DemoEvent, DemoScene, Order, OrderStatus, PackingSequence, PlacementResult, RecorderStatus,
 };
-use crate::srv::{NextObject, StartRecording, StopRecording};
+use crate::srv::{NextObject, PlaceObject, StartRecording, StopRecording};
 use crate::{
     geometry_msgs, qos, rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs, visualization_msgs,
 };
@@ -92,6 +92,8 @@ pub const ORDER_STATUS: Topic<OrderStatus> = Topic::new("order_status", Qos::Lat
 pub const PACKING_SEQUENCE: Topic<PackingSequence> =
     Topic::new("packing_sequence", Qos::Latched(100));
 pub const NEXT_OBJECT: Service<NextObject> = Service::new("next_object");
+/// Where and how to put an object in the box (the placer node).
+pub const PLACE_OBJECT: Service<PlaceObject> = Service::new("place_object");
 pub const PLACEMENTS: Topic<PlacementResult> = Topic::new("placements", Qos::Latched(1000));
 
 // The arm's state, at the rate the simulation publishes it.
@@ -136,6 +138,7 @@ mod tests {
             ORDER_STATUS.name,
             PACKING_SEQUENCE.name,
             NEXT_OBJECT.name,
+            PLACE_OBJECT.name,
             PLACEMENTS.name,
             JOINT_STATES.name,
             TF.name,

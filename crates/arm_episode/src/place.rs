@@ -4,10 +4,11 @@
 //! request over DDS as `/place_object`. Both give the same answer, bit for bit: the answer
 //! depends on the request alone.
 
+use cell_world::box_fit::box_fit;
 use cell_world::cell::Cell;
 use cell_world::convert;
 use placement::service::{Frame, Item, PlaceAnswer, PlaceRequest, Placer};
-use rapier3d::math::Pose;
+use rapier3d::math::{Pose, Real, Rotation};
 
 /// What the episode asks before each pick.
 pub trait PlaceObject {
@@ -21,9 +22,10 @@ impl PlaceObject for Placer {
     }
 }
 
-/// The request for object `obj` of `cell` as it lies now: `placed` in the box in packing order,
-/// every other object still to come, `avoid` the world release poses it fell out from. Returns
-/// the request and the cell index of each object to come.
+/// The request for object `obj` of `cell`: what of `placed` lies within the box walls as it lies
+/// now, in packing order; `obj` and every other object still to come in their resting poses on
+/// the table; `avoid` the world release poses it fell out from. Returns the request and the cell
+/// index of each object to come.
 pub fn request(
     cell: &Cell,
     obj: usize,
@@ -32,18 +34,31 @@ pub fn request(
     max_above_rim: f64,
     quick: bool,
 ) -> (PlaceRequest, Vec<usize>) {
-    let item = |i: usize| Item {
+    let item = |i: usize, pose: Pose| Item {
         name: cell.objects[i].spec.name.clone(),
-        pose: convert::frame_pose(&cell.object_pose(i)),
+        pose: convert::frame_pose(&pose),
+    };
+    // As it stands on the table, however the gripper holds it now.
+    let on_table = |i: usize| {
+        let o = &cell.objects[i];
+        let at = cell.object_pose(i).translation;
+        item(
+            i,
+            Pose::from_parts(at, Rotation::from_rotation_z(o.table_yaw as Real) * o.rest),
+        )
     };
     let to_come: Vec<usize> = (0..cell.objects.len())
         .filter(|&i| i != obj && !placed.contains(&i))
         .collect();
     let request = PlaceRequest {
-        object: item(obj),
+        object: on_table(obj),
         frame: Frame::World,
-        contents: placed.iter().map(|&i| item(i)).collect(),
-        to_come: to_come.iter().map(|&i| item(i)).collect(),
+        contents: placed
+            .iter()
+            .filter(|&&i| box_fit(cell, i).within_walls)
+            .map(|&i| item(i, cell.object_pose(i)))
+            .collect(),
+        to_come: to_come.iter().map(|&i| on_table(i)).collect(),
         avoid: avoid.iter().map(convert::frame_pose).collect(),
         max_above_rim: Some(max_above_rim),
         drop_tests: None,

@@ -39,9 +39,16 @@ pub fn frame_pose(p: &Pose) -> FramePose {
     }
 }
 
+/// The pose of `p`, its quaternion normalised unless it is a unit one already (so a pose made
+/// by [`frame_pose`] comes back bit for bit).
 pub fn pose(p: &FramePose) -> Pose {
     let o = p.orientation;
-    let q = Rotation::from_xyzw(o[0] as Real, o[1] as Real, o[2] as Real, o[3] as Real).normalize();
+    let q = Rotation::from_xyzw(o[0] as Real, o[1] as Real, o[2] as Real, o[3] as Real);
+    let q = if (q.length_squared() - 1.0).abs() > 4.0 * Real::EPSILON {
+        q.normalize()
+    } else {
+        q
+    };
     Pose::from_parts(vector(p.position), q)
 }
 

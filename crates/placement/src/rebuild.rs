@@ -1,22 +1,25 @@
 //! The box as a request describes it, rebuilt in a fresh world: what a real cell gives the
 //! placer (perception), never state kept from an earlier call.
 //!
-//! The contents stand at their poses and settle for [`SETTLE`] s; the object to place and those
+//! The contents stand at their poses, settle for [`SETTLE`] s (so they touch and carry loads as
+//! a pile does) and are put back at their poses; the object to place and those
 //! still to come keep their resting poses (the ones a place without a regrasp keeps, and the
 //! lookahead's), parked where they touch nothing; the search drops the object itself.
 
+use crate::orient;
 use crate::service::{Frame, PlaceRequest, Placer, RequestError, MAX_OBJECTS, SETTLE};
-use cell_world::cell::{yaw_and_rest, Cell};
+use cell_world::cell::{yaw_and_rest, Cell, CellObject};
 use cell_world::convert::{self, FramePose};
 use cell_world::touch;
-use rapier3d::math::Pose;
+use rapier3d::math::{Pose, Rotation, Vector};
 use rapier3d::prelude::RigidBodyType;
 
 /// How far (m) a content may reach past the inner walls (or below the floor) and still count as
 /// in the box: a settled object leans on a wall by a few millimetres.
 pub const OUTSIDE_SLACK: f64 = 0.01;
-/// Deepest overlap (m) between two contents that the rebuild accepts: settled neighbours touch.
-pub const MAX_OVERLAP: f64 = 0.005;
+/// Deepest overlap (m) between two contents that the rebuild accepts: settled neighbours touch,
+/// and in rapier a tuna can hull was seen resting 2.2 cm deep in a pudding box hull.
+pub const MAX_OVERLAP: f64 = 0.03;
 
 /// The rebuilt cell: the contents first (in packing order), then the object, then what is to come.
 pub struct Rebuilt {
@@ -73,9 +76,14 @@ pub fn rebuild(placer: &Placer, request: &PlaceRequest) -> Result<Rebuilt, Reque
         }
     }
     check_contents(&cell, &placed)?;
+    // The contacts and the loads they carry come from a short settle; the poses stay the
+    // request's, so the search sees the box as the request describes it.
     let steps = (SETTLE / cell.dt).ceil() as usize;
     for _ in 0..steps {
         cell.step();
+    }
+    for (i, pose) in poses.iter().enumerate().take(object) {
+        set_pose(&mut cell, i, pose);
     }
     // Dynamic again, touching nothing: the drop tests let it go where they try it.
     let body = cell.objects[object].body;
@@ -114,16 +122,42 @@ pub fn to_frame(cell: &Cell, frame: Frame, pose: &Pose) -> FramePose {
     })
 }
 
+/// Most tilt (rad) of a body from one of the object's resting poses that still counts as resting
+/// in it.
+const REST_TILT: f32 = 0.05;
+
+/// The resting pose (one of the object's stable ones, exactly, when the body rests in it within
+/// [`REST_TILT`]) and the yaw of a body of object `o` turned by `r`.
+fn rest_and_yaw(o: &CellObject, r: Rotation) -> (Rotation, f64) {
+    let nearest = orient::rests(o)
+        .into_iter()
+        .map(|rest| {
+            let turn = r * rest.inverse();
+            ((turn * Vector::Z).angle_between(Vector::Z), rest, turn)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0));
+    match nearest {
+        Some((tilt, rest, turn)) if tilt < REST_TILT => {
+            let x = turn * Vector::X;
+            (rest, (x.y as f64).atan2(x.x as f64))
+        }
+        _ => {
+            let (yaw, rest) = yaw_and_rest(r);
+            (rest, yaw)
+        }
+    }
+}
+
 /// Puts object `i` at `pose`, at rest, with the resting pose and yaw it has there.
 fn set_pose(cell: &mut Cell, i: usize, pose: &Pose) {
-    let (yaw, rest) = yaw_and_rest(pose.rotation);
+    let (rest, yaw) = rest_and_yaw(&cell.objects[i], pose.rotation);
     let o = &mut cell.objects[i];
     o.rest = rest;
     o.table_yaw = yaw;
     let body = &mut cell.world.bodies[o.body];
     body.set_position(*pose, true);
-    body.set_linvel(rapier3d::math::Vector::ZERO, true);
-    body.set_angvel(rapier3d::math::Vector::ZERO, true);
+    body.set_linvel(Vector::ZERO, true);
+    body.set_angvel(Vector::ZERO, true);
 }
 
 /// Object `i` held still where it is, touching nothing, while the box settles.
@@ -158,7 +192,12 @@ fn check_contents(cell: &Cell, placed: &[usize]) -> Result<(), RequestError> {
             );
             if let Ok(Some(c)) = contact {
                 if (c.dist as f64) < -MAX_OVERLAP {
-                    return Err(RequestError::Overlap(oa.id.clone(), ob.id.clone()));
+                    let depth = -c.dist as f64;
+                    return Err(RequestError::Overlap {
+                        a: oa.id.clone(),
+                        b: ob.id.clone(),
+                        depth,
+                    });
                 }
             }
         }

@@ -92,10 +92,12 @@ pub enum RequestError {
     BadPose(String),
     #[error("{0} lies outside the box")]
     Outside(String),
-    #[error("{0} and {1} overlap by more than 5 mm")]
-    Overlap(String, String),
+    #[error("{a} and {b} overlap by {:.1} mm (at most {:.0} mm)", depth * 1000.0, crate::rebuild::MAX_OVERLAP * 1000.0)]
+    Overlap { a: String, b: String, depth: f64 },
     #[error("{0} objects in one request: at most {MAX_OBJECTS}")]
     TooMany(usize),
+    #[error("{0}")]
+    Count(String),
     #[error("max_above_rim {0} is not a height from 0 to 0.5 m")]
     MaxAboveRim(f64),
     #[error("the cell cannot be built: {0}")]
@@ -238,7 +240,7 @@ impl Placer {
     fn params_for(&self, request: &PlaceRequest) -> Result<PlaceParams, RequestError> {
         let mut params = self.params.clone();
         if let Some(m) = request.max_above_rim {
-            if !(0.0..=0.5).contains(&m) {
+            if !(0.0..=0.5).contains(&m) || m.is_nan() {
                 return Err(RequestError::MaxAboveRim(m));
             }
             params.max_above_rim = m;

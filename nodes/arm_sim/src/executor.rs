@@ -9,9 +9,10 @@
 //! far above it, turned by a regrasp, or why it is not in the box).
 
 use arm_episode::episode::{
-    run_order, EpisodeConfig, EpisodeOutcome, Observer, OrderOutcome, Snapshot,
+    run_order_placing, EpisodeConfig, EpisodeOutcome, Observer, OrderOutcome, Snapshot,
 };
 use arm_episode::next_object::NextObject;
+use arm_episode::place::PlaceObject;
 use catalog::Catalog;
 use cell_world::scene::SceneTable;
 use cell_world::FramePose;
@@ -74,6 +75,7 @@ impl Executor {
         order_id: &str,
         objects: &[String],
         planner: &mut dyn NextObject,
+        placer: &mut dyn PlaceObject,
         observer: &mut dyn Observer,
     ) -> Execution {
         let mut config = self.config.clone();
@@ -92,7 +94,15 @@ impl Executor {
             }
         }
         let start = std::time::Instant::now();
-        let out = run_order(&config, &self.catalog, order_id, objects, planner, observer);
+        let out = run_order_placing(
+            &config,
+            &self.catalog,
+            order_id,
+            objects,
+            planner,
+            placer,
+            observer,
+        );
         self.sim_offset += out.sim_time;
         let (in_box, below) = out.in_box_count();
         let (state, reason, summary) = match &out.outcome {
@@ -233,6 +243,12 @@ mod tests {
     use arm_episode::episode::NoObserver;
     use arm_episode::policy;
 
+    fn placer() -> placement::service::Placer {
+        let config = EpisodeConfig::default();
+        placement::service::Placer::new(Catalog::builtin(), config.cell, config.place)
+            .expect("the built-in cell")
+    }
+
     #[test]
     fn an_order_ends_with_a_status_and_one_placement_per_object_and_the_clock_runs_on() {
         let mut ex = Executor::new(EpisodeConfig::default(), Catalog::builtin(), None);
@@ -240,7 +256,7 @@ mod tests {
             .map(String::from)
             .to_vec();
         let mut planner = policy::scripted(items.clone());
-        let first = ex.execute("o1", &items, &mut planner, &mut NoObserver);
+        let first = ex.execute("o1", &items, &mut planner, &mut placer(), &mut NoObserver);
         assert_eq!(
             (first.state, first.reason.as_str()),
             (OrderStatus::DONE, "")
@@ -256,7 +272,7 @@ mod tests {
         // A planner that names what is not on the table fails the next order, and time runs on.
         let mut wrong =
             |_: &[String]| -> Result<Option<String>, String> { Ok(Some("013 apple".into())) };
-        let second = ex.execute("o2", &items, &mut wrong, &mut NoObserver);
+        let second = ex.execute("o2", &items, &mut wrong, &mut placer(), &mut NoObserver);
         assert_eq!(second.state, OrderStatus::FAILED);
         assert!(
             second.reason.contains("none is left on the table"),
@@ -279,7 +295,7 @@ mod tests {
         let mut ex = Executor::new(EpisodeConfig::default(), Catalog::builtin(), Some(scene));
         let items = vec!["058 golf ball".to_string()];
         let mut planner = policy::scripted(items.clone());
-        let out = ex.execute("o", &items, &mut planner, &mut NoObserver);
+        let out = ex.execute("o", &items, &mut planner, &mut placer(), &mut NoObserver);
         assert_eq!(out.state, OrderStatus::FAILED);
         assert!(
             out.reason.contains("not on the table of scene p1_s1"),

@@ -8,6 +8,7 @@
 //! only turns its results into messages.
 
 use arm_episode::episode::{EpisodeConfig, Snapshot};
+use arm_episode::place::PlaceObject;
 use arm_episode::{NextAnswer, NextObject};
 use arm_sim::execution_log::{ExecutionLog, INTERRUPTED};
 use arm_sim::executor::{self, Executor};
@@ -18,9 +19,12 @@ use cell_world::scene::SceneTable;
 use futures::StreamExt;
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::msg::OrderStatus;
-use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};
+use packing_msgs::srv::{
+    NextObjectRequest, NextObjectResponse, PlaceObjectRequest, PlaceObjectResponse,
+};
 use packing_msgs::topics;
 use packing_msgs::{rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs};
+use placement::service::{PlaceAnswer, PlaceRequest, Placer};
 use ros2_client::{Client, Node};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -48,6 +52,8 @@ fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
         "service_mapping" => check::one_of(value, &["enhanced", "cyclone"]).map(drop),
         "next_object_timeout" => check::number(value, 0.1..=3600.0).map(drop),
         "max_above_rim" => check::number(value, 0.0..=0.5).map(drop),
+        "placer" => check::one_of(value, &["in_process", "service"]).map(drop),
+        "place_object_timeout" => check::number(value, 0.1..=3600.0).map(drop),
         _ => Err("is not a parameter of arm_sim".into()),
     }
 }
@@ -70,6 +76,8 @@ fn run() -> anyhow::Result<()> {
             ("max_above_rim", ParamValue::Double(0.10)),
             ("state_dir", ParamValue::String(default_state_dir())),
             ("urdf_dir", ParamValue::String(String::new())),
+            ("placer", ParamValue::String("in_process".into())),
+            ("place_object_timeout", ParamValue::Double(30.0)),
         ],
         validate,
     )?;
@@ -131,6 +139,18 @@ fn run() -> anyhow::Result<()> {
     }
     let sequences = cell.subscribe(topics::PACKING_SEQUENCE)?;
     let next_object = cell.client_of(topics::NEXT_OBJECT, mapping)?;
+    let place_service = cell.param_str("placer") == "service";
+    let place_object = if place_service {
+        Some(cell.client_of(topics::PLACE_OBJECT, mapping)?)
+    } else {
+        None
+    };
+    let place_timeout = Duration::from_secs_f64(
+        cell.param_f64("place_object_timeout")
+            .unwrap_or(30.0)
+            .max(0.1),
+    );
+    let mut in_process = Placer::new(catalog.clone(), config.cell.clone(), config.place.clone())?;
     let statuses = cell.advertise(topics::ORDER_STATUS)?;
     let placements = cell.advertise(topics::PLACEMENTS)?;
     let joint_states = cell.advertise(topics::JOINT_STATES)?;
@@ -257,10 +277,21 @@ fn run() -> anyhow::Result<()> {
                 transforms: executor::transforms(s, &stamp),
             });
         };
+        let mut over_dds = place_object.as_ref().map(|client| PlacerOverDds {
+            client,
+            node,
+            timeout: place_timeout,
+            stopping: &stopping,
+        });
+        let placer: &mut dyn PlaceObject = match over_dds.as_mut() {
+            Some(p) => p,
+            None => &mut in_process,
+        };
         let done = executor.execute(
             &seq.order_id,
             &seq.objects,
             &mut planner,
+            placer,
             &mut publish_snapshot,
         );
         for msg in done.placements {
@@ -324,6 +355,38 @@ impl NextObject for Planner<'_> {
             )),
             Err(e) => Err(format!("/next_object {e}")),
             Ok(a) => arm_sim::planner_call::answer_of(a),
+        }
+    }
+}
+
+/// The placer over DDS: `/place_object`, sent again every second until `timeout` (its answer
+/// depends only on the request, so a placer restart mid-order costs nothing).
+struct PlacerOverDds<'a> {
+    client: &'a Client<PlaceObjectRequest, PlaceObjectResponse>,
+    node: &'a Node,
+    timeout: Duration,
+    stopping: &'a AtomicBool,
+}
+
+impl PlaceObject for PlacerOverDds<'_> {
+    fn place_object(&mut self, request: &PlaceRequest) -> Result<PlaceAnswer, String> {
+        if self.stopping.load(Ordering::Relaxed) {
+            return Err("interrupted: arm_sim was asked to stop".into());
+        }
+        let message = placer::message_of(request);
+        match call_until_answered(
+            self.client,
+            self.node,
+            &message,
+            self.timeout,
+            Duration::from_secs(1),
+        ) {
+            Err(CallError::Timeout(_)) => Err(format!(
+                "no answer from /place_object within {} s",
+                self.timeout.as_secs_f64()
+            )),
+            Err(e) => Err(format!("/place_object {e}")),
+            Ok(response) => placer::answer_of(&response),
         }
     }
 }

@@ -1,5 +1,6 @@
 //! Packs one order and prints where everything ended (debugging the placement):
-//! `cargo run --release -p arm_bench --example pack_order -- [--seed N] [--planner] item...` packs
+//! `cargo run --release -p arm_bench --example pack_order -- [--seed N] [--meshes DIR] [--planner]
+//! item...` packs
 //! the items in the given sequence (`--planner`: in the planner's default order, as the node does); `... -- --scene DIR` packs a BoxED scene's table in the planner's default
 //! order (`choice_medoid`, by the planner node's own library). `PACK_ORDER_DEBUG=1` prints the
 //! library's debug log (every placement, drop test and load peak); `PACK_ORDER_WEIGHTS=turn=1.0`
@@ -55,6 +56,10 @@ fn main() {
                         return;
                     }
                 }
+                args.drain(..2);
+            }
+            Some("--meshes") if args.len() > 1 => {
+                config.cell.mesh_dir = Some(args[1].clone().into());
                 args.drain(..2);
             }
             Some("--planner") => {
