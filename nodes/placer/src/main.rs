@@ -72,10 +72,10 @@ fn run() -> anyhow::Result<()> {
     info!(
         log,
         "ready: shapes from {}, tops up to {:.2} m above the rim, {} drop tests a placement",
-        cell.param_str("mesh_dir")
-            .is_empty()
-            .then(|| "the catalog's primitives".to_string())
-            .unwrap_or_else(|| cell.param_str("mesh_dir")),
+        match cell.param_str("mesh_dir") {
+            d if d.is_empty() => "the catalog's primitives".to_string(),
+            d => d,
+        },
         placer.params().max_above_rim,
         placer.params().verify_budget
     );
