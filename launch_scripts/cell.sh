@@ -2,20 +2,23 @@
 # The whole packing cell in one place: which nodes run, with which parameters.
 #
 #   /orders -> intake -> /orders/accepted -> planner -> /packing_sequence -> arm_sim
-#                                               '------ /next_object (srv) ----'
+#                                               '------ /next_object (srv) ----'|
+#                                     placer ------------ /place_object (srv) -----'
 #   cell_description -> /robot_description, /cell_markers (the URDF; box, table, objects, status)
 #   viz: the cell's topics -> Foxglove WebSocket at ws://127.0.0.1:8765 (nodes/viz/README.md)
 #
 # Demonstrations are recorded apart from the cell, by launch_scripts/record_demos.sh:
 #   vr_sim -> /vr/*, /demo/* -> recorder -> bags -> packing train --bags
 #
-# Usage: launch_scripts/cell.sh [--record DIR] [--catalog FILE] [--secure KEYSTORE]
+# Usage: launch_scripts/cell.sh [--record DIR] [--catalog FILE] [--meshes DIR] [--secure KEYSTORE]
 #                               [--param NODE NAME:=VALUE]... [NAMESPACE]
 #   e.g. launch_scripts/cell.sh /cell1
 #   --record DIR: the recorder writes the cell's own topics (the arm, the scene, the orders) into
 #   one rosbag2 bag at DIR for the run (closed when the cell stops); Foxglove or rosbags read it.
 #   --catalog FILE: every node that knows the products (intake, planner, arm_sim,
-#   cell_description) reads this catalog YAML instead of the built-in one.
+#   cell_description, placer) reads this catalog YAML instead of the built-in one.
+#   --meshes DIR: the BoxED mesh folder (e.g. ../shared/boxed/meshes): arm_sim simulates the
+#   objects as the meshes' convex hulls, and the placer rebuilds the box with the same hulls.
 #   --secure KEYSTORE: DDS Security (SROS2): every node runs in its enclave
 #   /packing_cell/<node> of KEYSTORE (`packing keystore create KEYSTORE --enclaves` makes one);
 #   only participants with an identity from its CA join, each allowed only what
@@ -31,6 +34,7 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 bin="${PACKING_BIN:-${CARGO_TARGET_DIR:-$root/target}/release}"
 record=""
 catalog=""
+meshes=""
 keystore=""
 declare -A node_params=()
 while [ $# -gt 0 ]; do
@@ -41,13 +45,16 @@ while [ $# -gt 0 ]; do
     --catalog)
       [ -f "${2:-}" ] || { echo "cell: --catalog needs a catalog YAML file" >&2; exit 2; }
       catalog="$(cd "$(dirname "$2")" && pwd)/$(basename "$2")"; shift 2 ;;
+    --meshes)
+      [ -d "${2:-}" ] || { echo "cell: --meshes needs the BoxED mesh folder" >&2; exit 2; }
+      meshes="$(cd "$2" && pwd)"; shift 2 ;;
     --secure)
       [ -f "${2:-}/public/ca.cert.pem" ] || { echo "cell: --secure needs a keystore folder (packing keystore create DIR --enclaves)" >&2; exit 2; }
       keystore="$(cd "$2" && pwd)"; shift 2 ;;
     --param)
-      case " intake planner arm_sim cell_description viz recorder " in
+      case " intake planner placer arm_sim cell_description viz recorder " in
         *" ${2:-} "*) ;;
-        *) echo "cell: --param needs a node (intake, planner, arm_sim, cell_description, viz, recorder), not '${2:-}'" >&2; exit 2 ;;
+        *) echo "cell: --param needs a node (intake, planner, placer, arm_sim, cell_description, viz, recorder), not '${2:-}'" >&2; exit 2 ;;
       esac
       [[ "${3:-}" == ?*:=* && "${3:-}" != *" "* ]] || { echo "cell: --param $2 needs NAME:=VALUE (no spaces), not '${3:-}'" >&2; exit 2; }
       node_params[$2]="${node_params[$2]:-} -p $3"; shift 3 ;;
@@ -60,10 +67,12 @@ fi
 namespace="${1:-/}"
 
 # name, then extra ROS arguments
+# arm_sim asks the placer node where each object goes (`placer:=in_process` places in arm_sim).
 NODES=(
   "intake"
   "planner"
-  "arm_sim"
+  "placer"
+  "arm_sim -p placer:=service"
   "cell_description"
   "viz"
 )
@@ -109,8 +118,11 @@ for entry in "${NODES[@]}"; do
   params=()
   config="${PACKING_CONFIG:-$root/config}"
   [ -f "$config/$name.yaml" ] && params=(--params-file "$config/$name.yaml")
-  case " intake planner arm_sim cell_description " in
+  case " intake planner placer arm_sim cell_description " in
     *" $name "*) [ -n "$catalog" ] && extra="$extra -p catalog:=$catalog" ;;
+  esac
+  case " placer arm_sim " in
+    *" $name "*) [ -n "$meshes" ] && extra="$extra -p mesh_dir:=$meshes" ;;
   esac
   extra="$extra ${node_params[$name]:-}"
   [ -n "$keystore" ] && extra="$extra --enclave /packing_cell/$name"

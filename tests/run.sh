@@ -15,6 +15,6 @@ fi
 RUSTDOCFLAGS="-D warnings" cargo doc --release --workspace --no-deps --quiet
 tests/setup.sh
 # The binaries the end-to-end tests start (benchmarks are built when run).
-cargo build --release --bin intake --bin planner --bin arm_sim --bin vr_sim --bin recorder \
+cargo build --release --bin intake --bin planner --bin placer --bin arm_sim --bin vr_sim --bin recorder \
     --bin viz --bin cell_description --bin packing
 cargo test --release --workspace "$@"

@@ -50,6 +50,16 @@
           </topics>
           <services request="ALLOW">
             <service>next_object</service>
+            <service>place_object</service>
+          </services>
+        </profile>
+      </profiles>
+    </enclave>
+    <enclave path="/packing_cell/placer">
+      <profiles>
+        <profile ns="/" node="placer">
+          <services reply="ALLOW">
+            <service>place_object</service>
           </services>
         </profile>
       </profiles>
@@ -135,6 +145,7 @@
           </topics>
           <services request="ALLOW">
             <service>next_object</service>
+            <service>place_object</service>
             <service>recorder/start</service>
             <service>recorder/stop</service>
           </services>

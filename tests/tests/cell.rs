@@ -33,7 +33,7 @@ impl Cell {
             .env("HOME", home.path())
             .env("PACKING_BIN", bin_dir());
         let launch = NodeProcess::start_command("cell.sh", script);
-        for node in ["intake", "planner", "arm_sim"] {
+        for node in ["intake", "planner", "placer", "arm_sim"] {
             assert!(
                 launch.wait_for_log(&format!("{node} | INFO ready"), WAIT),
                 "{node} did not start"
@@ -190,37 +190,96 @@ fn a_product_added_to_the_catalog_at_launch_is_accepted_planned_and_packed() {
     assert!(flour.is_some_and(|p| p.in_box), "{placed:?}");
 }
 
-/// BoxED scene p11_s1 of the `dataset` packed by the cell as `cell.sh` starts it, `arm_sim`
-/// given the scene's table (`scene`) and the object meshes (`mesh_dir`): its 14 table objects
-/// (two bleach cleansers, mustard, cracker box, bread among them) as the order, planned by the
-/// planner. The final status and the placements.
-fn pack_scene_p11_s1(dataset: &std::path::Path) -> (OrderStatus, Vec<PlacementResult>) {
+/// A BoxED scene of the `dataset` packed by the cell as `cell.sh` starts it, `arm_sim` given the
+/// scene's table (`scene`) and the placer and arm_sim the object meshes (`--meshes`): its table
+/// objects as the order, planned by the planner. The final status, the placements and the items.
+fn pack_scene(
+    dataset: &std::path::Path,
+    key: &str,
+) -> (OrderStatus, Vec<PlacementResult>, Vec<String>) {
     let meshes =
         boxed::dataset::default_meshes_dir().unwrap_or_else(|| dataset.with_file_name("meshes"));
-    let scene = dataset.join("p11_s1");
+    let scene = dataset.join(key);
     // The scene's table objects, as arm_sim's `SceneTable::items` names them.
     let catalog = catalog::Catalog::builtin();
-    let items: Vec<String> = boxed::dataset::load_scene(&scene, Default::default())
+    let items = cell_world::scene::SceneTable::load(&scene, &catalog)
         .unwrap()
-        .initial_objects
-        .iter()
-        .map(|o| catalog.lookup(&o.name).unwrap().name.clone())
-        .collect();
-    assert_eq!(items.len(), 14, "{items:?}");
+        .items();
     let cell = Cell::launch_with(&[
         "--param",
         "arm_sim",
         &format!("scene:={}", scene.display()),
-        "--param",
-        "arm_sim",
-        &format!("mesh_dir:={}", meshes.display()),
+        "--meshes",
+        &meshes.display().to_string(),
     ]);
     // arm_sim logs a scene it cannot read and lays the table out automatically instead.
     let log = cell.launch.log_lines().join("\n");
     let meshes_used = log.contains(&format!("shapes from {}", meshes.display()));
     assert!(meshes_used && !log.contains("parameter scene"), "{log}");
-    let items: Vec<&str> = items.iter().map(String::as_str).collect();
-    cell.pack("p11_s1", &items)
+    let names: Vec<&str> = items.iter().map(String::as_str).collect();
+    let (end, placements) = cell.pack(key, &names);
+    (end, placements, items)
+}
+
+/// BoxED scene p11_s1 (14 table objects: two bleach cleansers, mustard, cracker box, bread among
+/// them) packed by the cell.
+fn pack_scene_p11_s1(dataset: &std::path::Path) -> (OrderStatus, Vec<PlacementResult>) {
+    let (end, placements, items) = pack_scene(dataset, "p11_s1");
+    assert_eq!(items.len(), 14, "{items:?}");
+    (end, placements)
+}
+
+/// The same scene packed by the bench's code path in this process: the planner node's library,
+/// the placer library in-process, the episode with arm_sim's defaults.
+fn bench_placements(
+    dataset: &std::path::Path,
+    key: &str,
+    items: &[String],
+) -> Vec<PlacementResult> {
+    let catalog = catalog::Catalog::builtin();
+    let table = cell_world::scene::SceneTable::load(&dataset.join(key), &catalog).unwrap();
+    let model = sequence::Model::builtin();
+    let planner = arm_bench::CellPlanner::new(&model, "choice_medoid", true, key, items).unwrap();
+    let sequence = planner.sequence().to_vec();
+    let mut config = arm_episode::EpisodeConfig::default();
+    config.cell.layout = table.layout_for(&sequence, &catalog).unwrap();
+    config.cell.mesh_dir = boxed::dataset::default_meshes_dir();
+    let out = arm_episode::run_order(
+        &config,
+        &catalog,
+        key,
+        &sequence,
+        &mut planner.asked(key),
+        &mut arm_episode::episode::NoObserver,
+    );
+    arm_sim::executor::placement_results(&out, config.place.max_above_rim)
+}
+
+#[test]
+fn three_boxed_scenes_are_packed_by_the_cell_exactly_as_the_bench_packs_them() {
+    let Some(dataset) = boxed::dataset::shared_for_tests() else {
+        return;
+    };
+    if !isolated("three_boxed_scenes_are_packed_by_the_cell_exactly_as_the_bench_packs_them") {
+        return;
+    }
+    for key in ["p3_s1", "p11_s1", "p2_s1"] {
+        let (_, cell, items) = pack_scene(&dataset, key);
+        let bench = bench_placements(&dataset, key, &items);
+        assert_eq!(cell.len(), bench.len(), "{key}");
+        for (c, b) in cell.iter().zip(&bench) {
+            let what = |p: &PlacementResult| {
+                let (a, q) = (&p.pose.position, &p.pose.orientation);
+                (
+                    p.index,
+                    p.object.clone(),
+                    p.in_box,
+                    [a.x, a.y, a.z, q.x, q.y, q.z, q.w].map(f64::to_bits),
+                )
+            };
+            assert_eq!(what(c), what(b), "{key}: the cell {c:?}\nthe bench {b:?}");
+        }
+    }
 }
 
 /// How far (degrees) a pose's z axis is from the world's vertical.
@@ -239,33 +298,6 @@ fn bleach(placements: &[PlacementResult]) -> Vec<&PlacementResult> {
         .collect();
     assert_eq!(bleach.len(), 2, "{placements:?}");
     bleach
-}
-
-#[test]
-fn a_boxed_scene_of_14_objects_is_packed_at_least_12_with_both_bleach_cleansers_in_the_box() {
-    // Without the dataset: skipped, said plainly; a failure with PACKING_REQUIRE_DATASET=1.
-    let Some(dataset) = boxed::dataset::shared_for_tests() else {
-        return;
-    };
-    if !isolated(
-        "a_boxed_scene_of_14_objects_is_packed_at_least_12_with_both_bleach_cleansers_in_the_box",
-    ) {
-        return;
-    }
-    let (end, placements) = pack_scene_p11_s1(&dataset);
-    assert!(
-        matches!(end.state, OrderStatus::DONE | OrderStatus::FAILED),
-        "{end:?}"
-    );
-    assert_eq!(placements.len(), 14, "{end:?} {placements:?}");
-    let in_box = placements.iter().filter(|p| p.in_box).count();
-    assert!(
-        in_box >= 12,
-        "{in_box} of 14 in the box: {end:?} {placements:?}"
-    );
-    for b in bleach(&placements) {
-        assert!(b.in_box, "bleach not in the box: {b:?}");
-    }
 }
 
 /// The target: DONE, all 14 in the box, both bleach cleansers standing upright.

@@ -4,7 +4,7 @@
 //! request over DDS as `/place_object`. Both give the same answer, bit for bit: the answer
 //! depends on the request alone.
 
-use cell_world::box_fit::box_fit;
+use cell_world::box_fit::over_the_box;
 use cell_world::cell::Cell;
 use cell_world::convert;
 use placement::service::{Frame, Item, PlaceAnswer, PlaceRequest, Placer};
@@ -22,8 +22,8 @@ impl PlaceObject for Placer {
     }
 }
 
-/// The request for object `obj` of `cell`: what of `placed` lies within the box walls as it lies
-/// now, in packing order; `obj` and every other object still to come in their resting poses on
+/// The request for object `obj` of `cell`: what of `placed` lies in or on the box as it lies now
+/// (an object knocked onto the table is not in the box), in packing order; `obj` and every other object still to come in their resting poses on
 /// the table; `avoid` the world release poses it fell out from. Returns the request and the cell
 /// index of each object to come.
 pub fn request(
@@ -55,7 +55,7 @@ pub fn request(
         frame: Frame::World,
         contents: placed
             .iter()
-            .filter(|&&i| box_fit(cell, i).within_walls)
+            .filter(|&&i| over_the_box(cell, i))
             .map(|&i| item(i, cell.object_pose(i)))
             .collect(),
         to_come: to_come.iter().map(|&i| on_table(i)).collect(),

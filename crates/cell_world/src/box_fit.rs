@@ -74,6 +74,16 @@ pub fn box_fit(cell: &Cell, i: usize) -> BoxFit {
     }
 }
 
+/// True when object `i` lies in or on the box: some of it over the inner floor, none of it below
+/// it (an object leaning over a wall counts; one on the table does not).
+pub fn over_the_box(cell: &Cell, i: usize) -> bool {
+    let (hx, hy, _) = cell.box_inner();
+    let local = cell.box_frame.inv_mul(&cell.shape_pose(i));
+    let aabb = cell.objects[i].shape.compute_aabb(&local);
+    let (lo, hi) = (aabb.mins.as_dvec3(), aabb.maxs.as_dvec3());
+    lo.x < hx && hi.x > -hx && lo.y < hy && hi.y > -hy && lo.z >= -WALL_SLACK
+}
+
 /// True when object `i` is in the box (see [`BoxFit::in_box`]).
 pub fn in_box(cell: &Cell, i: usize, max_above_rim: f64) -> bool {
     box_fit(cell, i).in_box(max_above_rim)

@@ -2,7 +2,8 @@
 //! placer (perception), never state kept from an earlier call.
 //!
 //! The contents stand at their poses, settle for [`SETTLE`] s (so they touch and carry loads as
-//! a pile does) and are put back at their poses; the object to place and those
+//! a pile does) and are put back at their poses (fruit rolls in a settle: the search must see
+//! it where it is); the object to place and those
 //! still to come keep their resting poses (the ones a place without a regrasp keeps, and the
 //! lookahead's), parked where they touch nothing; the search drops the object itself.
 
@@ -14,12 +15,13 @@ use cell_world::touch;
 use rapier3d::math::{Pose, Rotation, Vector};
 use rapier3d::prelude::RigidBodyType;
 
-/// How far (m) a content may reach past the inner walls (or below the floor) and still count as
-/// in the box: a settled object leans on a wall by a few millimetres.
+/// How far (m) a content may reach below the floor: a settled hull sinks into it by a few
+/// millimetres.
 pub const OUTSIDE_SLACK: f64 = 0.01;
 /// Deepest overlap (m) between two contents that the rebuild accepts: settled neighbours touch,
-/// and in rapier a tuna can hull was seen resting 2.2 cm deep in a pudding box hull.
-pub const MAX_OVERLAP: f64 = 0.03;
+/// and in rapier a tuna can hull was seen resting 3.7 cm deep in a mug's (hulls of a pile sink
+/// into each other at times).
+pub const MAX_OVERLAP: f64 = 0.05;
 
 /// The rebuilt cell: the contents first (in packing order), then the object, then what is to come.
 pub struct Rebuilt {
@@ -167,16 +169,16 @@ fn park(cell: &mut Cell, i: usize) {
     cell.world.bodies[body].set_body_type(RigidBodyType::Fixed, true);
 }
 
-/// Each content within the box walls (with [`OUTSIDE_SLACK`]) and no two overlapping by more
-/// than [`MAX_OVERLAP`].
+/// Each content in or on the box (some of it over the inner floor, none of it below it by more
+/// than [`OUTSIDE_SLACK`]) and no two overlapping by more than [`MAX_OVERLAP`].
 fn check_contents(cell: &Cell, placed: &[usize]) -> Result<(), RequestError> {
     let (hx, hy, _) = cell.box_inner();
-    let s = OUTSIDE_SLACK;
     for &i in placed {
         let local = cell.box_frame.inv_mul(&cell.shape_pose(i));
         let aabb = cell.objects[i].shape.compute_aabb(&local);
         let (lo, hi) = (aabb.mins.as_dvec3(), aabb.maxs.as_dvec3());
-        if lo.x < -hx - s || hi.x > hx + s || lo.y < -hy - s || hi.y > hy + s || lo.z < -s {
+        let over = lo.x < hx && hi.x > -hx && lo.y < hy && hi.y > -hy;
+        if !over || lo.z < -OUTSIDE_SLACK {
             return Err(RequestError::Outside(cell.objects[i].id.clone()));
         }
     }

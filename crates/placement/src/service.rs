@@ -367,3 +367,130 @@ pub fn resting_rotation(place: &Place) -> Rotation {
     let [x, y, z, w] = place.resting.map(|v| v as Real);
     Rotation::from_xyzw(x, y, z, w)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn placer() -> Placer {
+        Placer::new(
+            Catalog::builtin(),
+            CellConfig::default(),
+            PlaceParams::default(),
+        )
+        .expect("the built-in cell")
+    }
+
+    /// `name` upright at box-frame (x, y) on the floor (its catalog bounding box's centre at half
+    /// its height), or on the table far from the box.
+    fn upright(name: &str, x: f64, y: f64, z: f64) -> Item {
+        Item {
+            name: name.into(),
+            pose: FramePose {
+                position: [x, y, z],
+                orientation: [0.0, 0.0, 0.0, 1.0],
+            },
+        }
+    }
+
+    fn request(object: &str, contents: Vec<Item>) -> PlaceRequest {
+        PlaceRequest {
+            object: upright(object, 0.0, -0.45, -0.0),
+            frame: Frame::Box,
+            contents,
+            to_come: vec![upright("013 apple", 0.2, -0.45, 0.0)],
+            avoid: Vec::new(),
+            max_above_rim: None,
+            drop_tests: None,
+            quick: false,
+        }
+    }
+
+    fn can_at(x: f64, y: f64) -> Item {
+        // The tuna can is 3.3 cm tall: its centre 1.65 cm over the floor.
+        upright("007 tuna fish can", x, y, 0.0165)
+    }
+
+    #[test]
+    fn a_can_goes_inside_the_box_below_the_rim_with_a_grasp_and_an_approach() {
+        let p = placer();
+        let answer = p.answer(&request("005 tomato soup can", vec![can_at(0.1, 0.05)]));
+        let place = answer.expect("a good request").expect("a place");
+        let [x, y, z] = place.release.position;
+        assert!(x.abs() < 0.173 && y.abs() < 0.114 && z > 0.0, "{place:?}");
+        assert!(place.below_rim && place.top_above_rim < 0.0, "{place:?}");
+        assert_eq!(place.approach.len(), 3);
+        assert!(place.grasp.finger_opening > 0.0);
+        // Not where the can stands.
+        assert!((x - 0.1).hypot(y - 0.05) > 0.05, "{place:?}");
+    }
+
+    #[test]
+    fn the_same_request_twice_gives_the_same_answer_bit_for_bit() {
+        let contents = vec![can_at(0.1, 0.05), can_at(-0.1, -0.05)];
+        let r = request("008 pudding box", contents);
+        let (a, b) = (placer().answer(&r), placer().answer(&r));
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        let p = placer();
+        assert_eq!(format!("{:?}", p.answer(&r)), format!("{:?}", p.answer(&r)));
+    }
+
+    #[test]
+    fn bad_requests_are_refused_with_the_reason() {
+        let p = placer();
+        let err = |r: &PlaceRequest| p.answer(r).expect_err("refused").to_string();
+        let unknown = request("999 anvil", vec![]);
+        assert!(err(&unknown).contains("999 anvil"), "{}", err(&unknown));
+        let mut nan = request("013 apple", vec![can_at(0.0, 0.0)]);
+        nan.contents[0].pose.position[0] = f64::NAN;
+        assert!(err(&nan).contains("not a finite pose"), "{}", err(&nan));
+        let mut not_unit = request("013 apple", vec![]);
+        not_unit.object.pose.orientation = [0.0, 0.0, 0.0, 2.0];
+        assert!(err(&not_unit).contains("unit quaternion"));
+        let outside = request("013 apple", vec![can_at(0.5, 0.0)]);
+        assert!(
+            err(&outside).contains("outside the box"),
+            "{}",
+            err(&outside)
+        );
+        let cracker = || upright("003 cracker box", 0.0, 0.0, 0.107);
+        let overlap = request("013 apple", vec![cracker(), cracker()]);
+        assert!(err(&overlap).contains("overlap"), "{}", err(&overlap));
+        let mut many = request("013 apple", vec![]);
+        many.to_come = vec![upright("013 apple", 0.2, -0.45, 0.0); 500];
+        assert!(err(&many).contains("at most 100"), "{}", err(&many));
+        let mut high = request("013 apple", vec![]);
+        high.max_above_rim = Some(f64::NAN);
+        assert!(err(&high).contains("max_above_rim"));
+        assert!(Frame::parse("map").is_err());
+    }
+
+    #[test]
+    fn a_full_box_answers_no_room_with_the_check_that_stopped_it() {
+        // Four layers of tuna cans, 4 x 2 each: an apple on top stands over the rim, and the
+        // 5.6 cm left beside them is too narrow for it.
+        let mut contents = Vec::new();
+        for layer in 0..4 {
+            for i in 0..4 {
+                for j in 0..2 {
+                    let (x, y) = (-0.129 + 0.086 * i as f64, -0.043 + 0.086 * j as f64);
+                    contents.push(upright(
+                        "007 tuna fish can",
+                        x,
+                        y,
+                        0.017 + 0.034 * layer as f64,
+                    ));
+                }
+            }
+        }
+        let mut r = request("013 apple", contents);
+        r.max_above_rim = Some(0.0);
+        let no = p_answer(&r).expect_err("no room");
+        assert_eq!(no.cause, Cause::TooHigh, "{no:?}");
+        assert!(no.reason.contains("box full"), "{no:?}");
+    }
+
+    fn p_answer(r: &PlaceRequest) -> PlaceAnswer {
+        placer().answer(r).expect("a good request")
+    }
+}

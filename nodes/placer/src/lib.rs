@@ -220,3 +220,92 @@ pub fn answer_of(msg: &PlaceObjectResponse) -> Result<PlaceAnswer, String> {
         displaces: msg.displaces.iter().map(|&k| k as usize).collect(),
     }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request() -> PlaceRequest {
+        let pose = |x: f64| FramePose {
+            position: [x, 0.01, 0.0165],
+            orientation: [0.0, 0.0, 0.38268343236, 0.92387953251],
+        };
+        PlaceRequest {
+            object: Item {
+                name: "013 apple".into(),
+                pose: pose(0.3),
+            },
+            frame: Frame::Box,
+            contents: vec![Item {
+                name: "007 tuna fish can".into(),
+                pose: pose(0.05),
+            }],
+            to_come: vec![Item {
+                name: "101 bread".into(),
+                pose: pose(-0.3),
+            }],
+            avoid: vec![pose(0.1)],
+            max_above_rim: Some(0.05),
+            drop_tests: Some(3),
+            quick: false,
+        }
+    }
+
+    #[test]
+    fn a_request_and_its_answer_cross_the_wire_unchanged() {
+        let r = request();
+        assert_eq!(request_of(&message_of(&r)), Ok(r.clone()));
+        let placer = Placer::new(
+            catalog::Catalog::builtin(),
+            Default::default(),
+            Default::default(),
+        )
+        .expect("the built-in cell");
+        let answer = placer.answer(&r).expect("a good request");
+        assert!(answer.is_ok(), "{answer:?}");
+        assert_eq!(answer_of(&response_of(&answer)), Ok(answer.clone()));
+        // Through the messages, as a client gets it from the node.
+        let over_the_wire = answer_of(&respond(&placer, &message_of(&r)));
+        assert_eq!(over_the_wire, Ok(answer));
+    }
+
+    #[test]
+    fn a_bad_message_gets_a_clear_error_and_nothing_else() {
+        let placer = Placer::new(
+            catalog::Catalog::builtin(),
+            Default::default(),
+            Default::default(),
+        )
+        .expect("the built-in cell");
+        let mut m = message_of(&request());
+        m.frame = "map".into();
+        let response = respond(&placer, &m);
+        assert!(
+            !response.ok && response.error.contains("\"map\""),
+            "{response:?}"
+        );
+        assert!(response.release_pose.position.x == 0.0 && response.approach.is_empty());
+        let mut m = message_of(&request());
+        m.content_poses.clear();
+        let response = respond(&placer, &m);
+        assert!(!response.ok && response.error.contains("0 poses for 1 contents"));
+        let mut m = message_of(&request());
+        m.object = "anvil".into();
+        assert!(respond(&placer, &m).error.contains("not in the catalog"));
+        assert_eq!(
+            answer_of(&respond(&placer, &m)).map(|_| ()),
+            Err(respond(&placer, &m).error)
+        );
+    }
+
+    #[test]
+    fn no_place_crosses_the_wire_with_its_cause() {
+        for cause in [Cause::NoPose, Cause::TooHigh, Cause::Reach, Cause::Drop] {
+            let answer: PlaceAnswer = Err(NoRoom {
+                cause,
+                reason: "why".into(),
+            });
+            assert_eq!(answer_of(&response_of(&answer)), Ok(answer));
+        }
+    }
+}

@@ -12,6 +12,8 @@ use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};
 /// sequence while execution follows it, re-planned after a deviation.
 pub struct CellPlanner {
     planner: planner::Planner,
+    /// The published sequence: the order's items in planned order, as arm_sim lays them out.
+    sequence: Vec<String>,
     /// The planner's state folder, removed with it.
     _state: tempfile::TempDir,
 }
@@ -35,11 +37,21 @@ impl CellPlanner {
             items: items.to_vec(),
             ..Default::default()
         };
-        planner.plan_order(&order)?;
+        let sequence = match planner.plan_order(&order)? {
+            planner::Planned::New(s) => s.objects,
+            planner::Planned::Known => items.to_vec(),
+        };
         Ok(CellPlanner {
             planner,
+            sequence,
             _state: state,
         })
+    }
+
+    /// The order's items as the planner published them (`/packing_sequence`): arm_sim lays
+    /// these out on the table, in this order.
+    pub fn sequence(&self) -> &[String] {
+        &self.sequence
     }
 
     /// The planner's answer, as `/next_object` gives it.

@@ -229,6 +229,7 @@ fn main() -> anyhow::Result<()> {
                     id: format!("o{k}"),
                     items,
                     layout: Layout::Auto,
+                    table: None,
                     people: None,
                     scene: None,
                 })
@@ -320,6 +321,8 @@ struct BenchOrder {
     id: String,
     items: Vec<String>,
     layout: Layout,
+    /// The scene's table, to lay out another order of the same items (the planner's sequence).
+    table: Option<SceneTable>,
     people: Option<Vec<String>>,
     scene: Option<boxed::dataset::Scene>,
 }
@@ -344,9 +347,10 @@ fn scene_orders(dir: &Path, n: usize, catalog: &Catalog) -> anyhow::Result<Vec<B
             }
             people.extend(left);
             Ok(BenchOrder {
-                id: table.key,
+                id: table.key.clone(),
                 items,
                 layout,
+                table: Some(table),
                 people: Some(people),
                 scene: Some(scene.clone()),
             })
@@ -381,28 +385,15 @@ fn pack_one(
                 .map_err(|e| e.to_string()),
         );
     }
-    let planner_of_order: Option<arm_bench::CellPlanner>;
-    let mut planner: Box<dyn arm_episode::NextObject + '_> = match name {
+    if name == "beam3" || name == "planner" {
+        return Some(pack_planned(name, order, args, &mut cfg, catalog, model?));
+    }
+    let mut planner: Box<dyn arm_episode::NextObject> = match name {
         "random" => Box::new(policy::scripted(policy::random(
             items,
             args.seed.wrapping_mul(31).wrapping_add(k as u64),
         ))),
         "heuristic" => Box::new(policy::scripted(policy::heuristic(catalog, items))),
-        "beam3" | "planner" => {
-            let method = if name == "beam3" {
-                "beam3"
-            } else {
-                "choice_medoid"
-            };
-            match arm_bench::CellPlanner::new(model?, method, !args.careless, &order.id, items) {
-                Ok(cell) => {
-                    planner_of_order = Some(cell);
-                    let cell = planner_of_order.as_ref()?;
-                    Box::new(cell.asked(&order.id))
-                }
-                Err(e) => return Some(Err(format!("cannot plan {}: {e:#}", order.id))),
-            }
-        }
         "people_order" => Box::new(policy::scripted(order.people.clone()?)),
         _ => return None,
     };
@@ -415,6 +406,42 @@ fn pack_one(
         &mut NoObserver,
     );
     Some(Ok((out, Vec::new())))
+}
+
+/// Packs one order as the cell does: planned by the planner node's own library (`beam3` or the
+/// default `choice_medoid`), its published sequence laid out on the table in that order as
+/// arm_sim lays it out, and `/next_object` asked before every pick.
+fn pack_planned(
+    name: &str,
+    order: &BenchOrder,
+    args: &Args,
+    cfg: &mut EpisodeConfig,
+    catalog: &Catalog,
+    model: &sequence::Model,
+) -> Result<Packed, String> {
+    let method = if name == "beam3" {
+        "beam3"
+    } else {
+        "choice_medoid"
+    };
+    let planner =
+        arm_bench::CellPlanner::new(model, method, !args.careless, &order.id, &order.items)
+            .map_err(|e| format!("cannot plan {}: {e:#}", order.id))?;
+    let items = planner.sequence().to_vec();
+    if let Some(table) = &order.table {
+        cfg.cell.layout = table
+            .layout_for(&items, catalog)
+            .map_err(|e| e.to_string())?;
+    }
+    let out = run_order(
+        cfg,
+        catalog,
+        &order.id,
+        &items,
+        &mut planner.asked(&order.id),
+        &mut NoObserver,
+    );
+    Ok((out, Vec::new()))
 }
 
 /// Packs every order with every policy and prints one line of shares per policy; returns each

@@ -1,0 +1,233 @@
+//! The placer node over real DDS, as separate processes: a client that is not arm_sim packs an
+//! order with `/next_object` and `/place_object` alone, bad requests get a clear error, and a
+//! placer restarted mid-order answers the next call as the first would have.
+
+// Test code: a failed unwrap is a failed test, with its location.
+#![allow(clippy::unwrap_used)]
+
+use cell_tests::*;
+use packing_msgs::builtin_interfaces::Time;
+use packing_msgs::geometry_msgs::{Point, Pose, Quaternion};
+use packing_msgs::msg::{Order, OrderStatus, PackingSequence};
+use packing_msgs::srv::{
+    NextObjectRequest, NextObjectResponse, PlaceObjectRequest, PlaceObjectResponse,
+};
+use packing_msgs::topics::{self, Qos};
+use ros2_client::{Client, ServiceMapping};
+use std::time::Duration;
+
+const WAIT: Duration = Duration::from_secs(30);
+/// A placement with ten drop tests takes tens of milliseconds; a slow machine gets more.
+const ANSWER: Duration = Duration::from_secs(60);
+const ITEMS: [&str; 6] = [
+    "cracker box",
+    "tomato soup can",
+    "tuna fish can",
+    "pudding box",
+    "apple",
+    "banana",
+];
+
+struct Peer {
+    peer: cell_runtime::CellNode,
+    place: Client<PlaceObjectRequest, PlaceObjectResponse>,
+}
+
+impl Peer {
+    fn new() -> Peer {
+        let mut peer = test_peer("placer_test");
+        let place = peer
+            .client_of(topics::PLACE_OBJECT, ServiceMapping::Enhanced)
+            .unwrap();
+        wait_for_service(&peer, &place, WAIT);
+        Peer { peer, place }
+    }
+
+    fn place(&self, request: &PlaceObjectRequest) -> PlaceObjectResponse {
+        call_until_answered(&self.peer, &self.place, request.clone(), ANSWER)
+            .expect("/place_object answered")
+    }
+}
+
+fn pose(x: f64, y: f64, z: f64) -> Pose {
+    Pose {
+        position: Point { x, y, z },
+        orientation: Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        },
+    }
+}
+
+/// Object `object` standing on the table in front of the arm (world frame), the box as `packed`
+/// says (box frame: the request's frame is one, so the table pose is given in it too).
+fn request(object: &str, packed: &[(String, Pose)], to_come: &[String]) -> PlaceObjectRequest {
+    PlaceObjectRequest {
+        object: object.into(),
+        pose: pose(-0.4, 0.5, 0.05),
+        frame: "box".into(),
+        contents: packed.iter().map(|(n, _)| n.clone()).collect(),
+        content_poses: packed.iter().map(|(_, p)| p.clone()).collect(),
+        to_come: to_come.to_vec(),
+        to_come_poses: Vec::new(),
+        avoid: Vec::new(),
+        max_above_rim: -1.0,
+        drop_tests: -1,
+        quick: false,
+    }
+}
+
+fn inside_the_box(p: &Pose) -> bool {
+    let a = &p.position;
+    a.x.abs() < 0.173 && a.y.abs() < 0.114 && a.z > 0.0 && a.z < 0.3
+}
+
+#[test]
+fn a_client_that_is_not_arm_sim_packs_an_order_with_next_object_and_place_object() {
+    if !isolated("a_client_that_is_not_arm_sim_packs_an_order_with_next_object_and_place_object") {
+        return;
+    }
+    let intake = NodeProcess::start("intake", &[]);
+    let state = tempfile::tempdir().unwrap();
+    let _planner = start_planner(state.path());
+    let _placer = NodeProcess::ready("placer", &[]);
+    assert!(intake.wait_for_log("ready", WAIT));
+    let mut client = Peer::new();
+    let orders = client
+        .peer
+        .advertise(topics::ORDERS.with_qos(Qos::Reliable(10)))
+        .unwrap();
+    let statuses = client.peer.subscribe(topics::ORDER_STATUS).unwrap();
+    let sequences = client
+        .peer
+        .subscribe::<PackingSequence>(topics::PACKING_SEQUENCE)
+        .unwrap();
+    let next: Client<NextObjectRequest, NextObjectResponse> = client
+        .peer
+        .client_of(topics::NEXT_OBJECT, ServiceMapping::Enhanced)
+        .unwrap();
+    wait_for_subscriber(&client.peer, &orders, WAIT);
+    wait_for_service(&client.peer, &next, WAIT);
+    orders
+        .publish(Order {
+            stamp: Time::now(),
+            order_id: "own-arm".into(),
+            items: ITEMS.map(String::from).to_vec(),
+        })
+        .unwrap();
+    assert!(receive_until(&statuses, WAIT, |s| s.order_id == "own-arm"
+        && s.state == OrderStatus::PLANNED)
+    .is_some());
+    assert!(receive_until(&sequences, WAIT, |s| s.order_id == "own-arm").is_some());
+    // The client's own bookkeeping: what it put where (the predicted settled poses).
+    let mut packed: Vec<(String, Pose)> = Vec::new();
+    loop {
+        let names: Vec<String> = packed.iter().map(|(n, _)| n.clone()).collect();
+        let ask = NextObjectRequest {
+            order_id: "own-arm".into(),
+            placed: names,
+        };
+        let answer = call_until_answered(&client.peer, &next, ask, WAIT).unwrap();
+        assert!(answer.ok, "{answer:?}");
+        if answer.done {
+            break;
+        }
+        let placed = client.place(&request(&answer.object, &packed, &answer.remaining));
+        assert!(placed.ok, "{placed:?}");
+        assert_eq!(
+            placed.result,
+            PlaceObjectResponse::PLACED,
+            "{}: {}",
+            answer.object,
+            placed.reason
+        );
+        assert!(inside_the_box(&placed.release_pose), "{placed:?}");
+        assert!(inside_the_box(&placed.settled_pose), "{placed:?}");
+        assert_eq!(placed.approach.len(), 3, "{placed:?}");
+        packed.push((answer.object.clone(), placed.settled_pose.clone()));
+    }
+    assert_eq!(packed.len(), ITEMS.len());
+    // The placer itself refuses contents that overlap: the predicted poses, sent back as the
+    // box, are accepted.
+    client.place = client_again(&mut client.peer);
+    let check = client.place(&request("golf ball", &packed, &[]));
+    assert!(check.ok, "the predicted poses overlap: {}", check.error);
+    drop(client);
+}
+
+fn client_again(
+    peer: &mut cell_runtime::CellNode,
+) -> Client<PlaceObjectRequest, PlaceObjectResponse> {
+    let place = peer
+        .client_of(topics::PLACE_OBJECT, ServiceMapping::Enhanced)
+        .unwrap();
+    wait_for_service(peer, &place, WAIT);
+    place
+}
+
+#[test]
+fn bad_requests_get_a_clear_error_and_the_placer_answers_the_next_one() {
+    if !isolated("bad_requests_get_a_clear_error_and_the_placer_answers_the_next_one") {
+        return;
+    }
+    let mut placer = NodeProcess::ready("placer", &[]);
+    let client = Peer::new();
+    let can = |x: f64| ("tuna fish can".to_string(), pose(x, 0.0, 0.017));
+    let cracker = || ("cracker box".to_string(), pose(0.0, 0.0, 0.107));
+    let mut nan = request("apple", &[can(0.0)], &[]);
+    nan.content_poses[0].position.x = f64::NAN;
+    let mut frame = request("apple", &[], &[]);
+    frame.frame = "map".into();
+    let mut many = request("apple", &[], &[]);
+    many.to_come = vec!["apple".into(); 500];
+    let bad = [
+        (request("anvil", &[], &[]), "not in the catalog"),
+        (
+            request("apple", &[("anvil".into(), pose(0.0, 0.0, 0.02))], &[]),
+            "anvil",
+        ),
+        (request("apple", &[cracker(), cracker()], &[]), "overlap"),
+        (request("apple", &[can(0.5)], &[]), "outside the box"),
+        (frame, "unknown frame"),
+        (nan, "not a finite pose"),
+        (many, "at most 100"),
+    ];
+    for (request, why) in &bad {
+        let answer = client.place(request);
+        assert!(
+            !answer.ok && answer.error.contains(why),
+            "{why}: {answer:?}"
+        );
+        assert!(answer.approach.is_empty() && answer.reason.is_empty());
+    }
+    let good = client.place(&request("apple", &[can(0.0)], &[]));
+    assert!(
+        good.ok && good.result == PlaceObjectResponse::PLACED,
+        "{good:?}"
+    );
+    assert!(placer.is_running());
+}
+
+#[test]
+fn a_placer_restarted_mid_order_answers_the_next_call_as_before_bit_for_bit() {
+    if !isolated("a_placer_restarted_mid_order_answers_the_next_call_as_before_bit_for_bit") {
+        return;
+    }
+    let mut placer = NodeProcess::ready("placer", &[]);
+    let client = Peer::new();
+    let packed = [("tomato soup can".to_string(), pose(0.1, 0.05, 0.051))];
+    let request = request("pudding box", &packed, &["apple".into(), "banana".into()]);
+    let first = client.place(&request);
+    assert!(
+        first.ok && first.result == PlaceObjectResponse::PLACED,
+        "{first:?}"
+    );
+    let again = client.place(&request);
+    assert_eq!(format!("{first:?}"), format!("{again:?}"));
+    placer.kill_hard();
+    let _placer = NodeProcess::ready("placer", &[]);
+    let after = client.place(&request);
+    assert_eq!(format!("{first:?}"), format!("{after:?}"));
+}
