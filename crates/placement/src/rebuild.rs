@@ -41,7 +41,8 @@ impl Rebuilt {
     }
 }
 
-/// Rebuilds the cell `request` describes, or says what is wrong with it.
+/// Rebuilds the cell `request` describes, or says what is wrong with it. A quick request needs
+/// no physics (no drop tests, no loads), so its box is not settled.
 pub fn rebuild(placer: &Placer, request: &PlaceRequest) -> Result<Rebuilt, RequestError> {
     let n = request.contents.len() + 1 + request.to_come.len();
     if n > MAX_OBJECTS {
@@ -80,12 +81,20 @@ pub fn rebuild(placer: &Placer, request: &PlaceRequest) -> Result<Rebuilt, Reque
     check_contents(&cell, &placed)?;
     // The contacts and the loads they carry come from a short settle; the poses stay the
     // request's, so the search sees the box as the request describes it.
-    let steps = (SETTLE / cell.dt).ceil() as usize;
+    let steps = if request.quick {
+        0
+    } else {
+        (SETTLE / cell.dt).ceil() as usize
+    };
     for _ in 0..steps {
         cell.step();
     }
+    // Back where they are, at rest, asleep as a settled pile is: a drop wakes only what it
+    // touches.
     for (i, pose) in poses.iter().enumerate().take(object) {
         set_pose(&mut cell, i, pose);
+        let body = cell.objects[i].body;
+        cell.world.bodies[body].sleep();
     }
     // Dynamic again, touching nothing: the drop tests let it go where they try it.
     let body = cell.objects[object].body;

@@ -220,11 +220,10 @@ impl Placer {
         for at in avoid {
             search_placer.fell_from(cell, *object, *at);
         }
-        let book = crate::LoadBook::from_contacts(cell, placed);
-        let search = if request.quick {
-            Search::Any
+        let (book, search) = if request.quick {
+            (crate::LoadBook::default(), Search::Any)
         } else {
-            Search::Best
+            (crate::LoadBook::from_contacts(cell, placed), Search::Best)
         };
         Ok(
             match search_placer.choose(cell, *object, placed, &book, search) {
