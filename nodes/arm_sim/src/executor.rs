@@ -133,20 +133,7 @@ impl Executor {
     }
 }
 
-/// A pose as a message.
-pub fn pose_msg(p: &FramePose) -> geometry_msgs::Pose {
-    let [x, y, z] = p.position;
-    let [qx, qy, qz, qw] = p.orientation;
-    geometry_msgs::Pose {
-        position: geometry_msgs::Point { x, y, z },
-        orientation: geometry_msgs::Quaternion {
-            x: qx,
-            y: qy,
-            z: qz,
-            w: qw,
-        },
-    }
-}
+pub use placer::pose_msg;
 
 /// A pose as a transform message.
 pub fn transform_msg(p: &FramePose) -> geometry_msgs::Transform {

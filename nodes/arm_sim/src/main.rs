@@ -322,9 +322,35 @@ fn run() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The planner over DDS: `/next_object`, sent again every second until `timeout` (its answer
-/// depends only on the order and what is placed, so a planner restart mid-order costs nothing).
-/// A shutdown signal ends the order at the next pick: FAILED, "interrupted".
+/// Calls the idempotent service `name` over DDS, sent again every second until `timeout` (its
+/// answer depends only on the request, so a server restart mid-order costs nothing). A shutdown
+/// signal ends the order at the next pick: FAILED, "interrupted".
+fn ask<Req, Resp>(
+    client: &Client<Req, Resp>,
+    node: &Node,
+    request: &Req,
+    timeout: Duration,
+    stopping: &AtomicBool,
+    name: &str,
+) -> Result<Resp, String>
+where
+    Req: ros2_client::Message + Clone + 'static,
+    Resp: ros2_client::Message + 'static,
+{
+    if stopping.load(Ordering::Relaxed) {
+        return Err("interrupted: arm_sim was asked to stop".into());
+    }
+    call_until_answered(client, node, request, timeout, Duration::from_secs(1)).map_err(|e| {
+        match e {
+            CallError::Timeout(_) => {
+                format!("no answer from {name} within {} s", timeout.as_secs_f64())
+            }
+            e => format!("{name} {e}"),
+        }
+    })
+}
+
+/// The planner over DDS: `/next_object`.
 struct Planner<'a> {
     client: &'a Client<NextObjectRequest, NextObjectResponse>,
     node: &'a Node,
@@ -335,32 +361,23 @@ struct Planner<'a> {
 
 impl NextObject for Planner<'_> {
     fn next_object(&mut self, placed: &[String]) -> Result<NextAnswer, String> {
-        if self.stopping.load(Ordering::Relaxed) {
-            return Err("interrupted: arm_sim was asked to stop".into());
-        }
         let request = NextObjectRequest {
             order_id: self.order_id.to_string(),
             placed: placed.to_vec(),
         };
-        match call_until_answered(
+        let response = ask(
             self.client,
             self.node,
             &request,
             self.timeout,
-            Duration::from_secs(1),
-        ) {
-            Err(CallError::Timeout(_)) => Err(format!(
-                "no answer from /next_object within {} s",
-                self.timeout.as_secs_f64()
-            )),
-            Err(e) => Err(format!("/next_object {e}")),
-            Ok(a) => arm_sim::planner_call::answer_of(a),
-        }
+            self.stopping,
+            "/next_object",
+        )?;
+        arm_sim::planner_call::answer_of(response)
     }
 }
 
-/// The placer over DDS: `/place_object`, sent again every second until `timeout` (its answer
-/// depends only on the request, so a placer restart mid-order costs nothing).
+/// The placer over DDS: `/place_object`.
 struct PlacerOverDds<'a> {
     client: &'a Client<PlaceObjectRequest, PlaceObjectResponse>,
     node: &'a Node,
@@ -370,23 +387,15 @@ struct PlacerOverDds<'a> {
 
 impl PlaceObject for PlacerOverDds<'_> {
     fn place_object(&mut self, request: &PlaceRequest) -> Result<PlaceAnswer, String> {
-        if self.stopping.load(Ordering::Relaxed) {
-            return Err("interrupted: arm_sim was asked to stop".into());
-        }
         let message = placer::message_of(request);
-        match call_until_answered(
+        let response = ask(
             self.client,
             self.node,
             &message,
             self.timeout,
-            Duration::from_secs(1),
-        ) {
-            Err(CallError::Timeout(_)) => Err(format!(
-                "no answer from /place_object within {} s",
-                self.timeout.as_secs_f64()
-            )),
-            Err(e) => Err(format!("/place_object {e}")),
-            Ok(response) => placer::answer_of(&response),
-        }
+            self.stopping,
+            "/place_object",
+        )?;
+        placer::answer_of(&response)
     }
 }
