@@ -735,237 +735,38 @@ fn candidates(
     search: Search,
     along: f64,
 ) -> (Vec<Candidate>, bool, Rejections) {
-    let (hx, hy, depth) = cell.box_inner();
     let o = &cell.objects[obj];
-    let weight = weight_of(cell, obj);
-    let w = params.weights;
-    let limit = depth + params.max_above_rim - 0.001;
-    let (col_steps, row_steps) = map.steps();
-    let finger_cells = ((FINGER_THICKNESS + 0.002) / CELL).ceil() as i64;
+    let box_ = BoxView::of(cell, map);
     let mut out = Vec::new();
     let mut fits_footprint = false;
     let mut dropped = Rejections::default();
-    let several_rests = orient::rests(o).len() > 1;
-    // What an object carried out from the base along its place's bearing passes over.
-    let approach = {
-        let base = cell.box_frame.inv_mul(&cell.arm.mount).translation;
-        map.approach([base.x as f64, base.y as f64])
-    };
     for (oi, p) in profiles.iter().enumerate() {
-        let turned = p.rest.angle_between(o.rest) > 1e-3;
-        let unlike_people = match params.faces.share(&o.spec.name, p.rest) {
-            Some(share) if several_rests => 1.0 - share,
-            _ => 0.0,
-        };
-        let rolls = match o.spec.shape {
-            catalog::Shape::Sphere | catalog::Shape::Capsule => true,
-            catalog::Shape::Cylinder => (p.rest * Vector::Z).z.abs() < 0.99,
-            catalog::Shape::Box => false,
-        };
-        let rectangle = ((p.span[1] - p.span[0] + 1) * (p.span[3] - p.span[2] + 1)) as f64;
-        let waste = 1.0 - p.samples.len() as f64 / rectangle.max(1.0);
-        let area = p.samples.len() as f64 / (map.nx * map.ny) as f64;
-        let ((kx0, kx1), (ky0, ky1)) = k_ranges(map, p, hx, hy);
-        if kx1 < kx0 || ky1 < ky0 {
+        let Some(pose) = PoseTerms::of(cell, map, obj, p, params, &box_) else {
             continue;
-        }
+        };
         fits_footprint = true;
-        let xs = positions(&col_steps, (kx0, kx1), (p.span[0], p.span[1]), finger_cells);
-        let ys = positions(&row_steps, (ky0, ky1), (p.span[2], p.span[3]), finger_cells);
-        let (nx, ny) = (map.nx as i64, map.ny as i64);
-        // The far end the arm reaches in this pose (carried in over the rim, on the box's centre
-        // line, where it reaches farthest): "far side first" counts from there, so a tall object
-        // standing is not put off for lying flat farther out.
-        let hang = p.height - GRASP_DEPTH.min(p.height / 2.0);
-        let far_kx = farthest_reached(cell, map, p, kx0, kx1);
-        let far_edge = map.origin[0] + far_kx as f64 * CELL + p.maxs[0];
-        // A pose the arm does not carry to the far wall (a tall item standing) fills from the
-        // arm's wall out instead, so the next such item still finds a reachable place.
-        let near_edge = map.origin[0] + kx0 as f64 * CELL + p.mins[0];
-        let reach_limited = far_kx < kx1;
-        for &kx in &xs {
-            for &ky in &ys {
-                let cell_of = |s: &Sample| {
-                    let (ix, iy) = (kx + s.mx as i64, ky + s.my as i64);
-                    (ix >= 0 && iy >= 0 && ix < nx && iy < ny).then(|| (ix * ny + iy) as usize)
-                };
-                // Resting height of the lowest point: it sinks until some part touches.
-                let mut base: f64 = 0.0;
-                let mut inside = true;
-                for s in &p.samples {
-                    let Some(k) = cell_of(s) else {
-                        inside = false;
-                        break;
-                    };
-                    base = base.max(map.height[k] - s.b);
-                    if base + p.height > limit {
-                        inside = false;
-                        break;
-                    }
-                }
-                if !inside {
-                    dropped.too_high += 1;
-                    continue;
-                }
-                let top = base + p.height;
-                let x = map.origin[0] + kx as f64 * CELL;
-                let y = map.origin[1] + ky as f64 * CELL;
-                let mut touching = 0usize;
-                let mut owners: Vec<(usize, f64)> = Vec::new();
-                let (mut slo, mut shi) = ([f64::MAX; 2], [f64::MIN; 2]);
-                let mut gap = 0.0;
-                for s in &p.samples {
-                    let Some(k) = cell_of(s) else { continue };
-                    gap += base + s.b - map.height[k];
-                    if map.height[k] - s.b >= base - 0.004 {
-                        touching += 1;
-                        let (dx, dy) = (s.mx as f64 * CELL, s.my as f64 * CELL);
-                        slo = [slo[0].min(dx), slo[1].min(dy)];
-                        shi = [shi[0].max(dx), shi[1].max(dy)];
-                        if let Some(owner) = map.owner[k] {
-                            match owners.iter_mut().find(|(x, _)| *x == owner) {
-                                Some(e) => e.1 += 1.0,
-                                None => owners.push((owner, 1.0)),
-                            }
+        for &kx in &pose.xs {
+            for &ky in &pose.ys {
+                let at = Spot { p, kx, ky };
+                match candidate_at(cell, obj, map, book, params, &box_, &pose, at, along) {
+                    Ok(mut c) => {
+                        c.orientation = oi;
+                        dropped.unstable += !c.stable as usize;
+                        let done = search == Search::Any && c.excess == 0.0 && c.stable;
+                        out.push(c);
+                        if done {
+                            return (out, true, dropped);
                         }
                     }
-                }
-                let support = (touching as f64 / p.flat as f64).min(1.0);
-                let on_floor = base < 0.003;
-                // Stable: on the floor, or the centre of mass over what it touches, enough support.
-                let m = CELL / 2.0;
-                let stable = on_floor
-                    || (support >= MIN_SUPPORT
-                        && p.com[0] >= slo[0] - m
-                        && p.com[0] <= shi[0] + m
-                        && p.com[1] >= slo[1] - m
-                        && p.com[1] <= shi[1] + m);
-                // Not stable by the map: tried only after every stable place, and dropped in
-                // physics first, which has the last word (bread over fruit often stays put).
-                if !stable {
-                    dropped.unstable += 1;
-                }
-                if !fingers_fit(map, p, x, y, top, depth, hx, hy) {
-                    dropped.fingers += 1;
-                    continue;
-                }
-                // Carried in over the rim and whatever stands within 1 cm of its footprint; the
-                // arm must reach the TCP there (tall objects go nearer the arm).
-                let around = CARRY_AROUND;
-                let mut carry_bottom = depth;
-                for ix in (kx + p.span[0] as i64 - around).max(0)
-                    ..=(kx + p.span[1] as i64 + around).min(nx - 1)
-                {
-                    for iy in (ky + p.span[2] as i64 - around).max(0)
-                        ..=(ky + p.span[3] as i64 + around).min(ny - 1)
-                    {
-                        carry_bottom = carry_bottom.max(map.height[(ix * ny + iy) as usize]);
+                    Err(Reject::TooHigh) => dropped.too_high += 1,
+                    Err(Reject::Fingers { unstable }) => {
+                        dropped.unstable += unstable as usize;
+                        dropped.fingers += 1;
                     }
-                }
-                // And over what stands between the arm's wall and the place: it comes in from
-                // the base along the place's bearing.
-                let on_the_way = p
-                    .samples
-                    .iter()
-                    .filter_map(cell_of)
-                    .fold(0.0, |m: f64, k| m.max(approach[k]));
-                let carry_bottom = carry_bottom.max(on_the_way) + CARRY_CLEARANCE;
-                let tcp = cell.box_frame
-                    * Vector::new(
-                        (x + p.grip_centre[0]) as Real,
-                        (y + p.grip_centre[1]) as Real,
-                        (carry_bottom + hang) as Real,
-                    );
-                if !reach::reaches(cell, tcp) {
-                    dropped.reach += 1;
-                    continue;
-                }
-                let n = touching.max(1) as f64;
-                let supports: Vec<(usize, f64)> = owners.iter().map(|(w, c)| (*w, c / n)).collect();
-                let mut adds = Vec::new();
-                book.spread(&supports, weight, &mut adds, 0);
-                let mut excess: f64 = 0.0;
-                let mut overloads = Vec::new();
-                for (f, add) in &adds {
-                    if let Some(limit) = cell.objects[*f].spec.load_limit {
-                        let after = book.load(*f) + add;
-                        if after > SAFETY * limit {
-                            excess = excess.max(after / limit);
-                            overloads.push(*f);
-                        }
+                    Err(Reject::Reach { unstable }) => {
+                        dropped.unstable += unstable as usize;
+                        dropped.reach += 1;
                     }
-                }
-                // The step between its top and the surface around it.
-                let (mut steps, mut around) = (0.0, 0usize);
-                if w.bump != 0.0 {
-                    let (x0, x1) = (kx + p.span[0] as i64 - 1, kx + p.span[1] as i64 + 1);
-                    let (y0, y1) = (ky + p.span[2] as i64 - 1, ky + p.span[3] as i64 + 1);
-                    let mut add = |ix: i64, iy: i64| {
-                        if ix >= 0 && iy >= 0 && ix < nx && iy < ny {
-                            steps += (top - map.height[(ix * ny + iy) as usize]).abs();
-                            around += 1;
-                        }
-                    };
-                    for iy in y0 + 1..y1 {
-                        add(x0, iy);
-                        add(x1, iy);
-                    }
-                    for ix in x0 + 1..x1 {
-                        add(ix, y0);
-                        add(ix, y1);
-                    }
-                }
-                let bump = steps / around.max(1) as f64;
-                let far = if reach_limited {
-                    ((x + p.mins[0]) - near_edge).max(0.0) / (2.0 * hx)
-                } else {
-                    (far_edge - (x + p.maxs[0])).max(0.0) / (2.0 * hx)
-                };
-                let people = ((x + (p.mins[0] + p.maxs[0]) / 2.0) / hx - along).abs();
-                // A pose the arm reaches only near its wall fills that wall from the left corner
-                // by its centre, not its far side: a tall item stands along the side wall and
-                // leaves the arm's wall to the next one (a cracker box across it took all the
-                // reachable standing room of p11_s1's two bleach cleansers).
-                let side = if reach_limited {
-                    (hy - (y + (p.mins[1] + p.maxs[1]) / 2.0)) / (2.0 * hy)
-                } else {
-                    (hy - (y + p.maxs[1])) / (2.0 * hy)
-                };
-                let gap = gap / p.samples.len() as f64;
-                let cost = w.gap * gap
-                    + w.base * base
-                    + w.top * top
-                    + w.above * (top - depth).max(0.0)
-                    + w.far * far
-                    + w.side * side
-                    + w.support * (1.0 - support)
-                    + w.waste * waste
-                    + w.area * area
-                    + w.bump * bump
-                    + w.people * people
-                    + w.pose * unlike_people
-                    + if rolls {
-                        w.roll * (base + p.height / 2.0 - depth).max(0.0)
-                    } else {
-                        0.0
-                    }
-                    + if turned { w.turn } else { 0.0 };
-                out.push(Candidate {
-                    cost,
-                    orientation: oi,
-                    x,
-                    y,
-                    base,
-                    top,
-                    supports,
-                    excess,
-                    overloads,
-                    check: !(on_floor && p.flat_bottom),
-                    stable,
-                    carry_bottom,
-                });
-                if search == Search::Any && excess == 0.0 && stable {
-                    return (out, true, dropped);
                 }
             }
         }
@@ -979,8 +780,385 @@ fn candidates(
         dropped.fingers,
         dropped.reach
     );
-    // Safe candidates first (by cost); then the least overloading. The sort is stable and the
-    // candidates come in a fixed order, so ties always break the same way.
+    sort_candidates(&mut out);
+    if search == Search::Best && log::log_enabled!(log::Level::Trace) {
+        trace_best_per_pose(&o.id, profiles, &out);
+    }
+    (out, fits_footprint, dropped)
+}
+
+/// What every candidate of a search needs of the box: its inner half size and depth, the
+/// height limit, the map's steps and what stands on the way in from the base.
+struct BoxView {
+    hx: f64,
+    hy: f64,
+    depth: f64,
+    col_steps: Vec<bool>,
+    row_steps: Vec<bool>,
+    /// For each map cell, the highest surface on the line from it towards the base.
+    approach: Vec<f64>,
+}
+
+impl BoxView {
+    fn of(cell: &Cell, map: &HeightMap) -> BoxView {
+        let (hx, hy, depth) = cell.box_inner();
+        let (col_steps, row_steps) = map.steps();
+        // What an object carried out from the base along its place's bearing passes over.
+        let base = cell.box_frame.inv_mul(&cell.arm.mount).translation;
+        BoxView {
+            hx,
+            hy,
+            depth,
+            col_steps,
+            row_steps,
+            approach: map.approach([base.x as f64, base.y as f64]),
+        }
+    }
+}
+
+/// What a candidate's cost takes from its pose alone, and the positions tried in it.
+struct PoseTerms {
+    turned: bool,
+    /// Share of people's releases with another face up.
+    unlike_people: f64,
+    rolls: bool,
+    waste: f64,
+    area: f64,
+    /// How far the object hangs below the TCP.
+    hang: f64,
+    far_edge: f64,
+    near_edge: f64,
+    /// The arm does not carry it to the far wall in this pose.
+    reach_limited: bool,
+    xs: Vec<i64>,
+    ys: Vec<i64>,
+}
+
+impl PoseTerms {
+    /// `None` when the footprint does not fit inside the walls in this pose.
+    fn of(
+        cell: &Cell,
+        map: &HeightMap,
+        obj: usize,
+        p: &Profile,
+        params: &PlaceParams,
+        b: &BoxView,
+    ) -> Option<PoseTerms> {
+        let o = &cell.objects[obj];
+        let several_rests = orient::rests(o).len() > 1;
+        let unlike_people = match params.faces.share(&o.spec.name, p.rest) {
+            Some(share) if several_rests => 1.0 - share,
+            _ => 0.0,
+        };
+        let rolls = match o.spec.shape {
+            catalog::Shape::Sphere | catalog::Shape::Capsule => true,
+            catalog::Shape::Cylinder => (p.rest * Vector::Z).z.abs() < 0.99,
+            catalog::Shape::Box => false,
+        };
+        let rectangle = ((p.span[1] - p.span[0] + 1) * (p.span[3] - p.span[2] + 1)) as f64;
+        let ((kx0, kx1), (ky0, ky1)) = k_ranges(map, p, b.hx, b.hy);
+        if kx1 < kx0 || ky1 < ky0 {
+            return None;
+        }
+        let finger_cells = ((FINGER_THICKNESS + 0.002) / CELL).ceil() as i64;
+        // The far end the arm reaches in this pose (carried in over the rim, on the box's centre
+        // line, where it reaches farthest): "far side first" counts from there, so a tall object
+        // standing is not put off for lying flat farther out. A pose the arm does not carry to
+        // the far wall (a tall item standing) fills from the arm's wall out instead, so the next
+        // such item still finds a reachable place.
+        let far_kx = farthest_reached(cell, map, p, kx0, kx1);
+        Some(PoseTerms {
+            turned: p.rest.angle_between(o.rest) > 1e-3,
+            unlike_people,
+            rolls,
+            waste: 1.0 - p.samples.len() as f64 / rectangle.max(1.0),
+            area: p.samples.len() as f64 / (map.nx * map.ny) as f64,
+            hang: p.height - GRASP_DEPTH.min(p.height / 2.0),
+            far_edge: map.origin[0] + far_kx as f64 * CELL + p.maxs[0],
+            near_edge: map.origin[0] + kx0 as f64 * CELL + p.mins[0],
+            reach_limited: far_kx < kx1,
+            xs: positions(
+                &b.col_steps,
+                (kx0, kx1),
+                (p.span[0], p.span[1]),
+                finger_cells,
+            ),
+            ys: positions(
+                &b.row_steps,
+                (ky0, ky1),
+                (p.span[2], p.span[3]),
+                finger_cells,
+            ),
+        })
+    }
+}
+
+/// A profile at grid position (kx, ky).
+#[derive(Clone, Copy)]
+struct Spot<'a> {
+    p: &'a Profile,
+    kx: i64,
+    ky: i64,
+}
+
+impl Spot<'_> {
+    /// The map cell under sample `s`, if inside the map.
+    fn cell_of(&self, map: &HeightMap, s: &Sample) -> Option<usize> {
+        let (nx, ny) = (map.nx as i64, map.ny as i64);
+        let (ix, iy) = (self.kx + s.mx as i64, self.ky + s.my as i64);
+        (ix >= 0 && iy >= 0 && ix < nx && iy < ny).then(|| (ix * ny + iy) as usize)
+    }
+
+    /// Resting height of the lowest point: it sinks until some part touches. `None` when the
+    /// footprint leaves the map or the top passes `limit`.
+    fn base(&self, map: &HeightMap, limit: f64) -> Option<f64> {
+        let mut base: f64 = 0.0;
+        for s in &self.p.samples {
+            let k = self.cell_of(map, s)?;
+            base = base.max(map.height[k] - s.b);
+            if base + self.p.height > limit {
+                return None;
+            }
+        }
+        Some(base)
+    }
+
+    /// What the underside touches resting at `base`.
+    fn touch(&self, map: &HeightMap, base: f64) -> Touch {
+        let mut t = Touch {
+            touching: 0,
+            owners: Vec::new(),
+            lo: [f64::MAX; 2],
+            hi: [f64::MIN; 2],
+            gap: 0.0,
+        };
+        for s in &self.p.samples {
+            let Some(k) = self.cell_of(map, s) else {
+                continue;
+            };
+            t.gap += base + s.b - map.height[k];
+            if map.height[k] - s.b >= base - 0.004 {
+                t.touching += 1;
+                let (dx, dy) = (s.mx as f64 * CELL, s.my as f64 * CELL);
+                t.lo = [t.lo[0].min(dx), t.lo[1].min(dy)];
+                t.hi = [t.hi[0].max(dx), t.hi[1].max(dy)];
+                if let Some(owner) = map.owner[k] {
+                    match t.owners.iter_mut().find(|(x, _)| *x == owner) {
+                        Some(e) => e.1 += 1.0,
+                        None => t.owners.push((owner, 1.0)),
+                    }
+                }
+            }
+        }
+        t
+    }
+
+    /// Box-frame height its bottom clears carried in: over the rim, what stands within 1 cm of
+    /// its footprint, and what stands between the arm's wall and the place (it comes in from
+    /// the base along the place's bearing).
+    fn carry_bottom(&self, map: &HeightMap, b: &BoxView) -> f64 {
+        let (p, nx, ny) = (self.p, map.nx as i64, map.ny as i64);
+        let around = CARRY_AROUND;
+        let mut carry_bottom = b.depth;
+        for ix in (self.kx + p.span[0] as i64 - around).max(0)
+            ..=(self.kx + p.span[1] as i64 + around).min(nx - 1)
+        {
+            for iy in (self.ky + p.span[2] as i64 - around).max(0)
+                ..=(self.ky + p.span[3] as i64 + around).min(ny - 1)
+            {
+                carry_bottom = carry_bottom.max(map.height[(ix * ny + iy) as usize]);
+            }
+        }
+        let on_the_way = p
+            .samples
+            .iter()
+            .filter_map(|s| self.cell_of(map, s))
+            .fold(0.0, |m: f64, k| m.max(b.approach[k]));
+        carry_bottom.max(on_the_way) + CARRY_CLEARANCE
+    }
+
+    /// Mean step between its top and the surface just around its footprint.
+    fn bump(&self, map: &HeightMap, top: f64) -> f64 {
+        let (p, nx, ny) = (self.p, map.nx as i64, map.ny as i64);
+        let (mut steps, mut around) = (0.0, 0usize);
+        let (x0, x1) = (
+            self.kx + p.span[0] as i64 - 1,
+            self.kx + p.span[1] as i64 + 1,
+        );
+        let (y0, y1) = (
+            self.ky + p.span[2] as i64 - 1,
+            self.ky + p.span[3] as i64 + 1,
+        );
+        let mut add = |ix: i64, iy: i64| {
+            if ix >= 0 && iy >= 0 && ix < nx && iy < ny {
+                steps += (top - map.height[(ix * ny + iy) as usize]).abs();
+                around += 1;
+            }
+        };
+        for iy in y0 + 1..y1 {
+            add(x0, iy);
+            add(x1, iy);
+        }
+        for ix in x0 + 1..x1 {
+            add(ix, y0);
+            add(ix, y1);
+        }
+        steps / around.max(1) as f64
+    }
+}
+
+/// What an underside touches at its resting height.
+struct Touch {
+    /// Samples touching, and how many of them each object owns.
+    touching: usize,
+    owners: Vec<(usize, f64)>,
+    /// Bounds of the touching samples relative to the body origin.
+    lo: [f64; 2],
+    hi: [f64; 2],
+    /// Sum of the gaps left under the samples.
+    gap: f64,
+}
+
+/// Why a position is not a candidate (`unstable`: it was not stable by the map either).
+enum Reject {
+    TooHigh,
+    Fingers { unstable: bool },
+    Reach { unstable: bool },
+}
+
+/// The candidate at `at`, or the map check it fails (its orientation index is set by the caller).
+#[allow(clippy::too_many_arguments)] // the search's inputs and the position
+fn candidate_at(
+    cell: &Cell,
+    obj: usize,
+    map: &HeightMap,
+    book: &LoadBook,
+    params: &PlaceParams,
+    b: &BoxView,
+    pose: &PoseTerms,
+    at: Spot,
+    along: f64,
+) -> Result<Candidate, Reject> {
+    let p = at.p;
+    let limit = b.depth + params.max_above_rim - 0.001;
+    let base = at.base(map, limit).ok_or(Reject::TooHigh)?;
+    let top = base + p.height;
+    let x = map.origin[0] + at.kx as f64 * CELL;
+    let y = map.origin[1] + at.ky as f64 * CELL;
+    let t = at.touch(map, base);
+    let support = (t.touching as f64 / p.flat as f64).min(1.0);
+    let on_floor = base < 0.003;
+    // Stable: on the floor, or the centre of mass over what it touches, enough support. Not
+    // stable by the map: tried only after every stable place, and dropped in physics first,
+    // which has the last word (bread over fruit often stays put).
+    let m = CELL / 2.0;
+    let stable = on_floor
+        || (support >= MIN_SUPPORT
+            && p.com[0] >= t.lo[0] - m
+            && p.com[0] <= t.hi[0] + m
+            && p.com[1] >= t.lo[1] - m
+            && p.com[1] <= t.hi[1] + m);
+    if !fingers_fit(map, p, x, y, top, b.depth, b.hx, b.hy) {
+        return Err(Reject::Fingers { unstable: !stable });
+    }
+    // The arm must reach the TCP carried in there (tall objects go nearer the arm).
+    let carry_bottom = at.carry_bottom(map, b);
+    let tcp = cell.box_frame
+        * Vector::new(
+            (x + p.grip_centre[0]) as Real,
+            (y + p.grip_centre[1]) as Real,
+            (carry_bottom + pose.hang) as Real,
+        );
+    if !reach::reaches(cell, tcp) {
+        return Err(Reject::Reach { unstable: !stable });
+    }
+    let n = t.touching.max(1) as f64;
+    let supports: Vec<(usize, f64)> = t.owners.iter().map(|(w, c)| (*w, c / n)).collect();
+    let (excess, overloads) = overloads(cell, book, &supports, weight_of(cell, obj));
+    let w = params.weights;
+    let bump = if w.bump != 0.0 {
+        at.bump(map, top)
+    } else {
+        0.0
+    };
+    let (hx, hy, depth) = (b.hx, b.hy, b.depth);
+    let far = if pose.reach_limited {
+        ((x + p.mins[0]) - pose.near_edge).max(0.0) / (2.0 * hx)
+    } else {
+        (pose.far_edge - (x + p.maxs[0])).max(0.0) / (2.0 * hx)
+    };
+    let people = ((x + (p.mins[0] + p.maxs[0]) / 2.0) / hx - along).abs();
+    // A pose the arm reaches only near its wall fills that wall from the left corner by its
+    // centre, not its far side: a tall item stands along the side wall and leaves the arm's
+    // wall to the next one (a cracker box across it takes all the reachable standing room of
+    // p11_s1's two bleach cleansers).
+    let side = if pose.reach_limited {
+        (hy - (y + (p.mins[1] + p.maxs[1]) / 2.0)) / (2.0 * hy)
+    } else {
+        (hy - (y + p.maxs[1])) / (2.0 * hy)
+    };
+    let gap = t.gap / p.samples.len() as f64;
+    let cost = w.gap * gap
+        + w.base * base
+        + w.top * top
+        + w.above * (top - depth).max(0.0)
+        + w.far * far
+        + w.side * side
+        + w.support * (1.0 - support)
+        + w.waste * pose.waste
+        + w.area * pose.area
+        + w.bump * bump
+        + w.people * people
+        + w.pose * pose.unlike_people
+        + if pose.rolls {
+            w.roll * (base + p.height / 2.0 - depth).max(0.0)
+        } else {
+            0.0
+        }
+        + if pose.turned { w.turn } else { 0.0 };
+    Ok(Candidate {
+        cost,
+        orientation: 0,
+        x,
+        y,
+        base,
+        top,
+        supports,
+        excess,
+        overloads,
+        check: !(on_floor && p.flat_bottom),
+        stable,
+        carry_bottom,
+    })
+}
+
+/// How far the most loaded fragile object goes past [`SAFETY`] of its limit (0: none) with
+/// `weight` added on `supports`, and which fragile objects go past it.
+fn overloads(
+    cell: &Cell,
+    book: &LoadBook,
+    supports: &[(usize, f64)],
+    weight: f64,
+) -> (f64, Vec<usize>) {
+    let mut adds = Vec::new();
+    book.spread(supports, weight, &mut adds, 0);
+    let mut excess: f64 = 0.0;
+    let mut overloads = Vec::new();
+    for (f, add) in &adds {
+        if let Some(limit) = cell.objects[*f].spec.load_limit {
+            let after = book.load(*f) + add;
+            if after > SAFETY * limit {
+                excess = excess.max(after / limit);
+                overloads.push(*f);
+            }
+        }
+    }
+    (excess, overloads)
+}
+
+/// Safe candidates first (by cost); then the least overloading. The sort is stable and the
+/// candidates come in a fixed order, so ties always break the same way.
+fn sort_candidates(out: &mut [Candidate]) {
     out.sort_by(|a, b| {
         (a.excess > 0.0)
             .cmp(&(b.excess > 0.0))
@@ -988,30 +1166,29 @@ fn candidates(
             .then(a.excess.total_cmp(&b.excess))
             .then(a.cost.total_cmp(&b.cost))
     });
-    // The best candidate of each pose, for comparing orientations (`--log trace`).
-    if search == Search::Best && log::log_enabled!(log::Level::Trace) {
-        let mut seen: Vec<usize> = Vec::new();
-        for c in &out {
-            if !seen.contains(&c.orientation) {
-                seen.push(c.orientation);
-                let p = &profiles[c.orientation];
-                log::trace!(
-                    "{}: best in pose {} ({:.3} m high): cost {:.4} at ({:.3}, {:.3}), top {:.3}, \
-                     excess {:.2}, stable {}",
-                    o.id,
-                    c.orientation,
-                    p.height,
-                    c.cost,
-                    c.x,
-                    c.y,
-                    c.top,
-                    c.excess,
-                    c.stable
-                );
-            }
+}
+
+/// The best candidate of each pose, for comparing orientations (`--log trace`).
+fn trace_best_per_pose(id: &str, profiles: &[Profile], out: &[Candidate]) {
+    let mut seen: Vec<usize> = Vec::new();
+    for c in out {
+        if !seen.contains(&c.orientation) {
+            seen.push(c.orientation);
+            let p = &profiles[c.orientation];
+            log::trace!(
+                "{id}: best in pose {} ({:.3} m high): cost {:.4} at ({:.3}, {:.3}), top {:.3}, \
+                 excess {:.2}, stable {}",
+                c.orientation,
+                p.height,
+                c.cost,
+                c.x,
+                c.y,
+                c.top,
+                c.excess,
+                c.stable
+            );
         }
     }
-    (out, fits_footprint, dropped)
 }
 
 /// Grid positions k of the body origin (at `map.origin + k * CELL`, so sample (mx, my) is cell

@@ -340,13 +340,12 @@ where
     if stopping.load(Ordering::Relaxed) {
         return Err("interrupted: arm_sim was asked to stop".into());
     }
-    call_until_answered(client, node, request, timeout, Duration::from_secs(1)).map_err(|e| {
-        match e {
-            CallError::Timeout(_) => {
-                format!("no answer from {name} within {} s", timeout.as_secs_f64())
-            }
-            e => format!("{name} {e}"),
+    call_until_answered(client, node, request, timeout, Duration::from_secs(1)).map_err(|e| match e
+    {
+        CallError::Timeout(_) => {
+            format!("no answer from {name} within {} s", timeout.as_secs_f64())
         }
+        e => format!("{name} {e}"),
     })
 }
 
