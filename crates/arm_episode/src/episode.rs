@@ -652,6 +652,38 @@ impl<'a> Run<'a> {
                 + Vector::new(0.0, 0.0, (place.carry_bottom - release_bottom) as Real),
             tcp_place.rotation,
         );
+        self.carry_in(i, tcp_place, above_place, &id)?;
+        // Lower it; if it touches something on the way (a neighbour moved since the plan), let go there.
+        let from = motion::tcp_pose(&self.cell);
+        let descend = Move::new(from, tcp_place, PathKind::Line, self.config.speeds);
+        self.follow_until(
+            &descend,
+            &format!("the place of {id}"),
+            Some(self.cell.objects[i].collider),
+        )?;
+        let held = self.cell.object_pose(i);
+        grasp::release(&mut self.cell, i, joint);
+        self.held = None;
+        self.finger = plan.open;
+        self.wait(0.05);
+        self.log_placed(i, &id, &place, held);
+        self.failure[i] = None;
+        self.cell.objects[i].rest = place.rest;
+        self.placed.push(i);
+        self.placed_pose.push(place.pose);
+        self.back_out(tcp_place, above_place)?;
+        Ok(Attempt::Packed)
+    }
+
+    /// Carries held object `i` in to `above_place` (the TCP there; at release `tcp_place`).
+    fn carry_in(
+        &mut self,
+        i: usize,
+        tcp_place: Pose,
+        above_place: Pose,
+        id: &str,
+    ) -> Result<(), String> {
+        let axis = self.cell.arm.mount.translation;
         // Carried in along the place's bearing: drawn in towards the base to [`TURN_RADIUS`],
         // turned round the base there above what the turn passes, then out to above the place.
         // On the way out it passes over only what stands between the arm's wall and the place,
@@ -660,7 +692,7 @@ impl<'a> Run<'a> {
         // swept over them. Near the base the arm reaches highest, and the reach falls off
         // concavely with the radius, so it reaches every point of the line out.
         let hang = self.hang(i, motion::tcp_pose(&self.cell).translation.z as f64);
-        let inner = self.move_to_radius(TURN_RADIUS, &id)?;
+        let inner = self.move_to_radius(TURN_RADIUS, id)?;
         let inner_place = Pose::from_parts(
             motion::at_radius(
                 axis,
@@ -677,27 +709,37 @@ impl<'a> Run<'a> {
             .max(above_place.translation.z as f64);
         let high = self.raised(inner, turn_z);
         if high.translation.z > inner.translation.z + 1e-4 {
-            self.move_to(high, PathKind::Line, &id)?;
+            self.move_to(high, PathKind::Line, id)?;
         }
         self.move_to(
             self.raised(inner_place, turn_z),
             PathKind::Arc { axis },
             &format!("the box with {id}"),
         )?;
-        self.move_to(above_place, PathKind::Line, &format!("the box with {id}"))?;
-        // Lower it; if it touches something on the way (a neighbour moved since the plan), let go there.
-        let from = motion::tcp_pose(&self.cell);
-        let descend = Move::new(from, tcp_place, PathKind::Line, self.config.speeds);
-        self.follow_until(
-            &descend,
-            &format!("the place of {id}"),
-            Some(self.cell.objects[i].collider),
-        )?;
-        let held = self.cell.object_pose(i);
-        grasp::release(&mut self.cell, i, joint);
-        self.held = None;
-        self.finger = plan.open;
-        self.wait(0.05);
+        self.move_to(above_place, PathKind::Line, &format!("the box with {id}"))
+    }
+
+    /// Back the way it came from `tcp_place`: up, then in towards the base, clear of what
+    /// stands beside the way.
+    fn back_out(&mut self, tcp_place: Pose, above_place: Pose) -> Result<(), String> {
+        let axis = self.cell.arm.mount.translation;
+        let up = self.raised(
+            tcp_place,
+            above_place
+                .translation
+                .z
+                .max(tcp_place.translation.z + 0.08) as f64,
+        );
+        self.move_to(up, PathKind::Line, "above the box")?;
+        let back = Pose::from_parts(
+            motion::at_radius(axis, up.translation, TURN_RADIUS, up.translation.z),
+            up.rotation,
+        );
+        self.move_to(back, PathKind::Line, "above the box")
+    }
+
+    /// Debugging: where object `i` was held at release, where it went, what is out of the box.
+    fn log_placed(&self, i: usize, id: &str, place: &Chosen, held: Pose) {
         log::debug!(
             "{id}: target {:?} held {:?} (err {:.4} m) after release {:?}; {:?}",
             place.pose.translation,
@@ -724,25 +766,6 @@ impl<'a> Run<'a> {
                 now.translation
             );
         }
-        self.failure[i] = None;
-        self.cell.objects[i].rest = place.rest;
-        self.placed.push(i);
-        self.placed_pose.push(place.pose);
-        // Back the way it came: up, then in towards the base, clear of what stands beside the way.
-        let up = self.raised(
-            tcp_place,
-            above_place
-                .translation
-                .z
-                .max(tcp_place.translation.z + 0.08) as f64,
-        );
-        self.move_to(up, PathKind::Line, "above the box")?;
-        let back = Pose::from_parts(
-            motion::at_radius(axis, up.translation, TURN_RADIUS, up.translation.z),
-            up.rotation,
-        );
-        self.move_to(back, PathKind::Line, "above the box")?;
-        Ok(Attempt::Packed)
     }
 
     /// Asks the placer where object `i` goes (`quick`: only whether it fits anywhere now).
