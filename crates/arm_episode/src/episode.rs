@@ -99,11 +99,49 @@ pub struct ObjectOutcome {
     pub turned: bool,
     /// Fragile objects below it (transitively) with their peak load over the episode and limit.
     pub fragile_below: Vec<FragileLoad>,
-    /// Why it is not in the box (`None` when it is): left out, the check that stopped its most
-    /// promising places at its last try ([`placement::Cause::label`]); placed, when it left the
-    /// box ("ended outside at its own placement", `"pushed out while <id> was packed"`, "ended
-    /// outside in the final settle").
-    pub failure: Option<String>,
+    /// Why it is not in the box (`None` when it is).
+    pub failure: Option<Failure>,
+}
+
+/// Why an object is not in the box.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Failure {
+    /// Left out: the check that stopped its most promising places at its last try.
+    NoPlace(placement::Cause),
+    /// Placed, and out of the box at its own placement.
+    OwnPlacement,
+    /// Placed, and pushed out while the object with this id was packed.
+    PushedOut(String),
+    /// Placed, and out of the box in the final settle.
+    FinalSettle,
+    /// Never placed (people's own placements, replayed).
+    NeverPlaced,
+    /// Within the walls and resting in the box, its top over the limit.
+    TopOverLimit,
+}
+
+impl Failure {
+    /// The cause, as the bench counts it.
+    pub fn label(&self) -> &'static str {
+        match self {
+            Failure::NoPlace(cause) => cause.label(),
+            Failure::OwnPlacement => "ended outside at its own placement",
+            Failure::PushedOut(_) => "pushed out by a later placement",
+            Failure::FinalSettle => "ended outside in the final settle",
+            Failure::NeverPlaced => "never placed",
+            Failure::TopOverLimit => "its top over the limit",
+        }
+    }
+}
+
+impl std::fmt::Display for Failure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Failure::PushedOut(by) => write!(f, "pushed out while {by} was packed"),
+            other => f.write_str(other.label()),
+        }
+    }
 }
 
 /// The result of an order.
@@ -305,7 +343,7 @@ struct Run<'a> {
     /// Release poses (world) each object fell out of the box from.
     fell_from: Vec<(usize, Pose)>,
     /// Why each object is not in the box, once known (see [`ObjectOutcome::failure`]).
-    failure: Vec<Option<String>>,
+    failure: Vec<Option<Failure>>,
     /// Objects picked again after they fell out of the box (once each at most).
     repicked: Vec<usize>,
     /// Each placed object's pose at release.
@@ -595,7 +633,7 @@ impl<'a> Run<'a> {
         let id = self.cell.objects[i].id.clone();
         // Room at all? Asked before the arm moves, so an object that fits nowhere costs no motion.
         if let Err(no) = self.place(i, true)? {
-            self.failure[i] = Some(no.cause.label().to_string());
+            self.failure[i] = Some(Failure::NoPlace(no.cause));
             return Ok(Attempt::NoRoom(no.reason));
         }
         // Approach from above and grasp.
@@ -630,7 +668,7 @@ impl<'a> Run<'a> {
                         Attempt::Yield(j)
                     }
                     Err(no) => {
-                        self.failure[i] = Some(no.cause.label().to_string());
+                        self.failure[i] = Some(Failure::NoPlace(no.cause));
                         Attempt::NoRoom(no.reason)
                     }
                 });
@@ -909,7 +947,7 @@ impl<'a> Run<'a> {
 pub fn note_leavers(
     cell: &Cell,
     placed: &[usize],
-    failure: &mut [Option<String>],
+    failure: &mut [Option<Failure>],
     final_settle: bool,
     gone: impl Fn(usize) -> bool,
 ) {
@@ -921,11 +959,11 @@ pub fn note_leavers(
             continue;
         }
         failure[j] = Some(if final_settle {
-            "ended outside in the final settle".to_string()
+            Failure::FinalSettle
         } else if j == last {
-            "ended outside at its own placement".to_string()
+            Failure::OwnPlacement
         } else {
-            format!("pushed out while {} was packed", cell.objects[last].id)
+            Failure::PushedOut(cell.objects[last].id.clone())
         });
     }
 }
@@ -938,7 +976,7 @@ pub fn object_outcome(
     i: usize,
     placed: bool,
     max_above_rim: f64,
-    failure: impl FnOnce(&BoxFit) -> Option<String>,
+    failure: impl FnOnce(&BoxFit) -> Option<Failure>,
 ) -> ObjectOutcome {
     let fit = box_fit::box_fit(cell, i);
     let in_box = placed && fit.in_box(max_above_rim);

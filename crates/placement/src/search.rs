@@ -277,7 +277,8 @@ struct Candidate {
 /// The check that stopped an object's most promising places when none was left: the map checks
 /// in the order they are made (a position that passes one goes on to the next), then parry3d and
 /// the drop test. The bench counts these per object left out.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Cause {
     /// No graspable pose, or no footprint fits the inner walls at all.
     NoPose,

@@ -48,7 +48,9 @@
 //! (the README has the figures). Same inputs give bitwise the
 //! same poses (one thread, no randomness); bad data gives a [`ReplayError`], never a panic.
 
-use arm_episode::episode::{self, EpisodeConfig, EpisodeOutcome, ObjectOutcome, OrderOutcome};
+use arm_episode::episode::{
+    self, EpisodeConfig, EpisodeOutcome, Failure, ObjectOutcome, OrderOutcome,
+};
 use arm_motion::motion;
 use boxed::dataset::{self, Scene};
 use boxed::frame::{self, Matrix, Rigid};
@@ -294,7 +296,7 @@ struct Replayer {
     cell: Cell,
     monitor: LoadMonitor,
     /// Why each object is not in the box, once known.
-    failure: Vec<Option<String>>,
+    failure: Vec<Option<Failure>>,
     /// Objects released, in the order of their first release.
     placed: Vec<usize>,
     releases: Vec<Release>,
@@ -388,9 +390,9 @@ impl Replayer {
                 let placed = self.placed.contains(&i);
                 episode::object_outcome(cell, &self.monitor, i, placed, max, |fit| {
                     if !placed {
-                        Some("never placed".to_string())
+                        Some(Failure::NeverPlaced)
                     } else if fit.inside() {
-                        Some("its top over the limit".to_string())
+                        Some(Failure::TopOverLimit)
                     } else {
                         self.failure[i].clone()
                     }
@@ -519,7 +521,7 @@ mod tests {
         assert!((local.rotation * Vector::Z).z > 0.99, "upright: {local:?}");
         let tuna = &out.objects[1];
         assert!(!tuna.placed && !tuna.in_box);
-        assert_eq!(tuna.failure.as_deref(), Some("never placed"));
+        assert_eq!(tuna.failure, Some(Failure::NeverPlaced));
         assert!(matches!(out.outcome, OrderOutcome::Failed(_)));
     }
 

@@ -584,7 +584,9 @@ fn packing_outcome(
                         args,
                         "    {}: {}, its top {:+.3} m over the rim, at ({:.3}, {:.3}, {:.3})",
                         o.object,
-                        o.failure.as_deref().unwrap_or("not in the box"),
+                        o.failure
+                            .as_ref()
+                            .map_or("not in the box".to_string(), |f| f.to_string()),
                         o.above_rim,
                         p[0],
                         p[1],
@@ -725,13 +727,11 @@ impl Stats {
         }
         self.objects += out.objects.len();
         for o in out.objects.iter().filter(|o| !o.in_box) {
-            let cause = match o.failure.as_deref() {
-                None => "unknown".to_string(),
-                Some(c) if c.starts_with("pushed out") => {
-                    "pushed out by a later placement".to_string()
-                }
-                Some(c) => c.to_string(),
-            };
+            let cause = o
+                .failure
+                .as_ref()
+                .map_or("unknown", |f| f.label())
+                .to_string();
             count(&mut self.causes, cause.clone());
             count(&mut self.by_object, (o.name.clone(), cause));
         }
