@@ -2,7 +2,7 @@
 //! the box and an order's objects (catalog primitives or BoxED mesh hulls) ([`cell`]); table
 //! layouts the arm reaches ([`layout`], [`scene`]); the arm's reach with the tool down
 //! ([`reach`]); which colliders an object touches ([`touch`]); the loads on fragile objects
-//! ([`loads`]); "in the box" ([`box_fit`]); and the one place geometry changes type
+//! ([`loads`]); "in the box" ([`mod@box_fit`]); and the one place geometry changes type
 //! ([`convert`]).
 
 pub mod box_fit;

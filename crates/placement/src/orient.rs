@@ -15,7 +15,7 @@
 //! a fruit's hull nearly so (2).
 //!
 //! Graspable: the jaws close across the narrower horizontal side of the pose (as
-//! [`crate::grasp::plan`] does), which must be at most [`MAX_JAW`]. A pose other than the table's
+//! `arm_motion::grasp::plan` does), which must be at most [`MAX_JAW`]. A pose other than the table's
 //! needs a regrasp (see `episode`).
 
 use catalog::Shape;

@@ -2,7 +2,7 @@
 //! `/placements` out. The node's `main.rs` only moves messages between DDS and this type.
 //!
 //! [`Executor::execute`] chooses the table layout (a BoxED scene's table when the `scene`
-//! parameter names one, else the automatic layout), runs the order ([`run_order`]) with the
+//! parameter names one, else the automatic layout), runs the order ([`run_order_placing`]) with the
 //! planner behind [`NextObject`], keeps simulated time running on across orders (so `/clock` never
 //! goes back), and maps the outcome to messages: FAILED with the reason or DONE, and one
 //! `PlacementResult` per object whose `note` says where it is (in the box, below the rim or how

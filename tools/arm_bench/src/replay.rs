@@ -7,7 +7,7 @@
 //! a free body at rest; the world runs [`RUN_AFTER_RELEASE`] before the next release, then settles
 //! like an episode ([`EpisodeConfig::final_settle`]). Objects the person never placed stay on
 //! the table. The result is an [`EpisodeOutcome`], so it is counted like every other policy: in
-//! the box and below the rim by [`cell_world::box_fit`], the peak loads on fragile objects by
+//! the box and below the rim by [`mod@cell_world::box_fit`], the peak loads on fragile objects by
 //! [`LoadMonitor`], and why an object is not in the box.
 //!
 //! **The release pose.** The position is `placeTranslation` in BoxED's box frame
