@@ -358,6 +358,198 @@ fn scene_orders(dir: &Path, n: usize, catalog: &Catalog) -> anyhow::Result<Vec<B
         .collect()
 }
 
+/// Packs every order with policy `name`, `args.jobs` at a time, one world each: the outcomes in
+/// order.
+fn pack_all(
+    name: &str,
+    orders: &[BenchOrder],
+    args: &Args,
+    config: &EpisodeConfig,
+    catalog: &Catalog,
+    model: Option<&sequence::Model>,
+) -> anyhow::Result<Vec<(usize, Packed)>> {
+    let jobs = args.jobs.max(1);
+    let next = AtomicUsize::new(0);
+    let outs: Vec<(usize, Result<Packed, String>)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..jobs)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut done = Vec::new();
+                    loop {
+                        let k = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(order) = orders.get(k) else { break };
+                        if let Some(out) = pack_one(name, k, order, args, config, catalog, model) {
+                            done.push((k, out));
+                        }
+                    }
+                    done
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().unwrap_or_default())
+            .collect()
+    });
+    let mut outs: Vec<(usize, Packed)> = outs
+        .into_iter()
+        .map(|(k, r)| {
+            r.map(|p| (k, p))
+                .map_err(|e| anyhow::anyhow!("{name} on {}: {e}", orders[k].id))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    outs.sort_by_key(|(k, _)| *k);
+    Ok(outs)
+}
+
+/// Draws every packed box of policy `name` into `dir`.
+fn draw_boxes(
+    dir: &Path,
+    name: &str,
+    orders: &[BenchOrder],
+    outs: &[(usize, Packed)],
+    catalog: &Catalog,
+    max_above_rim: f64,
+) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir)?;
+    for (k, (out, _)) in outs {
+        let id = &orders[*k].id;
+        let placements = arm_sim::executor::placement_results(out, max_above_rim);
+        let picture = box_picture::packed_box(id, catalog, &placements);
+        let file: String = format!("{name}_{id}.svg")
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || ".-_".contains(c) {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        std::fs::write(dir.join(file), picture)?;
+    }
+    Ok(())
+}
+
+/// One order's outcome, for `--verbose`: the releases that start inside another object (the
+/// people replay), the share in the box, and where each placed object that left the box is.
+fn say_order(
+    args: &Args,
+    name: &str,
+    id: &str,
+    out: &EpisodeOutcome,
+    releases: &[Release],
+    catalog: &Catalog,
+) {
+    for r in releases.iter().filter(|r| r.depth >= OVERLAP) {
+        say!(
+            args,
+            "  {name} {}: {} released {:.1} mm into {} ({:.1} mm where the others were released)",
+            id,
+            r.object,
+            r.depth * 1000.0,
+            r.with,
+            r.depth_at_release * 1000.0
+        );
+    }
+    let (in_box, below) = out.in_box_count();
+    let filled: f64 = out
+        .objects
+        .iter()
+        .filter(|o| o.in_box)
+        .filter_map(|o| catalog.get(&o.name).map(|s| s.volume()))
+        .sum();
+    say!(
+        args,
+        "  {name} {}: {in_box}/{} in box ({below} below the rim), {:.0}% filled, {:?}",
+        id,
+        out.objects.len(),
+        100.0 * filled / catalog.box_spec.volume(),
+        out.outcome
+    );
+    for o in out.objects.iter().filter(|o| o.placed && !o.in_box) {
+        let p = &o.pose.position;
+        say!(
+            args,
+            "    {}: {}, its top {:+.3} m over the rim, at ({:.3}, {:.3}, {:.3})",
+            o.object,
+            o.failure
+                .as_ref()
+                .map_or("not in the box".to_string(), |f| f.to_string()),
+            o.above_rim,
+            p[0],
+            p[1],
+            p[2]
+        );
+    }
+}
+
+/// A policy's line of shares, its failures and, with `--why`, why objects are not in the box.
+fn say_policy(args: &Args, name: &str, stats: &Stats, catalog: &Catalog) {
+    say!(
+        args,
+        "{:<10} {:>7.1}% {:>9.1}% {:>10.1}% {:>9.1}% {:>12.1}% {:>14.1}% {:>9.1}",
+        name,
+        100.0 * stats.in_box as f64 / stats.objects.max(1) as f64,
+        100.0 * stats.below_rim as f64 / stats.objects.max(1) as f64,
+        100.0 * stats.volume_in_box / (stats.orders.max(1) as f64 * catalog.box_spec.volume()),
+        100.0 * stats.done as f64 / stats.orders.max(1) as f64,
+        100.0 * stats.fragile_over as f64 / stats.fragile.max(1) as f64,
+        100.0 * stats.orders_over as f64 / stats.orders.max(1) as f64,
+        stats.wall_s
+    );
+    let mut reasons: Vec<(String, usize)> = Vec::new();
+    for r in &stats.reasons {
+        let key = if r.contains("box full") {
+            "box full".to_string()
+        } else if r.contains("cannot reach") {
+            "unreachable".to_string()
+        } else {
+            r.clone()
+        };
+        count(&mut reasons, key);
+    }
+    if !reasons.is_empty() {
+        let text: Vec<String> = reasons.iter().map(|(k, n)| format!("{k}: {n}")).collect();
+        say!(args, "{:<10} failures: {}", "", text.join(", "));
+    }
+    if args.why {
+        let mut text: Vec<String> = stats
+            .causes
+            .iter()
+            .map(|(k, n)| format!("{k}: {n}"))
+            .collect();
+        text.sort();
+        say!(args, "{:<10} not in the box: {}", "", text.join(", "));
+        let mut by_object = stats.by_object.clone();
+        by_object.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        for ((object, cause), n) in by_object {
+            say!(args, "{:<10}   {n:>3} {object}: {cause}", "");
+        }
+        if !stats.overloaded.is_empty() {
+            say!(
+                args,
+                "{:<10} overloaded (peak/limit): {}",
+                "",
+                stats.overloaded.join(", ")
+            );
+        }
+        if stats.releases > 0 {
+            say!(
+                args,
+                "{:<10} releases starting {:.0} mm or more inside an object or a wall: {} of {}; against the others where they were released: {} (deepest {:.1} mm: {})",
+                "",
+                OVERLAP * 1000.0,
+                stats.overlapping,
+                stats.releases,
+                stats.overlapping_at_release,
+                stats.worst_start.0 * 1000.0,
+                stats.worst_start.1
+            );
+        }
+    }
+}
+
 /// An order's outcome, and for the people replay its releases.
 type Packed = (EpisodeOutcome, Vec<Release>);
 
@@ -495,170 +687,20 @@ fn packing_outcome(
             continue;
         }
         let start = Instant::now();
-        let next = AtomicUsize::new(0);
-        let outs: Vec<(usize, Result<Packed, String>)> = std::thread::scope(|scope| {
-            let workers: Vec<_> = (0..jobs)
-                .map(|_| {
-                    scope.spawn(|| {
-                        let mut done = Vec::new();
-                        loop {
-                            let k = next.fetch_add(1, Ordering::Relaxed);
-                            let Some(order) = orders.get(k) else { break };
-                            if let Some(out) =
-                                pack_one(name, k, order, args, config, catalog, model.as_ref())
-                            {
-                                done.push((k, out));
-                            }
-                        }
-                        done
-                    })
-                })
-                .collect();
-            workers
-                .into_iter()
-                .flat_map(|w| w.join().unwrap_or_default())
-                .collect()
-        });
-        let mut outs: Vec<(usize, Packed)> = outs
-            .into_iter()
-            .map(|(k, r)| {
-                r.map(|p| (k, p))
-                    .map_err(|e| anyhow::anyhow!("{name} on {}: {e}", orders[k].id))
-            })
-            .collect::<anyhow::Result<_>>()?;
-        outs.sort_by_key(|(k, _)| *k);
+        let outs = pack_all(name, orders, args, config, catalog, model.as_ref())?;
         if let Some(dir) = &args.svg_dir {
-            std::fs::create_dir_all(dir)?;
-            for (k, (out, _)) in &outs {
-                let id = &orders[*k].id;
-                let placements = arm_sim::executor::placement_results(out, args.max_above_rim);
-                let picture = box_picture::packed_box(id, catalog, &placements);
-                let file: String = format!("{name}_{id}.svg")
-                    .chars()
-                    .map(|c| {
-                        if c.is_ascii_alphanumeric() || ".-_".contains(c) {
-                            c
-                        } else {
-                            '_'
-                        }
-                    })
-                    .collect();
-                std::fs::write(dir.join(file), picture)?;
-            }
+            draw_boxes(dir, name, orders, &outs, catalog, args.max_above_rim)?;
         }
         let mut stats = Stats::default();
         for (k, (out, releases)) in &outs {
             stats.add_releases(releases);
             if args.verbose {
-                for r in releases.iter().filter(|r| r.depth >= OVERLAP) {
-                    say!(
-                        args,
-                        "  {name} {}: {} released {:.1} mm into {} ({:.1} mm where the others were released)",
-                        orders[*k].id,
-                        r.object,
-                        r.depth * 1000.0,
-                        r.with,
-                        r.depth_at_release * 1000.0
-                    );
-                }
-            }
-            if args.verbose {
-                let (in_box, below) = out.in_box_count();
-                let filled: f64 = out
-                    .objects
-                    .iter()
-                    .filter(|o| o.in_box)
-                    .filter_map(|o| catalog.get(&o.name).map(|s| s.volume()))
-                    .sum();
-                say!(
-                    args,
-                    "  {name} {}: {in_box}/{} in box ({below} below the rim), {:.0}% filled, {:?}",
-                    orders[*k].id,
-                    out.objects.len(),
-                    100.0 * filled / catalog.box_spec.volume(),
-                    out.outcome
-                );
-                for o in out.objects.iter().filter(|o| o.placed && !o.in_box) {
-                    let p = &o.pose.position;
-                    say!(
-                        args,
-                        "    {}: {}, its top {:+.3} m over the rim, at ({:.3}, {:.3}, {:.3})",
-                        o.object,
-                        o.failure
-                            .as_ref()
-                            .map_or("not in the box".to_string(), |f| f.to_string()),
-                        o.above_rim,
-                        p[0],
-                        p[1],
-                        p[2]
-                    );
-                }
+                say_order(args, name, &orders[*k].id, out, releases, catalog);
             }
             stats.add(out, catalog);
         }
         stats.wall_s = start.elapsed().as_secs_f64();
-        say!(
-            args,
-            "{:<10} {:>7.1}% {:>9.1}% {:>10.1}% {:>9.1}% {:>12.1}% {:>14.1}% {:>9.1}",
-            name,
-            100.0 * stats.in_box as f64 / stats.objects.max(1) as f64,
-            100.0 * stats.below_rim as f64 / stats.objects.max(1) as f64,
-            100.0 * stats.volume_in_box / (stats.orders.max(1) as f64 * catalog.box_spec.volume()),
-            100.0 * stats.done as f64 / stats.orders.max(1) as f64,
-            100.0 * stats.fragile_over as f64 / stats.fragile.max(1) as f64,
-            100.0 * stats.orders_over as f64 / stats.orders.max(1) as f64,
-            stats.wall_s
-        );
-        let mut reasons: Vec<(String, usize)> = Vec::new();
-        for r in &stats.reasons {
-            let key = if r.contains("box full") {
-                "box full".to_string()
-            } else if r.contains("cannot reach") {
-                "unreachable".to_string()
-            } else {
-                r.clone()
-            };
-            count(&mut reasons, key);
-        }
-        if !reasons.is_empty() {
-            let text: Vec<String> = reasons.iter().map(|(k, n)| format!("{k}: {n}")).collect();
-            say!(args, "{:<10} failures: {}", "", text.join(", "));
-        }
-        if args.why {
-            let mut text: Vec<String> = stats
-                .causes
-                .iter()
-                .map(|(k, n)| format!("{k}: {n}"))
-                .collect();
-            text.sort();
-            say!(args, "{:<10} not in the box: {}", "", text.join(", "));
-            let mut by_object = stats.by_object.clone();
-            by_object.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
-            for ((object, cause), n) in by_object {
-                say!(args, "{:<10}   {n:>3} {object}: {cause}", "");
-            }
-            if !stats.overloaded.is_empty() {
-                say!(
-                    args,
-                    "{:<10} overloaded (peak/limit): {}",
-                    "",
-                    stats.overloaded.join(", ")
-                );
-            }
-            if stats.releases > 0 {
-                say!(
-                    args,
-                    "{:<10} releases starting {:.0} mm or more inside an object or a wall: {} of {}; against the others where they were released: {} (deepest {:.1} mm: {})",
-                    "",
-                    OVERLAP * 1000.0,
-                    stats.overlapping,
-                    stats.releases,
-                    stats.overlapping_at_release,
-                    stats.worst_start.0 * 1000.0,
-                    stats.worst_start.1
-                );
-            }
-        }
+        say_policy(args, name, &stats, catalog);
         figures.push((name.clone(), stats));
     }
     Ok(figures)
