@@ -231,3 +231,41 @@ fn a_placer_restarted_mid_order_answers_the_next_call_as_before_bit_for_bit() {
     let after = client.place(&request);
     assert_eq!(format!("{first:?}"), format!("{after:?}"));
 }
+
+#[test]
+fn a_cyclone_dds_python_peer_packs_an_order_with_next_object_and_place_object() {
+    if !isolated("a_cyclone_dds_python_peer_packs_an_order_with_next_object_and_place_object") {
+        return;
+    }
+    let intake = NodeProcess::start("intake", &[]);
+    let state = tempfile::tempdir().unwrap();
+    let planner_state = format!("state_dir:={}", state.path().display());
+    // The peer speaks the rmw_cyclonedds service mapping.
+    let _planner = NodeProcess::ready("planner", &["service_mapping:=cyclone", &planner_state]);
+    let _placer = NodeProcess::ready("placer", &["service_mapping:=cyclone"]);
+    assert!(intake.wait_for_log("ready", WAIT));
+    let script = workspace_root().join("tests/python/place_order.py");
+    let mut items = vec!["--order-id", "py-1"];
+    items.extend(ITEMS);
+    let stdout = run_ok(
+        std::process::Command::new(python())
+            .arg(script)
+            .args(&items),
+    );
+    assert!(
+        stdout.contains(&format!("done {}", ITEMS.len())),
+        "{stdout}"
+    );
+    let placed: Vec<[f64; 3]> = stdout
+        .lines()
+        .filter_map(|l| l.strip_prefix("placed "))
+        .map(|l| {
+            let f: Vec<f64> = l.split(' ').filter_map(|w| w.parse().ok()).collect();
+            [f[f.len() - 3], f[f.len() - 2], f[f.len() - 1]]
+        })
+        .collect();
+    assert_eq!(placed.len(), ITEMS.len(), "{stdout}");
+    for [x, y, z] in placed {
+        assert!(x.abs() < 0.173 && y.abs() < 0.114 && z > 0.0, "{stdout}");
+    }
+}
