@@ -680,16 +680,8 @@ impl<'a> Run<'a> {
         }
         let tcp_place = place.pose * obj_in_tcp.inverse();
         // Carried in with its bottom at `carry_bottom` over the box floor.
-        let release_bottom = {
-            let o = &self.cell.objects[i];
-            let local = self.cell.box_frame.inv_mul(&(place.pose * o.shape_local));
-            o.shape.compute_aabb(&local).mins.z as f64
-        };
-        let above_place = Pose::from_parts(
-            tcp_place.translation
-                + Vector::new(0.0, 0.0, (place.carry_bottom - release_bottom) as Real),
-            tcp_place.rotation,
-        );
+        let above_place =
+            placement::carried_above(&self.cell, i, &place.pose, &tcp_place, place.carry_bottom);
         self.carry_in(i, tcp_place, above_place, &id)?;
         // Lower it; if it touches something on the way (a neighbour moved since the plan), let go there.
         let from = motion::tcp_pose(&self.cell);

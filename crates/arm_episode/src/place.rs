@@ -4,7 +4,7 @@
 //! request over DDS as `/place_object`. Both give the same answer, bit for bit: the answer
 //! depends on the request alone.
 
-use cell_world::box_fit::over_the_box;
+use cell_world::box_fit::{over_the_box, WALL_SLACK};
 use cell_world::cell::Cell;
 use cell_world::convert;
 use placement::service::{Frame, Item, PlaceAnswer, PlaceRequest, Placer};
@@ -55,7 +55,7 @@ pub fn request(
         frame: Frame::World,
         contents: placed
             .iter()
-            .filter(|&&i| over_the_box(cell, i))
+            .filter(|&&i| over_the_box(cell, i, WALL_SLACK))
             .map(|&i| item(i, cell.object_pose(i)))
             .collect(),
         to_come: to_come.iter().map(|&i| on_table(i)).collect(),

@@ -74,14 +74,14 @@ pub fn box_fit(cell: &Cell, i: usize) -> BoxFit {
     }
 }
 
-/// True when object `i` lies in or on the box: some of it over the inner floor, none of it below
-/// it (an object leaning over a wall counts; one on the table does not).
-pub fn over_the_box(cell: &Cell, i: usize) -> bool {
+/// True when object `i` lies in or on the box: some of it over the inner floor, none of it more
+/// than `below` (m) under it (an object leaning over a wall counts; one on the table does not).
+pub fn over_the_box(cell: &Cell, i: usize, below: f64) -> bool {
     let (hx, hy, _) = cell.box_inner();
     let local = cell.box_frame.inv_mul(&cell.shape_pose(i));
     let aabb = cell.objects[i].shape.compute_aabb(&local);
     let (lo, hi) = (aabb.mins.as_dvec3(), aabb.maxs.as_dvec3());
-    lo.x < hx && hi.x > -hx && lo.y < hy && hi.y > -hy && lo.z >= -WALL_SLACK
+    lo.x < hx && hi.x > -hx && lo.y < hy && hi.y > -hy && lo.z >= -below
 }
 
 /// True when object `i` is in the box (see [`BoxFit::in_box`]).

@@ -30,13 +30,13 @@ impl LoadBook {
                 .map(|&i| (i, loads::downward_force(cell, i, j)))
                 .filter(|&(_, f)| f > 0.01)
                 .collect();
-            let through = cell.objects[j].spec.mass * GRAVITY + loads::load_on(cell, j);
+            let load = loads::load_on(cell, j);
+            let through = cell.objects[j].spec.mass * GRAVITY + load;
             let supports = pushes
                 .into_iter()
                 .map(|(i, f)| (i, (f / through.max(1e-9)).min(1.0)))
                 .collect();
             book.supports.push((j, supports));
-            let load = loads::load_on(cell, j);
             if load > 0.0 {
                 book.load.push((j, load));
             }

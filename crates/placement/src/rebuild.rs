@@ -9,6 +9,7 @@
 
 use crate::orient;
 use crate::service::{Frame, PlaceRequest, Placer, RequestError, MAX_OBJECTS, SETTLE};
+use cell_world::box_fit::over_the_box;
 use cell_world::cell::{yaw_and_rest, Cell, CellObject};
 use cell_world::convert::{self, FramePose};
 use cell_world::touch;
@@ -181,15 +182,11 @@ fn park(cell: &mut Cell, i: usize) {
 /// Each content in or on the box (some of it over the inner floor, none of it below it by more
 /// than [`OUTSIDE_SLACK`]) and no two overlapping by more than [`MAX_OVERLAP`].
 fn check_contents(cell: &Cell, placed: &[usize]) -> Result<(), RequestError> {
-    let (hx, hy, _) = cell.box_inner();
-    for &i in placed {
-        let local = cell.box_frame.inv_mul(&cell.shape_pose(i));
-        let aabb = cell.objects[i].shape.compute_aabb(&local);
-        let (lo, hi) = (aabb.mins.as_dvec3(), aabb.maxs.as_dvec3());
-        let over = lo.x < hx && hi.x > -hx && lo.y < hy && hi.y > -hy;
-        if !over || lo.z < -OUTSIDE_SLACK {
-            return Err(RequestError::Outside(cell.objects[i].id.clone()));
-        }
+    if let Some(&i) = placed
+        .iter()
+        .find(|&&i| !over_the_box(cell, i, OUTSIDE_SLACK))
+    {
+        return Err(RequestError::Outside(cell.objects[i].id.clone()));
     }
     for (k, &a) in placed.iter().enumerate() {
         for &b in &placed[k + 1..] {

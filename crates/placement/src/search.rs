@@ -63,6 +63,7 @@ use crate::orient::{self, Orientation};
 use cell_world::cell::Cell;
 use cell_world::reach::{self, GRASP_DEPTH};
 use rapier3d::math::{Pose, Real, Vector};
+use std::rc::Rc;
 
 /// Height-map cell size and candidate grid (m).
 pub const CELL: f64 = 0.005;
@@ -252,6 +253,19 @@ pub struct Placement {
 
 /// Clearance (m) of a carried object's bottom over the rim and what it passes.
 pub const CARRY_CLEARANCE: f64 = 0.02;
+
+/// The TCP above the place while object `obj` is carried in: `tcp` (the TCP at its release,
+/// the object at body pose `pose`) raised until the object's bottom is at `carry_bottom` (box
+/// frame).
+pub fn carried_above(cell: &Cell, obj: usize, pose: &Pose, tcp: &Pose, carry_bottom: f64) -> Pose {
+    let o = &cell.objects[obj];
+    let local = cell.box_frame.inv_mul(&(*pose * o.shape_local));
+    let release_bottom = o.shape.compute_aabb(&local).mins.z as f64;
+    Pose::from_parts(
+        tcp.translation + Vector::new(0.0, 0.0, (carry_bottom - release_bottom) as Real),
+        tcp.rotation,
+    )
+}
 /// Cells (1 cm) around a place that a carried object's bottom clears as well, for its sway.
 /// It comes in along the place's bearing, so neighbours beside the way are not passed over.
 const CARRY_AROUND: i64 = 2;
@@ -356,7 +370,7 @@ pub enum Search {
 /// on its shape, so they are sampled once).
 pub struct Placer {
     pub params: PlaceParams,
-    profiles: Vec<Option<Vec<Profile>>>,
+    profiles: Vec<Option<Rc<[Profile]>>>,
     /// Places objects fell out of (object, body pose in the box frame): not taken again, in any
     /// orientation.
     fell_from: Vec<(usize, Pose)>,
@@ -401,7 +415,7 @@ impl Placer {
         let fits = |placer: &mut Placer, f: usize, map: &HeightMap| {
             let prof = placer.profiles(cell, f);
             let (found, _, _) =
-                self::candidates(cell, f, prof, map, book, &params, Search::Any, along);
+                self::candidates(cell, f, &prof, map, book, &params, Search::Any, along);
             !found.is_empty()
         };
         let fitting: Vec<usize> = (0..cell.objects.len())
@@ -445,8 +459,16 @@ impl Placer {
             for &f in &fitting {
                 if fragile.contains(&f) {
                     let prof = self.profiles(cell, f);
-                    let (found, _, _) =
-                        self::candidates(cell, f, prof, &after, book, &params, Search::Best, along);
+                    let (found, _, _) = self::candidates(
+                        cell,
+                        f,
+                        &prof,
+                        &after,
+                        book,
+                        &params,
+                        Search::Best,
+                        along,
+                    );
                     match found.iter().find(|b| b.excess == 0.0 && b.stable) {
                         Some(b) => raise(&mut after, &prof[b.orientation], b, f),
                         None => lost.push(f),
@@ -481,7 +503,7 @@ impl Placer {
             let mut after = map.clone();
             let prof = self.profiles(cell, j);
             let (found, _, _) =
-                self::candidates(cell, j, prof, map, book, &params, Search::Best, along);
+                self::candidates(cell, j, &prof, map, book, &params, Search::Best, along);
             let room = match found.iter().find(|b| b.excess == 0.0 && b.stable) {
                 Some(b) => {
                     raise(&mut after, &prof[b.orientation], b, j);
@@ -506,16 +528,18 @@ impl Placer {
         (candidates, displaces)
     }
 
-    fn profiles(&mut self, cell: &Cell, obj: usize) -> &[Profile] {
+    fn profiles(&mut self, cell: &Cell, obj: usize) -> Rc<[Profile]> {
         if self.profiles.len() < cell.objects.len() {
             self.profiles.resize(cell.objects.len(), None);
         }
-        self.profiles[obj].get_or_insert_with(|| profiles_of(cell, obj))
+        self.profiles[obj]
+            .get_or_insert_with(|| profiles_of(cell, obj).into())
+            .clone()
     }
 
     /// Gives object `obj` the profiles [`profiles_of`] makes for it (sampled before, for an
     /// object of the same shape resting the same way on the table).
-    pub fn set_profiles(&mut self, obj: usize, profiles: Vec<Profile>) {
+    pub fn set_profiles(&mut self, obj: usize, profiles: Rc<[Profile]>) {
         if self.profiles.len() <= obj {
             self.profiles.resize(obj + 1, None);
         }
@@ -533,7 +557,7 @@ impl Placer {
         search: Search,
     ) -> Result<Placement, NoPlace> {
         let params = self.params.clone();
-        let profiles = self.profiles(cell, obj).to_vec();
+        let profiles = self.profiles(cell, obj);
         let o = &cell.objects[obj];
         if profiles.is_empty() {
             return Err(NoPlace {

@@ -21,6 +21,7 @@ use rapier3d::math::{Pose, Real, Rotation, Vector};
 use rapier3d::prelude::SharedShape;
 use std::cell::RefCell;
 use std::collections::HashMap;
+use std::rc::Rc;
 
 /// Simulated time (s) the rebuilt box settles before the search: its contacts and the loads
 /// they carry are the pile's own.
@@ -100,8 +101,6 @@ pub enum RequestError {
     Count(String),
     #[error("max_above_rim {0} is not a height from 0 to 0.5 m")]
     MaxAboveRim(f64),
-    #[error("the cell cannot be built: {0}")]
-    Cell(String),
 }
 
 /// How the object is held: the tool-centre point's pose in the object's body frame (pointing
@@ -173,7 +172,7 @@ pub struct Placer {
     params: PlaceParams,
     template: Cell,
     hulls: RefCell<HashMap<String, Option<SharedShape>>>,
-    profiles: RefCell<HashMap<ShapeAtRest, Vec<Profile>>>,
+    profiles: RefCell<HashMap<ShapeAtRest, Rc<[Profile]>>>,
 }
 
 impl Placer {
@@ -239,7 +238,7 @@ impl Placer {
     fn params_for(&self, request: &PlaceRequest) -> Result<PlaceParams, RequestError> {
         let mut params = self.params.clone();
         if let Some(m) = request.max_above_rim {
-            if !(0.0..=0.5).contains(&m) || m.is_nan() {
+            if !(0.0..=0.5).contains(&m) {
                 return Err(RequestError::MaxAboveRim(m));
             }
             params.max_above_rim = m;
@@ -277,13 +276,13 @@ impl Placer {
     }
 
     /// Object `i`'s profiles, sampled once per shape and resting pose on the table.
-    fn profiles(&self, cell: &Cell, i: usize) -> Vec<Profile> {
+    fn profiles(&self, cell: &Cell, i: usize) -> Rc<[Profile]> {
         let o = &cell.objects[i];
         let key = (o.spec.name.clone(), o.rest.to_array().map(f32::to_bits));
         self.profiles
             .borrow_mut()
             .entry(key)
-            .or_insert_with(|| search::profiles_of(cell, i))
+            .or_insert_with(|| search::profiles_of(cell, i).into())
             .clone()
     }
 
@@ -300,14 +299,7 @@ impl Placer {
         let world_yaw = convert::yaw(cell.box_frame.rotation) + p.orientation.yaw;
         let (object_in_tcp, opening) = grasp::hold_in(o, p.orientation.rest, world_yaw, 0.0);
         let tcp = p.pose * object_in_tcp.inverse();
-        let release_bottom = {
-            let local = cell.box_frame.inv_mul(&(p.pose * o.shape_local));
-            o.shape.compute_aabb(&local).mins.z as f64
-        };
-        let above = Pose::from_parts(
-            tcp.translation + Vector::new(0.0, 0.0, (p.carry_bottom - release_bottom) as Real),
-            tcp.rotation,
-        );
+        let above = search::carried_above(cell, rebuilt.object, &p.pose, &tcp, p.carry_bottom);
         let axis = cell.arm.mount.translation;
         let turn = Pose::from_parts(
             reach::at_radius(axis, tcp.translation, TURN_RADIUS, above.translation.z),

@@ -139,18 +139,20 @@ fn run() -> anyhow::Result<()> {
     }
     let sequences = cell.subscribe(topics::PACKING_SEQUENCE)?;
     let next_object = cell.client_of(topics::NEXT_OBJECT, mapping)?;
-    let place_service = cell.param_str("placer") == "service";
-    let place_object = if place_service {
-        Some(cell.client_of(topics::PLACE_OBJECT, mapping)?)
+    let mut placing = if cell.param_str("placer") == "service" {
+        Placing::Service(cell.client_of(topics::PLACE_OBJECT, mapping)?)
     } else {
-        None
+        Placing::InProcess(Placer::new(
+            catalog.clone(),
+            config.cell.clone(),
+            config.place.clone(),
+        )?)
     };
     let place_timeout = Duration::from_secs_f64(
         cell.param_f64("place_object_timeout")
             .unwrap_or(30.0)
             .max(0.1),
     );
-    let mut in_process = Placer::new(catalog.clone(), config.cell.clone(), config.place.clone())?;
     let statuses = cell.advertise(topics::ORDER_STATUS)?;
     let placements = cell.advertise(topics::PLACEMENTS)?;
     let joint_states = cell.advertise(topics::JOINT_STATES)?;
@@ -277,15 +279,18 @@ fn run() -> anyhow::Result<()> {
                 transforms: executor::transforms(s, &stamp),
             });
         };
-        let mut over_dds = place_object.as_ref().map(|client| PlacerOverDds {
-            client,
-            node,
-            timeout: place_timeout,
-            stopping: &stopping,
-        });
-        let placer: &mut dyn PlaceObject = match over_dds.as_mut() {
-            Some(p) => p,
-            None => &mut in_process,
+        let mut over_dds;
+        let placer: &mut dyn PlaceObject = match &mut placing {
+            Placing::InProcess(placer) => placer,
+            Placing::Service(client) => {
+                over_dds = PlacerOverDds {
+                    client,
+                    node,
+                    timeout: place_timeout,
+                    stopping: &stopping,
+                };
+                &mut over_dds
+            }
         };
         let done = executor.execute(
             &seq.order_id,
@@ -374,6 +379,15 @@ impl NextObject for Planner<'_> {
         )?;
         arm_sim::planner_call::answer_of(response)
     }
+}
+
+/// Where placements come from (the `placer` parameter).
+#[allow(clippy::large_enum_variant)] // one value for the node's life
+enum Placing {
+    /// `/place_object`, the placer node.
+    Service(Client<PlaceObjectRequest, PlaceObjectResponse>),
+    /// The placement library in this node.
+    InProcess(Placer),
 }
 
 /// The placer over DDS: `/place_object`.

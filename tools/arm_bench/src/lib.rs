@@ -30,8 +30,9 @@ impl CellPlanner {
     ) -> anyhow::Result<CellPlanner> {
         let state = tempfile::tempdir()?;
         let (store, _) = planner::store::OrderStore::open(state.path())?;
-        let mut planner = planner::Planner::new(model.clone(), method.parse()?, store);
-        planner.configure(method.parse()?, 5, 3, careful);
+        let method = method.parse()?;
+        let mut planner = planner::Planner::new(model.clone(), method, store);
+        planner.configure(method, 5, 3, careful);
         let order = Order {
             order_id: order_id.to_string(),
             items: items.to_vec(),
