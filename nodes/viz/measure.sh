@@ -51,7 +51,7 @@ run() { # label, nodes to skip, with a client (0/1)
     local t0 t1
     t0=$(date +%s.%N)
     order=$((order + 1))
-    "$bin/packing" order --timeout 600 --idle 600 --id "measure-$order" "${items[@]}" >/dev/null
+    "$bin/packing" order --timeout 600 --id "measure-$order" "${items[@]}" >/dev/null
     t1=$(date +%s.%N)
     times+=("$(echo "$t1 - $t0" | bc)")
   done

@@ -264,7 +264,8 @@ fn three_boxed_scenes_are_packed_by_the_cell_exactly_as_the_bench_packs_them() {
         return;
     }
     for key in ["p3_s1", "p11_s1", "p2_s1"] {
-        let (_, cell, items) = pack_scene(&dataset, key);
+        let (end, cell, items) = pack_scene(&dataset, key);
+        assert_honest(key, &end, &cell);
         let bench = bench_placements(&dataset, key, &items);
         assert_eq!(cell.len(), bench.len(), "{key}");
         for (c, b) in cell.iter().zip(&bench) {
@@ -279,6 +280,19 @@ fn three_boxed_scenes_are_packed_by_the_cell_exactly_as_the_bench_packs_them() {
             };
             assert_eq!(what(c), what(b), "{key}: the cell {c:?}\nthe bench {b:?}");
         }
+    }
+}
+
+/// DONE only when every object is in the box; otherwise FAILED, naming each one outside.
+fn assert_honest(key: &str, end: &OrderStatus, placements: &[PlacementResult]) {
+    let outside: Vec<&PlacementResult> = placements.iter().filter(|p| !p.in_box).collect();
+    if outside.is_empty() {
+        assert_eq!(end.state, OrderStatus::DONE, "{key}: {end:?}");
+        return;
+    }
+    assert_eq!(end.state, OrderStatus::FAILED, "{key}: {end:?} {outside:?}");
+    for p in outside {
+        assert!(end.reason.contains(&p.object), "{key}: {} not named in {end:?}", p.object);
     }
 }
 
@@ -321,4 +335,31 @@ fn a_boxed_scene_of_14_objects_is_packed_completely_with_the_bleach_upright() {
             tilt_deg(b)
         );
     }
+}
+
+/// `packing order` on a cell packing in real time: a short `--timeout` ends it with exit 2 while
+/// the order still runs; the next order, minutes of quiet while its objects are packed, is
+/// followed to DONE and exits 0.
+#[test]
+fn packing_order_follows_a_real_time_order_to_its_end_and_exits_by_its_final_status() {
+    if !isolated("packing_order_follows_a_real_time_order_to_its_end_and_exits_by_its_final_status")
+    {
+        return;
+    }
+    let cell = Cell::launch_with(&["--param", "arm_sim", "pacing:=realtime"]);
+    let order = |id: &str, timeout: &str| {
+        std::process::Command::new(binary("packing"))
+            .args(["order", "--id", id, "--timeout", timeout])
+            .args(["sugar box", "tuna fish can", "apple"])
+            .output()
+            .unwrap()
+    };
+    let short = order("short", "4");
+    let log = || cell.launch.log_lines().join("\n");
+    assert_eq!(short.status.code(), Some(2), "{short:?}\n{}", log());
+    let long = order("long", "240");
+    let stdout = String::from_utf8_lossy(&long.stdout);
+    assert_eq!(long.status.code(), Some(0), "{stdout}\n{}", log());
+    assert!(stdout.contains("status DONE"), "{stdout}");
+    assert_eq!(stdout.matches(") in the box").count(), 3, "{stdout}");
 }

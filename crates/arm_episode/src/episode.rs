@@ -39,6 +39,11 @@ use rapier3d::prelude::{ColliderHandle, ImpulseJointHandle, RigidBodyType};
 
 pub use cell_world::reach::TURN_RADIUS;
 
+/// Most force (N) beyond its own weight a held object may press on what is below it before the
+/// descent stops and lets it go there: a force-limited descent, as a real arm's wrist sensor
+/// gives it (a toothpaste blocked by an apple was pushed on into it with 700 N).
+pub const PRESS_LIMIT: f64 = 1.0;
+
 /// What shapes an episode.
 #[derive(Debug, Clone)]
 pub struct EpisodeConfig {
@@ -441,6 +446,10 @@ impl<'a> Run<'a> {
                     break;
                 }
             }
+            if touch.is_some() && self.pressing_down() {
+                log::debug!("{what}: the held object presses on what is below it; let go");
+                break;
+            }
             let target = mv.at(k as f64 * self.cell.dt);
             self.step_to(&target);
             if log::log_enabled!(log::Level::Debug) {
@@ -477,6 +486,19 @@ impl<'a> Run<'a> {
             }
         }
         Ok(())
+    }
+
+    /// The held object presses on other objects with more than its weight and [`PRESS_LIMIT`]:
+    /// the arm is pushing it into what is below it.
+    fn pressing_down(&self) -> bool {
+        let Some((o, _)) = self.held else {
+            return false;
+        };
+        let press: f64 = (0..self.cell.objects.len())
+            .filter(|&f| f != o)
+            .map(|f| loads::downward_force(&self.cell, f, o))
+            .sum();
+        press > self.cell.objects[o].spec.mass * placement::load_book::GRAVITY + PRESS_LIMIT
     }
 
     /// Debugging: logs the first time a placed object has tilted by more than 0.2 rad from how it
@@ -911,7 +933,7 @@ impl<'a> Run<'a> {
         let mut order: Vec<usize> = self.placed.clone();
         order.extend((0..cell.objects.len()).filter(|i| !self.placed.contains(i)));
         let max = self.config.place.max_above_rim;
-        let objects = order
+        let objects: Vec<ObjectOutcome> = order
             .iter()
             .map(|&i| {
                 let placed = self.placed.contains(&i);
@@ -922,6 +944,7 @@ impl<'a> Run<'a> {
                 o
             })
             .collect();
+        let outcome = honest(outcome, &objects);
         EpisodeOutcome {
             order_id: order_id.to_string(),
             outcome,
@@ -930,6 +953,28 @@ impl<'a> Run<'a> {
             sim_time: cell.time,
             steps: cell.steps,
         }
+    }
+}
+
+/// An order is done only when every object ended in the box: otherwise it failed, naming each
+/// object outside and why.
+fn honest(outcome: OrderOutcome, objects: &[ObjectOutcome]) -> OrderOutcome {
+    let outside: Vec<String> = objects
+        .iter()
+        .filter(|o| !o.in_box)
+        .map(|o| match &o.failure {
+            Some(why) => format!("{} ({why})", o.object),
+            None => o.object.clone(),
+        })
+        .collect();
+    match outcome {
+        OrderOutcome::Done if !outside.is_empty() => OrderOutcome::Failed(format!(
+            "{} of {} objects in the box; outside: {}",
+            objects.len() - outside.len(),
+            objects.len(),
+            outside.join(", ")
+        )),
+        other => other,
     }
 }
 
@@ -1142,6 +1187,38 @@ mod tests {
             out.outside_box()
         );
         assert!(reason.contains(&format!("{} of 15 objects packed", packed.len())));
+    }
+
+    fn outcome_of(object: &str, in_box: bool, failure: Option<Failure>) -> ObjectOutcome {
+        ObjectOutcome {
+            object: object.to_string(),
+            name: object.to_string(),
+            pose: FramePose::IDENTITY,
+            in_box,
+            below_rim: in_box,
+            above_rim: -0.05,
+            placed: true,
+            turned: false,
+            fragile_below: Vec::new(),
+            failure,
+        }
+    }
+
+    #[test]
+    fn an_order_is_done_only_when_every_object_is_in_the_box() {
+        let packed = [outcome_of("apple #1", true, None), outcome_of("pear #1", true, None)];
+        assert_eq!(honest(OrderOutcome::Done, &packed), OrderOutcome::Done);
+        let pushed = Failure::PushedOut("bread #1".into());
+        let one_out = [outcome_of("apple #1", true, None), outcome_of("pear #1", false, Some(pushed))];
+        let OrderOutcome::Failed(reason) = honest(OrderOutcome::Done, &one_out) else {
+            panic!("a pear outside the box is not done");
+        };
+        assert_eq!(
+            reason,
+            "1 of 2 objects in the box; outside: pear #1 (pushed out while bread #1 was packed)"
+        );
+        let failed = OrderOutcome::Failed("box full".into());
+        assert_eq!(honest(failed.clone(), &one_out), failed);
     }
 
     fn upright(o: &ObjectOutcome) -> bool {

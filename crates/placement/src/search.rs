@@ -50,10 +50,12 @@
 //!    2 mm from each, lifted by up to 9 mm); one that does not rest flat on the floor is then
 //!    dropped in a copy of the world
 //!    ([`verify`]): accepted if it moved less than 2 cm, tilted less than 15 degrees, is in the box,
-//!    overloads nothing fragile (at the peak of the load as the episode measures it; one already
-//!    over its limit only if the drop adds to it) and knocks nothing out of the box; otherwise
-//!    the next (at most `verify_budget` drops a placement; when all fail, the first that at
-//!    least stayed in the box and did no harm).
+//!    overloads nothing fragile (its peak load, averaged as the episode averages it, within
+//!    [`verify::PEAK_SHARE`] of the limit and the load it is left carrying within
+//!    [`verify::END_SHARE`], or no more than before the drop; one already over its limit only if
+//!    the drop adds to it) and knocks nothing out of the box; otherwise the next (at most
+//!    `verify_budget` drops a placement; when all fail, the first that at least stayed in the
+//!    box, did no harm and ended on nothing fragile).
 
 use crate::height_map::{HeightMap, Profile, Sample};
 use crate::load_book::LoadBook;
@@ -189,7 +191,9 @@ pub struct PlaceParams {
     pub weights: Weights,
     /// Drop candidates in a copy of the world before taking them.
     pub verify: bool,
-    /// Most drops per placement.
+    /// Most drops per placement: 20 placed 96.2% of the objects of the 50 development scenes in
+    /// the box and overloaded 0.9% of their fragile ones, 10 placed 95.7% and overloaded 1.3%
+    /// (more places that come to rest, fewer fallbacks), in about the same time.
     pub verify_budget: usize,
     /// Simulated settling time (s) of a drop.
     pub settle: f64,
@@ -214,7 +218,7 @@ impl Default for PlaceParams {
             max_above_rim: 0.10,
             weights: Weights::default(),
             verify: true,
-            verify_budget: 10,
+            verify_budget: 20,
             settle: 0.3,
             max_move: 0.02,
             max_tilt: 15f64.to_radians(),
@@ -660,7 +664,9 @@ impl Placer {
                 return Ok(place(c, pose, Some(verdict)));
             }
             failed.push((c.orientation, c.x, c.y));
-            if fallback.is_none() && verdict.harmless() {
+            // A fallback does not come to rest where it was released: it must not end on
+            // anything fragile, which it goes on sliding, rolling or tipping onto.
+            if fallback.is_none() && verdict.harmless() && !verdict.on_fragile {
                 fallback = Some(place(c, pose, Some(verdict)));
             }
         }

@@ -6,7 +6,7 @@
 //! copy runs `settle` seconds of simulated time. The episode's own world is not touched, and the
 //! copy is stepped on this thread, so the check is as deterministic as the episode.
 
-use crate::search::PlaceParams;
+use crate::search::{PlaceParams, SAFETY};
 use cell_world::box_fit::box_fit;
 use cell_world::cell::Cell;
 use cell_world::{loads, touch};
@@ -20,14 +20,14 @@ pub struct Verdict {
     pub tilt: f64,
     /// It ended in the box (the success criterion with the parameters' `max_above_rim`).
     pub in_box: bool,
-    /// A fragile object in the box carried more than its load limit during the drop (the peak of
-    /// the load averaged as the episode averages it, [`loads::WINDOW`]); or, for one already over
-    /// its limit, more at the end (mean of the last 0.05 s) than before the drop
-    /// ([`ADDED_LOAD`]): it does not condemn every later place in the box, only those that add
-    /// to it.
+    /// The drop overloaded a fragile object in the box ([`DropLoad::overloaded`]): it does
+    /// not condemn every later place in a box whose fragile objects already carry loads, only
+    /// those that add to them.
     pub overload: bool,
     /// It knocked an object that was in the box out of it (a ball off the top of a can).
     pub displaces: bool,
+    /// When the test ended it rested on a fragile object, directly or through what it rests on.
+    pub on_fragile: bool,
     /// Its body pose (world) when the test ended: where it is expected to settle.
     pub settled: Pose,
     /// The highest peak load on a fragile object in the box, as a share of its limit (0: none).
@@ -52,6 +52,39 @@ pub const ADDED_LOAD: f64 = 0.1;
 /// Share of a fragile object's load limit a drop's peak may reach: a pile settles on after the
 /// test (a tin leaning a little more onto an egg carton), so the test keeps a margin.
 pub const PEAK_SHARE: f64 = 0.85;
+
+/// Share of a fragile object's load limit its load may reach at the end of a drop test: the
+/// pile goes on settling for seconds after the test (later placements press on it too), and
+/// loads measured so grew to 1.2-1.6 times the test's own, so the load the object is left
+/// carrying keeps the margin the load book keeps ([`SAFETY`]).
+pub const END_SHARE: f64 = SAFETY;
+
+/// What a drop test saw on one fragile object (N).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DropLoad {
+    /// Before the drop, at the end of the test (its last 0.05 s), and the peak (averaged as the
+    /// episode averages it).
+    pub before: f64,
+    pub end: f64,
+    pub peak: f64,
+    pub limit: f64,
+}
+
+impl DropLoad {
+    /// The drop overloads it: one already over its limit only if the drop adds more than `added`
+    /// to it; otherwise if the peak passes [`PEAK_SHARE`] of the limit or the end [`END_SHARE`],
+    /// and by more than `added` over what it carried before (a drop that wakes a loaded pile
+    /// and adds nothing to it is no overload).
+    pub fn overloaded(&self, added: f64) -> bool {
+        let adds = |load: f64| load > self.before + added;
+        if self.before > self.limit {
+            adds(self.end)
+        } else {
+            (self.peak > PEAK_SHARE * self.limit && adds(self.peak))
+                || (self.end > END_SHARE * self.limit && adds(self.end))
+        }
+    }
+}
 
 /// Drops object `obj` (held or on the table) at body pose `pose` in a copy of the cell.
 pub fn drop_test(
@@ -112,14 +145,13 @@ pub fn drop_test(
             end.rotation.angle_between(pose.rotation) as f64
         },
         in_box: box_fit(&fork, obj).in_box(params.max_above_rim),
+        on_fragile: loads::below(&fork, obj)
+            .into_iter()
+            .any(|i| fork.objects[i].spec.is_fragile()),
         overload: load.iter().zip(&fragile).any(|(sum, &(f, limit, before))| {
-            if before > limit {
-                sum / window as f64 > before + added
-            } else {
-                monitor
-                    .peak(&fork, f)
-                    .is_some_and(|p| p.peak_load > PEAK_SHARE * limit)
-            }
+            let peak = monitor.peak(&fork, f).map_or(0.0, |p| p.peak_load);
+            let load = DropLoad { before, end: sum / window as f64, peak, limit };
+            load.overloaded(added)
         }),
         displaces: in_box_before
             .iter()
@@ -142,6 +174,22 @@ mod tests {
     fn resting(c: &Cell, i: usize, x: f32, y: f32, z: f32) -> Pose {
         let (mins, _) = c.objects[i].aabb_at(0.0);
         c.box_frame * Pose::from_parts(Vector::new(x, y, z - mins.z), c.objects[i].rest)
+    }
+
+    #[test]
+    fn a_drop_overloads_what_it_adds_load_to_past_the_margins() {
+        let carton = |before, end, peak| DropLoad { before, end, peak, limit: 3.0 };
+        // Within both margins.
+        assert!(!carton(0.5, 1.5, 2.0).overloaded(0.2));
+        // Its peak past 0.85 of the limit, or the load it is left with past 0.6.
+        assert!(carton(0.5, 1.5, 2.7).overloaded(0.2));
+        assert!(carton(0.5, 2.0, 2.0).overloaded(0.2));
+        // Already carrying 2.4 N: a drop that wakes the pile and adds nothing is no overload.
+        assert!(!carton(2.4, 2.5, 2.6).overloaded(0.2));
+        assert!(carton(2.4, 2.7, 2.7).overloaded(0.2));
+        // Already over its limit: only what the drop leaves on it counts.
+        assert!(!carton(3.2, 3.3, 9.0).overloaded(0.2));
+        assert!(carton(3.2, 3.5, 3.5).overloaded(0.2));
     }
 
     #[test]

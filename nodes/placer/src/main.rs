@@ -44,7 +44,9 @@ fn placer_of(cell: &CellNode) -> anyhow::Result<Placer> {
     };
     let mut params = PlaceParams::default();
     params.max_above_rim = cell.param_f64("max_above_rim").unwrap_or(0.10);
-    params.verify_budget = cell.param_i64("drop_tests").unwrap_or(10).max(0) as usize;
+    if let Some(n) = cell.param_i64("drop_tests") {
+        params.verify_budget = n.max(0) as usize;
+    }
     params.verify = params.verify_budget > 0;
     Ok(Placer::new(catalog, config, params)?)
 }
@@ -59,7 +61,10 @@ fn run() -> anyhow::Result<()> {
             ("urdf_dir", text("")),
             ("service_mapping", text("enhanced")),
             ("max_above_rim", ParamValue::Double(0.10)),
-            ("drop_tests", ParamValue::Integer(10)),
+            (
+                "drop_tests",
+                ParamValue::Integer(PlaceParams::default().verify_budget as i64),
+            ),
         ],
         validate,
     )?;

@@ -20,12 +20,10 @@ pub struct OrderArgs {
     /// The cell's namespace, as its nodes were started with `-r __ns:=`.
     #[arg(long, default_value = "/")]
     namespace: String,
-    /// Give up after this many seconds in all.
+    /// Give up after this many seconds in all (exit 2 when no final status came by then). A
+    /// live order is followed to its end however quiet it is.
     #[arg(long, default_value = "300", value_parser = seconds)]
     timeout: Duration,
-    /// Stop following once nothing new has happened for this many seconds.
-    #[arg(long, default_value = "5", value_parser = seconds)]
-    idle: Duration,
     /// Draw the packed box (from above and from the side) into this SVG file at the end.
     #[arg(long)]
     svg: Option<std::path::PathBuf>,
@@ -106,28 +104,26 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
         .map_err(|e| anyhow::anyhow!("cannot publish the order: {e:?}"))?;
 
     let mut follow = OrderFollower::new(&id, order_items);
-    let mut last_event = Instant::now();
+    // Once the final status is in, the placements still on their way get this long.
+    let mut ended: Option<Instant> = None;
     while !follow.complete() && Instant::now() < deadline {
-        let mut progressed = false;
         while let Ok(Some((status, _))) = statuses.take() {
             follow.status(status);
-            progressed = true;
         }
         while let Ok(Some((sequence, _))) = sequences.take() {
             follow.sequence(sequence);
-            progressed = true;
         }
         while let Ok(Some((placement, _))) = placements.take() {
             follow.placement(placement);
-            progressed = true;
         }
         for line in follow.lines(false) {
             println!("{line}");
         }
-        if progressed {
-            last_event = Instant::now();
-        } else if follow.heard() && last_event.elapsed() > args.idle {
-            break;
+        if follow.final_state().is_some() {
+            let since = *ended.get_or_insert_with(Instant::now);
+            if since.elapsed() > PLACEMENTS_GRACE {
+                break;
+            }
         }
         std::thread::sleep(Duration::from_millis(5));
     }
@@ -140,14 +136,26 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
             .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))?;
         println!("drew the packed box in {}", path.display());
     }
-    Ok(match follow.final_state() {
-        Some(OrderStatus::REJECTED) | Some(OrderStatus::FAILED) => std::process::ExitCode::from(1),
-        _ if !follow.heard() => {
-            eprintln!("no status for {id} within {} s", args.timeout.as_secs_f64());
+    Ok(exit_code(follow.final_state(), &id, args.timeout))
+}
+
+/// How long (s) `packing order` waits for placements after the final status.
+const PLACEMENTS_GRACE: Duration = Duration::from_secs(2);
+
+/// 0 only for DONE; 1 for an order that ended otherwise (REJECTED, FAILED); 2 when no final
+/// status came within `timeout`.
+fn exit_code(state: Option<u8>, id: &str, timeout: Duration) -> std::process::ExitCode {
+    match state {
+        Some(OrderStatus::DONE) => std::process::ExitCode::SUCCESS,
+        Some(_) => std::process::ExitCode::from(1),
+        None => {
+            eprintln!(
+                "no final status for {id} within {} s",
+                timeout.as_secs_f64()
+            );
             std::process::ExitCode::from(2)
         }
-        _ => std::process::ExitCode::SUCCESS,
-    })
+    }
 }
 
 #[derive(clap::Args)]

@@ -130,6 +130,10 @@ struct Args {
     /// side, coloured by packing order, with the rim and what was left out).
     #[arg(long)]
     svg_dir: Option<PathBuf>,
+    /// Pack the other BoxED scenes: every scene that `--scenes` does not pick (the development set
+    /// is the `--scenes 50` pick; these were never tuned on).
+    #[arg(long)]
+    held_out: bool,
     /// Pack only the BoxED scenes with these keys (`p19_s1,p25_s2`), of those `--scenes` picks.
     #[arg(long, value_delimiter = ',')]
     only: Vec<String>,
@@ -242,7 +246,7 @@ fn main() -> anyhow::Result<()> {
         }
         match args.dataset.clone().or_else(boxed::dataset::default_dir) {
             Some(dir) if args.scenes > 0 => {
-                let mut orders = scene_orders(&dir, args.scenes, &catalog)?;
+                let mut orders = scene_orders(&dir, args.scenes, args.held_out, &catalog)?;
                 if !args.only.is_empty() {
                     orders.retain(|o| args.only.contains(&o.id));
                 }
@@ -284,7 +288,10 @@ fn main() -> anyhow::Result<()> {
                         "objects": s.objects,
                         "in_box": s.in_box as f64 / objects,
                         "below_rim": s.below_rim as f64 / objects,
-                        "completed": s.done as f64 / s.orders.max(1) as f64,
+                        "completed": s.complete as f64 / s.orders.max(1) as f64,
+                        "done": s.done as f64 / s.orders.max(1) as f64,
+                        "utility": s.utility / s.orders.max(1) as f64,
+                        "top_over_rim_median": median(&s.tops),
                         "fragile_over": s.fragile_over as f64 / s.fragile.max(1) as f64,
                         "wall_s": s.wall_s,
                         "not_in_box": s.causes.iter().map(|(k, n)| (k.clone(), serde_json::json!(n))).collect::<serde_json::Map<_, _>>(),
@@ -328,12 +335,24 @@ struct BenchOrder {
 }
 
 /// `n` scenes spread evenly over a BoxED dataset, each as its table's objects in its layout.
-fn scene_orders(dir: &Path, n: usize, catalog: &Catalog) -> anyhow::Result<Vec<BenchOrder>> {
+fn scene_orders(
+    dir: &Path,
+    n: usize,
+    held_out: bool,
+    catalog: &Catalog,
+) -> anyhow::Result<Vec<BenchOrder>> {
     let scenes = boxed::dataset::load_dataset(dir, Default::default())?;
     let n = n.min(scenes.len());
-    (0..n)
+    let picked: Vec<usize> = (0..n).map(|i| i * scenes.len() / n).collect();
+    let chosen: Vec<usize> = if held_out {
+        (0..scenes.len()).filter(|i| !picked.contains(i)).collect()
+    } else {
+        picked
+    };
+    chosen
+        .into_iter()
         .map(|i| {
-            let scene = &scenes[i * scenes.len() / n];
+            let scene = &scenes[i];
             let table = SceneTable::from_scene(scene, catalog)?;
             let items = table.items();
             let layout = table.layout_for(&items, catalog)?;
@@ -488,11 +507,13 @@ fn say_order(
 fn say_policy(args: &Args, name: &str, stats: &Stats, catalog: &Catalog) {
     say!(
         args,
-        "{:<10} {:>7.1}% {:>9.1}% {:>10.1}% {:>9.1}% {:>12.1}% {:>14.1}% {:>9.1}",
+        "{:<10} {:>7.1}% {:>9.1}% {:>10.1}% {:>7.1}% {:>9.1}% {:>6.1}% {:>12.1}% {:>14.1}% {:>9.1}",
         name,
         100.0 * stats.in_box as f64 / stats.objects.max(1) as f64,
         100.0 * stats.below_rim as f64 / stats.objects.max(1) as f64,
         100.0 * stats.volume_in_box / (stats.orders.max(1) as f64 * catalog.box_spec.volume()),
+        100.0 * stats.utility / stats.orders.max(1) as f64,
+        100.0 * stats.complete as f64 / stats.orders.max(1) as f64,
         100.0 * stats.done as f64 / stats.orders.max(1) as f64,
         100.0 * stats.fragile_over as f64 / stats.fragile.max(1) as f64,
         100.0 * stats.orders_over as f64 / stats.orders.max(1) as f64,
@@ -504,6 +525,8 @@ fn say_policy(args: &Args, name: &str, stats: &Stats, catalog: &Catalog) {
             "box full".to_string()
         } else if r.contains("cannot reach") {
             "unreachable".to_string()
+        } else if r.contains("objects in the box; outside") {
+            "objects outside the box".to_string()
         } else {
             r.clone()
         };
@@ -654,12 +677,14 @@ fn packing_outcome(
     );
     say!(
         args,
-        "{:<10} {:>8} {:>10} {:>11} {:>10} {:>13} {:>15} {:>9}",
+        "{:<10} {:>8} {:>10} {:>11} {:>8} {:>10} {:>7} {:>13} {:>15} {:>9}",
         "policy",
         "in box",
         "below rim",
         "box filled",
+        "utility",
         "completed",
+        "done",
         "fragile over",
         "orders w/ over",
         "wall s"
@@ -709,7 +734,13 @@ fn packing_outcome(
 #[derive(Default)]
 struct Stats {
     orders: usize,
+    /// Orders that ended DONE, and orders with every object in the box.
     done: usize,
+    complete: usize,
+    /// Sum over orders of the utility (objects' volume / box volume up to the highest top).
+    utility: f64,
+    /// Each order's highest top over the rim (m), of the objects in the box.
+    tops: Vec<f64>,
     objects: usize,
     in_box: usize,
     below_rim: usize,
@@ -763,6 +794,10 @@ impl Stats {
             .filter_map(|o| catalog.get(&o.name).map(|s| s.volume()))
             .sum::<f64>();
         self.orders += 1;
+        self.complete += out.objects.iter().all(|o| o.in_box) as usize;
+        let (utility, top) = fullness(out, catalog);
+        self.utility += utility;
+        self.tops.extend(top);
         match &out.outcome {
             OrderOutcome::Done => self.done += 1,
             OrderOutcome::Failed(r) => self.reasons.push(r.clone()),
@@ -790,6 +825,32 @@ impl Stats {
         }
         self.fragile_over += over;
         self.orders_over += (over > 0) as usize;
+    }
+}
+
+/// How full an order's box is, as Zhao et al. (TOG 2023) count it: the volume of the objects in
+/// the box over the box's inner volume up to the highest top of them (the rim at least), and that
+/// top over the rim (m; `None`: the box is empty).
+fn fullness(out: &EpisodeOutcome, catalog: &Catalog) -> (f64, Option<f64>) {
+    let inside: Vec<_> = out.objects.iter().filter(|o| o.in_box).collect();
+    let volume: f64 = inside
+        .iter()
+        .filter_map(|o| catalog.get(&o.name).map(|s| s.volume()))
+        .sum();
+    let top = inside.iter().map(|o| o.above_rim).reduce(f64::max);
+    let b = &catalog.box_spec.inner;
+    let height = b[2] + top.unwrap_or(0.0).max(0.0);
+    (volume / (b[0] * b[1] * height), top)
+}
+
+/// The median of `v` (0 when empty).
+fn median(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => 0.0,
+        n if n % 2 == 1 => v[n / 2],
+        n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
     }
 }
 
