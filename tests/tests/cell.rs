@@ -292,7 +292,11 @@ fn assert_honest(key: &str, end: &OrderStatus, placements: &[PlacementResult]) {
     }
     assert_eq!(end.state, OrderStatus::FAILED, "{key}: {end:?} {outside:?}");
     for p in outside {
-        assert!(end.reason.contains(&p.object), "{key}: {} not named in {end:?}", p.object);
+        assert!(
+            end.reason.contains(&p.object),
+            "{key}: {} not named in {end:?}",
+            p.object
+        );
     }
 }
 

@@ -1206,10 +1206,16 @@ mod tests {
 
     #[test]
     fn an_order_is_done_only_when_every_object_is_in_the_box() {
-        let packed = [outcome_of("apple #1", true, None), outcome_of("pear #1", true, None)];
+        let packed = [
+            outcome_of("apple #1", true, None),
+            outcome_of("pear #1", true, None),
+        ];
         assert_eq!(honest(OrderOutcome::Done, &packed), OrderOutcome::Done);
         let pushed = Failure::PushedOut("bread #1".into());
-        let one_out = [outcome_of("apple #1", true, None), outcome_of("pear #1", false, Some(pushed))];
+        let one_out = [
+            outcome_of("apple #1", true, None),
+            outcome_of("pear #1", false, Some(pushed)),
+        ];
         let OrderOutcome::Failed(reason) = honest(OrderOutcome::Done, &one_out) else {
             panic!("a pear outside the box is not done");
         };

@@ -150,7 +150,12 @@ pub fn drop_test(
             .any(|i| fork.objects[i].spec.is_fragile()),
         overload: load.iter().zip(&fragile).any(|(sum, &(f, limit, before))| {
             let peak = monitor.peak(&fork, f).map_or(0.0, |p| p.peak_load);
-            let load = DropLoad { before, end: sum / window as f64, peak, limit };
+            let load = DropLoad {
+                before,
+                end: sum / window as f64,
+                peak,
+                limit,
+            };
             load.overloaded(added)
         }),
         displaces: in_box_before
@@ -178,7 +183,12 @@ mod tests {
 
     #[test]
     fn a_drop_overloads_what_it_adds_load_to_past_the_margins() {
-        let carton = |before, end, peak| DropLoad { before, end, peak, limit: 3.0 };
+        let carton = |before, end, peak| DropLoad {
+            before,
+            end,
+            peak,
+            limit: 3.0,
+        };
         // Within both margins.
         assert!(!carton(0.5, 1.5, 2.0).overloaded(0.2));
         // Its peak past 0.85 of the limit, or the load it is left with past 0.6.

@@ -42,12 +42,16 @@ fn placer_of(cell: &CellNode) -> anyhow::Result<Placer> {
         urdf_dir: text_param(cell, "urdf_dir"),
         ..Default::default()
     };
-    let mut params = PlaceParams::default();
-    params.max_above_rim = cell.param_f64("max_above_rim").unwrap_or(0.10);
-    if let Some(n) = cell.param_i64("drop_tests") {
-        params.verify_budget = n.max(0) as usize;
-    }
-    params.verify = params.verify_budget > 0;
+    let defaults = PlaceParams::default();
+    let verify_budget = cell
+        .param_i64("drop_tests")
+        .map_or(defaults.verify_budget, |n| n.max(0) as usize);
+    let params = PlaceParams {
+        max_above_rim: cell.param_f64("max_above_rim").unwrap_or(0.10),
+        verify: verify_budget > 0,
+        verify_budget,
+        ..defaults
+    };
     Ok(Placer::new(catalog, config, params)?)
 }
 

@@ -141,5 +141,11 @@ fn main() {
             o.object, o.placed, o.in_box, o.turned, o.above_rim, o.pose.position, o.pose.orientation
         );
     }
+    for f in out.violations() {
+        println!(
+            "overloaded: {} {:.1} N on a limit of {:.1} N",
+            f.object, f.peak_load, f.limit
+        );
+    }
     println!("{:?} ({:.1} s simulated)", out.outcome, out.sim_time);
 }

@@ -74,10 +74,6 @@ impl OrderFollower {
         &self.placements
     }
 
-    pub fn heard(&self) -> bool {
-        !self.statuses.is_empty()
-    }
-
     pub fn final_state(&self) -> Option<u8> {
         self.statuses
             .iter()
