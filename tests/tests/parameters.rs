@@ -13,8 +13,9 @@ use std::time::{Duration, Instant};
 const WAIT: Duration = Duration::from_secs(30);
 
 /// Bad values, one per node: (node, parameter, value as given on the command line).
-const BAD_AT_START: [(&str, &str, &str); 13] = [
+const BAD_AT_START: [(&str, &str, &str); 14] = [
     ("intake", "max_items", "0"),
+    ("intake", "use_sim_time", "maybe"),
     ("intake", "order_id_memory_s", ".inf"),
     ("planner", "method", "astrology"),
     ("planner", "order_memory_s", "-1.0"),
@@ -125,6 +126,30 @@ fn a_bad_parameter_set_at_run_time_is_refused_and_the_node_goes_on() {
         );
         let (ok, reason) = set(&mut peer, node, name, good);
         assert!(ok, "{node} {name}: a good value was refused: {reason}");
+    }
+    assert!(intake.is_running() && planner.is_running());
+}
+
+/// `use_sim_time`, the parameter every ROS 2 node has, can be given at start (`-p` or
+/// `cell.sh --param NODE use_sim_time:=true`) and set at run time.
+#[test]
+fn use_sim_time_is_taken_at_start_and_at_run_time() {
+    if !isolated("use_sim_time_is_taken_at_start_and_at_run_time") {
+        return;
+    }
+    let state = tempfile::tempdir().unwrap();
+    let state_dir = format!("state_dir:={}", state.path().display());
+    let mut intake = NodeProcess::ready("intake", &["use_sim_time:=true"]);
+    let mut planner = NodeProcess::ready("planner", &["use_sim_time:=true", &state_dir]);
+    let mut peer = test_peer("use_sim_time_test");
+    for node in ["intake", "planner"] {
+        let (ok, reason) = set(
+            &mut peer,
+            node,
+            "use_sim_time",
+            ParameterValue::Boolean(false),
+        );
+        assert!(ok, "{node}: {reason}");
     }
     assert!(intake.is_running() && planner.is_running());
 }

@@ -16,6 +16,10 @@ use ros2_client::{
 
 type Validator = dyn Fn(&str, &ParamValue) -> Result<(), String> + Send + Sync;
 
+/// The parameter every ROS 2 node has besides its own: follow `/clock` instead of the system
+/// clock. ros2-client keeps it and checks it is a boolean when it is set at run time.
+pub const USE_SIM_TIME: &str = "use_sim_time";
+
 pub struct CellNode {
     pub node: Node,
     pub namespace: String,
@@ -99,9 +103,17 @@ impl CellNode {
                 .map_or_else(|| default.clone(), |(_, v)| v.clone());
             options = options.declare_parameter(key, value);
         }
+        if let Some((_, value)) = values.iter().rev().find(|(k, _)| k == USE_SIM_TIME) {
+            if !matches!(value, ParamValue::Boolean(_)) {
+                return Err(anyhow!(
+                    "parameter `{USE_SIM_TIME}`: must be true or false, not {value:?}"
+                ));
+            }
+            options = options.declare_parameter(USE_SIM_TIME, value.clone());
+        }
         if let Some((unknown, _)) = values
             .iter()
-            .find(|(k, _)| !defaults.iter().any(|(d, _)| d == k))
+            .find(|(k, _)| k != USE_SIM_TIME && !defaults.iter().any(|(d, _)| d == k))
         {
             let known: Vec<&str> = defaults.iter().map(|(k, _)| *k).collect();
             return Err(anyhow!(
@@ -110,7 +122,7 @@ impl CellNode {
             ));
         }
         if let Some(validator) = validator {
-            for (key, value) in &values {
+            for (key, value) in values.iter().filter(|(k, _)| k != USE_SIM_TIME) {
                 validator(key, value).map_err(|e| anyhow!("parameter `{key}`: {e}"))?;
             }
             options = options.parameter_validator(validator);
