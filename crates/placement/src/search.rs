@@ -504,32 +504,45 @@ impl Placer {
             displaces.clear();
         }
         if let Some(&j) = displaces.first() {
-            let mut after = map.clone();
-            let prof = self.profiles(cell, j);
-            let (found, _, _) =
-                self::candidates(cell, j, &prof, map, book, &params, Search::Best, along);
-            let room = match found.iter().find(|b| b.excess == 0.0 && b.stable) {
-                Some(b) => {
-                    raise(&mut after, &prof[b.orientation], b, j);
-                    let (mine, _, _) = self::candidates(
-                        cell,
-                        obj,
-                        profiles,
-                        &after,
-                        book,
-                        &params,
-                        Search::Any,
-                        along,
-                    );
-                    mine.first().is_some_and(|c| c.excess == 0.0 && c.stable)
-                }
-                None => false,
-            };
-            if !room {
+            if !self.room_after(cell, obj, profiles, map, book, j, along) {
                 displaces.clear();
             }
         }
         (candidates, displaces)
+    }
+
+    /// Object `obj` still has a safe, stable place once object `j` has taken its best one.
+    #[allow(clippy::too_many_arguments)] // the search's inputs and the one to go first
+    fn room_after(
+        &mut self,
+        cell: &Cell,
+        obj: usize,
+        profiles: &[Profile],
+        map: &HeightMap,
+        book: &LoadBook,
+        j: usize,
+        along: f64,
+    ) -> bool {
+        let params = self.params.clone();
+        let prof = self.profiles(cell, j);
+        let (found, _, _) =
+            self::candidates(cell, j, &prof, map, book, &params, Search::Best, along);
+        let Some(b) = found.iter().find(|b| b.excess == 0.0 && b.stable) else {
+            return false;
+        };
+        let mut after = map.clone();
+        raise(&mut after, &prof[b.orientation], b, j);
+        let (mine, _, _) = self::candidates(
+            cell,
+            obj,
+            profiles,
+            &after,
+            book,
+            &params,
+            Search::Any,
+            along,
+        );
+        mine.first().is_some_and(|c| c.excess == 0.0 && c.stable)
     }
 
     fn profiles(&mut self, cell: &Cell, obj: usize) -> Rc<[Profile]> {
@@ -620,6 +633,23 @@ impl Placer {
             displaces: displaces.clone(),
             ..place(c, pose, verdict)
         };
+        self.first_that_holds(cell, obj, placed, &profiles, &candidates, &place)
+    }
+
+    /// The first of `candidates` that holds: dropped in turn (those the object fell from
+    /// before skipped, at most `verify_budget` drops) until one is accepted; when every drop
+    /// fails, the first that stayed in the box, did no harm and ended on nothing fragile.
+    fn first_that_holds(
+        &self,
+        cell: &Cell,
+        obj: usize,
+        placed: &[usize],
+        profiles: &[Profile],
+        candidates: &[Candidate],
+        place: &dyn Fn(&Candidate, Pose, Option<Verdict>) -> Placement,
+    ) -> Result<Placement, NoPlace> {
+        let params = &self.params;
+        let o = &cell.objects[obj];
         let mut drops = 0;
         // Where it fell from before counts as a failed drop.
         let mut failed: Vec<(usize, f64, f64)> = self
@@ -652,7 +682,7 @@ impl Placer {
                 continue;
             }
             drops += 1;
-            let verdict = verify::drop_test(cell, obj, &pose, placed, &params);
+            let verdict = verify::drop_test(cell, obj, &pose, placed, params);
             log::debug!(
                 "{}: drop at ({:.3}, {:.3}) base {:.3}: {verdict:?}",
                 o.id,
@@ -660,7 +690,7 @@ impl Placer {
                 c.y,
                 c.base
             );
-            if verdict.accepted(&params) {
+            if verdict.accepted(params) {
                 return Ok(place(c, pose, Some(verdict)));
             }
             failed.push((c.orientation, c.x, c.y));
