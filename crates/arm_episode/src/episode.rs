@@ -958,7 +958,7 @@ impl<'a> Run<'a> {
 
 /// An order is done only when every object ended in the box: otherwise it failed, naming each
 /// object outside and why.
-fn honest(outcome: OrderOutcome, objects: &[ObjectOutcome]) -> OrderOutcome {
+pub fn honest(outcome: OrderOutcome, objects: &[ObjectOutcome]) -> OrderOutcome {
     let outside: Vec<String> = objects
         .iter()
         .filter(|o| !o.in_box)

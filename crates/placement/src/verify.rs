@@ -134,6 +134,16 @@ pub fn drop_test(
             }
         }
     }
+    let seen: Vec<DropLoad> = load
+        .iter()
+        .zip(&fragile)
+        .map(|(sum, &(f, limit, before))| DropLoad {
+            before,
+            end: sum / window as f64,
+            peak: monitor.peak(&fork, f).map_or(0.0, |p| p.peak_load),
+            limit,
+        })
+        .collect();
     let end = fork.object_pose(obj);
     // A ball that rolls a little has not tipped over.
     let round = fork.objects[obj].spec.shape == catalog::Shape::Sphere;
@@ -148,24 +158,12 @@ pub fn drop_test(
         on_fragile: loads::below(&fork, obj)
             .into_iter()
             .any(|i| fork.objects[i].spec.is_fragile()),
-        overload: load.iter().zip(&fragile).any(|(sum, &(f, limit, before))| {
-            let peak = monitor.peak(&fork, f).map_or(0.0, |p| p.peak_load);
-            let load = DropLoad {
-                before,
-                end: sum / window as f64,
-                peak,
-                limit,
-            };
-            load.overloaded(added)
-        }),
+        overload: seen.iter().any(|l| l.overloaded(added)),
         displaces: in_box_before
             .iter()
             .any(|&i| !box_fit(&fork, i).in_box(params.max_above_rim)),
         settled: end,
-        peak_share: fragile
-            .iter()
-            .filter_map(|&(f, limit, _)| monitor.peak(&fork, f).map(|p| p.peak_load / limit))
-            .fold(0.0, f64::max),
+        peak_share: seen.iter().map(|l| l.peak / l.limit).fold(0.0, f64::max),
     }
 }
 

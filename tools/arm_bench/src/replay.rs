@@ -399,11 +399,8 @@ impl Replayer {
                 })
             })
             .collect();
-        let outcome = if objects.iter().all(|o| o.in_box) {
-            OrderOutcome::Done
-        } else {
-            OrderOutcome::Failed("not every object ended in the box".to_string())
-        };
+        // Done by the episode's own rule: every object in the box.
+        let outcome = episode::honest(OrderOutcome::Done, &objects);
         EpisodeOutcome {
             order_id: key.to_string(),
             outcome,

@@ -472,12 +472,7 @@ fn say_order(
         );
     }
     let (in_box, below) = out.in_box_count();
-    let filled: f64 = out
-        .objects
-        .iter()
-        .filter(|o| o.in_box)
-        .filter_map(|o| catalog.get(&o.name).map(|s| s.volume()))
-        .sum();
+    let filled = volume_in_box(out, catalog);
     say!(
         args,
         "  {name} {}: {in_box}/{} in box ({below} below the rim), {:.0}% filled, {:?}",
@@ -734,7 +729,8 @@ fn packing_outcome(
 #[derive(Default)]
 struct Stats {
     orders: usize,
-    /// Orders that ended DONE, and orders with every object in the box.
+    /// Orders that ended DONE, and orders with every object in the box (the same, as an order
+    /// is DONE only then).
     done: usize,
     complete: usize,
     /// Sum over orders of the utility (objects' volume / box volume up to the highest top).
@@ -787,14 +783,9 @@ impl Stats {
     }
 
     fn add(&mut self, out: &EpisodeOutcome, catalog: &Catalog) {
-        self.volume_in_box += out
-            .objects
-            .iter()
-            .filter(|o| o.in_box)
-            .filter_map(|o| catalog.get(&o.name).map(|s| s.volume()))
-            .sum::<f64>();
+        self.volume_in_box += volume_in_box(out, catalog);
         self.orders += 1;
-        self.complete += out.objects.iter().all(|o| o.in_box) as usize;
+        self.complete += (!out.objects.is_empty() && out.objects.iter().all(|o| o.in_box)) as usize;
         let (utility, top) = fullness(out, catalog);
         self.utility += utility;
         self.tops.extend(top);
@@ -832,15 +823,24 @@ impl Stats {
 /// the box over the box's inner volume up to the highest top of them (the rim at least), and that
 /// top over the rim (m; `None`: the box is empty).
 fn fullness(out: &EpisodeOutcome, catalog: &Catalog) -> (f64, Option<f64>) {
-    let inside: Vec<_> = out.objects.iter().filter(|o| o.in_box).collect();
-    let volume: f64 = inside
+    let top = out
+        .objects
         .iter()
-        .filter_map(|o| catalog.get(&o.name).map(|s| s.volume()))
-        .sum();
-    let top = inside.iter().map(|o| o.above_rim).reduce(f64::max);
+        .filter(|o| o.in_box)
+        .map(|o| o.above_rim)
+        .reduce(f64::max);
     let b = &catalog.box_spec.inner;
     let height = b[2] + top.unwrap_or(0.0).max(0.0);
-    (volume / (b[0] * b[1] * height), top)
+    (volume_in_box(out, catalog) / (b[0] * b[1] * height), top)
+}
+
+/// The bounding volumes (m^3) of an order's objects that ended in the box.
+fn volume_in_box(out: &EpisodeOutcome, catalog: &Catalog) -> f64 {
+    out.objects
+        .iter()
+        .filter(|o| o.in_box)
+        .filter_map(|o| catalog.get(&o.name).map(|s| s.volume()))
+        .sum()
 }
 
 /// The median of `v` (0 when empty).
