@@ -8,6 +8,9 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+#[path = "build/type_hash.rs"]
+mod type_hash;
+
 const OWN_PACKAGE: &str = "packing_msgs";
 
 struct Field {
@@ -66,6 +69,16 @@ fn main() {
         services.push((name, request, response));
     }
 
+    let mut hashes = type_hash::Descriptions::default();
+    for def in messages.values() {
+        hashes.add(format!("{}/msg/{}", def.package, def.name), def);
+    }
+    for (name, request, response) in &services {
+        hashes.add(format!("{OWN_PACKAGE}/srv/{name}_Request"), request);
+        hashes.add(format!("{OWN_PACKAGE}/srv/{name}_Response"), response);
+        hashes.add_service(OWN_PACKAGE, name);
+    }
+
     let mut out = String::new();
     let mut by_package: BTreeMap<&str, Vec<&Definition>> = BTreeMap::new();
     for def in messages.values() {
@@ -79,7 +92,8 @@ fn main() {
         writeln!(out, "pub mod {module} {{").unwrap();
         for def in defs {
             let definition = full_definition(def, &messages);
-            emit_struct(&mut out, def, Some(&definition));
+            let hash = hashes.hash(&format!("{}/msg/{}", def.package, def.name));
+            emit_struct(&mut out, def, Some((&definition, &hash)));
         }
         writeln!(out, "}}").unwrap();
     }
@@ -92,7 +106,8 @@ fn main() {
             "/// The `{OWN_PACKAGE}/srv/{name}` service.\npub struct {name};\n\
              impl crate::RosService for {name} {{\n  type Request = {name}Request;\n  \
              type Response = {name}Response;\n  const PACKAGE: &'static str = \"{OWN_PACKAGE}\";\n  \
-             const NAME: &'static str = \"{name}\";\n}}"
+             const NAME: &'static str = \"{name}\";\n  const TYPE_HASH: &'static str = \"{}\";\n}}",
+            hashes.hash(&format!("{OWN_PACKAGE}/srv/{name}"))
         )
         .unwrap();
     }
@@ -282,7 +297,9 @@ fn collect_dependencies(
     }
 }
 
-fn emit_struct(out: &mut String, def: &Definition, definition: Option<&str>) {
+/// `message`: the full definition and the type hash of a message type (a service's request and
+/// response have none of their own).
+fn emit_struct(out: &mut String, def: &Definition, message: Option<(&str, &str)>) {
     let big_array = def.fields.iter().any(|f| {
         let (_, array) = split_array(&f.ty);
         array
@@ -326,11 +343,12 @@ fn emit_struct(out: &mut String, def: &Definition, definition: Option<&str>) {
         }
         writeln!(out, "}}").unwrap();
     }
-    if let Some(definition) = definition {
+    if let Some((definition, hash)) = message {
         writeln!(
             out,
             "impl crate::RosMessage for {} {{\n  const PACKAGE: &'static str = {:?};\n  \
-             const NAME: &'static str = {:?};\n  const DEFINITION: &'static str = {:?};\n}}",
+             const NAME: &'static str = {:?};\n  const DEFINITION: &'static str = {:?};\n  \
+             const TYPE_HASH: &'static str = {hash:?};\n}}",
             def.name, def.package, def.name, definition
         )
         .unwrap();

@@ -19,6 +19,8 @@ pub trait RosMessage: ros2_client::Message + Clone + Send + 'static {
     const NAME: &'static str;
     /// The `.msg` text followed by every dependency, as rosbag2 stores it.
     const DEFINITION: &'static str;
+    /// Its RIHS01 type hash, as rosidl computes it from the same files (`build/type_hash.rs`).
+    const TYPE_HASH: &'static str;
 
     fn type_name() -> ros2_client::MessageTypeName {
         ros2_client::MessageTypeName::new(Self::PACKAGE, Self::NAME)
@@ -35,6 +37,8 @@ pub trait RosService {
     type Response: ros2_client::Message + Clone + Send + 'static;
     const PACKAGE: &'static str;
     const NAME: &'static str;
+    /// The service type's RIHS01 hash, which its request and reply endpoints announce.
+    const TYPE_HASH: &'static str;
 
     fn type_name() -> ros2_client::ServiceTypeName {
         ros2_client::ServiceTypeName::new(Self::PACKAGE, Self::NAME)
@@ -104,6 +108,42 @@ impl builtin_interfaces::Time {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn type_hashes_are_those_of_ros_2_jazzy() {
+        // From Jazzy's own interface packages (share/<pkg>/msg/<Name>.json): nested types,
+        // arrays of `char` and strings all hash as rosidl hashes them.
+        let jazzy = [
+            (
+                builtin_interfaces::Time::TYPE_HASH,
+                "b106235e25a4c5ed35098aa0a61a3ee9c9b18d197f398b0e4206cea9acf9c197",
+            ),
+            (
+                std_msgs::String::TYPE_HASH,
+                "df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18",
+            ),
+            (
+                std_msgs::Header::TYPE_HASH,
+                "f49fb3ae2cf070f793645ff749683ac6b06203e41c891e17701b1cb597ce6a01",
+            ),
+            (
+                geometry_msgs::PoseStamped::TYPE_HASH,
+                "10f3786d7d40fd2b54367835614bff85d4ad3b5dab62bf8bca0cc232d73b4cd8",
+            ),
+            (
+                rosgraph_msgs::Clock::TYPE_HASH,
+                "692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564",
+            ),
+            (
+                service_msgs::ServiceEventInfo::TYPE_HASH,
+                "41bcbbe07a75c9b52bc96bfd5c24d7f0fc0a08c0cb7921b3373c5732345a6f45",
+            ),
+        ];
+        for (ours, theirs) in jazzy {
+            assert_eq!(ours, format!("RIHS01_{theirs}"));
+        }
+        assert_ne!(srv::NextObject::TYPE_HASH, msg::Order::TYPE_HASH);
+    }
 
     #[test]
     fn own_messages_follow_the_files() {

@@ -205,7 +205,7 @@ impl CellNode {
     ) -> anyhow::Result<Publisher<T>> {
         let (name, topic) = self.dds_topic::<T>(topic, qos)?;
         self.node
-            .create_publisher(&topic, Some(qos.clone()))
+            .create_publisher(&topic, Some(qos.clone().type_hash(T::TYPE_HASH)))
             .map_err(|e| anyhow!("cannot publish {name}: {e:?}"))
     }
 
@@ -216,7 +216,7 @@ impl CellNode {
     ) -> anyhow::Result<Subscription<T>> {
         let (name, topic) = self.dds_topic::<T>(topic, qos)?;
         self.node
-            .create_subscription(&topic, Some(qos.clone()))
+            .create_subscription(&topic, Some(qos.clone().type_hash(T::TYPE_HASH)))
             .map_err(|e| anyhow!("cannot subscribe {name}: {e:?}"))
     }
 
@@ -226,7 +226,8 @@ impl CellNode {
         mapping: ServiceMapping,
     ) -> anyhow::Result<Server<S::Request, S::Response>> {
         let name = self.topic_name(service)?;
-        let qos = crate::qos::service();
+        // rmw announces the service type's hash on both its request and its reply topic.
+        let qos = crate::qos::service().type_hash(S::TYPE_HASH);
         self.node
             .create_server(mapping, &name, &S::type_name(), qos.clone(), qos)
             .map_err(|e| anyhow!("cannot serve {name}: {e:?}"))
@@ -238,7 +239,7 @@ impl CellNode {
         mapping: ServiceMapping,
     ) -> anyhow::Result<Client<S::Request, S::Response>> {
         let name = self.topic_name(service)?;
-        let qos = crate::qos::service();
+        let qos = crate::qos::service().type_hash(S::TYPE_HASH);
         self.node
             .create_client(mapping, &name, &S::type_name(), qos.clone(), qos)
             .map_err(|e| anyhow!("cannot call {name}: {e:?}"))
