@@ -76,7 +76,6 @@ fn main() {
     for (name, request, response) in &services {
         hashes.add(format!("{OWN_PACKAGE}/srv/{name}_Request"), request);
         hashes.add(format!("{OWN_PACKAGE}/srv/{name}_Response"), response);
-        hashes.add_service(OWN_PACKAGE, name);
     }
 
     let mut out = String::new();
@@ -106,8 +105,10 @@ fn main() {
             "/// The `{OWN_PACKAGE}/srv/{name}` service.\npub struct {name};\n\
              impl crate::RosService for {name} {{\n  type Request = {name}Request;\n  \
              type Response = {name}Response;\n  const PACKAGE: &'static str = \"{OWN_PACKAGE}\";\n  \
-             const NAME: &'static str = \"{name}\";\n  const TYPE_HASH: &'static str = \"{}\";\n}}",
-            hashes.hash(&format!("{OWN_PACKAGE}/srv/{name}"))
+             const NAME: &'static str = \"{name}\";\n  const REQUEST_HASH: &'static str = \"{}\";\n  \
+             const RESPONSE_HASH: &'static str = \"{}\";\n}}",
+            hashes.hash(&format!("{OWN_PACKAGE}/srv/{name}_Request")),
+            hashes.hash(&format!("{OWN_PACKAGE}/srv/{name}_Response"))
         )
         .unwrap();
     }

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs what the tests need beside Rust: the Python peers (tests/setup_python.sh) and, from
+# Installs what the tests need beside Rust: the Python peers (tests/setup_python.sh), real ROS 2
+# rclpy with packing_msgs built for it (tests/setup_ros.sh) and, from
 # the distribution's packages when missing, the tools the fault tests use (nftables for packet
 # loss, iproute2 for the two-host test).
 set -euo pipefail
@@ -18,3 +19,4 @@ if [ ${#missing[@]} -gt 0 ]; then
   fi
 fi
 "$root/tests/setup_python.sh"
+"$root/tests/setup_ros.sh"

@@ -3,8 +3,8 @@
 # root, and builds packing_msgs (msgs/) for Python into it. The venv is its own ament prefix and
 # the wheels' .pth re-execs python with LD_LIBRARY_PATH set, so nothing is sourced at run time:
 #   .venv-ros/bin/python -c 'import rclpy; from packing_msgs.msg import Order'
-# Idempotent: stamps in the venv skip the install when the list below is unchanged, and the
-# build (~70-110 s on one core) when msgs/ is unchanged too.
+# Idempotent: stamps in the venv skip the install (~30 s) when the list below is unchanged, and
+# the build (~2 min on one core) when msgs/'s interface files are unchanged too.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 venv="$root/.venv-ros"
@@ -66,19 +66,19 @@ if [ -x "$venv/bin/python" ] && [ "$(cat "$venv/.ros-requirements" 2>/dev/null)"
 fi
 
 mkdir -p "$venv"
-# git ignores the venv, its build tree included, without an entry in the repo's .gitignore.
+# git ignores the venv and its build tree even without the repo's /.venv-ros entry.
 echo '*' >"$venv/.gitignore"
 # One setup at a time (two test runs starting together); the stamps are read again below.
 exec 9>"$venv/.lock"
 flock 9 2>/dev/null || true
-if ! "$venv/bin/python" -c '' 2>/dev/null; then
+if ! [ -x "$venv/bin/pip" ] || ! "$venv/bin/python" -c '' 2>/dev/null; then
   # The wheels are cp311 only.
   py="${PYTHON:-python3}"
   if ! "$py" -c 'import sys; sys.exit(sys.version_info[:2] != (3, 11))' 2>/dev/null; then
     py=python3.11
     command -v "$py" >/dev/null 2>&1 || { echo "setup_ros: needs Python 3.11 (PYTHON=...)" >&2; exit 1; }
   fi
-  # None yet, or its interpreter is gone: anew, keeping the lock.
+  # None yet, its interpreter gone, or left without pip (no ensurepip): anew, keeping the lock.
   find "$venv" -mindepth 1 -maxdepth 1 ! -name .lock ! -name .gitignore -exec rm -rf {} +
   # Debian's python3 has no ensurepip without python3-venv.
   if ! "$py" -m venv "$venv" >/dev/null 2>&1; then
@@ -124,7 +124,7 @@ sys.exit(not os.path.exists(os.path.join(sysconfig.get_paths()["include"], "Pyth
     missing+=(python3-dev)
   [ ${#missing[@]} -eq 0 ] || apt_install "${missing[@]}"
   # Files of the last install go first, so a removed .msg leaves no module behind.
-  [ -f "$build/install_manifest.txt" ] && xargs -d '\n' rm -f <"$build/install_manifest.txt"
+  if [ -f "$build/install_manifest.txt" ]; then xargs -d '\n' rm -f <"$build/install_manifest.txt"; fi
   log="$venv/build/packing_msgs.log"
   mkdir -p "$build"
   echo "setup_ros: building packing_msgs (log: $log)" >&2

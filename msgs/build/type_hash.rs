@@ -29,7 +29,8 @@ const BOUNDED_SEQUENCE: u32 = 96;
 const UNBOUNDED_SEQUENCE: u32 = 144;
 
 impl Descriptions {
-    /// A message type, under `pkg/<kind>/<name>` (kind `msg`, or `srv` for request and response).
+    /// A message type, under `pkg/<kind>/<name>` (kind `msg`, or `srv` for a service's
+    /// `Name_Request` and `Name_Response`, whose hashes its request and reply topics announce).
     pub fn add(&mut self, full_name: String, def: &Definition) {
         let mut fields: Vec<FieldDescription> = def.fields.iter().map(field).collect();
         if fields.is_empty() {
@@ -37,33 +38,6 @@ impl Descriptions {
             fields.push(plain("structure_needs_at_least_one_member", UINT8));
         }
         self.0.insert(full_name, fields);
-    }
-
-    /// A service `pkg/srv/Name`, its request and response added before: the service type and
-    /// its event message, as rosidl describes them.
-    pub fn add_service(&mut self, package: &str, name: &str) {
-        let base = format!("{package}/srv/{name}");
-        let nested = |field: &str, type_name: String| FieldDescription {
-            nested_type_name: type_name,
-            ..plain(field, NESTED)
-        };
-        let one_of = |field: &str, type_name: String| FieldDescription {
-            type_id: NESTED + BOUNDED_SEQUENCE,
-            capacity: 1,
-            ..nested(field, type_name)
-        };
-        let event = vec![
-            nested("info", "service_msgs/msg/ServiceEventInfo".to_string()),
-            one_of("request", format!("{base}_Request")),
-            one_of("response", format!("{base}_Response")),
-        ];
-        let service = vec![
-            nested("request_message", format!("{base}_Request")),
-            nested("response_message", format!("{base}_Response")),
-            nested("event_message", format!("{base}_Event")),
-        ];
-        self.0.insert(format!("{base}_Event"), event);
-        self.0.insert(base, service);
     }
 
     /// `RIHS01_<hex>` of a type added before, with every type it refers to.

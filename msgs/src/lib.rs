@@ -37,8 +37,10 @@ pub trait RosService {
     type Response: ros2_client::Message + Clone + Send + 'static;
     const PACKAGE: &'static str;
     const NAME: &'static str;
-    /// The service type's RIHS01 hash, which its request and reply endpoints announce.
-    const TYPE_HASH: &'static str;
+    /// The RIHS01 hashes of its request and response, which its request and reply topics
+    /// announce (as rmw does).
+    const REQUEST_HASH: &'static str;
+    const RESPONSE_HASH: &'static str;
 
     fn type_name() -> ros2_client::ServiceTypeName {
         ros2_client::ServiceTypeName::new(Self::PACKAGE, Self::NAME)
@@ -112,7 +114,7 @@ mod tests {
     #[test]
     fn type_hashes_are_those_of_ros_2_jazzy() {
         // From Jazzy's own interface packages (share/<pkg>/msg/<Name>.json): nested types,
-        // arrays of `char` and strings all hash as rosidl hashes them.
+        // strings and arrays all hash as rosidl hashes them.
         let jazzy = [
             (
                 builtin_interfaces::Time::TYPE_HASH,
@@ -134,15 +136,14 @@ mod tests {
                 rosgraph_msgs::Clock::TYPE_HASH,
                 "692f7a66e93a3c83e71765d033b60349ba68023a8c689a79e48078bcb5c58564",
             ),
-            (
-                service_msgs::ServiceEventInfo::TYPE_HASH,
-                "41bcbbe07a75c9b52bc96bfd5c24d7f0fc0a08c0cb7921b3373c5732345a6f45",
-            ),
         ];
         for (ours, theirs) in jazzy {
             assert_eq!(ours, format!("RIHS01_{theirs}"));
         }
-        assert_ne!(srv::NextObject::TYPE_HASH, msg::Order::TYPE_HASH);
+        assert_ne!(
+            srv::NextObject::REQUEST_HASH,
+            srv::NextObject::RESPONSE_HASH
+        );
     }
 
     #[test]

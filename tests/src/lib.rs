@@ -319,6 +319,28 @@ pub fn python() -> PathBuf {
     python
 }
 
+/// A real ROS 2 client: `tests/python/<script>` run by the Python of `.venv-ros`, which holds
+/// rclpy (ROS 2 Jazzy wheels, Fast DDS) and `packing_msgs` built for it by rosidl
+/// (`tests/setup_ros.sh` makes it). Its logs go to a scratch folder, not `~/.ros`.
+pub fn rclpy(script: &str, args: &[&str]) -> Command {
+    let python = workspace_root().join(".venv-ros/bin/python");
+    assert!(
+        python.exists(),
+        "{} is missing: run tests/setup_ros.sh (tests/run.sh does) to install rclpy",
+        python.display()
+    );
+    let mut command = Command::new(python);
+    command
+        .arg(workspace_root().join("tests/python").join(script))
+        .args(args)
+        .env(
+            "ROS_LOG_DIR",
+            std::env::temp_dir().join("packing_rclpy_logs"),
+        )
+        .env_remove("RMW_IMPLEMENTATION");
+    command
+}
+
 /// Calls a service and waits at most `timeout` for the answer.
 pub fn call<Req, Resp>(
     client: &ros2_client::Client<Req, Resp>,

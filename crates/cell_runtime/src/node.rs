@@ -226,10 +226,13 @@ impl CellNode {
         mapping: ServiceMapping,
     ) -> anyhow::Result<Server<S::Request, S::Response>> {
         let name = self.topic_name(service)?;
-        // rmw announces the service type's hash on both its request and its reply topic.
-        let qos = crate::qos::service().type_hash(S::TYPE_HASH);
+        let qos = crate::qos::service();
+        let (request, reply) = (
+            qos.clone().type_hash(S::REQUEST_HASH),
+            qos.type_hash(S::RESPONSE_HASH),
+        );
         self.node
-            .create_server(mapping, &name, &S::type_name(), qos.clone(), qos)
+            .create_server(mapping, &name, &S::type_name(), request, reply)
             .map_err(|e| anyhow!("cannot serve {name}: {e:?}"))
     }
 
@@ -239,9 +242,13 @@ impl CellNode {
         mapping: ServiceMapping,
     ) -> anyhow::Result<Client<S::Request, S::Response>> {
         let name = self.topic_name(service)?;
-        let qos = crate::qos::service().type_hash(S::TYPE_HASH);
+        let qos = crate::qos::service();
+        let (request, reply) = (
+            qos.clone().type_hash(S::REQUEST_HASH),
+            qos.type_hash(S::RESPONSE_HASH),
+        );
         self.node
-            .create_client(mapping, &name, &S::type_name(), qos.clone(), qos)
+            .create_client(mapping, &name, &S::type_name(), request, reply)
             .map_err(|e| anyhow!("cannot call {name}: {e:?}"))
     }
 

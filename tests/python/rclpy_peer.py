@@ -1,0 +1,193 @@
+"""A real ROS 2 client (rclpy, Jazzy wheels, Fast DDS) checking the cell's interfaces. Each
+subcommand prints one JSON object on stdout for the Rust test to assert on; it exits non-zero
+with the reason on stderr when what it waits for never comes.
+
+  graph NODE...             the nodes' endpoints: type and type hash, and rclpy's own hash of
+                            each type (what a publisher of its own announces)
+  params NODE NAME BAD      list, get and describe NODE's parameters; set NAME to BAD (a string)
+  clock NODE SECONDS        publish rosgraph_msgs/Clock at SECONDS, make NODE publish a parameter
+                            event, and report that event's stamp (sim time when use_sim_time)
+  order ID ITEM...          order ITEMs on /orders, follow /order_status, /packing_sequence and
+                            /placements to a final status, then ask /next_object
+"""
+import json
+import sys
+import time
+
+import rclpy
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rcl_interfaces.msg import ParameterEvent
+from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
+from rosgraph_msgs.msg import Clock
+from packing_msgs.msg import Order, OrderStatus, PackingSequence, PlacementResult
+from packing_msgs.srv import NextObject
+
+WAIT = 60.0
+LATCHED = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+FINAL = {OrderStatus.REJECTED, OrderStatus.DONE, OrderStatus.FAILED}
+
+
+def fail(reason):
+    print(reason, file=sys.stderr)
+    sys.exit(1)
+
+
+def spin_until(node, done, what, timeout=WAIT):
+    deadline = time.monotonic() + timeout
+    while not done():
+        if time.monotonic() > deadline:
+            fail(f"timed out waiting for {what}")
+        rclpy.spin_once(node, timeout_sec=0.05)
+
+
+def call(node, service_type, name, request):
+    client = node.create_client(service_type, name)
+    if not client.wait_for_service(timeout_sec=WAIT):
+        fail(f"no {name} service")
+    future = client.call_async(request)
+    spin_until(node, future.done, f"an answer from {name}")
+    return future.result()
+
+
+def hash_of(info):
+    return str(info.topic_type_hash)
+
+
+def graph(node, names):
+    spin_until(node, lambda: set(names) <= set(node.get_node_names()), f"nodes {names}")
+    time.sleep(2.0)  # every endpoint of theirs discovered, not just the participants
+    endpoints, own = [], {}
+    probes = []
+    for topic, types in node.get_topic_names_and_types(no_demangle=True):
+        for kind, infos in (("publisher", node.get_publishers_info_by_topic(topic, no_mangle=True)),
+                            ("subscription", node.get_subscriptions_info_by_topic(topic, no_mangle=True))):
+            for info in infos:
+                if info.node_name == node.get_name():
+                    continue
+                endpoints.append({"topic": topic, "kind": kind, "node": info.node_name,
+                                  "type": info.topic_type, "hash": hash_of(info)})
+    # rclpy's own hash of each type it can import: a publisher of its own announces it.
+    # A service's request and reply topics announce its request's and its response's hashes.
+    for topic_type in sorted({e["type"] for e in endpoints}):
+        kind, interface = importable(topic_type)
+        if interface is None:
+            continue
+        probe = f"/hash_probe_{len(probes)}"
+        if kind == "msg":
+            probes.append(node.create_publisher(interface, probe, 1))
+            info = node.get_publishers_info_by_topic(probe)
+        elif topic_type.endswith("_Request_"):
+            probes.append(node.create_client(interface, probe))
+            info = node.get_publishers_info_by_topic(f"rq{probe}Request", no_mangle=True)
+        else:
+            probes.append(node.create_client(interface, probe))
+            info = node.get_subscriptions_info_by_topic(f"rr{probe}Reply", no_mangle=True)
+        own[topic_type] = hash_of(info[0])
+    print(json.dumps({"endpoints": endpoints, "rclpy": own}))
+
+
+def importable(dds_type):
+    """`packing_msgs::msg::dds_::Order_` -> ("msg", the rclpy class); a service's
+    `..._Request_` / `..._Response_` -> ("srv", the service class); None when rclpy lacks it."""
+    parts = dds_type.split("::")
+    if len(parts) != 4 or parts[1] not in ("msg", "srv"):
+        return None, None
+    name = parts[3][:-1]
+    if parts[1] == "srv":
+        name = name.rsplit("_", 1)[0]
+    try:
+        module = __import__(f"{parts[0]}.{parts[1]}", fromlist=[name])
+        return parts[1], getattr(module, name)
+    except (ImportError, AttributeError):
+        return None, None
+
+
+def params(node, target, name, bad):
+    listed = call(node, ListParameters, f"/{target}/list_parameters", ListParameters.Request())
+    names = list(listed.result.names)
+    got = call(node, GetParameters, f"/{target}/get_parameters", GetParameters.Request(names=names))
+    described = call(node, DescribeParameters, f"/{target}/describe_parameters",
+                     DescribeParameters.Request(names=names))
+    refused = call(node, SetParameters, f"/{target}/set_parameters", SetParameters.Request(
+        parameters=[Parameter(name, value=bad).to_parameter_msg()]))
+    print(json.dumps({
+        "names": names,
+        "types": [v.type for v in got.values],
+        "described": [d.name for d in described.descriptors],
+        "set_ok": refused.results[0].successful,
+        "set_reason": refused.results[0].reason,
+    }))
+
+
+def clock(node, target, seconds):
+    events = []
+    node.create_subscription(ParameterEvent, "/parameter_events",
+                             lambda e: events.append(e) if e.node == f"/{target}" else None, 100)
+    publisher = node.create_publisher(Clock, "/clock", 10)
+    stamp = Clock()
+    stamp.clock.sec, stamp.clock.nanosec = int(seconds), int((seconds % 1) * 1e9)
+    spin_until(node, lambda: publisher.get_subscription_count() > 0, "a /clock subscriber")
+    for _ in range(20):  # a few, so the node's best-effort clock reader has one for sure
+        publisher.publish(stamp)
+        rclpy.spin_once(node, timeout_sec=0.05)
+    # Setting use_sim_time to what it is makes the node publish a parameter event, stamped now.
+    result = call(node, SetParameters, f"/{target}/set_parameters", SetParameters.Request(
+        parameters=[Parameter("use_sim_time", value=True).to_parameter_msg()]))
+    if not result.results[0].successful:
+        fail(f"use_sim_time refused: {result.results[0].reason}")
+    spin_until(node, lambda: events, f"a parameter event of /{target}")
+    event = events[-1]
+    print(json.dumps({"stamp": event.stamp.sec + event.stamp.nanosec * 1e-9}))
+
+
+def order(node, order_id, items):
+    statuses, sequences, placements = [], [], []
+    mine = lambda store: (lambda m: store.append(m) if m.order_id == order_id else None)
+    node.create_subscription(OrderStatus, "/order_status", mine(statuses), LATCHED)
+    node.create_subscription(PackingSequence, "/packing_sequence", mine(sequences), LATCHED)
+    node.create_subscription(PlacementResult, "/placements", mine(placements),
+                             QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
+                                        durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    publisher = node.create_publisher(Order, "/orders", 10)
+    spin_until(node, lambda: publisher.get_subscription_count() > 0, "an /orders subscriber")
+    publisher.publish(Order(order_id=order_id, items=items))
+    final = lambda: any(s.state in FINAL for s in statuses)
+    spin_until(node, final, f"a final status of {order_id}", timeout=300.0)
+    # Placements go out before the final status; give the last of them a moment.
+    spin_until(node, lambda: len(placements) >= len(items) or statuses[-1].state != OrderStatus.DONE,
+               "every placement", timeout=10.0)
+    answer = call(node, NextObject, "/next_object", NextObject.Request(order_id=order_id))
+    print(json.dumps({
+        "states": [s.state for s in statuses],
+        "reason": statuses[-1].reason,
+        "sequence": list(sequences[0].objects) if sequences else [],
+        "placements": [{"object": p.object, "in_box": p.in_box} for p in placements],
+        "next_object": {"ok": answer.ok, "error": answer.error, "object": answer.object,
+                        "done": answer.done},
+    }))
+
+
+def main():
+    command, args = sys.argv[1], sys.argv[2:]
+    rclpy.init()
+    node = rclpy.create_node("rclpy_peer")
+    try:
+        if command == "graph":
+            graph(node, args)
+        elif command == "params":
+            params(node, args[0], args[1], args[2])
+        elif command == "clock":
+            clock(node, args[0], float(args[1]))
+        elif command == "order":
+            order(node, args[0], args[1:])
+        else:
+            fail(f"unknown command {command}")
+    finally:
+        node.destroy_node()
+        rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,148 @@
+//! The cell checked by real ROS 2: rclpy from the ROS 2 Jazzy wheels on Fast DDS
+//! (`tests/python/rclpy_peer.py`, `tests/python/first_calls.py`), as a ROS 2 user's own node
+//! would talk to it. Each test runs in its own network namespace.
+
+// Test code: a failed unwrap is a failed test, with its location.
+#![allow(clippy::unwrap_used)]
+
+use cell_tests::*;
+use serde_json::Value;
+
+fn rclpy_json(script: &str, args: &[&str]) -> Value {
+    let stdout = run_ok(&mut rclpy(script, args));
+    serde_json::from_str(stdout.trim())
+        .unwrap_or_else(|e| panic!("{script} {args:?} printed no JSON ({e}): {stdout}"))
+}
+
+/// Every endpoint of the cell's nodes announces a type hash, and it is the one rclpy computes for
+/// the same type (messages, service requests and replies, ros2-client's own endpoints).
+#[test]
+fn rclpy_sees_every_endpoint_with_its_own_type_hash() {
+    if !isolated("rclpy_sees_every_endpoint_with_its_own_type_hash") {
+        return;
+    }
+    let state = tempfile::tempdir().unwrap();
+    let _nodes = [
+        NodeProcess::ready("intake", &[]),
+        start_planner(state.path()),
+        start_arm(state.path(), &["placer:=service"]),
+        NodeProcess::ready("placer", &[]),
+    ];
+    let graph = rclpy_json(
+        "rclpy_peer.py",
+        &["graph", "intake", "planner", "arm_sim", "placer"],
+    );
+    let own = graph["rclpy"].as_object().unwrap();
+    let endpoints = graph["endpoints"].as_array().unwrap();
+    let mut compared = 0;
+    for e in endpoints {
+        let (topic, ty, hash) = (&e["topic"], e["type"].as_str().unwrap(), &e["hash"]);
+        assert!(hash.as_str().unwrap().starts_with("RIHS01_"), "{e}");
+        if let Some(theirs) = own.get(ty) {
+            assert_eq!(hash, theirs, "{topic} ({ty}): our hash is not rclpy's");
+            compared += 1;
+        }
+    }
+    for ty in [
+        "packing_msgs::msg::dds_::Order_",
+        "packing_msgs::msg::dds_::PlacementResult_",
+        "packing_msgs::srv::dds_::NextObject_Request_",
+        "packing_msgs::srv::dds_::PlaceObject_Response_",
+        "rcl_interfaces::msg::dds_::Log_",
+        "rcl_interfaces::srv::dds_::SetParameters_Request_",
+        "rosgraph_msgs::msg::dds_::Clock_",
+    ] {
+        assert!(own.contains_key(ty), "rclpy saw no endpoint of {ty}");
+    }
+    assert!(compared > 40, "only {compared} endpoints compared");
+}
+
+/// A fresh Fast DDS client's first call is answered at once, not after Fast DDS's next
+/// heartbeat (3 s): RustDDS asks for the request it dropped before matching the writer.
+#[test]
+fn thirty_fresh_rclpy_clients_are_each_answered_within_100_ms() {
+    if !isolated("thirty_fresh_rclpy_clients_are_each_answered_within_100_ms") {
+        return;
+    }
+    let state = tempfile::tempdir().unwrap();
+    let _planner = start_planner(state.path());
+    let calls = rclpy_json("first_calls.py", &["--calls", "30", "--late-ms", "100"]);
+    assert_eq!(calls["calls"], 30);
+    assert_eq!(calls["late"], 0, "first calls later than 100 ms: {calls}");
+}
+
+/// An rclpy `rosgraph_msgs/Clock` publisher drives a node started with `use_sim_time:=true`:
+/// the node stamps its parameter events with that clock.
+#[test]
+fn an_rclpy_clock_drives_a_node_started_with_use_sim_time() {
+    if !isolated("an_rclpy_clock_drives_a_node_started_with_use_sim_time") {
+        return;
+    }
+    let _intake = NodeProcess::ready("intake", &["use_sim_time:=true"]);
+    let event = rclpy_json("rclpy_peer.py", &["clock", "intake", "1234.5"]);
+    let stamp = event["stamp"].as_f64().unwrap();
+    assert!(
+        (stamp - 1234.5).abs() < 1e-6,
+        "stamped {stamp}, not sim time"
+    );
+}
+
+/// rclpy lists, reads and describes a node's parameters; a bad value is refused with its reason.
+#[test]
+fn rclpy_reads_parameters_and_hears_why_a_bad_value_is_refused() {
+    if !isolated("rclpy_reads_parameters_and_hears_why_a_bad_value_is_refused") {
+        return;
+    }
+    let state = tempfile::tempdir().unwrap();
+    let _planner = start_planner(state.path());
+    let params = rclpy_json(
+        "rclpy_peer.py",
+        &["params", "planner", "method", "astrology"],
+    );
+    let names = params["names"].as_array().unwrap();
+    assert!(names.contains(&"method".into()) && names.contains(&"use_sim_time".into()));
+    assert_eq!(params["described"], params["names"]);
+    assert_eq!(params["set_ok"], false);
+    assert!(
+        params["set_reason"]
+            .as_str()
+            .unwrap()
+            .contains("must be one of"),
+        "{params}"
+    );
+}
+
+/// An order from rclpy goes through the real cell: accepted, planned, executed and DONE, with
+/// its sequence and a placement per object; `/next_object` answers for it.
+#[test]
+fn an_rclpy_order_is_packed_and_its_sequence_placements_and_next_object_arrive() {
+    if !isolated("an_rclpy_order_is_packed_and_its_sequence_placements_and_next_object_arrive") {
+        return;
+    }
+    let state = tempfile::tempdir().unwrap();
+    let _nodes = [
+        NodeProcess::ready("intake", &[]),
+        start_planner(state.path()),
+        start_arm(state.path(), &[]),
+    ];
+    let items = ["058 golf ball", "007 tuna fish can"];
+    let mut args = vec!["order", "rclpy-1"];
+    args.extend(items);
+    let out = rclpy_json("rclpy_peer.py", &args);
+    let states: Vec<u64> = out["states"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_u64().unwrap())
+        .collect();
+    assert_eq!(
+        states,
+        [1, 3, 4, 5],
+        "ACCEPTED, PLANNED, EXECUTING, DONE: {out}"
+    );
+    assert_eq!(out["sequence"].as_array().unwrap().len(), 2, "{out}");
+    let placements = out["placements"].as_array().unwrap();
+    assert_eq!(placements.len(), 2, "{out}");
+    assert!(placements.iter().all(|p| p["in_box"] == true), "{out}");
+    assert_eq!(out["next_object"]["ok"], true, "{out}");
+}
