@@ -1,12 +1,22 @@
-"""Fresh rclpy clients, each calling /next_object once right after wait_for_service: how long
-each first call takes. Prints one JSON line: {"calls", "late" (over --late-ms), "p50_ms", "p99_ms",
-"max_ms"}. Every client is a new context, so a new DDS participant, as a new process would be."""
+"""Fresh rclpy clients, each calling a service once right after wait_for_service: how long each
+first call takes. Prints one JSON line: {"calls", "late" (over --late-ms), "p50_ms", "p99_ms",
+"max_ms"}. Every client is a new context, so a new DDS participant, as a new process would be.
+--service /next_object (default) needs packing_msgs; a parameter service such as
+/planner/list_parameters needs only rcl_interfaces, so any ROS 2 distribution's rclpy can run it."""
 import argparse
 import json
 import time
 
 import rclpy
-from packing_msgs.srv import NextObject
+
+
+def request_for(service):
+    """The service type and a request for it: NextObject, or a node's list_parameters."""
+    if service.endswith("/list_parameters"):
+        from rcl_interfaces.srv import ListParameters
+        return ListParameters, ListParameters.Request()
+    from packing_msgs.srv import NextObject
+    return NextObject, NextObject.Request(order_id="no such order")
 
 
 def first_call(service, timeout):
@@ -14,11 +24,12 @@ def first_call(service, timeout):
     rclpy.init(context=context)
     try:
         node = rclpy.create_node("first_call", context=context)
-        client = node.create_client(NextObject, service)
+        service_type, request = request_for(service)
+        client = node.create_client(service_type, service)
         if not client.wait_for_service(timeout_sec=timeout):
             raise SystemExit(f"{service} did not appear within {timeout} s")
         start = time.perf_counter()
-        future = client.call_async(NextObject.Request(order_id="no such order"))
+        future = client.call_async(request)
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(node)
         executor.spin_until_future_complete(future, timeout_sec=timeout)
