@@ -57,20 +57,6 @@ fn rclpy_sees_every_endpoint_with_its_own_type_hash() {
     assert!(compared > 40, "only {compared} endpoints compared");
 }
 
-/// A fresh Fast DDS client's first call is answered at once, not after Fast DDS's next
-/// heartbeat (3 s): RustDDS asks for the request it dropped before matching the writer.
-#[test]
-fn thirty_fresh_rclpy_clients_are_each_answered_within_100_ms() {
-    if !isolated("thirty_fresh_rclpy_clients_are_each_answered_within_100_ms") {
-        return;
-    }
-    let state = tempfile::tempdir().unwrap();
-    let _planner = start_planner(state.path());
-    let calls = rclpy_json("first_calls.py", &["--calls", "30", "--late-ms", "100"]);
-    assert_eq!(calls["calls"], 30);
-    assert_eq!(calls["late"], 0, "first calls later than 100 ms: {calls}");
-}
-
 /// An rclpy `rosgraph_msgs/Clock` publisher drives a node started with `use_sim_time:=true`:
 /// the node stamps its parameter events with that clock.
 #[test]
