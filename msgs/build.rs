@@ -1,8 +1,9 @@
 // A build script fails the build by panicking: unwrap is its error report.
 #![allow(clippy::unwrap_used)]
-//! Generates the Rust types of the interfaces from their `.msg` / `.srv` files, so those files are
-//! the one source of truth. `msg/` and `srv/` are this package's own; `ros/<package>/msg/` holds the
-//! standard ROS 2 messages we use (same fields, same order, so they are wire-compatible).
+//! Generates the Rust types of the interfaces from their `.msg` / `.srv` / `.action` files, so
+//! those files are the one source of truth. `msg/`, `srv/` and `action/` are this package's own;
+//! `ros/<package>/msg/` holds the standard ROS 2 messages we use (same fields, same order, so they
+//! are wire-compatible).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -34,11 +35,40 @@ struct Definition {
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
-    println!("cargo:rerun-if-changed=msg");
-    println!("cargo:rerun-if-changed=srv");
-    println!("cargo:rerun-if-changed=ros");
+    for dir in ["msg", "srv", "action", "ros"] {
+        println!("cargo:rerun-if-changed={dir}");
+    }
+    let messages = read_messages(&root);
+    let services = read_parts(&root.join("srv"), "srv", &["Request", "Response"]);
+    let actions = read_parts(
+        &root.join("action"),
+        "action",
+        &["Goal", "Result", "Feedback"],
+    );
 
-    let mut messages: BTreeMap<String, Definition> = BTreeMap::new();
+    let mut hashes = type_hash::Descriptions::default();
+    for def in messages.values() {
+        hashes.add(format!("{}/msg/{}", def.package, def.name), def);
+    }
+    for (name, parts) in &services {
+        hashes.add(format!("{OWN_PACKAGE}/srv/{name}_Request"), &parts[0]);
+        hashes.add(format!("{OWN_PACKAGE}/srv/{name}_Response"), &parts[1]);
+    }
+    for (name, parts) in &actions {
+        hashes.add_action(OWN_PACKAGE, name, parts);
+    }
+
+    let mut out = String::new();
+    emit_messages(&mut out, &messages, &hashes);
+    emit_services(&mut out, &services, &hashes);
+    emit_actions(&mut out, &actions, &hashes);
+    let out_dir = PathBuf::from(std::env::var("OUT_DIR").unwrap());
+    std::fs::write(out_dir.join("generated.rs"), out).unwrap();
+}
+
+/// The standard messages (`ros/<package>/msg/`) and this package's own (`msg/`), by full name.
+fn read_messages(root: &Path) -> BTreeMap<String, Definition> {
+    let mut messages = BTreeMap::new();
     for package_dir in sorted_dirs(&root.join("ros")) {
         let package = package_dir
             .file_name()
@@ -55,30 +85,45 @@ fn main() {
         let def = parse_file(OWN_PACKAGE, &file, &read(&file));
         messages.insert(full_name(&def.package, &def.name), def);
     }
-    let mut services = Vec::new();
-    for file in sorted_files(&root.join("srv"), "srv") {
+    messages
+}
+
+/// Services or actions of `dir`: each file's name and its parts, split at `---` lines and named
+/// `<Name><Part>` (`NextObjectRequest`, `PackOrderFeedback`).
+fn read_parts(dir: &Path, ext: &str, parts: &[&str]) -> Vec<(String, Vec<Definition>)> {
+    if !dir.exists() {
+        return Vec::new();
+    }
+    let mut all = Vec::new();
+    for file in sorted_files(dir, ext) {
         let text = read(&file);
         let name = stem(&file);
-        let (request, response) = text
-            .split_once("\n---")
-            .unwrap_or_else(|| panic!("{}: a service needs a `---` line", file.display()));
-        let mut request = parse_file(OWN_PACKAGE, &file, request);
-        request.name = format!("{name}Request");
-        let mut response = parse_file(OWN_PACKAGE, &file, response);
-        response.name = format!("{name}Response");
-        services.push((name, request, response));
+        let texts: Vec<&str> = text.split("\n---").collect();
+        assert!(
+            texts.len() == parts.len(),
+            "{}: a .{ext} needs {} parts between `---` lines",
+            file.display(),
+            parts.len()
+        );
+        let defs = texts
+            .iter()
+            .zip(parts)
+            .map(|(text, part)| {
+                let mut def = parse_file(OWN_PACKAGE, &file, text);
+                def.name = format!("{name}{part}");
+                def
+            })
+            .collect();
+        all.push((name, defs));
     }
+    all
+}
 
-    let mut hashes = type_hash::Descriptions::default();
-    for def in messages.values() {
-        hashes.add(format!("{}/msg/{}", def.package, def.name), def);
-    }
-    for (name, request, response) in &services {
-        hashes.add(format!("{OWN_PACKAGE}/srv/{name}_Request"), request);
-        hashes.add(format!("{OWN_PACKAGE}/srv/{name}_Response"), response);
-    }
-
-    let mut out = String::new();
+fn emit_messages(
+    out: &mut String,
+    messages: &BTreeMap<String, Definition>,
+    hashes: &type_hash::Descriptions,
+) {
     let mut by_package: BTreeMap<&str, Vec<&Definition>> = BTreeMap::new();
     for def in messages.values() {
         by_package
@@ -90,16 +135,24 @@ fn main() {
         let module = module_of(package);
         writeln!(out, "pub mod {module} {{").unwrap();
         for def in defs {
-            let definition = full_definition(def, &messages);
+            let definition = full_definition(def, messages);
             let hash = hashes.hash(&format!("{}/msg/{}", def.package, def.name));
-            emit_struct(&mut out, def, Some((&definition, &hash)));
+            emit_struct(out, def, Some((&definition, &hash)));
         }
         writeln!(out, "}}").unwrap();
     }
+}
+
+fn emit_services(
+    out: &mut String,
+    services: &[(String, Vec<Definition>)],
+    hashes: &type_hash::Descriptions,
+) {
     writeln!(out, "pub mod srv {{").unwrap();
-    for (name, request, response) in &services {
-        emit_struct(&mut out, request, None);
-        emit_struct(&mut out, response, None);
+    for (name, parts) in services {
+        for part in parts {
+            emit_struct(out, part, None);
+        }
         writeln!(
             out,
             "/// The `{OWN_PACKAGE}/srv/{name}` service.\npub struct {name};\n\
@@ -113,9 +166,38 @@ fn main() {
         .unwrap();
     }
     writeln!(out, "}}").unwrap();
+}
 
-    let out_dir = PathBuf::from(std::env::var("OUT_DIR").unwrap());
-    std::fs::write(out_dir.join("generated.rs"), out).unwrap();
+fn emit_actions(
+    out: &mut String,
+    actions: &[(String, Vec<Definition>)],
+    hashes: &type_hash::Descriptions,
+) {
+    writeln!(out, "pub mod action {{").unwrap();
+    for (name, parts) in actions {
+        for part in parts {
+            emit_struct(out, part, None);
+        }
+        let hash = |part: &str| hashes.hash(&format!("{OWN_PACKAGE}/action/{name}_{part}"));
+        writeln!(
+            out,
+            "/// The `{OWN_PACKAGE}/action/{name}` action.\npub struct {name};\n\
+             impl crate::RosAction for {name} {{\n  type Goal = {name}Goal;\n  \
+             type Result = {name}Result;\n  type Feedback = {name}Feedback;\n  \
+             const PACKAGE: &'static str = \"{OWN_PACKAGE}\";\n  const NAME: &'static str = \"{name}\";\n  \
+             const TYPE_HASHES: ros2_client::action::ActionTypeHashes = \
+             ros2_client::action::ActionTypeHashes {{\n    send_goal_request: {:?},\n    \
+             send_goal_response: {:?},\n    get_result_request: {:?},\n    \
+             get_result_response: {:?},\n    feedback_message: {:?},\n  }};\n}}",
+            hash("SendGoal_Request"),
+            hash("SendGoal_Response"),
+            hash("GetResult_Request"),
+            hash("GetResult_Response"),
+            hash("FeedbackMessage"),
+        )
+        .unwrap();
+    }
+    writeln!(out, "}}").unwrap();
 }
 
 fn read(path: &Path) -> String {

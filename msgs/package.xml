@@ -3,7 +3,7 @@
 <package format="3">
   <name>packing_msgs</name>
   <version>0.1.0</version>
-  <description>Interfaces of the packing cell: orders, their status, packing sequences, placements, demonstrations, and the NextObject service.</description>
+  <description>Interfaces of the packing cell: orders, their status, packing sequences, placements, demonstrations, the NextObject and PlaceObject services and the PackOrder action.</description>
   <maintainer email="packing-cell@example.com">packing cell developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -13,6 +13,7 @@
   <depend>builtin_interfaces</depend>
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
+  <depend>action_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
   <member_of_group>rosidl_interface_packages</member_of_group>

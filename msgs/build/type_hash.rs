@@ -22,7 +22,9 @@ struct FieldDescription {
 pub struct Descriptions(BTreeMap<String, Vec<FieldDescription>>);
 
 const NESTED: u32 = 1;
+const INT8: u32 = 2;
 const UINT8: u32 = 3;
+const BOOLEAN: u32 = 15;
 const BOUNDED_STRING: u32 = 21;
 const ARRAY: u32 = 48;
 const BOUNDED_SEQUENCE: u32 = 96;
@@ -38,6 +40,55 @@ impl Descriptions {
             fields.push(plain("structure_needs_at_least_one_member", UINT8));
         }
         self.0.insert(full_name, fields);
+    }
+
+    /// An action `pkg/action/Name` from its goal, result and feedback: the types its services
+    /// and its feedback topic carry, as rosidl derives them.
+    pub fn add_action(&mut self, package: &str, name: &str, parts: &[Definition]) {
+        let base = format!("{package}/action/{name}");
+        for (def, part) in parts.iter().zip(["Goal", "Result", "Feedback"]) {
+            self.add(format!("{base}_{part}"), def);
+        }
+        let nested = |field: &str, type_name: &str| FieldDescription {
+            nested_type_name: type_name.to_string(),
+            ..plain(field, NESTED)
+        };
+        let uuid = "unique_identifier_msgs/msg/UUID";
+        let goal_id = || nested("goal_id", uuid);
+        let derived = [
+            (
+                "SendGoal_Request",
+                vec![goal_id(), nested("goal", &format!("{base}_Goal"))],
+            ),
+            (
+                "SendGoal_Response",
+                vec![
+                    plain("accepted", BOOLEAN),
+                    nested("stamp", "builtin_interfaces/msg/Time"),
+                ],
+            ),
+            ("GetResult_Request", vec![goal_id()]),
+            (
+                "GetResult_Response",
+                vec![
+                    plain("status", INT8),
+                    nested("result", &format!("{base}_Result")),
+                ],
+            ),
+            (
+                "FeedbackMessage",
+                vec![goal_id(), nested("feedback", &format!("{base}_Feedback"))],
+            ),
+        ];
+        for (part, fields) in derived {
+            self.0.insert(format!("{base}_{part}"), fields);
+        }
+        let bytes = FieldDescription {
+            type_id: UINT8 + ARRAY,
+            capacity: 16,
+            ..plain("uuid", UINT8)
+        };
+        self.0.insert(uuid.to_string(), vec![bytes]);
     }
 
     /// `RIHS01_<hex>` of a type added before, with every type it refers to.
@@ -140,7 +191,7 @@ fn bound(n: &str, ty: &str) -> u64 {
 /// The element's `FIELD_TYPE_*` id. In `.msg`, `char` is IDL `uint8` and `byte` is `octet`.
 fn element_id(base: &str) -> u32 {
     match base {
-        "int8" => 2,
+        "int8" => INT8,
         "uint8" | "char" => UINT8,
         "int16" => 4,
         "uint16" => 5,
@@ -150,7 +201,7 @@ fn element_id(base: &str) -> u32 {
         "uint64" => 9,
         "float32" => 10,
         "float64" => 11,
-        "bool" => 15,
+        "bool" => BOOLEAN,
         "byte" => 16,
         "string" => 17,
         _ => {

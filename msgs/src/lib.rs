@@ -47,6 +47,21 @@ pub trait RosService {
     }
 }
 
+/// An action type: its goal, result and feedback messages (ROS 2's convention for long work).
+pub trait RosAction {
+    type Goal: ros2_client::Message + Clone + Send + 'static;
+    type Result: ros2_client::Message + Clone + Send + 'static;
+    type Feedback: ros2_client::Message + Clone + Send + 'static;
+    const PACKAGE: &'static str;
+    const NAME: &'static str;
+    /// The RIHS01 hashes its goal and result services and its feedback topic announce.
+    const TYPE_HASHES: ros2_client::action::ActionTypeHashes;
+
+    fn type_name() -> ros2_client::ActionTypeName {
+        ros2_client::ActionTypeName::new(Self::PACKAGE, Self::NAME)
+    }
+}
+
 /// The `/tf` frame of an object id: `004 sugar box #2` -> `004_sugar_box_2` (tf2 frame ids
 /// should not contain spaces or `#`). The arm publishes its objects under these frames, and the
 /// scene markers are locked to them.
@@ -76,13 +91,17 @@ impl msg::OrderStatus {
             Self::EXECUTING => "EXECUTING",
             Self::DONE => "DONE",
             Self::FAILED => "FAILED",
+            Self::CANCELED => "CANCELED",
             _ => "UNKNOWN",
         }
     }
 
     /// The terminal states: nothing more will happen to the order.
     pub fn is_final(state: u8) -> bool {
-        matches!(state, Self::REJECTED | Self::DONE | Self::FAILED)
+        matches!(
+            state,
+            Self::REJECTED | Self::DONE | Self::FAILED | Self::CANCELED
+        )
     }
 }
 

@@ -4,6 +4,7 @@
 //! Names without a leading `/` resolve in the node's namespace (`/cell1/orders`); the VR rig's
 //! streams are absolute, as the recorder and the bags name them.
 
+use crate::action::PackOrder;
 use crate::msg::{
     DemoEvent, DemoScene, Order, OrderStatus, PackingSequence, PlacementResult, RecorderStatus,
 };
@@ -60,6 +61,29 @@ impl<M> Topic<M> {
     }
 }
 
+/// An action: its name and the action type `A`.
+#[derive(Debug)]
+pub struct Action<A> {
+    pub name: &'static str,
+    action: PhantomData<fn() -> A>,
+}
+
+impl<A> Clone for Action<A> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<A> Copy for Action<A> {}
+
+impl<A> Action<A> {
+    pub const fn new(name: &'static str) -> Self {
+        Action {
+            name,
+            action: PhantomData,
+        }
+    }
+}
+
 /// A service: its name and the service type `S`.
 #[derive(Debug)]
 pub struct Service<S> {
@@ -89,9 +113,15 @@ impl<S> Service<S> {
 pub const ORDERS: Topic<Order> = Topic::new("orders", Qos::Reliable(1000));
 pub const ORDERS_ACCEPTED: Topic<Order> = Topic::new("orders/accepted", Qos::Latched(100));
 pub const ORDER_STATUS: Topic<OrderStatus> = Topic::new("order_status", Qos::Latched(100));
+/// Orders to stop (their `order_id`; items empty): the arm stops after the object in hand and the
+/// order ends CANCELED. Latched, so an arm that gets the order later still hears it was canceled.
+pub const ORDERS_CANCEL: Topic<Order> = Topic::new("orders/cancel", Qos::Latched(100));
 pub const PACKING_SEQUENCE: Topic<PackingSequence> =
     Topic::new("packing_sequence", Qos::Latched(100));
 pub const NEXT_OBJECT: Service<NextObject> = Service::new("next_object");
+/// An order as one long piece of work (intake): feedback as each object is placed, the result at
+/// its end; cancel stops it after the object in hand.
+pub const PACK_ORDER: Action<PackOrder> = Action::new("pack_order");
 /// Where and how to put an object in the box (the placer node).
 pub const PLACE_OBJECT: Service<PlaceObject> = Service::new("place_object");
 pub const PLACEMENTS: Topic<PlacementResult> = Topic::new("placements", Qos::Latched(1000));
@@ -138,6 +168,8 @@ mod tests {
             ORDER_STATUS.name,
             PACKING_SEQUENCE.name,
             NEXT_OBJECT.name,
+            PACK_ORDER.name,
+            ORDERS_CANCEL.name,
             PLACE_OBJECT.name,
             PLACEMENTS.name,
             JOINT_STATES.name,

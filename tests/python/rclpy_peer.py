@@ -9,6 +9,9 @@ with the reason on stderr when what it waits for never comes.
                             event, and report that event's stamp (sim time when use_sim_time)
   order ID ITEM...          order ITEMs on /orders, follow /order_status, /packing_sequence and
                             /placements to a final status, then ask /next_object
+  pack ID ITEM...           send ITEMs as a /pack_order goal, print its feedback and result
+  pack --cancel-after N ID ITEM...
+                            the same, canceling the goal once N objects are placed
 """
 import json
 import sys
@@ -22,6 +25,8 @@ from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters
 from rosgraph_msgs.msg import Clock
 from packing_msgs.msg import Order, OrderStatus, PackingSequence, PlacementResult
 from packing_msgs.srv import NextObject
+from packing_msgs.action import PackOrder
+from rclpy.action import ActionClient
 
 WAIT = 60.0
 LATCHED = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
@@ -92,9 +97,19 @@ def importable(dds_type):
     """`packing_msgs::msg::dds_::Order_` -> ("msg", the rclpy class); a service's
     `..._Request_` / `..._Response_` -> ("srv", the service class); None when rclpy lacks it."""
     parts = dds_type.split("::")
-    if len(parts) != 4 or parts[1] not in ("msg", "srv"):
+    if len(parts) != 4 or parts[1] not in ("msg", "srv", "action"):
         return None, None
     name = parts[3][:-1]
+    if parts[1] == "action":  # PackOrder_SendGoal_Request: a service or message of the action's
+        action, part = name.split("_", 1)
+        try:
+            impl = getattr(__import__(f"{parts[0]}.action", fromlist=[action]), action).Impl
+        except (ImportError, AttributeError):
+            return None, None
+        if part == "FeedbackMessage":
+            return "msg", impl.FeedbackMessage
+        service = impl.SendGoalService if part.startswith("SendGoal") else impl.GetResultService
+        return "srv", service
     if parts[1] == "srv":
         name = name.rsplit("_", 1)[0]
     try:
@@ -169,6 +184,48 @@ def order(node, order_id, items):
     }))
 
 
+def pack(node, order_id, items, cancel_after=None):
+    client = ActionClient(node, PackOrder, "/pack_order")
+    if not client.wait_for_server(timeout_sec=WAIT):
+        fail("no /pack_order action server")
+    feedback, sent = [], time.monotonic()
+    def heard(message):
+        f = message.feedback
+        feedback.append({"state": f.state, "placed": f.placed, "total": f.total,
+                         "current": f.current, "last": f.last.object,
+                         "at_s": round(time.monotonic() - sent, 3)})
+    goal_future = client.send_goal_async(PackOrder.Goal(order_id=order_id, items=items),
+                                         feedback_callback=heard)
+    spin_until(node, goal_future.done, "the goal's answer")
+    handle = goal_future.result()
+    if not handle.accepted:
+        print(json.dumps({"accepted": False}))
+        return
+    result_future = handle.get_result_async()
+    canceled = None
+    while not result_future.done():
+        rclpy.spin_once(node, timeout_sec=0.05)
+        if cancel_after is not None and canceled is None and feedback and \
+                feedback[-1]["placed"] >= cancel_after:
+            canceled = handle.cancel_goal_async()
+        if time.monotonic() - sent > 300.0:
+            fail("no result within 300 s")
+    if canceled is not None:
+        spin_until(node, canceled.done, "the cancel's answer")
+    wrapped = result_future.result()
+    result = wrapped.result
+    print(json.dumps({
+        "accepted": True,
+        "status": wrapped.status,
+        "state": result.state,
+        "reason": result.reason,
+        "placements": [{"object": p.object, "index": p.index, "in_box": p.in_box}
+                       for p in result.placements],
+        "feedback": feedback,
+        "cancel_accepted": bool(canceled.result().goals_canceling) if canceled else None,
+    }))
+
+
 def main():
     command, args = sys.argv[1], sys.argv[2:]
     rclpy.init()
@@ -182,6 +239,10 @@ def main():
             clock(node, args[0], float(args[1]))
         elif command == "order":
             order(node, args[0], args[1:])
+        elif command == "pack" and args[0] == "--cancel-after":
+            pack(node, args[2], args[3:], cancel_after=int(args[1]))
+        elif command == "pack":
+            pack(node, args[0], args[1:])
         else:
             fail(f"unknown command {command}")
     finally:

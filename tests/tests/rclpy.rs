@@ -15,7 +15,8 @@ fn rclpy_json(script: &str, args: &[&str]) -> Value {
 }
 
 /// Every endpoint of the cell's nodes announces a type hash, and it is the one rclpy computes for
-/// the same type (messages, service requests and replies, ros2-client's own endpoints).
+/// the same type (messages, service requests and replies, the `/pack_order` action's services and
+/// topics, ros2-client's own endpoints).
 #[test]
 fn rclpy_sees_every_endpoint_with_its_own_type_hash() {
     if !isolated("rclpy_sees_every_endpoint_with_its_own_type_hash") {
@@ -51,6 +52,11 @@ fn rclpy_sees_every_endpoint_with_its_own_type_hash() {
         "rcl_interfaces::msg::dds_::Log_",
         "rcl_interfaces::srv::dds_::SetParameters_Request_",
         "rosgraph_msgs::msg::dds_::Clock_",
+        "packing_msgs::action::dds_::PackOrder_SendGoal_Request_",
+        "packing_msgs::action::dds_::PackOrder_GetResult_Response_",
+        "packing_msgs::action::dds_::PackOrder_FeedbackMessage_",
+        "action_msgs::srv::dds_::CancelGoal_Request_",
+        "action_msgs::msg::dds_::GoalStatusArray_",
     ] {
         assert!(own.contains_key(ty), "rclpy saw no endpoint of {ty}");
     }
@@ -131,4 +137,91 @@ fn an_rclpy_order_is_packed_and_its_sequence_placements_and_next_object_arrive()
     assert_eq!(placements.len(), 2, "{out}");
     assert!(placements.iter().all(|p| p["in_box"] == true), "{out}");
     assert_eq!(out["next_object"]["ok"], true, "{out}");
+}
+
+/// The cell's nodes for an order, arm_sim with `arm` parameters.
+fn cell_for_orders(state: &std::path::Path, arm: &[&str]) -> [NodeProcess; 3] {
+    [
+        NodeProcess::ready("intake", &[]),
+        start_planner(state),
+        start_arm(state, arm),
+    ]
+}
+
+fn pack(args: &[&str]) -> Value {
+    let mut all = vec!["pack"];
+    all.extend(args);
+    rclpy_json("rclpy_peer.py", &all)
+}
+
+/// `/pack_order` from rclpy: feedback as each object is placed, and a result with the final
+/// state and every placement. A goal `/orders` would reject is refused.
+#[test]
+fn an_rclpy_goal_packs_an_order_with_feedback_per_object_and_every_placement() {
+    if !isolated("an_rclpy_goal_packs_an_order_with_feedback_per_object_and_every_placement") {
+        return;
+    }
+    let state = tempfile::tempdir().unwrap();
+    let _cell = cell_for_orders(state.path(), &[]);
+    let out = pack(&["goal-1", "058 golf ball", "007 tuna fish can", "013 apple"]);
+    assert_eq!(out["status"], 4, "SUCCEEDED: {out}");
+    assert_eq!(out["state"], 5, "DONE: {out}");
+    let placements = out["placements"].as_array().unwrap();
+    assert_eq!(placements.len(), 3, "{out}");
+    assert!(placements.iter().all(|p| p["in_box"] == true), "{out}");
+    let placed: Vec<u64> = out["feedback"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f["placed"].as_u64().unwrap())
+        .collect();
+    for k in 1..=3 {
+        assert!(placed.contains(&k), "no feedback at {k} placed: {out}");
+    }
+    let refused = pack(&["goal-2", "999 anvil"]);
+    assert_eq!(refused["accepted"], false, "{refused}");
+    let again = pack(&["goal-1", "013 apple"]);
+    assert_eq!(again["accepted"], false, "a second goal-1: {again}");
+}
+
+/// A cancel mid-order stops the arm after the object in hand: CANCELED, and what it placed stays
+/// in the box (arm_sim in real time, so the order is still going when the cancel comes).
+#[test]
+fn an_rclpy_cancel_stops_the_order_after_the_object_in_hand() {
+    if !isolated("an_rclpy_cancel_stops_the_order_after_the_object_in_hand") {
+        return;
+    }
+    let state = tempfile::tempdir().unwrap();
+    let _cell = cell_for_orders(state.path(), &["pacing:=realtime"]);
+    let items = [
+        "058 golf ball",
+        "007 tuna fish can",
+        "013 apple",
+        "018 plum",
+        "017 orange",
+    ];
+    let mut args = vec!["--cancel-after", "1", "goal-c"];
+    args.extend(items);
+    let out = pack(&args);
+    assert_eq!(out["cancel_accepted"], true, "{out}");
+    assert_eq!(out["status"], 5, "CANCELED: {out}");
+    assert_eq!(out["state"], 7, "CANCELED: {out}");
+    assert!(
+        out["reason"]
+            .as_str()
+            .unwrap()
+            .contains("canceled on request"),
+        "{out}"
+    );
+    let placements = out["placements"].as_array().unwrap();
+    assert_eq!(
+        placements.len(),
+        items.len(),
+        "every object has its placement: {out}"
+    );
+    let in_box = placements.iter().filter(|p| p["in_box"] == true).count();
+    assert!(
+        (1..items.len()).contains(&in_box),
+        "{in_box} in the box: {out}"
+    );
 }

@@ -206,6 +206,10 @@ pub struct Snapshot<'a> {
 /// pace the simulation to real time).
 pub trait Observer {
     fn observe(&mut self, snapshot: &Snapshot);
+    /// A placed object has settled (the arm has picked the next one, or the order ended): how it
+    /// lies now, `index` its place in the packing order. An object placed again after it fell
+    /// out is told again, at its new index.
+    fn settled(&mut self, _index: usize, _object: &ObjectOutcome) {}
 }
 
 impl<F: FnMut(&Snapshot)> Observer for F {
@@ -355,6 +359,8 @@ struct Run<'a> {
     placed_pose: Vec<Pose>,
     /// Debugging: placed objects seen tipped over.
     tipped: Vec<usize>,
+    /// How many of `placed` the observer has been told have settled.
+    settled: usize,
 }
 
 impl<'a> Run<'a> {
@@ -385,6 +391,7 @@ impl<'a> Run<'a> {
             repicked: Vec::new(),
             placed_pose: Vec::new(),
             tipped: Vec::new(),
+            settled: 0,
         };
         run.observe();
         run
@@ -638,6 +645,20 @@ impl<'a> Run<'a> {
         o.rest = rest;
     }
 
+    /// Tells the observer of each placed object not told yet how it lies now.
+    fn tell_settled(&mut self) {
+        let max = self.config.place.max_above_rim;
+        while self.settled < self.placed.len() {
+            let i = self.placed[self.settled];
+            let mut o = object_outcome(&self.cell, &self.monitor, i, true, max, |_| {
+                self.failure[i].clone()
+            });
+            o.turned = self.turned.contains(&i);
+            self.observer.settled(self.settled, &o);
+            self.settled += 1;
+        }
+    }
+
     /// Notes the placed objects that have left the box since the last look, and why.
     fn note_leavers(&mut self, final_settle: bool) {
         let max = self.config.place.max_above_rim;
@@ -673,6 +694,7 @@ impl<'a> Run<'a> {
         self.move_to(above_pick, PathKind::Line, &id)?;
 
         // Where to? The box has settled while the arm was away.
+        self.tell_settled();
         let place = match self.place(i, false)? {
             Ok(p) if !may_yield || p.displaces.is_empty() => p,
             result => {
@@ -945,6 +967,11 @@ impl<'a> Run<'a> {
             })
             .collect();
         let outcome = honest(outcome, &objects);
+        for (k, o) in objects.iter().enumerate().skip(self.settled) {
+            if o.placed {
+                self.observer.settled(k, o);
+            }
+        }
         EpisodeOutcome {
             order_id: order_id.to_string(),
             outcome,
@@ -1062,6 +1089,7 @@ impl Packer for Run<'_> {
                 self.cell.objects[j].id
             );
             self.placed.remove(k);
+            self.settled = self.settled.min(k);
             let from = self.placed_pose.remove(k);
             self.fell_from.push((j, from));
             self.turned.retain(|&x| x != j);
@@ -1380,6 +1408,55 @@ mod tests {
         let rate = (times.len() - 1) as f64 / (times.last().unwrap() - times[0]);
         assert!((rate - 50.0).abs() < 1.0, "rate {rate}");
         assert!(frames > 2 + 12, "frames {frames}");
+    }
+
+    /// Told of each placed object once, in packing order, as it settles: before the next is
+    /// placed, the last at the end; what it is told is what the order ends with.
+    #[test]
+    fn the_observer_is_told_each_object_as_it_settles() {
+        struct Settled {
+            told: Vec<(usize, String, bool, f64)>,
+            time: f64,
+        }
+        impl Observer for Settled {
+            fn observe(&mut self, s: &Snapshot) {
+                self.time = s.time;
+            }
+            fn settled(&mut self, index: usize, o: &ObjectOutcome) {
+                self.told.push((index, o.name.clone(), o.in_box, self.time));
+            }
+        }
+        let items = names(&["007 tuna fish can", "058 golf ball", "013 apple"]);
+        let mut seen = Settled {
+            told: Vec::new(),
+            time: 0.0,
+        };
+        let out = run_order(
+            &EpisodeConfig::default(),
+            &Catalog::builtin(),
+            "o",
+            &items,
+            &mut policy::scripted(items.clone()),
+            &mut seen,
+        );
+        assert_eq!(out.outcome, OrderOutcome::Done);
+        let told: Vec<(usize, &str, bool)> = seen
+            .told
+            .iter()
+            .map(|(k, name, in_box, _)| (*k, name.as_str(), *in_box))
+            .collect();
+        let ended: Vec<(usize, &str, bool)> = out
+            .objects
+            .iter()
+            .enumerate()
+            .map(|(k, o)| (k, o.name.as_str(), o.in_box))
+            .collect();
+        assert_eq!(told, ended);
+        assert!(seen.told[0].3 < seen.told[1].3 && seen.told[1].3 < seen.told[2].3);
+        assert!(
+            seen.told[1].3 < out.sim_time - 1.0,
+            "told while the order ran"
+        );
     }
 }
 

@@ -7,8 +7,9 @@ use crate::logger::Logger;
 use crate::params::{params_from_file, ParamValue};
 use crate::security::Security;
 use anyhow::{anyhow, Context as _};
-use packing_msgs::topics::{Service, Topic};
-use packing_msgs::{RosMessage, RosService};
+use packing_msgs::topics::{Action, Service, Topic};
+use packing_msgs::{RosAction, RosMessage, RosService};
+use ros2_client::action::{ActionServerQosPolicies, AsyncActionServer};
 use ros2_client::{
     Client, Context, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, Server,
     ServiceMapping, Subscription,
@@ -269,6 +270,30 @@ impl CellNode {
         mapping: ServiceMapping,
     ) -> anyhow::Result<Server<S::Request, S::Response>> {
         self.server::<S>(service.name, mapping)
+    }
+
+    /// The server of an action of the graph contract. Its services keep one request each
+    /// waiting; its status is latched, so a late client hears how its goal stands.
+    pub fn action_server<A: RosAction>(
+        &mut self,
+        action: Action<A>,
+        mapping: ServiceMapping,
+    ) -> anyhow::Result<AsyncActionServer<A::Goal, A::Result, A::Feedback>> {
+        let name = self.topic_name(action.name)?;
+        let volatile = crate::qos::reliable(100);
+        let qos = ActionServerQosPolicies {
+            goal_service: volatile.clone(),
+            result_service: volatile.clone(),
+            cancel_service: volatile.clone(),
+            feedback_publisher: volatile,
+            status_publisher: crate::qos::latched(1),
+            type_hashes: Some(A::TYPE_HASHES),
+        };
+        let server = self
+            .node
+            .create_action_server(mapping, &name, &A::type_name(), qos)
+            .map_err(|e| anyhow!("cannot serve the action {name}: {e:?}"))?;
+        Ok(AsyncActionServer::new(server))
     }
 
     /// A client of a service of the graph contract.

@@ -9,7 +9,8 @@
 //! far above it, turned by a regrasp, or why it is not in the box).
 
 use arm_episode::episode::{
-    run_order_placing, EpisodeConfig, EpisodeOutcome, Observer, OrderOutcome, Snapshot,
+    run_order_placing, EpisodeConfig, EpisodeOutcome, ObjectOutcome, Observer, OrderOutcome,
+    Snapshot,
 };
 use arm_episode::next_object::NextObject;
 use arm_episode::place::PlaceObject;
@@ -133,6 +134,38 @@ impl Executor {
     }
 }
 
+/// Why the planner stops answering for an order canceled on request (`/orders/cancel`).
+pub const CANCELED: &str = "canceled on request";
+
+impl Execution {
+    /// An order stopped on request after the object in hand: CANCELED, what is in the box stays
+    /// and every placement still goes out.
+    pub fn canceled(mut self) -> Execution {
+        let in_box = self.placements.iter().filter(|p| p.in_box).count();
+        let total = self.placements.len();
+        self.state = OrderStatus::CANCELED;
+        self.reason =
+            format!("{CANCELED}: {in_box} of {total} objects in the box, the rest on the table");
+        for p in self
+            .placements
+            .iter_mut()
+            .filter(|p| p.note.contains(FAILED_BEFORE))
+        {
+            p.note = p
+                .note
+                .replace(FAILED_BEFORE, "not packed, the order was canceled");
+        }
+        self.summary = format!("canceled {}: {}", self.order_id(), self.reason);
+        self
+    }
+
+    fn order_id(&self) -> &str {
+        self.placements.first().map_or("", |p| p.order_id.as_str())
+    }
+}
+
+const FAILED_BEFORE: &str = "not packed, the order failed before it";
+
 pub use placer::pose_msg;
 
 /// A pose as a transform message.
@@ -180,48 +213,61 @@ pub fn placement_results(out: &EpisodeOutcome, max_above_rim: f64) -> Vec<Placem
     out.objects
         .iter()
         .enumerate()
-        .map(|(index, o)| {
-            let frame = tf_frame_id(&o.object);
-            let cm = o.above_rim * 100.0;
-            let turned = if o.turned {
-                ", turned onto another face (modelled regrasp)"
-            } else {
-                ""
-            };
-            let note = match (o.placed, o.in_box) {
-                (true, true) if o.below_rim => format!("frame {frame}: in the box, below the rim{turned}"),
-                (true, true) => format!(
-                    "frame {frame}: in the box, its top {cm:.1} cm above the rim{turned}"
-                ),
-                (true, false) if o.above_rim > max_above_rim => format!(
-                    "frame {frame}: placed, but its top ended {cm:.1} cm above the rim (more than {:.1} cm)",
-                    max_above_rim * 100.0
-                ),
-                (true, false) => {
-                    format!("frame {frame}: placed, but ended outside the box")
-                }
-                (false, _) => match failed {
-                    Some(r) if r.contains(&o.object) => {
-                        format!("frame {frame}: not packed, it fit nowhere in the box")
-                    }
-                    Some(_) => format!("frame {frame}: not packed, the order failed before it"),
-                    None => format!("frame {frame}: not packed"),
-                },
-            };
-            PlacementResult {
-                stamp: Time::now(),
-                order_id: out.order_id.clone(),
-                object: o.name.clone(),
-                index: index as u32,
-                pose: pose_msg(&o.pose),
-                in_box: o.in_box,
-                fragile_below: o.fragile_below.iter().map(|f| f.object.clone()).collect(),
-                peak_load: o.fragile_below.iter().map(|f| f.peak_load).collect(),
-                load_limit: o.fragile_below.iter().map(|f| f.limit).collect(),
-                note,
-            }
-        })
+        .map(|(index, o)| placement_result(&out.order_id, index, o, failed, max_above_rim))
         .collect()
+}
+
+/// The message of object `o`, `index` in the packing order of `order_id` (`failed`: why the
+/// order failed, if it did).
+pub fn placement_result(
+    order_id: &str,
+    index: usize,
+    o: &ObjectOutcome,
+    failed: Option<&str>,
+    max_above_rim: f64,
+) -> PlacementResult {
+    PlacementResult {
+        stamp: Time::now(),
+        order_id: order_id.to_string(),
+        object: o.name.clone(),
+        index: index as u32,
+        pose: pose_msg(&o.pose),
+        in_box: o.in_box,
+        fragile_below: o.fragile_below.iter().map(|f| f.object.clone()).collect(),
+        peak_load: o.fragile_below.iter().map(|f| f.peak_load).collect(),
+        load_limit: o.fragile_below.iter().map(|f| f.limit).collect(),
+        note: note(o, failed, max_above_rim),
+    }
+}
+
+/// Where the object is, for people: in the box, below the rim or how far above it, turned by a
+/// regrasp, or why it is not in the box.
+fn note(o: &ObjectOutcome, failed: Option<&str>, max_above_rim: f64) -> String {
+    let frame = tf_frame_id(&o.object);
+    let cm = o.above_rim * 100.0;
+    let turned = if o.turned {
+        ", turned onto another face (modelled regrasp)"
+    } else {
+        ""
+    };
+    match (o.placed, o.in_box) {
+        (true, true) if o.below_rim => format!("frame {frame}: in the box, below the rim{turned}"),
+        (true, true) => {
+            format!("frame {frame}: in the box, its top {cm:.1} cm above the rim{turned}")
+        }
+        (true, false) if o.above_rim > max_above_rim => format!(
+            "frame {frame}: placed, but its top ended {cm:.1} cm above the rim (more than {:.1} cm)",
+            max_above_rim * 100.0
+        ),
+        (true, false) => format!("frame {frame}: placed, but ended outside the box"),
+        (false, _) => match failed {
+            Some(r) if r.contains(&o.object) => {
+                format!("frame {frame}: not packed, it fit nowhere in the box")
+            }
+            Some(_) => format!("frame {frame}: {FAILED_BEFORE}"),
+            None => format!("frame {frame}: not packed"),
+        },
+    }
 }
 
 #[cfg(test)]
@@ -271,6 +317,47 @@ mod tests {
             .iter()
             .all(|p| !p.in_box && p.note.contains("the order failed before it")));
         assert!(ex.sim_offset() >= offset);
+    }
+
+    #[test]
+    fn a_canceled_order_keeps_what_is_in_the_box_and_says_so() {
+        let mut ex = Executor::new(EpisodeConfig::default(), Catalog::builtin(), None);
+        let items: Vec<String> = ["007 tuna fish can", "058 golf ball", "013 apple"]
+            .map(String::from)
+            .to_vec();
+        let mut asked = 0;
+        let mut stop_after_one = |placed: &[String]| -> Result<Option<String>, String> {
+            asked += 1;
+            match placed.len() {
+                0 => Ok(Some(items[0].clone())),
+                _ => Err(CANCELED.into()),
+            }
+        };
+        let out = ex
+            .execute(
+                "c1",
+                &items,
+                &mut stop_after_one,
+                &mut placer(),
+                &mut NoObserver,
+            )
+            .canceled();
+        assert_eq!(asked, 2);
+        assert_eq!(out.state, OrderStatus::CANCELED);
+        assert!(
+            out.reason.contains("1 of 3 objects in the box"),
+            "{}",
+            out.reason
+        );
+        assert!(out.placements[0].in_box, "{}", out.placements[0].note);
+        for p in &out.placements[1..] {
+            assert!(
+                !p.in_box && p.note.contains("the order was canceled"),
+                "{}",
+                p.note
+            );
+        }
+        assert!(out.summary.starts_with("canceled c1"), "{}", out.summary);
     }
 
     #[test]

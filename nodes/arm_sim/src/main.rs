@@ -7,25 +7,28 @@
 //! `/clock` at `joint_state_hz` of simulated time. The physics is the `arm_sim` library; this file
 //! only turns its results into messages.
 
-use arm_episode::episode::{EpisodeConfig, Snapshot};
+use arm_episode::episode::{EpisodeConfig, ObjectOutcome, Observer, Snapshot};
 use arm_episode::place::PlaceObject;
 use arm_episode::{NextAnswer, NextObject};
 use arm_sim::execution_log::{ExecutionLog, INTERRUPTED};
 use arm_sim::executor::{self, Executor};
 use cell_runtime::call::{call_until_answered, CallError};
+use cell_runtime::logger::Logger;
 use cell_runtime::params::check;
 use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use cell_world::scene::SceneTable;
 use futures::StreamExt;
 use packing_msgs::builtin_interfaces::Time;
-use packing_msgs::msg::OrderStatus;
+use packing_msgs::msg::{Order, OrderStatus, PlacementResult};
 use packing_msgs::srv::{
     NextObjectRequest, NextObjectResponse, PlaceObjectRequest, PlaceObjectResponse,
 };
 use packing_msgs::topics;
 use packing_msgs::{rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs};
 use placement::service::{PlaceAnswer, PlaceRequest, Placer};
-use ros2_client::{Client, Node};
+use ros2_client::{Client, Node, Publisher, Subscription};
+use std::cell::RefCell;
+use std::collections::HashSet;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -138,6 +141,10 @@ fn run() -> anyhow::Result<()> {
         warn!(cell.logger, "state: skipped {line}");
     }
     let sequences = cell.subscribe(topics::PACKING_SEQUENCE)?;
+    let cancels = Cancels {
+        requests: cell.subscribe(topics::ORDERS_CANCEL)?,
+        ids: RefCell::new(HashSet::new()),
+    };
     let next_object = cell.client_of(topics::NEXT_OBJECT, mapping)?;
     let mut placing = if cell.param_str("placer") == "service" {
         Placing::Service(cell.client_of(topics::PLACE_OBJECT, mapping)?)
@@ -191,6 +198,7 @@ fn run() -> anyhow::Result<()> {
         }
     }
 
+    let max_above_rim = config.place.max_above_rim;
     let mut executor = Executor::new(config, catalog, scene);
     let work = sequences.async_stream().for_each(|sample| {
         let seq = match sample {
@@ -220,10 +228,6 @@ fn run() -> anyhow::Result<()> {
             );
             return futures::future::ready(());
         }
-        if let Err(e) = executions.start(&seq.order_id) {
-            error!(log, "not executing {}: {e:#}", seq.order_id);
-            return futures::future::ready(());
-        }
         let status = |state: u8, reason: String| {
             let msg = OrderStatus {
                 stamp: Time::now(),
@@ -238,6 +242,19 @@ fn run() -> anyhow::Result<()> {
                 ));
             }
         };
+        if cancels.asked_for(&seq.order_id) {
+            info!(
+                log,
+                "not executing {}: canceled before it started", seq.order_id
+            );
+            let reason = format!("{}: before it started", executor::CANCELED);
+            status(OrderStatus::CANCELED, reason);
+            return futures::future::ready(());
+        }
+        if let Err(e) = executions.start(&seq.order_id) {
+            error!(log, "not executing {}: {e:#}", seq.order_id);
+            return futures::future::ready(());
+        }
         status(OrderStatus::EXECUTING, String::new());
         log.info(&format!(
             "executing {}: {} objects, laid out {}",
@@ -251,6 +268,8 @@ fn run() -> anyhow::Result<()> {
             order_id: &seq.order_id,
             timeout,
             stopping: &stopping,
+            cancels: &cancels,
+            canceled: false,
         };
         let (wall_start, offset) = (Instant::now(), executor.sim_offset());
         let mut publish_snapshot = |s: &Snapshot| {
@@ -292,22 +311,25 @@ fn run() -> anyhow::Result<()> {
                 &mut over_dds
             }
         };
-        let done = executor.execute(
-            &seq.order_id,
-            &seq.objects,
-            &mut planner,
-            placer,
-            &mut publish_snapshot,
-        );
-        for msg in done.placements {
-            if let Err(e) = placements.publish(msg) {
-                log.error(&format!(
-                    "could not publish a placement of {}: {e:?}",
-                    seq.order_id
-                ));
-            }
+        // Each placement goes out as its object settles; at the end, those not sent yet and
+        // those that changed (pushed out by a later one, say).
+        let mut live = Live {
+            snapshot: &mut publish_snapshot,
+            placements: &placements,
+            order_id: &seq.order_id,
+            max_above_rim,
+            sent: Vec::new(),
+            log,
+        };
+        let mut done =
+            executor.execute(&seq.order_id, &seq.objects, &mut planner, placer, &mut live);
+        if planner.canceled {
+            done = done.canceled();
         }
-        if done.state == OrderStatus::DONE {
+        for msg in std::mem::take(&mut done.placements) {
+            live.send(msg);
+        }
+        if matches!(done.state, OrderStatus::DONE | OrderStatus::CANCELED) {
             log.info(&done.summary);
         } else {
             log.warn(&done.summary);
@@ -354,17 +376,84 @@ where
     })
 }
 
-/// The planner over DDS: `/next_object`.
+/// What the arm shows as it works: each snapshot (`/clock`, `/joint_states`, `/tf`), and each
+/// placement once its object has settled.
+struct Live<'a> {
+    snapshot: &'a mut dyn FnMut(&Snapshot),
+    placements: &'a Publisher<PlacementResult>,
+    order_id: &'a str,
+    max_above_rim: f64,
+    /// What went out at each index of the packing order: the object and whether it was in the box.
+    sent: Vec<Option<(String, bool)>>,
+    log: &'a Logger,
+}
+
+impl Live<'_> {
+    /// Publishes a placement unless the same one went out at its index already.
+    fn send(&mut self, msg: PlacementResult) {
+        let k = msg.index as usize;
+        let said = Some((msg.object.clone(), msg.in_box));
+        if self.sent.len() <= k {
+            self.sent.resize(k + 1, None);
+        }
+        if self.sent[k] == said {
+            return;
+        }
+        self.sent[k] = said;
+        if let Err(e) = self.placements.publish(msg) {
+            let id = self.order_id;
+            error!(self.log, "could not publish a placement of {id}: {e:?}");
+        }
+    }
+}
+
+impl Observer for Live<'_> {
+    fn observe(&mut self, snapshot: &Snapshot) {
+        (self.snapshot)(snapshot)
+    }
+
+    fn settled(&mut self, index: usize, object: &ObjectOutcome) {
+        let msg =
+            executor::placement_result(self.order_id, index, object, None, self.max_above_rim);
+        self.send(msg);
+    }
+}
+
+/// Orders to stop (`/orders/cancel`), as heard so far.
+struct Cancels {
+    requests: Subscription<Order>,
+    ids: RefCell<HashSet<String>>,
+}
+
+impl Cancels {
+    /// Whether `order_id` has been canceled (reads every request that has come in).
+    fn asked_for(&self, order_id: &str) -> bool {
+        let mut ids = self.ids.borrow_mut();
+        while let Ok(Some((order, _))) = self.requests.take() {
+            ids.insert(order.order_id);
+        }
+        ids.contains(order_id)
+    }
+}
+
+/// The planner over DDS: `/next_object`. A cancel stops the order at the next pick: the object
+/// in hand has been placed by then.
 struct Planner<'a> {
     client: &'a Client<NextObjectRequest, NextObjectResponse>,
     node: &'a Node,
     order_id: &'a str,
     timeout: Duration,
     stopping: &'a AtomicBool,
+    cancels: &'a Cancels,
+    canceled: bool,
 }
 
 impl NextObject for Planner<'_> {
     fn next_object(&mut self, placed: &[String]) -> Result<NextAnswer, String> {
+        if self.cancels.asked_for(self.order_id) {
+            self.canceled = true;
+            return Err(executor::CANCELED.into());
+        }
         let request = NextObjectRequest {
             order_id: self.order_id.to_string(),
             placed: placed.to_vec(),

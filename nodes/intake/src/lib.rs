@@ -4,6 +4,8 @@
 //! with a reason a person can act on. Order ids are remembered for `order_id_memory_s` (a day by
 //! default), so a resent order is not packed twice and memory stays bounded.
 
+pub mod goals;
+
 use catalog::Catalog;
 use cell_runtime::params::check;
 use cell_runtime::ParamValue;
@@ -231,7 +233,7 @@ pub fn shown(text: &str) -> String {
 mod tests {
     use super::*;
 
-    fn order(id: &str, items: &[&str]) -> Order {
+    pub(crate) fn order(id: &str, items: &[&str]) -> Order {
         Order {
             order_id: id.into(),
             items: items.iter().map(|s| s.to_string()).collect(),
