@@ -191,16 +191,18 @@ def pack(node, order_id, items, cancel_after=None):
     feedback, sent = [], time.monotonic()
     def heard(message):
         f = message.feedback
+        # lag_ms: the last placement's stamp (when its object had settled) to this feedback here.
+        lag = time.time() - (f.last.stamp.sec + f.last.stamp.nanosec * 1e-9)
         feedback.append({"state": f.state, "placed": f.placed, "total": f.total,
                          "current": f.current, "last": f.last.object,
-                         "at_s": round(time.monotonic() - sent, 3)})
+                         "at_s": round(time.monotonic() - sent, 3),
+                         "lag_ms": round(lag * 1000.0, 2) if f.last.object else None})
     goal_future = client.send_goal_async(PackOrder.Goal(order_id=order_id, items=items),
                                          feedback_callback=heard)
     spin_until(node, goal_future.done, "the goal's answer")
     handle = goal_future.result()
     if not handle.accepted:
-        print(json.dumps({"accepted": False}))
-        return
+        return {"accepted": False}
     result_future = handle.get_result_async()
     canceled = None
     while not result_future.done():
@@ -214,7 +216,7 @@ def pack(node, order_id, items, cancel_after=None):
         spin_until(node, canceled.done, "the cancel's answer")
     wrapped = result_future.result()
     result = wrapped.result
-    print(json.dumps({
+    return {
         "accepted": True,
         "status": wrapped.status,
         "state": result.state,
@@ -223,7 +225,7 @@ def pack(node, order_id, items, cancel_after=None):
                        for p in result.placements],
         "feedback": feedback,
         "cancel_accepted": bool(canceled.result().goals_canceling) if canceled else None,
-    }))
+    }
 
 
 def main():
@@ -240,9 +242,9 @@ def main():
         elif command == "order":
             order(node, args[0], args[1:])
         elif command == "pack" and args[0] == "--cancel-after":
-            pack(node, args[2], args[3:], cancel_after=int(args[1]))
+            print(json.dumps(pack(node, args[2], args[3:], cancel_after=int(args[1]))))
         elif command == "pack":
-            pack(node, args[0], args[1:])
+            print(json.dumps(pack(node, args[0], args[1:])))
         else:
             fail(f"unknown command {command}")
     finally:

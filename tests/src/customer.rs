@@ -8,6 +8,8 @@ use packing_msgs::topics::{self, Qos};
 use std::time::Duration;
 
 const WAIT: Duration = Duration::from_secs(30);
+/// How long after its last placement an order's corrections may still come.
+const SETTLE: Duration = Duration::from_millis(300);
 /// An order's whole execution, in simulated physics at full speed.
 pub const EXECUTION: Duration = Duration::from_secs(240);
 
@@ -53,19 +55,27 @@ impl Customer {
         self.orders.publish(order).unwrap();
     }
 
-    /// Waits for the end of an order: its final status and its placements.
+    /// Waits for the end of an order: its final status and its placements, the last one at each
+    /// index (one sent again says its object moved since), in packing order.
     pub fn end_of(&self, id: &str, item_count: usize) -> (OrderStatus, Vec<PlacementResult>) {
         let end = receive_until(&self.statuses, EXECUTION, |s| {
-            s.order_id == id
-                && matches!(
-                    s.state,
-                    OrderStatus::DONE | OrderStatus::FAILED | OrderStatus::REJECTED
-                )
+            s.order_id == id && OrderStatus::is_final(s.state)
         })
         .unwrap_or_else(|| panic!("{id} did not end"));
-        let placements = (0..item_count)
-            .map_while(|_| receive_until(&self.placements, WAIT, |p| p.order_id == id))
-            .collect();
+        let mut placements: Vec<PlacementResult> = Vec::new();
+        while placements.len() < item_count {
+            let Some(p) = receive_until(&self.placements, WAIT, |p| p.order_id == id) else {
+                break;
+            };
+            placements.retain(|q| q.index != p.index);
+            placements.push(p);
+        }
+        // Corrections sent just after the last new index.
+        while let Some(p) = receive_until(&self.placements, SETTLE, |p| p.order_id == id) {
+            placements.retain(|q| q.index != p.index);
+            placements.push(p);
+        }
+        placements.sort_by_key(|p| p.index);
         (end, placements)
     }
 

@@ -311,8 +311,8 @@ fn run() -> anyhow::Result<()> {
                 &mut over_dds
             }
         };
-        // Each placement goes out as its object settles; at the end, those not sent yet and
-        // those that changed (pushed out by a later one, say).
+        // Each placement goes out as its object settles; at the end, every one whose object
+        // moved since (the final settle, a push by a later one) and those not sent yet.
         let mut live = Live {
             snapshot: &mut publish_snapshot,
             placements: &placements,
@@ -383,8 +383,8 @@ struct Live<'a> {
     placements: &'a Publisher<PlacementResult>,
     order_id: &'a str,
     max_above_rim: f64,
-    /// What went out at each index of the packing order: the object and whether it was in the box.
-    sent: Vec<Option<(String, bool)>>,
+    /// What went out at each index of the packing order (stamp aside).
+    sent: Vec<Option<PlacementResult>>,
     log: &'a Logger,
 }
 
@@ -392,7 +392,10 @@ impl Live<'_> {
     /// Publishes a placement unless the same one went out at its index already.
     fn send(&mut self, msg: PlacementResult) {
         let k = msg.index as usize;
-        let said = Some((msg.object.clone(), msg.in_box));
+        let said = Some(PlacementResult {
+            stamp: Default::default(),
+            ..msg.clone()
+        });
         if self.sent.len() <= k {
             self.sent.resize(k + 1, None);
         }

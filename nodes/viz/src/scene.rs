@@ -61,8 +61,8 @@ struct Order {
     objects: Vec<Object>,
     /// Index into `objects` of the one being carried (or last carried).
     picking: Option<usize>,
-    placed: usize,
-    in_box: usize,
+    /// Whether each placed object is in the box, by packing index (the last word at an index).
+    in_box: std::collections::BTreeMap<u32, bool>,
     /// Items of the sequence not in the catalog (not drawn).
     unknown: Vec<String>,
 }
@@ -196,8 +196,7 @@ impl Scene {
     fn placement(&mut self, placement: &PlacementResult) -> bool {
         match &mut self.order {
             Some(order) if order.id == placement.order_id => {
-                order.placed += 1;
-                order.in_box += usize::from(placement.in_box);
+                order.in_box.insert(placement.index, placement.in_box);
                 order.picking = None;
                 true
             }
@@ -244,8 +243,9 @@ impl Scene {
             text.push_str(&format!(" ({})", order.reason));
         }
         let total = order.objects.len();
-        if order.placed > 0 {
-            text.push_str(&format!("\n{} of {} in the box", order.in_box, total));
+        if !order.in_box.is_empty() {
+            let in_box = order.in_box.values().filter(|&&b| b).count();
+            text.push_str(&format!("\n{in_box} of {total} in the box"));
         } else if let Some(i) = order.picking {
             let picked = order.objects.iter().filter(|o| o.picked).count();
             text.push_str(&format!(
@@ -636,20 +636,23 @@ mod tests {
         ];
         assert!(scene.handle(tf(&carried)).is_none());
 
-        let placement = |object: &str, in_box| {
+        let placement = |index, object: &str, in_box| {
             Input::Placement(PlacementResult {
                 order_id: "o-2".into(),
                 object: object.into(),
+                index,
                 in_box,
                 ..PlacementResult::default()
             })
         };
         scene.handle(status(OrderStatus::DONE));
-        scene.handle(placement("014 lemon", true));
-        scene.handle(placement("013 apple", false));
+        scene.handle(placement(0, "014 lemon", true));
+        scene.handle(placement(1, "013 apple", true));
+        // Sent again at its index: the apple was pushed out after it had settled.
+        scene.handle(placement(1, "013 apple", false));
         assert_eq!(scene.text(), "order o-2: DONE\n1 of 2 in the box");
         // Another order's placement changes nothing.
-        let mut other = placement("013 apple", true);
+        let mut other = placement(2, "013 apple", true);
         if let Input::Placement(p) = &mut other {
             p.order_id = "o-9".into();
         }

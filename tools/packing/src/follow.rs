@@ -62,8 +62,9 @@ impl OrderFollower {
     }
 
     pub fn placement(&mut self, placement: PlacementResult) {
-        let new = !self.placements.iter().any(|p| p.index == placement.index);
-        if placement.order_id == self.id && new {
+        // The last one at an index counts: one sent again says its object moved since.
+        if placement.order_id == self.id {
+            self.placements.retain(|p| p.index != placement.index);
             self.placements.push(placement);
             self.placements.sort_by_key(|p| p.index);
         }
