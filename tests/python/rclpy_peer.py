@@ -171,14 +171,17 @@ def order(node, order_id, items):
     final = lambda: any(s.state in FINAL for s in statuses)
     spin_until(node, final, f"a final status of {order_id}", timeout=300.0)
     # Placements go out before the final status; give the last of them a moment.
-    spin_until(node, lambda: len(placements) >= len(items) or statuses[-1].state != OrderStatus.DONE,
-               "every placement", timeout=10.0)
+    spin_until(node, lambda: len({p.index for p in placements}) >= len(items)
+               or statuses[-1].state != OrderStatus.DONE, "every placement", timeout=10.0)
     answer = call(node, NextObject, "/next_object", NextObject.Request(order_id=order_id))
     print(json.dumps({
         "states": [s.state for s in statuses],
         "reason": statuses[-1].reason,
         "sequence": list(sequences[0].objects) if sequences else [],
-        "placements": [{"object": p.object, "in_box": p.in_box} for p in placements],
+        # The last one at each index counts (one sent again says its object moved since).
+        "placements": [{"object": p.object, "in_box": p.in_box}
+                       for p in sorted({p.index: p for p in placements}.values(),
+                                       key=lambda p: p.index)],
         "next_object": {"ok": answer.ok, "error": answer.error, "object": answer.object,
                         "done": answer.done},
     }))

@@ -9,7 +9,9 @@ use crate::security::Security;
 use anyhow::{anyhow, Context as _};
 use packing_msgs::topics::{Action, Service, Topic};
 use packing_msgs::{RosAction, RosMessage, RosService};
-use ros2_client::action::{ActionServerQosPolicies, AsyncActionServer};
+use ros2_client::action::{
+    ActionClient, ActionClientQosPolicies, ActionServerQosPolicies, AsyncActionServer,
+};
 use ros2_client::{
     Client, Context, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, Server,
     ServiceMapping, Subscription,
@@ -294,6 +296,26 @@ impl CellNode {
             .create_action_server(mapping, &name, &A::type_name(), qos)
             .map_err(|e| anyhow!("cannot serve the action {name}: {e:?}"))?;
         Ok(AsyncActionServer::new(server))
+    }
+
+    /// A client of an action of the graph contract, with the server's QoS.
+    pub fn action_client<A: RosAction>(
+        &mut self,
+        action: Action<A>,
+        mapping: ServiceMapping,
+    ) -> anyhow::Result<ActionClient<A::Goal, A::Result, A::Feedback>> {
+        let name = self.topic_name(action.name)?;
+        let volatile = crate::qos::reliable(100);
+        let qos = ActionClientQosPolicies {
+            goal_service: volatile.clone(),
+            result_service: volatile.clone(),
+            cancel_service: volatile.clone(),
+            feedback_subscription: volatile,
+            status_subscription: crate::qos::latched(1),
+        };
+        self.node
+            .create_action_client(mapping, &name, &A::type_name(), qos)
+            .map_err(|e| anyhow!("cannot call the action {name}: {e:?}"))
     }
 
     /// A client of a service of the graph contract.

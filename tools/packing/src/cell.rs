@@ -1,12 +1,16 @@
-//! Commands that talk to a running cell over DDS: `packing order` publishes an order and follows
-//! it on `/order_status`, `/packing_sequence` and `/placements` until it is done.
+//! Commands that talk to a running cell over DDS: `packing order` sends an order as a
+//! `/pack_order` goal (or publishes it on `/orders`) and follows it on `/order_status`,
+//! `/packing_sequence` and `/placements` until it is done.
 
 use crate::follow::OrderFollower;
 use cell_runtime::call::{call_until_answered, CallError};
 use cell_runtime::CellNode;
+use packing_msgs::action::{PackOrderFeedback, PackOrderGoal, PackOrderResult};
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::msg::{Order, OrderStatus};
 use packing_msgs::topics::{self, Qos};
+use ros2_client::action::{ActionClient, GoalId};
+use ros2_client::ServiceMapping;
 use std::time::{Duration, Instant};
 
 #[derive(clap::Args)]
@@ -24,6 +28,9 @@ pub struct OrderArgs {
     /// live order is followed to its end however quiet it is.
     #[arg(long, default_value = "300", value_parser = seconds)]
     timeout: Duration,
+    /// Publish the order on `/orders` instead of sending it as a `/pack_order` goal.
+    #[arg(long)]
+    topic: bool,
     /// Draw the packed box (from above and from the side) into this SVG file at the end.
     #[arg(long)]
     svg: Option<std::path::PathBuf>,
@@ -73,7 +80,6 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
         None => catalog::Catalog::builtin(),
     };
     let mut cell = peer(&args.namespace)?;
-    let orders = cell.advertise(topics::ORDERS.with_qos(Qos::Reliable(10)))?;
     let statuses = cell.subscribe(topics::ORDER_STATUS)?;
     let sequences = cell.subscribe(topics::PACKING_SEQUENCE)?;
     let placements = cell.subscribe(topics::PLACEMENTS.with_qos(Qos::Latched(200)))?;
@@ -81,32 +87,27 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
         .id
         .unwrap_or_else(|| format!("order-{}", Time::now().as_nanos() / 1_000_000));
     let deadline = Instant::now() + args.timeout;
-
     let discovery = args.timeout.min(Duration::from_secs(30));
-    let matched = smol::block_on(cell_runtime::matched::subscriber(
-        &cell.node, &orders, discovery,
-    ));
-    if !matched {
-        anyhow::bail!(
-            "no intake node listens on {} (is the cell running?)",
-            cell_runtime::args::resolve_name(&args.namespace, topics::ORDERS.name)
-        );
-    }
     let order = Order {
         stamp: Time::now(),
         order_id: id.clone(),
         items: args.items,
     };
     let order_items = order.items.len();
-    println!("order {id}: {order_items} items");
-    orders
-        .publish(order)
-        .map_err(|e| anyhow::anyhow!("cannot publish the order: {e:?}"))?;
+    let mut goal = if args.topic {
+        publish(&mut cell, &args.namespace, order, discovery)?;
+        None
+    } else {
+        Some(Goal::send(&mut cell, &args.namespace, order, discovery)?)
+    };
 
     let mut follow = OrderFollower::new(&id, order_items);
     // Once the final status is in, the placements still on their way get this long.
     let mut ended: Option<Instant> = None;
     while !follow.complete() && Instant::now() < deadline {
+        if let Some(goal) = &mut goal {
+            goal.poll();
+        }
         while let Ok(Some((status, _))) = statuses.take() {
             follow.status(status);
         }
@@ -137,6 +138,96 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
         println!("drew the packed box in {}", path.display());
     }
     Ok(exit_code(follow.final_state(), &id, args.timeout))
+}
+
+/// Publishes the order on `/orders` once intake listens.
+fn publish(
+    cell: &mut CellNode,
+    namespace: &str,
+    order: Order,
+    discovery: Duration,
+) -> anyhow::Result<()> {
+    let orders = cell.advertise(topics::ORDERS.with_qos(Qos::Reliable(10)))?;
+    let matched = smol::block_on(cell_runtime::matched::subscriber(
+        &cell.node, &orders, discovery,
+    ));
+    if !matched {
+        anyhow::bail!(
+            "no intake node listens on {} (is the cell running?)",
+            cell_runtime::args::resolve_name(namespace, topics::ORDERS.name)
+        );
+    }
+    println!("order {}: {} items", order.order_id, order.items.len());
+    orders
+        .publish(order)
+        .map_err(|e| anyhow::anyhow!("cannot publish the order: {e:?}"))
+}
+
+/// An order sent as a `/pack_order` goal. What happens to it is followed on the cell's topics
+/// like any order; the goal's result is asked for, as an action client does, once accepted.
+struct Goal {
+    client: ActionClient<PackOrderGoal, PackOrderResult, PackOrderFeedback>,
+    stage: GoalStage,
+}
+
+enum GoalStage {
+    Sent(ros2_client::RmwRequestId, GoalId),
+    Asked(ros2_client::RmwRequestId),
+    Over,
+}
+
+impl Goal {
+    fn send(
+        cell: &mut CellNode,
+        namespace: &str,
+        order: Order,
+        discovery: Duration,
+    ) -> anyhow::Result<Goal> {
+        let client = cell.action_client(topics::PACK_ORDER, ServiceMapping::Enhanced)?;
+        let matched = smol::block_on(cell_runtime::matched::server(
+            &cell.node,
+            client.goal_client(),
+            discovery,
+        ));
+        if !matched {
+            anyhow::bail!(
+                "no intake node serves {} (is the cell running?)",
+                cell_runtime::args::resolve_name(namespace, topics::PACK_ORDER.name)
+            );
+        }
+        println!("order {}: {} items", order.order_id, order.items.len());
+        let goal = PackOrderGoal {
+            order_id: order.order_id,
+            items: order.items,
+        };
+        let (request, goal_id) = client
+            .send_goal(goal)
+            .map_err(|e| anyhow::anyhow!("cannot send the goal: {e:?}"))?;
+        Ok(Goal {
+            client,
+            stage: GoalStage::Sent(request, goal_id),
+        })
+    }
+
+    /// Moves the goal on: once accepted, its result is asked for (and then taken when it comes).
+    fn poll(&mut self) {
+        self.stage = match std::mem::replace(&mut self.stage, GoalStage::Over) {
+            GoalStage::Sent(request, goal_id) => match self.client.receive_goal_response(request) {
+                Ok(Some(answer)) if answer.accepted => match self.client.request_result(goal_id) {
+                    Ok(asked) => GoalStage::Asked(asked),
+                    Err(_) => GoalStage::Over,
+                },
+                // Refused: /order_status says why.
+                Ok(Some(_)) | Err(_) => GoalStage::Over,
+                Ok(None) => GoalStage::Sent(request, goal_id),
+            },
+            GoalStage::Asked(asked) => match self.client.receive_result(asked) {
+                Ok(None) => GoalStage::Asked(asked),
+                _ => GoalStage::Over,
+            },
+            GoalStage::Over => GoalStage::Over,
+        };
+    }
 }
 
 /// How long (s) `packing order` waits for placements after the final status.
