@@ -9,13 +9,25 @@
     <enclave path="/packing_cell/intake">
       <profiles>
         <profile ns="/" node="intake">
+          <!-- The action /pack_order is its three services and two topics (ROS 2's layout). -->
           <topics subscribe="ALLOW">
             <topic>orders</topic>
+            <topic>order_status</topic>
+            <topic>packing_sequence</topic>
+            <topic>placements</topic>
           </topics>
           <topics publish="ALLOW">
             <topic>order_status</topic>
             <topic>orders/accepted</topic>
+            <topic>orders/cancel</topic>
+            <topic>pack_order/_action/feedback</topic>
+            <topic>pack_order/_action/status</topic>
           </topics>
+          <services reply="ALLOW">
+            <service>pack_order/_action/send_goal</service>
+            <service>pack_order/_action/cancel_goal</service>
+            <service>pack_order/_action/get_result</service>
+          </services>
         </profile>
       </profiles>
     </enclave>
@@ -40,6 +52,7 @@
         <profile ns="/" node="arm_sim">
           <topics subscribe="ALLOW">
             <topic>packing_sequence</topic>
+            <topic>orders/cancel</topic>
           </topics>
           <topics publish="ALLOW">
             <topic>order_status</topic>
@@ -142,8 +155,13 @@
             <topic>order_status</topic>
             <topic>packing_sequence</topic>
             <topic>placements</topic>
+            <topic>pack_order/_action/feedback</topic>
+            <topic>pack_order/_action/status</topic>
           </topics>
           <services request="ALLOW">
+            <service>pack_order/_action/send_goal</service>
+            <service>pack_order/_action/cancel_goal</service>
+            <service>pack_order/_action/get_result</service>
             <service>next_object</service>
             <service>place_object</service>
             <service>recorder/start</service>
