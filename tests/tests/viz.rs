@@ -298,7 +298,10 @@ fn an_execution_bag_holds_the_arm_the_scene_and_the_urdf_and_rosbags_reads_it() 
     assert!(topics["/tf"]["count"].as_u64().unwrap() > 100);
     // One per object as it settles, and again at the end for those that moved since.
     let placements = topics["/placements"]["count"].as_u64().unwrap();
-    assert!((3..=6).contains(&placements), "{placements} placements of 3 objects");
+    assert!(
+        (3..=6).contains(&placements),
+        "{placements} placements of 3 objects"
+    );
     let frames = strings(&topics["/tf"]["last"]["frames"]);
     assert!(frames.iter().any(|f| f == "004_sugar_box_1"), "{frames:?}");
     let markers = topics["/cell_markers"]["last"]["markers"]
