@@ -10,7 +10,7 @@ use packing_msgs::action::{PackOrderFeedback, PackOrderGoal, PackOrderResult};
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::msg::Order;
 use packing_msgs::topics;
-use ros2_client::action::{AsyncActionServer, ExecutingGoalHandle, GoalEndStatus};
+use ros2_client::action::{AsyncActionServer, ExecutingGoalHandle, GoalEndStatus, NewGoalHandle};
 use ros2_client::{Publisher, ServiceMapping};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -34,7 +34,7 @@ fn run() -> anyhow::Result<()> {
     };
     let object_count = catalog.objects.len();
     let max_items = params.max_items;
-    let mut intake = Intake::with_memory(catalog, max_items, params.order_id_memory);
+    let intake = Intake::with_memory(catalog, max_items, params.order_id_memory);
 
     let orders = cell.subscribe(topics::ORDERS)?;
     let statuses = cell.advertise(topics::ORDER_STATUS)?;
@@ -49,28 +49,11 @@ fn run() -> anyhow::Result<()> {
         log,
         "ready: {object_count} catalog objects, at most {max_items} items an order"
     );
-
-    // One way in for both kinds of order: checked, answered on /order_status, passed on.
-    let mut admit = |order: &Order| -> Verdict {
-        // Set at run time, max_items and order_id_memory_s apply from the next order.
-        if let Ok(p) = Params::read(|name| cell.param(name)) {
-            intake.configure(p.max_items, p.order_id_memory);
-        }
-        let verdict = intake.handle(order);
-        let id = intake::shown(&order.order_id);
-        match &verdict {
-            Verdict::Accepted(canonical) => {
-                info!(log, "accepted {id}: {} items", canonical.items.len());
-                if let Err(e) = accepted.publish(canonical.clone()) {
-                    error!(log, "could not republish {id}: {e:?}");
-                }
-            }
-            Verdict::Rejected(reason) => warn!(log, "rejected {id}: {reason}"),
-        }
-        if let Err(e) = statuses.publish(verdict.status(&order.order_id)) {
-            error!(log, "could not publish the status of {id}: {e:?}");
-        }
-        verdict
+    let mut admission = Admission {
+        intake,
+        cell: &cell,
+        accepted,
+        statuses,
     };
 
     let mut goals: Goals<Handle> = Goals::default();
@@ -85,26 +68,19 @@ fn run() -> anyhow::Result<()> {
             let progress = futures::select! {
                 sample = orders.select_next_some() => {
                     match sample {
-                        Ok((order, _)) => drop(admit(&order)),
+                        Ok((order, _)) => drop(admission.admit(&order)),
                         // A sample that is not an Order (bad CDR, invalid UTF-8) has no id to answer to.
                         Err(e) => warn!(log, "dropped a malformed /orders sample: {e:?}"),
                     }
                     Vec::new()
                 }
-                goal = server.receive_new_goal().fuse() => match goal {
-                    Ok(goal) => {
-                        let Some(order) = server.get_new_goal(goal.clone()).map(order_of) else { continue };
-                        match admit(&order) {
-                            Verdict::Accepted(canonical) => match accept(&server, goal).await {
-                                Some(handle) => goals.follow(handle, &canonical),
-                                None => error!(log, "could not accept the goal of {}", order.order_id),
-                            },
-                            Verdict::Rejected(_) => drop(server.reject_goal(goal).await),
-                        }
-                        Vec::new()
+                goal = server.receive_new_goal().fuse() => {
+                    match goal {
+                        Ok(goal) => take_goal(&server, goal, &mut admission, &mut goals).await,
+                        Err(e) => warn!(log, "dropped a malformed /pack_order goal: {e:?}"),
                     }
-                    Err(e) => { warn!(log, "dropped a malformed /pack_order goal: {e:?}"); Vec::new() }
-                },
+                    Vec::new()
+                }
                 request = server.receive_cancel_request().fuse() => {
                     if let Ok(request) = request {
                         cancel(&server, &request, &goals, &cancels).await;
@@ -135,6 +111,61 @@ fn run() -> anyhow::Result<()> {
     Ok(())
 }
 
+/// One way in for both kinds of order: checked, answered on `/order_status`, passed on.
+struct Admission<'a> {
+    intake: Intake,
+    cell: &'a CellNode,
+    accepted: Publisher<Order>,
+    statuses: Publisher<packing_msgs::msg::OrderStatus>,
+}
+
+impl Admission<'_> {
+    fn admit(&mut self, order: &Order) -> Verdict {
+        let log = &self.cell.logger;
+        // Set at run time, max_items and order_id_memory_s apply from the next order.
+        if let Ok(p) = Params::read(|name| self.cell.param(name)) {
+            self.intake.configure(p.max_items, p.order_id_memory);
+        }
+        let verdict = self.intake.handle(order);
+        let id = intake::shown(&order.order_id);
+        match &verdict {
+            Verdict::Accepted(canonical) => {
+                info!(log, "accepted {id}: {} items", canonical.items.len());
+                if let Err(e) = self.accepted.publish(canonical.clone()) {
+                    error!(log, "could not republish {id}: {e:?}");
+                }
+            }
+            Verdict::Rejected(reason) => warn!(log, "rejected {id}: {reason}"),
+        }
+        if let Err(e) = self.statuses.publish(verdict.status(&order.order_id)) {
+            error!(log, "could not publish the status of {id}: {e:?}");
+        }
+        verdict
+    }
+}
+
+/// A new goal: admitted as an order is (and followed), or refused.
+async fn take_goal(
+    server: &Server,
+    goal: NewGoalHandle<PackOrderGoal>,
+    admission: &mut Admission<'_>,
+    goals: &mut Goals<Handle>,
+) {
+    let Some(order) = server.get_new_goal(goal.clone()).map(order_of) else {
+        return;
+    };
+    match admission.admit(&order) {
+        Verdict::Accepted(canonical) => match accept(server, goal).await {
+            Some(handle) => goals.follow(handle, &canonical),
+            None => {
+                let log = &admission.cell.logger;
+                error!(log, "could not accept the goal of {}", order.order_id);
+            }
+        },
+        Verdict::Rejected(_) => drop(server.reject_goal(goal).await),
+    }
+}
+
 /// A goal as the order it asks for.
 fn order_of(goal: PackOrderGoal) -> Order {
     Order {
@@ -144,10 +175,7 @@ fn order_of(goal: PackOrderGoal) -> Order {
     }
 }
 
-async fn accept(
-    server: &Server,
-    goal: ros2_client::action::NewGoalHandle<PackOrderGoal>,
-) -> Option<Handle> {
+async fn accept(server: &Server, goal: NewGoalHandle<PackOrderGoal>) -> Option<Handle> {
     let accepted = server.accept_goal(goal).await.ok()?;
     server.start_executing_goal(accepted).await.ok()
 }
