@@ -81,6 +81,17 @@ pub fn object_frame_id(id: &str) -> String {
     out.trim_matches('_').to_string()
 }
 
+impl msg::PlacementResult {
+    /// Adds this placement to an order's `placements` (kept in packing order), replacing the one
+    /// at its index: a placement sent again says its object moved since, so the last one counts.
+    pub fn replace_in(self, placements: &mut Vec<msg::PlacementResult>) {
+        match placements.binary_search_by_key(&self.index, |p| p.index) {
+            Ok(k) => placements[k] = self,
+            Err(k) => placements.insert(k, self),
+        }
+    }
+}
+
 impl msg::OrderStatus {
     /// The state's name, as `packing order` prints it (`ACCEPTED`, ..., `UNKNOWN`).
     pub fn state_name(state: u8) -> &'static str {
@@ -231,6 +242,21 @@ mod tests {
         };
         assert_eq!(request.placed.len(), 1);
         assert_eq!(<srv::NextObject as RosService>::NAME, "NextObject");
+    }
+
+    #[test]
+    fn a_placement_sent_again_replaces_the_one_at_its_index() {
+        let at = |index, in_box| msg::PlacementResult {
+            index,
+            in_box,
+            ..Default::default()
+        };
+        let mut placements = Vec::new();
+        for p in [at(1, true), at(0, true), at(1, false)] {
+            p.replace_in(&mut placements);
+        }
+        let kept: Vec<(u32, bool)> = placements.iter().map(|p| (p.index, p.in_box)).collect();
+        assert_eq!(kept, [(0, true), (1, false)]);
     }
 
     #[test]

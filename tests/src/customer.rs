@@ -62,20 +62,19 @@ impl Customer {
             s.order_id == id && OrderStatus::is_final(s.state)
         })
         .unwrap_or_else(|| panic!("{id} did not end"));
-        let mut placements: Vec<PlacementResult> = Vec::new();
-        while placements.len() < item_count {
-            let Some(p) = receive_until(&self.placements, WAIT, |p| p.order_id == id) else {
-                break;
+        let mut placements = Vec::new();
+        // Every index, then the corrections sent just after the last new one.
+        loop {
+            let wait = if placements.len() < item_count {
+                WAIT
+            } else {
+                SETTLE
             };
-            placements.retain(|q| q.index != p.index);
-            placements.push(p);
+            match receive_until(&self.placements, wait, |p| p.order_id == id) {
+                Some(p) => p.replace_in(&mut placements),
+                None => break,
+            }
         }
-        // Corrections sent just after the last new index.
-        while let Some(p) = receive_until(&self.placements, SETTLE, |p| p.order_id == id) {
-            placements.retain(|q| q.index != p.index);
-            placements.push(p);
-        }
-        placements.sort_by_key(|p| p.index);
         (end, placements)
     }
 

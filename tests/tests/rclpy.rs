@@ -1,6 +1,5 @@
 //! The cell checked by real ROS 2: rclpy from the ROS 2 Jazzy wheels on Fast DDS
-//! (`tests/python/rclpy_peer.py`, `tests/python/first_calls.py`), as a ROS 2 user's own node
-//! would talk to it. Each test runs in its own network namespace.
+//! (`tests/python/rclpy_peer.py`), as a ROS 2 user's own node would talk to it. Each test runs in its own network namespace.
 
 // Test code: a failed unwrap is a failed test, with its location.
 #![allow(clippy::unwrap_used)]
@@ -8,10 +7,22 @@
 use cell_tests::*;
 use serde_json::Value;
 
-fn rclpy_json(script: &str, args: &[&str]) -> Value {
-    let stdout = run_ok(&mut rclpy(script, args));
+/// What `rclpy_peer.py COMMAND ARGS...` printed.
+fn peer(command: &str, args: &[&str]) -> Value {
+    let mut all = vec![command];
+    all.extend(args);
+    let stdout = run_ok(&mut rclpy("rclpy_peer.py", &all));
     serde_json::from_str(stdout.trim())
-        .unwrap_or_else(|e| panic!("{script} {args:?} printed no JSON ({e}): {stdout}"))
+        .unwrap_or_else(|e| panic!("rclpy_peer.py {all:?} printed no JSON ({e}): {stdout}"))
+}
+
+/// The cell's nodes for an order, arm_sim with `arm` parameters.
+fn cell_for_orders(state: &std::path::Path, arm: &[&str]) -> [NodeProcess; 3] {
+    [
+        NodeProcess::ready("intake", &[]),
+        start_planner(state),
+        start_arm(state, arm),
+    ]
 }
 
 /// Every endpoint of the cell's nodes announces a type hash, and it is the one rclpy computes for
@@ -23,16 +34,9 @@ fn rclpy_sees_every_endpoint_with_its_own_type_hash() {
         return;
     }
     let state = tempfile::tempdir().unwrap();
-    let _nodes = [
-        NodeProcess::ready("intake", &[]),
-        start_planner(state.path()),
-        start_arm(state.path(), &["placer:=service"]),
-        NodeProcess::ready("placer", &[]),
-    ];
-    let graph = rclpy_json(
-        "rclpy_peer.py",
-        &["graph", "intake", "planner", "arm_sim", "placer"],
-    );
+    let _cell = cell_for_orders(state.path(), &["placer:=service"]);
+    let _placer = NodeProcess::ready("placer", &[]);
+    let graph = peer("graph", &["intake", "planner", "arm_sim", "placer"]);
     let own = graph["rclpy"].as_object().unwrap();
     let endpoints = graph["endpoints"].as_array().unwrap();
     let mut compared = 0;
@@ -71,7 +75,7 @@ fn an_rclpy_clock_drives_a_node_started_with_use_sim_time() {
         return;
     }
     let _intake = NodeProcess::ready("intake", &["use_sim_time:=true"]);
-    let event = rclpy_json("rclpy_peer.py", &["clock", "intake", "1234.5"]);
+    let event = peer("clock", &["intake", "1234.5"]);
     let stamp = event["stamp"].as_f64().unwrap();
     assert!(
         (stamp - 1234.5).abs() < 1e-6,
@@ -87,10 +91,7 @@ fn rclpy_reads_parameters_and_hears_why_a_bad_value_is_refused() {
     }
     let state = tempfile::tempdir().unwrap();
     let _planner = start_planner(state.path());
-    let params = rclpy_json(
-        "rclpy_peer.py",
-        &["params", "planner", "method", "astrology"],
-    );
+    let params = peer("params", &["planner", "method", "astrology"]);
     let names = params["names"].as_array().unwrap();
     assert!(names.contains(&"method".into()) && names.contains(&"use_sim_time".into()));
     assert_eq!(params["described"], params["names"]);
@@ -112,15 +113,8 @@ fn an_rclpy_order_is_packed_and_its_sequence_placements_and_next_object_arrive()
         return;
     }
     let state = tempfile::tempdir().unwrap();
-    let _nodes = [
-        NodeProcess::ready("intake", &[]),
-        start_planner(state.path()),
-        start_arm(state.path(), &[]),
-    ];
-    let items = ["058 golf ball", "007 tuna fish can"];
-    let mut args = vec!["order", "rclpy-1"];
-    args.extend(items);
-    let out = rclpy_json("rclpy_peer.py", &args);
+    let _cell = cell_for_orders(state.path(), &[]);
+    let out = peer("order", &["rclpy-1", "058 golf ball", "007 tuna fish can"]);
     let states: Vec<u64> = out["states"]
         .as_array()
         .unwrap()
@@ -139,21 +133,6 @@ fn an_rclpy_order_is_packed_and_its_sequence_placements_and_next_object_arrive()
     assert_eq!(out["next_object"]["ok"], true, "{out}");
 }
 
-/// The cell's nodes for an order, arm_sim with `arm` parameters.
-fn cell_for_orders(state: &std::path::Path, arm: &[&str]) -> [NodeProcess; 3] {
-    [
-        NodeProcess::ready("intake", &[]),
-        start_planner(state),
-        start_arm(state, arm),
-    ]
-}
-
-fn pack(args: &[&str]) -> Value {
-    let mut all = vec!["pack"];
-    all.extend(args);
-    rclpy_json("rclpy_peer.py", &all)
-}
-
 /// `/pack_order` from rclpy: feedback as each object is placed, and a result with the final
 /// state and every placement. A goal `/orders` would reject is refused.
 #[test]
@@ -163,7 +142,10 @@ fn an_rclpy_goal_packs_an_order_with_feedback_per_object_and_every_placement() {
     }
     let state = tempfile::tempdir().unwrap();
     let _cell = cell_for_orders(state.path(), &[]);
-    let out = pack(&["goal-1", "058 golf ball", "007 tuna fish can", "013 apple"]);
+    let out = peer(
+        "pack",
+        &["goal-1", "058 golf ball", "007 tuna fish can", "013 apple"],
+    );
     assert_eq!(out["status"], 4, "SUCCEEDED: {out}");
     assert_eq!(out["state"], 5, "DONE: {out}");
     let placements = out["placements"].as_array().unwrap();
@@ -178,9 +160,9 @@ fn an_rclpy_goal_packs_an_order_with_feedback_per_object_and_every_placement() {
     for k in 1..=3 {
         assert!(placed.contains(&k), "no feedback at {k} placed: {out}");
     }
-    let refused = pack(&["goal-2", "999 anvil"]);
+    let refused = peer("pack", &["goal-2", "999 anvil"]);
     assert_eq!(refused["accepted"], false, "{refused}");
-    let again = pack(&["goal-1", "013 apple"]);
+    let again = peer("pack", &["goal-1", "013 apple"]);
     assert_eq!(again["accepted"], false, "a second goal-1: {again}");
 }
 
@@ -202,7 +184,7 @@ fn an_rclpy_cancel_stops_the_order_after_the_object_in_hand() {
     ];
     let mut args = vec!["--cancel-after", "1", "goal-c"];
     args.extend(items);
-    let out = pack(&args);
+    let out = peer("pack", &args);
     assert_eq!(out["cancel_accepted"], true, "{out}");
     assert_eq!(out["status"], 5, "CANCELED: {out}");
     assert_eq!(out["state"], 7, "CANCELED: {out}");

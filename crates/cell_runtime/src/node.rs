@@ -17,6 +17,21 @@ use ros2_client::{
     ServiceMapping, Subscription,
 };
 
+/// A service's request and reply QoS: each announces its own type's hash, as rmw does.
+fn service_qos<S: RosService>() -> (QosProfile, QosProfile) {
+    let qos = crate::qos::service();
+    (
+        qos.clone().type_hash(S::REQUEST_HASH),
+        qos.type_hash(S::RESPONSE_HASH),
+    )
+}
+
+/// An action's QoS: its services and feedback reliable and volatile, its status latched (a late
+/// client hears how its goal stands).
+fn action_qos() -> (QosProfile, QosProfile) {
+    (crate::qos::reliable(100), crate::qos::latched(1))
+}
+
 type Validator = dyn Fn(&str, &ParamValue) -> Result<(), String> + Send + Sync;
 
 /// The parameter every ROS 2 node has besides its own: follow `/clock` instead of the system
@@ -229,11 +244,7 @@ impl CellNode {
         mapping: ServiceMapping,
     ) -> anyhow::Result<Server<S::Request, S::Response>> {
         let name = self.topic_name(service)?;
-        let qos = crate::qos::service();
-        let (request, reply) = (
-            qos.clone().type_hash(S::REQUEST_HASH),
-            qos.type_hash(S::RESPONSE_HASH),
-        );
+        let (request, reply) = service_qos::<S>();
         self.node
             .create_server(mapping, &name, &S::type_name(), request, reply)
             .map_err(|e| anyhow!("cannot serve {name}: {e:?}"))
@@ -245,11 +256,7 @@ impl CellNode {
         mapping: ServiceMapping,
     ) -> anyhow::Result<Client<S::Request, S::Response>> {
         let name = self.topic_name(service)?;
-        let qos = crate::qos::service();
-        let (request, reply) = (
-            qos.clone().type_hash(S::REQUEST_HASH),
-            qos.type_hash(S::RESPONSE_HASH),
-        );
+        let (request, reply) = service_qos::<S>();
         self.node
             .create_client(mapping, &name, &S::type_name(), request, reply)
             .map_err(|e| anyhow!("cannot call {name}: {e:?}"))
@@ -274,21 +281,20 @@ impl CellNode {
         self.server::<S>(service.name, mapping)
     }
 
-    /// The server of an action of the graph contract. Its services keep one request each
-    /// waiting; its status is latched, so a late client hears how its goal stands.
+    /// The server of an action of the graph contract (QoS: `action_qos`).
     pub fn action_server<A: RosAction>(
         &mut self,
         action: Action<A>,
         mapping: ServiceMapping,
     ) -> anyhow::Result<AsyncActionServer<A::Goal, A::Result, A::Feedback>> {
         let name = self.topic_name(action.name)?;
-        let volatile = crate::qos::reliable(100);
+        let (volatile, status) = action_qos();
         let qos = ActionServerQosPolicies {
             goal_service: volatile.clone(),
             result_service: volatile.clone(),
             cancel_service: volatile.clone(),
             feedback_publisher: volatile,
-            status_publisher: crate::qos::latched(1),
+            status_publisher: status,
             type_hashes: Some(A::TYPE_HASHES),
         };
         let server = self
@@ -305,13 +311,13 @@ impl CellNode {
         mapping: ServiceMapping,
     ) -> anyhow::Result<ActionClient<A::Goal, A::Result, A::Feedback>> {
         let name = self.topic_name(action.name)?;
-        let volatile = crate::qos::reliable(100);
+        let (volatile, status) = action_qos();
         let qos = ActionClientQosPolicies {
             goal_service: volatile.clone(),
             result_service: volatile.clone(),
             cancel_service: volatile.clone(),
             feedback_subscription: volatile,
-            status_subscription: crate::qos::latched(1),
+            status_subscription: status,
         };
         self.node
             .create_action_client(mapping, &name, &A::type_name(), qos)

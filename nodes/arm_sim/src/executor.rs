@@ -137,34 +137,32 @@ impl Executor {
 /// Why the planner stops answering for an order canceled on request (`/orders/cancel`).
 pub const CANCELED: &str = "canceled on request";
 
-impl Execution {
-    /// An order stopped on request after the object in hand: CANCELED, what is in the box stays
-    /// and every placement still goes out.
-    pub fn canceled(mut self) -> Execution {
-        let in_box = self.placements.iter().filter(|p| p.in_box).count();
-        let total = self.placements.len();
-        self.state = OrderStatus::CANCELED;
-        self.reason =
+impl Executor {
+    /// An order stopped on request after the object in hand (its planner answered
+    /// [`CANCELED`]): CANCELED, what is in the box stays and every placement still goes out.
+    pub fn canceled(&self, mut done: Execution) -> Execution {
+        let Some(out) = &done.outcome else {
+            return done;
+        };
+        let max = self.config.place.max_above_rim;
+        done.placements = placements_of(out, Ending::Canceled, max);
+        let in_box = done.placements.iter().filter(|p| p.in_box).count();
+        let total = done.placements.len();
+        done.state = OrderStatus::CANCELED;
+        done.reason =
             format!("{CANCELED}: {in_box} of {total} objects in the box, the rest on the table");
-        for p in self
-            .placements
-            .iter_mut()
-            .filter(|p| p.note.contains(FAILED_BEFORE))
-        {
-            p.note = p
-                .note
-                .replace(FAILED_BEFORE, "not packed, the order was canceled");
-        }
-        self.summary = format!("canceled {}: {}", self.order_id(), self.reason);
-        self
-    }
-
-    fn order_id(&self) -> &str {
-        self.placements.first().map_or("", |p| p.order_id.as_str())
+        done.summary = format!("canceled {}: {}", out.order_id, done.reason);
+        done
     }
 }
 
-const FAILED_BEFORE: &str = "not packed, the order failed before it";
+/// How an order ended, for what its placements say of the objects it did not pack.
+#[derive(Clone, Copy)]
+enum Ending<'a> {
+    Done,
+    Failed(&'a str),
+    Canceled,
+}
 
 pub use placer::pose_msg;
 
@@ -206,24 +204,36 @@ pub fn sim_time(seconds: f64) -> Time {
 
 /// One message per object: packed ones in packing order, then those left on the table.
 pub fn placement_results(out: &EpisodeOutcome, max_above_rim: f64) -> Vec<PlacementResult> {
-    let failed = match &out.outcome {
-        OrderOutcome::Failed(r) => Some(r.as_str()),
-        OrderOutcome::Done => None,
+    let ending = match &out.outcome {
+        OrderOutcome::Failed(r) => Ending::Failed(r),
+        OrderOutcome::Done => Ending::Done,
     };
+    placements_of(out, ending, max_above_rim)
+}
+
+fn placements_of(out: &EpisodeOutcome, ending: Ending, max_above_rim: f64) -> Vec<PlacementResult> {
     out.objects
         .iter()
         .enumerate()
-        .map(|(index, o)| placement_result(&out.order_id, index, o, failed, max_above_rim))
+        .map(|(index, o)| message(&out.order_id, index, o, ending, max_above_rim))
         .collect()
 }
 
-/// The message of object `o`, `index` in the packing order of `order_id` (`failed`: why the
-/// order failed, if it did).
+/// The message of a placed object that has settled, `index` in the packing order of `order_id`.
 pub fn placement_result(
     order_id: &str,
     index: usize,
     o: &ObjectOutcome,
-    failed: Option<&str>,
+    max_above_rim: f64,
+) -> PlacementResult {
+    message(order_id, index, o, Ending::Done, max_above_rim)
+}
+
+fn message(
+    order_id: &str,
+    index: usize,
+    o: &ObjectOutcome,
+    ending: Ending,
     max_above_rim: f64,
 ) -> PlacementResult {
     PlacementResult {
@@ -236,13 +246,13 @@ pub fn placement_result(
         fragile_below: o.fragile_below.iter().map(|f| f.object.clone()).collect(),
         peak_load: o.fragile_below.iter().map(|f| f.peak_load).collect(),
         load_limit: o.fragile_below.iter().map(|f| f.limit).collect(),
-        note: note(o, failed, max_above_rim),
+        note: note(o, ending, max_above_rim),
     }
 }
 
 /// Where the object is, for people: in the box, below the rim or how far above it, turned by a
 /// regrasp, or why it is not in the box.
-fn note(o: &ObjectOutcome, failed: Option<&str>, max_above_rim: f64) -> String {
+fn note(o: &ObjectOutcome, ending: Ending, max_above_rim: f64) -> String {
     let frame = tf_frame_id(&o.object);
     let cm = o.above_rim * 100.0;
     let turned = if o.turned {
@@ -260,12 +270,13 @@ fn note(o: &ObjectOutcome, failed: Option<&str>, max_above_rim: f64) -> String {
             max_above_rim * 100.0
         ),
         (true, false) => format!("frame {frame}: placed, but ended outside the box"),
-        (false, _) => match failed {
-            Some(r) if r.contains(&o.object) => {
+        (false, _) => match ending {
+            Ending::Failed(r) if r.contains(&o.object) => {
                 format!("frame {frame}: not packed, it fit nowhere in the box")
             }
-            Some(_) => format!("frame {frame}: {FAILED_BEFORE}"),
-            None => format!("frame {frame}: not packed"),
+            Ending::Failed(_) => format!("frame {frame}: not packed, the order failed before it"),
+            Ending::Canceled => format!("frame {frame}: not packed, the order was canceled"),
+            Ending::Done => format!("frame {frame}: not packed"),
         },
     }
 }
@@ -333,15 +344,14 @@ mod tests {
                 _ => Err(CANCELED.into()),
             }
         };
-        let out = ex
-            .execute(
-                "c1",
-                &items,
-                &mut stop_after_one,
-                &mut placer(),
-                &mut NoObserver,
-            )
-            .canceled();
+        let done = ex.execute(
+            "c1",
+            &items,
+            &mut stop_after_one,
+            &mut placer(),
+            &mut NoObserver,
+        );
+        let out = ex.canceled(done);
         assert_eq!(asked, 2);
         assert_eq!(out.state, OrderStatus::CANCELED);
         assert!(

@@ -324,7 +324,7 @@ fn run() -> anyhow::Result<()> {
         let mut done =
             executor.execute(&seq.order_id, &seq.objects, &mut planner, placer, &mut live);
         if planner.canceled {
-            done = done.canceled();
+            done = executor.canceled(done);
         }
         for msg in std::mem::take(&mut done.placements) {
             live.send(msg);
@@ -416,8 +416,7 @@ impl Observer for Live<'_> {
     }
 
     fn settled(&mut self, index: usize, object: &ObjectOutcome) {
-        let msg =
-            executor::placement_result(self.order_id, index, object, None, self.max_above_rim);
+        let msg = executor::placement_result(self.order_id, index, object, self.max_above_rim);
         self.send(msg);
     }
 }

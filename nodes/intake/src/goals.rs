@@ -34,7 +34,10 @@ struct Goal<H> {
     total: u32,
     state: u8,
     sequence: Vec<String>,
+    /// In packing order, the last one heard at each index.
     placements: Vec<PlacementResult>,
+    /// The placement heard last.
+    last: PlacementResult,
     /// The final status and when it came.
     ended: Option<(OrderStatus, Instant)>,
 }
@@ -60,6 +63,7 @@ impl<H: Clone> Goals<H> {
             state: OrderStatus::ACCEPTED,
             sequence: Vec::new(),
             placements: Vec::new(),
+            last: PlacementResult::default(),
             ended: None,
         });
     }
@@ -112,9 +116,8 @@ impl<H: Clone> Goals<H> {
             return Vec::new();
         };
         let goal = &mut self.goals[k];
-        // A placement sent again at its index (its object moved since) replaces the first.
-        goal.placements.retain(|p| p.index != placement.index);
-        goal.placements.push(placement.clone());
+        goal.last = placement.clone();
+        placement.clone().replace_in(&mut goal.placements);
         let mut out = Vec::new();
         if goal.ended.is_none() {
             out.push(Progress::Feedback(goal.handle.clone(), goal.feedback()));
@@ -160,8 +163,7 @@ impl<H: Clone> Goals<H> {
     }
 
     fn finish(&mut self, k: usize) -> Progress<H> {
-        let mut goal = self.goals.remove(k);
-        goal.placements.sort_by_key(|p| p.index);
+        let goal = self.goals.remove(k);
         let status = goal.ended.map(|(s, _)| s).unwrap_or_default();
         let end = match status.state {
             OrderStatus::DONE => End::Succeeded,
@@ -189,7 +191,7 @@ impl<H> Goal<H> {
             placed: placed as u32,
             total: self.total,
             current,
-            last: self.placements.last().cloned().unwrap_or_default(),
+            last: self.last.clone(),
         }
     }
 }

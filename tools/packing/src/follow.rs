@@ -62,11 +62,8 @@ impl OrderFollower {
     }
 
     pub fn placement(&mut self, placement: PlacementResult) {
-        // The last one at an index counts: one sent again says its object moved since.
         if placement.order_id == self.id {
-            self.placements.retain(|p| p.index != placement.index);
-            self.placements.push(placement);
-            self.placements.sort_by_key(|p| p.index);
+            placement.replace_in(&mut self.placements);
         }
     }
 
