@@ -5,6 +5,7 @@
 #![allow(clippy::unwrap_used)]
 
 use cell_tests::*;
+use packing_msgs::topics;
 use serde_json::Value;
 
 /// What `rclpy_peer.py COMMAND ARGS...` printed.
@@ -27,7 +28,7 @@ fn cell_for_orders(state: &std::path::Path, arm: &[&str]) -> [NodeProcess; 3] {
 
 /// Every endpoint of the cell's nodes announces a type hash, and it is the one rclpy computes for
 /// the same type (messages, service requests and replies, the `/pack_order` action's services and
-/// topics, ros2-client's own endpoints).
+/// topics on both sides, ros2-client's own endpoints).
 #[test]
 fn rclpy_sees_every_endpoint_with_its_own_type_hash() {
     if !isolated("rclpy_sees_every_endpoint_with_its_own_type_hash") {
@@ -36,7 +37,19 @@ fn rclpy_sees_every_endpoint_with_its_own_type_hash() {
     let state = tempfile::tempdir().unwrap();
     let _cell = cell_for_orders(state.path(), &["placer:=service"]);
     let _placer = NodeProcess::ready("placer", &[]);
-    let graph = peer("graph", &["intake", "planner", "arm_sim", "placer"]);
+    // The other side of the action: a client, as `packing order` makes one.
+    let mut client = test_peer("pack_order_client");
+    let _goals = client
+        .action_client(topics::PACK_ORDER, ros2_client::ServiceMapping::Enhanced)
+        .unwrap();
+    let nodes = [
+        "intake",
+        "planner",
+        "arm_sim",
+        "placer",
+        "pack_order_client",
+    ];
+    let graph = peer("graph", &nodes);
     let own = graph["rclpy"].as_object().unwrap();
     let endpoints = graph["endpoints"].as_array().unwrap();
     let mut compared = 0;
@@ -48,6 +61,19 @@ fn rclpy_sees_every_endpoint_with_its_own_type_hash() {
             compared += 1;
         }
     }
+    let client_side = |kind: &str, ty: &str| {
+        endpoints.iter().any(|e| {
+            e["node"] == "pack_order_client" && e["kind"] == kind && e["type"].as_str() == Some(ty)
+        })
+    };
+    assert!(client_side(
+        "subscription",
+        "packing_msgs::action::dds_::PackOrder_FeedbackMessage_"
+    ));
+    assert!(client_side(
+        "publisher",
+        "packing_msgs::action::dds_::PackOrder_SendGoal_Request_"
+    ));
     for ty in [
         "packing_msgs::msg::dds_::Order_",
         "packing_msgs::msg::dds_::PlacementResult_",

@@ -318,6 +318,7 @@ impl CellNode {
             cancel_service: volatile.clone(),
             feedback_subscription: volatile,
             status_subscription: status,
+            type_hashes: Some(A::TYPE_HASHES),
         };
         self.node
             .create_action_client(mapping, &name, &A::type_name(), qos)
