@@ -52,6 +52,14 @@ pub const OWN: usize = 7;
 pub const POINT: usize = 9;
 
 impl Attributes {
+    /// The attributes of each name's catalog entry (`None` for a name it does not list).
+    pub fn of_names(names: &[String], products: &catalog::Catalog) -> Vec<Option<Attributes>> {
+        names
+            .iter()
+            .map(|nm| products.lookup(nm).map(Attributes::from_spec))
+            .collect()
+    }
+
     pub fn from_spec(spec: &ObjectSpec) -> Attributes {
         Attributes {
             volume: spec.volume(),

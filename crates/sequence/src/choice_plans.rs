@@ -1,5 +1,5 @@
 //! The plans drawn from the choice model ([`crate::choice`]): `choice_sample` (one order drawn),
-//! `choice_mean` (the rest sorted by mean position over [`SAMPLES`] drawn orders),
+//! `choice_mean` (the rest sorted by mean position over [`crate::Sampling::draws`] drawn orders),
 //! `choice_medoid` (the drawn order that agrees most with the others on who comes first) and
 //! `choice_consensus` (the Kemeny order of the smoothed pair counts). All but `choice_sample`
 //! start with the choice model's most likely next object.
@@ -11,9 +11,6 @@
 use crate::model::Model;
 use crate::walker::Walker;
 use std::collections::BTreeMap;
-
-/// Orders drawn by `choice_mean` and `choice_medoid` (the default of [`crate::Sampling::draws`]).
-pub const SAMPLES: u64 = 16;
 
 /// A generator seeded by the planning input, so that plans stay deterministic. `trained` =
 /// objects the model was trained on: objects added after them ([`Model::with_catalog`]) enter
@@ -152,7 +149,7 @@ impl Model {
         walk(&mut wk, pick)
     }
 
-    /// [`SAMPLES`] orders drawn from the choice model, with their step probabilities.
+    /// [`crate::Sampling::draws`] orders drawn from the choice model, with their step probabilities.
     fn samples(
         &self,
         wk: &mut Walker<'_>,
@@ -284,7 +281,7 @@ impl Model {
         (seq, probs)
     }
 
-    /// The drawn order (of [`SAMPLES`]) that agrees most with the others on who comes first:
+    /// The drawn order (of the [`crate::Sampling::draws`]) that agrees most with the others on who comes first:
     /// a real-looking order near the centre of the distribution.
     pub(crate) fn medoid_order(
         &self,

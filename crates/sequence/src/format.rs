@@ -35,9 +35,10 @@
 //!   those weights 0. Attributes themselves are not in the file: a loaded model takes them from
 //!   the built-in catalog, and [`Model::with_catalog`] from the catalog the cell runs with.
 
+use crate::attributes::Attributes;
 use crate::chain::{Catalog, Chain, Pair, START};
 use crate::choice::{ChoiceModel, FEATURES};
-use crate::model::{fallback_order, Model, ObjectStats, TrainParams, TrainingSummary};
+use crate::model::{Model, ObjectStats, TrainParams, TrainingSummary};
 use crate::table::Table;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -74,7 +75,7 @@ pub enum ModelError {
 impl Model {
     /// The default model: `config/model.json`, trained on the shared BoxED scenes, embedded.
     pub fn builtin() -> Model {
-        serde_json::from_str(include_str!("../../../config/model.json"))
+        Self::from_json(include_str!("../../../config/model.json"))
             .expect("config/model.json is a valid model (checked by a unit test)")
     }
 
@@ -89,21 +90,29 @@ impl Model {
                 path: path.to_path_buf(),
                 error,
             },
+            ModelError::Invalid { what, .. } => ModelError::Invalid {
+                path: path.to_path_buf(),
+                what,
+            },
             other => other,
         })
     }
 
     /// Parses a model file's text (errors carry an empty path).
     pub fn from_json(text: &str) -> Result<Model, ModelError> {
-        serde_json::from_str(text).map_err(|error| ModelError::Json {
+        let file: ModelFile = serde_json::from_str(text).map_err(|error| ModelError::Json {
             path: PathBuf::new(),
             error,
+        })?;
+        Model::try_from(file).map_err(|what| ModelError::Invalid {
+            path: PathBuf::new(),
+            what,
         })
     }
 
     /// The model file's text (pretty JSON, one trailing newline).
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self)
+        serde_json::to_string_pretty(&ModelFile::from(self.clone()))
             .expect("a model file has string keys and plain values, so it always serialises")
             + "\n"
     }
@@ -432,23 +441,14 @@ impl TryFrom<ModelFile> for Model {
             })
             .collect();
         choice.key = objects.iter().map(|o| o.mean_position).collect();
-        choice.set_attributes(crate::model::attributes_of(
-            &catalog,
+        choice.set_attributes(Attributes::of_names(
+            &catalog.names,
             &catalog::Catalog::builtin(),
         ));
         choice.refresh();
-        let fallback = fallback_order(&objects);
-        Ok(Model {
-            params: f.params,
-            training: f.training,
-            catalog,
-            objects,
-            pairs: f.pairs,
-            chain,
-            choice,
-            fallback,
-            sampling: crate::model::Sampling::default(),
-        })
+        Ok(Model::assemble(
+            f.params, f.training, catalog, objects, f.pairs, chain, choice,
+        ))
     }
 }
 

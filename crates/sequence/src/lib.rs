@@ -16,11 +16,10 @@
 //!   the choice model are in the private module `choice_plans`, which walks the private
 //!   `walker` (the choice model's distribution in O(objects left) per step).
 //! - [`format`](mod@format): the versioned JSON model file ([`Model::load`], [`Model::save`]).
-//! - [`eval`]: cross-validation by participant, metrics, the human-likeness two-sample test.
-//! - [`optim`]: the L-BFGS minimiser of the two-sample test's logistic regression.
-//! - [`svg`]: the chain as a picture.
-//! - [`synth`]: synthetic catalogs for scale tests.
 //! - [`table`]: the choice model's tables, dense while small, sparse (cells seen) when large.
+//!
+//! How well the models do against people (evaluation, the two-sample test, pictures, the bench)
+//! is the crate `sequence_research`, which depends on this one; the planner links only this.
 //!
 //! The planner node calls [`Model::builtin`] or [`Model::load`], then [`Model::plan_with`] (or
 //! [`Model::plan`] with a method name).
@@ -31,14 +30,10 @@ pub mod careful;
 pub mod chain;
 pub mod choice;
 mod choice_plans;
-pub mod eval;
 pub mod format;
 pub mod method;
 pub mod model;
-pub mod optim;
 pub mod plan;
-pub mod svg;
-pub mod synth;
 pub mod table;
 mod walker;
 

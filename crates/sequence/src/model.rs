@@ -60,12 +60,8 @@ pub struct ObjectStats {
     pub mean_position: f64,
 }
 
-/// Everything `train` learned. (De)serialises as the model file ([`crate::format`]).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(
-    try_from = "crate::format::ModelFile",
-    into = "crate::format::ModelFile"
-)]
+/// Everything `train` learned. Read and written as the model file by [`crate::format`].
+#[derive(Debug, Clone, PartialEq)]
 pub struct Model {
     pub params: TrainParams,
     pub training: TrainingSummary,
@@ -93,12 +89,17 @@ pub struct Sampling {
     pub draws: usize,
 }
 
+impl Sampling {
+    /// Orders drawn by `choice_mean` and `choice_medoid` by default (the planner's).
+    pub const DRAWS: usize = 16;
+}
+
 impl Default for Sampling {
     fn default() -> Self {
         Sampling {
             seed: 0,
             temperature: 1.0,
-            draws: crate::choice_plans::SAMPLES as usize,
+            draws: Sampling::DRAWS,
         }
     }
 }
@@ -192,7 +193,7 @@ pub fn train_with_catalog(
         &seqs,
         n,
         &key,
-        attributes_of(&catalog, products),
+        Attributes::of_names(&catalog.names, products),
         &params.choice,
     );
     let participants: BTreeSet<&str> = sequences.iter().map(|d| d.participant.as_str()).collect();
@@ -202,33 +203,35 @@ pub fn train_with_catalog(
         participants: participants.len(),
         items: seqs.iter().map(Vec::len).sum(),
     };
-    let fallback = fallback_order(&stats);
-    Model {
-        params: *params,
-        training,
-        catalog,
-        objects: stats,
-        pairs,
-        chain,
-        choice,
-        fallback,
-        sampling: Sampling::default(),
-    }
-}
-
-/// Each object's attributes from the catalog entry of that name (`None` if it has none).
-pub(crate) fn attributes_of(
-    names: &Catalog,
-    products: &catalog::Catalog,
-) -> Vec<Option<Attributes>> {
-    names
-        .names
-        .iter()
-        .map(|nm| products.lookup(nm).map(Attributes::from_spec))
-        .collect()
+    Model::assemble(*params, training, catalog, stats, pairs, chain, choice)
 }
 
 impl Model {
+    /// A model of what was learned (by [`train`], or read from a model file): plans fall back
+    /// on the objects by mean position, and draw as the planner does.
+    pub(crate) fn assemble(
+        params: TrainParams,
+        training: TrainingSummary,
+        catalog: Catalog,
+        objects: Vec<ObjectStats>,
+        pairs: Vec<Pair>,
+        chain: Chain,
+        choice: ChoiceModel,
+    ) -> Model {
+        let fallback = fallback_order(&objects);
+        Model {
+            params,
+            training,
+            catalog,
+            objects,
+            pairs,
+            chain,
+            choice,
+            fallback,
+            sampling: Sampling::default(),
+        }
+    }
+
     /// Takes the attributes of the objects it knows from `products` (the catalog the cell
     /// runs with), and adds every product it never saw in training, planned from its
     /// attributes: its count-table behaviour is borrowed from the known objects it resembles
@@ -237,7 +240,8 @@ impl Model {
     /// model plans; it is not meant to be saved (the borrowed tables are not in the file).
     pub fn with_catalog(&self, products: &catalog::Catalog) -> Model {
         let mut m = self.clone();
-        m.choice.set_attributes(attributes_of(&m.catalog, products));
+        m.choice
+            .set_attributes(Attributes::of_names(&m.catalog.names, products));
         let unseen: Vec<&catalog::ObjectSpec> = products
             .objects
             .iter()
@@ -276,7 +280,7 @@ impl Model {
 
 /// Object indices by mean position in training, then name: the `frequency` order and the
 /// search fallback.
-pub(crate) fn fallback_order(stats: &[ObjectStats]) -> Vec<usize> {
+fn fallback_order(stats: &[ObjectStats]) -> Vec<usize> {
     let mut f: Vec<usize> = (0..stats.len()).collect();
     f.sort_by(|&a, &b| {
         stats[a]

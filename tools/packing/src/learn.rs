@@ -3,7 +3,8 @@
 
 use anyhow::{bail, Context, Result};
 use boxed::{dataset, Demonstration};
-use sequence::{eval, svg, Model, TrainParams};
+use sequence::{Model, TrainParams};
+use sequence_research::{eval, svg};
 use std::path::{Path, PathBuf};
 
 /// The dataset folder: `--dataset`, else [`dataset::default_dir`].

@@ -8,7 +8,7 @@ from the held-out people themselves (an oracle no model has). beta -> infinity i
 (Kemeny) order; beta ~ 1 draws orders as varied as people. Prints tau and c2st per beta.
 
     python3 -m venv .venv && .venv/bin/pip install numpy
-    .venv/bin/python crates/sequence/docs/frontier.py [train|oracle] [beta ...]
+    .venv/bin/python crates/sequence_research/docs/frontier.py [train|oracle] [beta ...]
 
 Dataset: BOXED_DATASET or ../shared/boxed/Dataset (beside the project). Participants are split
 round-robin into 5 folds (not the Rust evaluator's split); tau and c2st are defined as there.

@@ -24,11 +24,11 @@
 //!   method's orders of the same scenes, cross-validated by participant with the same folds; its
 //!   held-out accuracy (0.5 = indistinguishable from people).
 
-use crate::method::Method;
-use crate::model::{train, Model, TrainParams};
 use boxed::Demonstration;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
+use sequence::Method;
+use sequence::{train, Model, TrainParams};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
@@ -607,7 +607,7 @@ pub fn frontier(demos: &[Demonstration], cfg: &EvalConfig) -> Vec<FrontierPoint>
             let fake: Vec<Vec<String>> = (0..demos.len())
                 .map(|i| {
                     let mut m = models[fold[i]].clone();
-                    m.sampling = crate::model::Sampling {
+                    m.sampling = sequence::Sampling {
                         seed,
                         temperature,
                         draws,
@@ -853,7 +853,7 @@ pub fn unseen(
     let mut cases = 0;
     for f in 0..k {
         let train_set = training_part(demos, &fold, f);
-        let known = crate::model::train_with_catalog(&train_set, &cfg.params, products);
+        let known = sequence::train_with_catalog(&train_set, &cfg.params, products);
         for &x in &objects {
             let scenes: Vec<&Demonstration> = demos
                 .iter()
@@ -873,7 +873,7 @@ pub fn unseen(
                 })
                 .filter(|d| !d.objects.is_empty())
                 .collect();
-            let appended = crate::model::train_with_catalog(&without, &cfg.params, products);
+            let appended = sequence::train_with_catalog(&without, &cfg.params, products);
             let attributes = appended.with_catalog(products);
             let e = per.entry(x.to_string()).or_default();
             for (r, model) in [&known, &attributes, &appended].into_iter().enumerate() {

@@ -1,7 +1,7 @@
 //! A small L-BFGS minimiser (two-loop recursion, backtracking Armijo line search) for smooth,
 //! convex, regularised losses: it fits the logistic regression of the human-likeness two-sample
 //! test in [`crate::eval`] (one weight per object pair, so hundreds of parameters). The choice
-//! model's 31 weights are fitted by Newton's method in [`crate::choice`] instead. A few hundred
+//! model's 31 weights are fitted by Newton's method in [`sequence::choice`] instead. A few hundred
 //! parameters and milliseconds per fit do not justify a numerics stack; this is ~80 lines and
 //! deterministic.
 

@@ -7,8 +7,8 @@
 //! predecessors in the rows above (fewer crossings), then by mean position. Arrows below
 //! `min_prob` are left out; self-loops are drawn as a small loop beside the node.
 
-use crate::chain::START;
-use crate::model::Model;
+use sequence::chain::START;
+use sequence::Model;
 use std::fmt::Write;
 
 #[derive(Debug, Clone, Copy)]

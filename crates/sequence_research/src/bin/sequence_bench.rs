@@ -1,7 +1,7 @@
 //! Benchmarks of the sequence library (run with `--release`): dataset loading, training,
 //! planning one 24-object order, and planning at synthetic catalog scale with peak memory.
 //!
-//! `cargo run --release -p sequence --bin sequence_bench [-- --dataset DIR] [--only PARTS]`
+//! `cargo run --release -p sequence_research --bin sequence_bench [-- --dataset DIR] [--only PARTS]`
 //!
 //! `--only` runs some parts, comma-separated: `dataset` (loading and training on BoxED),
 //! `orders` (one 24-object order by every method), `medoid` (the default method at catalog
@@ -9,7 +9,8 @@
 //! methods at catalog scale). Default: all.
 
 use boxed::dataset;
-use sequence::{synth, train, Method, Model, TrainParams};
+use sequence::{train, Method, Model, TrainParams};
+use sequence_research::synth;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
 use std::process::ExitCode;
