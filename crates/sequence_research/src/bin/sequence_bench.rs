@@ -219,14 +219,7 @@ fn medoid_at_scale() {
     let weights = Model::builtin().choice.weights;
     for &(objects, order) in &[(100, 25), (100, 100), (1000, 25), (1000, 100)] {
         let demos = synth::demonstrations(objects, 2000, order, 8, 7);
-        let params = TrainParams {
-            support_threshold: 0.005,
-            choice: sequence::ChoiceParams {
-                max_iter: 0,
-                ..Default::default()
-            },
-            ..Default::default()
-        };
+        let params = counted_only();
         let mut m = train(&demos, &params);
         let seqs: Vec<Vec<usize>> = demos
             .iter()
@@ -323,14 +316,7 @@ fn chain_at_scale() {
         (10000, 100),
     ] {
         let demos = synth::demonstrations(objects, 2000, order, 8, 7);
-        let params = TrainParams {
-            support_threshold: 0.005,
-            choice: sequence::ChoiceParams {
-                max_iter: 0,
-                ..Default::default()
-            },
-            ..Default::default()
-        };
+        let params = counted_only();
         let s = Instant::now();
         let m = train(&demos, &params);
         let train_ms = s.elapsed().as_secs_f64() * 1e3;
@@ -362,4 +348,16 @@ fn chain_at_scale() {
         "(peak MB = heap allocated while planning, beyond the model itself; dense10 MB = what"
     );
     println!(" precomputing 10 transition levels for every state would take)");
+}
+
+/// Training at catalog scale: the chain and the choice model's counts, its weights not fitted.
+fn counted_only() -> TrainParams {
+    TrainParams {
+        support_threshold: 0.005,
+        choice: sequence::ChoiceParams {
+            max_iter: 0,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
 }
