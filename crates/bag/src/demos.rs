@@ -10,6 +10,7 @@
 use crate::cdr::from_cdr;
 use crate::reader::{find_bags, read_bag};
 use anyhow::{bail, Context as _, Result};
+use boxed::dataset::from_box_centre;
 use boxed::Demonstration;
 use packing_msgs::msg::{DemoEvent, DemoScene};
 use std::collections::{BTreeMap, HashSet};
@@ -52,6 +53,14 @@ pub fn demonstrations_from_bags(dir: &Path) -> Result<Vec<Demonstration>> {
                             participant: scene.participant,
                             scene: scene.scene_id,
                             objects: Vec::new(),
+                            table: scene
+                                .objects
+                                .iter()
+                                .map(|o| {
+                                    let p = &o.pose.position;
+                                    (o.name.clone(), from_box_centre([p.x, p.y, p.z]))
+                                })
+                                .collect(),
                         },
                         seen: HashSet::new(),
                     });

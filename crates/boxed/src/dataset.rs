@@ -216,6 +216,10 @@ pub struct Demonstration {
     pub scene: String,
     /// Canonical object names in packing order, copies repeated.
     pub objects: Vec<String>,
+    /// Where each object lay on the table before packing began: canonical name and horizontal
+    /// (x, y) position in metres from the box's centre (REP 103 axes); empty when not known.
+    #[serde(default)]
+    pub table: Vec<(String, [f64; 2])>,
 }
 
 /// What to read besides the placements and the initial objects.
@@ -252,8 +256,27 @@ impl Scene {
             participant: format!("p{}", self.participant),
             scene: self.key(),
             objects: self.order(),
+            table: self.table(),
         }
     }
+
+    /// The initial objects' horizontal positions from the box's centre ([`Demonstration::table`]).
+    pub fn table(&self) -> Vec<(String, [f64; 2])> {
+        self.initial_objects
+            .iter()
+            .map(|o| {
+                let world = crate::frame::apply(&crate::frame::C, o.pose.translation);
+                (o.name.clone(), from_box_centre(world))
+            })
+            .collect()
+    }
+}
+
+/// A world position (REP 103, the rig's world as `frame::Rigid::from_unity` gives it) as the
+/// horizontal offset from the box's centre, as [`Demonstration::table`] has it.
+pub fn from_box_centre(world: [f64; 3]) -> [f64; 2] {
+    let centre = crate::frame::apply(&crate::frame::C, BOX_INNER.floor_centre);
+    [world[0] - centre[0], world[1] - centre[1]]
 }
 
 /// Splits a BoxED id (`004 sugar box(Clone)-8620`, `058 golf ball-23680`) into the canonical name

@@ -54,6 +54,7 @@
 
 use crate::attributes::{distance2, Attributes, Scale, OWN, POINT};
 use crate::beam::{Ctx, Stepper};
+use crate::layout::Layout;
 use crate::table::Table;
 use serde::{Deserialize, Serialize};
 
@@ -91,7 +92,7 @@ impl Default for ChoiceParams {
 }
 
 /// Feature names, in weight order.
-pub const FEATURES: [&str; 31] = [
+pub const FEATURES: [&str; 35] = [
     "pair_mean",
     "pair_sum",
     "pair_done",
@@ -123,9 +124,16 @@ pub const FEATURES: [&str; 31] = [
     "a_crushes_left",
     "a_crushes_packed",
     "a_like_last",
+    "l_box_rank",
+    "l_box_ratio",
+    "l_hand_rank",
+    "l_hand_ratio",
 ];
 /// Where the attribute features begin in [`FEATURES`].
 pub const ATTRIBUTE_FEATURES: usize = 18;
+/// Where the layout features ([`crate::layout::LAYOUT_FEATURES`]) begin in [`FEATURES`].
+pub const LAYOUT_AT: usize = 31;
+const _: () = assert!(LAYOUT_AT + crate::layout::L == FEATURES.len());
 pub const D: usize = FEATURES.len();
 
 /// Count tables over a catalog of `n` objects (object `i` = chain state `i + 1`) and the fitted
@@ -156,7 +164,11 @@ pub struct ChoiceModel {
     /// ... right after state s in the first (h = 0) or second (h = 1) half of the order
     /// (`rate_last_pos[h * (n + 1) + s][o]`).
     pub rate_last_pos: Table<[u32; 2]>,
+    /// The weights of orders whose layout is not known (the layout features' are 0) ...
     pub weights: [f64; D],
+    /// ... and of orders whose layout is known, when the model was trained on layouts
+    /// (fitted on their own, so that an order without one plans as if layouts did not exist).
+    pub layout_weights: Option<[f64; D]>,
     /// Mean position of each object in training (orders `rank`).
     pub key: Vec<f64>,
     /// Each object's catalog attributes (`None`: not in the catalog; attribute features 0).
@@ -224,6 +236,8 @@ struct StepView<'a> {
     ranks: &'a [f64],
     /// Distinct objects packed.
     packed: &'a [usize],
+    /// The layout features of each alternative, when the order's layout is known.
+    layout: Option<&'a [[f64; crate::layout::L]]>,
 }
 
 /// What the attribute features of one step compare with ([`ChoiceModel::step_attributes`]).
@@ -289,6 +303,7 @@ impl ChoiceModel {
             rate_last: Table::new(n + 1, n, [0; 2]),
             rate_last_pos: Table::new(2 * (n + 1), n, [0; 2]),
             weights: [0.0; D],
+            layout_weights: None,
             key: vec![0.5; n],
             attrs: vec![None; n],
             scale: Scale::default(),
@@ -610,8 +625,15 @@ impl ChoiceModel {
                 0.0,
                 0.0,
                 0.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
             ];
             let mut f = f;
+            if let Some(l) = v.layout {
+                f[LAYOUT_AT..].copy_from_slice(&l[i]);
+            }
             if let Some(a) = &self.attrs[o] {
                 let last = v
                     .last
@@ -808,6 +830,7 @@ impl ChoiceModel {
         let c = &self.cache;
         let mut e = ChoiceModel::zeros(m, &self.params);
         e.weights = self.weights;
+        e.layout_weights = self.layout_weights;
         e.key = per_object(&self.key, 1);
         let mut attrs = self.attrs.clone();
         attrs.extend(unseen.iter().map(|&a| Some(a)));
@@ -881,6 +904,14 @@ impl ChoiceModel {
         let mut rk = Vec::with_capacity(alts.len());
         ranks(&alts, &self.key, &mut rk);
         let packed: Vec<usize> = (0..self.n).filter(|&j| ctx.packed(j) > 0).collect();
+        let mut lf = Vec::new();
+        if let Some(layout) = ctx.layout {
+            let hand = ctx.last.checked_sub(1).and_then(|l| {
+                let left = ctx.remaining.get(l).copied().unwrap_or(0);
+                layout.taken_last(l, left)
+            });
+            layout.features(&alts, hand, &mut lf);
+        }
         let v = StepView {
             last: ctx.last,
             last2: ctx.last2,
@@ -888,12 +919,16 @@ impl ChoiceModel {
             alts: &alts,
             ranks: &rk,
             packed: &packed,
+            layout: ctx.layout.map(|_| lf.as_slice()),
         };
         let mut fs = Vec::with_capacity(alts.len());
         self.features(&v, &mut fs);
         let mut us: Vec<f64> = fs
             .iter()
-            .map(|f| f.iter().zip(&self.weights).map(|(a, b)| a * b).sum())
+            .map(|f| {
+                let w = self.weights_for(ctx.layout.is_some());
+                f.iter().zip(w).map(|(a, b)| a * b).sum()
+            })
             .collect();
         softmax(&mut us);
         out.extend(alts.iter().zip(&us).map(|(a, &p)| (a.0, p)));
@@ -923,6 +958,7 @@ impl ChoiceModel {
     /// mean position per object.
     pub fn fit(
         sequences: &[Vec<usize>],
+        layouts: &[Option<Layout>],
         n: usize,
         key: &[f64],
         attrs: Vec<Option<Attributes>>,
@@ -947,7 +983,9 @@ impl ChoiceModel {
         let mut alts = Vec::new();
         let mut rk = Vec::new();
         let mut packed = Vec::new();
-        for whole in sequences {
+        let mut lf = Vec::new();
+        let with_layout = layouts.iter().any(Option::is_some);
+        for (w, whole) in sequences.iter().enumerate() {
             m.count(whole, -1);
             let (q, rate) = m.shares();
             let mut objects = whole.clone();
@@ -962,8 +1000,10 @@ impl ChoiceModel {
             for &o in &seq {
                 counts[o] += 1;
             }
+            let layout = layouts.get(w).and_then(Option::as_ref);
+            let layout = layout.map(|l| l.restricted(&objects));
             packed.clear();
-            let (mut last, mut last2) = (0, 0);
+            let (mut last, mut last2): (usize, usize) = (0, 0);
             for (t, &o) in seq.iter().enumerate() {
                 alts.clear();
                 alts.extend(
@@ -975,6 +1015,10 @@ impl ChoiceModel {
                 );
                 if alts.len() >= 2 {
                     ranks(&alts, &part.key, &mut rk);
+                    if let Some(l) = &layout {
+                        let hand = last.checked_sub(1).and_then(|j| l.taken_last(j, counts[j]));
+                        l.features(&alts, hand, &mut lf);
+                    }
                     let v = StepView {
                         last,
                         last2,
@@ -982,6 +1026,7 @@ impl ChoiceModel {
                         alts: &alts,
                         ranks: &rk,
                         packed: &packed,
+                        layout: layout.as_ref().map(|_| lf.as_slice()),
                     };
                     let start = feats.len();
                     part.features(&v, &mut feats);
@@ -999,8 +1044,22 @@ impl ChoiceModel {
         }
         m.refresh();
         steps.push((feats.len(), 0));
+        if with_layout {
+            m.layout_weights = Some(newton(&feats, &steps, params.l2, params.max_iter));
+            for f in &mut feats {
+                f[LAYOUT_AT..].fill(0.0);
+            }
+        }
         m.weights = newton(&feats, &steps, params.l2, params.max_iter);
         m
+    }
+
+    /// The weights of an order with (`true`) or without a known layout.
+    pub fn weights_for(&self, laid_out: bool) -> &[f64; D] {
+        match (laid_out, &self.layout_weights) {
+            (true, Some(w)) => w,
+            _ => &self.weights,
+        }
     }
 }
 
@@ -1146,6 +1205,22 @@ impl Stepper for &ChoiceModel {
     }
 }
 
+/// The choice model stepping through an order whose layout is known.
+pub struct LaidOut<'a> {
+    pub model: &'a ChoiceModel,
+    pub layout: Option<&'a Layout>,
+}
+
+impl Stepper for LaidOut<'_> {
+    fn step(&mut self, ctx: &Ctx, out: &mut Vec<(usize, f64)>) {
+        let ctx = Ctx {
+            layout: self.layout,
+            ..*ctx
+        };
+        self.model.distribution(&ctx, out);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1211,6 +1286,7 @@ mod tests {
         seqs.push(vec![3, 0, 1]);
         let m = ChoiceModel::fit(
             &seqs,
+            &[],
             4,
             &[0.2, 0.5, 0.8, 0.1],
             vec![None; 4],
@@ -1233,6 +1309,7 @@ mod tests {
             .collect();
         let m = ChoiceModel::fit(
             &seqs,
+            &[],
             3,
             &[0.5, 1.0, 0.0],
             vec![None; 3],
@@ -1248,6 +1325,7 @@ mod tests {
             remaining: &rem,
             start_remaining: &[],
             start_packed: &[],
+            layout: None,
         };
         m.distribution(&ctx, &mut out);
         assert!((out.iter().map(|e| e.1).sum::<f64>() - 1.0).abs() < 1e-12);
@@ -1261,6 +1339,7 @@ mod tests {
             remaining: &rem,
             start_remaining: &[],
             start_packed: &[],
+            layout: None,
         };
         m.distribution(&ctx, &mut out);
         assert!(out[0].1 > 0.8, "{out:?}");

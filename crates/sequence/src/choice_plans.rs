@@ -8,6 +8,7 @@
 //! `placed` and `remaining` always give the same plan. Every plan carries the choice model's
 //! probability of each of its steps, also when it was made by sorting.
 
+use crate::layout::Layout;
 use crate::model::Model;
 use crate::walker::Walker;
 use std::collections::BTreeMap;
@@ -111,11 +112,13 @@ impl Model {
         &self,
         history: &[usize],
         counts: &[u32],
+        layout: Option<&Layout>,
         rng: &mut rand::rngs::StdRng,
     ) -> (Vec<usize>, Vec<f64>) {
         let t = self.sampling.temperature;
         let mut tempered = Vec::new();
-        self.walk_choice(history, counts, |dist| {
+        let mut wk = self.choice.walker(history, counts, layout);
+        walk(&mut wk, |dist| {
             Some(if t == 1.0 {
                 draw(dist, rng)
             } else {
@@ -135,18 +138,6 @@ impl Model {
         });
         probs.resize(seq.len(), 0.0);
         probs
-    }
-
-    /// Walks the choice model from `history`: at each step `pick` chooses an index into the
-    /// distribution over what is left (None stops). Returns the objects and their probabilities.
-    fn walk_choice(
-        &self,
-        history: &[usize],
-        counts: &[u32],
-        pick: impl FnMut(&[(usize, f64)]) -> Option<usize>,
-    ) -> (Vec<usize>, Vec<f64>) {
-        let mut wk = self.choice.walker(history, counts);
-        walk(&mut wk, pick)
     }
 
     /// [`crate::Sampling::draws`] orders drawn from the choice model, with their step probabilities.
@@ -206,9 +197,10 @@ impl Model {
         &self,
         history: &[usize],
         counts: &[u32],
+        layout: Option<&Layout>,
         rest: RestPlan,
     ) -> (Vec<usize>, Vec<f64>) {
-        let mut wk = self.choice.walker(history, counts);
+        let mut wk = self.choice.walker(history, counts, layout);
         if counts.iter().filter(|&&c| c > 0).count() >= 2 {
             let mut d = Vec::new();
             wk.distribution(&mut d);

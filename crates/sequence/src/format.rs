@@ -2,10 +2,10 @@
 //! (checked: names must be states, tables must fit) and writing, and the migration of older
 //! versions.
 //!
-//! # Format (`format: "packing-sequence-model"`, `version: 4`)
+//! # Format (`format: "packing-sequence-model"`, `version: 5`)
 //! ```text
 //! {
-//!   "format": "packing-sequence-model", "version": 4,
+//!   "format": "packing-sequence-model", "version": 5,
 //!   "params":   { support_threshold, beam_width, chunk, max_levels, choice: {pair_prior,
 //!                 next_prior, pos_prior, rate_prior, bins, l2, max_iter} },
 //!   "training": { source, sequences, participants, items },
@@ -13,6 +13,7 @@
 //!   "objects":  [{ name, sequences, items, mean_position }],   // per object, sorted by name
 //!   "pairs":    [{ from, to, count, support, probability }],   // the kept chain transitions
 //!   "choice":   { weights: { <feature>: w },                   // see choice::FEATURES
+//!                 layout_weights: { <feature>: w },            // optional: orders with a layout
 //!                 precedes, next, next2: [{ from, to, count }],
 //!                 positions: [{ name, bins }], rate_pos: [{ name, bins: [[available, chosen]] }],
 //!                 rate_packed, rate_left, rate_last: [{ from, to, available, chosen }],
@@ -34,6 +35,8 @@
 //! - Version 4 added the attribute features ([`v4_weights`]); an older file is upgraded with
 //!   those weights 0. Attributes themselves are not in the file: a loaded model takes them from
 //!   the built-in catalog, and [`Model::with_catalog`] from the catalog the cell runs with.
+//! - Version 5 added the layout features ([`v5_weights`]); an older file is upgraded with those
+//!   weights 0, and plans as it did with or without a layout.
 
 use crate::attributes::Attributes;
 use crate::chain::{Catalog, Chain, Pair, START};
@@ -46,13 +49,18 @@ use std::path::{Path, PathBuf};
 
 pub const FORMAT: &str = "packing-sequence-model";
 /// The version written; every version from 2 up to it is read.
-pub const VERSION: u32 = 4;
+pub const VERSION: u32 = 5;
 /// The choice-model weights that version 3 added (0 in an upgraded version-2 file).
 pub const V3_WEIGHTS: [&str; 3] = ["rate_last_pos", "pair_min", "rate_left_max"];
-/// Version 4 added the attribute features: every weight from `a_volume` on (0 in an upgraded
-/// file, which is then exactly the older model).
+/// Version 4 added the attribute features: the weights from `a_volume` to `a_like_last` (0 in
+/// an upgraded file, which is then exactly the older model).
 pub fn v4_weights() -> &'static [&'static str] {
-    &FEATURES[crate::choice::ATTRIBUTE_FEATURES..]
+    &FEATURES[crate::choice::ATTRIBUTE_FEATURES..crate::choice::LAYOUT_AT]
+}
+/// Version 5 added the layout features ([`crate::layout::LAYOUT_FEATURES`]; 0 in an upgraded
+/// file).
+pub fn v5_weights() -> &'static [&'static str] {
+    &FEATURES[crate::choice::LAYOUT_AT..]
 }
 
 /// A model file that cannot be read or written, or is not a model.
@@ -141,8 +149,11 @@ pub(crate) struct ModelFile {
 
 #[derive(Serialize, Deserialize)]
 struct ChoiceFile {
-    /// One weight per feature (see `choice::FEATURES`).
+    /// One weight per feature (see `choice::FEATURES`) ...
     weights: BTreeMap<String, f64>,
+    /// ... and for orders with a known layout, when trained on layouts (version 5).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    layout_weights: Option<BTreeMap<String, f64>>,
     /// Orders in which `from`'s first copy precedes `to`'s (non-zero counts only).
     precedes: Vec<Count>,
     /// Transitions `from -> to` (`from` may be `start`).
@@ -237,12 +248,16 @@ impl From<Model> for ModelFile {
                     })
                     .collect()
             };
-        let choice = ChoiceFile {
-            weights: FEATURES
+        let named = |w: [f64; crate::choice::D]| -> BTreeMap<String, f64> {
+            FEATURES
                 .iter()
-                .zip(c.weights)
+                .zip(w)
                 .map(|(k, v)| (k.to_string(), round(v)))
-                .collect(),
+                .collect()
+        };
+        let choice = ChoiceFile {
+            weights: named(c.weights),
+            layout_weights: c.layout_weights.map(named),
             precedes: table(&c.prec, &|r| m.catalog.names[r].clone()),
             next: table(&c.next, &state_name),
             next2: table(&c.next2, &state_name),
@@ -347,12 +362,9 @@ impl TryFrom<ModelFile> for Model {
         let chain = Chain::from_weights(n + 1, &weights);
         let mut choice = ChoiceModel::zeros(n, &f.params.choice);
         let bins = f.params.choice.bins.max(1);
-        for (i, k) in FEATURES.iter().enumerate() {
-            choice.weights[i] = *f
-                .choice
-                .weights
-                .get(*k)
-                .ok_or_else(|| format!("choice.weights: no weight for {k:?}"))?;
+        choice.weights = weights_of(&f.choice.weights, "choice.weights")?;
+        if let Some(w) = &f.choice.layout_weights {
+            choice.layout_weights = Some(weights_of(w, "choice.layout_weights")?);
         }
         for c in &f.choice.precedes {
             let a = object(&c.from, "choice.precedes")?;
@@ -452,6 +464,20 @@ impl TryFrom<ModelFile> for Model {
     }
 }
 
+/// One weight per feature, from the file's map of them (`what` names it in an error).
+fn weights_of(
+    named: &BTreeMap<String, f64>,
+    what: &str,
+) -> Result<[f64; crate::choice::D], String> {
+    let mut w = [0.0; crate::choice::D];
+    for (i, k) in FEATURES.iter().enumerate() {
+        w[i] = *named
+            .get(*k)
+            .ok_or_else(|| format!("{what}: no weight for {k:?}"))?;
+    }
+    Ok(w)
+}
+
 /// Brings a file of an older version up to [`VERSION`] (see the module doc).
 fn upgrade(mut f: ModelFile) -> ModelFile {
     if f.version < 3 {
@@ -466,6 +492,12 @@ fn upgrade(mut f: ModelFile) -> ModelFile {
             f.choice.weights.entry(k.to_string()).or_insert(0.0);
         }
         f.version = 4;
+    }
+    if f.version < 5 {
+        for k in v5_weights() {
+            f.choice.weights.entry(k.to_string()).or_insert(0.0);
+        }
+        f.version = 5;
     }
     f
 }
@@ -537,7 +569,7 @@ mod tests {
         let text = toy().to_json();
         let e = Model::from_json(&text.replace(FORMAT, "other")).unwrap_err();
         assert!(e.to_string().contains("format"), "{e}");
-        let e = Model::from_json(&text.replace("\"version\": 4", "\"version\": 99")).unwrap_err();
+        let e = Model::from_json(&text.replace("\"version\": 5", "\"version\": 99")).unwrap_err();
         assert!(e.to_string().contains("newer"), "{e}");
         let e =
             Model::from_json(&text.replacen("\"to\": \"can\"", "\"to\": \"pear\"", 1)).unwrap_err();

@@ -8,6 +8,7 @@
 //! - [`attributes`]: what an object is (catalog size, mass, shape, fragility) as features, and
 //!   the similarity that lets an object no demonstration showed be planned from them.
 //! - [`beam`]: the modified beam search (greedy, Beam-N, Beam-3) over any step model.
+//! - [`layout`]: where an order's objects lie on the table, and the layout features.
 //! - [`careful`]: a plan with each fragile object after whatever would crush it.
 //! - [`choice`]: the better model, a regularised conditional-logit choice model.
 //! - [`model`]: [`Model`] (everything trained) and [`train`].
@@ -31,6 +32,7 @@ pub mod chain;
 pub mod choice;
 mod choice_plans;
 pub mod format;
+pub mod layout;
 pub mod method;
 pub mod model;
 pub mod plan;

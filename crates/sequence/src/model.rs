@@ -9,6 +9,7 @@
 use crate::attributes::Attributes;
 use crate::chain::{count_pairs, Catalog, Chain, Pair, START};
 use crate::choice::{ChoiceModel, ChoiceParams};
+use crate::layout::Layout;
 use boxed::Demonstration;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
@@ -189,8 +190,13 @@ pub fn train_with_catalog(
         st.mean_position /= st.items.max(1) as f64;
     }
     let key: Vec<f64> = stats.iter().map(|s| s.mean_position).collect();
+    let layouts: Vec<Option<Layout>> = sequences
+        .iter()
+        .map(|d| Layout::of_table(&catalog, &d.table))
+        .collect();
     let choice = ChoiceModel::fit(
         &seqs,
+        &layouts,
         n,
         &key,
         Attributes::of_names(&catalog.names, products),
@@ -301,6 +307,7 @@ pub(crate) mod tests {
             participant: p.into(),
             scene: format!("{p}_s1"),
             objects: objs.iter().map(|s| s.to_string()).collect(),
+            table: Vec::new(),
         }
     }
 

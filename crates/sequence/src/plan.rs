@@ -11,7 +11,9 @@
 
 use crate::beam::{self, Ctx, Search, Stepper};
 use crate::chain::{Chain, LevelScratch, START};
+use crate::choice::LaidOut;
 use crate::choice_plans::seeded;
+use crate::layout::{Layout, OnTable};
 use crate::method::{Method, UnknownMethod};
 use crate::model::Model;
 use serde::{Deserialize, Serialize};
@@ -77,8 +79,22 @@ impl Model {
 
     /// [`Model::plan`] with a parsed method.
     pub fn plan_with(&self, method: Method, placed: &[String], remaining: &[String]) -> Plan {
+        self.plan_on(method, placed, remaining, &[])
+    }
+
+    /// [`Model::plan_with`] on a known table: where the order's objects lie, as (name,
+    /// horizontal position from the box's centre), one per copy, placed or not
+    /// ([`crate::layout`]). An empty table plans as [`Model::plan_with`] does, bit for bit.
+    pub fn plan_on(
+        &self,
+        method: Method,
+        placed: &[String],
+        remaining: &[String],
+        table: &[OnTable],
+    ) -> Plan {
         let (history, counts, unknown) = self.encode(placed, remaining);
-        let (idx, mut scores) = self.plan_indices(method, &history, &counts);
+        let layout = Layout::of_table(&self.catalog, table);
+        let (idx, mut scores) = self.plan_indices(method, &history, &counts, layout.as_ref());
         let mut objects: Vec<String> = idx.iter().map(|&i| self.catalog.names[i].clone()).collect();
         for u in unknown {
             objects.push(u);
@@ -94,6 +110,7 @@ impl Model {
         method: Method,
         history: &[usize],
         counts: &[u32],
+        layout: Option<&Layout>,
     ) -> (Vec<usize>, Vec<f64>) {
         let w = self.params.beam_width;
         let (search, mut stepper): (Search, Box<dyn Stepper + '_>) = match method {
@@ -101,13 +118,18 @@ impl Model {
                 return self.sample_order(
                     history,
                     counts,
+                    layout,
                     &mut seeded(history, counts, self.trained(), self.salt(0)),
                 )
             }
-            Method::ChoiceMean => return self.mode_then(history, counts, Model::mean_order),
-            Method::ChoiceMedoid => return self.mode_then(history, counts, Model::medoid_order),
+            Method::ChoiceMean => {
+                return self.mode_then(history, counts, layout, Model::mean_order)
+            }
+            Method::ChoiceMedoid => {
+                return self.mode_then(history, counts, layout, Model::medoid_order)
+            }
             Method::ChoiceConsensus => {
-                return self.mode_then(history, counts, Model::consensus_order)
+                return self.mode_then(history, counts, layout, Model::consensus_order)
             }
             Method::Greedy | Method::BeamN | Method::Beam3 => (
                 Search {
@@ -125,7 +147,10 @@ impl Model {
                     width: w,
                     chunk: None,
                 },
-                Box::new(&self.choice),
+                Box::new(LaidOut {
+                    model: &self.choice,
+                    layout,
+                }),
             ),
             Method::Frequency => (
                 Search {
@@ -159,12 +184,25 @@ impl Model {
         placed: &[String],
         remaining: &[String],
     ) -> Option<Vec<(String, f64)>> {
+        self.next_on(method, placed, remaining, &[])
+    }
+
+    /// [`Model::next_with`] on a known table (as [`Model::plan_on`]).
+    pub fn next_on(
+        &self,
+        method: Method,
+        placed: &[String],
+        remaining: &[String],
+        table: &[OnTable],
+    ) -> Option<Vec<(String, f64)>> {
         let (history, counts, _) = self.encode(placed, remaining);
-        self.next_indices(method, &history, &counts).map(|d| {
-            d.into_iter()
-                .map(|(o, p)| (self.catalog.names[o].clone(), p))
-                .collect()
-        })
+        let layout = Layout::of_table(&self.catalog, table);
+        self.next_indices(method, &history, &counts, layout.as_ref())
+            .map(|d| {
+                d.into_iter()
+                    .map(|(o, p)| (self.catalog.names[o].clone(), p))
+                    .collect()
+            })
     }
 
     /// [`Model::next`] on catalog indices.
@@ -173,6 +211,7 @@ impl Model {
         method: Method,
         history: &[usize],
         counts: &[u32],
+        layout: Option<&Layout>,
     ) -> Option<Vec<(usize, f64)>> {
         let total = history.len() + counts.iter().map(|&c| c as usize).sum::<usize>();
         let mut last = history.last().copied().unwrap_or(START);
@@ -198,6 +237,7 @@ impl Model {
             remaining: counts,
             start_remaining: counts,
             start_packed: &packed,
+            layout,
         };
         let mut out = Vec::new();
         if method.uses_chain() {

@@ -14,7 +14,8 @@
 //! same order (by object index).
 
 use crate::attributes::distance2;
-use crate::choice::{bin_of, ChoiceModel};
+use crate::choice::{bin_of, ChoiceModel, D, LAYOUT_AT};
+use crate::layout::{Layout, L};
 
 /// Which weight is which (indices into [`crate::choice::FEATURES`]).
 mod w {
@@ -113,7 +114,8 @@ struct State {
 
 /// One plan's walker: see the module doc.
 pub(crate) struct Walker<'a> {
-    m: &'a ChoiceModel,
+    /// The model's weights for this order (with or without its layout).
+    weights: &'a [f64; D],
     /// Local object -> model object index (ascending).
     global: Vec<usize>,
     k: usize,
@@ -147,6 +149,10 @@ pub(crate) struct Walker<'a> {
     start: State,
     now: State,
     utility: Vec<f64>,
+    /// Where the order's objects lie (local indices), when known, and a step's layout
+    /// features (recomputed each step: they rank what is left).
+    layout: Option<Layout>,
+    layout_features: Vec<[f64; L]>,
     /// The distribution at `start`, once computed (every draw begins with it).
     start_dist: Vec<(usize, f64)>,
     start_known: bool,
@@ -181,7 +187,12 @@ struct LocalAttr {
 
 impl ChoiceModel {
     /// A walker for the rest of an order after `history` (states), with `counts` left.
-    pub(crate) fn walker(&self, history: &[usize], counts: &[u32]) -> Walker<'_> {
+    pub(crate) fn walker(
+        &self,
+        history: &[usize],
+        counts: &[u32],
+        layout: Option<&Layout>,
+    ) -> Walker<'_> {
         let n = self.n;
         let mut present = vec![false; n];
         for (o, &c) in counts.iter().enumerate().take(n) {
@@ -206,7 +217,7 @@ impl ChoiceModel {
         };
         let k = global.len();
         let bins = self.params.bins.max(1);
-        let wt = &self.weights;
+        let wt = self.weights_for(layout.is_some());
         let c = self.cache();
         let attrs: Vec<_> = global.iter().map(|&g| self.attrs[g]).collect();
         let points: Vec<_> = global.iter().map(|&g| self.point(g)).collect();
@@ -350,8 +361,9 @@ impl ChoiceModel {
             .map(|&g| counts.get(g).copied().unwrap_or(0))
             .collect();
         let total = history.len() + counts.iter().map(|&c| c as usize).sum::<usize>();
+        let layout = layout.map(|l| l.restricted(&global));
         let mut wk = Walker {
-            m: self,
+            weights: wt,
             global,
             k,
             total,
@@ -371,6 +383,8 @@ impl ChoiceModel {
             start: State::default(),
             now: State::default(),
             utility: Vec::with_capacity(k),
+            layout,
+            layout_features: Vec::new(),
             start_dist: Vec::new(),
             start_known: false,
             at_start: true,
@@ -505,9 +519,10 @@ impl Walker<'_> {
             out.extend_from_slice(&self.start_dist);
             return;
         }
+        self.step_layout();
         let st = &self.now;
         let k = self.k;
-        let wt = &self.m.weights;
+        let wt = self.weights;
         let kl = st.alive.len();
         if kl == 0 {
             return;
@@ -539,8 +554,9 @@ impl Walker<'_> {
         let (w_rank, w_first, w_vrank) =
             (wt[w::RANK] / rank_den, wt[w::FIRST], wt[w::A + 9] / vol_den);
         self.utility.clear();
+        let wl = &wt[LAYOUT_AT..];
         let mut max = f64::NEG_INFINITY;
-        for &o in &st.alive {
+        for (i, &o) in st.alive.iter().enumerate() {
             let before = st.s[o].before;
             let mut u = last_row[o]
                 + last2_row[o]
@@ -560,6 +576,9 @@ impl Walker<'_> {
                     + when(a.robust_mass >= max_robust, wt[w::A + 8])
                     + w_vrank * st.s[o].before_volume as f64
                     + when(a.weight > st.min_packed_limit, wt[w::A + 11]);
+            }
+            if let Some(f) = self.layout_features.get(i) {
+                u += f.iter().zip(wl).map(|(f, w)| f * w).sum::<f64>();
             }
             max = max.max(u);
             self.utility.push(u);
@@ -582,6 +601,20 @@ impl Walker<'_> {
             self.start_dist.extend_from_slice(out);
             self.start_known = true;
         }
+    }
+
+    /// The layout features of what is left now (none without a layout).
+    fn step_layout(&mut self) {
+        self.layout_features.clear();
+        let (Some(layout), st) = (&self.layout, &self.now) else {
+            return;
+        };
+        let alts: Vec<(usize, u32)> = st.alive.iter().map(|&o| (o, st.s[o].left)).collect();
+        let hand = st
+            .last
+            .checked_sub(1)
+            .and_then(|l| layout.taken_last(l, st.s[l].left));
+        layout.features(&alts, hand, &mut self.layout_features);
     }
 
     /// Takes one copy of model object `g` (which must be left).
@@ -639,10 +672,11 @@ impl Walker<'_> {
 #[cfg(test)]
 mod tests {
     use crate::beam::Ctx;
+    use crate::layout::Layout;
     use crate::Model;
 
-    /// Along real-looking orders (and after a deviation), the walker's distribution is the
-    /// model's, step by step.
+    /// Along real-looking orders (and after a deviation), with and without a layout, the
+    /// walker's distribution is the model's, step by step.
     #[test]
     fn the_walker_gives_the_model_distribution_at_every_step() {
         // The built-in model, and the same with a product borrowed from its neighbours.
@@ -661,14 +695,22 @@ mod tests {
             (0..n).rev().chain([3, 3, 7]).collect(),
             vec![5, 1, 1, 9, 12, 20, 2, 2, 2, 17, n - 1],
         ];
-        for order in orders {
+        // Two copies of every object, somewhere on a 0.6 m x 0.4 m table beside the box.
+        let spot = |i: usize| {
+            [
+                0.2 + (i * 37 % 60) as f64 / 100.0,
+                (i * 53 % 40) as f64 / 100.0,
+            ]
+        };
+        let table = Layout::new(n, (0..2 * n).map(|i| (i % n, spot(i))));
+        for (order, layout) in orders.iter().flat_map(|o| [(o, None), (o, Some(&table))]) {
             for cut in [0, 2] {
                 let history: Vec<usize> = order[..cut].iter().map(|&o| o + 1).collect();
                 let mut counts = vec![0u32; n];
                 for &o in &order[cut..] {
                     counts[o] += 1;
                 }
-                let mut wk = m.choice.walker(&history, &counts);
+                let mut wk = m.choice.walker(&history, &counts, layout);
                 let mut rem = counts.clone();
                 let mut packed = vec![0u32; n];
                 for &o in &order[..cut] {
@@ -689,6 +731,7 @@ mod tests {
                         remaining: &rem,
                         start_remaining: &counts,
                         start_packed: &packed,
+                        layout,
                     };
                     m.choice.distribution(&ctx, &mut a);
                     wk.distribution(&mut b);

@@ -27,6 +27,7 @@
 use boxed::Demonstration;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
+use sequence::layout::OnTable;
 use sequence::Method;
 use sequence::{train, Model, TrainParams};
 use serde::Serialize;
@@ -261,8 +262,7 @@ fn distinct(v: &[String]) -> Vec<String> {
 fn plan_of(
     model: &Model,
     method: Evaluated,
-    placed: &[String],
-    remaining: &[String],
+    (placed, remaining, table): (&[String], &[String], &[OnTable]),
     rng: &mut rand::rngs::StdRng,
 ) -> Vec<String> {
     match method {
@@ -271,7 +271,7 @@ fn plan_of(
             r.shuffle(rng);
             r
         }
-        Evaluated::Plan(m) => model.plan_with(m, placed, remaining).objects,
+        Evaluated::Plan(m) => model.plan_on(m, placed, remaining, table).objects,
     }
 }
 
@@ -293,7 +293,7 @@ fn evaluate_split(
         let choicy = matches!(method, Evaluated::Plan(m) if m.uses_choice());
         for d in test_set {
             let truth = &d.objects;
-            let full = plan_of(model, method, &[], truth, &mut rng);
+            let full = plan_of(model, method, (&[], truth, &d.table), &mut rng);
             if let Some(t) = kendall_tau(&full, truth) {
                 acc.tau.push(t);
             }
@@ -306,14 +306,14 @@ fn evaluate_split(
                 if alts.len() < 2 {
                     continue;
                 }
-                let rest = plan_of(model, method, placed, remaining, &mut rng);
+                let rest = plan_of(model, method, (placed, remaining, &d.table), &mut rng);
                 let dist: Option<Vec<(String, f64)>> = match method {
                     Evaluated::Random => Some(
                         alts.iter()
                             .map(|a| (a.clone(), 1.0 / alts.len() as f64))
                             .collect(),
                     ),
-                    Evaluated::Plan(m) => model.next_with(m, placed, remaining),
+                    Evaluated::Plan(m) => model.next_on(m, placed, remaining, &d.table),
                 };
                 let mut ranking: Vec<String> = Vec::with_capacity(alts.len());
                 let push = |o: &String, r: &mut Vec<String>| {
@@ -540,7 +540,8 @@ pub fn cross_validate(demos: &[Demonstration], cfg: &EvalConfig) -> EvalReport {
                 .map(|i| {
                     let mut m = models[fold[i]].clone();
                     m.sampling.seed = seed;
-                    m.plan_with(method, &[], &demos[i].objects).objects
+                    m.plan_on(method, &[], &demos[i].objects, &demos[i].table)
+                        .objects
                 })
                 .collect()
         };
@@ -612,7 +613,8 @@ pub fn frontier(demos: &[Demonstration], cfg: &EvalConfig) -> Vec<FrontierPoint>
                         temperature,
                         draws,
                     };
-                    let plan = m.plan_with(method, &[], &demos[i].objects).objects;
+                    let d = &demos[i];
+                    let plan = m.plan_on(method, &[], &d.objects, &d.table).objects;
                     if seed == 0 {
                         if let Some(t) = kendall_tau(&plan, &demos[i].objects) {
                             taus[fold[i]].push(t);
@@ -927,6 +929,7 @@ mod tests {
                 participant: format!("p{}", i % 7),
                 scene: format!("{i}"),
                 objects: s(&["a", "b"]),
+                table: Vec::new(),
             })
             .collect();
         let f = folds_by_participant(&demos, 3);

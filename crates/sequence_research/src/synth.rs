@@ -41,6 +41,7 @@ pub fn demonstrations(
                 participant: format!("synth{}", s % 50),
                 scene: format!("synth_{s}"),
                 objects: seq,
+                table: Vec::new(),
             }
         })
         .collect()

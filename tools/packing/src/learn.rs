@@ -98,10 +98,16 @@ pub struct EvalArgs {
     /// Seeds of the drawn plans that their c2st is averaged over.
     #[arg(long, default_value_t = 8)]
     c2st_seeds: usize,
+    /// Train and plan as if no scene said where its objects lay on the table.
+    #[arg(long)]
+    no_layout: bool,
 }
 
 pub fn eval(a: EvalArgs) -> Result<()> {
-    let demos = load(&dataset_dir(a.dataset.as_deref())?)?;
+    let mut demos = load(&dataset_dir(a.dataset.as_deref())?)?;
+    if a.no_layout {
+        demos.iter_mut().for_each(|d| d.table.clear());
+    }
     let cfg = eval::EvalConfig {
         folds: a.folds,
         c2st_seeds: a.c2st_seeds.max(1),

@@ -191,7 +191,7 @@ fn orders(model: &Model) {
         Method::ChoiceConsensus,
     ] {
         let (t, tmin) = timed(5001, || {
-            std::hint::black_box(model.plan_indices(m, &[], &counts));
+            std::hint::black_box(model.plan_indices(m, &[], &counts, None));
         });
         let t2 = median(2001, || {
             std::hint::black_box(model.plan_with(m, &[], &items));
@@ -238,7 +238,7 @@ fn medoid_at_scale() {
         let counts = counts_of(&m, &test[0].objects);
         let base = reset_peak();
         let (t, tmin) = timed(101, || {
-            std::hint::black_box(m.plan_indices(Method::ChoiceMedoid, &[], &counts));
+            std::hint::black_box(m.plan_indices(Method::ChoiceMedoid, &[], &counts, None));
         });
         println!(
             "  {:>7} {:>6} {:>10.2} {:>12.3} {:>10.3} {:>10.2}",
@@ -326,7 +326,7 @@ fn chain_at_scale() {
         let mut times = Vec::new();
         for meth in [Method::Beam3, Method::BeamN, Method::Greedy] {
             times.push(median(21, || {
-                std::hint::black_box(m.plan_indices(meth, &[], &counts));
+                std::hint::black_box(m.plan_indices(meth, &[], &counts, None));
             }));
         }
         let peak = peak_since(base);

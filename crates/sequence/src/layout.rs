@@ -1,0 +1,158 @@
+//! Where an order's objects lie on the table, and the choice model's layout features: how near
+//! each object left is to the box and to the object taken last, as people reach for what is
+//! near the box and near their hand.
+//!
+//! Positions are horizontal (x, y) in metres in the box's frame (its centre at 0); only
+//! distances are used, so the axes' directions do not matter. Copies of an object are taken
+//! nearest to the box first: the copies still on the table are the farthest ones, so a step's
+//! layout follows from the copies left alone, and a plan needs nothing else to walk it.
+
+use crate::chain::Catalog;
+
+/// The layout features, in weight order (after the attribute features).
+pub const LAYOUT_FEATURES: [&str; 4] = ["l_box_rank", "l_box_ratio", "l_hand_rank", "l_hand_ratio"];
+pub const L: usize = LAYOUT_FEATURES.len();
+
+/// An object on the table: its name and horizontal position from the box's centre.
+pub type OnTable = (String, [f64; 2]);
+
+/// The positions of each object's copies (by model object index), nearest to the box first.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Layout {
+    copies: Vec<Vec<[f64; 2]>>,
+}
+
+impl Layout {
+    /// A layout of `n` objects from (object index, position) pairs; indices >= n are left out.
+    pub fn new(n: usize, items: impl IntoIterator<Item = (usize, [f64; 2])>) -> Layout {
+        let mut copies = vec![Vec::new(); n];
+        for (o, p) in items {
+            if o < n && p.iter().all(|v| v.is_finite()) {
+                copies[o].push(p);
+            }
+        }
+        for c in &mut copies {
+            c.sort_by(|a, b| {
+                norm(a)
+                    .total_cmp(&norm(b))
+                    .then(a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal))
+            });
+        }
+        Layout { copies }
+    }
+
+    /// The layout of a table of (name, position) over the objects of `catalog` (names it does
+    /// not have are left out); `None` for an empty table.
+    pub fn of_table(catalog: &Catalog, table: &[OnTable]) -> Option<Layout> {
+        if table.is_empty() {
+            return None;
+        }
+        let items = table
+            .iter()
+            .filter_map(|(name, p)| Some((catalog.get(name)?, *p)));
+        Some(Layout::new(catalog.len(), items))
+    }
+
+    /// The same layout for a subset of objects (`objects[i]` becomes index `i`).
+    pub fn restricted(&self, objects: &[usize]) -> Layout {
+        let copies = objects
+            .iter()
+            .map(|&o| self.copies.get(o).cloned().unwrap_or_default())
+            .collect();
+        Layout { copies }
+    }
+
+    /// Where the next copy of `o` lies when `left` of its copies are left.
+    pub fn next_of(&self, o: usize, left: u32) -> Option<[f64; 2]> {
+        let c = self.copies.get(o)?;
+        c.get(c.len().checked_sub(left as usize)?).copied()
+    }
+
+    /// Where the copy of `o` taken last lies when `left` of its copies are left (None when
+    /// that copy's position is not known).
+    pub fn taken_last(&self, o: usize, left: u32) -> Option<[f64; 2]> {
+        let c = self.copies.get(o)?;
+        c.get(c.len().checked_sub(left as usize + 1)?).copied()
+    }
+
+    /// The layout features of each alternative (object, copies left), into `out`: to the box
+    /// and to `hand` (where the object taken last lay), the closeness rank in [0, 1] (1 =
+    /// nearest) and -ln of the distance's ratio to the alternatives' median (5 cm added to
+    /// each, so touching objects do not dominate). Alternatives without a position get zeros.
+    pub fn features(&self, alts: &[(usize, u32)], hand: Option<[f64; 2]>, out: &mut Vec<[f64; L]>) {
+        out.clear();
+        out.resize(alts.len(), [0.0; L]);
+        let at: Vec<Option<[f64; 2]>> = alts.iter().map(|&(o, l)| self.next_of(o, l)).collect();
+        near(&at, norm, out, 0);
+        if let Some(h) = hand {
+            near(&at, |p| norm(&[p[0] - h[0], p[1] - h[1]]), out, 2);
+        }
+    }
+}
+
+/// Writes into `out[i][col]` the closeness rank of each known position (1 nearest, 0
+/// farthest, by `distance` then index), and into `out[i][col + 1]` -ln((d + 5 cm) / the
+/// median of d + 5 cm (the upper one of an even count)).
+fn near(
+    at: &[Option<[f64; 2]>],
+    distance: impl Fn(&[f64; 2]) -> f64,
+    out: &mut [[f64; L]],
+    col: usize,
+) {
+    let mut known: Vec<(f64, usize)> = at
+        .iter()
+        .enumerate()
+        .filter_map(|(i, p)| p.map(|p| (distance(&p) + 0.05, i)))
+        .collect();
+    if known.len() < 2 {
+        return;
+    }
+    known.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let median = known[known.len() / 2].0;
+    let den = (known.len() - 1) as f64;
+    for (r, &(d, i)) in known.iter().enumerate() {
+        out[i][col] = 1.0 - r as f64 / den;
+        out[i][col + 1] = -(d / median).ln();
+    }
+}
+
+fn norm(p: &[f64; 2]) -> f64 {
+    (p[0] * p[0] + p[1] * p[1]).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn copies_are_taken_nearest_to_the_box_first() {
+        let l = Layout::new(
+            2,
+            [
+                (0, [0.9, 0.0]),
+                (0, [0.3, 0.0]),
+                (1, [0.0, 0.5]),
+                (5, [0.0, 0.0]),
+            ],
+        );
+        assert_eq!(l.next_of(0, 2), Some([0.3, 0.0]));
+        assert_eq!(l.next_of(0, 1), Some([0.9, 0.0]));
+        assert_eq!(l.taken_last(0, 1), Some([0.3, 0.0]));
+        assert_eq!(l.taken_last(0, 2), None);
+        assert_eq!(l.next_of(1, 2), None, "more copies left than it knows");
+        let mut f = Vec::new();
+        l.features(&[(0, 2), (1, 1)], Some([0.0, 0.6]), &mut f);
+        // Nearer the box: object 0's copy at 0.3 (object 1 at 0.5); nearer the hand: object 1.
+        let want = [
+            [1.0, -(0.35f64 / 0.55).ln(), 0.0, 0.0],
+            [0.0, 0.0, 1.0, -(0.15 / (0.45f64.sqrt() + 0.05)).ln()],
+        ];
+        for (got, want) in f.iter().zip(&want) {
+            for (g, w) in got.iter().zip(want) {
+                assert!((g - w).abs() < 1e-12, "{f:?}");
+            }
+        }
+        l.features(&[(0, 2)], None, &mut f);
+        assert_eq!(f, vec![[0.0; L]], "one alternative: nothing to compare");
+    }
+}
