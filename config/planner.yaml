@@ -9,5 +9,7 @@ planner:
     # state_dir: ~/.ros/packing_cell/planner by default; orders and plans survive restarts there
     service_mapping: enhanced # enhanced (Fast DDS style) | cyclone (rmw_cyclonedds style)
     catalog: ""               # catalog YAML, the same the intake and arm_sim load; "" = built-in
+    box_x: 0.48               # the box's centre in the world frame (urdf/cell.urdf), for order
+    box_y: 0.0                #   layouts given in frame `world`
     order_memory_s: 604800.0  # orders and plans are kept this long in state_dir (0 = for ever)
     busy_poll_us: 1000        # stay awake this long after each request (0 = always sleep): halves /next_object latency

@@ -116,6 +116,38 @@ impl msg::OrderStatus {
     }
 }
 
+/// The frames a table layout may be given in: the world's, or the box's own (its origin at
+/// the box's centre, as `urdf/cell.urdf`'s `box` link).
+pub const LAYOUT_FRAMES: [&str; 2] = ["world", "box"];
+
+/// What is wrong with a table layout of `items` poses (an order's, or what is left of it), if
+/// anything: no poses is a layout not known, and fine.
+pub fn layout_problem(layout: &geometry_msgs::PoseArray, items: usize) -> Option<String> {
+    if layout.poses.is_empty() {
+        return None;
+    }
+    let frame = &layout.header.frame_id;
+    if !LAYOUT_FRAMES.contains(&frame.as_str()) {
+        return Some(format!(
+            "layout frame {frame:?} is not one the planner knows ({})",
+            LAYOUT_FRAMES.join(", ")
+        ));
+    }
+    if layout.poses.len() != items {
+        return Some(format!(
+            "layout has {} poses for {items} items (one per item, or none)",
+            layout.poses.len()
+        ));
+    }
+    let bad = layout.poses.iter().position(|p| {
+        let (t, q) = (&p.position, &p.orientation);
+        ![t.x, t.y, t.z, q.x, q.y, q.z, q.w]
+            .iter()
+            .all(|v| v.is_finite())
+    });
+    bad.map(|i| format!("layout pose {i} is not finite (NaN or infinite)"))
+}
+
 impl builtin_interfaces::Time {
     /// Wall-clock time now.
     pub fn now() -> Self {
@@ -184,6 +216,23 @@ mod tests {
         };
         assert_eq!(status.state, 2);
         assert_eq!(msg::OrderStatus::FAILED, 6);
+        let mut layout = geometry_msgs::PoseArray::default();
+        assert_eq!(
+            layout_problem(&layout, 3),
+            None,
+            "no poses: not known, fine"
+        );
+        layout.poses = vec![geometry_msgs::Pose::default(); 2];
+        assert!(layout_problem(&layout, 2).unwrap().contains("frame \"\""));
+        layout.header.frame_id = "world".into();
+        assert_eq!(layout_problem(&layout, 2), None);
+        assert!(layout_problem(&layout, 3)
+            .unwrap()
+            .contains("2 poses for 3 items"));
+        layout.poses[1].position.y = f64::NAN;
+        assert!(layout_problem(&layout, 2)
+            .unwrap()
+            .contains("pose 1 is not finite"));
         assert_eq!(
             <msg::Order as RosMessage>::ros_name(),
             "packing_msgs/msg/Order"
@@ -237,6 +286,7 @@ mod tests {
     #[test]
     fn services_name_their_parts() {
         let request = srv::NextObjectRequest {
+            layout: Default::default(),
             order_id: "o1".into(),
             placed: vec!["004 sugar box".into()],
         };

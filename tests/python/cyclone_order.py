@@ -12,7 +12,7 @@ from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
-from packing_types import STATES, Order, OrderStatus, PackingSequence, Time
+from packing_types import STATES, Order, OrderStatus, PackingSequence, Time, no_layout
 
 
 def main() -> int:
@@ -38,7 +38,7 @@ def main() -> int:
     while writer.get_matched_subscriptions() == [] and time.time() < deadline:
         time.sleep(0.05)
     now = time.time()
-    writer.write(Order(Time(int(now), int(now % 1 * 1e9)), args.order_id, args.items))
+    writer.write(Order(Time(int(now), int(now % 1 * 1e9)), args.order_id, args.items, no_layout()))
 
     heard_status = heard_sequence = False
     while time.time() < deadline and not (heard_status and (heard_sequence or not args.sequence)):

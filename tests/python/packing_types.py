@@ -16,10 +16,49 @@ class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
 
 
 @dataclass
+class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+    x: float64
+    y: float64
+    z: float64
+
+
+@dataclass
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64
+    y: float64
+    z: float64
+    w: float64
+
+
+@dataclass
+class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+    position: Point
+    orientation: Quaternion
+
+
+@dataclass
+class StdHeader(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time
+    frame_id: str
+
+
+@dataclass
+class PoseArray(IdlStruct, typename="geometry_msgs::msg::dds_::PoseArray_"):
+    header: StdHeader
+    poses: sequence[Pose]
+
+
+def no_layout():
+    """An Order's or a /next_object request's layout when it is not known: no poses."""
+    return PoseArray(StdHeader(Time(0, 0), ""), [])
+
+
+@dataclass
 class Order(IdlStruct, typename="packing_msgs::msg::dds_::Order_"):
     stamp: Time
     order_id: str
     items: sequence[str]
+    layout: PoseArray
 
 
 @dataclass

@@ -16,7 +16,7 @@ from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
-from packing_types import Order, OrderStatus, Time
+from packing_types import Order, OrderStatus, Time, no_layout
 from place_types import (
     Header,
     NextObjectRequest,
@@ -83,7 +83,7 @@ def main() -> int:
     while orders.get_matched_subscriptions() == [] and time.time() < deadline:
         time.sleep(0.05)
     now = time.time()
-    orders.write(Order(Time(int(now), int(now % 1 * 1e9)), args.order_id, args.items))
+    orders.write(Order(Time(int(now), int(now % 1 * 1e9)), args.order_id, args.items, no_layout()))
     planned = False
     while not planned and time.time() < deadline:
         planned = any(s.order_id == args.order_id and s.state == 3 for s in statuses.take(N=100))
@@ -96,7 +96,7 @@ def main() -> int:
     while True:
         left = max(1.0, deadline - time.time())
         answer = next_object.call(
-            lambda h: NextObjectRequest(h, args.order_id, [n for n, _ in packed]), left)
+            lambda h: NextObjectRequest(h, args.order_id, [n for n, _ in packed], no_layout()), left)
         if not answer.ok:
             print(f"next_object: {answer.error}", flush=True)
             return 1

@@ -8,6 +8,8 @@ from dataclasses import dataclass
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl.types import array, float64, int32, sequence, uint8, uint32
 
+from packing_types import Point, Pose, PoseArray, Quaternion  # noqa: F401 (used by importers)
+
 
 @dataclass
 class Header(IdlStruct, typename="packing_cell_test::CycloneHeader"):
@@ -17,31 +19,11 @@ class Header(IdlStruct, typename="packing_cell_test::CycloneHeader"):
 
 
 @dataclass
-class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
-    x: float64
-    y: float64
-    z: float64
-
-
-@dataclass
-class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
-    x: float64
-    y: float64
-    z: float64
-    w: float64
-
-
-@dataclass
-class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
-    position: Point
-    orientation: Quaternion
-
-
-@dataclass
 class NextObjectRequest(IdlStruct, typename="packing_msgs::srv::dds_::NextObject_Request_"):
     header: Header
     order_id: str
     placed: sequence[str]
+    layout: PoseArray
 
 
 @dataclass

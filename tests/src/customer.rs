@@ -48,6 +48,7 @@ impl Customer {
 
     pub fn send(&self, id: &str, items: &[&str]) {
         let order = Order {
+            layout: Default::default(),
             stamp: Time::now(),
             order_id: id.into(),
             items: items.iter().map(|s| s.to_string()).collect(),

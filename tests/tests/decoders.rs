@@ -199,6 +199,7 @@ fn the_cdr_of_every_message_type_never_panics() {
     cdr_never_panics(msg::DemoEvent::default());
     cdr_never_panics(msg::RecorderStatus::default());
     cdr_never_panics(srv::NextObjectRequest {
+        layout: Default::default(),
         order_id: "o".into(),
         placed: vec!["x".into()],
     });

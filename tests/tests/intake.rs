@@ -6,6 +6,7 @@
 use cell_runtime::qos;
 use cell_tests::*;
 use packing_msgs::builtin_interfaces::Time;
+use packing_msgs::geometry_msgs::PoseArray;
 use packing_msgs::msg::{Order, OrderStatus};
 use packing_msgs::topics::{self, Qos};
 use packing_msgs::RosMessage;
@@ -17,6 +18,7 @@ const WAIT: Duration = Duration::from_secs(20);
 
 fn order(id: &str, items: &[&str]) -> Order {
     Order {
+        layout: Default::default(),
         stamp: Time::now(),
         order_id: id.into(),
         items: items.iter().map(|s| s.to_string()).collect(),
@@ -118,6 +120,16 @@ fn every_rejection_class_says_why() {
         volume.contains("13.9 L") && volume.contains("13.0 L"),
         "{volume}"
     );
+    let mut laid_out = order("lay", &["apple", "pear", "plum"]);
+    laid_out.layout = hostile_layout();
+    let layout = cell.rejection(laid_out.clone());
+    assert!(layout.contains("layout frame"), "{layout}");
+    laid_out.layout.header.frame_id = "world".into();
+    let layout = cell.rejection(Order {
+        order_id: "lay2".into(),
+        ..laid_out
+    });
+    assert!(layout.contains("layout pose 0 is not finite"), "{layout}");
 }
 
 /// A CDR string with arbitrary bytes: what a buggy or hostile peer can put on the wire.
@@ -138,6 +150,7 @@ struct RawOrder {
     stamp: Time,
     order_id: RawString,
     items: Vec<RawString>,
+    layout: PoseArray,
 }
 
 impl<'de> serde::Deserialize<'de> for RawOrder {
@@ -146,6 +159,16 @@ impl<'de> serde::Deserialize<'de> for RawOrder {
     }
 }
 impl ros2_client::Message for RawOrder {}
+
+/// Poses no cell could mean: NaN and infinities, in a frame no one knows.
+fn hostile_layout() -> PoseArray {
+    let mut layout = PoseArray::default();
+    layout.header.frame_id = "💥\u{0}".into();
+    layout.poses = vec![Default::default(); 3];
+    layout.poses[0].position.x = f64::NAN;
+    layout.poses[1].orientation.w = f64::INFINITY;
+    layout
+}
 
 #[test]
 fn a_thousand_hostile_orders_do_not_stop_the_node() {
@@ -177,6 +200,7 @@ fn a_thousand_hostile_orders_do_not_stop_the_node() {
                 stamp: Time::now(),
                 order_id: text(&mut rng, 16),
                 items: vec![text(&mut rng, 300)],
+                layout: PoseArray::default(),
             },
             1 => RawOrder {
                 stamp: Time::now(),
@@ -184,6 +208,7 @@ fn a_thousand_hostile_orders_do_not_stop_the_node() {
                 items: (0..10_000)
                     .map(|_| RawString(b"golf ball".to_vec()))
                     .collect(),
+                layout: PoseArray::default(),
             },
             2 => RawOrder {
                 stamp: Time::now(),
@@ -192,11 +217,13 @@ fn a_thousand_hostile_orders_do_not_stop_the_node() {
                     RawString("пакет 🥚\0\n".as_bytes().to_vec()),
                     RawString(vec![]),
                 ],
+                layout: PoseArray::default(),
             },
             3 => RawOrder {
                 stamp: Time::now(),
                 order_id: RawString(vec![]),
                 items: vec![],
+                layout: hostile_layout(),
             },
             _ => RawOrder {
                 stamp: Time {
@@ -205,6 +232,7 @@ fn a_thousand_hostile_orders_do_not_stop_the_node() {
                 },
                 order_id: RawString(vec![b'x'; 5000]),
                 items: vec![text(&mut rng, 0)],
+                layout: PoseArray::default(),
             },
         };
         raw.publish(hostile).unwrap();

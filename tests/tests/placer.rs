@@ -112,6 +112,7 @@ fn a_client_that_is_not_arm_sim_packs_an_order_with_next_object_and_place_object
     wait_for_service(&client.peer, &next, WAIT);
     orders
         .publish(Order {
+            layout: Default::default(),
             stamp: Time::now(),
             order_id: "own-arm".into(),
             items: ITEMS.map(String::from).to_vec(),
@@ -126,6 +127,7 @@ fn a_client_that_is_not_arm_sim_packs_an_order_with_next_object_and_place_object
     loop {
         let names: Vec<String> = packed.iter().map(|(n, _)| n.clone()).collect();
         let ask = NextObjectRequest {
+            layout: Default::default(),
             order_id: "own-arm".into(),
             placed: names,
         };

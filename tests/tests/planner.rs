@@ -63,6 +63,7 @@ impl Cell {
 
     fn sequence_of(&self, id: &str, items: &[&str]) -> PackingSequence {
         let order = Order {
+            layout: Default::default(),
             stamp: Time::now(),
             order_id: id.into(),
             items: items.iter().map(|s| s.to_string()).collect(),
@@ -74,6 +75,7 @@ impl Cell {
 
     fn ask(&self, id: &str, placed: &[String]) -> NextObjectResponse {
         let request = NextObjectRequest {
+            layout: Default::default(),
             order_id: id.into(),
             placed: placed.to_vec(),
         };
@@ -203,6 +205,7 @@ fn fifty_orders_in_flight_with_interleaved_calls_all_answer_right() {
             .collect();
         cell.orders
             .publish(Order {
+                layout: Default::default(),
                 stamp: Time::now(),
                 order_id: id.clone(),
                 items,

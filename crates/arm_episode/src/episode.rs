@@ -1074,6 +1074,10 @@ impl Packer for Run<'_> {
         self.pick_and_place(i, may_yield)
     }
 
+    fn table(&self) -> Vec<[f64; 2]> {
+        self.cell.objects.iter().map(|o| o.table_xy).collect()
+    }
+
     fn fallen(&mut self) -> Vec<usize> {
         let mut out = Vec::new();
         if !self.config.repick_fallen {

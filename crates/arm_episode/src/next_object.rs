@@ -14,13 +14,15 @@ pub struct NextAnswer {
 
 /// What the executor asks before every pick.
 pub trait NextObject {
-    /// `placed`: catalog names of what is in the box, in packing order.
-    fn next_object(&mut self, placed: &[String]) -> Result<NextAnswer, String>;
+    /// `placed`: catalog names of what is in the box, in packing order; `table`: where each
+    /// object of the order was set down on the table before packing (world x, y), in the
+    /// order of [`crate::Packer::objects`], or nothing.
+    fn next_object(&mut self, placed: &[String], table: &[[f64; 2]]) -> Result<NextAnswer, String>;
 }
 
 /// A callback that only names the next object (no remaining order).
 impl<F: FnMut(&[String]) -> Result<Option<String>, String>> NextObject for F {
-    fn next_object(&mut self, placed: &[String]) -> Result<NextAnswer, String> {
+    fn next_object(&mut self, placed: &[String], _: &[[f64; 2]]) -> Result<NextAnswer, String> {
         Ok(NextAnswer {
             object: self(placed)?,
             remaining: Vec::new(),

@@ -41,6 +41,11 @@ pub trait Packer {
     fn fallen(&mut self) -> Vec<usize> {
         Vec::new()
     }
+    /// Where each object was set down on the table before packing (world x, y), in the order
+    /// of [`Packer::objects`]; nothing when not known.
+    fn table(&self) -> Vec<[f64; 2]> {
+        Vec::new()
+    }
 }
 
 /// Packs an order to its end: `Ok` when everything is in the box, else the reason it failed.
@@ -52,6 +57,7 @@ pub fn pack(
     placed: &mut Vec<usize>,
 ) -> Result<(), String> {
     let objects = packer.objects();
+    let table = packer.table();
     let n = objects.len();
     // For each object that found no room: how many were packed then, and why.
     let mut no_room: Vec<Option<(usize, String)>> = vec![None; n];
@@ -63,7 +69,7 @@ pub fn pack(
         }
         let names: Vec<String> = placed.iter().map(|&i| objects[i].0.clone()).collect();
         let answer = next
-            .next_object(&names)
+            .next_object(&names, &table)
             .map_err(|e| format!("next_object failed: {e}"))?;
         let left: Vec<usize> = (0..n).filter(|i| !placed.contains(i)).collect();
         let Some(typed) = answer.object else {

@@ -451,15 +451,12 @@ struct Planner<'a> {
 }
 
 impl NextObject for Planner<'_> {
-    fn next_object(&mut self, placed: &[String]) -> Result<NextAnswer, String> {
+    fn next_object(&mut self, placed: &[String], table: &[[f64; 2]]) -> Result<NextAnswer, String> {
         if self.cancels.asked_for(self.order_id) {
             self.canceled = true;
             return Err(executor::CANCELED.into());
         }
-        let request = NextObjectRequest {
-            order_id: self.order_id.to_string(),
-            placed: placed.to_vec(),
-        };
+        let request = arm_sim::planner_call::request(self.order_id, placed, table);
         let response = ask(
             self.client,
             self.node,

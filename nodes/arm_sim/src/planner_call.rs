@@ -4,6 +4,7 @@
 //! is placed alone); the bench hands it to the planner node's own library.
 
 use arm_episode::{NextAnswer, NextObject};
+use packing_msgs::geometry_msgs::{Point, Pose, PoseArray, Quaternion};
 use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};
 
 /// The answer a `/next_object` response gives: `Err` with the planner's error when it refused,
@@ -21,6 +22,30 @@ pub fn answer_of(response: NextObjectResponse) -> Result<NextAnswer, String> {
     })
 }
 
+/// The request before a pick: what is placed, and where the order's objects lay on the table
+/// (world x, y, in the order of the packing sequence the arm laid out; none when not known).
+pub fn request(order_id: &str, placed: &[String], table: &[[f64; 2]]) -> NextObjectRequest {
+    let mut layout = PoseArray::default();
+    if !table.is_empty() {
+        layout.header.frame_id = "world".into();
+        layout.poses = table
+            .iter()
+            .map(|&[x, y]| Pose {
+                position: Point { x, y, z: 0.0 },
+                orientation: Quaternion {
+                    w: 1.0,
+                    ..Default::default()
+                },
+            })
+            .collect();
+    }
+    NextObjectRequest {
+        order_id: order_id.to_string(),
+        placed: placed.to_vec(),
+        layout,
+    }
+}
+
 /// Order `order_id` planned by whoever answers `call` (a `/next_object` request -> its response,
 /// or why there was none).
 pub struct Service<F> {
@@ -32,11 +57,7 @@ impl<F> NextObject for Service<F>
 where
     F: FnMut(&NextObjectRequest) -> Result<NextObjectResponse, String>,
 {
-    fn next_object(&mut self, placed: &[String]) -> Result<NextAnswer, String> {
-        let request = NextObjectRequest {
-            order_id: self.order_id.clone(),
-            placed: placed.to_vec(),
-        };
-        answer_of((self.call)(&request)?)
+    fn next_object(&mut self, placed: &[String], table: &[[f64; 2]]) -> Result<NextAnswer, String> {
+        answer_of((self.call)(&request(&self.order_id, placed, table))?)
     }
 }

@@ -159,6 +159,9 @@ impl Intake {
                 self.max_items
             ));
         }
+        if let Some(problem) = packing_msgs::layout_problem(&order.layout, order.items.len()) {
+            return Rejected(problem);
+        }
         let mut canonical = Vec::with_capacity(order.items.len());
         let mut unknown = Vec::new();
         for item in &order.items {
@@ -191,6 +194,7 @@ impl Intake {
             ));
         }
         Verdict::Accepted(Order {
+            layout: order.layout.clone(),
             stamp: order.stamp.clone(),
             order_id: order.order_id.clone(),
             items: canonical,
@@ -283,6 +287,26 @@ mod tests {
         assert!(reason(intake().handle(&order("o1", &[]))).contains("no items"));
         let many = vec!["golf ball"; 201];
         assert!(reason(intake().handle(&order("o2", &many))).contains("201 items; at most 200"));
+    }
+
+    #[test]
+    fn a_layout_is_kept_and_a_bad_one_is_refused_with_the_reason() {
+        use packing_msgs::geometry_msgs::Pose;
+        let laid_out = |frame: &str, poses: usize| {
+            let mut o = order("o1", &["apple", "sugar box"]);
+            o.layout.header.frame_id = frame.into();
+            o.layout.poses = vec![Pose::default(); poses];
+            o
+        };
+        let Verdict::Accepted(accepted) = intake().handle(&laid_out("world", 2)) else {
+            panic!("rejected")
+        };
+        assert_eq!(accepted.layout, laid_out("world", 2).layout);
+        assert!(reason(intake().handle(&laid_out("camera", 2))).contains("frame \"camera\""));
+        assert!(reason(intake().handle(&laid_out("world", 3))).contains("3 poses for 2 items"));
+        let mut nan = laid_out("box", 2);
+        nan.layout.poses[0].position.x = f64::NAN;
+        assert!(reason(intake().handle(&nan)).contains("not finite"));
     }
 
     #[test]

@@ -169,6 +169,7 @@ async fn take_goal(
 /// A goal as the order it asks for.
 fn order_of(goal: PackOrderGoal) -> Order {
     Order {
+        layout: goal.layout,
         stamp: Time::now(),
         order_id: goal.order_id,
         items: goal.items,
@@ -192,6 +193,7 @@ async fn cancel(
     for goal_id in request.goals() {
         if let Some(order_id) = goals.order_of(|h| h.goal_id() == goal_id) {
             let stop = Order {
+                layout: Default::default(),
                 stamp: Time::now(),
                 order_id: order_id.to_string(),
                 items: Vec::new(),

@@ -9,9 +9,10 @@
 pub mod store;
 
 use packing_msgs::builtin_interfaces::Time;
+use packing_msgs::geometry_msgs::{Pose, PoseArray};
 use packing_msgs::msg::{Order, PackingSequence};
 use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};
-use sequence::{Method, Model};
+use sequence::{Method, Model, UnknownMethod};
 use store::{OrderStore, StoredOrder};
 
 pub struct Planner {
@@ -21,7 +22,12 @@ pub struct Planner {
     store: OrderStore,
     /// Plan new orders carefully ([`sequence::careful`]).
     careful: bool,
+    /// Where the box's centre is in the world frame (x, y), for layouts given in `world`.
+    box_xy: [f64; 2],
 }
+
+/// The box's centre in the world frame of `urdf/cell.urdf` (the `box` link), x and y.
+pub const CELL_BOX_XY: [f64; 2] = [0.48, 0.0];
 
 /// What became of an accepted order.
 #[derive(Debug)]
@@ -42,7 +48,29 @@ impl Planner {
             catalog,
             store,
             careful: true,
+            box_xy: CELL_BOX_XY,
         }
+    }
+
+    /// The same planner for a cell whose box's centre is at `xy` in the world frame.
+    pub fn with_box_at(mut self, xy: [f64; 2]) -> Planner {
+        self.box_xy = xy;
+        self
+    }
+
+    /// A layout as the model reads it: each of `names` with its pose's x, y from the box's
+    /// centre (empty when the layout has no poses; intake has checked the rest).
+    fn table_of(&self, names: &[String], layout: &PoseArray) -> Vec<(String, [f64; 2])> {
+        let origin = match layout.header.frame_id.as_str() {
+            "world" => self.box_xy,
+            _ => [0.0, 0.0],
+        };
+        let at = |p: &Pose| [p.position.x - origin[0], p.position.y - origin[1]];
+        names
+            .iter()
+            .zip(&layout.poses)
+            .map(|(n, p)| (n.clone(), at(p)))
+            .collect()
     }
 
     /// The same planner with another catalog (the one the intake and the arm load): its
@@ -80,7 +108,8 @@ impl Planner {
         if self.store.get(&order.order_id).is_some() {
             return Ok(Planned::Known);
         }
-        let plan = self.model.plan_with(self.method, &[], &order.items);
+        let table = self.table_of(&order.items, &order.layout);
+        let plan = self.model.plan_on(self.method, &[], &order.items, &table);
         let plan = self.careful_if(self.careful, plan);
         let stored = StoredOrder {
             order_id: order.order_id.clone(),
@@ -89,6 +118,7 @@ impl Planner {
             careful: self.careful,
             objects: plan.objects,
             scores: plan.scores,
+            table,
         };
         self.store.insert(stored.clone())?;
         Ok(Planned::New(PackingSequence {
@@ -161,13 +191,21 @@ impl Planner {
                 ..Default::default()
             });
         }
-        let rest = if order.objects.starts_with(&placed) {
+        // A layout in the request is news: the rest is planned on it (the published sequence was
+        // planned on the order's own, if it had one).
+        if let Some(problem) = packing_msgs::layout_problem(&request.layout, order.objects.len()) {
+            return Err(problem);
+        }
+        let told = self.table_of(&order.objects, &request.layout);
+        let rest = if told.is_empty() && order.objects.starts_with(&placed) {
             order.objects[placed.len()..].to_vec()
         } else {
-            let plan = self
-                .model
-                .plan(&order.method, &placed, &remaining)
-                .map_err(|e| e.to_string())?;
+            let method: Method = order
+                .method
+                .parse()
+                .map_err(|e: UnknownMethod| e.to_string())?;
+            let table = if told.is_empty() { &order.table } else { &told };
+            let plan = self.model.plan_on(method, &placed, &remaining, table);
             self.careful_if(order.careful, plan).objects
         };
         Ok(NextObjectResponse {
@@ -203,6 +241,7 @@ mod tests {
 
     fn ask(planner: &Planner, id: &str, placed: &[String]) -> NextObjectResponse {
         planner.next_object(&NextObjectRequest {
+            layout: Default::default(),
             order_id: id.into(),
             placed: placed.to_vec(),
         })
@@ -348,6 +387,69 @@ mod tests {
             ask(&planner, "o1", &deviated),
             answer,
             "same request, same answer"
+        );
+    }
+
+    /// Poses in a row along the table, away from the box, in `frame`.
+    fn in_a_row(frame: &str, n: usize, from: [f64; 2]) -> PoseArray {
+        let mut layout = PoseArray::default();
+        layout.header.frame_id = frame.into();
+        layout.poses = (0..n)
+            .map(|i| {
+                let mut p = Pose::default();
+                p.position.x = from[0] - 0.15 * i as f64;
+                p.position.y = from[1];
+                p
+            })
+            .collect();
+        layout
+    }
+
+    #[test]
+    fn an_order_with_a_layout_is_planned_on_it_and_one_without_as_without_layouts() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut planner = planner_with(dir.path(), "choice_medoid");
+        let Planned::New(plain) = planner.plan_order(&order("plain", &ITEMS)).unwrap() else {
+            panic!()
+        };
+        let model = Model::builtin().with_catalog(&catalog::Catalog::builtin());
+        let items: Vec<String> = ITEMS.iter().map(|s| s.to_string()).collect();
+        let without = model.plan_with(Method::ChoiceMedoid, &[], &items);
+        let without = sequence::careful::careful(without, &catalog::Catalog::builtin());
+        assert_eq!(
+            plain.objects, without.objects,
+            "no layout: the plan of a model without one"
+        );
+        // The same items, laid out in the world frame and in the box's: the same plan.
+        let mut world = order("world", &ITEMS);
+        world.layout = in_a_row("world", ITEMS.len(), [CELL_BOX_XY[0] - 0.3, 0.0]);
+        let mut boxed = order("box", &ITEMS);
+        boxed.layout = in_a_row("box", ITEMS.len(), [-0.3, 0.0]);
+        let Planned::New(laid_out) = planner.plan_order(&world).unwrap() else {
+            panic!()
+        };
+        let Planned::New(in_box_frame) = planner.plan_order(&boxed).unwrap() else {
+            panic!()
+        };
+        assert_eq!(laid_out.objects, in_box_frame.objects);
+        let mut sorted = laid_out.objects.clone();
+        sorted.sort();
+        let mut expected = items.clone();
+        expected.sort();
+        assert_eq!(sorted, expected, "every item planned once");
+        // A layout in the request plans on it; a bad one is refused with the reason.
+        let mut request = NextObjectRequest {
+            order_id: "plain".into(),
+            layout: in_a_row("world", ITEMS.len(), [CELL_BOX_XY[0] - 0.3, 0.0]),
+            ..Default::default()
+        };
+        let answer = planner.next_object(&request);
+        assert!(answer.ok, "{answer:?}");
+        request.layout.poses.pop();
+        let refused = planner.next_object(&request);
+        assert!(
+            !refused.ok && refused.error.contains("5 poses for 6 items"),
+            "{refused:?}"
         );
     }
 

@@ -36,6 +36,7 @@ fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
         ("service_mapping", ParamValue::String(m)) if m == "enhanced" || m == "cyclone" => Ok(()),
         ("service_mapping", _) => Err("must be enhanced or cyclone".into()),
         ("order_memory_s", value) => check::number(value, 0.0..=3.0e8).map(drop),
+        ("box_x" | "box_y", value) => check::number(value, -100.0..=100.0).map(drop),
         ("careful", value) => check::boolean(value).map(drop),
         ("model" | "state_dir" | "catalog", ParamValue::String(_)) => Ok(()),
         (_, _) => Err("must be a string".into()),
@@ -73,6 +74,9 @@ fn run() -> anyhow::Result<()> {
             ("service_mapping", text("enhanced")),
             ("busy_poll_us", ParamValue::Integer(1000)),
             ("catalog", text("")),
+            // The box's centre in the world frame, for layouts given in `world` (cell.urdf's).
+            ("box_x", ParamValue::Double(planner::CELL_BOX_XY[0])),
+            ("box_y", ParamValue::Double(planner::CELL_BOX_XY[1])),
             // A week; 0 keeps orders for ever.
             ("order_memory_s", ParamValue::Double(604_800.0)),
         ],
@@ -97,7 +101,14 @@ fn run() -> anyhow::Result<()> {
         "" => catalog::Catalog::builtin(),
         path => catalog::Catalog::load(path.as_ref())?,
     };
-    let planner = RefCell::new(Planner::new(model, method, store).with_catalog(catalog));
+    let box_xy = [
+        cell.param_f64("box_x").unwrap_or(planner::CELL_BOX_XY[0]),
+        cell.param_f64("box_y").unwrap_or(planner::CELL_BOX_XY[1]),
+    ];
+    let planner = Planner::new(model, method, store)
+        .with_catalog(catalog)
+        .with_box_at(box_xy);
+    let planner = RefCell::new(planner);
     configure(&cell, &mut planner.borrow_mut())?;
 
     let accepted = cell.subscribe(topics::ORDERS_ACCEPTED)?;

@@ -30,6 +30,10 @@ pub struct StoredOrder {
     /// The published packing sequence and its scores.
     pub objects: Vec<String>,
     pub scores: Vec<f64>,
+    /// Where the items lay on the table (name, x, y from the box's centre), when the order
+    /// said; empty otherwise.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub table: Vec<(String, [f64; 2])>,
 }
 
 /// One line of the log: an order and when it was planned (ns since the epoch; 0 in logs written
@@ -155,6 +159,7 @@ mod tests {
             careful: true,
             objects: vec!["013 apple".into(), "101 bread".into()],
             scores: vec![0.5, 0.25],
+            table: Vec::new(),
         }
     }
 

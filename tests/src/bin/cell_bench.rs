@@ -43,6 +43,7 @@ fn main() {
 
 fn order(id: String) -> Order {
     Order {
+        layout: Default::default(),
         stamp: Time::now(),
         order_id: id,
         items: vec![
@@ -259,6 +260,7 @@ fn order_to_sequence(
         let sent = Instant::now();
         orders
             .publish(Order {
+                layout: Default::default(),
                 stamp: Time::now(),
                 order_id: id.clone(),
                 items: items.to_vec(),
@@ -282,6 +284,7 @@ fn next_object_round_trips(
     (0..count)
         .map(|i| {
             let request = NextObjectRequest {
+                layout: Default::default(),
                 order_id: order_id.to_string(),
                 placed: plan[..i % plan.len()].to_vec(),
             };

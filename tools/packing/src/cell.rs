@@ -7,6 +7,7 @@ use cell_runtime::call::{call_until_answered, CallError};
 use cell_runtime::CellNode;
 use packing_msgs::action::{PackOrderFeedback, PackOrderGoal, PackOrderResult};
 use packing_msgs::builtin_interfaces::Time;
+use packing_msgs::geometry_msgs::{Point, Pose, PoseArray, Quaternion};
 use packing_msgs::msg::{Order, OrderStatus};
 use packing_msgs::topics::{self, Qos};
 use ros2_client::action::{ActionClient, GoalId};
@@ -38,6 +39,47 @@ pub struct OrderArgs {
     /// picture's object sizes; default: the built-in one. Read before the order is sent.
     #[arg(long)]
     catalog: Option<std::path::PathBuf>,
+    /// Where the items lie on the table: a JSON file `{"frame_id": "world", "positions":
+    /// [[x, y, z], ...]}`, one position per item in the order given (frame `world`, or `box`:
+    /// from the box's centre). The planner plans with it.
+    #[arg(long)]
+    layout: Option<std::path::PathBuf>,
+}
+
+/// A layout file of `packing order --layout`.
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LayoutFile {
+    frame_id: String,
+    positions: Vec<[f64; 3]>,
+}
+
+/// The order's layout from `path` (none without one), checked as intake will check it.
+fn read_layout(path: Option<&std::path::Path>, items: usize) -> anyhow::Result<PoseArray> {
+    let Some(path) = path else {
+        return Ok(PoseArray::default());
+    };
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| anyhow::anyhow!("{}: cannot read the layout: {e}", path.display()))?;
+    let file: LayoutFile = serde_json::from_str(&text)
+        .map_err(|e| anyhow::anyhow!("{}: not a layout file: {e}", path.display()))?;
+    let mut layout = PoseArray::default();
+    layout.header.frame_id = file.frame_id;
+    layout.poses = file
+        .positions
+        .iter()
+        .map(|&[x, y, z]| Pose {
+            position: Point { x, y, z },
+            orientation: Quaternion {
+                w: 1.0,
+                ..Default::default()
+            },
+        })
+        .collect();
+    if let Some(problem) = packing_msgs::layout_problem(&layout, items) {
+        anyhow::bail!("{}: {problem}", path.display());
+    }
+    Ok(layout)
 }
 
 /// Seconds as a duration: a positive, finite number (not `-1`, `nan` or `inf`).
@@ -89,6 +131,7 @@ pub fn order(args: OrderArgs) -> anyhow::Result<std::process::ExitCode> {
     let deadline = Instant::now() + args.timeout;
     let discovery = args.timeout.min(Duration::from_secs(30));
     let order = Order {
+        layout: read_layout(args.layout.as_deref(), args.items.len())?,
         stamp: Time::now(),
         order_id: id.clone(),
         items: args.items,
@@ -197,6 +240,7 @@ impl Goal {
         }
         println!("order {}: {} items", order.order_id, order.items.len());
         let goal = PackOrderGoal {
+            layout: order.layout,
             order_id: order.order_id,
             items: order.items,
         };
@@ -274,6 +318,7 @@ pub fn next(args: NextArgs) -> anyhow::Result<std::process::ExitCode> {
     )?;
     let timeout = args.timeout;
     let request = NextObjectRequest {
+        layout: Default::default(),
         order_id: args.order_id,
         placed: args.placed,
     };

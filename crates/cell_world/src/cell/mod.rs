@@ -321,6 +321,7 @@ impl Cell {
                 rot,
             );
             self.objects[i].table_yaw = yaw;
+            self.objects[i].table_xy = xy;
             let body = &mut self.world.bodies[self.objects[i].body];
             body.set_position(pose, true);
             body.set_linvel(Vector::ZERO, true);

@@ -25,6 +25,8 @@ pub struct CellObject {
     pub from_mesh: bool,
     /// Yaw (rad) it was set down with on the table; the body's rotation is `Rz(table_yaw) * rest`.
     pub table_yaw: f64,
+    /// Where it was set down on the table (world x, y), before packing began.
+    pub table_xy: [f64; 2],
 }
 
 impl CellObject {
@@ -121,5 +123,6 @@ pub(super) fn make_object(
         rest,
         from_mesh,
         table_yaw: 0.0,
+        table_xy: [0.0; 2],
     }
 }
