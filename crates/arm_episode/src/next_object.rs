@@ -16,7 +16,7 @@ pub struct NextAnswer {
 pub trait NextObject {
     /// `placed`: catalog names of what is in the box, in packing order; `table`: where each
     /// object of the order was set down on the table before packing (world x, y), in the
-    /// order of [`crate::Packer::objects`], or nothing.
+    /// order of [`crate::sequencing::Packer::objects`], or nothing.
     fn next_object(&mut self, placed: &[String], table: &[[f64; 2]]) -> Result<NextAnswer, String>;
 }
 

@@ -92,7 +92,7 @@ impl Default for ChoiceParams {
 }
 
 /// Feature names, in weight order.
-pub const FEATURES: [&str; 35] = [
+pub const FEATURES: [&str; 33] = [
     "pair_mean",
     "pair_sum",
     "pair_done",
@@ -124,9 +124,7 @@ pub const FEATURES: [&str; 35] = [
     "a_crushes_left",
     "a_crushes_packed",
     "a_like_last",
-    "l_box_rank",
     "l_box_ratio",
-    "l_hand_rank",
     "l_hand_ratio",
 ];
 /// Where the attribute features begin in [`FEATURES`].
@@ -627,8 +625,6 @@ impl ChoiceModel {
                 0.0,
                 0.0,
                 0.0,
-                0.0,
-                0.0,
             ];
             let mut f = f;
             if let Some(l) = v.layout {
@@ -910,7 +906,7 @@ impl ChoiceModel {
                 let left = ctx.remaining.get(l).copied().unwrap_or(0);
                 layout.taken_last(l, left)
             });
-            layout.features(&alts, hand, &mut lf);
+            layout.features(&alts, hand, &mut lf, &mut Default::default());
         }
         let v = StepView {
             last: ctx.last,
@@ -983,7 +979,7 @@ impl ChoiceModel {
         let mut alts = Vec::new();
         let mut rk = Vec::new();
         let mut packed = Vec::new();
-        let mut lf = Vec::new();
+        let (mut lf, mut scratch) = (Vec::new(), Default::default());
         let with_layout = layouts.iter().any(Option::is_some);
         for (w, whole) in sequences.iter().enumerate() {
             m.count(whole, -1);
@@ -1017,7 +1013,7 @@ impl ChoiceModel {
                     ranks(&alts, &part.key, &mut rk);
                     if let Some(l) = &layout {
                         let hand = last.checked_sub(1).and_then(|j| l.taken_last(j, counts[j]));
-                        l.features(&alts, hand, &mut lf);
+                        l.features(&alts, hand, &mut lf, &mut scratch);
                     }
                     let v = StepView {
                         last,

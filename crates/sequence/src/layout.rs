@@ -10,7 +10,7 @@
 use crate::chain::Catalog;
 
 /// The layout features, in weight order (after the attribute features).
-pub const LAYOUT_FEATURES: [&str; 4] = ["l_box_rank", "l_box_ratio", "l_hand_rank", "l_hand_ratio"];
+pub const LAYOUT_FEATURES: [&str; 2] = ["l_box_ratio", "l_hand_ratio"];
 pub const L: usize = LAYOUT_FEATURES.len();
 
 /// An object on the table: its name and horizontal position from the box's centre.
@@ -75,44 +75,62 @@ impl Layout {
         c.get(c.len().checked_sub(left as usize + 1)?).copied()
     }
 
-    /// The layout features of each alternative (object, copies left), into `out`: to the box
-    /// and to `hand` (where the object taken last lay), the closeness rank in [0, 1] (1 =
-    /// nearest) and -ln of the distance's ratio to the alternatives' median (5 cm added to
-    /// each, so touching objects do not dominate). Alternatives without a position get zeros.
-    pub fn features(&self, alts: &[(usize, u32)], hand: Option<[f64; 2]>, out: &mut Vec<[f64; L]>) {
+    /// The layout features of each alternative (object, copies left), into `out`: how much
+    /// nearer it is than the alternatives' median, to the box and to `hand` (where the object
+    /// taken last lay): 1 - (d + 5 cm) / median(d + 5 cm), the 5 cm so that touching objects do
+    /// not dominate, the median the upper one of an even count. Alternatives without a position
+    /// get zeros, and so does a step with fewer than two positions to compare. `scratch` is
+    /// reused from step to step.
+    pub fn features(
+        &self,
+        alts: &[(usize, u32)],
+        hand: Option<[f64; 2]>,
+        out: &mut Vec<[f64; L]>,
+        scratch: &mut Scratch,
+    ) {
         out.clear();
         out.resize(alts.len(), [0.0; L]);
-        let at: Vec<Option<[f64; 2]>> = alts.iter().map(|&(o, l)| self.next_of(o, l)).collect();
-        near(&at, norm, out, 0);
+        scratch.at.clear();
+        scratch.at.extend(
+            alts.iter()
+                .enumerate()
+                .filter_map(|(i, &(o, l))| Some((i, self.next_of(o, l)?))),
+        );
+        if scratch.at.len() < 2 {
+            return;
+        }
+        nearer(scratch, norm, out, 0);
         if let Some(h) = hand {
-            near(&at, |p| norm(&[p[0] - h[0], p[1] - h[1]]), out, 2);
+            nearer(scratch, |p| norm(&[p[0] - h[0], p[1] - h[1]]), out, 1);
         }
     }
 }
 
-/// Writes into `out[i][col]` the closeness rank of each known position (1 nearest, 0
-/// farthest, by `distance` then index), and into `out[i][col + 1]` -ln((d + 5 cm) / the
-/// median of d + 5 cm (the upper one of an even count)).
-fn near(
-    at: &[Option<[f64; 2]>],
+/// What [`Layout::features`] works in: the alternatives' positions and their distances.
+#[derive(Debug, Clone, Default)]
+pub struct Scratch {
+    at: Vec<(usize, [f64; 2])>,
+    distances: Vec<f64>,
+    sorted: Vec<f64>,
+}
+
+/// Writes into `out[i][col]` 1 - (d + 5 cm) / the median of d + 5 cm, over the positions
+/// `scratch.at` (at least two).
+fn nearer(
+    scratch: &mut Scratch,
     distance: impl Fn(&[f64; 2]) -> f64,
     out: &mut [[f64; L]],
     col: usize,
 ) {
-    let mut known: Vec<(f64, usize)> = at
-        .iter()
-        .enumerate()
-        .filter_map(|(i, p)| p.map(|p| (distance(&p) + 0.05, i)))
-        .collect();
-    if known.len() < 2 {
-        return;
-    }
-    known.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let median = known[known.len() / 2].0;
-    let den = (known.len() - 1) as f64;
-    for (r, &(d, i)) in known.iter().enumerate() {
-        out[i][col] = 1.0 - r as f64 / den;
-        out[i][col + 1] = -(d / median).ln();
+    scratch.distances.clear();
+    scratch
+        .distances
+        .extend(scratch.at.iter().map(|(_, p)| distance(p) + 0.05));
+    scratch.sorted.clone_from(&scratch.distances);
+    let half = scratch.sorted.len() / 2;
+    let (_, &mut median, _) = scratch.sorted.select_nth_unstable_by(half, f64::total_cmp);
+    for (&(i, _), d) in scratch.at.iter().zip(&scratch.distances) {
+        out[i][col] = 1.0 - d / median;
     }
 }
 
@@ -141,18 +159,17 @@ mod tests {
         assert_eq!(l.taken_last(0, 2), None);
         assert_eq!(l.next_of(1, 2), None, "more copies left than it knows");
         let mut f = Vec::new();
-        l.features(&[(0, 2), (1, 1)], Some([0.0, 0.6]), &mut f);
+        let mut scratch = Scratch::default();
+        l.features(&[(0, 2), (1, 1)], Some([0.0, 0.6]), &mut f, &mut scratch);
         // Nearer the box: object 0's copy at 0.3 (object 1 at 0.5); nearer the hand: object 1.
-        let want = [
-            [1.0, -(0.35f64 / 0.55).ln(), 0.0, 0.0],
-            [0.0, 0.0, 1.0, -(0.15 / (0.45f64.sqrt() + 0.05)).ln()],
-        ];
+        let hand0 = 0.45f64.sqrt() + 0.05;
+        let want = [[1.0 - 0.35 / 0.55, 0.0], [0.0, 1.0 - 0.15 / hand0]];
         for (got, want) in f.iter().zip(&want) {
             for (g, w) in got.iter().zip(want) {
                 assert!((g - w).abs() < 1e-12, "{f:?}");
             }
         }
-        l.features(&[(0, 2)], None, &mut f);
+        l.features(&[(0, 2)], None, &mut f, &mut scratch);
         assert_eq!(f, vec![[0.0; L]], "one alternative: nothing to compare");
     }
 }

@@ -15,7 +15,7 @@
 
 use crate::attributes::distance2;
 use crate::choice::{bin_of, ChoiceModel, D, LAYOUT_AT};
-use crate::layout::{Layout, L};
+use crate::layout::{Layout, Scratch, L};
 
 /// Which weight is which (indices into [`crate::choice::FEATURES`]).
 mod w {
@@ -153,6 +153,8 @@ pub(crate) struct Walker<'a> {
     /// features (recomputed each step: they rank what is left).
     layout: Option<Layout>,
     layout_features: Vec<[f64; L]>,
+    layout_alts: Vec<(usize, u32)>,
+    layout_scratch: Scratch,
     /// The distribution at `start`, once computed (every draw begins with it).
     start_dist: Vec<(usize, f64)>,
     start_known: bool,
@@ -385,6 +387,8 @@ impl ChoiceModel {
             utility: Vec::with_capacity(k),
             layout,
             layout_features: Vec::new(),
+            layout_alts: Vec::new(),
+            layout_scratch: Scratch::default(),
             start_dist: Vec::new(),
             start_known: false,
             at_start: true,
@@ -609,12 +613,19 @@ impl Walker<'_> {
         let (Some(layout), st) = (&self.layout, &self.now) else {
             return;
         };
-        let alts: Vec<(usize, u32)> = st.alive.iter().map(|&o| (o, st.s[o].left)).collect();
+        self.layout_alts.clear();
+        self.layout_alts
+            .extend(st.alive.iter().map(|&o| (o, st.s[o].left)));
         let hand = st
             .last
             .checked_sub(1)
             .and_then(|l| layout.taken_last(l, st.s[l].left));
-        layout.features(&alts, hand, &mut self.layout_features);
+        layout.features(
+            &self.layout_alts,
+            hand,
+            &mut self.layout_features,
+            &mut self.layout_scratch,
+        );
     }
 
     /// Takes one copy of model object `g` (which must be left).

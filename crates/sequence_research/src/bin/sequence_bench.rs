@@ -203,6 +203,21 @@ fn orders(model: &Model) {
             t2 * 1e6
         );
     }
+    // The same order laid out in a 5-wide grid beside the box, as on BoxED's tables.
+    let table: Vec<(String, [f64; 2])> = items
+        .iter()
+        .enumerate()
+        .map(|(k, name)| {
+            let at = [-0.35 - 0.13 * (k / 5) as f64, 0.15 * (k % 5) as f64 - 0.3];
+            (name.clone(), at)
+        })
+        .collect();
+    for m in [Method::Choice, Method::ChoiceMedoid] {
+        let t = median(2001, || {
+            std::hint::black_box(model.plan_on(m, &[], &items, &table));
+        });
+        println!("  {m:<7} with its layout: {:7.1} us", t * 1e6);
+    }
 }
 
 /// The default method on synthetic catalogs.
