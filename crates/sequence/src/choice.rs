@@ -91,48 +91,8 @@ impl Default for ChoiceParams {
     }
 }
 
-/// Feature names, in weight order.
-pub const FEATURES: [&str; 33] = [
-    "pair_mean",
-    "pair_sum",
-    "pair_done",
-    "next",
-    "next2",
-    "pos",
-    "same",
-    "copies",
-    "rank",
-    "first",
-    "rate",
-    "rate_pos",
-    "rate_packed",
-    "rate_left",
-    "rate_last",
-    "rate_last_pos",
-    "pair_min",
-    "rate_left_max",
-    "a_volume",
-    "a_mass",
-    "a_height",
-    "a_footprint",
-    "a_fragile",
-    "a_round",
-    "a_can",
-    "a_largest_left",
-    "a_heaviest_robust_left",
-    "a_volume_rank",
-    "a_crushes_left",
-    "a_crushes_packed",
-    "a_like_last",
-    "l_box_ratio",
-    "l_hand_ratio",
-];
-/// Where the attribute features begin in [`FEATURES`].
-pub const ATTRIBUTE_FEATURES: usize = 18;
-/// Where the layout features ([`crate::layout::LAYOUT_FEATURES`]) begin in [`FEATURES`].
-pub const LAYOUT_AT: usize = 31;
-const _: () = assert!(LAYOUT_AT + crate::layout::L == FEATURES.len());
-pub const D: usize = FEATURES.len();
+use crate::features as fx;
+pub use crate::features::{ATTRIBUTE_FEATURES, D, FEATURES, LAYOUT_AT};
 
 /// Count tables over a catalog of `n` objects (object `i` = chain state `i + 1`) and the fitted
 /// weights.
@@ -591,42 +551,25 @@ impl ChoiceModel {
                 rp += c.rate_packed.get(j, o);
             }
             let km = (k.max(2) - 1) as f64;
-            let f = [
-                s / km,
-                s,
-                done / np,
-                c.next.get(v.last, o),
-                c.next2.get(v.last2, o),
-                c.pos[o * bins + b],
-                (o + 1 == v.last) as u8 as f64,
-                (left as f64).ln(),
-                v.ranks[i],
-                (v.ranks[i] == 0.0) as u8 as f64,
-                c.rate[o],
-                c.rate_pos[o * bins + b],
-                rp / np,
-                rl / km,
-                c.rate_last.get(v.last, o),
-                c.rate_last_pos.get(half(v.x) * (n + 1) + v.last, o),
-                pmin,
-                rlmax,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-                0.0,
-            ];
-            let mut f = f;
+            let mut f = [0.0; D];
+            f[fx::PAIR_MEAN] = s / km;
+            f[fx::PAIR_SUM] = s;
+            f[fx::PAIR_DONE] = done / np;
+            f[fx::NEXT] = c.next.get(v.last, o);
+            f[fx::NEXT2] = c.next2.get(v.last2, o);
+            f[fx::POS] = c.pos[o * bins + b];
+            f[fx::SAME] = (o + 1 == v.last) as u8 as f64;
+            f[fx::COPIES] = (left as f64).ln();
+            f[fx::RANK] = v.ranks[i];
+            f[fx::FIRST] = (v.ranks[i] == 0.0) as u8 as f64;
+            f[fx::RATE] = c.rate[o];
+            f[fx::RATE_POS] = c.rate_pos[o * bins + b];
+            f[fx::RATE_PACKED] = rp / np;
+            f[fx::RATE_LEFT] = rl / km;
+            f[fx::RATE_LAST] = c.rate_last.get(v.last, o);
+            f[fx::RATE_LAST_POS] = c.rate_last_pos.get(half(v.x) * (n + 1) + v.last, o);
+            f[fx::PAIR_MIN] = pmin;
+            f[fx::RATE_LEFT_MAX] = rlmax;
             if let Some(l) = v.layout {
                 f[LAYOUT_AT..].copy_from_slice(&l[i]);
             }
@@ -642,14 +585,15 @@ impl ChoiceModel {
                     .iter()
                     .filter(|&&(j, _)| j != o && self.attrs[j].is_some_and(|b| a.crushes(&b)))
                     .count();
-                let me = &mut f[ATTRIBUTE_FEATURES..];
-                me[..OWN].copy_from_slice(&self.own(o).unwrap_or_else(|| a.own()));
-                me[7] = (a.volume >= at.max_volume) as u8 as f64;
-                me[8] = (!a.fragile() && a.mass >= at.max_robust_mass) as u8 as f64;
-                me[9] = at.volume_rank[i];
-                me[10] = crushes_left as f64 / km;
-                me[11] = (a.weight() > at.min_packed_limit) as u8 as f64;
-                me[12] = match (last, self.points[o]) {
+                let own = self.own(o).unwrap_or_else(|| a.own());
+                f[fx::A_VOLUME..fx::A_VOLUME + OWN].copy_from_slice(&own);
+                f[fx::A_LARGEST_LEFT] = (a.volume >= at.max_volume) as u8 as f64;
+                f[fx::A_HEAVIEST_ROBUST_LEFT] =
+                    (!a.fragile() && a.mass >= at.max_robust_mass) as u8 as f64;
+                f[fx::A_VOLUME_RANK] = at.volume_rank[i];
+                f[fx::A_CRUSHES_LEFT] = crushes_left as f64 / km;
+                f[fx::A_CRUSHES_PACKED] = (a.weight() > at.min_packed_limit) as u8 as f64;
+                f[fx::A_LIKE_LAST] = match (last, self.points[o]) {
                     (Some(l), Some(p)) => (-distance2(&l, &p) / 2.0).exp(),
                     _ => 0.0,
                 };

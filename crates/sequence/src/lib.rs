@@ -10,6 +10,7 @@
 //! - [`beam`]: the modified beam search (greedy, Beam-N, Beam-3) over any step model.
 //! - [`layout`]: where an order's objects lie on the table, and the layout features.
 //! - [`careful`]: a plan with each fragile object after whatever would crush it.
+//! - [`features`]: the choice model's features by name, one constant per weight.
 //! - [`choice`]: the better model, a regularised conditional-logit choice model.
 //! - [`model`]: [`Model`] (everything trained) and [`train`].
 //! - [`method`]: [`Method`], the planning methods by name.
@@ -31,6 +32,7 @@ pub mod careful;
 pub mod chain;
 pub mod choice;
 mod choice_plans;
+pub mod features;
 pub mod format;
 pub mod layout;
 pub mod method;

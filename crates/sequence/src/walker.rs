@@ -14,31 +14,9 @@
 //! same order (by object index).
 
 use crate::attributes::distance2;
-use crate::choice::{bin_of, ChoiceModel, D, LAYOUT_AT};
+use crate::choice::{bin_of, ChoiceModel};
+use crate::features::{self as w, D, LAYOUT_AT};
 use crate::layout::{Layout, Scratch, L};
-
-/// Which weight is which (indices into [`crate::choice::FEATURES`]).
-mod w {
-    pub const PAIR_MEAN: usize = 0;
-    pub const PAIR_SUM: usize = 1;
-    pub const PAIR_DONE: usize = 2;
-    pub const NEXT: usize = 3;
-    pub const NEXT2: usize = 4;
-    pub const POS: usize = 5;
-    pub const SAME: usize = 6;
-    pub const COPIES: usize = 7;
-    pub const RANK: usize = 8;
-    pub const FIRST: usize = 9;
-    pub const RATE: usize = 10;
-    pub const RATE_POS: usize = 11;
-    pub const RATE_PACKED: usize = 12;
-    pub const RATE_LEFT: usize = 13;
-    pub const RATE_LAST: usize = 14;
-    pub const RATE_LAST_POS: usize = 15;
-    pub const PAIR_MIN: usize = 16;
-    pub const RATE_LEFT_MAX: usize = 17;
-    pub const A: usize = 18;
-}
 
 /// What a walk keeps per local object (one place, so one step reads one line per object).
 #[derive(Clone, Copy, Default)]
@@ -228,7 +206,7 @@ impl ChoiceModel {
                 let mut f = wt[w::RATE] * c.rate[global[l]];
                 if let Some(own) = self.own(global[l]) {
                     for (i, v) in own.iter().enumerate() {
-                        f += wt[w::A + i] * v;
+                        f += wt[w::A_VOLUME + i] * v;
                     }
                 }
                 f
@@ -259,7 +237,7 @@ impl ChoiceModel {
                 let base = wt[w::NEXT] * c.next.get(gs, go)
                     + wt[w::SAME] * ((s == o + 1) as u8 as f64)
                     + wt[w::RATE_LAST] * c.rate_last.get(gs, go)
-                    + wt[w::A + 12] * like;
+                    + wt[w::A_LIKE_LAST] * like;
                 for h in 0..2 {
                     by_last[(h * (k + 1) + s) * k + o] = fixed[o]
                         + (base + wt[w::RATE_LAST_POS] * c.rate_last_pos.get(h * (n + 1) + gs, go));
@@ -322,7 +300,7 @@ impl ChoiceModel {
                     pair: pair[o * k + j],
                     per_left: wt[w::PAIR_MEAN] * pair[o * k + j]
                         + wt[w::RATE_LEFT] * rate_left[o * k + j]
-                        + wt[w::A + 10] * crush,
+                        + wt[w::A_CRUSHES_LEFT] * crush,
                     ahead: key[j].total_cmp(&key[o]).then(j.cmp(&o)).is_lt() as u32,
                     ahead_volume: match (volume[j], volume[o]) {
                         (Some(a), Some(b)) => b.total_cmp(&a).then(j.cmp(&o)).is_lt() as u32,
@@ -555,8 +533,11 @@ impl Walker<'_> {
         } else {
             1.0
         };
-        let (w_rank, w_first, w_vrank) =
-            (wt[w::RANK] / rank_den, wt[w::FIRST], wt[w::A + 9] / vol_den);
+        let (w_rank, w_first, w_vrank) = (
+            wt[w::RANK] / rank_den,
+            wt[w::FIRST],
+            wt[w::A_VOLUME_RANK] / vol_den,
+        );
         self.utility.clear();
         let wl = &wt[LAYOUT_AT..];
         let mut max = f64::NEG_INFINITY;
@@ -576,10 +557,10 @@ impl Walker<'_> {
             let a = &self.lattr[o];
             if a.has {
                 // `w [c]` as `if c { w } else { 0 }`: the same sum (0 and -0 add alike).
-                u += when(a.volume >= max_volume, wt[w::A + 7])
-                    + when(a.robust_mass >= max_robust, wt[w::A + 8])
+                u += when(a.volume >= max_volume, wt[w::A_LARGEST_LEFT])
+                    + when(a.robust_mass >= max_robust, wt[w::A_HEAVIEST_ROBUST_LEFT])
                     + w_vrank * st.s[o].before_volume as f64
-                    + when(a.weight > st.min_packed_limit, wt[w::A + 11]);
+                    + when(a.weight > st.min_packed_limit, wt[w::A_CRUSHES_PACKED]);
             }
             if let Some(f) = self.layout_features.get(i) {
                 u += f.iter().zip(wl).map(|(f, w)| f * w).sum::<f64>();
@@ -695,6 +676,20 @@ mod tests {
             "{ name: 200 flour bag, size: [0.16, 0.10, 0.24], mass: 2.0, shape: box }",
         );
         for m in [Model::builtin(), Model::builtin().with_catalog(&flour)] {
+            check_walker(&m);
+        }
+    }
+
+    /// Each weight alone (every other 0), with and without a layout: the walker still gives the
+    /// model's distribution, so no feature is missing from it or read from the wrong place.
+    #[test]
+    fn the_walker_reads_every_feature_where_the_model_does() {
+        for i in 0..crate::features::D {
+            let mut m = Model::builtin();
+            let mut alone = [0.0; crate::features::D];
+            alone[i] = 1.0;
+            m.choice.weights = alone;
+            m.choice.layout_weights = Some(alone);
             check_walker(&m);
         }
     }
