@@ -209,6 +209,10 @@ fn pack_scene(
         "--param",
         "arm_sim",
         &format!("scene:={}", scene.display()),
+        // The planner is told where arm_sim set the objects down, and plans on it.
+        "--param",
+        "arm_sim",
+        "send_layout:=true",
         "--meshes",
         &meshes.display().to_string(),
     ]);
@@ -249,7 +253,7 @@ fn bench_placements(
         &catalog,
         key,
         &sequence,
-        &mut planner.asked(key),
+        &mut planner.asked(key, true),
         &mut arm_episode::episode::NoObserver,
     );
     arm_sim::executor::placement_results(&out, config.place.max_above_rim)

@@ -50,7 +50,7 @@ fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
         "rate_hz" => check::number(value, 30.0..=2000.0).map(drop),
         "joint_state_hz" => check::number(value, 1.0..=1000.0).map(drop),
         "pacing" => check::one_of(value, &["fast", "realtime"]).map(drop),
-        "auto_execute" => check::boolean(value).map(drop),
+        "auto_execute" | "send_layout" => check::boolean(value).map(drop),
         "seed" => check::integer(value, 0..=i64::MAX).map(drop),
         "service_mapping" => check::one_of(value, &["enhanced", "cyclone"]).map(drop),
         "next_object_timeout" => check::number(value, 0.1..=3600.0).map(drop),
@@ -81,6 +81,7 @@ fn run() -> anyhow::Result<()> {
             ("urdf_dir", ParamValue::String(String::new())),
             ("placer", ParamValue::String("in_process".into())),
             ("place_object_timeout", ParamValue::Double(30.0)),
+            ("send_layout", ParamValue::Boolean(false)),
         ],
         validate,
     )?;
@@ -113,6 +114,7 @@ fn run() -> anyhow::Result<()> {
         .clamp(0.0, 0.5);
     let real_time = cell.param_str("pacing") == "realtime";
     let auto_execute = cell.param_bool("auto_execute").unwrap_or(true);
+    let send_layout = cell.param_bool("send_layout").unwrap_or(false);
     let timeout = Duration::from_secs_f64(
         cell.param_f64("next_object_timeout")
             .unwrap_or(10.0)
@@ -270,6 +272,7 @@ fn run() -> anyhow::Result<()> {
             stopping: &stopping,
             cancels: &cancels,
             canceled: false,
+            send_layout,
         };
         let (wall_start, offset) = (Instant::now(), executor.sim_offset());
         let mut publish_snapshot = |s: &Snapshot| {
@@ -448,6 +451,8 @@ struct Planner<'a> {
     stopping: &'a AtomicBool,
     cancels: &'a Cancels,
     canceled: bool,
+    /// Tell the planner where the objects were set down (the `send_layout` parameter).
+    send_layout: bool,
 }
 
 impl NextObject for Planner<'_> {
@@ -456,6 +461,7 @@ impl NextObject for Planner<'_> {
             self.canceled = true;
             return Err(executor::CANCELED.into());
         }
+        let table = if self.send_layout { table } else { &[] };
         let request = arm_sim::planner_call::request(self.order_id, placed, table);
         let response = ask(
             self.client,

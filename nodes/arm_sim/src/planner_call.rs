@@ -51,6 +51,8 @@ pub fn request(order_id: &str, placed: &[String], table: &[[f64; 2]]) -> NextObj
 pub struct Service<F> {
     pub order_id: String,
     pub call: F,
+    /// Tell the planner where the objects were set down (as arm_sim's `send_layout`).
+    pub send_layout: bool,
 }
 
 impl<F> NextObject for Service<F>
@@ -58,6 +60,7 @@ where
     F: FnMut(&NextObjectRequest) -> Result<NextObjectResponse, String>,
 {
     fn next_object(&mut self, placed: &[String], table: &[[f64; 2]]) -> Result<NextAnswer, String> {
+        let table = if self.send_layout { table } else { &[] };
         answer_of((self.call)(&request(&self.order_id, placed, table))?)
     }
 }

@@ -93,7 +93,7 @@ fn main() {
                 return;
             }
         };
-        let mut asked = planner.asked(&table.key);
+        let mut asked = planner.asked(&table.key, false);
         run_order(
             &config,
             &catalog,
@@ -115,7 +115,7 @@ fn main() {
                     return;
                 }
             };
-            let mut asked = planner.asked("debug");
+            let mut asked = planner.asked("debug", false);
             run_order(
                 &config,
                 &catalog,

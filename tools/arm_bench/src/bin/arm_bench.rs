@@ -134,6 +134,9 @@ struct Args {
     /// is the `--scenes 50` pick; these were never tuned on).
     #[arg(long)]
     held_out: bool,
+    /// The planner is told where the objects were set down (arm_sim's `send_layout:=true`).
+    #[arg(long)]
+    layout: bool,
     /// Pack only the BoxED scenes with these keys (`p19_s1,p25_s2`), of those `--scenes` picks.
     #[arg(long, value_delimiter = ',')]
     only: Vec<String>,
@@ -648,7 +651,7 @@ fn pack_planned(
         catalog,
         &order.id,
         &items,
-        &mut planner.asked(&order.id),
+        &mut planner.asked(&order.id, args.layout),
         &mut NoObserver,
     );
     Ok((out, Vec::new()))
