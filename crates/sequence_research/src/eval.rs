@@ -24,6 +24,7 @@
 //!   method's orders of the same scenes, cross-validated by participant with the same folds; its
 //!   held-out accuracy (0.5 = indistinguishable from people).
 
+use crate::c2st::c2st;
 use boxed::Demonstration;
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
@@ -172,7 +173,11 @@ impl EvalReport {
 
 /// The demonstrations outside fold `f` (`fold[i]` is demonstration i's fold): what a model of
 /// that fold is trained on.
-fn training_part(demos: &[Demonstration], fold: &[usize], f: usize) -> Vec<Demonstration> {
+pub(crate) fn training_part(
+    demos: &[Demonstration],
+    fold: &[usize],
+    f: usize,
+) -> Vec<Demonstration> {
     demos
         .iter()
         .zip(fold)
@@ -246,11 +251,11 @@ struct Acc {
     loglik: Vec<f64>,
 }
 
-fn mean(v: &[f64]) -> f64 {
+pub(crate) fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
 
-fn distinct(v: &[String]) -> Vec<String> {
+pub(crate) fn distinct(v: &[String]) -> Vec<String> {
     let mut seen = BTreeSet::new();
     v.iter()
         .filter(|o| seen.insert(o.as_str()))
@@ -364,113 +369,6 @@ fn evaluate_split(
     out
 }
 
-fn pair_features(order: &[String], index: &HashMap<&str, usize>, n: usize) -> Vec<f64> {
-    let mut first = vec![usize::MAX; n];
-    for (t, o) in order.iter().enumerate() {
-        if let Some(&i) = index.get(o.as_str()) {
-            if first[i] == usize::MAX {
-                first[i] = t;
-            }
-        }
-    }
-    let mut f = Vec::with_capacity(n * (n - 1) / 2 + 1);
-    f.push(1.0);
-    for i in 0..n {
-        for j in i + 1..n {
-            f.push(if first[i] == usize::MAX || first[j] == usize::MAX {
-                0.0
-            } else if first[i] < first[j] {
-                1.0
-            } else {
-                -1.0
-            });
-        }
-    }
-    f
-}
-
-/// L2-regularised logistic regression (the intercept is not penalised). Returns weights.
-pub fn logistic_regression(x: &[Vec<f64>], y: &[f64], l2: f64) -> Vec<f64> {
-    let d = x.first().map_or(0, Vec::len);
-    crate::optim::lbfgs(
-        |w, g| {
-            g.iter_mut().for_each(|v| *v = 0.0);
-            let mut loss = 0.0;
-            for (xi, &yi) in x.iter().zip(y) {
-                let z: f64 = xi.iter().zip(w).map(|(a, b)| a * b).sum();
-                // log(1 + exp(-s z)) with s = +-1
-                let s = if yi > 0.5 { 1.0 } else { -1.0 };
-                let m = -s * z;
-                loss += if m > 0.0 {
-                    m + (-m).exp().ln_1p()
-                } else {
-                    m.exp().ln_1p()
-                };
-                let sig = 1.0 / (1.0 + (-m).exp());
-                for (gj, xj) in g.iter_mut().zip(xi) {
-                    *gj += -s * sig * xj;
-                }
-            }
-            for j in 1..d {
-                loss += 0.5 * l2 * w[j] * w[j];
-                g[j] += l2 * w[j];
-            }
-            loss
-        },
-        vec![0.0; d],
-        200,
-        1e-8,
-    )
-}
-
-/// Held-out accuracy per fold of telling `real[i]` from `fake[i]` (same scenes, fold `fold[i]`).
-pub fn c2st(
-    real: &[Vec<String>],
-    fake: &[Vec<String>],
-    fold: &[usize],
-    k: usize,
-    l2: f64,
-) -> Vec<f64> {
-    let names: BTreeSet<&str> = real.iter().flatten().map(String::as_str).collect();
-    let index: HashMap<&str, usize> = names.iter().enumerate().map(|(i, &n)| (n, i)).collect();
-    let n = index.len();
-    let fr: Vec<Vec<f64>> = real.iter().map(|o| pair_features(o, &index, n)).collect();
-    let ff: Vec<Vec<f64>> = fake.iter().map(|o| pair_features(o, &index, n)).collect();
-    let mut acc = Vec::new();
-    for f in 0..k {
-        let (mut x, mut y) = (Vec::new(), Vec::new());
-        for i in 0..real.len() {
-            if fold[i] != f {
-                x.push(fr[i].clone());
-                y.push(1.0);
-                x.push(ff[i].clone());
-                y.push(0.0);
-            }
-        }
-        if x.is_empty() {
-            continue;
-        }
-        let w = logistic_regression(&x, &y, l2);
-        // Counted in halves: a tie (z == 0, e.g. identical orders) is half right.
-        let (mut halves, mut total) = (0usize, 0usize);
-        for i in (0..real.len()).filter(|&i| fold[i] == f) {
-            for (feat, label) in [(&fr[i], true), (&ff[i], false)] {
-                let z: f64 = feat.iter().zip(&w).map(|(a, b)| a * b).sum();
-                halves += if z == 0.0 {
-                    1
-                } else {
-                    2 * ((z > 0.0) == label) as usize
-                };
-                total += 1;
-            }
-        }
-        if total > 0 {
-            acc.push(halves as f64 / (2 * total) as f64);
-        }
-    }
-    acc
-}
-
 fn finish(
     per_fold: &mut BTreeMap<String, BTreeMap<String, Option<Vec<f64>>>>,
     folds: &[BTreeMap<String, Acc>],
@@ -567,76 +465,6 @@ pub const SAMPLED: [Method; 3] = [
     Method::ChoiceMedoid,
 ];
 
-/// One point of [`frontier`]: a way of drawing plans, its tau and c2st.
-#[derive(Debug, Clone, Serialize)]
-pub struct FrontierPoint {
-    pub method: String,
-    pub temperature: f64,
-    pub draws: usize,
-    /// Mean and sd over folds (seed 0).
-    pub tau: [f64; 2],
-    /// Mean and sd over seeds (each the mean over folds).
-    pub c2st: [f64; 2],
-}
-
-/// Tau against c2st for the drawn plans: one sample at several temperatures, the medoid of
-/// several numbers of draws (and at a lower temperature), each over `cfg.c2st_seeds` seeds.
-pub fn frontier(demos: &[Demonstration], cfg: &EvalConfig) -> Vec<FrontierPoint> {
-    let k = cfg.folds.max(2);
-    let fold = folds_by_participant(demos, k);
-    let models: Vec<Model> = (0..k)
-        .map(|f| {
-            let train_set = training_part(demos, &fold, f);
-            train(&train_set, &cfg.params)
-        })
-        .collect();
-    let real: Vec<Vec<String>> = demos.iter().map(|d| d.objects.clone()).collect();
-    let mut points = Vec::new();
-    let configs: Vec<(Method, f64, usize)> = [0.5, 0.7, 1.0, 1.5]
-        .iter()
-        .map(|&t| (Method::ChoiceSample, t, 1))
-        .chain([4, 16, 64].iter().map(|&d| (Method::ChoiceMedoid, 1.0, d)))
-        .chain([
-            (Method::ChoiceMedoid, 0.7, 16),
-            (Method::ChoiceMedoid, 0.5, 16),
-        ])
-        .collect();
-    for (method, temperature, draws) in configs {
-        let mut taus = vec![Vec::new(); k];
-        let mut c2sts = Vec::new();
-        for seed in 0..cfg.c2st_seeds.max(1) as u64 {
-            let fake: Vec<Vec<String>> = (0..demos.len())
-                .map(|i| {
-                    let mut m = models[fold[i]].clone();
-                    m.sampling = sequence::Sampling {
-                        seed,
-                        temperature,
-                        draws,
-                    };
-                    let d = &demos[i];
-                    let plan = m.plan_on(method, &[], &d.objects, &d.table).objects;
-                    if seed == 0 {
-                        if let Some(t) = kendall_tau(&plan, &demos[i].objects) {
-                            taus[fold[i]].push(t);
-                        }
-                    }
-                    plan
-                })
-                .collect();
-            c2sts.push(mean(&c2st(&real, &fake, &fold, k, cfg.c2st_l2)));
-        }
-        let fold_tau: Vec<f64> = taus.iter().map(|t| mean(t)).collect();
-        points.push(FrontierPoint {
-            method: method.to_string(),
-            temperature,
-            draws,
-            tau: mean_sd(&fold_tau),
-            c2st: mean_sd(&c2sts),
-        });
-    }
-    points
-}
-
 /// Train on one set, test on another (one fold; the two-sample test is cross-validated by
 /// participant within the test set with `cfg.folds` folds).
 pub fn train_test(
@@ -664,237 +492,6 @@ pub fn train_test(
         folds: 1,
         per_fold,
         per_seed: BTreeMap::new(),
-    }
-}
-
-/// The rows of [`unseen`]: how an object is planned.
-pub const UNSEEN_ROWS: [&str; 3] = ["known", "attributes", "appended"];
-
-/// Figures of one row of [`unseen`]: means over every (object, test scene that contains it).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
-pub struct UnseenFigures {
-    /// Kendall tau of the full plan against the person's order.
-    pub tau: f64,
-    /// Teacher-forced top-1 over the scene's steps with two or more distinct objects left.
-    pub top1: f64,
-    /// Mean |position of X in the plan - in the person's order| / order length (k-th copy to
-    /// k-th copy).
-    pub position_error: f64,
-}
-
-/// `packing eval --unseen`: objects planned from what they are, not from demonstrations.
-#[derive(Debug, Clone, Serialize)]
-pub struct UnseenReport {
-    /// Objects X evaluated (each in every fold).
-    pub objects: usize,
-    pub folds: usize,
-    /// Planning method of the plans (the planner's default).
-    pub method: String,
-    /// (object, test scene) cases pooled per row.
-    pub cases: usize,
-    pub known: UnseenFigures,
-    pub attributes: UnseenFigures,
-    pub appended: UnseenFigures,
-    /// Per object: [known, attributes, appended] position error.
-    pub per_object: BTreeMap<String, [f64; 3]>,
-}
-
-impl UnseenReport {
-    /// `{"objects": 24, "known": {"tau", "top1", "position_error"}, "attributes": {...},
-    /// "appended": {...}}`.
-    pub fn to_json(&self) -> serde_json::Value {
-        let row = |f: &UnseenFigures| serde_json::json!({"tau": f.tau, "top1": f.top1, "position_error": f.position_error});
-        serde_json::json!({
-            "objects": self.objects,
-            "known": row(&self.known),
-            "attributes": row(&self.attributes),
-            "appended": row(&self.appended),
-        })
-    }
-
-    /// Share of the gap from `appended` to `known` that `attributes` recovers, per metric
-    /// (tau, top1, position_error).
-    pub fn recovered(&self) -> [f64; 3] {
-        let r = |k: f64, a: f64, p: f64| {
-            if (k - p).abs() > 1e-12 {
-                (a - p) / (k - p)
-            } else {
-                1.0
-            }
-        };
-        [
-            r(self.known.tau, self.attributes.tau, self.appended.tau),
-            r(self.known.top1, self.attributes.top1, self.appended.top1),
-            r(
-                self.known.position_error,
-                self.attributes.position_error,
-                self.appended.position_error,
-            ),
-        ]
-    }
-
-    /// A table: the three rows, the share recovered, and each object's position errors.
-    pub fn table(&self) -> String {
-        let mut s = format!(
-            "{} objects x {} folds, {} (object, scene) cases, method {}\n{:<11} {:>7} {:>7} {:>15}\n",
-            self.objects, self.folds, self.cases, self.method, "row", "tau", "top1", "position_error"
-        );
-        for (name, f) in UNSEEN_ROWS
-            .iter()
-            .zip([&self.known, &self.attributes, &self.appended])
-        {
-            s += &format!(
-                "{name:<11} {:>7.3} {:>7.3} {:>15.3}\n",
-                f.tau, f.top1, f.position_error
-            );
-        }
-        let [t, p, e] = self.recovered();
-        s += &format!(
-            "attributes recover {:.0}% of the appended -> known gap in tau, {:.0}% in top-1, {:.0}% in position error\n",
-            100.0 * t,
-            100.0 * p,
-            100.0 * e
-        );
-        s += &format!(
-            "{:<24} {:>7} {:>10} {:>8}\n",
-            "position error of", "known", "attributes", "appended"
-        );
-        for (o, [k, a, p]) in &self.per_object {
-            s += &format!("{o:<24} {k:>7.3} {a:>10.3} {p:>8.3}\n");
-        }
-        s
-    }
-}
-
-/// Position of each copy of `x` in `order`, as a fraction of its length.
-fn positions_of(order: &[String], x: &str) -> Vec<f64> {
-    let len = order.len().max(1) as f64;
-    order
-        .iter()
-        .enumerate()
-        .filter(|(_, o)| *o == x)
-        .map(|(i, _)| i as f64 / len)
-        .collect()
-}
-
-#[derive(Default, Clone, Copy)]
-struct Sums {
-    tau: (f64, usize),
-    top1: (f64, usize),
-    err: (f64, usize),
-}
-
-impl Sums {
-    fn figures(&self) -> UnseenFigures {
-        let m = |(s, n): (f64, usize)| s / n.max(1) as f64;
-        UnseenFigures {
-            tau: m(self.tau),
-            top1: m(self.top1),
-            position_error: m(self.err),
-        }
-    }
-}
-
-/// Scores one model's plans of the test scenes that contain `x` into `sums` (and the position
-/// errors of `x` into `err`).
-fn score_unseen(
-    model: &Model,
-    method: Method,
-    x: &str,
-    scenes: &[&Demonstration],
-    sums: &mut Sums,
-    err: &mut (f64, usize),
-) {
-    for d in scenes {
-        let truth = &d.objects;
-        let plan = model.plan_with(method, &[], truth).objects;
-        if let Some(t) = kendall_tau(&plan, truth) {
-            sums.tau.0 += t;
-            sums.tau.1 += 1;
-        }
-        let (p, q) = (positions_of(&plan, x), positions_of(truth, x));
-        let e = p.iter().zip(&q).map(|(a, b)| (a - b).abs()).sum::<f64>() / q.len().max(1) as f64;
-        sums.err.0 += e;
-        sums.err.1 += 1;
-        err.0 += e;
-        err.1 += 1;
-        for t in 0..truth.len() {
-            let (placed, remaining) = truth.split_at(t);
-            if distinct(remaining).len() < 2 {
-                continue;
-            }
-            let top = model
-                .next_with(Method::Choice, placed, remaining)
-                .and_then(|d| d.first().map(|e| e.0.clone()));
-            sums.top1.0 += (top.as_ref() == Some(&truth[t])) as u8 as f64;
-            sums.top1.1 += 1;
-        }
-    }
-}
-
-/// For each object X and each fold (grouped by participant): X is taken out of the training
-/// orders (the model never sees its name) and, in the test scenes that contain X, planned
-/// three ways with `method`: `known` (trained normally), `attributes` (X added from its entry in
-/// `products`, [`Model::with_catalog`]), `appended` (X appended last, as a model does with a
-/// name it never saw). Objects without a catalog entry are skipped.
-pub fn unseen(
-    demos: &[Demonstration],
-    cfg: &EvalConfig,
-    products: &catalog::Catalog,
-    method: Method,
-) -> UnseenReport {
-    let k = cfg.folds.max(2);
-    let fold = folds_by_participant(demos, k);
-    let objects: BTreeSet<&str> = demos
-        .iter()
-        .flat_map(|d| d.objects.iter().map(String::as_str))
-        .filter(|o| products.get(o).is_some())
-        .collect();
-    let mut rows = [Sums::default(); 3];
-    let mut per: BTreeMap<String, [(f64, usize); 3]> = BTreeMap::new();
-    let mut cases = 0;
-    for f in 0..k {
-        let train_set = training_part(demos, &fold, f);
-        let known = sequence::train_with_catalog(&train_set, &cfg.params, products);
-        for &x in &objects {
-            let scenes: Vec<&Demonstration> = demos
-                .iter()
-                .zip(&fold)
-                .filter(|(d, &g)| g == f && d.objects.iter().any(|o| o == x))
-                .map(|(d, _)| d)
-                .collect();
-            if scenes.is_empty() {
-                continue;
-            }
-            cases += scenes.len();
-            let without: Vec<Demonstration> = train_set
-                .iter()
-                .map(|d| Demonstration {
-                    objects: d.objects.iter().filter(|o| *o != x).cloned().collect(),
-                    ..d.clone()
-                })
-                .filter(|d| !d.objects.is_empty())
-                .collect();
-            let appended = sequence::train_with_catalog(&without, &cfg.params, products);
-            let attributes = appended.with_catalog(products);
-            let e = per.entry(x.to_string()).or_default();
-            for (r, model) in [&known, &attributes, &appended].into_iter().enumerate() {
-                score_unseen(model, method, x, &scenes, &mut rows[r], &mut e[r]);
-            }
-        }
-    }
-    UnseenReport {
-        objects: objects.len(),
-        folds: k,
-        method: method.to_string(),
-        cases,
-        known: rows[0].figures(),
-        attributes: rows[1].figures(),
-        appended: rows[2].figures(),
-        per_object: per
-            .into_iter()
-            .map(|(o, e)| (o, e.map(|(s, n)| s / n.max(1) as f64)))
-            .collect(),
     }
 }
 
@@ -977,48 +574,5 @@ mod tests {
         assert_eq!(j["methods"]["choice_medoid"]["c2st_seeds"], 8);
         assert!(j["methods"]["beam3"]["c2st_seeds"].is_null());
         assert_eq!(r.per_seed["choice_sample"].len(), 8);
-    }
-
-    #[test]
-    fn the_frontier_has_a_point_per_way_of_drawing_and_the_sharper_draws_agree_more() {
-        let demos = crate::synth::demonstrations(8, 60, 10, 2, 3);
-        let cfg = EvalConfig {
-            folds: 3,
-            c2st_seeds: 2,
-            ..EvalConfig::default()
-        };
-        let points = frontier(&demos, &cfg);
-        assert_eq!(points.len(), 9);
-        let tau = |m: &str, t: f64, d: usize| {
-            points
-                .iter()
-                .find(|p| p.method == m && p.temperature == t && p.draws == d)
-                .map(|p| p.tau[0])
-                .unwrap()
-        };
-        assert!(tau("choice_sample", 0.5, 1) > tau("choice_sample", 1.5, 1));
-        assert!(points.iter().all(|p| (0.0..=1.0).contains(&p.c2st[0])));
-    }
-
-    #[test]
-    fn c2st_tells_reversed_orders_apart_but_not_copies() {
-        let real: Vec<Vec<String>> = (0..40)
-            .map(|i| {
-                if i % 2 == 0 {
-                    s(&["a", "b", "c", "d"])
-                } else {
-                    s(&["b", "a", "c", "d"])
-                }
-            })
-            .collect();
-        let fold: Vec<usize> = (0..40).map(|i| i % 4).collect();
-        let rev: Vec<Vec<String>> = real
-            .iter()
-            .map(|o| o.iter().rev().cloned().collect())
-            .collect();
-        let acc = c2st(&real, &rev, &fold, 4, 1.0);
-        assert!(mean_sd(&acc)[0] > 0.95, "{acc:?}");
-        let acc = c2st(&real, &real, &fold, 4, 1.0);
-        assert!((mean_sd(&acc)[0] - 0.5).abs() < 1e-9, "{acc:?}");
     }
 }

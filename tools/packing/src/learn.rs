@@ -4,7 +4,7 @@
 use anyhow::{bail, Context, Result};
 use boxed::{dataset, Demonstration};
 use sequence::{Model, TrainParams};
-use sequence_research::{eval, svg};
+use sequence_research::{eval, frontier, svg, unseen};
 use std::path::{Path, PathBuf};
 
 /// The dataset folder: `--dataset`, else [`dataset::default_dir`].
@@ -114,7 +114,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
         ..eval::EvalConfig::default()
     };
     if a.frontier {
-        let points = eval::frontier(&demos, &cfg);
+        let points = frontier::frontier(&demos, &cfg);
         if a.json {
             println!("{}", serde_json::json!({ "frontier": points }));
         } else {
@@ -143,7 +143,7 @@ pub fn eval(a: EvalArgs) -> Result<()> {
             Some(p) => catalog::Catalog::load(p)?,
             None => catalog::Catalog::builtin(),
         };
-        let report = eval::unseen(&demos, &cfg, &products, sequence::Method::ChoiceMedoid);
+        let report = unseen::unseen(&demos, &cfg, &products, sequence::Method::ChoiceMedoid);
         if a.json {
             println!("{}", report.to_json());
         } else {
