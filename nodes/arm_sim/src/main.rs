@@ -19,7 +19,7 @@ use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use cell_world::scene::SceneTable;
 use futures::StreamExt;
 use packing_msgs::builtin_interfaces::Time;
-use packing_msgs::msg::{Order, OrderStatus, PlacementResult};
+use packing_msgs::msg::{Order, OrderStatus, PackingSequence, PlacementResult};
 use packing_msgs::srv::{
     NextObjectRequest, NextObjectResponse, PlaceObjectRequest, PlaceObjectResponse,
 };
@@ -63,78 +63,13 @@ fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
 
 fn run() -> anyhow::Result<()> {
     let stopping = cell_runtime::shutdown::shutdown_flag()?;
-    let mut cell = CellNode::start_validated(
-        "arm_sim",
-        &[
-            ("catalog", ParamValue::String(String::new())),
-            ("mesh_dir", ParamValue::String(String::new())),
-            ("rate_hz", ParamValue::Double(240.0)),
-            ("joint_state_hz", ParamValue::Double(50.0)),
-            ("pacing", ParamValue::String("fast".into())),
-            ("auto_execute", ParamValue::Boolean(true)),
-            ("seed", ParamValue::Integer(0)),
-            ("service_mapping", ParamValue::String("enhanced".into())),
-            ("next_object_timeout", ParamValue::Double(10.0)),
-            ("scene", ParamValue::String(String::new())),
-            ("max_above_rim", ParamValue::Double(0.10)),
-            ("state_dir", ParamValue::String(default_state_dir())),
-            ("urdf_dir", ParamValue::String(String::new())),
-            ("placer", ParamValue::String("in_process".into())),
-            ("place_object_timeout", ParamValue::Double(30.0)),
-            ("send_layout", ParamValue::Boolean(false)),
-        ],
-        validate,
-    )?;
+    let mut cell = CellNode::start_validated("arm_sim", &defaults(), validate)?;
     let catalog = match cell.param_str("catalog").as_str() {
         "" => catalog::Catalog::builtin(),
         path => catalog::Catalog::load(path.as_ref())?,
     };
-    let mut config = EpisodeConfig::default();
-    config.cell.dt = 1.0
-        / cell
-            .param_f64("rate_hz")
-            .unwrap_or(240.0)
-            .clamp(30.0, 2000.0);
-    config.observe_hz = cell
-        .param_f64("joint_state_hz")
-        .unwrap_or(50.0)
-        .clamp(1.0, 1000.0);
-    config.cell.seed = cell.param_i64("seed").unwrap_or(0) as u64;
-    config.cell.urdf_dir = match cell.param_str("urdf_dir") {
-        d if d.is_empty() => None,
-        d => Some(d.into()),
-    };
-    config.cell.mesh_dir = match cell.param_str("mesh_dir") {
-        d if d.is_empty() => None,
-        d => Some(d.into()),
-    };
-    config.place.max_above_rim = cell
-        .param_f64("max_above_rim")
-        .unwrap_or(0.10)
-        .clamp(0.0, 0.5);
-    let real_time = cell.param_str("pacing") == "realtime";
-    let auto_execute = cell.param_bool("auto_execute").unwrap_or(true);
-    let send_layout = cell.param_bool("send_layout").unwrap_or(false);
-    let timeout = Duration::from_secs_f64(
-        cell.param_f64("next_object_timeout")
-            .unwrap_or(10.0)
-            .max(0.1),
-    );
-    let mapping = cell_runtime::service_mapping(&cell.param_str("service_mapping"))?;
-    // A BoxED scene's table replaces the automatic layout; a bad folder is reported and ignored.
-    let scene = match cell.param_str("scene") {
-        d if d.is_empty() => None,
-        d => match SceneTable::load(d.as_ref(), &catalog) {
-            Ok(t) => Some(t),
-            Err(e) => {
-                cell.logger.error(&format!(
-                    "parameter scene: {e}; laying out orders automatically instead"
-                ));
-                None
-            }
-        },
-    };
-
+    let settings = Settings::of(&cell)?;
+    let scene = scene_table(&cell, &catalog);
     // Latched: a restarted executor hears the sequences it missed, and its log says which of
     // them it already finished.
     let state_dir = std::path::PathBuf::from(cell.param_str("state_dir"));
@@ -147,169 +82,277 @@ fn run() -> anyhow::Result<()> {
         requests: cell.subscribe(topics::ORDERS_CANCEL)?,
         ids: RefCell::new(HashSet::new()),
     };
-    let next_object = cell.client_of(topics::NEXT_OBJECT, mapping)?;
+    let next_object = cell.client_of(topics::NEXT_OBJECT, settings.mapping)?;
     let mut placing = if cell.param_str("placer") == "service" {
-        Placing::Service(cell.client_of(topics::PLACE_OBJECT, mapping)?)
+        Placing::Service(cell.client_of(topics::PLACE_OBJECT, settings.mapping)?)
     } else {
-        Placing::InProcess(Placer::new(
-            catalog.clone(),
-            config.cell.clone(),
-            config.place.clone(),
-        )?)
+        let (cell_config, place) = (settings.config.cell.clone(), settings.config.place.clone());
+        Placing::InProcess(Placer::new(catalog.clone(), cell_config, place)?)
     };
-    let place_timeout = Duration::from_secs_f64(
-        cell.param_f64("place_object_timeout")
-            .unwrap_or(30.0)
-            .max(0.1),
-    );
-    let statuses = cell.advertise(topics::ORDER_STATUS)?;
-    let placements = cell.advertise(topics::PLACEMENTS)?;
-    let joint_states = cell.advertise(topics::JOINT_STATES)?;
-    let tf = cell.advertise(topics::TF)?;
-    let clock = cell.advertise(topics::CLOCK)?;
+    let out = Outputs::advertise(&mut cell)?;
     let log = &cell.logger;
-    let node = &cell.node;
-    log.info(&format!(
-        "ready: {} Hz physics, {} pacing, tops up to {:.2} m above the rim, shapes from {}",
-        (1.0 / config.cell.dt).round(),
-        if real_time {
-            "real-time"
-        } else {
-            "as-fast-as-possible"
-        },
-        config.place.max_above_rim,
-        config
-            .cell
-            .mesh_dir
-            .as_ref()
-            .map_or("the catalog's primitives".to_string(), |d| d
-                .display()
-                .to_string())
-    ));
-
+    log.info(&settings.ready_line());
     for id in &cut_off {
         warn!(log, "{id} was cut off mid-order by a crash: FAILED");
-        let failed = OrderStatus {
-            stamp: Time::now(),
-            order_id: id.clone(),
-            state: OrderStatus::FAILED,
-            reason: INTERRUPTED.into(),
+        out.status(log, id, OrderStatus::FAILED, INTERRUPTED.into());
+    }
+    let run = Run {
+        settings: &settings,
+        log,
+        node: &cell.node,
+        out: &out,
+        next_object: &next_object,
+        cancels: &cancels,
+        stopping: &stopping,
+    };
+    let mut executor = Executor::new(settings.config.clone(), catalog, scene);
+    let work = sequences.async_stream().for_each(|sample| {
+        match sample {
+            Ok((seq, _)) if run.takes(&seq, &executions) => {
+                run.execute(&seq, &mut executor, &mut placing, &mut executions)
+            }
+            Ok(_) => {}
+            Err(e) => log.warn(&format!(
+                "dropped a malformed /packing_sequence sample: {e:?}"
+            )),
+        }
+        futures::future::ready(())
+    });
+    run_until_shutdown(work)?;
+    // The last statuses (an order interrupted by the signal) are queued on reliable writers:
+    // give DDS a moment to deliver them before the participant goes.
+    std::thread::sleep(Duration::from_millis(200));
+    log.info("shutting down");
+    Ok(())
+}
+
+/// The node's parameters and their defaults.
+fn defaults() -> Vec<(&'static str, ParamValue)> {
+    let text = |s: &str| ParamValue::String(s.into());
+    vec![
+        ("catalog", text("")),
+        ("mesh_dir", text("")),
+        ("rate_hz", ParamValue::Double(240.0)),
+        ("joint_state_hz", ParamValue::Double(50.0)),
+        ("pacing", text("fast")),
+        ("auto_execute", ParamValue::Boolean(true)),
+        ("seed", ParamValue::Integer(0)),
+        ("service_mapping", text("enhanced")),
+        ("next_object_timeout", ParamValue::Double(10.0)),
+        ("scene", text("")),
+        ("max_above_rim", ParamValue::Double(0.10)),
+        ("state_dir", text(&default_state_dir())),
+        ("urdf_dir", text("")),
+        ("placer", text("in_process")),
+        ("place_object_timeout", ParamValue::Double(30.0)),
+        ("send_layout", ParamValue::Boolean(false)),
+    ]
+}
+
+/// What the parameters say, read once at start.
+struct Settings {
+    config: EpisodeConfig,
+    real_time: bool,
+    auto_execute: bool,
+    send_layout: bool,
+    next_object_timeout: Duration,
+    place_object_timeout: Duration,
+    mapping: ros2_client::ServiceMapping,
+}
+
+impl Settings {
+    fn of(cell: &CellNode) -> anyhow::Result<Settings> {
+        let number = |name: &str, default: f64| cell.param_f64(name).unwrap_or(default);
+        let mut config = EpisodeConfig::default();
+        config.cell.dt = 1.0 / number("rate_hz", 240.0).clamp(30.0, 2000.0);
+        config.observe_hz = number("joint_state_hz", 50.0).clamp(1.0, 1000.0);
+        config.cell.seed = cell.param_i64("seed").unwrap_or(0) as u64;
+        let folder = |name: &str| match cell.param_str(name) {
+            d if d.is_empty() => None,
+            d => Some(d.into()),
         };
-        if let Err(e) = statuses.publish(failed) {
-            error!(log, "could not publish the status of {id}: {e:?}");
+        config.cell.urdf_dir = folder("urdf_dir");
+        config.cell.mesh_dir = folder("mesh_dir");
+        config.place.max_above_rim = number("max_above_rim", 0.10).clamp(0.0, 0.5);
+        Ok(Settings {
+            config,
+            real_time: cell.param_str("pacing") == "realtime",
+            auto_execute: cell.param_bool("auto_execute").unwrap_or(true),
+            send_layout: cell.param_bool("send_layout").unwrap_or(false),
+            next_object_timeout: Duration::from_secs_f64(
+                number("next_object_timeout", 10.0).max(0.1),
+            ),
+            place_object_timeout: Duration::from_secs_f64(
+                number("place_object_timeout", 30.0).max(0.1),
+            ),
+            mapping: cell_runtime::service_mapping(&cell.param_str("service_mapping"))?,
+        })
+    }
+
+    /// The log line that says the node is ready, and how it simulates.
+    fn ready_line(&self) -> String {
+        let shapes = self.config.cell.mesh_dir.as_ref();
+        format!(
+            "ready: {} Hz physics, {} pacing, tops up to {:.2} m above the rim, shapes from {}",
+            (1.0 / self.config.cell.dt).round(),
+            if self.real_time {
+                "real-time"
+            } else {
+                "as-fast-as-possible"
+            },
+            self.config.place.max_above_rim,
+            shapes.map_or("the catalog's primitives".to_string(), |d| d
+                .display()
+                .to_string())
+        )
+    }
+}
+
+/// A BoxED scene's table, which replaces the automatic layout; a bad folder is reported and
+/// ignored.
+fn scene_table(cell: &CellNode, catalog: &catalog::Catalog) -> Option<SceneTable> {
+    match cell.param_str("scene") {
+        d if d.is_empty() => None,
+        d => match SceneTable::load(d.as_ref(), catalog) {
+            Ok(t) => Some(t),
+            Err(e) => {
+                cell.logger.error(&format!(
+                    "parameter scene: {e}; laying out orders automatically instead"
+                ));
+                None
+            }
+        },
+    }
+}
+
+/// What the node publishes.
+struct Outputs {
+    statuses: Publisher<OrderStatus>,
+    placements: Publisher<PlacementResult>,
+    joint_states: Publisher<sensor_msgs::JointState>,
+    tf: Publisher<tf2_msgs::TFMessage>,
+    clock: Publisher<rosgraph_msgs::Clock>,
+}
+
+impl Outputs {
+    fn advertise(cell: &mut CellNode) -> anyhow::Result<Outputs> {
+        Ok(Outputs {
+            statuses: cell.advertise(topics::ORDER_STATUS)?,
+            placements: cell.advertise(topics::PLACEMENTS)?,
+            joint_states: cell.advertise(topics::JOINT_STATES)?,
+            tf: cell.advertise(topics::TF)?,
+            clock: cell.advertise(topics::CLOCK)?,
+        })
+    }
+
+    fn status(&self, log: &Logger, order_id: &str, state: u8, reason: String) {
+        let msg = OrderStatus {
+            stamp: Time::now(),
+            order_id: order_id.to_string(),
+            state,
+            reason,
+        };
+        if let Err(e) = self.statuses.publish(msg) {
+            error!(log, "could not publish the status of {order_id}: {e:?}");
         }
     }
 
-    let max_above_rim = config.place.max_above_rim;
-    let mut executor = Executor::new(config, catalog, scene);
-    let work = sequences.async_stream().for_each(|sample| {
-        let seq = match sample {
-            Ok((seq, _)) => seq,
-            Err(e) => {
-                log.warn(&format!(
-                    "dropped a malformed /packing_sequence sample: {e:?}"
-                ));
-                return futures::future::ready(());
-            }
-        };
-        if !auto_execute {
-            log.info(&format!(
-                "not executing {} (auto_execute is off)",
-                seq.order_id
-            ));
-            return futures::future::ready(());
+    /// The arm as it is at simulated time `stamp`: the clock, its joints, every frame.
+    fn snapshot(&self, s: &Snapshot, stamp: Time) {
+        let _ = self.clock.publish(rosgraph_msgs::Clock {
+            clock: stamp.clone(),
+        });
+        let _ = self.joint_states.publish(sensor_msgs::JointState {
+            header: std_msgs::Header {
+                stamp: stamp.clone(),
+                frame_id: String::new(),
+            },
+            name: s.joint_names.to_vec(),
+            position: s.joint_positions.to_vec(),
+            velocity: Vec::new(),
+            effort: Vec::new(),
+        });
+        let _ = self.tf.publish(tf2_msgs::TFMessage {
+            transforms: executor::transforms(s, &stamp),
+        });
+    }
+}
+
+/// What executing a sequence needs of the node.
+struct Run<'a> {
+    settings: &'a Settings,
+    log: &'a Logger,
+    node: &'a Node,
+    out: &'a Outputs,
+    next_object: &'a Client<NextObjectRequest, NextObjectResponse>,
+    cancels: &'a Cancels,
+    stopping: &'a AtomicBool,
+}
+
+impl Run<'_> {
+    /// Whether to execute `seq` now: not when execution is off, the node is stopping (what has
+    /// not started is left for the next run, which hears it again, latched), it ran before, or
+    /// it was canceled (then it ends CANCELED).
+    fn takes(&self, seq: &PackingSequence, executions: &ExecutionLog) -> bool {
+        let (log, id) = (self.log, &seq.order_id);
+        if !self.settings.auto_execute {
+            log.info(&format!("not executing {id} (auto_execute is off)"));
+            return false;
         }
-        // Stopping: what has not started is left for the next run (it hears it again, latched).
-        if stopping.load(Ordering::Relaxed) {
-            return futures::future::ready(());
+        if self.stopping.load(Ordering::Relaxed) {
+            return false;
         }
-        if let Some(phase) = executions.phase(&seq.order_id) {
-            info!(
-                log,
-                "not executing {} again: {phase:?} before", seq.order_id
-            );
-            return futures::future::ready(());
+        if let Some(phase) = executions.phase(id) {
+            info!(log, "not executing {id} again: {phase:?} before");
+            return false;
         }
-        let status = |state: u8, reason: String| {
-            let msg = OrderStatus {
-                stamp: Time::now(),
-                order_id: seq.order_id.clone(),
-                state,
-                reason,
-            };
-            if let Err(e) = statuses.publish(msg) {
-                log.error(&format!(
-                    "could not publish the status of {}: {e:?}",
-                    seq.order_id
-                ));
-            }
-        };
-        if cancels.asked_for(&seq.order_id) {
-            info!(
-                log,
-                "not executing {}: canceled before it started", seq.order_id
-            );
+        if self.cancels.asked_for(id) {
+            info!(log, "not executing {id}: canceled before it started");
             let reason = format!("{}: before it started", executor::CANCELED);
-            status(OrderStatus::CANCELED, reason);
-            return futures::future::ready(());
+            self.out.status(log, id, OrderStatus::CANCELED, reason);
+            return false;
         }
-        if let Err(e) = executions.start(&seq.order_id) {
-            error!(log, "not executing {}: {e:#}", seq.order_id);
-            return futures::future::ready(());
+        true
+    }
+
+    /// Packs `seq`: EXECUTING, each placement as its object settles, then the final status.
+    fn execute(
+        &self,
+        seq: &PackingSequence,
+        executor: &mut Executor,
+        placing: &mut Placing,
+        executions: &mut ExecutionLog,
+    ) {
+        let (log, id) = (self.log, &seq.order_id);
+        if let Err(e) = executions.start(id) {
+            error!(log, "not executing {id}: {e:#}");
+            return;
         }
-        status(OrderStatus::EXECUTING, String::new());
-        log.info(&format!(
-            "executing {}: {} objects, laid out {}",
-            seq.order_id,
-            seq.objects.len(),
-            executor.layout_note()
-        ));
-        let mut planner = Planner {
-            client: &next_object,
-            node,
-            order_id: &seq.order_id,
-            timeout,
-            stopping: &stopping,
-            cancels: &cancels,
-            canceled: false,
-            send_layout,
-        };
+        self.out
+            .status(log, id, OrderStatus::EXECUTING, String::new());
+        let (n, laid_out) = (seq.objects.len(), executor.layout_note());
+        log.info(&format!("executing {id}: {n} objects, laid out {laid_out}"));
+        let mut planner = self.planner(id);
         let (wall_start, offset) = (Instant::now(), executor.sim_offset());
         let mut publish_snapshot = |s: &Snapshot| {
             // A stopping node runs the current motion out at full speed (see `Planner`).
-            if real_time && !stopping.load(Ordering::Relaxed) {
+            if self.settings.real_time && !self.stopping.load(Ordering::Relaxed) {
                 let due = Duration::from_secs_f64(s.time);
                 if let Some(wait) = due.checked_sub(wall_start.elapsed()) {
                     std::thread::sleep(wait);
                 }
             }
-            let stamp = executor::sim_time(offset + s.time);
-            let _ = clock.publish(rosgraph_msgs::Clock {
-                clock: stamp.clone(),
-            });
-            let _ = joint_states.publish(sensor_msgs::JointState {
-                header: std_msgs::Header {
-                    stamp: stamp.clone(),
-                    frame_id: String::new(),
-                },
-                name: s.joint_names.to_vec(),
-                position: s.joint_positions.to_vec(),
-                velocity: Vec::new(),
-                effort: Vec::new(),
-            });
-            let _ = tf.publish(tf2_msgs::TFMessage {
-                transforms: executor::transforms(s, &stamp),
-            });
+            self.out.snapshot(s, executor::sim_time(offset + s.time));
         };
         let mut over_dds;
-        let placer: &mut dyn PlaceObject = match &mut placing {
+        let placer: &mut dyn PlaceObject = match placing {
             Placing::InProcess(placer) => placer,
             Placing::Service(client) => {
                 over_dds = PlacerOverDds {
                     client,
-                    node,
-                    timeout: place_timeout,
-                    stopping: &stopping,
+                    node: self.node,
+                    timeout: self.settings.place_object_timeout,
+                    stopping: self.stopping,
                 };
                 &mut over_dds
             }
@@ -318,14 +361,13 @@ fn run() -> anyhow::Result<()> {
         // moved since (the final settle, a push by a later one) and those not sent yet.
         let mut live = Live {
             snapshot: &mut publish_snapshot,
-            placements: &placements,
-            order_id: &seq.order_id,
-            max_above_rim,
+            placements: &self.out.placements,
+            order_id: id,
+            max_above_rim: self.settings.config.place.max_above_rim,
             sent: Vec::new(),
             log,
         };
-        let mut done =
-            executor.execute(&seq.order_id, &seq.objects, &mut planner, placer, &mut live);
+        let mut done = executor.execute(id, &seq.objects, &mut planner, placer, &mut live);
         if planner.canceled {
             done = executor.canceled(done);
         }
@@ -338,18 +380,25 @@ fn run() -> anyhow::Result<()> {
             log.warn(&done.summary);
         }
         let finished = done.state == OrderStatus::DONE;
-        if let Err(e) = executions.finish(&seq.order_id, finished, &done.reason) {
-            error!(log, "could not record the end of {}: {e:#}", seq.order_id);
+        if let Err(e) = executions.finish(id, finished, &done.reason) {
+            error!(log, "could not record the end of {id}: {e:#}");
         }
-        status(done.state, done.reason);
-        futures::future::ready(())
-    });
-    run_until_shutdown(work)?;
-    // The last statuses (an order interrupted by the signal) are queued on reliable writers:
-    // give DDS a moment to deliver them before the participant goes.
-    std::thread::sleep(Duration::from_millis(200));
-    log.info("shutting down");
-    Ok(())
+        self.out.status(log, id, done.state, done.reason);
+    }
+
+    /// The planner, asked over DDS before each pick of order `order_id`.
+    fn planner<'b>(&'b self, order_id: &'b str) -> Planner<'b> {
+        Planner {
+            client: self.next_object,
+            node: self.node,
+            order_id,
+            timeout: self.settings.next_object_timeout,
+            stopping: self.stopping,
+            cancels: self.cancels,
+            canceled: false,
+            send_layout: self.settings.send_layout,
+        }
+    }
 }
 
 /// Calls the idempotent service `name` over DDS, sent again every second until `timeout` (its
