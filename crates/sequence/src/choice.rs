@@ -198,6 +198,14 @@ struct StepView<'a> {
     layout: Option<&'a [[f64; crate::layout::L]]>,
 }
 
+/// The feature rows of training steps, and where each step's rows start with the offset of
+/// the object chosen.
+#[derive(Default)]
+struct Rows {
+    feats: Vec<[f64; D]>,
+    steps: Vec<(usize, usize)>,
+}
+
 /// What the attribute features of one step compare with ([`ChoiceModel::step_attributes`]).
 struct StepAttributes {
     max_volume: f64,
@@ -915,76 +923,20 @@ impl ChoiceModel {
         }
         m.set_attributes(attrs);
         // Features of every training step with at least two distinct objects left, from the
-        // tables without the step's own order: the model restricted to the order's objects,
-        // with the order's counts taken out (what the whole model's logs would be, for
-        // O(objects of the order^2) instead of O(n^2) per order).
-        let mut feats: Vec<[f64; D]> = Vec::new();
-        let mut steps: Vec<(usize, usize)> = Vec::new(); // (start in feats, chosen offset)
-        let mut alts = Vec::new();
-        let mut rk = Vec::new();
-        let mut packed = Vec::new();
-        let (mut lf, mut scratch) = (Vec::new(), Default::default());
-        let with_layout = layouts.iter().any(Option::is_some);
+        // tables without the step's own order (leave-one-order-out).
+        let mut rows = Rows::default();
         for (w, whole) in sequences.iter().enumerate() {
             m.count(whole, -1);
-            let (q, rate) = m.shares();
-            let mut objects = whole.clone();
-            objects.sort_unstable();
-            objects.dedup();
-            let part = m.part(&objects, &q, &rate);
-            let seq: Vec<usize> = whole
-                .iter()
-                .filter_map(|o| objects.binary_search(o).ok())
-                .collect();
-            let mut counts = vec![0u32; objects.len()];
-            for &o in &seq {
-                counts[o] += 1;
-            }
-            let layout = layouts.get(w).and_then(Option::as_ref);
-            let layout = layout.map(|l| l.restricted(&objects));
-            packed.clear();
-            let (mut last, mut last2): (usize, usize) = (0, 0);
-            for (t, &o) in seq.iter().enumerate() {
-                alts.clear();
-                alts.extend(
-                    counts
-                        .iter()
-                        .enumerate()
-                        .filter(|e| *e.1 > 0)
-                        .map(|(o, &c)| (o, c)),
-                );
-                if alts.len() >= 2 {
-                    ranks(&alts, &part.key, &mut rk);
-                    if let Some(l) = &layout {
-                        let hand = last.checked_sub(1).and_then(|j| l.taken_last(j, counts[j]));
-                        l.features(&alts, hand, &mut lf, &mut scratch);
-                    }
-                    let v = StepView {
-                        last,
-                        last2,
-                        x: t as f64 / seq.len() as f64,
-                        alts: &alts,
-                        ranks: &rk,
-                        packed: &packed,
-                        layout: layout.as_ref().map(|_| lf.as_slice()),
-                    };
-                    let start = feats.len();
-                    part.features(&v, &mut feats);
-                    let chosen = alts.iter().position(|a| a.0 == o).unwrap_or(0);
-                    steps.push((start, chosen));
-                }
-                counts[o] -= 1;
-                if !packed.contains(&o) {
-                    packed.push(o);
-                }
-                last2 = last;
-                last = o + 1;
-            }
+            m.rows_of(whole, layouts.get(w).and_then(Option::as_ref), &mut rows);
             m.count(whole, 1);
         }
         m.refresh();
+        let Rows {
+            mut feats,
+            mut steps,
+        } = rows;
         steps.push((feats.len(), 0));
-        if with_layout {
+        if layouts.iter().any(Option::is_some) {
             m.layout_weights = Some(newton(&feats, &steps, params.l2, params.max_iter));
             for f in &mut feats {
                 f[LAYOUT_AT..].fill(0.0);
@@ -992,6 +944,65 @@ impl ChoiceModel {
         }
         m.weights = newton(&feats, &steps, params.l2, params.max_iter);
         m
+    }
+
+    /// Adds the feature rows of every step of `whole` (with at least two distinct objects left)
+    /// to `rows`, from this model's tables: the model restricted to the order's objects (what
+    /// the whole model's logs would be, for O(objects of the order^2) instead of O(n^2)).
+    fn rows_of(&self, whole: &[usize], layout: Option<&Layout>, rows: &mut Rows) {
+        let (q, rate) = self.shares();
+        let mut objects = whole.to_vec();
+        objects.sort_unstable();
+        objects.dedup();
+        let part = self.part(&objects, &q, &rate);
+        let seq: Vec<usize> = whole
+            .iter()
+            .filter_map(|o| objects.binary_search(o).ok())
+            .collect();
+        let mut counts = vec![0u32; objects.len()];
+        for &o in &seq {
+            counts[o] += 1;
+        }
+        let layout = layout.map(|l| l.restricted(&objects));
+        let (mut alts, mut rk, mut packed) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut lf, mut scratch) = (Vec::new(), Default::default());
+        let (mut last, mut last2): (usize, usize) = (0, 0);
+        for (t, &o) in seq.iter().enumerate() {
+            alts.clear();
+            alts.extend(
+                counts
+                    .iter()
+                    .enumerate()
+                    .filter(|e| *e.1 > 0)
+                    .map(|(o, &c)| (o, c)),
+            );
+            if alts.len() >= 2 {
+                ranks(&alts, &part.key, &mut rk);
+                if let Some(l) = &layout {
+                    let hand = last.checked_sub(1).and_then(|j| l.taken_last(j, counts[j]));
+                    l.features(&alts, hand, &mut lf, &mut scratch);
+                }
+                let v = StepView {
+                    last,
+                    last2,
+                    x: t as f64 / seq.len() as f64,
+                    alts: &alts,
+                    ranks: &rk,
+                    packed: &packed,
+                    layout: layout.as_ref().map(|_| lf.as_slice()),
+                };
+                let start = rows.feats.len();
+                part.features(&v, &mut rows.feats);
+                let chosen = alts.iter().position(|a| a.0 == o).unwrap_or(0);
+                rows.steps.push((start, chosen));
+            }
+            counts[o] -= 1;
+            if !packed.contains(&o) {
+                packed.push(o);
+            }
+            last2 = last;
+            last = o + 1;
+        }
     }
 
     /// The weights of an order with (`true`) or without a known layout.
