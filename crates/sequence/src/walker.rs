@@ -13,7 +13,7 @@
 //! distribution as [`ChoiceModel::distribution`] (up to rounding; a test checks 1e-9), in the
 //! same order (by object index).
 
-use crate::attributes::distance2;
+use crate::attributes::{distance2, Attributes, POINT};
 use crate::choice::{bin_of, ChoiceModel};
 use crate::features::{self as w, D, LAYOUT_AT};
 use crate::layout::{Layout, Scratch, L};
@@ -139,6 +139,50 @@ pub(crate) struct Walker<'a> {
     at_start: bool,
 }
 
+/// `a_like_last` of each local object after each other (symmetric: the distance is), from their
+/// points in the similarity space.
+fn alike(points: &[Option<[f64; POINT]>]) -> Vec<f64> {
+    let k = points.len();
+    let mut like = vec![0.0; k * k];
+    for l in 0..k {
+        for o in l + 1..k {
+            if let (Some(p), Some(q)) = (points[l], points[o]) {
+                let v = (-distance2(&p, &q) / 2.0).exp();
+                like[l * k + o] = v;
+                like[o * k + l] = v;
+            }
+        }
+        if let Some(p) = points[l] {
+            like[l * k + l] = (-distance2(&p, &p) / 2.0).exp();
+        }
+    }
+    like
+}
+
+/// For each object o, the others j whose `table[o * k + j]` is `kept`, sorted by `order` of
+/// the value (then j), and where each object's list starts and ends.
+fn sorted_others(
+    table: &[f64],
+    k: usize,
+    kept: impl Fn(f64) -> bool,
+    order: impl Fn(f64, f64) -> std::cmp::Ordering,
+) -> (Vec<(u32, f64)>, Vec<usize>) {
+    let (mut lists, mut at) = (Vec::new(), vec![0]);
+    let mut list: Vec<(f64, usize)> = Vec::with_capacity(k);
+    for o in 0..k {
+        list.clear();
+        list.extend(
+            (0..k)
+                .filter(|&j| j != o && kept(table[o * k + j]))
+                .map(|j| (table[o * k + j], j)),
+        );
+        list.sort_unstable_by(|a, b| order(a.0, b.0).then(a.1.cmp(&b.1)));
+        lists.extend(list.iter().map(|e| (e.1 as u32, e.0)));
+        at.push(lists.len());
+    }
+    (lists, at)
+}
+
 /// The terms of object o's sums over what is left that another object j adds (see
 /// [`Walker::with_left`]).
 #[derive(Clone, Copy, Default)]
@@ -165,7 +209,65 @@ struct LocalAttr {
     load_limit: f64,
 }
 
+impl LocalAttr {
+    fn of(a: &Option<Attributes>) -> LocalAttr {
+        match a {
+            Some(a) => LocalAttr {
+                has: true,
+                volume: a.volume,
+                robust_mass: if a.fragile() {
+                    f64::NEG_INFINITY
+                } else {
+                    a.mass
+                },
+                weight: a.weight(),
+                load_limit: a.load_limit.unwrap_or(f64::INFINITY),
+            },
+            None => LocalAttr {
+                has: false,
+                volume: 0.0,
+                robust_mass: f64::NEG_INFINITY,
+                weight: 0.0,
+                load_limit: f64::INFINITY,
+            },
+        }
+    }
+}
+
 impl ChoiceModel {
+    /// The weighted terms that depend on the last object (state s, 0 = start; per half of the
+    /// order) and on the one before it, for each local object: `by_last[(h * (k + 1) + s) * k +
+    /// o]` (with the object's own fixed terms) and `by_last2[s * k + o]`.
+    fn by_last(
+        &self,
+        global: &[usize],
+        wt: &[f64; D],
+        fixed: &[f64],
+        like: &[f64],
+    ) -> (Vec<f64>, Vec<f64>) {
+        let (n, k, c) = (self.n, global.len(), self.cache());
+        let gstate = |s: usize| if s == 0 { 0 } else { global[s - 1] + 1 };
+        let mut by_last = vec![0.0; 2 * (k + 1) * k];
+        let mut by_last2 = vec![0.0; (k + 1) * k];
+        for s in 0..=k {
+            let gs = gstate(s);
+            for o in 0..k {
+                let go = global[o];
+                let like = s.checked_sub(1).map_or(0.0, |l| like[l * k + o]);
+                let base = wt[w::NEXT] * c.next.get(gs, go)
+                    + wt[w::SAME] * ((s == o + 1) as u8 as f64)
+                    + wt[w::RATE_LAST] * c.rate_last.get(gs, go)
+                    + wt[w::A_LIKE_LAST] * like;
+                for h in 0..2 {
+                    by_last[(h * (k + 1) + s) * k + o] = fixed[o]
+                        + (base + wt[w::RATE_LAST_POS] * c.rate_last_pos.get(h * (n + 1) + gs, go));
+                }
+                by_last2[s * k + o] = wt[w::NEXT2] * c.next2.get(gs, go);
+            }
+        }
+        (by_last, by_last2)
+    }
+
     /// A walker for the rest of an order after `history` (states), with `counts` left.
     pub(crate) fn walker(
         &self,
@@ -212,39 +314,7 @@ impl ChoiceModel {
                 f
             })
             .collect();
-        let gstate = |s: usize| if s == 0 { 0 } else { global[s - 1] + 1 };
-        // a_like_last of o after l (symmetric: the distance is).
-        let mut like = vec![0.0; k * k];
-        for l in 0..k {
-            for o in l + 1..k {
-                if let (Some(p), Some(q)) = (points[l], points[o]) {
-                    let v = (-distance2(&p, &q) / 2.0).exp();
-                    like[l * k + o] = v;
-                    like[o * k + l] = v;
-                }
-            }
-            if let Some(p) = points[l] {
-                like[l * k + l] = (-distance2(&p, &p) / 2.0).exp();
-            }
-        }
-        let mut by_last = vec![0.0; 2 * (k + 1) * k];
-        let mut by_last2 = vec![0.0; (k + 1) * k];
-        for s in 0..=k {
-            let gs = gstate(s);
-            for o in 0..k {
-                let go = global[o];
-                let like = s.checked_sub(1).map_or(0.0, |l| like[l * k + o]);
-                let base = wt[w::NEXT] * c.next.get(gs, go)
-                    + wt[w::SAME] * ((s == o + 1) as u8 as f64)
-                    + wt[w::RATE_LAST] * c.rate_last.get(gs, go)
-                    + wt[w::A_LIKE_LAST] * like;
-                for h in 0..2 {
-                    by_last[(h * (k + 1) + s) * k + o] = fixed[o]
-                        + (base + wt[w::RATE_LAST_POS] * c.rate_last_pos.get(h * (n + 1) + gs, go));
-                }
-                by_last2[s * k + o] = wt[w::NEXT2] * c.next2.get(gs, go);
-            }
-        }
+        let (by_last, by_last2) = self.by_last(&global, wt, &fixed, &alike(&points));
         let mut by_bin = vec![0.0; bins * k];
         for b in 0..bins {
             for o in 0..k {
@@ -267,29 +337,7 @@ impl ChoiceModel {
         }
         let key: Vec<f64> = global.iter().map(|&g| self.key[g]).collect();
         let volume: Vec<Option<f64>> = attrs.iter().map(|a| a.map(|a| a.volume)).collect();
-        let lattr: Vec<LocalAttr> = attrs
-            .iter()
-            .map(|a| match a {
-                Some(a) => LocalAttr {
-                    has: true,
-                    volume: a.volume,
-                    robust_mass: if a.fragile() {
-                        f64::NEG_INFINITY
-                    } else {
-                        a.mass
-                    },
-                    weight: a.weight(),
-                    load_limit: a.load_limit.unwrap_or(f64::INFINITY),
-                },
-                None => LocalAttr {
-                    has: false,
-                    volume: 0.0,
-                    robust_mass: f64::NEG_INFINITY,
-                    weight: 0.0,
-                    load_limit: f64::INFINITY,
-                },
-            })
-            .collect();
+        let lattr: Vec<LocalAttr> = attrs.iter().map(LocalAttr::of).collect();
         let mut with_left = Vec::with_capacity(k * k);
         for j in 0..k {
             for o in 0..k {
@@ -309,29 +357,8 @@ impl ChoiceModel {
                 });
             }
         }
-        let (mut lows, mut lows_at, mut highs, mut highs_at) =
-            (Vec::new(), vec![0], Vec::new(), vec![0]);
-        let mut list: Vec<(f64, usize)> = Vec::with_capacity(k);
-        for o in 0..k {
-            list.clear();
-            list.extend(
-                (0..k)
-                    .filter(|&j| j != o && pair[o * k + j] < 0.0)
-                    .map(|j| (pair[o * k + j], j)),
-            );
-            list.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            lows.extend(list.iter().map(|e| (e.1 as u32, e.0)));
-            lows_at.push(lows.len());
-            list.clear();
-            list.extend(
-                (0..k)
-                    .filter(|&j| j != o && rate_left[o * k + j] > 0.0)
-                    .map(|j| (rate_left[o * k + j], j)),
-            );
-            list.sort_unstable_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-            highs.extend(list.iter().map(|e| (e.1 as u32, e.0)));
-            highs_at.push(highs.len());
-        }
+        let (lows, lows_at) = sorted_others(&pair, k, |v| v < 0.0, |a, b| a.total_cmp(&b));
+        let (highs, highs_at) = sorted_others(&rate_left, k, |v| v > 0.0, |a, b| b.total_cmp(&a));
         let max_copies = counts.iter().copied().max().unwrap_or(0) as usize;
         let ln = (0..=max_copies)
             .map(|c| wt[w::COPIES] * (c.max(1) as f64).ln())
