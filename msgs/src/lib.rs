@@ -120,6 +120,24 @@ impl msg::OrderStatus {
 /// the box's centre, as `urdf/cell.urdf`'s `box` link).
 pub const LAYOUT_FRAMES: [&str; 2] = ["world", "box"];
 
+/// A table layout in `frame`: one pose per position, upright (only positions are read).
+pub fn layout_of(
+    frame: &str,
+    positions: impl IntoIterator<Item = [f64; 3]>,
+) -> geometry_msgs::PoseArray {
+    let pose = |[x, y, z]: [f64; 3]| geometry_msgs::Pose {
+        position: geometry_msgs::Point { x, y, z },
+        orientation: geometry_msgs::Quaternion {
+            w: 1.0,
+            ..Default::default()
+        },
+    };
+    let mut layout = geometry_msgs::PoseArray::default();
+    layout.header.frame_id = frame.to_string();
+    layout.poses = positions.into_iter().map(pose).collect();
+    layout
+}
+
 /// What is wrong with a table layout of `items` poses (an order's, or what is left of it), if
 /// anything: no poses is a layout not known, and fine.
 pub fn layout_problem(layout: &geometry_msgs::PoseArray, items: usize) -> Option<String> {

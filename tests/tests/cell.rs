@@ -248,12 +248,13 @@ fn bench_placements(
     let mut config = arm_episode::EpisodeConfig::default();
     config.cell.layout = table.layout_for(&sequence, &catalog).unwrap();
     config.cell.mesh_dir = boxed::dataset::default_meshes_dir();
+    config.send_layout = true;
     let out = arm_episode::run_order(
         &config,
         &catalog,
         key,
         &sequence,
-        &mut planner.asked(key, true),
+        &mut planner.asked(key),
         &mut arm_episode::episode::NoObserver,
     );
     arm_sim::executor::placement_results(&out, config.place.max_above_rim)

@@ -59,6 +59,9 @@ pub struct EpisodeConfig {
     pub place: PlaceParams,
     /// Pick again, once each, packed objects knocked out of the box onto the table.
     pub repick_fallen: bool,
+    /// Tell the planner where the objects were set down on the table
+    /// ([`crate::sequencing::Packer::table`]).
+    pub send_layout: bool,
 }
 
 impl Default for EpisodeConfig {
@@ -71,6 +74,7 @@ impl Default for EpisodeConfig {
             max_tracking_error: 0.005,
             place: PlaceParams::default(),
             repick_fallen: true,
+            send_layout: false,
         }
     }
 }
@@ -1075,6 +1079,9 @@ impl Packer for Run<'_> {
     }
 
     fn table(&self) -> Vec<[f64; 2]> {
+        if !self.config.send_layout {
+            return Vec::new();
+        }
         self.cell.objects.iter().map(|o| o.table_xy).collect()
     }
 

@@ -42,7 +42,8 @@ pub trait Packer {
         Vec::new()
     }
     /// Where each object was set down on the table before packing (world x, y), in the order
-    /// of [`Packer::objects`]; nothing when not known.
+    /// of [`Packer::objects`]; nothing when not known or not to be told
+    /// ([`crate::EpisodeConfig::send_layout`]).
     fn table(&self) -> Vec<[f64; 2]> {
         Vec::new()
     }

@@ -13,7 +13,6 @@
 //! position in training, then name) with score 0.
 
 use crate::chain::START;
-use crate::layout::Layout;
 use std::cmp::Ordering;
 
 /// What a step model sees: where the beam is and what is left.
@@ -33,8 +32,6 @@ pub struct Ctx<'a> {
     pub start_remaining: &'a [u32],
     /// ... and copies packed then: see [`Ctx::packed`].
     pub start_packed: &'a [u32],
-    /// Where the order's objects lie on the table, when known.
-    pub layout: Option<&'a Layout>,
 }
 
 impl Ctx<'_> {
@@ -241,7 +238,6 @@ fn search_chunk(
                 remaining: &b.counts,
                 start_remaining: counts,
                 start_packed: packed,
-                layout: None,
             };
             stepper.step(&ctx, dist);
             dist.retain(|&(o, p)| p > 0.0 && b.counts[o] > 0);

@@ -834,7 +834,8 @@ impl ChoiceModel {
     }
 
     /// The next-object distribution over distinct objects with `remaining > 0`, sorted by index.
-    pub fn distribution(&self, ctx: &Ctx, out: &mut Vec<(usize, f64)>) {
+    /// `layout`: where the order's objects lie, when known.
+    pub fn distribution(&self, ctx: &Ctx, layout: Option<&Layout>, out: &mut Vec<(usize, f64)>) {
         out.clear();
         let x = if ctx.total > 0 {
             ctx.placed as f64 / ctx.total as f64
@@ -853,12 +854,9 @@ impl ChoiceModel {
         ranks(&alts, &self.key, &mut rk);
         let packed: Vec<usize> = (0..self.n).filter(|&j| ctx.packed(j) > 0).collect();
         let mut lf = Vec::new();
-        if let Some(layout) = ctx.layout {
-            let hand = ctx.last.checked_sub(1).and_then(|l| {
-                let left = ctx.remaining.get(l).copied().unwrap_or(0);
-                layout.taken_last(l, left)
-            });
-            layout.features(&alts, hand, &mut lf, &mut Default::default());
+        if let Some(layout) = layout {
+            let left_of = |o: usize| ctx.remaining.get(o).copied().unwrap_or(0);
+            layout.features(&alts, ctx.last, left_of, &mut lf, &mut Default::default());
         }
         let v = StepView {
             last: ctx.last,
@@ -867,16 +865,14 @@ impl ChoiceModel {
             alts: &alts,
             ranks: &rk,
             packed: &packed,
-            layout: ctx.layout.map(|_| lf.as_slice()),
+            layout: layout.map(|_| lf.as_slice()),
         };
         let mut fs = Vec::with_capacity(alts.len());
         self.features(&v, &mut fs);
+        let w = self.weights_for(layout.is_some());
         let mut us: Vec<f64> = fs
             .iter()
-            .map(|f| {
-                let w = self.weights_for(ctx.layout.is_some());
-                f.iter().zip(w).map(|(a, b)| a * b).sum()
-            })
+            .map(|f| f.iter().zip(w).map(|(a, b)| a * b).sum())
             .collect();
         softmax(&mut us);
         out.extend(alts.iter().zip(&us).map(|(a, &p)| (a.0, p)));
@@ -979,8 +975,7 @@ impl ChoiceModel {
             if alts.len() >= 2 {
                 ranks(&alts, &part.key, &mut rk);
                 if let Some(l) = &layout {
-                    let hand = last.checked_sub(1).and_then(|j| l.taken_last(j, counts[j]));
-                    l.features(&alts, hand, &mut lf, &mut scratch);
+                    l.features(&alts, last, |j| counts[j], &mut lf, &mut scratch);
                 }
                 let v = StepView {
                     last,
@@ -1150,13 +1145,8 @@ fn newton(feats: &[[f64; D]], steps: &[(usize, usize)], l2: f64, max_iter: usize
     w
 }
 
-impl Stepper for &ChoiceModel {
-    fn step(&mut self, ctx: &Ctx, out: &mut Vec<(usize, f64)>) {
-        self.distribution(ctx, out);
-    }
-}
-
-/// The choice model stepping through an order whose layout is known.
+/// The choice model as the step model of a search through one order (with its layout, when
+/// known).
 pub struct LaidOut<'a> {
     pub model: &'a ChoiceModel,
     pub layout: Option<&'a Layout>,
@@ -1164,11 +1154,7 @@ pub struct LaidOut<'a> {
 
 impl Stepper for LaidOut<'_> {
     fn step(&mut self, ctx: &Ctx, out: &mut Vec<(usize, f64)>) {
-        let ctx = Ctx {
-            layout: self.layout,
-            ..*ctx
-        };
-        self.model.distribution(&ctx, out);
+        self.model.distribution(ctx, self.layout, out);
     }
 }
 
@@ -1276,9 +1262,8 @@ mod tests {
             remaining: &rem,
             start_remaining: &[],
             start_packed: &[],
-            layout: None,
         };
-        m.distribution(&ctx, &mut out);
+        m.distribution(&ctx, None, &mut out);
         assert!((out.iter().map(|e| e.1).sum::<f64>() - 1.0).abs() < 1e-12);
         assert!(out[2].1 > 0.9, "{out:?}");
         let rem = [1, 1, 0];
@@ -1290,9 +1275,8 @@ mod tests {
             remaining: &rem,
             start_remaining: &[],
             start_packed: &[],
-            layout: None,
         };
-        m.distribution(&ctx, &mut out);
+        m.distribution(&ctx, None, &mut out);
         assert!(out[0].1 > 0.8, "{out:?}");
     }
 }

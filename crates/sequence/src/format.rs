@@ -120,7 +120,7 @@ impl Model {
 
     /// The model file's text (pretty JSON, one trailing newline).
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(&ModelFile::from(self.clone()))
+        serde_json::to_string_pretty(&ModelFile::from(self))
             .expect("a model file has string keys and plain values, so it always serialises")
             + "\n"
     }
@@ -211,8 +211,8 @@ fn round(x: f64) -> f64 {
     s.parse().unwrap_or(x)
 }
 
-impl From<Model> for ModelFile {
-    fn from(m: Model) -> ModelFile {
+impl From<&Model> for ModelFile {
+    fn from(m: &Model) -> ModelFile {
         let n = m.catalog.len();
         let state_name = |s: usize| {
             if s == START {

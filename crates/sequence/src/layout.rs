@@ -32,10 +32,10 @@ impl Layout {
             }
         }
         for c in &mut copies {
+            // Nearest first; ties by x, then y, so the order never depends on the input's.
             c.sort_by(|a, b| {
-                norm(a)
-                    .total_cmp(&norm(b))
-                    .then(a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal))
+                let by_xy = a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1]));
+                norm(a).total_cmp(&norm(b)).then(by_xy)
             });
         }
         Layout { copies }
@@ -68,23 +68,26 @@ impl Layout {
         c.get(c.len().checked_sub(left as usize)?).copied()
     }
 
-    /// Where the copy of `o` taken last lies when `left` of its copies are left (None when
-    /// that copy's position is not known).
-    pub fn taken_last(&self, o: usize, left: u32) -> Option<[f64; 2]> {
+    /// Where the hand last was: the copy of the object taken last (state `last`, 0 = none
+    /// yet) taken last, when `left_of` that object copies are left (None when not known).
+    fn hand(&self, last: usize, left_of: impl Fn(usize) -> u32) -> Option<[f64; 2]> {
+        let o = last.checked_sub(1)?;
         let c = self.copies.get(o)?;
-        c.get(c.len().checked_sub(left as usize + 1)?).copied()
+        c.get(c.len().checked_sub(left_of(o) as usize + 1)?)
+            .copied()
     }
 
     /// The layout features of each alternative (object, copies left), into `out`: how much
-    /// nearer it is than the alternatives' median, to the box and to `hand` (where the object
-    /// taken last lay): 1 - (d + 5 cm) / median(d + 5 cm), the 5 cm so that touching objects do
-    /// not dominate, the median the upper one of an even count. Alternatives without a position
-    /// get zeros, and so does a step with fewer than two positions to compare. `scratch` is
-    /// reused from step to step.
+    /// nearer it is than the alternatives' median, to the box and to the hand (where the
+    /// object taken last, state `last`, lay; `left_of` an object: its copies left): 1 - (d +
+    /// 5 cm) / median(d + 5 cm), the 5 cm so that touching objects do not dominate, the median
+    /// the upper one of an even count. Alternatives without a position get zeros, and so does
+    /// a step with fewer than two positions to compare. `scratch` is reused from step to step.
     pub fn features(
         &self,
         alts: &[(usize, u32)],
-        hand: Option<[f64; 2]>,
+        last: usize,
+        left_of: impl Fn(usize) -> u32,
         out: &mut Vec<[f64; L]>,
         scratch: &mut Scratch,
     ) {
@@ -100,7 +103,7 @@ impl Layout {
             return;
         }
         nearer(scratch, norm, out, 0);
-        if let Some(h) = hand {
+        if let Some(h) = self.hand(last, left_of) {
             nearer(scratch, |p| norm(&[p[0] - h[0], p[1] - h[1]]), out, 1);
         }
     }
@@ -144,23 +147,23 @@ mod tests {
 
     #[test]
     fn copies_are_taken_nearest_to_the_box_first() {
-        let l = Layout::new(
-            2,
-            [
-                (0, [0.9, 0.0]),
-                (0, [0.3, 0.0]),
-                (1, [0.0, 0.5]),
-                (5, [0.0, 0.0]),
-            ],
-        );
+        let table = [
+            (0, [0.9, 0.0]),
+            (0, [0.3, 0.0]),
+            (1, [0.0, 0.5]),
+            (2, [0.0, 0.6]),
+        ];
+        let l = Layout::new(3, table.into_iter().chain([(5, [0.0, 0.0])]));
         assert_eq!(l.next_of(0, 2), Some([0.3, 0.0]));
         assert_eq!(l.next_of(0, 1), Some([0.9, 0.0]));
-        assert_eq!(l.taken_last(0, 1), Some([0.3, 0.0]));
-        assert_eq!(l.taken_last(0, 2), None);
+        assert_eq!(l.hand(1, |_| 1), Some([0.3, 0.0]));
+        assert_eq!(l.hand(1, |_| 2), None, "no copy of it taken yet");
+        assert_eq!(l.hand(0, |_| 0), None, "nothing taken yet");
         assert_eq!(l.next_of(1, 2), None, "more copies left than it knows");
         let mut f = Vec::new();
         let mut scratch = Scratch::default();
-        l.features(&[(0, 2), (1, 1)], Some([0.0, 0.6]), &mut f, &mut scratch);
+        // Object 2 (at 0, 0.6) was taken last.
+        l.features(&[(0, 2), (1, 1)], 3, |_| 0, &mut f, &mut scratch);
         // Nearer the box: object 0's copy at 0.3 (object 1 at 0.5); nearer the hand: object 1.
         let hand0 = 0.45f64.sqrt() + 0.05;
         let want = [[1.0 - 0.35 / 0.55, 0.0], [0.0, 1.0 - 0.15 / hand0]];
@@ -169,7 +172,7 @@ mod tests {
                 assert!((g - w).abs() < 1e-12, "{f:?}");
             }
         }
-        l.features(&[(0, 2)], None, &mut f, &mut scratch);
+        l.features(&[(0, 2)], 0, |_| 0, &mut f, &mut scratch);
         assert_eq!(f, vec![[0.0; L]], "one alternative: nothing to compare");
     }
 }

@@ -237,7 +237,6 @@ impl Model {
             remaining: counts,
             start_remaining: counts,
             start_packed: &packed,
-            layout,
         };
         let mut out = Vec::new();
         if method.uses_chain() {
@@ -251,7 +250,7 @@ impl Model {
             let z: f64 = out.iter().map(|e| e.1).sum();
             out.iter_mut().for_each(|e| e.1 /= z);
         } else if method.uses_choice() {
-            self.choice.distribution(&ctx, &mut out);
+            self.choice.distribution(&ctx, layout, &mut out);
         } else {
             return None;
         }

@@ -127,16 +127,43 @@ pub(crate) struct Walker<'a> {
     start: State,
     now: State,
     utility: Vec<f64>,
-    /// Where the order's objects lie (local indices), when known, and a step's layout
-    /// features (recomputed each step: they rank what is left).
-    layout: Option<Layout>,
-    layout_features: Vec<[f64; L]>,
-    layout_alts: Vec<(usize, u32)>,
-    layout_scratch: Scratch,
+    /// Where the order's objects lie, when known.
+    layout: Option<WalkLayout>,
     /// The distribution at `start`, once computed (every draw begins with it).
     start_dist: Vec<(usize, f64)>,
     start_known: bool,
     at_start: bool,
+}
+
+/// An order's layout as a walk reads it (local indices), and the layout features of the step
+/// at hand: recomputed each step, as they rank what is left.
+struct WalkLayout {
+    layout: Layout,
+    features: Vec<[f64; L]>,
+    alts: Vec<(usize, u32)>,
+    scratch: Scratch,
+}
+
+impl WalkLayout {
+    fn new(layout: Layout) -> WalkLayout {
+        WalkLayout {
+            layout,
+            features: Vec::new(),
+            alts: Vec::new(),
+            scratch: Scratch::default(),
+        }
+    }
+
+    /// The features of the objects left in `st`.
+    fn step(&mut self, st: &State) {
+        self.alts.clear();
+        self.alts
+            .extend(st.alive.iter().map(|&o| (o, st.s[o].left)));
+        let left_of = |o: usize| st.s[o].left;
+        let (f, scratch) = (&mut self.features, &mut self.scratch);
+        self.layout
+            .features(&self.alts, st.last, left_of, f, scratch);
+    }
 }
 
 /// `a_like_last` of each local object after each other (symmetric: the distance is), from their
@@ -368,7 +395,7 @@ impl ChoiceModel {
             .map(|&g| counts.get(g).copied().unwrap_or(0))
             .collect();
         let total = history.len() + counts.iter().map(|&c| c as usize).sum::<usize>();
-        let layout = layout.map(|l| l.restricted(&global));
+        let layout = layout.map(|l| WalkLayout::new(l.restricted(&global)));
         let mut wk = Walker {
             weights: wt,
             global,
@@ -391,9 +418,6 @@ impl ChoiceModel {
             now: State::default(),
             utility: Vec::with_capacity(k),
             layout,
-            layout_features: Vec::new(),
-            layout_alts: Vec::new(),
-            layout_scratch: Scratch::default(),
             start_dist: Vec::new(),
             start_known: false,
             at_start: true,
@@ -528,7 +552,9 @@ impl Walker<'_> {
             out.extend_from_slice(&self.start_dist);
             return;
         }
-        self.step_layout();
+        if let Some(l) = &mut self.layout {
+            l.step(&self.now);
+        }
         let st = &self.now;
         let k = self.k;
         let wt = self.weights;
@@ -589,7 +615,7 @@ impl Walker<'_> {
                     + w_vrank * st.s[o].before_volume as f64
                     + when(a.weight > st.min_packed_limit, wt[w::A_CRUSHES_PACKED]);
             }
-            if let Some(f) = self.layout_features.get(i) {
+            if let Some(f) = self.layout.as_ref().map(|l| &l.features[i]) {
                 u += f.iter().zip(wl).map(|(f, w)| f * w).sum::<f64>();
             }
             max = max.max(u);
@@ -613,27 +639,6 @@ impl Walker<'_> {
             self.start_dist.extend_from_slice(out);
             self.start_known = true;
         }
-    }
-
-    /// The layout features of what is left now (none without a layout).
-    fn step_layout(&mut self) {
-        self.layout_features.clear();
-        let (Some(layout), st) = (&self.layout, &self.now) else {
-            return;
-        };
-        self.layout_alts.clear();
-        self.layout_alts
-            .extend(st.alive.iter().map(|&o| (o, st.s[o].left)));
-        let hand = st
-            .last
-            .checked_sub(1)
-            .and_then(|l| layout.taken_last(l, st.s[l].left));
-        layout.features(
-            &self.layout_alts,
-            hand,
-            &mut self.layout_features,
-            &mut self.layout_scratch,
-        );
     }
 
     /// Takes one copy of model object `g` (which must be left).
@@ -764,9 +769,8 @@ mod tests {
                         remaining: &rem,
                         start_remaining: &counts,
                         start_packed: &packed,
-                        layout,
                     };
-                    m.choice.distribution(&ctx, &mut a);
+                    m.choice.distribution(&ctx, layout, &mut a);
                     wk.distribution(&mut b);
                     assert_eq!(a.len(), b.len());
                     for (x, y) in a.iter().zip(&b) {

@@ -116,10 +116,7 @@ pub fn c2st(
 mod tests {
     use super::*;
     use crate::eval::mean_sd;
-
-    fn s(v: &[&str]) -> Vec<String> {
-        v.iter().map(|x| x.to_string()).collect()
-    }
+    use crate::eval::tests::s;
 
     #[test]
     fn c2st_tells_reversed_orders_apart_but_not_copies() {

@@ -154,7 +154,6 @@ struct Settings {
     config: EpisodeConfig,
     real_time: bool,
     auto_execute: bool,
-    send_layout: bool,
     next_object_timeout: Duration,
     place_object_timeout: Duration,
     mapping: ros2_client::ServiceMapping,
@@ -174,11 +173,11 @@ impl Settings {
         config.cell.urdf_dir = folder("urdf_dir");
         config.cell.mesh_dir = folder("mesh_dir");
         config.place.max_above_rim = number("max_above_rim", 0.10).clamp(0.0, 0.5);
+        config.send_layout = cell.param_bool("send_layout").unwrap_or(false);
         Ok(Settings {
             config,
             real_time: cell.param_str("pacing") == "realtime",
             auto_execute: cell.param_bool("auto_execute").unwrap_or(true),
-            send_layout: cell.param_bool("send_layout").unwrap_or(false),
             next_object_timeout: Duration::from_secs_f64(
                 number("next_object_timeout", 10.0).max(0.1),
             ),
@@ -396,7 +395,6 @@ impl Run<'_> {
             stopping: self.stopping,
             cancels: self.cancels,
             canceled: false,
-            send_layout: self.settings.send_layout,
         }
     }
 }
@@ -500,8 +498,6 @@ struct Planner<'a> {
     stopping: &'a AtomicBool,
     cancels: &'a Cancels,
     canceled: bool,
-    /// Tell the planner where the objects were set down (the `send_layout` parameter).
-    send_layout: bool,
 }
 
 impl NextObject for Planner<'_> {
@@ -510,7 +506,6 @@ impl NextObject for Planner<'_> {
             self.canceled = true;
             return Err(executor::CANCELED.into());
         }
-        let table = if self.send_layout { table } else { &[] };
         let request = arm_sim::planner_call::request(self.order_id, placed, table);
         let response = ask(
             self.client,

@@ -4,7 +4,6 @@
 //! is placed alone); the bench hands it to the planner node's own library.
 
 use arm_episode::{NextAnswer, NextObject};
-use packing_msgs::geometry_msgs::{Point, Pose, PoseArray, Quaternion};
 use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};
 
 /// The answer a `/next_object` response gives: `Err` with the planner's error when it refused,
@@ -25,20 +24,10 @@ pub fn answer_of(response: NextObjectResponse) -> Result<NextAnswer, String> {
 /// The request before a pick: what is placed, and where the order's objects lay on the table
 /// (world x, y, in the order of the packing sequence the arm laid out; none when not known).
 pub fn request(order_id: &str, placed: &[String], table: &[[f64; 2]]) -> NextObjectRequest {
-    let mut layout = PoseArray::default();
-    if !table.is_empty() {
-        layout.header.frame_id = "world".into();
-        layout.poses = table
-            .iter()
-            .map(|&[x, y]| Pose {
-                position: Point { x, y, z: 0.0 },
-                orientation: Quaternion {
-                    w: 1.0,
-                    ..Default::default()
-                },
-            })
-            .collect();
-    }
+    let layout = match table {
+        [] => Default::default(),
+        _ => packing_msgs::layout_of("world", table.iter().map(|&[x, y]| [x, y, 0.0])),
+    };
     NextObjectRequest {
         order_id: order_id.to_string(),
         placed: placed.to_vec(),
@@ -51,8 +40,6 @@ pub fn request(order_id: &str, placed: &[String], table: &[[f64; 2]]) -> NextObj
 pub struct Service<F> {
     pub order_id: String,
     pub call: F,
-    /// Tell the planner where the objects were set down (as arm_sim's `send_layout`).
-    pub send_layout: bool,
 }
 
 impl<F> NextObject for Service<F>
@@ -60,7 +47,6 @@ where
     F: FnMut(&NextObjectRequest) -> Result<NextObjectResponse, String>,
 {
     fn next_object(&mut self, placed: &[String], table: &[[f64; 2]]) -> Result<NextAnswer, String> {
-        let table = if self.send_layout { table } else { &[] };
         answer_of((self.call)(&request(&self.order_id, placed, table))?)
     }
 }

@@ -392,17 +392,8 @@ mod tests {
 
     /// Poses in a row along the table, away from the box, in `frame`.
     fn in_a_row(frame: &str, n: usize, from: [f64; 2]) -> PoseArray {
-        let mut layout = PoseArray::default();
-        layout.header.frame_id = frame.into();
-        layout.poses = (0..n)
-            .map(|i| {
-                let mut p = Pose::default();
-                p.position.x = from[0] - 0.15 * i as f64;
-                p.position.y = from[1];
-                p
-            })
-            .collect();
-        layout
+        let at = |i: usize| [from[0] - 0.15 * i as f64, from[1], 0.0];
+        packing_msgs::layout_of(frame, (0..n).map(at))
     }
 
     #[test]

@@ -93,7 +93,7 @@ fn main() {
                 return;
             }
         };
-        let mut asked = planner.asked(&table.key, false);
+        let mut asked = planner.asked(&table.key);
         run_order(
             &config,
             &catalog,
@@ -115,7 +115,7 @@ fn main() {
                     return;
                 }
             };
-            let mut asked = planner.asked("debug", false);
+            let mut asked = planner.asked("debug");
             run_order(
                 &config,
                 &catalog,

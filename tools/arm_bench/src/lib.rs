@@ -60,19 +60,16 @@ impl CellPlanner {
         self.planner.next_object(request)
     }
 
-    /// Asks this planner before every pick of its order, as the node's executor asks (with
-    /// where the objects were set down when `send_layout`, as arm_sim's parameter).
+    /// Asks this planner before every pick of its order, as the node's executor asks.
     pub fn asked(
         &self,
         order_id: &str,
-        send_layout: bool,
     ) -> arm_sim::planner_call::Service<
         impl FnMut(&NextObjectRequest) -> Result<NextObjectResponse, String> + '_,
     > {
         arm_sim::planner_call::Service {
             order_id: order_id.to_string(),
             call: move |r: &NextObjectRequest| Ok(self.next_object(r)),
-            send_layout,
         }
     }
 }

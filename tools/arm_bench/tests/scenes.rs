@@ -29,7 +29,7 @@ fn pack_scene(key: &str) -> Option<EpisodeOutcome> {
     // only after a deviation.
     let model = sequence::Model::builtin();
     let planner = CellPlanner::new(&model, "choice_medoid", true, key, &items).expect("planned");
-    let mut planner = planner.asked(key, false);
+    let mut planner = planner.asked(key);
     Some(run_order(
         &config,
         &catalog,

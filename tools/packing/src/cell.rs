@@ -7,7 +7,7 @@ use cell_runtime::call::{call_until_answered, CallError};
 use cell_runtime::CellNode;
 use packing_msgs::action::{PackOrderFeedback, PackOrderGoal, PackOrderResult};
 use packing_msgs::builtin_interfaces::Time;
-use packing_msgs::geometry_msgs::{Point, Pose, PoseArray, Quaternion};
+use packing_msgs::geometry_msgs::PoseArray;
 use packing_msgs::msg::{Order, OrderStatus};
 use packing_msgs::topics::{self, Qos};
 use ros2_client::action::{ActionClient, GoalId};
@@ -63,19 +63,7 @@ fn read_layout(path: Option<&std::path::Path>, items: usize) -> anyhow::Result<P
         .map_err(|e| anyhow::anyhow!("{}: cannot read the layout: {e}", path.display()))?;
     let file: LayoutFile = serde_json::from_str(&text)
         .map_err(|e| anyhow::anyhow!("{}: not a layout file: {e}", path.display()))?;
-    let mut layout = PoseArray::default();
-    layout.header.frame_id = file.frame_id;
-    layout.poses = file
-        .positions
-        .iter()
-        .map(|&[x, y, z]| Pose {
-            position: Point { x, y, z },
-            orientation: Quaternion {
-                w: 1.0,
-                ..Default::default()
-            },
-        })
-        .collect();
+    let layout = packing_msgs::layout_of(&file.frame_id, file.positions);
     if let Some(problem) = packing_msgs::layout_problem(&layout, items) {
         anyhow::bail!("{}: {problem}", path.display());
     }

@@ -188,6 +188,7 @@ fn main() -> anyhow::Result<()> {
     config.place.verify_budget = args.drops;
     config.place.settle = args.settle;
     config.repick_fallen = !args.no_repick;
+    config.send_layout = args.layout;
     config.place.lookahead = !args.no_lookahead;
     config.place.yield_to_displaced = args.yield_to_displaced;
     config
@@ -651,7 +652,7 @@ fn pack_planned(
         catalog,
         &order.id,
         &items,
-        &mut planner.asked(&order.id, args.layout),
+        &mut planner.asked(&order.id),
         &mut NoObserver,
     );
     Ok((out, Vec::new()))
