@@ -856,7 +856,7 @@ impl ChoiceModel {
         let mut lf = Vec::new();
         if let Some(layout) = layout {
             let left_of = |o: usize| ctx.remaining.get(o).copied().unwrap_or(0);
-            layout.features(&alts, ctx.last, left_of, &mut lf, &mut Default::default());
+            layout.features(alts.iter().copied(), ctx.last, left_of, &mut lf);
         }
         let v = StepView {
             last: ctx.last,
@@ -961,7 +961,7 @@ impl ChoiceModel {
         }
         let layout = layout.map(|l| l.restricted(&objects));
         let (mut alts, mut rk, mut packed) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut lf, mut scratch) = (Vec::new(), Default::default());
+        let mut lf = Vec::new();
         let (mut last, mut last2): (usize, usize) = (0, 0);
         for (t, &o) in seq.iter().enumerate() {
             alts.clear();
@@ -975,7 +975,7 @@ impl ChoiceModel {
             if alts.len() >= 2 {
                 ranks(&alts, &part.key, &mut rk);
                 if let Some(l) = &layout {
-                    l.features(&alts, last, |j| counts[j], &mut lf, &mut scratch);
+                    l.features(alts.iter().copied(), last, |j| counts[j], &mut lf);
                 }
                 let v = StepView {
                     last,

@@ -16,11 +16,23 @@ pub const L: usize = LAYOUT_FEATURES.len();
 /// An object on the table: its name and horizontal position from the box's centre.
 pub type OnTable = (String, [f64; 2]);
 
-/// The positions of each object's copies (by model object index), nearest to the box first.
+/// The positions of each object's copies (by model object index), nearest to the box first,
+/// kept in one list with each copy's distance to the box (so that a step reads them).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Layout {
-    copies: Vec<Vec<[f64; 2]>>,
+    /// Object `o`'s copies are `at[first[o]..first[o + 1]]`.
+    first: Vec<usize>,
+    at: Vec<[f64; 2]>,
+    /// Per copy: its distance to the box's centre plus [`NEAR`].
+    to_box: Vec<f64>,
+    /// The upper median of `to_box`: the scale of the order's distances, fixed for the
+    /// order so that a step computes no statistics (a per-step median ranked equally well,
+    /// in `packing eval`, at twice the plan's cost).
+    scale: f64,
 }
+
+/// Added to every distance, so that touching objects do not dominate the ratios.
+const NEAR: f64 = 0.05;
 
 impl Layout {
     /// A layout of `n` objects from (object index, position) pairs; indices >= n are left out.
@@ -38,7 +50,52 @@ impl Layout {
                 norm(a).total_cmp(&norm(b)).then(by_xy)
             });
         }
-        Layout { copies }
+        Layout::of_copies(&copies)
+    }
+
+    /// The layout of each object's copies, nearest to the box first, at the scale of its own
+    /// distances.
+    fn of_copies(copies: &[Vec<[f64; 2]>]) -> Layout {
+        let mut l = Layout::at_scale(copies, 1.0);
+        let mut sorted = l.to_box.clone();
+        sorted.sort_unstable_by(f64::total_cmp);
+        l.scale = sorted.get(sorted.len() / 2).copied().unwrap_or(1.0);
+        l
+    }
+
+    /// The layout of each object's copies at a given scale.
+    fn at_scale(copies: &[Vec<[f64; 2]>], scale: f64) -> Layout {
+        let mut first = Vec::with_capacity(copies.len() + 1);
+        first.push(0);
+        let at: Vec<[f64; 2]> = copies
+            .iter()
+            .flat_map(|c| {
+                first.push(first[first.len() - 1] + c.len());
+                c.iter().copied()
+            })
+            .collect();
+        let to_box = at.iter().map(|p| norm(p) + NEAR).collect();
+        Layout {
+            first,
+            at,
+            to_box,
+            scale,
+        }
+    }
+
+    /// Object `o`'s copies, nearest to the box first.
+    fn copies(&self, o: usize) -> &[[f64; 2]] {
+        match (self.first.get(o), self.first.get(o + 1)) {
+            (Some(&a), Some(&b)) => &self.at[a..b],
+            _ => &[],
+        }
+    }
+
+    /// Which copy (in `at`) is `o`'s `from_last`-th copy counted from its farthest (0 = the
+    /// farthest), if it has that many.
+    fn copy(&self, o: usize, from_last: usize) -> Option<usize> {
+        let n = self.copies(o).len();
+        Some(self.first[o] + n.checked_sub(from_last + 1)?)
     }
 
     /// The layout of a table of (name, position) over the objects of `catalog` (names it does
@@ -53,87 +110,63 @@ impl Layout {
         Some(Layout::new(catalog.len(), items))
     }
 
-    /// The same layout for a subset of objects (`objects[i]` becomes index `i`).
+    /// The same layout for a subset of objects (`objects[i]` becomes index `i`), at the
+    /// same scale.
     pub fn restricted(&self, objects: &[usize]) -> Layout {
-        let copies = objects
-            .iter()
-            .map(|&o| self.copies.get(o).cloned().unwrap_or_default())
-            .collect();
-        Layout { copies }
+        let copies: Vec<Vec<[f64; 2]>> = objects.iter().map(|&o| self.copies(o).to_vec()).collect();
+        Layout::at_scale(&copies, self.scale)
     }
 
     /// Where the next copy of `o` lies when `left` of its copies are left.
     pub fn next_of(&self, o: usize, left: u32) -> Option<[f64; 2]> {
-        let c = self.copies.get(o)?;
-        c.get(c.len().checked_sub(left as usize)?).copied()
+        Some(self.at[self.next_copy(o, left)?])
+    }
+
+    /// Which copy (in `at`) is the next of `o` when `left` of its copies are left.
+    fn next_copy(&self, o: usize, left: u32) -> Option<usize> {
+        let (&a, &b) = (self.first.get(o)?, self.first.get(o + 1)?);
+        let left = left as usize;
+        (left >= 1 && left <= b - a).then(|| b - left)
     }
 
     /// Where the hand last was: the copy of the object taken last (state `last`, 0 = none
     /// yet) taken last, when `left_of` that object copies are left (None when not known).
     fn hand(&self, last: usize, left_of: impl Fn(usize) -> u32) -> Option<[f64; 2]> {
         let o = last.checked_sub(1)?;
-        let c = self.copies.get(o)?;
-        c.get(c.len().checked_sub(left_of(o) as usize + 1)?)
-            .copied()
+        Some(self.at[self.copy(o, left_of(o) as usize)?])
     }
 
-    /// The layout features of each alternative (object, copies left), into `out`: how much
-    /// nearer it is than the alternatives' median, to the box and to the hand (where the
-    /// object taken last, state `last`, lay; `left_of` an object: its copies left): 1 - (d +
-    /// 5 cm) / median(d + 5 cm), the 5 cm so that touching objects do not dominate, the median
-    /// the upper one of an even count. Alternatives without a position get zeros, and so does
-    /// a step with fewer than two positions to compare. `scratch` is reused from step to step.
+    /// The layout features of each alternative (object, copies left), into `out`: how near
+    /// it is, to the box and to the hand (where the object taken last, state `last`, lay;
+    /// `left_of` an object: its copies left), against the order's scale: 1 - (d + 5 cm) /
+    /// [`Layout::scale`]. Alternatives without a position get zeros, and so does a step with
+    /// fewer than two positions to compare.
     pub fn features(
         &self,
-        alts: &[(usize, u32)],
+        alts: impl IntoIterator<Item = (usize, u32)>,
         last: usize,
         left_of: impl Fn(usize) -> u32,
         out: &mut Vec<[f64; L]>,
-        scratch: &mut Scratch,
     ) {
         out.clear();
-        out.resize(alts.len(), [0.0; L]);
-        scratch.at.clear();
-        scratch.at.extend(
-            alts.iter()
-                .enumerate()
-                .filter_map(|(i, &(o, l))| Some((i, self.next_of(o, l)?))),
-        );
-        if scratch.at.len() < 2 {
-            return;
+        let hand = self.hand(last, left_of);
+        let inv = 1.0 / self.scale;
+        let mut positioned = 0;
+        for (o, l) in alts {
+            let mut f = [0.0; L];
+            if let Some(c) = self.next_copy(o, l) {
+                positioned += 1;
+                f[0] = 1.0 - self.to_box[c] * inv;
+                if let Some(h) = hand {
+                    let p = self.at[c];
+                    f[1] = 1.0 - (norm(&[p[0] - h[0], p[1] - h[1]]) + NEAR) * inv;
+                }
+            }
+            out.push(f);
         }
-        nearer(scratch, norm, out, 0);
-        if let Some(h) = self.hand(last, left_of) {
-            nearer(scratch, |p| norm(&[p[0] - h[0], p[1] - h[1]]), out, 1);
+        if positioned < 2 {
+            out.fill([0.0; L]);
         }
-    }
-}
-
-/// What [`Layout::features`] works in: the alternatives' positions and their distances.
-#[derive(Debug, Clone, Default)]
-pub struct Scratch {
-    at: Vec<(usize, [f64; 2])>,
-    distances: Vec<f64>,
-    sorted: Vec<f64>,
-}
-
-/// Writes into `out[i][col]` 1 - (d + 5 cm) / the median of d + 5 cm, over the positions
-/// `scratch.at` (at least two).
-fn nearer(
-    scratch: &mut Scratch,
-    distance: impl Fn(&[f64; 2]) -> f64,
-    out: &mut [[f64; L]],
-    col: usize,
-) {
-    scratch.distances.clear();
-    scratch
-        .distances
-        .extend(scratch.at.iter().map(|(_, p)| distance(p) + 0.05));
-    scratch.sorted.clone_from(&scratch.distances);
-    let half = scratch.sorted.len() / 2;
-    let (_, &mut median, _) = scratch.sorted.select_nth_unstable_by(half, f64::total_cmp);
-    for (&(i, _), d) in scratch.at.iter().zip(&scratch.distances) {
-        out[i][col] = 1.0 - d / median;
     }
 }
 
@@ -161,18 +194,21 @@ mod tests {
         assert_eq!(l.hand(0, |_| 0), None, "nothing taken yet");
         assert_eq!(l.next_of(1, 2), None, "more copies left than it knows");
         let mut f = Vec::new();
-        let mut scratch = Scratch::default();
         // Object 2 (at 0, 0.6) was taken last.
-        l.features(&[(0, 2), (1, 1)], 3, |_| 0, &mut f, &mut scratch);
-        // Nearer the box: object 0's copy at 0.3 (object 1 at 0.5); nearer the hand: object 1.
+        l.features([(0, 2), (1, 1)], 3, |_| 0, &mut f);
+        // Distances to the box (+ 5 cm) 0.35, 0.95, 0.55, 0.65: the scale is 0.65 (the upper
+        // median). Nearer the box: object 0's copy at 0.3; nearer the hand: object 1.
         let hand0 = 0.45f64.sqrt() + 0.05;
-        let want = [[1.0 - 0.35 / 0.55, 0.0], [0.0, 1.0 - 0.15 / hand0]];
+        let want = [
+            [1.0 - 0.35 / 0.65, 1.0 - hand0 / 0.65],
+            [1.0 - 0.55 / 0.65, 1.0 - 0.15 / 0.65],
+        ];
         for (got, want) in f.iter().zip(&want) {
             for (g, w) in got.iter().zip(want) {
                 assert!((g - w).abs() < 1e-12, "{f:?}");
             }
         }
-        l.features(&[(0, 2)], 0, |_| 0, &mut f, &mut scratch);
+        l.features([(0, 2)], 0, |_| 0, &mut f);
         assert_eq!(f, vec![[0.0; L]], "one alternative: nothing to compare");
     }
 }

@@ -16,7 +16,7 @@
 use crate::attributes::{distance2, Attributes, POINT};
 use crate::choice::{bin_of, ChoiceModel};
 use crate::features::{self as w, D, LAYOUT_AT};
-use crate::layout::{Layout, Scratch, L};
+use crate::layout::{Layout, L};
 
 /// What a walk keeps per local object (one place, so one step reads one line per object).
 #[derive(Clone, Copy, Default)]
@@ -140,8 +140,6 @@ pub(crate) struct Walker<'a> {
 struct WalkLayout {
     layout: Layout,
     features: Vec<[f64; L]>,
-    alts: Vec<(usize, u32)>,
-    scratch: Scratch,
 }
 
 impl WalkLayout {
@@ -149,20 +147,15 @@ impl WalkLayout {
         WalkLayout {
             layout,
             features: Vec::new(),
-            alts: Vec::new(),
-            scratch: Scratch::default(),
         }
     }
 
     /// The features of the objects left in `st`.
     fn step(&mut self, st: &State) {
-        self.alts.clear();
-        self.alts
-            .extend(st.alive.iter().map(|&o| (o, st.s[o].left)));
+        let alts = st.alive.iter().map(|&o| (o, st.s[o].left));
         let left_of = |o: usize| st.s[o].left;
-        let (f, scratch) = (&mut self.features, &mut self.scratch);
         self.layout
-            .features(&self.alts, st.last, left_of, f, scratch);
+            .features(alts, st.last, left_of, &mut self.features);
     }
 }
 

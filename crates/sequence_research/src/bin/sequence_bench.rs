@@ -213,10 +213,20 @@ fn orders(model: &Model) {
         })
         .collect();
     for m in [Method::Choice, Method::ChoiceMedoid] {
-        let t = median(2001, || {
+        let (t, tmin) = timed(2001, || {
             std::hint::black_box(model.plan_on(m, &[], &items, &table));
         });
-        println!("  {m:<7} with its layout: {:7.1} us", t * 1e6);
+        // Right after, so that both see the same load.
+        let (t0, t0min) = timed(2001, || {
+            std::hint::black_box(model.plan_with(m, &[], &items));
+        });
+        println!(
+            "  {m:<7} with its layout: {:7.1} us ({:5.1}), without: {:7.1} us ({:5.1})",
+            t * 1e6,
+            tmin * 1e6,
+            t0 * 1e6,
+            t0min * 1e6
+        );
     }
 }
 
