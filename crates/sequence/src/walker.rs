@@ -295,6 +295,60 @@ impl ChoiceModel {
         counts: &[u32],
         layout: Option<&Layout>,
     ) -> Walker<'_> {
+        let global = self.order_objects(history, counts);
+        let k = global.len();
+        let wt = self.weights_for(layout.is_some());
+        let attrs: Vec<_> = global.iter().map(|&g| self.attrs[g]).collect();
+        let points: Vec<_> = global.iter().map(|&g| self.point(g)).collect();
+        let fixed = self.fixed_terms(&global, wt);
+        let (by_last, by_last2) = self.by_last(&global, wt, &fixed, &alike(&points));
+        let (pair, rate_left, per_packed) = self.pair_tables(&global, wt);
+        let key: Vec<f64> = global.iter().map(|&g| self.key[g]).collect();
+        let volume: Vec<Option<f64>> = attrs.iter().map(|a| a.map(|a| a.volume)).collect();
+        let lattr: Vec<LocalAttr> = attrs.iter().map(LocalAttr::of).collect();
+        let with_left = WithLeft::table(wt, &pair, &rate_left, &key, &volume, &lattr);
+        let (lows, lows_at) = sorted_others(&pair, k, |v| v < 0.0, |a, b| a.total_cmp(&b));
+        let (highs, highs_at) = sorted_others(&rate_left, k, |v| v > 0.0, |a, b| b.total_cmp(&a));
+        let max_copies = counts.iter().copied().max().unwrap_or(0) as usize;
+        let ln = (0..=max_copies)
+            .map(|c| wt[w::COPIES] * (c.max(1) as f64).ln())
+            .collect();
+        let layout = layout.map(|l| WalkLayout::new(l.restricted(&global)));
+        let mut wk = Walker {
+            weights: wt,
+            total: history.len() + counts.iter().map(|&c| c as usize).sum::<usize>(),
+            bins: self.params.bins.max(1),
+            by_bin: self.by_bin(&global, wt),
+            global,
+            k,
+            by_last,
+            by_last2,
+            with_left,
+            per_packed,
+            ln,
+            lows,
+            lows_at,
+            highs,
+            highs_at,
+            volume,
+            lattr,
+            start: State::default(),
+            now: State::default(),
+            utility: Vec::with_capacity(k),
+            layout,
+            start_dist: Vec::new(),
+            start_known: false,
+            at_start: true,
+        };
+        let st = wk.state_after(history, counts);
+        wk.start = st.clone();
+        wk.now = st;
+        wk
+    }
+
+    /// The objects of an order (left in `counts` or in `history`), ascending: the walker's
+    /// local objects.
+    fn order_objects(&self, history: &[usize], counts: &[u32]) -> Vec<usize> {
         let n = self.n;
         let mut present = vec![false; n];
         for (o, &c) in counts.iter().enumerate().take(n) {
@@ -305,36 +359,30 @@ impl ChoiceModel {
                 present[h - 1] = true;
             }
         }
-        let global: Vec<usize> = (0..n).filter(|&o| present[o]).collect();
-        let mut local = vec![usize::MAX; n];
-        for (l, &g) in global.iter().enumerate() {
-            local[g] = l;
-        }
-        let state_local = |s: usize| {
-            if s == 0 || s > n {
-                0
-            } else {
-                local[s - 1] + 1
-            }
-        };
-        let k = global.len();
-        let bins = self.params.bins.max(1);
-        let wt = self.weights_for(layout.is_some());
+        (0..n).filter(|&o| present[o]).collect()
+    }
+
+    /// The weighted terms that never change along an order, per local object: its rate and its
+    /// own attributes.
+    fn fixed_terms(&self, global: &[usize], wt: &[f64; D]) -> Vec<f64> {
         let c = self.cache();
-        let attrs: Vec<_> = global.iter().map(|&g| self.attrs[g]).collect();
-        let points: Vec<_> = global.iter().map(|&g| self.point(g)).collect();
-        let fixed: Vec<f64> = (0..k)
-            .map(|l| {
-                let mut f = wt[w::RATE] * c.rate[global[l]];
-                if let Some(own) = self.own(global[l]) {
+        global
+            .iter()
+            .map(|&g| {
+                let mut f = wt[w::RATE] * c.rate[g];
+                if let Some(own) = self.own(g) {
                     for (i, v) in own.iter().enumerate() {
                         f += wt[w::A_VOLUME + i] * v;
                     }
                 }
                 f
             })
-            .collect();
-        let (by_last, by_last2) = self.by_last(&global, wt, &fixed, &alike(&points));
+            .collect()
+    }
+
+    /// The weighted terms of the progress bin, `[bin][o]`: pos and rate_pos.
+    fn by_bin(&self, global: &[usize], wt: &[f64; D]) -> Vec<f64> {
+        let (k, bins, c) = (global.len(), self.params.bins.max(1), self.cache());
         let mut by_bin = vec![0.0; bins * k];
         for b in 0..bins {
             for o in 0..k {
@@ -343,6 +391,14 @@ impl ChoiceModel {
                     wt[w::POS] * c.pos[go * bins + b] + wt[w::RATE_POS] * c.rate_pos[go * bins + b];
             }
         }
+        by_bin
+    }
+
+    /// The order's `k x k` pair tables: pair log-odds `[a][b]`, rate given another left
+    /// `[b][a]` (a's rate while b is left), and the weighted terms a packed object adds to what
+    /// is left (`[a][b]`: w.pair_done pair + w.rate_packed rate_packed).
+    fn pair_tables(&self, global: &[usize], wt: &[f64; D]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let (k, c) = (global.len(), self.cache());
         let mut pair = vec![0.0; k * k];
         let mut rate_left = vec![0.0; k * k];
         let mut per_packed = vec![0.0; k * k];
@@ -355,9 +411,22 @@ impl ChoiceModel {
                     + wt[w::RATE_PACKED] * c.rate_packed.get(ga, gb);
             }
         }
-        let key: Vec<f64> = global.iter().map(|&g| self.key[g]).collect();
-        let volume: Vec<Option<f64>> = attrs.iter().map(|a| a.map(|a| a.volume)).collect();
-        let lattr: Vec<LocalAttr> = attrs.iter().map(LocalAttr::of).collect();
+        (pair, rate_left, per_packed)
+    }
+}
+
+impl WithLeft {
+    /// `[j][o]`: what o's sums over what is left hold of j, from the pair tables
+    /// ([`ChoiceModel::pair_tables`]) and each object's key, volume and attributes.
+    fn table(
+        wt: &[f64; D],
+        pair: &[f64],
+        rate_left: &[f64],
+        key: &[f64],
+        volume: &[Option<f64>],
+        lattr: &[LocalAttr],
+    ) -> Vec<WithLeft> {
+        let k = key.len();
         let mut with_left = Vec::with_capacity(k * k);
         for j in 0..k {
             for o in 0..k {
@@ -377,44 +446,25 @@ impl ChoiceModel {
                 });
             }
         }
-        let (lows, lows_at) = sorted_others(&pair, k, |v| v < 0.0, |a, b| a.total_cmp(&b));
-        let (highs, highs_at) = sorted_others(&rate_left, k, |v| v > 0.0, |a, b| b.total_cmp(&a));
-        let max_copies = counts.iter().copied().max().unwrap_or(0) as usize;
-        let ln = (0..=max_copies)
-            .map(|c| wt[w::COPIES] * (c.max(1) as f64).ln())
-            .collect();
-        let left: Vec<u32> = global
+        with_left
+    }
+}
+
+impl Walker<'_> {
+    /// Where an order stands after `history` (model states) with `counts` left: the packed
+    /// marked, the sums over what is left summed, the extremes found.
+    fn state_after(&self, history: &[usize], counts: &[u32]) -> State {
+        let k = self.k;
+        let state_local = |s: usize| {
+            s.checked_sub(1)
+                .and_then(|g| self.global.binary_search(&g).ok())
+                .map_or(0, |l| l + 1)
+        };
+        let left: Vec<u32> = self
+            .global
             .iter()
             .map(|&g| counts.get(g).copied().unwrap_or(0))
             .collect();
-        let total = history.len() + counts.iter().map(|&c| c as usize).sum::<usize>();
-        let layout = layout.map(|l| WalkLayout::new(l.restricted(&global)));
-        let mut wk = Walker {
-            weights: wt,
-            global,
-            k,
-            total,
-            bins,
-            by_last,
-            by_last2,
-            by_bin,
-            with_left,
-            per_packed,
-            ln,
-            lows,
-            lows_at,
-            highs,
-            highs_at,
-            volume,
-            lattr,
-            start: State::default(),
-            now: State::default(),
-            utility: Vec::with_capacity(k),
-            layout,
-            start_dist: Vec::new(),
-            start_known: false,
-            at_start: true,
-        };
         let mut st = State {
             last: history.last().map_or(0, |&s| state_local(s)),
             last2: if history.len() >= 2 {
@@ -440,14 +490,25 @@ impl ChoiceModel {
         for &h in history {
             let l = state_local(h);
             if l > 0 {
-                wk.pack(&mut st, l - 1);
+                self.pack(&mut st, l - 1);
             }
         }
+        self.sum_over_left(&mut st);
+        for &o in &st.alive.clone() {
+            self.refresh_extremes(&mut st, o);
+        }
+        (st.max_volume, st.max_robust) = self.attribute_maxes(&st.alive);
+        st
+    }
+
+    /// Each object's sums over the others left, from nothing.
+    fn sum_over_left(&self, st: &mut State) {
+        let k = self.k;
         for i in 0..st.alive.len() {
             let o = st.alive[i];
             for &j in &st.alive {
                 if j != o {
-                    let t = &wk.with_left[j * k + o];
+                    let t = &self.with_left[j * k + o];
                     let s = &mut st.s[o];
                     s.pair_left += t.pair;
                     s.per_left += t.per_left;
@@ -455,15 +516,8 @@ impl ChoiceModel {
                     s.before_volume += t.ahead_volume;
                 }
             }
-            st.with_attrs += wk.volume[o].is_some() as usize;
+            st.with_attrs += self.volume[o].is_some() as usize;
         }
-        for &o in &st.alive.clone() {
-            wk.refresh_extremes(&mut st, o);
-        }
-        (st.max_volume, st.max_robust) = wk.attribute_maxes(&st.alive);
-        wk.start = st.clone();
-        wk.now = st;
-        wk
     }
 }
 
