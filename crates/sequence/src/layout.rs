@@ -138,9 +138,9 @@ impl Layout {
 
     /// The layout features of each alternative (object, copies left), into `out`: how near
     /// it is, to the box and to the hand (where the object taken last, state `last`, lay;
-    /// `left_of` an object: its copies left), against the order's scale: 1 - (d + 5 cm) /
-    /// [`Layout::scale`]. Alternatives without a position get zeros, and so does a step with
-    /// fewer than two positions to compare.
+    /// `left_of` an object: its copies left), against the order's scale (the median distance
+    /// of its copies to the box): 1 - (d + 5 cm) / scale. Alternatives without a position get
+    /// zeros, and so does a step with fewer than two positions to compare.
     pub fn features(
         &self,
         alts: impl IntoIterator<Item = (usize, u32)>,
