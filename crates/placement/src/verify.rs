@@ -86,14 +86,15 @@ impl DropLoad {
     }
 }
 
-/// Drops object `obj` (held or on the table) at body pose `pose` in a copy of the cell.
+/// Drops object `obj` (held or on the table) at body pose `pose` in a copy of the cell: what
+/// it saw, and which objects it knocked out of the box (in it before, not after).
 pub fn drop_test(
     cell: &Cell,
     obj: usize,
     pose: &Pose,
     placed: &[usize],
     params: &PlaceParams,
-) -> Verdict {
+) -> (Verdict, Vec<usize>) {
     let mut fork = cell.fork();
     let body = fork.objects[obj].body;
     fork.world
@@ -145,9 +146,10 @@ pub fn drop_test(
         })
         .collect();
     let end = fork.object_pose(obj);
+    let knocked_out = out_of_the_box(&fork, &in_box_before, params);
     // A ball that rolls a little has not tipped over.
     let round = fork.objects[obj].spec.shape == catalog::Shape::Sphere;
-    Verdict {
+    let verdict = Verdict {
         moved: (end.translation - pose.translation).length() as f64,
         tilt: if round {
             0.0
@@ -159,12 +161,53 @@ pub fn drop_test(
             .into_iter()
             .any(|i| fork.objects[i].spec.is_fragile()),
         overload: seen.iter().any(|l| l.overloaded(added)),
-        displaces: in_box_before
-            .iter()
-            .any(|&i| !box_fit(&fork, i).in_box(params.max_above_rim)),
+        displaces: !knocked_out.is_empty(),
         settled: end,
         peak_share: seen.iter().map(|l| l.peak / l.limit).fold(0.0, f64::max),
+    };
+    (verdict, knocked_out)
+}
+
+/// Of `were_in`, those not in the box now.
+fn out_of_the_box(cell: &Cell, were_in: &[usize], params: &PlaceParams) -> Vec<usize> {
+    were_in
+        .iter()
+        .copied()
+        .filter(|&i| !box_fit(cell, i).in_box(params.max_above_rim))
+        .collect()
+}
+
+/// The objects in the box that leave it in a drop test's time with nothing dropped (object
+/// `obj` out of the way): a pile that sheds one of them by itself would make every drop look
+/// like it knocked that one out.
+pub fn leave_by_themselves(
+    cell: &Cell,
+    obj: usize,
+    placed: &[usize],
+    params: &PlaceParams,
+) -> Vec<usize> {
+    let mut fork = cell.fork();
+    let body = fork.objects[obj].body;
+    fork.world
+        .impulse_joints
+        .remove_joints_attached_to_rigid_body(body);
+    {
+        let b = &mut fork.world.bodies[body];
+        let mut away = *b.position();
+        away.translation.z += 100.0;
+        b.set_position(away, true);
+        b.set_linvel(Vector::ZERO, true);
+        b.set_angvel(Vector::ZERO, true);
     }
+    let in_box_before: Vec<usize> = placed
+        .iter()
+        .copied()
+        .filter(|&i| box_fit(&fork, i).in_box(params.max_above_rim))
+        .collect();
+    for _ in 0..((params.settle / fork.dt).ceil() as usize).max(1) {
+        fork.world.step();
+    }
+    out_of_the_box(&fork, &in_box_before, params)
 }
 
 #[cfg(test)]
@@ -222,7 +265,30 @@ mod tests {
         assert!(loads::load_on(&c, 0) > 3.0, "the carton is overloaded");
         let params = PlaceParams::default();
         let far_corner = resting(&c, 2, 0.14, 0.08, CLEARANCE as f32);
-        let v = drop_test(&c, 2, &far_corner, &[0, 1], &params);
+        let (v, _) = drop_test(&c, 2, &far_corner, &[0, 1], &params);
         assert!(v.accepted(&params), "{v:?}");
+    }
+
+    #[test]
+    fn an_object_that_leaves_the_box_by_itself_is_told_from_one_a_drop_knocks_out() {
+        let items = ["005 tomato soup can", "012 strawberry"]
+            .map(String::from)
+            .to_vec();
+        let mut c =
+            Cell::new(&CellConfig::default(), &catalog::Catalog::builtin(), &items).expect("cell");
+        let can = c.objects[0].body;
+        let on_floor = resting(&c, 0, -0.08, 0.0, 0.0);
+        c.world.bodies[can].set_position(on_floor, true);
+        for _ in 0..60 {
+            c.step();
+        }
+        let params = PlaceParams::default();
+        let far_corner = resting(&c, 1, 0.14, 0.08, CLEARANCE as f32);
+        assert!(leave_by_themselves(&c, 1, &[0], &params).is_empty());
+        // The can, in the box, flies up out of it within the test's time, drop or not.
+        c.world.bodies[can].set_linvel(Vector::new(0.0, 0.0, 3.0), true);
+        let (v, knocked_out) = drop_test(&c, 1, &far_corner, &[0], &params);
+        assert!(v.displaces && knocked_out == [0], "{v:?}");
+        assert_eq!(leave_by_themselves(&c, 1, &[0], &params), [0]);
     }
 }
