@@ -660,8 +660,7 @@ impl Placer {
                 (0..profiles.len()).map(|k| (k, at.translation.x as f64, at.translation.y as f64))
             })
             .collect();
-        // What leaves the box with nothing dropped: a drop did not knock those out.
-        let mut leave_alone: Option<Vec<usize>> = None;
+        let mut drop_tests = verify::Drops::new(cell, obj, placed, params);
         let mut fallback: Option<Placement> = None;
         for c in candidates.iter().take(200) {
             let near = |f: &&(usize, f64, f64)| {
@@ -684,12 +683,7 @@ impl Placer {
                 continue;
             }
             drops += 1;
-            let (mut verdict, knocked_out) = verify::drop_test(cell, obj, &pose, placed, params);
-            if verdict.displaces {
-                let alone = leave_alone
-                    .get_or_insert_with(|| verify::leave_by_themselves(cell, obj, placed, params));
-                verdict.displaces = knocked_out.iter().any(|i| !alone.contains(i));
-            }
+            let verdict = drop_tests.test(&pose);
             log::debug!(
                 "{}: drop at ({:.3}, {:.3}) base {:.3}: {verdict:?}",
                 o.id,

@@ -95,19 +95,8 @@ pub fn drop_test(
     placed: &[usize],
     params: &PlaceParams,
 ) -> (Verdict, Vec<usize>) {
-    let mut fork = cell.fork();
-    let body = fork.objects[obj].body;
-    fork.world
-        .impulse_joints
-        .remove_joints_attached_to_rigid_body(body);
-    touch::set_touches_static(&mut fork, obj, true);
-    {
-        let b = &mut fork.world.bodies[body];
-        b.set_position(*pose, true);
-        b.set_linvel(Vector::ZERO, true);
-        b.set_angvel(Vector::ZERO, true);
-    }
-    let steps = ((params.settle / fork.dt).ceil() as usize).max(1);
+    let mut fork = released_at(cell, obj, pose);
+    let steps = settle_steps(&fork, params);
     let window = ((0.05 / fork.dt).ceil() as usize).clamp(1, steps);
     // Each fragile object's limit and the load it carries now, before the drop.
     let fragile: Vec<(usize, f64, f64)> = placed
@@ -118,11 +107,7 @@ pub fn drop_test(
         })
         .collect();
     let added = ADDED_LOAD + 0.1 * fork.objects[obj].spec.mass * 9.81;
-    let in_box_before: Vec<usize> = placed
-        .iter()
-        .copied()
-        .filter(|&i| box_fit(&fork, i).in_box(params.max_above_rim))
-        .collect();
+    let in_box_before = in_the_box(&fork, placed, params);
     let mut load = vec![0.0; fragile.len()];
     // Peaks as the episode measures them: a tipping bottle that hits a peach overloads it.
     let mut monitor = loads::LoadMonitor::new(&fork);
@@ -168,6 +153,35 @@ pub fn drop_test(
     (verdict, knocked_out)
 }
 
+/// A copy of the cell with object `obj` let go, at rest, at body pose `pose`.
+fn released_at(cell: &Cell, obj: usize, pose: &Pose) -> Cell {
+    let mut fork = cell.fork();
+    let body = fork.objects[obj].body;
+    fork.world
+        .impulse_joints
+        .remove_joints_attached_to_rigid_body(body);
+    touch::set_touches_static(&mut fork, obj, true);
+    let b = &mut fork.world.bodies[body];
+    b.set_position(*pose, true);
+    b.set_linvel(Vector::ZERO, true);
+    b.set_angvel(Vector::ZERO, true);
+    fork
+}
+
+/// The steps of a drop test's settle.
+fn settle_steps(cell: &Cell, params: &PlaceParams) -> usize {
+    ((params.settle / cell.dt).ceil() as usize).max(1)
+}
+
+/// Of `objects`, those in the box now.
+fn in_the_box(cell: &Cell, objects: &[usize], params: &PlaceParams) -> Vec<usize> {
+    objects
+        .iter()
+        .copied()
+        .filter(|&i| box_fit(cell, i).in_box(params.max_above_rim))
+        .collect()
+}
+
 /// Of `were_in`, those not in the box now.
 fn out_of_the_box(cell: &Cell, were_in: &[usize], params: &PlaceParams) -> Vec<usize> {
     were_in
@@ -180,34 +194,56 @@ fn out_of_the_box(cell: &Cell, were_in: &[usize], params: &PlaceParams) -> Vec<u
 /// The objects in the box that leave it in a drop test's time with nothing dropped (object
 /// `obj` out of the way): a pile that sheds one of them by itself would make every drop look
 /// like it knocked that one out.
-pub fn leave_by_themselves(
+fn leave_by_themselves(
     cell: &Cell,
     obj: usize,
     placed: &[usize],
     params: &PlaceParams,
 ) -> Vec<usize> {
-    let mut fork = cell.fork();
-    let body = fork.objects[obj].body;
-    fork.world
-        .impulse_joints
-        .remove_joints_attached_to_rigid_body(body);
-    {
-        let b = &mut fork.world.bodies[body];
-        let mut away = *b.position();
-        away.translation.z += 100.0;
-        b.set_position(away, true);
-        b.set_linvel(Vector::ZERO, true);
-        b.set_angvel(Vector::ZERO, true);
-    }
-    let in_box_before: Vec<usize> = placed
-        .iter()
-        .copied()
-        .filter(|&i| box_fit(&fork, i).in_box(params.max_above_rim))
-        .collect();
-    for _ in 0..((params.settle / fork.dt).ceil() as usize).max(1) {
+    let mut away = cell.object_pose(obj);
+    away.translation.z += 100.0;
+    let mut fork = released_at(cell, obj, &away);
+    let in_box_before = in_the_box(&fork, placed, params);
+    for _ in 0..settle_steps(&fork, params) {
         fork.world.step();
     }
     out_of_the_box(&fork, &in_box_before, params)
+}
+
+/// The drop tests of one placement (object `obj` into the box of `placed`): a drop knocks out
+/// only what would not leave the box by itself (`leave_by_themselves`, found once, when a
+/// drop first seems to knock something out).
+pub struct Drops<'a> {
+    cell: &'a Cell,
+    obj: usize,
+    placed: &'a [usize],
+    params: &'a PlaceParams,
+    leave_alone: Option<Vec<usize>>,
+}
+
+impl<'a> Drops<'a> {
+    pub fn new(cell: &'a Cell, obj: usize, placed: &'a [usize], params: &'a PlaceParams) -> Self {
+        Drops {
+            cell,
+            obj,
+            placed,
+            params,
+            leave_alone: None,
+        }
+    }
+
+    /// The drop test at body pose `pose`.
+    pub fn test(&mut self, pose: &Pose) -> Verdict {
+        let (cell, obj, placed, params) = (self.cell, self.obj, self.placed, self.params);
+        let (mut verdict, knocked_out) = drop_test(cell, obj, pose, placed, params);
+        if verdict.displaces {
+            let alone = self
+                .leave_alone
+                .get_or_insert_with(|| leave_by_themselves(cell, obj, placed, params));
+            verdict.displaces = knocked_out.iter().any(|i| !alone.contains(i));
+        }
+        verdict
+    }
 }
 
 #[cfg(test)]

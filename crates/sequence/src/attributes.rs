@@ -85,7 +85,7 @@ impl Attributes {
     }
 
     /// The features of what it is on its own (`a_volume` to `a_can` of
-    /// [`crate::choice::FEATURES`]): the logs of its volume, mass, height and footprint,
+    /// [`crate::features::FEATURES`]): the logs of its volume, mass, height and footprint,
     /// fragile, round, can.
     pub fn own(&self) -> [f64; OWN] {
         [

@@ -3,7 +3,7 @@
 //!
 //! At each step the person chooses among the distinct objects still to pack, with probability
 //! proportional to `exp(w . f(o))`, where the features `f(o)` are smoothed log-frequencies read
-//! from count tables ([`FEATURES`]):
+//! from count tables ([`crate::features::FEATURES`]):
 //!
 //! ```text
 //! pair_mean  mean over the other objects j left of ln((n[o<j] + a) / (n[j<o] + a))
@@ -92,7 +92,7 @@ impl Default for ChoiceParams {
 }
 
 use crate::features as fx;
-pub use crate::features::{ATTRIBUTE_FEATURES, D, FEATURES, LAYOUT_AT};
+use crate::features::{D, LAYOUT_AT};
 
 /// Count tables over a catalog of `n` objects (object `i` = chain state `i + 1`) and the fitted
 /// weights.

@@ -12,7 +12,7 @@
 //!   "states":   ["start", "002 masterchef can", ...],          // chain states, start first
 //!   "objects":  [{ name, sequences, items, mean_position }],   // per object, sorted by name
 //!   "pairs":    [{ from, to, count, support, probability }],   // the kept chain transitions
-//!   "choice":   { weights: { <feature>: w },                   // see choice::FEATURES
+//!   "choice":   { weights: { <feature>: w },                   // see features::FEATURES
 //!                 layout_weights: { <feature>: w },            // optional: orders with a layout
 //!                 precedes, next, next2: [{ from, to, count }],
 //!                 positions: [{ name, bins }], rate_pos: [{ name, bins: [[available, chosen]] }],
@@ -40,7 +40,8 @@
 
 use crate::attributes::Attributes;
 use crate::chain::{Catalog, Chain, Pair, START};
-use crate::choice::{ChoiceModel, FEATURES};
+use crate::choice::ChoiceModel;
+use crate::features::{ATTRIBUTE_FEATURES, D, FEATURES, LAYOUT_AT};
 use crate::model::{Model, ObjectStats, TrainParams, TrainingSummary};
 use crate::table::Table;
 use serde::{Deserialize, Serialize};
@@ -55,12 +56,12 @@ pub const V3_WEIGHTS: [&str; 3] = ["rate_last_pos", "pair_min", "rate_left_max"]
 /// Version 4 added the attribute features: the weights from `a_volume` to `a_like_last` (0 in
 /// an upgraded file, which is then exactly the older model).
 pub fn v4_weights() -> &'static [&'static str] {
-    &FEATURES[crate::choice::ATTRIBUTE_FEATURES..crate::choice::LAYOUT_AT]
+    &FEATURES[ATTRIBUTE_FEATURES..LAYOUT_AT]
 }
 /// Version 5 added the layout features ([`crate::layout::LAYOUT_FEATURES`]; 0 in an upgraded
 /// file).
 pub fn v5_weights() -> &'static [&'static str] {
-    &FEATURES[crate::choice::LAYOUT_AT..]
+    &FEATURES[LAYOUT_AT..]
 }
 
 /// A model file that cannot be read or written, or is not a model.
@@ -149,7 +150,7 @@ pub(crate) struct ModelFile {
 
 #[derive(Serialize, Deserialize)]
 struct ChoiceFile {
-    /// One weight per feature (see `choice::FEATURES`) ...
+    /// One weight per feature (see `features::FEATURES`) ...
     weights: BTreeMap<String, f64>,
     /// ... and for orders with a known layout, when trained on layouts (version 5).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -248,7 +249,7 @@ impl From<&Model> for ModelFile {
                     })
                     .collect()
             };
-        let named = |w: [f64; crate::choice::D]| -> BTreeMap<String, f64> {
+        let named = |w: [f64; D]| -> BTreeMap<String, f64> {
             FEATURES
                 .iter()
                 .zip(w)
@@ -465,11 +466,8 @@ impl TryFrom<ModelFile> for Model {
 }
 
 /// One weight per feature, from the file's map of them (`what` names it in an error).
-fn weights_of(
-    named: &BTreeMap<String, f64>,
-    what: &str,
-) -> Result<[f64; crate::choice::D], String> {
-    let mut w = [0.0; crate::choice::D];
+fn weights_of(named: &BTreeMap<String, f64>, what: &str) -> Result<[f64; D], String> {
+    let mut w = [0.0; D];
     for (i, k) in FEATURES.iter().enumerate() {
         w[i] = *named
             .get(*k)
@@ -542,7 +540,7 @@ mod tests {
             w.remove(*k);
         }
         let m = Model::from_json(&v.to_string()).unwrap();
-        let d = crate::choice::ATTRIBUTE_FEATURES;
+        let d = ATTRIBUTE_FEATURES;
         assert!(m.choice.weights[d - 3..].iter().all(|&x| x == 0.0));
         assert!(m.choice.rate_last_pos.cells().iter().all(|e| e.2 == [0, 0]));
     }
@@ -556,7 +554,7 @@ mod tests {
             w.remove(*k);
         }
         let m = Model::from_json(&v.to_string()).unwrap();
-        let d = crate::choice::ATTRIBUTE_FEATURES;
+        let d = ATTRIBUTE_FEATURES;
         assert!(m.choice.weights[d..].iter().all(|&x| x == 0.0));
         let t = toy();
         for (a, b) in m.choice.weights[..d].iter().zip(&t.choice.weights[..d]) {

@@ -94,8 +94,8 @@ impl Layout {
     /// Which copy (in `at`) is `o`'s `from_last`-th copy counted from its farthest (0 = the
     /// farthest), if it has that many.
     fn copy(&self, o: usize, from_last: usize) -> Option<usize> {
-        let n = self.copies(o).len();
-        Some(self.first[o] + n.checked_sub(from_last + 1)?)
+        let (&a, &b) = (self.first.get(o)?, self.first.get(o + 1)?);
+        (from_last < b - a).then(|| b - 1 - from_last)
     }
 
     /// The layout of a table of (name, position) over the objects of `catalog` (names it does
@@ -118,15 +118,15 @@ impl Layout {
     }
 
     /// Where the next copy of `o` lies when `left` of its copies are left.
-    pub fn next_of(&self, o: usize, left: u32) -> Option<[f64; 2]> {
+    #[cfg(test)]
+    fn next_of(&self, o: usize, left: u32) -> Option<[f64; 2]> {
         Some(self.at[self.next_copy(o, left)?])
     }
 
-    /// Which copy (in `at`) is the next of `o` when `left` of its copies are left.
+    /// Which copy (in `at`) is the next of `o` when `left` of its copies are left: the
+    /// nearest of those left (the `left - 1`-th from the farthest).
     fn next_copy(&self, o: usize, left: u32) -> Option<usize> {
-        let (&a, &b) = (self.first.get(o)?, self.first.get(o + 1)?);
-        let left = left as usize;
-        (left >= 1 && left <= b - a).then(|| b - left)
+        self.copy(o, (left as usize).checked_sub(1)?)
     }
 
     /// Where the hand last was: the copy of the object taken last (state `last`, 0 = none

@@ -121,7 +121,6 @@ pub(crate) struct Walker<'a> {
     lows_at: Vec<usize>,
     highs: Vec<(u32, f64)>,
     highs_at: Vec<usize>,
-    volume: Vec<Option<f64>>,
     /// Per local object, what the comparisons read of its attributes.
     lattr: Vec<LocalAttr>,
     start: State,
@@ -136,7 +135,7 @@ pub(crate) struct Walker<'a> {
 }
 
 /// An order's layout as a walk reads it (local indices), and the layout features of the step
-/// at hand: recomputed each step, as they rank what is left.
+/// at hand (recomputed each step: the hand and the next copies move).
 struct WalkLayout {
     layout: Layout,
     features: Vec<[f64; L]>,
@@ -304,9 +303,8 @@ impl ChoiceModel {
         let (by_last, by_last2) = self.by_last(&global, wt, &fixed, &alike(&points));
         let (pair, rate_left, per_packed) = self.pair_tables(&global, wt);
         let key: Vec<f64> = global.iter().map(|&g| self.key[g]).collect();
-        let volume: Vec<Option<f64>> = attrs.iter().map(|a| a.map(|a| a.volume)).collect();
         let lattr: Vec<LocalAttr> = attrs.iter().map(LocalAttr::of).collect();
-        let with_left = WithLeft::table(wt, &pair, &rate_left, &key, &volume, &lattr);
+        let with_left = WithLeft::table(wt, &pair, &rate_left, &key, &lattr);
         let (lows, lows_at) = sorted_others(&pair, k, |v| v < 0.0, |a, b| a.total_cmp(&b));
         let (highs, highs_at) = sorted_others(&rate_left, k, |v| v > 0.0, |a, b| b.total_cmp(&a));
         let max_copies = counts.iter().copied().max().unwrap_or(0) as usize;
@@ -330,7 +328,6 @@ impl ChoiceModel {
             lows_at,
             highs,
             highs_at,
-            volume,
             lattr,
             start: State::default(),
             now: State::default(),
@@ -417,13 +414,12 @@ impl ChoiceModel {
 
 impl WithLeft {
     /// `[j][o]`: what o's sums over what is left hold of j, from the pair tables
-    /// ([`ChoiceModel::pair_tables`]) and each object's key, volume and attributes.
+    /// ([`ChoiceModel::pair_tables`]) and each object's key and attributes.
     fn table(
         wt: &[f64; D],
         pair: &[f64],
         rate_left: &[f64],
         key: &[f64],
-        volume: &[Option<f64>],
         lattr: &[LocalAttr],
     ) -> Vec<WithLeft> {
         let k = key.len();
@@ -439,10 +435,11 @@ impl WithLeft {
                         + wt[w::RATE_LEFT] * rate_left[o * k + j]
                         + wt[w::A_CRUSHES_LEFT] * crush,
                     ahead: key[j].total_cmp(&key[o]).then(j.cmp(&o)).is_lt() as u32,
-                    ahead_volume: match (volume[j], volume[o]) {
-                        (Some(a), Some(b)) => b.total_cmp(&a).then(j.cmp(&o)).is_lt() as u32,
-                        _ => 0,
-                    },
+                    // j is ahead of o when larger (then by index).
+                    ahead_volume: (x.has
+                        && y.has
+                        && x.volume.total_cmp(&y.volume).then(j.cmp(&o)).is_lt())
+                        as u32,
                 });
             }
         }
@@ -516,7 +513,7 @@ impl Walker<'_> {
                     s.before_volume += t.ahead_volume;
                 }
             }
-            st.with_attrs += self.volume[o].is_some() as usize;
+            st.with_attrs += self.lattr[o].has as usize;
         }
     }
 }
@@ -716,7 +713,7 @@ impl Walker<'_> {
         if let Some(i) = st.alive.iter().position(|&a| a == j) {
             st.alive.remove(i);
         }
-        st.with_attrs -= self.volume[j].is_some() as usize;
+        st.with_attrs -= self.lattr[j].has as usize;
         let a = &self.lattr[j];
         if a.has && (a.volume == st.max_volume || a.robust_mass == st.max_robust) {
             (st.max_volume, st.max_robust) = self.attribute_maxes(&st.alive);
