@@ -10,7 +10,9 @@
 //! base to above the place, lower, release, and leave it to settle while the arm fetches the next.
 //! No place after all: it is put back where it was. A packed object that a later placement
 //! knocked out onto the table, where the arm reaches it, is picked again (once; not at the place
-//! it fell from) as the order loop asks for it. At the end the arm goes home and the box
+//! it fell from) as the order loop asks for it; one left sticking out of the box (over a wall, or
+//! its top over the limit, with nothing on it) is taken out and packed again at once, the same
+//! way (`Run::put_in_again`). At the end the arm goes home and the box
 //! settles for [`EpisodeConfig::final_settle`] seconds; then every object's final pose, whether it
 //! is in the box and below the rim ([`BoxFit`]), and the peak load measured on each
 //! fragile object below it ([`cell_world::loads`]) are reported.
@@ -549,11 +551,13 @@ impl<'a> Run<'a> {
     }
 
     /// Height (world z) the bottom of object `i` must clear when lifted from the table: the rim
-    /// (it is carried over the box wall next) and the objects on the table within 25 cm of it.
+    /// (it is carried over the box wall next) and the objects on the table within 25 cm of it
+    /// (lifted from the box: every object within 25 cm).
     fn lift_bottom(&self, i: usize) -> f64 {
         let at = self.cell.object_pose(i).translation;
+        let from_box = box_fit::over_the_box(&self.cell, i, box_fit::WALL_SLACK);
         let near = (0..self.cell.objects.len())
-            .filter(|&j| j != i && !self.placed.contains(&j))
+            .filter(|&j| j != i && (from_box || !self.placed.contains(&j)))
             .filter(|&j| {
                 let d = self.cell.object_pose(j).translation - at;
                 d.x * d.x + d.y * d.y < 0.25 * 0.25
@@ -620,19 +624,42 @@ impl<'a> Run<'a> {
     fn lies_on_the_table_within_reach(&self, j: usize) -> bool {
         let o = &self.cell.objects[j];
         let aabb = o.shape.compute_aabb(&self.cell.shape_pose(j));
-        let body = &self.cell.world.bodies[o.body];
-        let still = body.linvel().length() < 0.01 && body.angvel().length() < 0.1;
         let on_table = (aabb.mins.z as f64 - self.cell.table_top()).abs() < 0.01;
+        on_table && !box_fit::box_fit(&self.cell, j).within_walls && self.still_within_reach(j)
+    }
+
+    /// True when placed object `j` has come to rest out of the box but over it (leaning over a
+    /// wall, or its top over the limit) with nothing resting on it, where a top-down grasp
+    /// reaches it as it lies: taken out and put in again, it disturbs nothing else.
+    fn sticks_out_within_reach(&self, j: usize) -> bool {
+        self.sticks_out(j)
+            && loads::resting_on(&self.cell, j).is_empty()
+            && self.still_within_reach(j)
+    }
+
+    /// True when placed object `j` is out of the box but over it.
+    fn sticks_out(&self, j: usize) -> bool {
+        let max = self.config.place.max_above_rim;
+        !box_fit::in_box(&self.cell, j, max)
+            && box_fit::over_the_box(&self.cell, j, box_fit::WALL_SLACK)
+    }
+
+    fn still(&self, j: usize) -> bool {
+        let body = &self.cell.world.bodies[self.cell.objects[j].body];
+        body.linvel().length() < 0.01 && body.angvel().length() < 0.1
+    }
+
+    /// True when object `j` is at rest and a top-down grasp reaches it as it lies.
+    fn still_within_reach(&self, j: usize) -> bool {
+        let o = &self.cell.objects[j];
+        let aabb = o.shape.compute_aabb(&self.cell.shape_pose(j));
+        let still = self.still(j);
         let top = Vector::new(
             (aabb.mins.x + aabb.maxs.x) * 0.5,
             (aabb.mins.y + aabb.maxs.y) * 0.5,
             aabb.maxs.z,
         );
-        still
-            && on_table
-            && !box_fit::box_fit(&self.cell, j).within_walls
-            && orient::graspable(o, self.lying(j).1)
-            && motion::reaches(&self.cell, top)
+        still && orient::graspable(o, self.lying(j).1) && motion::reaches(&self.cell, top)
     }
 
     /// Object `j`'s yaw and resting pose (before yaw) as it lies now: the yaw of its most
@@ -647,6 +674,41 @@ impl<'a> Run<'a> {
         let o = &mut self.cell.objects[j];
         o.table_yaw = yaw;
         o.rest = rest;
+    }
+
+    /// Takes placed object `j`, which sticks out of the box, out and packs it again (once; not
+    /// at the place it was released at). No room for it now: it is left as it lies, as it was.
+    fn put_in_again(&mut self, j: usize) -> Result<(), String> {
+        let Some(k) = self.placed.iter().position(|&x| x == j) else {
+            return Ok(());
+        };
+        log::debug!(
+            "{} sticks out of the box: packed again",
+            self.cell.objects[j].id
+        );
+        self.repicked.push(j);
+        let released_at = self.placed_pose.remove(k);
+        let failure = self.failure[j].take();
+        let was_turned = self.turned.contains(&j);
+        let on_table = (self.cell.objects[j].table_yaw, self.cell.objects[j].rest);
+        self.placed.remove(k);
+        self.settled = self.settled.min(k);
+        self.turned.retain(|&x| x != j);
+        self.fell_from.push((j, released_at));
+        self.reseat(j);
+        if self.pick_and_place(j, false)? == Attempt::Packed {
+            return Ok(());
+        }
+        self.fell_from.pop();
+        self.placed.insert(k, j);
+        self.placed_pose.insert(k, released_at);
+        self.failure[j] = failure;
+        if was_turned {
+            self.turned.push(j);
+        }
+        let o = &mut self.cell.objects[j];
+        (o.table_yaw, o.rest) = on_table;
+        Ok(())
     }
 
     /// Tells the observer of each placed object not told yet how it lies now.
@@ -1085,6 +1147,33 @@ impl Packer for Run<'_> {
         self.cell.objects.iter().map(|o| o.table_xy).collect()
     }
 
+    fn straighten(&mut self) -> Result<(), String> {
+        if !self.config.repick_fallen {
+            return Ok(());
+        }
+        self.note_leavers(false);
+        let stuck: Vec<usize> = self
+            .placed
+            .iter()
+            .copied()
+            .filter(|j| !self.repicked.contains(j))
+            .collect();
+        // One still moving (a later placement nudged it) is waited for, a second at most.
+        for _ in 0..10 {
+            if !stuck.iter().any(|&j| self.sticks_out(j) && !self.still(j)) {
+                break;
+            }
+            self.wait(0.1);
+        }
+        for j in stuck {
+            // An earlier one taken out and put in again may have moved it.
+            if self.sticks_out_within_reach(j) {
+                self.put_in_again(j)?;
+            }
+        }
+        Ok(())
+    }
+
     fn fallen(&mut self) -> Vec<usize> {
         let mut out = Vec::new();
         if !self.config.repick_fallen {
@@ -1468,6 +1557,56 @@ mod tests {
             seen.told[1].3 < out.sim_time - 1.0,
             "told while the order ran"
         );
+    }
+}
+
+#[cfg(test)]
+mod straighten_tests {
+    use super::*;
+
+    /// A bleach bottle packed, then laid across the box on both long walls' tops (out of the
+    /// box, over it): taken out and packed again, it ends in the box.
+    #[test]
+    fn an_object_left_across_the_walls_is_packed_again() {
+        let catalog = Catalog::builtin();
+        let config = EpisodeConfig::default();
+        let items = vec!["021 bleach cleanser".to_string()];
+        let cell = Cell::new(&config.cell, &catalog, &items).expect("cell");
+        let mut placer = Placer::new(catalog.clone(), config.cell.clone(), config.place.clone())
+            .expect("placer");
+        let mut observer = NoObserver;
+        let mut run = Run::new(&config, cell, &mut placer, &mut observer);
+        assert_eq!(run.try_pack(0, false), Ok(Attempt::Packed));
+        lay_across_the_walls(&mut run.cell, 0);
+        run.wait(1.0);
+        assert!(
+            run.sticks_out_within_reach(0),
+            "{:?}",
+            box_fit::box_fit(&run.cell, 0)
+        );
+        run.straighten().expect("the arm follows its paths");
+        assert_eq!(run.repicked, vec![0], "taken out once");
+        assert!(box_fit::in_box(&run.cell, 0, config.place.max_above_rim));
+        assert_eq!(run.placed, vec![0]);
+    }
+
+    /// Lays object `i` on its side across the box's width, its bottom 2 mm over the rim.
+    fn lay_across_the_walls(cell: &mut Cell, i: usize) {
+        let across =
+            cell.box_frame.rotation * Rotation::from_rotation_x(std::f32::consts::FRAC_PI_2);
+        let body = cell.objects[i].body;
+        cell.world.bodies[body].set_position(Pose::from_parts(Vector::ZERO, across), true);
+        let aabb = cell.objects[i].shape.compute_aabb(&cell.shape_pose(i));
+        let centre = cell.box_frame.translation;
+        let shift = Vector::new(
+            centre.x - (aabb.mins.x + aabb.maxs.x) * 0.5,
+            centre.y - (aabb.mins.y + aabb.maxs.y) * 0.5,
+            cell.rim_z() as Real + 0.002 - aabb.mins.z,
+        );
+        let b = &mut cell.world.bodies[body];
+        b.set_position(Pose::from_parts(shift, across), true);
+        b.set_linvel(Vector::ZERO, true);
+        b.set_angvel(Vector::ZERO, true);
     }
 }
 

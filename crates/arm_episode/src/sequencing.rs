@@ -6,7 +6,8 @@
 //! its turn to that one ([`Attempt::Yield`]), then is tried again without yielding.
 //!
 //! An object knocked out of the box onto the table by a later placement is picked and packed
-//! again ([`Packer::fallen`]).
+//! again ([`Packer::fallen`]); one left sticking out of the box is put in again
+//! ([`Packer::straighten`]).
 //!
 //! The loop asks the planner ([`NextObject`]) with what is actually in the box, so a deviation
 //! from its plan is seen at the next call and it re-plans what is left. The order ends DONE when
@@ -36,6 +37,11 @@ pub trait Packer {
     /// Tries to pack object `i`; `Err` ends the order (the arm failed). `may_yield`: it may
     /// answer [`Attempt::Yield`].
     fn try_pack(&mut self, i: usize, may_yield: bool) -> Result<Attempt, String>;
+    /// Takes each packed object that sticks out of the box (over it, not in it) out and puts
+    /// it in again, where the arm can; `Err` ends the order (the arm failed). They stay packed.
+    fn straighten(&mut self) -> Result<(), String> {
+        Ok(())
+    }
     /// Packed objects that have since fallen out of the box onto the table, where the arm can
     /// pick them again: they count as not packed from now on.
     fn fallen(&mut self) -> Vec<usize> {
@@ -63,7 +69,9 @@ pub fn pack(
     // For each object that found no room: how many were packed then, and why.
     let mut no_room: Vec<Option<(usize, String)>> = vec![None; n];
     loop {
-        // Knocked out onto the table: packed again (the planner re-plans with it left).
+        // Sticking out of the box: put in again; knocked out onto the table: packed again
+        // (the planner re-plans with it left).
+        packer.straighten()?;
         for j in packer.fallen() {
             placed.retain(|&x| x != j);
             no_room[j] = None;
@@ -186,6 +194,8 @@ mod tests {
         falls: Vec<(usize, usize)>,
         packed: Vec<usize>,
         tries: Vec<usize>,
+        /// How many objects were packed at each call of `straighten`.
+        straightened: Vec<usize>,
     }
 
     impl Packer for Fake {
@@ -215,6 +225,10 @@ mod tests {
             self.packed.push(i);
             Ok(Attempt::Packed)
         }
+        fn straighten(&mut self) -> Result<(), String> {
+            self.straightened.push(self.packed.len());
+            Ok(())
+        }
         fn fallen(&mut self) -> Vec<usize> {
             let last = self.packed.last().copied();
             let out: Vec<usize> = self
@@ -238,6 +252,7 @@ mod tests {
             falls: Vec::new(),
             packed: Vec::new(),
             tries: Vec::new(),
+            straightened: Vec::new(),
         }
     }
 
@@ -270,6 +285,14 @@ mod tests {
         // the sugar box.
         assert_eq!(packer.tries, vec![0, 1, 0, 2, 0]);
         assert_eq!(placed, vec![1, 2, 0]);
+    }
+
+    #[test]
+    fn what_sticks_out_is_put_in_again_after_every_placement_and_the_last() {
+        let mut packer = fake(3, vec![]);
+        let (out, _) = pack_in_order(&mut packer);
+        assert_eq!(out, Ok(()));
+        assert_eq!(packer.straightened, vec![0, 1, 2, 3]);
     }
 
     #[test]

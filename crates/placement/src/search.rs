@@ -55,7 +55,8 @@
 //!    [`verify::END_SHARE`], or no more than before the drop; one already over its limit only if
 //!    the drop adds to it) and knocks nothing out of the box; otherwise the next (at most
 //!    `verify_budget` drops a placement; when all fail, the first that at least stayed in the
-//!    box, did no harm and ended on nothing fragile).
+//!    box, did no harm and ended on nothing fragile that its whole weight would load past
+//!    [`verify::END_SHARE`] of its limit).
 
 use crate::height_map::{HeightMap, Profile, Sample};
 use crate::load_book::LoadBook;
@@ -638,7 +639,8 @@ impl Placer {
 
     /// The first of `candidates` that holds: dropped in turn (those the object fell from
     /// before skipped, at most `verify_budget` drops) until one is accepted; when every drop
-    /// fails, the first that stayed in the box, did no harm and ended on nothing fragile.
+    /// fails, the first that stayed in the box, did no harm and ended on nothing fragile its
+    /// weight could overload.
     fn first_that_holds(
         &self,
         cell: &Cell,
@@ -662,6 +664,7 @@ impl Placer {
             .collect();
         let mut drop_tests = verify::Drops::new(cell, obj, placed, params);
         let mut fallback: Option<Placement> = None;
+        let weight = weight_of(cell, obj);
         for c in candidates.iter().take(200) {
             let near = |f: &&(usize, f64, f64)| {
                 f.0 == c.orientation && (f.1 - c.x).abs() < 0.02 && (f.2 - c.y).abs() < 0.02
@@ -696,8 +699,8 @@ impl Placer {
             }
             failed.push((c.orientation, c.x, c.y));
             // A fallback does not come to rest where it was released: it must not end on
-            // anything fragile, which it goes on sliding, rolling or tipping onto.
-            if fallback.is_none() && verdict.harmless() && !verdict.on_fragile {
+            // anything fragile that its weight could overload as it goes on moving.
+            if fallback.is_none() && verdict.fallback(weight) {
                 fallback = Some(place(c, pose, Some(verdict)));
             }
         }

@@ -26,8 +26,9 @@ pub struct Verdict {
     pub overload: bool,
     /// It knocked an object that was in the box out of it (a ball off the top of a can).
     pub displaces: bool,
-    /// When the test ended it rested on a fragile object, directly or through what it rests on.
-    pub on_fragile: bool,
+    /// When the test ended: the smallest load limit (N) of the fragile objects it rested on,
+    /// directly or through what it rests on (`None`: nothing fragile).
+    pub weakest_below: Option<f64>,
     /// Its body pose (world) when the test ended: where it is expected to settle.
     pub settled: Pose,
     /// The highest peak load on a fragile object in the box, as a share of its limit (0: none).
@@ -42,6 +43,17 @@ impl Verdict {
     /// It stayed in the box, overloaded nothing and knocked nothing out.
     pub fn harmless(&self) -> bool {
         self.in_box && !self.overload && !self.displaces
+    }
+
+    /// As a place that did not come to rest (it goes on sliding, rolling or tipping): harmless,
+    /// and on nothing fragile that the dropped object's whole weight (N) would load past
+    /// [`END_SHARE`] of its limit (a tin tipping onto an egg carton might; a bread, 1 N, on
+    /// fruit that bears 3 N does not).
+    pub fn fallback(&self, weight: f64) -> bool {
+        self.harmless()
+            && self
+                .weakest_below
+                .is_none_or(|limit| weight <= END_SHARE * limit)
     }
 }
 
@@ -142,9 +154,10 @@ pub fn drop_test(
             end.rotation.angle_between(pose.rotation) as f64
         },
         in_box: box_fit(&fork, obj).in_box(params.max_above_rim),
-        on_fragile: loads::below(&fork, obj)
+        weakest_below: loads::below(&fork, obj)
             .into_iter()
-            .any(|i| fork.objects[i].spec.is_fragile()),
+            .filter_map(|i| fork.objects[i].spec.load_limit)
+            .reduce(f64::min),
         overload: seen.iter().any(|l| l.overloaded(added)),
         displaces: !knocked_out.is_empty(),
         settled: end,
@@ -277,6 +290,32 @@ mod tests {
         // Already over its limit: only what the drop leaves on it counts.
         assert!(!carton(3.2, 3.3, 9.0).overloaded(0.2));
         assert!(carton(3.2, 3.5, 3.5).overloaded(0.2));
+    }
+
+    #[test]
+    fn a_drop_that_goes_on_moving_is_a_fallback_only_onto_what_its_weight_cannot_overload() {
+        let ended_on = |weakest_below| Verdict {
+            moved: 0.05,
+            tilt: 0.9,
+            in_box: true,
+            overload: false,
+            displaces: false,
+            weakest_below,
+            settled: Pose::IDENTITY,
+            peak_share: 0.0,
+        };
+        let (bread, tin) = (0.98, 4.1);
+        assert!(ended_on(None).fallback(tin));
+        // A peach bears 3 N: a bread's 1 N keeps within 60% of it, a tin's 4 N does not.
+        assert!(ended_on(Some(3.0)).fallback(bread));
+        assert!(!ended_on(Some(3.0)).fallback(tin));
+        // A strawberry bears 1 N.
+        assert!(!ended_on(Some(1.0)).fallback(bread));
+        let knocks_out = Verdict {
+            displaces: true,
+            ..ended_on(None)
+        };
+        assert!(!knocks_out.fallback(bread), "harmless first");
     }
 
     #[test]
