@@ -339,6 +339,18 @@ impl Chosen {
 /// while the arm holds still (see `Run::regrasp`).
 pub const REGRASP_TIME: f64 = 5.0;
 
+/// What [`Run::take_out`] changed of a placed object, for [`Run::put_back`].
+struct TakenOut {
+    /// The object, and its index in `placed`.
+    j: usize,
+    k: usize,
+    released_at: Pose,
+    failure: Option<Failure>,
+    turned: bool,
+    /// Its table yaw and resting pose before it was reseated as it lies.
+    table_pose: (f64, Rotation),
+}
+
 /// An episode in progress.
 struct Run<'a> {
     config: &'a EpisodeConfig,
@@ -653,13 +665,12 @@ impl<'a> Run<'a> {
     fn still_within_reach(&self, j: usize) -> bool {
         let o = &self.cell.objects[j];
         let aabb = o.shape.compute_aabb(&self.cell.shape_pose(j));
-        let still = self.still(j);
         let top = Vector::new(
             (aabb.mins.x + aabb.maxs.x) * 0.5,
             (aabb.mins.y + aabb.maxs.y) * 0.5,
             aabb.maxs.z,
         );
-        still && orient::graspable(o, self.lying(j).1) && motion::reaches(&self.cell, top)
+        self.still(j) && orient::graspable(o, self.lying(j).1) && motion::reaches(&self.cell, top)
     }
 
     /// Object `j`'s yaw and resting pose (before yaw) as it lies now: the yaw of its most
@@ -686,29 +697,47 @@ impl<'a> Run<'a> {
             "{} sticks out of the box: packed again",
             self.cell.objects[j].id
         );
-        self.repicked.push(j);
-        let released_at = self.placed_pose.remove(k);
-        let failure = self.failure[j].take();
-        let was_turned = self.turned.contains(&j);
-        let on_table = (self.cell.objects[j].table_yaw, self.cell.objects[j].rest);
-        self.placed.remove(k);
-        self.settled = self.settled.min(k);
-        self.turned.retain(|&x| x != j);
-        self.fell_from.push((j, released_at));
-        self.reseat(j);
-        if self.pick_and_place(j, false)? == Attempt::Packed {
-            return Ok(());
+        let taken = self.take_out(k);
+        if self.pick_and_place(j, false)? != Attempt::Packed {
+            self.put_back(taken);
         }
-        self.fell_from.pop();
-        self.placed.insert(k, j);
-        self.placed_pose.insert(k, released_at);
-        self.failure[j] = failure;
-        if was_turned {
+        Ok(())
+    }
+
+    /// Counts `placed[k]` as not packed, to be picked again (once) as it lies now, and not at
+    /// the place it was released at. Returns what [`Run::put_back`] needs to undo it.
+    fn take_out(&mut self, k: usize) -> TakenOut {
+        let j = self.placed.remove(k);
+        let o = &self.cell.objects[j];
+        let taken = TakenOut {
+            j,
+            k,
+            released_at: self.placed_pose.remove(k),
+            failure: self.failure[j].take(),
+            turned: self.turned.contains(&j),
+            table_pose: (o.table_yaw, o.rest),
+        };
+        self.settled = self.settled.min(k);
+        self.fell_from.push((j, taken.released_at));
+        self.turned.retain(|&x| x != j);
+        self.repicked.push(j);
+        self.reseat(j);
+        taken
+    }
+
+    /// Undoes [`Run::take_out`] of the object last taken out (it stays as it lies, and is not
+    /// picked again).
+    fn put_back(&mut self, t: TakenOut) {
+        let j = t.j;
+        self.fell_from.retain(|&(x, _)| x != j);
+        self.placed.insert(t.k, j);
+        self.placed_pose.insert(t.k, t.released_at);
+        self.failure[j] = t.failure;
+        if t.turned {
             self.turned.push(j);
         }
         let o = &mut self.cell.objects[j];
-        (o.table_yaw, o.rest) = on_table;
-        Ok(())
+        (o.table_yaw, o.rest) = t.table_pose;
     }
 
     /// Tells the observer of each placed object not told yet how it lies now.
@@ -1152,7 +1181,7 @@ impl Packer for Run<'_> {
             return Ok(());
         }
         self.note_leavers(false);
-        let stuck: Vec<usize> = self
+        let not_repicked: Vec<usize> = self
             .placed
             .iter()
             .copied()
@@ -1160,12 +1189,15 @@ impl Packer for Run<'_> {
             .collect();
         // One still moving (a later placement nudged it) is waited for, a second at most.
         for _ in 0..10 {
-            if !stuck.iter().any(|&j| self.sticks_out(j) && !self.still(j)) {
+            if !not_repicked
+                .iter()
+                .any(|&j| self.sticks_out(j) && !self.still(j))
+            {
                 break;
             }
             self.wait(0.1);
         }
-        for j in stuck {
+        for j in not_repicked {
             // An earlier one taken out and put in again may have moved it.
             if self.sticks_out_within_reach(j) {
                 self.put_in_again(j)?;
@@ -1188,14 +1220,7 @@ impl Packer for Run<'_> {
                 "{} fell out onto the table: packed again",
                 self.cell.objects[j].id
             );
-            self.placed.remove(k);
-            self.settled = self.settled.min(k);
-            let from = self.placed_pose.remove(k);
-            self.fell_from.push((j, from));
-            self.turned.retain(|&x| x != j);
-            self.failure[j] = None;
-            self.repicked.push(j);
-            self.reseat(j);
+            self.take_out(k);
             out.push(j);
         }
         out
