@@ -12,8 +12,11 @@
 //! knocked out onto the table, where the arm reaches it, is picked again (once; not at the place
 //! it fell from) as the order loop asks for it; one left sticking out of the box (over a wall, or
 //! its top over the limit, with nothing on it) is taken out and packed again at once, the same
-//! way (`Run::put_in_again`). At the end the arm goes home and the box
-//! settles for [`EpisodeConfig::final_settle`] seconds; then every object's final pose, whether it
+//! way (`Run::put_in_again`). When the last object is in, the arm goes home and waits (up to
+//! [`EpisodeConfig::final_settle`] seconds) until the pile is at rest, and what that left sticking
+//! out or on the table is packed again as above: the pile's last movements (an object leaning on
+//! a wall tipped over it as the arm went home) happen before the order ends, not after. Then the
+//! box settles for [`EpisodeConfig::final_settle`] seconds; then every object's final pose, whether it
 //! is in the box and below the rim ([`BoxFit`]), and the peak load measured on each
 //! fragile object below it ([`cell_world::loads`]) are reported.
 //!
@@ -45,6 +48,8 @@ pub use cell_world::reach::TURN_RADIUS;
 /// descent stops and lets it go there: a force-limited descent, as a real arm's wrist sensor
 /// gives it (a toothpaste blocked by an apple was pushed on into it with 700 N).
 pub const PRESS_LIMIT: f64 = 1.0;
+/// How long (s) the arm waits between looks at a pile that is still moving.
+const SETTLE_STEP: f64 = 0.1;
 
 /// What shapes an episode.
 #[derive(Debug, Clone)]
@@ -1033,16 +1038,16 @@ impl<'a> Run<'a> {
         Ok((joint, rel))
     }
 
+    /// Moves the arm home, best effort (a failed move leaves it where it stopped).
+    fn go_home(&mut self) {
+        let home = motion::home_pose(&self.cell);
+        let axis = self.cell.arm.mount.translation;
+        let _ = self.move_to(home, PathKind::Arc { axis }, "home");
+    }
+
     fn finish(mut self, order_id: &str, outcome: OrderOutcome) -> EpisodeOutcome {
         // Home (best effort) and let everything settle.
-        let home = motion::home_pose(&self.cell);
-        let _ = self.move_to(
-            home,
-            PathKind::Arc {
-                axis: self.cell.arm.mount.translation,
-            },
-            "home",
-        );
+        self.go_home();
         self.note_leavers(false);
         self.wait(self.config.final_settle);
         self.note_leavers(true);
@@ -1195,7 +1200,7 @@ impl Packer for Run<'_> {
             {
                 break;
             }
-            self.wait(0.1);
+            self.wait(SETTLE_STEP);
         }
         for j in not_repicked {
             // An earlier one taken out and put in again may have moved it.
@@ -1204,6 +1209,20 @@ impl Packer for Run<'_> {
             }
         }
         Ok(())
+    }
+
+    fn settle(&mut self) {
+        if !self.config.repick_fallen {
+            return;
+        }
+        // Home first: the arm's way home moves what it passes near.
+        self.go_home();
+        for _ in 0..(self.config.final_settle / SETTLE_STEP).ceil() as usize {
+            if self.placed.iter().all(|&j| self.still(j)) {
+                break;
+            }
+            self.wait(SETTLE_STEP);
+        }
     }
 
     fn fallen(&mut self) -> Vec<usize> {

@@ -7,7 +7,8 @@
 //!
 //! An object knocked out of the box onto the table by a later placement is picked and packed
 //! again ([`Packer::fallen`]); one left sticking out of the box is put in again
-//! ([`Packer::straighten`]).
+//! ([`Packer::straighten`]). Once the last object is in, the pile is let come to rest
+//! ([`Packer::settle`]) and both are done again before the order ends.
 //!
 //! The loop asks the planner ([`NextObject`]) with what is actually in the box, so a deviation
 //! from its plan is seen at the next call and it re-plans what is left. The order ends DONE when
@@ -42,6 +43,10 @@ pub trait Packer {
     fn straighten(&mut self) -> Result<(), String> {
         Ok(())
     }
+    /// Waits, up to a settling time, until every packed object is at rest: done before the
+    /// order ends, so that what the pile's last movements leave sticking out or on the table
+    /// is still packed again.
+    fn settle(&mut self) {}
     /// Packed objects that have since fallen out of the box onto the table, where the arm can
     /// pick them again: they count as not packed from now on.
     fn fallen(&mut self) -> Vec<usize> {
@@ -69,13 +74,7 @@ pub fn pack(
     // For each object that found no room: how many were packed then, and why.
     let mut no_room: Vec<Option<(usize, String)>> = vec![None; n];
     loop {
-        // Sticking out of the box: put in again; knocked out onto the table: packed again
-        // (the planner re-plans with it left).
-        packer.straighten()?;
-        for j in packer.fallen() {
-            placed.retain(|&x| x != j);
-            no_room[j] = None;
-        }
+        tidy(packer, placed, &mut no_room)?;
         let names: Vec<String> = placed.iter().map(|&i| objects[i].0.clone()).collect();
         let answer = next
             .next_object(&names, &table)
@@ -83,6 +82,10 @@ pub fn pack(
         let left: Vec<usize> = (0..n).filter(|i| !placed.contains(i)).collect();
         let Some(typed) = answer.object else {
             if left.is_empty() {
+                packer.settle();
+                if tidy(packer, placed, &mut no_room)? {
+                    continue;
+                }
                 return Ok(());
             }
             let ids: Vec<&str> = left.iter().map(|&i| objects[i].1.as_str()).collect();
@@ -176,6 +179,22 @@ pub fn pack(
     }
 }
 
+/// Puts in again what sticks out of the box, and counts what fell onto the table as not
+/// packed (the planner re-plans with it left): true when something fell.
+fn tidy(
+    packer: &mut dyn Packer,
+    placed: &mut Vec<usize>,
+    no_room: &mut [Option<(usize, String)>],
+) -> Result<bool, String> {
+    packer.straighten()?;
+    let fell = packer.fallen();
+    for &j in &fell {
+        placed.retain(|&x| x != j);
+        no_room[j] = None;
+    }
+    Ok(!fell.is_empty())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -196,6 +215,10 @@ mod tests {
         tries: Vec<usize>,
         /// How many objects were packed at each call of `straighten`.
         straightened: Vec<usize>,
+        /// Objects that fall onto the table when the pile comes to rest (`settle`).
+        fall_when_settling: Vec<usize>,
+        /// How many objects were packed at each call of `settle`.
+        settled: Vec<usize>,
     }
 
     impl Packer for Fake {
@@ -229,14 +252,21 @@ mod tests {
             self.straightened.push(self.packed.len());
             Ok(())
         }
+        fn settle(&mut self) {
+            self.settled.push(self.packed.len());
+        }
         fn fallen(&mut self) -> Vec<usize> {
             let last = self.packed.last().copied();
-            let out: Vec<usize> = self
+            let settling = self.settled.last() == Some(&self.packed.len());
+            let mut out: Vec<usize> = self
                 .falls
                 .iter()
                 .filter(|&&(o, by)| Some(by) == last && self.packed.contains(&o))
                 .map(|&(o, _)| o)
                 .collect();
+            if settling {
+                out.append(&mut self.fall_when_settling);
+            }
             self.packed.retain(|p| !out.contains(p));
             self.falls.retain(|(o, _)| !out.contains(o));
             out
@@ -253,6 +283,8 @@ mod tests {
             packed: Vec::new(),
             tries: Vec::new(),
             straightened: Vec::new(),
+            fall_when_settling: Vec::new(),
+            settled: Vec::new(),
         }
     }
 
@@ -292,7 +324,22 @@ mod tests {
         let mut packer = fake(3, vec![]);
         let (out, _) = pack_in_order(&mut packer);
         assert_eq!(out, Ok(()));
-        assert_eq!(packer.straightened, vec![0, 1, 2, 3]);
+        // The last twice: once as the last object is in, once after the pile came to rest.
+        assert_eq!(packer.straightened, vec![0, 1, 2, 3, 3]);
+    }
+
+    #[test]
+    fn the_pile_comes_to_rest_before_the_order_ends_and_what_falls_then_is_packed_again() {
+        // The apple falls onto the table only as the full box comes to rest.
+        let mut packer = fake(3, vec![]);
+        packer.fall_when_settling = vec![1];
+        let (out, placed) = pack_in_order(&mut packer);
+        assert_eq!(out, Ok(()));
+        assert_eq!(placed, vec![0, 2, 1]);
+        // Once when the last object is in, and again after the apple is in again.
+        assert_eq!(packer.settled, vec![3, 3]);
+        // Each settle is followed by a look for what sticks out.
+        assert_eq!(packer.straightened, vec![0, 1, 2, 3, 3, 2, 3, 3]);
     }
 
     #[test]
