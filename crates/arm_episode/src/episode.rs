@@ -9,8 +9,8 @@
 //! differs from the table's (a modelled regrasp, [`REGRASP_TIME`]), carry it on an arc around the
 //! base to above the place, lower, release, and leave it to settle while the arm fetches the next.
 //! No place after all: it is put back where it was. A packed object that a later placement
-//! knocked out onto the table, where the arm reaches it, is picked again (once; not at the place
-//! it fell from) as the order loop asks for it; one left sticking out of the box (over a wall, or
+//! knocked out onto the table, where the arm reaches it, is picked again (at most [`REPICKS`]
+//! times; not at a place it fell from) as the order loop asks for it; one left sticking out of the box (over a wall, or
 //! its top over the limit, with nothing on it) is taken out and packed again at once, the same
 //! way (`Run::put_in_again`). When the last object is in, the arm goes home and waits (up to
 //! [`EpisodeConfig::final_settle`] seconds) until the pile is at rest, and what that left sticking
@@ -48,6 +48,10 @@ pub use cell_world::reach::TURN_RADIUS;
 /// descent stops and lets it go there: a force-limited descent, as a real arm's wrist sensor
 /// gives it (a toothpaste blocked by an apple was pushed on into it with 700 N).
 pub const PRESS_LIMIT: f64 = 1.0;
+/// How many times at most the arm picks one packed object again (knocked out onto the table,
+/// or left sticking out): an orange that rolls off the top of the pile again is tried once
+/// more, elsewhere, but no object is tried for ever.
+pub const REPICKS: usize = 2;
 /// How long (s) the arm waits between looks at a pile that is still moving.
 const SETTLE_STEP: f64 = 0.1;
 
@@ -64,7 +68,8 @@ pub struct EpisodeConfig {
     pub max_tracking_error: f64,
     /// The placement search (`max_above_rim`, weights, physics checks).
     pub place: PlaceParams,
-    /// Pick again, once each, packed objects knocked out of the box onto the table.
+    /// Pick again ([`REPICKS`] times at most each) packed objects knocked out of the box onto
+    /// the table or left sticking out of it.
     pub repick_fallen: bool,
     /// Tell the planner where the objects were set down on the table
     /// ([`crate::sequencing::Packer::table`]).
@@ -376,7 +381,8 @@ struct Run<'a> {
     fell_from: Vec<(usize, Pose)>,
     /// Why each object is not in the box, once known (see [`ObjectOutcome::failure`]).
     failure: Vec<Option<Failure>>,
-    /// Objects picked again after they fell out of the box (once each at most).
+    /// Objects picked again after they fell out of the box, once per time (at most
+    /// [`REPICKS`] times each).
     repicked: Vec<usize>,
     /// Each placed object's pose at release.
     placed_pose: Vec<Pose>,
@@ -692,8 +698,8 @@ impl<'a> Run<'a> {
         o.rest = rest;
     }
 
-    /// Takes placed object `j`, which sticks out of the box, out and packs it again (once; not
-    /// at the place it was released at). No room for it now: it is left as it lies, as it was.
+    /// Takes placed object `j`, which sticks out of the box, out and packs it again (not at a
+    /// place it was released at). No room for it now: it is left as it lies, as it was.
     fn put_in_again(&mut self, j: usize) -> Result<(), String> {
         let Some(k) = self.placed.iter().position(|&x| x == j) else {
             return Ok(());
@@ -709,7 +715,12 @@ impl<'a> Run<'a> {
         Ok(())
     }
 
-    /// Counts `placed[k]` as not packed, to be picked again (once) as it lies now, and not at
+    /// True while object `j` has been picked again fewer than [`REPICKS`] times.
+    fn may_repick(&self, j: usize) -> bool {
+        self.repicked.iter().filter(|&&x| x == j).count() < REPICKS
+    }
+
+    /// Counts `placed[k]` as not packed, to be picked again as it lies now, and not at
     /// the place it was released at. Returns what [`Run::put_back`] needs to undo it.
     fn take_out(&mut self, k: usize) -> TakenOut {
         let j = self.placed.remove(k);
@@ -734,7 +745,9 @@ impl<'a> Run<'a> {
     /// picked again).
     fn put_back(&mut self, t: TakenOut) {
         let j = t.j;
-        self.fell_from.retain(|&(x, _)| x != j);
+        if let Some(last) = self.fell_from.iter().rposition(|&(x, _)| x == j) {
+            self.fell_from.remove(last);
+        }
         self.placed.insert(t.k, j);
         self.placed_pose.insert(t.k, t.released_at);
         self.failure[j] = t.failure;
@@ -1190,7 +1203,7 @@ impl Packer for Run<'_> {
             .placed
             .iter()
             .copied()
-            .filter(|j| !self.repicked.contains(j))
+            .filter(|&j| self.may_repick(j))
             .collect();
         // One still moving (a later placement nudged it) is waited for, a second at most.
         for _ in 0..10 {
@@ -1232,7 +1245,7 @@ impl Packer for Run<'_> {
         }
         for k in (0..self.placed.len()).rev() {
             let j = self.placed[k];
-            if self.repicked.contains(&j) || !self.lies_on_the_table_within_reach(j) {
+            if !self.may_repick(j) || !self.lies_on_the_table_within_reach(j) {
                 continue;
             }
             log::debug!(
@@ -1632,6 +1645,27 @@ mod straighten_tests {
         assert_eq!(run.repicked, vec![0], "taken out once");
         assert!(box_fit::in_box(&run.cell, 0, config.place.max_above_rim));
         assert_eq!(run.placed, vec![0]);
+    }
+
+    #[test]
+    fn an_object_is_put_in_again_at_most_twice() {
+        let catalog = Catalog::builtin();
+        let config = EpisodeConfig::default();
+        let items = vec!["021 bleach cleanser".to_string()];
+        let cell = Cell::new(&config.cell, &catalog, &items).expect("cell");
+        let mut placer = Placer::new(catalog.clone(), config.cell.clone(), config.place.clone())
+            .expect("placer");
+        let mut observer = NoObserver;
+        let mut run = Run::new(&config, cell, &mut placer, &mut observer);
+        assert_eq!(run.try_pack(0, false), Ok(Attempt::Packed));
+        for times in 1..=REPICKS + 1 {
+            lay_across_the_walls(&mut run.cell, 0);
+            run.wait(1.0);
+            run.straighten().expect("the arm follows its paths");
+            let in_box = box_fit::in_box(&run.cell, 0, config.place.max_above_rim);
+            assert_eq!(in_box, times <= REPICKS, "laid across {times} times");
+        }
+        assert_eq!(run.repicked, vec![0; REPICKS]);
     }
 
     /// Lays object `i` on its side across the box's width, its bottom 2 mm over the rim.

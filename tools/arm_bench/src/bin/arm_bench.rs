@@ -102,8 +102,8 @@ struct Args {
     /// step (each fragile object after whatever would crush it, `sequence::careful`).
     #[arg(long)]
     careless: bool,
-    /// Leave packed objects that were knocked out onto the table where they fell (default: the
-    /// arm picks each again, once).
+    /// Leave packed objects that were knocked out onto the table where they fell, or left
+    /// sticking out of the box, as they lie (default: the arm packs each again, twice at most).
     #[arg(long)]
     no_repick: bool,
     /// Simulated settling time (s) of a drop test.
