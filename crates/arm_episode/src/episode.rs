@@ -1621,51 +1621,51 @@ mod tests {
 mod straighten_tests {
     use super::*;
 
+    /// Runs `check` on a run that has packed a bleach bottle (object 0).
+    fn with_a_packed_bleach(check: impl FnOnce(&mut Run, f64)) {
+        let catalog = Catalog::builtin();
+        let config = EpisodeConfig::default();
+        let items = vec!["021 bleach cleanser".to_string()];
+        let cell = Cell::new(&config.cell, &catalog, &items).expect("cell");
+        let mut placer = Placer::new(catalog.clone(), config.cell.clone(), config.place.clone())
+            .expect("placer");
+        let mut observer = NoObserver;
+        let mut run = Run::new(&config, cell, &mut placer, &mut observer);
+        assert_eq!(run.try_pack(0, false), Ok(Attempt::Packed));
+        check(&mut run, config.place.max_above_rim);
+    }
+
     /// A bleach bottle packed, then laid across the box on both long walls' tops (out of the
     /// box, over it): taken out and packed again, it ends in the box.
     #[test]
     fn an_object_left_across_the_walls_is_packed_again() {
-        let catalog = Catalog::builtin();
-        let config = EpisodeConfig::default();
-        let items = vec!["021 bleach cleanser".to_string()];
-        let cell = Cell::new(&config.cell, &catalog, &items).expect("cell");
-        let mut placer = Placer::new(catalog.clone(), config.cell.clone(), config.place.clone())
-            .expect("placer");
-        let mut observer = NoObserver;
-        let mut run = Run::new(&config, cell, &mut placer, &mut observer);
-        assert_eq!(run.try_pack(0, false), Ok(Attempt::Packed));
-        lay_across_the_walls(&mut run.cell, 0);
-        run.wait(1.0);
-        assert!(
-            run.sticks_out_within_reach(0),
-            "{:?}",
-            box_fit::box_fit(&run.cell, 0)
-        );
-        run.straighten().expect("the arm follows its paths");
-        assert_eq!(run.repicked, vec![0], "taken out once");
-        assert!(box_fit::in_box(&run.cell, 0, config.place.max_above_rim));
-        assert_eq!(run.placed, vec![0]);
+        with_a_packed_bleach(|run, max_above_rim| {
+            lay_across_the_walls(&mut run.cell, 0);
+            run.wait(1.0);
+            assert!(
+                run.sticks_out_within_reach(0),
+                "{:?}",
+                box_fit::box_fit(&run.cell, 0)
+            );
+            run.straighten().expect("the arm follows its paths");
+            assert_eq!(run.repicked, vec![0], "taken out once");
+            assert!(box_fit::in_box(&run.cell, 0, max_above_rim));
+            assert_eq!(run.placed, vec![0]);
+        });
     }
 
     #[test]
     fn an_object_is_put_in_again_at_most_twice() {
-        let catalog = Catalog::builtin();
-        let config = EpisodeConfig::default();
-        let items = vec!["021 bleach cleanser".to_string()];
-        let cell = Cell::new(&config.cell, &catalog, &items).expect("cell");
-        let mut placer = Placer::new(catalog.clone(), config.cell.clone(), config.place.clone())
-            .expect("placer");
-        let mut observer = NoObserver;
-        let mut run = Run::new(&config, cell, &mut placer, &mut observer);
-        assert_eq!(run.try_pack(0, false), Ok(Attempt::Packed));
-        for times in 1..=REPICKS + 1 {
-            lay_across_the_walls(&mut run.cell, 0);
-            run.wait(1.0);
-            run.straighten().expect("the arm follows its paths");
-            let in_box = box_fit::in_box(&run.cell, 0, config.place.max_above_rim);
-            assert_eq!(in_box, times <= REPICKS, "laid across {times} times");
-        }
-        assert_eq!(run.repicked, vec![0; REPICKS]);
+        with_a_packed_bleach(|run, max_above_rim| {
+            for times in 1..=REPICKS + 1 {
+                lay_across_the_walls(&mut run.cell, 0);
+                run.wait(1.0);
+                run.straighten().expect("the arm follows its paths");
+                let in_box = box_fit::in_box(&run.cell, 0, max_above_rim);
+                assert_eq!(in_box, times <= REPICKS, "laid across {times} times");
+            }
+            assert_eq!(run.repicked, vec![0; REPICKS]);
+        });
     }
 
     /// Lays object `i` on its side across the box's width, its bottom 2 mm over the rim.
