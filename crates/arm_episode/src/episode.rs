@@ -651,13 +651,13 @@ impl<'a> Run<'a> {
         on_table && !box_fit::box_fit(&self.cell, j).within_walls && self.still_within_reach(j)
     }
 
-    /// True when placed object `j` has come to rest out of the box but over it (leaning over a
-    /// wall, or its top over the limit) with nothing resting on it, where a top-down grasp
-    /// reaches it as it lies: taken out and put in again, it disturbs nothing else.
+    /// True when placed object `j` is out of the box but over it (leaning over a wall, or its
+    /// top over the limit) with nothing resting on it, where a top-down grasp reaches it as it
+    /// lies: taken out and put in again, it disturbs nothing else. It need not be at rest: the
+    /// arm has waited for it, and one that still rocks (an egg carton wedged between a wall and
+    /// a mug, turning at 1 rad/s for more than a minute) is taken as it is.
     fn sticks_out_within_reach(&self, j: usize) -> bool {
-        self.sticks_out(j)
-            && loads::resting_on(&self.cell, j).is_empty()
-            && self.still_within_reach(j)
+        self.sticks_out(j) && loads::resting_on(&self.cell, j).is_empty() && self.within_reach(j)
     }
 
     /// True when placed object `j` is out of the box but over it.
@@ -674,6 +674,11 @@ impl<'a> Run<'a> {
 
     /// True when object `j` is at rest and a top-down grasp reaches it as it lies.
     fn still_within_reach(&self, j: usize) -> bool {
+        self.still(j) && self.within_reach(j)
+    }
+
+    /// True when a top-down grasp reaches object `j` as it lies.
+    fn within_reach(&self, j: usize) -> bool {
         let o = &self.cell.objects[j];
         let aabb = o.shape.compute_aabb(&self.cell.shape_pose(j));
         let top = Vector::new(
@@ -681,7 +686,7 @@ impl<'a> Run<'a> {
             (aabb.mins.y + aabb.maxs.y) * 0.5,
             aabb.maxs.z,
         );
-        self.still(j) && orient::graspable(o, self.lying(j).1) && motion::reaches(&self.cell, top)
+        orient::graspable(o, self.lying(j).1) && motion::reaches(&self.cell, top)
     }
 
     /// Object `j`'s yaw and resting pose (before yaw) as it lies now: the yaw of its most
@@ -1647,6 +1652,11 @@ mod straighten_tests {
                 "{:?}",
                 box_fit::box_fit(&run.cell, 0)
             );
+            // Still rocking, it would be taken all the same.
+            let body = run.cell.objects[0].body;
+            run.cell.world.bodies[body].set_angvel(Vector::new(0.0, 1.0, 0.0), true);
+            assert!(run.sticks_out_within_reach(0));
+            run.cell.world.bodies[body].set_angvel(Vector::ZERO, true);
             run.straighten().expect("the arm follows its paths");
             assert_eq!(run.repicked, vec![0], "taken out once");
             assert!(box_fit::in_box(&run.cell, 0, max_above_rim));
