@@ -10,14 +10,14 @@
 //! base to above the place, lower, release, and leave it to settle while the arm fetches the next.
 //! No place after all: it is put back where it was. A packed object that a later placement
 //! knocked out onto the table, where the arm reaches it, is picked again (at most [`REPICKS`]
-//! times; not at a place it fell from) as the order loop asks for it; one left sticking out of the box (over a wall, or
-//! its top over the limit, with nothing on it) is taken out and packed again at once, the same
-//! way (`Run::put_in_again`). When the last object is in, the arm goes home and waits (up to
-//! [`EpisodeConfig::final_settle`] seconds) until the pile is at rest, and what that left sticking
-//! out or on the table is packed again as above: the pile's last movements (an object leaning on
-//! a wall tipped over it as the arm went home) happen before the order ends, not after. Then the
-//! box settles for [`EpisodeConfig::final_settle`] seconds; then every object's final pose, whether it
-//! is in the box and below the rim ([`BoxFit`]), and the peak load measured on each
+//! times; not at a place it fell from) as the order loop asks for it; one left sticking out of
+//! the box (over a wall, or its top over the limit, with nothing on it) is taken out and packed
+//! again at once, the same way (`Run::put_in_again`). When the last object is in, the arm goes
+//! home and waits (up to [`EpisodeConfig::final_settle`] seconds) until the pile is at rest, and
+//! what that left sticking out or on the table is packed again as above: the pile's last
+//! movements (an object leaning on a wall tipped over it as the arm went home) happen before the
+//! order ends, not after. Then the box settles for [`EpisodeConfig::final_settle`] seconds; then
+//! every object's final pose, whether it is in the box and below the rim ([`BoxFit`]), and the peak load measured on each
 //! fragile object below it ([`cell_world::loads`]) are reported.
 //!
 //! The order fails (with the reason) when an item is unknown or not on the table, when the planner
@@ -54,6 +54,8 @@ pub const PRESS_LIMIT: f64 = 1.0;
 pub const REPICKS: usize = 2;
 /// How long (s) the arm waits between looks at a pile that is still moving.
 const SETTLE_STEP: f64 = 0.1;
+/// Most time (s) the arm waits for a sticking-out object a placement set moving.
+const STRAIGHTEN_WAIT: f64 = 1.0;
 
 /// What shapes an episode.
 #[derive(Debug, Clone)]
@@ -648,7 +650,10 @@ impl<'a> Run<'a> {
         let o = &self.cell.objects[j];
         let aabb = o.shape.compute_aabb(&self.cell.shape_pose(j));
         let on_table = (aabb.mins.z as f64 - self.cell.table_top()).abs() < 0.01;
-        on_table && !box_fit::box_fit(&self.cell, j).within_walls && self.still_within_reach(j)
+        on_table
+            && !box_fit::box_fit(&self.cell, j).within_walls
+            && self.still(j)
+            && self.within_reach(j)
     }
 
     /// True when placed object `j` is out of the box but over it (leaning over a wall, or its
@@ -670,11 +675,6 @@ impl<'a> Run<'a> {
     fn still(&self, j: usize) -> bool {
         let body = &self.cell.world.bodies[self.cell.objects[j].body];
         body.linvel().length() < 0.01 && body.angvel().length() < 0.1
-    }
-
-    /// True when object `j` is at rest and a top-down grasp reaches it as it lies.
-    fn still_within_reach(&self, j: usize) -> bool {
-        self.still(j) && self.within_reach(j)
     }
 
     /// True when a top-down grasp reaches object `j` as it lies.
@@ -1056,6 +1056,16 @@ impl<'a> Run<'a> {
         Ok((joint, rel))
     }
 
+    /// Waits in steps of [`SETTLE_STEP`], `seconds` at most, while `moving` holds.
+    fn wait_while(&mut self, seconds: f64, moving: impl Fn(&Self) -> bool) {
+        for _ in 0..(seconds / SETTLE_STEP).ceil() as usize {
+            if !moving(self) {
+                break;
+            }
+            self.wait(SETTLE_STEP);
+        }
+    }
+
     /// Moves the arm home, best effort (a failed move leaves it where it stopped).
     fn go_home(&mut self) {
         let home = motion::home_pose(&self.cell);
@@ -1204,23 +1214,17 @@ impl Packer for Run<'_> {
             return Ok(());
         }
         self.note_leavers(false);
-        let not_repicked: Vec<usize> = self
+        let may_take: Vec<usize> = self
             .placed
             .iter()
             .copied()
             .filter(|&j| self.may_repick(j))
             .collect();
         // One still moving (a later placement nudged it) is waited for, a second at most.
-        for _ in 0..10 {
-            if !not_repicked
-                .iter()
-                .any(|&j| self.sticks_out(j) && !self.still(j))
-            {
-                break;
-            }
-            self.wait(SETTLE_STEP);
-        }
-        for j in not_repicked {
+        self.wait_while(STRAIGHTEN_WAIT, |run| {
+            may_take.iter().any(|&j| run.sticks_out(j) && !run.still(j))
+        });
+        for j in may_take {
             // An earlier one taken out and put in again may have moved it.
             if self.sticks_out_within_reach(j) {
                 self.put_in_again(j)?;
@@ -1235,12 +1239,9 @@ impl Packer for Run<'_> {
         }
         // Home first: the arm's way home moves what it passes near.
         self.go_home();
-        for _ in 0..(self.config.final_settle / SETTLE_STEP).ceil() as usize {
-            if self.placed.iter().all(|&j| self.still(j)) {
-                break;
-            }
-            self.wait(SETTLE_STEP);
-        }
+        self.wait_while(self.config.final_settle, |run| {
+            run.placed.iter().any(|&j| !run.still(j))
+        });
     }
 
     fn fallen(&mut self) -> Vec<usize> {
