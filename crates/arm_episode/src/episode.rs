@@ -17,8 +17,8 @@
 //! what that left sticking out or on the table is packed again as above: the pile's last
 //! movements (an object leaning on a wall tipped over it as the arm went home) happen before the
 //! order ends, not after. Then the box settles for [`EpisodeConfig::final_settle`] seconds; then
-//! every object's final pose, whether it is in the box and below the rim ([`BoxFit`]), and the peak load measured on each
-//! fragile object below it ([`cell_world::loads`]) are reported.
+//! every object's final pose, whether it is in the box and below the rim ([`BoxFit`]), and the
+//! peak load measured on each fragile object below it ([`cell_world::loads`]) are reported.
 //!
 //! The order fails (with the reason) when an item is unknown or not on the table, when the planner
 //! fails, when what is left fits nowhere (box full), or when the arm cannot follow a path
@@ -383,8 +383,8 @@ struct Run<'a> {
     fell_from: Vec<(usize, Pose)>,
     /// Why each object is not in the box, once known (see [`ObjectOutcome::failure`]).
     failure: Vec<Option<Failure>>,
-    /// Objects picked again after they fell out of the box, once per time (at most
-    /// [`REPICKS`] times each).
+    /// Objects packed again (knocked onto the table, or left sticking out of the box), once
+    /// per time (at most [`REPICKS`] times each).
     repicked: Vec<usize>,
     /// Each placed object's pose at release.
     placed_pose: Vec<Pose>,

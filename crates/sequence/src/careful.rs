@@ -32,7 +32,7 @@ pub fn careful(plan: Plan, catalog: &Catalog) -> Plan {
         .map(|o| spec(o).and_then(|s| s.load_limit))
         .collect();
     // Object j bears more than object i (robust, or fragile with a higher limit).
-    let not_weaker =
+    let bears_more =
         |j: usize, i: usize| limit[j].is_none_or(|lj| limit[i].is_some_and(|li| lj > li));
     let mut left: Vec<usize> = (0..plan.objects.len()).collect();
     let mut order = Vec::with_capacity(left.len());
@@ -42,7 +42,7 @@ pub fn careful(plan: Plan, catalog: &Catalog) -> Plan {
                 let others = left.iter().filter(|&&j| plan.objects[j] != plan.objects[i]);
                 let pile: f64 = others
                     .clone()
-                    .filter(|&&j| not_weaker(j, i))
+                    .filter(|&&j| bears_more(j, i))
                     .map(|&j| weight[j])
                     .sum();
                 pile > l || others.clone().any(|&j| weight[j] > l)
