@@ -24,6 +24,32 @@ pub struct HeightMap {
 }
 
 impl HeightMap {
+    /// Fills the lowest cells with `volume` (m^3), as water would: every cell below the level it
+    /// reaches is raised to that level and belongs to no object. What is still to pack fills
+    /// the low places first, as the search packs deepest first.
+    pub fn pour(&mut self, volume: f64) {
+        let mut heights = self.height.clone();
+        heights.sort_by(f64::total_cmp);
+        let area = CELL * CELL;
+        let (mut level, mut left) = (heights.first().copied().unwrap_or(0.0), volume);
+        for (n, &h) in heights.iter().enumerate().skip(1) {
+            let fill = (h - level) * n as f64 * area;
+            if fill >= left {
+                break;
+            }
+            left -= fill;
+            level = h;
+        }
+        let below = heights.iter().filter(|&&h| h <= level).count().max(1);
+        level += left / (below as f64 * area);
+        for (h, o) in self.height.iter_mut().zip(&mut self.owner) {
+            if *h < level {
+                *h = level;
+                *o = None;
+            }
+        }
+    }
+
     /// Rasterises the objects `placed` (cell indices) inside the box: one ray straight down per
     /// cell centre against their real, settled poses.
     pub fn measure(cell: &Cell, placed: &[usize]) -> HeightMap {
@@ -275,6 +301,26 @@ mod tests {
             height,
             owner: vec![None; nx * ny],
         }
+    }
+
+    #[test]
+    fn poured_volume_fills_the_low_cells_to_one_level_around_what_stands() {
+        let mut map = map_with_a_column();
+        map.owner[4 * map.ny + 5] = Some(3);
+        // Half the volume of 219 cells 5 cm deep: 2.5 cm everywhere but the column.
+        let cells = (map.nx * map.ny - 1) as f64;
+        map.pour(cells * CELL * CELL * 0.025);
+        assert!((map.height[0] - 0.025).abs() < 1e-9, "{}", map.height[0]);
+        assert_eq!(map.owner[0], None);
+        assert_eq!(
+            map.height[4 * map.ny + 5],
+            0.2,
+            "the column stands out of it"
+        );
+        assert_eq!(map.owner[4 * map.ny + 5], Some(3));
+        // More than fills the map to the column's top: the column is covered too.
+        map.pour(1.0);
+        assert!(map.height.iter().all(|&h| h > 0.2));
     }
 
     #[test]

@@ -40,12 +40,15 @@
 //!    bottom 2 cm over the rim, over what stands between the arm's wall and the place
 //!    ([`HeightMap::approach`]) and over what stands within 1 cm of it, the TCP has to be within
 //!    reach ([`cell_world::reach::reaches`]), so tall objects go nearer the arm.
-//! 7. Lookahead ([`LOOKAHEAD`] best distinct candidates): one that takes the last place of an
-//!    object still on the table goes after those that do not. Each robust object that has a place
-//!    now must still have one with the candidate's footprint raised to its top; the fragile ones,
-//!    which go on top last, must fit together, each taking its best place in turn. The greedy
-//!    score alone gave the last flat patch to whatever came first, and the bread, banana or egg
-//!    carton packed last found nothing ("too high everywhere").
+//! 7. Lookahead ([`LOOKAHEAD`] best distinct candidates, and the best safe, stable one of each
+//!    other face up): one that takes the last place of an object still on the table goes after
+//!    those that do not. Each robust object that has a place now must still have one with the
+//!    candidate's footprint raised to its top; the fragile ones, which go on top last, must fit
+//!    together over what the robust ones will fill (their volume poured into the lowest cells,
+//!    [`HeightMap::pour`]), each taking its best place in turn. The greedy score alone gave the
+//!    last flat patch to whatever came first, and the bread, banana or egg carton packed last
+//!    found nothing ("too high everywhere"); two bleach cleansers standing, as people stand them,
+//!    leave no room above the rim for two egg cartons, lying down they do.
 //! 8. Candidates in that order are checked with parry3d against the objects and walls (at least
 //!    2 mm from each, lifted by up to 9 mm); one that does not rest flat on the floor is then
 //!    dropped in a copy of the world
@@ -396,14 +399,16 @@ impl Placer {
         self.fell_from.push((obj, cell.box_frame.inv_mul(&pose)));
     }
 
-    /// Puts first, of the best [`LOOKAHEAD`] distinct candidates, the ones that take the last
-    /// place of no remaining object: in the height map with the candidate's footprint raised to
-    /// its top, each robust object that has a place now (the map checks, as [`Search::Any`])
-    /// must still have one, and the fragile ones that have one now must fit together (each takes
-    /// its best place in turn, largest first, and raises the map there). The candidate costs the
-    /// volume of those that lost every place; it stops at the first that costs nothing. Each
-    /// candidate's near neighbours (same pose, within 2 cm) go with it, the rest keeps its order
-    /// after them. Also returns the objects whose last place even the best of them takes.
+    /// Puts first, of the best [`LOOKAHEAD`] distinct candidates and the best safe, stable one
+    /// of each other face up, the ones that take the last place of no remaining object: in the
+    /// height map with the candidate's footprint raised to its top, each robust object that has
+    /// a place now (the map checks, as [`Search::Any`]) must still have one, and the fragile ones
+    /// that have one now must fit together over the robust ones' volume poured into the lowest
+    /// cells (each takes its best place in turn, largest first, and raises the map there). The
+    /// candidate costs the volume of those that lost every place; it stops at the first that
+    /// costs nothing. Each candidate's near neighbours (same pose, within 2 cm) go with it, the
+    /// rest keeps its order after them. Also returns the objects whose last place even the best
+    /// of them takes.
     #[allow(clippy::too_many_arguments)] // the search's inputs, as `candidates` takes them
     fn by_last_places(
         &mut self,
@@ -443,15 +448,30 @@ impl Placer {
             .copied()
             .filter(|&f| cell.objects[f].spec.is_fragile())
             .collect();
+        let robust_volume: f64 = fitting
+            .iter()
+            .filter(|f| !fragile.contains(f))
+            .map(|&f| cell.objects[f].spec.volume())
+            .sum();
         let near = |a: &Candidate, b: &Candidate| {
             a.orientation == b.orientation && (a.x - b.x).abs() < 0.02 && (a.y - b.y).abs() < 0.02
         };
         let mut picked: Vec<(usize, f64)> = Vec::new();
         // What the least-taking candidate so far takes.
         let mut displaces: Option<(f64, Vec<usize>)> = None;
+        // Past the best ones, each other face up still gets its best safe, stable candidate
+        // looked at: a pose people seldom use (a bleach lying down) may be what leaves room.
+        let rest_of = |c: &Candidate| profiles[c.orientation].rest;
         for (k, c) in candidates.iter().enumerate() {
-            if picked.len() >= LOOKAHEAD {
-                break;
+            let new_rest = || {
+                c.excess == 0.0
+                    && c.stable
+                    && picked
+                        .iter()
+                        .all(|&(j, _)| rest_of(&candidates[j]).angle_between(rest_of(c)) > 1e-3)
+            };
+            if picked.len() >= LOOKAHEAD && !new_rest() {
+                continue;
             }
             if picked.iter().any(|&(j, _)| near(&candidates[j], c)) {
                 continue;
@@ -459,7 +479,10 @@ impl Placer {
             let mut after = map.clone();
             raise(&mut after, &profiles[c.orientation], c, obj);
             // A robust object needs a place of its own; the fragile ones, which go on top last,
-            // need theirs together: each takes its best place in turn, largest first.
+            // need theirs together over what the robust ones will fill: each takes its best
+            // place in turn, largest first.
+            let mut on_top = after.clone();
+            on_top.pour(robust_volume);
             let mut lost = Vec::new();
             for &f in &fitting {
                 if fragile.contains(&f) {
@@ -468,14 +491,14 @@ impl Placer {
                         cell,
                         f,
                         &prof,
-                        &after,
+                        &on_top,
                         book,
                         &params,
                         Search::Best,
                         along,
                     );
                     match found.iter().find(|b| b.excess == 0.0 && b.stable) {
-                        Some(b) => raise(&mut after, &prof[b.orientation], b, f),
+                        Some(b) => raise(&mut on_top, &prof[b.orientation], b, f),
                         None => lost.push(f),
                     }
                 } else if !fits(self, f, &after) {

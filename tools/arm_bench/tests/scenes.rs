@@ -103,3 +103,26 @@ fn scene_p10_s2_packs_egg_carton_bread_and_banana_with_the_cans_and_crushes_noth
     );
     assert_bleach(&out, false);
 }
+
+/// p11_s7 (12 objects): two bleach cleansers and two egg cartons in a box that has room above
+/// the rim for the cartons only if a bleach cleanser lies down. Every object in the box, the
+/// order DONE, nothing overloaded.
+#[test]
+fn scene_p11_s7_leaves_two_egg_cartons_room_beside_the_bleach() {
+    let Some(out) = pack_scene("p11_s7") else {
+        return;
+    };
+    assert_eq!(out.objects.len(), 12);
+    assert_eq!(out.outcome, OrderOutcome::Done, "{:?}", out.outside_box());
+    let cartons = out
+        .objects
+        .iter()
+        .filter(|o| o.name == "100 half egg carton");
+    assert!(cartons.clone().count() == 2 && cartons.clone().all(|o| o.in_box));
+    assert!(
+        out.violations().is_empty(),
+        "overloaded: {:?}",
+        out.violations()
+    );
+    assert_bleach(&out, false);
+}
