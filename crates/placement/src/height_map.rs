@@ -32,16 +32,18 @@ impl HeightMap {
         heights.sort_by(f64::total_cmp);
         let area = CELL * CELL;
         let (mut level, mut left) = (heights.first().copied().unwrap_or(0.0), volume);
-        for (n, &h) in heights.iter().enumerate().skip(1) {
-            let fill = (h - level) * n as f64 * area;
+        // The lowest `n` cells stand at `level`; raise them to the next one while the volume lasts.
+        let mut n = 1;
+        while n < heights.len() {
+            let fill = (heights[n] - level) * n as f64 * area;
             if fill >= left {
                 break;
             }
             left -= fill;
-            level = h;
+            level = heights[n];
+            n += 1;
         }
-        let below = heights.iter().filter(|&&h| h <= level).count().max(1);
-        level += left / (below as f64 * area);
+        level += left / (n as f64 * area);
         for (h, o) in self.height.iter_mut().zip(&mut self.owner) {
             if *h < level {
                 *h = level;

@@ -481,24 +481,28 @@ impl Placer {
             // A robust object needs a place of its own; the fragile ones, which go on top last,
             // need theirs together over what the robust ones will fill: each takes its best
             // place in turn, largest first.
-            let mut on_top = after.clone();
-            on_top.pour(robust_volume);
+            let mut on_top: Option<HeightMap> = None;
             let mut lost = Vec::new();
             for &f in &fitting {
                 if fragile.contains(&f) {
+                    let on_top = on_top.get_or_insert_with(|| {
+                        let mut m = after.clone();
+                        m.pour(robust_volume);
+                        m
+                    });
                     let prof = self.profiles(cell, f);
                     let (found, _, _) = self::candidates(
                         cell,
                         f,
                         &prof,
-                        &on_top,
+                        on_top,
                         book,
                         &params,
                         Search::Best,
                         along,
                     );
                     match found.iter().find(|b| b.excess == 0.0 && b.stable) {
-                        Some(b) => raise(&mut on_top, &prof[b.orientation], b, f),
+                        Some(b) => raise(on_top, &prof[b.orientation], b, f),
                         None => lost.push(f),
                     }
                 } else if !fits(self, f, &after) {

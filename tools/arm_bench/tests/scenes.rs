@@ -55,6 +55,16 @@ fn assert_bleach(out: &EpisodeOutcome, upright: bool) {
     }
 }
 
+/// `out` ended DONE with nothing overloaded.
+fn assert_done_and_nothing_overloaded(out: &EpisodeOutcome) {
+    assert_eq!(out.outcome, OrderOutcome::Done, "{:?}", out.outside_box());
+    assert!(
+        out.violations().is_empty(),
+        "overloaded: {:?}",
+        out.violations()
+    );
+}
+
 /// p11_s1 (14 objects, two bleach cleansers, mustard and cracker box among them): at least 12
 /// in the box, the bleach cleansers among them.
 #[test]
@@ -89,18 +99,13 @@ fn scene_p10_s2_packs_egg_carton_bread_and_banana_with_the_cans_and_crushes_noth
         return;
     };
     assert_eq!(out.objects.len(), 13);
-    assert_eq!(out.outcome, OrderOutcome::Done, "{:?}", out.outside_box());
+    assert_done_and_nothing_overloaded(&out);
     for name in ["100 half egg carton", "101 bread", "011 banana"] {
         assert!(
             out.objects.iter().any(|o| o.name == name && o.in_box),
             "{name}"
         );
     }
-    assert!(
-        out.violations().is_empty(),
-        "overloaded: {:?}",
-        out.violations()
-    );
     assert_bleach(&out, false);
 }
 
@@ -113,16 +118,11 @@ fn scene_p11_s7_leaves_two_egg_cartons_room_beside_the_bleach() {
         return;
     };
     assert_eq!(out.objects.len(), 12);
-    assert_eq!(out.outcome, OrderOutcome::Done, "{:?}", out.outside_box());
+    assert_done_and_nothing_overloaded(&out);
     let cartons = out
         .objects
         .iter()
         .filter(|o| o.name == "100 half egg carton");
     assert!(cartons.clone().count() == 2 && cartons.clone().all(|o| o.in_box));
-    assert!(
-        out.violations().is_empty(),
-        "overloaded: {:?}",
-        out.violations()
-    );
     assert_bleach(&out, false);
 }
