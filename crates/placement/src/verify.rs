@@ -71,6 +71,11 @@ pub const PEAK_SHARE: f64 = 0.85;
 /// carrying keeps the margin the load book keeps ([`SAFETY`]).
 pub const END_SHARE: f64 = SAFETY;
 
+/// Release points (m) beside a place on something fragile that must not overload it either:
+/// the share of a weight that rests on two supports turns on fractions of a millimetre, and
+/// no arm lets go that exactly.
+pub const NUDGES: [(f32, f32); 2] = [(0.0015, 0.0015), (-0.0015, -0.0015)];
+
 /// What a drop test saw on one fragile object (N).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DropLoad {
@@ -232,6 +237,8 @@ pub struct Drops<'a> {
     placed: &'a [usize],
     params: &'a PlaceParams,
     leave_alone: Option<Vec<usize>>,
+    /// Drop tests run so far, the nudged ones too.
+    pub runs: usize,
 }
 
 impl<'a> Drops<'a> {
@@ -242,20 +249,39 @@ impl<'a> Drops<'a> {
             placed,
             params,
             leave_alone: None,
+            runs: 0,
         }
     }
 
-    /// The drop test at body pose `pose`.
+    /// The drop test at body pose `pose`; one accepted onto something fragile is dropped at the
+    /// [`NUDGES`] too and overloads if any of them does.
     pub fn test(&mut self, pose: &Pose) -> Verdict {
         let (cell, obj, placed, params) = (self.cell, self.obj, self.placed, self.params);
         let (mut verdict, knocked_out) = drop_test(cell, obj, pose, placed, params);
+        self.runs += 1;
         if verdict.displaces {
             let alone = self
                 .leave_alone
                 .get_or_insert_with(|| leave_by_themselves(cell, obj, placed, params));
             verdict.displaces = knocked_out.iter().any(|i| !alone.contains(i));
         }
+        if verdict.accepted(params) && verdict.weakest_below.is_some() {
+            self.drop_beside(pose, &mut verdict);
+        }
         verdict
+    }
+
+    /// Drops at the [`NUDGES`] beside `pose`: `verdict` overloads if any of them does.
+    fn drop_beside(&mut self, pose: &Pose, verdict: &mut Verdict) {
+        for (dx, dy) in NUDGES {
+            let mut nudged = *pose;
+            nudged.translation.x += dx;
+            nudged.translation.y += dy;
+            let (seen, _) = drop_test(self.cell, self.obj, &nudged, self.placed, self.params);
+            self.runs += 1;
+            verdict.overload |= seen.overload;
+            verdict.peak_share = verdict.peak_share.max(seen.peak_share);
+        }
     }
 }
 
@@ -342,6 +368,31 @@ mod tests {
         let far_corner = resting(&c, 2, 0.14, 0.08, CLEARANCE as f32);
         let (v, _) = drop_test(&c, 2, &far_corner, &[0, 1], &params);
         assert!(v.accepted(&params), "{v:?}");
+    }
+
+    #[test]
+    fn a_place_on_something_fragile_is_dropped_beside_it_too() {
+        let items = ["100 half egg carton", "012 strawberry"]
+            .map(String::from)
+            .to_vec();
+        let mut c =
+            Cell::new(&CellConfig::default(), &catalog::Catalog::builtin(), &items).expect("cell");
+        let on_floor = resting(&c, 0, -0.08, 0.0, 0.0);
+        c.world.bodies[c.objects[0].body].set_position(on_floor, true);
+        for _ in 0..60 {
+            c.step();
+        }
+        let params = PlaceParams::default();
+        let mut drops = Drops::new(&c, 1, &[0], &params);
+        let far_corner = resting(&c, 1, 0.14, 0.08, CLEARANCE as f32);
+        assert!(drops.test(&far_corner).accepted(&params));
+        assert_eq!(drops.runs, 1);
+        let (mins, maxs) = c.objects[0].aabb_at(0.0);
+        let top = maxs.z - mins.z;
+        let on_carton = resting(&c, 1, -0.08, 0.0, top + CLEARANCE as f32);
+        let v = drops.test(&on_carton);
+        assert!(v.accepted(&params) && v.weakest_below.is_some(), "{v:?}");
+        assert_eq!(drops.runs, 2 + NUDGES.len());
     }
 
     #[test]
