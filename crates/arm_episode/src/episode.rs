@@ -44,10 +44,24 @@ use rapier3d::prelude::{ColliderHandle, ImpulseJointHandle, RigidBodyType};
 
 pub use cell_world::reach::TURN_RADIUS;
 
+/// An object just picked up: its grasp, the TCP above where it lay, the height (m) its bottom
+/// cleared there, its joint to the gripper and its pose in the TCP frame.
+struct PickedUp {
+    plan: grasp::GraspPlan,
+    above_pick: Pose,
+    lift: f64,
+    joint: ImpulseJointHandle,
+    obj_in_tcp: Pose,
+}
+
 /// Most force (N) beyond its own weight a held object may press on what is below it before the
 /// descent stops and lets it go there: a force-limited descent, as a real arm's wrist sensor
 /// gives it (a toothpaste blocked by an apple was pushed on into it with 700 N).
 pub const PRESS_LIMIT: f64 = 1.0;
+
+/// How far (m) above its place a held object that lands is let go: higher up, what it touches
+/// is a neighbour brushed on the way down or a pile that moved since the plan.
+pub const BLOCKED_HIGH: f64 = 0.04;
 /// How many times at most the arm picks one packed object again (knocked out onto the table,
 /// or left sticking out): an orange that rolls off the top of the pile again is tried once
 /// more, elsewhere, but no object is tried for ever.
@@ -463,30 +477,32 @@ impl<'a> Run<'a> {
 
     /// Follows a move to its end; `Err` when the IK cannot keep the TCP on it.
     fn follow(&mut self, mv: &Move, what: &str) -> Result<(), String> {
-        self.follow_until(mv, what, None)
+        self.follow_until(mv, what, None).map(|_| ())
     }
 
-    /// Follows a move, stopping early (after a short brake) once collider `touch` touches anything.
+    /// Follows a move, stopping early (after a short brake) once collider `touch` touches
+    /// anything; how far (m) the TCP was from the move's end when it stopped.
     fn follow_until(
         &mut self,
         mv: &Move,
         what: &str,
         touch: Option<ColliderHandle>,
-    ) -> Result<(), String> {
+    ) -> Result<f64, String> {
         let n = (mv.duration / self.cell.dt).ceil() as usize;
         let mut worst: f64 = 0.0;
         for k in 1..=n {
             // Landed early (a neighbour moved since the plan): let go there. Only in the last
-            // 4 cm: higher up, a touch is a neighbour brushed on the way down.
+            // [`BLOCKED_HIGH`]: higher up, a touch is a neighbour brushed on the way down.
             let left = (motion::tcp_pose(&self.cell).translation - mv.to.translation).length();
-            if let Some(c) = touch.filter(|_| left < 0.04) {
+            let left = left as f64;
+            if let Some(c) = touch.filter(|_| left < BLOCKED_HIGH) {
                 if grasp::rests_on_something(&self.cell, c) {
-                    break;
+                    return Ok(left);
                 }
             }
             if touch.is_some() && self.pressing_down() {
-                log::debug!("{what}: the held object presses on what is below it; let go");
-                break;
+                log::debug!("{what}: the held object presses on what is below it");
+                return Ok(left);
             }
             let target = mv.at(k as f64 * self.cell.dt);
             self.step_to(&target);
@@ -523,7 +539,7 @@ impl<'a> Run<'a> {
                 ));
             }
         }
-        Ok(())
+        Ok(0.0)
     }
 
     /// The held object presses on other objects with more than its weight and [`PRESS_LIMIT`]:
@@ -790,26 +806,19 @@ impl<'a> Run<'a> {
     /// `may_yield`, `Yield(j)` (and it where it was) when its place takes the last of object j.
     fn pick_and_place(&mut self, i: usize, may_yield: bool) -> Result<Attempt, String> {
         self.note_leavers(false);
-        let axis = self.cell.arm.mount.translation;
         let id = self.cell.objects[i].id.clone();
         // Room at all? Asked before the arm moves, so an object that fits nowhere costs no motion.
         if let Err(no) = self.place(i, true)? {
             self.failure[i] = Some(Failure::NoPlace(no.cause));
             return Ok(Attempt::NoRoom(no.reason));
         }
-        // Approach from above and grasp.
-        let tcp_now = motion::tcp_pose(&self.cell);
-        let plan = grasp::plan(&self.cell, i, grasp::tool_yaw(&tcp_now));
-        let lift = self.lift_bottom(i);
-        let above_pick = self.raised(plan.tcp, lift + self.hang(i, plan.tcp.translation.z as f64));
-        self.finger = plan.open;
-        self.move_to(above_pick, PathKind::Arc { axis }, &id)?;
-        self.move_to(plan.tcp, PathKind::Line, &id)?;
-        self.finger = plan.closed;
-        self.wait(0.1);
-        let (mut joint, mut obj_in_tcp) = grasp::attach(&mut self.cell, i);
-        self.held = Some((i, obj_in_tcp));
-        self.move_to(above_pick, PathKind::Line, &id)?;
+        let PickedUp {
+            plan,
+            above_pick,
+            lift,
+            mut joint,
+            mut obj_in_tcp,
+        } = self.pick_up(i, &id)?;
 
         // Where to? The box has settled while the arm was away.
         self.tell_settled();
@@ -840,19 +849,7 @@ impl<'a> Run<'a> {
             (joint, obj_in_tcp) = self.regrasp(i, joint, &place, lift, &id)?;
             self.turned.push(i);
         }
-        let tcp_place = place.pose * obj_in_tcp.inverse();
-        // Carried in with its bottom at `carry_bottom` over the box floor.
-        let above_place =
-            placement::carried_above(&self.cell, i, &place.pose, &tcp_place, place.carry_bottom);
-        self.carry_in(i, tcp_place, above_place, &id)?;
-        // Lower it; if it touches something on the way (a neighbour moved since the plan), let go there.
-        let from = motion::tcp_pose(&self.cell);
-        let descend = Move::new(from, tcp_place, PathKind::Line, self.config.speeds);
-        self.follow_until(
-            &descend,
-            &format!("the place of {id}"),
-            Some(self.cell.objects[i].collider),
-        )?;
+        let (place, tcp_place, above_place) = self.lower_onto(i, place, obj_in_tcp, &id)?;
         let held = self.cell.object_pose(i);
         grasp::release(&mut self.cell, i, joint);
         self.held = None;
@@ -865,6 +862,74 @@ impl<'a> Run<'a> {
         self.placed_pose.push(place.pose);
         self.back_out(tcp_place, above_place)?;
         Ok(Attempt::Packed)
+    }
+
+    /// Approaches object `i` from above, grasps it and lifts it clear of the table.
+    fn pick_up(&mut self, i: usize, id: &str) -> Result<PickedUp, String> {
+        let axis = self.cell.arm.mount.translation;
+        let tcp_now = motion::tcp_pose(&self.cell);
+        let plan = grasp::plan(&self.cell, i, grasp::tool_yaw(&tcp_now));
+        let lift = self.lift_bottom(i);
+        let above_pick = self.raised(plan.tcp, lift + self.hang(i, plan.tcp.translation.z as f64));
+        self.finger = plan.open;
+        self.move_to(above_pick, PathKind::Arc { axis }, id)?;
+        self.move_to(plan.tcp, PathKind::Line, id)?;
+        self.finger = plan.closed;
+        self.wait(0.1);
+        let (joint, obj_in_tcp) = grasp::attach(&mut self.cell, i);
+        self.held = Some((i, obj_in_tcp));
+        self.move_to(above_pick, PathKind::Line, id)?;
+        Ok(PickedUp {
+            plan,
+            above_pick,
+            lift,
+            joint,
+            obj_in_tcp,
+        })
+    }
+
+    /// Carries held object `i` (at `obj_in_tcp`) in and lowers it onto `place`; if it touches
+    /// something on the way (a neighbour moved since the plan), it is let go there. Blocked more
+    /// than [`BLOCKED_HIGH`] above the place, it goes back up and is lowered once onto the
+    /// placer's next place instead, when that one is held the same way. Returns the place it is
+    /// let go at, the TCP's pose there and above it.
+    fn lower_onto(
+        &mut self,
+        i: usize,
+        mut place: Chosen,
+        obj_in_tcp: Pose,
+        id: &str,
+    ) -> Result<(Chosen, Pose, Pose), String> {
+        let mut tried_again = false;
+        loop {
+            let tcp_place = place.pose * obj_in_tcp.inverse();
+            // Carried in with its bottom at `carry_bottom` over the box floor.
+            let above_place = placement::carried_above(
+                &self.cell,
+                i,
+                &place.pose,
+                &tcp_place,
+                place.carry_bottom,
+            );
+            self.carry_in(i, tcp_place, above_place, id)?;
+            let from = motion::tcp_pose(&self.cell);
+            let descend = Move::new(from, tcp_place, PathKind::Line, self.config.speeds);
+            let collider = Some(self.cell.objects[i].collider);
+            let left = self.follow_until(&descend, &format!("the place of {id}"), collider)?;
+            if tried_again || left <= BLOCKED_HIGH {
+                return Ok((place, tcp_place, above_place));
+            }
+            tried_again = true;
+            log::debug!("{id}: blocked {left:.3} m above its place; going back up");
+            self.move_to(above_place, PathKind::Line, id)?;
+            self.fell_from.push((i, place.pose));
+            match self.place(i, false)? {
+                Ok(next) if next.rest.angle_between(place.rest) < 1e-3 => place = next,
+                _ => {
+                    self.fell_from.pop();
+                }
+            }
+        }
     }
 
     /// Carries held object `i` in to `above_place` (the TCP there; at release `tcp_place`).
@@ -1696,6 +1761,46 @@ mod straighten_tests {
         b.set_position(Pose::from_parts(shift, across), true);
         b.set_linvel(Vector::ZERO, true);
         b.set_angvel(Vector::ZERO, true);
+    }
+}
+
+#[cfg(test)]
+mod descent_tests {
+    use super::*;
+
+    /// A can lowered onto its place meets a lemon hanging 6 cm over it (as a pile that moved
+    /// since the plan would put one there): the arm goes back up and lowers it onto another
+    /// place, not onto the lemon.
+    #[test]
+    fn blocked_high_above_its_place_the_arm_goes_back_up_and_takes_another() {
+        let catalog = Catalog::builtin();
+        let config = EpisodeConfig::default();
+        let items = ["005 tomato soup can", "014 lemon"]
+            .map(String::from)
+            .to_vec();
+        let cell = Cell::new(&config.cell, &catalog, &items).expect("cell");
+        let mut placer = Placer::new(catalog.clone(), config.cell.clone(), config.place.clone())
+            .expect("placer");
+        let mut observer = NoObserver;
+        let mut run = Run::new(&config, cell, &mut placer, &mut observer);
+        let picked = run.pick_up(0, "can").expect("picked");
+        let first = run.place(0, false).expect("placer").expect("a place");
+        // The lemon's bottom 6 cm over the can's top at its place.
+        let can_top = first.pose.translation.z + run.cell.objects[0].aabb_at(0.0).1.z;
+        let lemon_z = can_top + 0.06 - run.cell.objects[1].aabb_at(0.0).0.z;
+        let over = Vector::new(first.pose.translation.x, first.pose.translation.y, lemon_z);
+        let b = &mut run.cell.world.bodies[run.cell.objects[1].body];
+        b.set_body_type(RigidBodyType::Fixed, true);
+        b.set_translation(over, true);
+        let (taken, _, _) = run
+            .lower_onto(0, first.clone(), picked.obj_in_tcp, "can")
+            .expect("the arm follows its paths");
+        let apart = (taken.pose.translation - first.pose.translation).length();
+        assert!(apart > 0.02, "let go {apart:.3} m from the blocked place");
+        assert!(run
+            .fell_from
+            .iter()
+            .any(|&(o, p)| o == 0 && p == first.pose));
     }
 }
 
