@@ -217,6 +217,11 @@ def pack(node, order_id, items, cancel_after=None):
             fail("no result within 300 s")
     if canceled is not None:
         spin_until(node, canceled.done, "the cancel's answer")
+    # Feedback comes on a topic of its own, so what was sent just before the result can arrive
+    # after it: take in what is still on its way.
+    drained = time.monotonic() + 0.3
+    while time.monotonic() < drained:
+        rclpy.spin_once(node, timeout_sec=0.05)
     wrapped = result_future.result()
     result = wrapped.result
     return {
