@@ -220,8 +220,7 @@ def pack(node, order_id, items, cancel_after=None):
     # Feedback comes on a topic of its own, so what was sent just before the result can arrive
     # after it: take in what is still on its way.
     drained = time.monotonic() + 0.3
-    while time.monotonic() < drained:
-        rclpy.spin_once(node, timeout_sec=0.05)
+    spin_until(node, lambda: time.monotonic() > drained, "the feedback on its way")
     wrapped = result_future.result()
     result = wrapped.result
     return {

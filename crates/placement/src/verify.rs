@@ -297,6 +297,22 @@ mod tests {
         c.box_frame * Pose::from_parts(Vector::new(x, y, z - mins.z), c.objects[i].rest)
     }
 
+    /// A cell of `items` with each of `set` (object, height of its lowest point) resting at box
+    /// (-0.08, 0), after `steps` physics steps.
+    fn settled(items: &[&str], set: &[(usize, f32)], steps: usize) -> Cell {
+        let items: Vec<String> = items.iter().map(|s| s.to_string()).collect();
+        let mut c =
+            Cell::new(&CellConfig::default(), &catalog::Catalog::builtin(), &items).expect("cell");
+        for &(i, z) in set {
+            let pose = resting(&c, i, -0.08, 0.0, z);
+            c.world.bodies[c.objects[i].body].set_position(pose, true);
+        }
+        for _ in 0..steps {
+            c.step();
+        }
+        c
+    }
+
     #[test]
     fn a_drop_overloads_what_it_adds_load_to_past_the_margins() {
         let carton = |before, end, peak| DropLoad {
@@ -346,23 +362,13 @@ mod tests {
 
     #[test]
     fn an_egg_carton_already_overloaded_does_not_fail_a_drop_that_adds_nothing_to_it() {
+        // The mustard (1 kg) stands on the carton (load limit 3 N).
         let items = [
             "100 half egg carton",
             "006 mustard bottle",
             "012 strawberry",
-        ]
-        .map(String::from)
-        .to_vec();
-        let mut c =
-            Cell::new(&CellConfig::default(), &catalog::Catalog::builtin(), &items).expect("cell");
-        // The mustard (1 kg) stands on the carton (load limit 3 N).
-        for (i, z) in [(0, 0.0), (1, 0.0705)] {
-            let pose = resting(&c, i, -0.08, 0.0, z);
-            c.world.bodies[c.objects[i].body].set_position(pose, true);
-        }
-        for _ in 0..240 {
-            c.step();
-        }
+        ];
+        let c = settled(&items, &[(0, 0.0), (1, 0.0705)], 240);
         assert!(loads::load_on(&c, 0) > 3.0, "the carton is overloaded");
         let params = PlaceParams::default();
         let far_corner = resting(&c, 2, 0.14, 0.08, CLEARANCE as f32);
@@ -372,16 +378,7 @@ mod tests {
 
     #[test]
     fn a_place_on_something_fragile_is_dropped_beside_it_too() {
-        let items = ["100 half egg carton", "012 strawberry"]
-            .map(String::from)
-            .to_vec();
-        let mut c =
-            Cell::new(&CellConfig::default(), &catalog::Catalog::builtin(), &items).expect("cell");
-        let on_floor = resting(&c, 0, -0.08, 0.0, 0.0);
-        c.world.bodies[c.objects[0].body].set_position(on_floor, true);
-        for _ in 0..60 {
-            c.step();
-        }
+        let c = settled(&["100 half egg carton", "012 strawberry"], &[(0, 0.0)], 60);
         let params = PlaceParams::default();
         let mut drops = Drops::new(&c, 1, &[0], &params);
         let far_corner = resting(&c, 1, 0.14, 0.08, CLEARANCE as f32);
@@ -397,17 +394,8 @@ mod tests {
 
     #[test]
     fn an_object_that_leaves_the_box_by_itself_is_told_from_one_a_drop_knocks_out() {
-        let items = ["005 tomato soup can", "012 strawberry"]
-            .map(String::from)
-            .to_vec();
-        let mut c =
-            Cell::new(&CellConfig::default(), &catalog::Catalog::builtin(), &items).expect("cell");
+        let mut c = settled(&["005 tomato soup can", "012 strawberry"], &[(0, 0.0)], 60);
         let can = c.objects[0].body;
-        let on_floor = resting(&c, 0, -0.08, 0.0, 0.0);
-        c.world.bodies[can].set_position(on_floor, true);
-        for _ in 0..60 {
-            c.step();
-        }
         let params = PlaceParams::default();
         let far_corner = resting(&c, 1, 0.14, 0.08, CLEARANCE as f32);
         assert!(leave_by_themselves(&c, 1, &[0], &params).is_empty());
