@@ -96,9 +96,25 @@ essential=()
 # Seeing the cell is optional: if viz or cell_description stops (a port in use, say), the cell
 # goes on packing; any other node's exit stops the cell.
 OPTIONAL=" viz cell_description "
+names=()
+# Each node gets STOP_GRACE_S (5) seconds after SIGTERM; one still running then is killed, by name.
 stop() {
   trap - INT TERM EXIT
-  [ ${#pids[@]} -gt 0 ] && kill -TERM "${pids[@]}" 2>/dev/null || true
+  [ ${#pids[@]} -gt 0 ] || return 0
+  kill -TERM "${pids[@]}" 2>/dev/null || true
+  local grace="${STOP_GRACE_S:-5}" k alive
+  for _ in $(seq $((grace * 10))); do
+    alive=0
+    for k in "${!pids[@]}"; do kill -0 "${pids[$k]}" 2>/dev/null && alive=1; done
+    [ "$alive" = 0 ] && break
+    sleep 0.1
+  done
+  for k in "${!pids[@]}"; do
+    if kill -0 "${pids[$k]}" 2>/dev/null; then
+      echo "cell: ${names[$k]} did not stop within ${grace} s of SIGTERM; killing it" >&2
+      kill -KILL "${pids[$k]}" 2>/dev/null || true
+    fi
+  done
   wait 2>/dev/null || true
 }
 trap 'stop; exit 0' INT TERM
@@ -130,6 +146,7 @@ for entry in "${NODES[@]}"; do
   "$bin/$name" --ros-args -r "__ns:=$namespace" "${params[@]}" $extra \
     > >(sed -u "s/^/$name | /") 2> >(sed -u "s/^/$name | /" >&2) &
   pids+=($!)
+  names+=("$name")
   [[ "$OPTIONAL" == *" $name "* ]] || essential+=($!)
 done
 echo "cell: started ${#pids[@]} nodes in namespace $namespace" >&2

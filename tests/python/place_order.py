@@ -105,7 +105,7 @@ def main() -> int:
         place = place_object.call(lambda h: PlaceObjectRequest(
             h, answer.object, pose(-0.4, 0.5, 0.05), "box",
             [n for n, _ in packed], [p for _, p in packed],
-            list(answer.remaining), [], [], -1.0, -1, False), max(1.0, deadline - time.time()))
+            list(answer.remaining), [], [], -1.0, -1, False, 0.0, ""), max(1.0, deadline - time.time()))
         if not place.ok or place.result != 0:
             print(f"place_object {answer.object}: {place.error or place.reason}", flush=True)
             return 1

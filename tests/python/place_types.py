@@ -50,6 +50,8 @@ class PlaceObjectRequest(IdlStruct, typename="packing_msgs::srv::dds_::PlaceObje
     max_above_rim: float64
     drop_tests: int32
     quick: bool
+    deadline: float64
+    shapes: str
 
 
 @dataclass

@@ -29,7 +29,19 @@ impl Default for Customer {
 
 impl Customer {
     pub fn new() -> Customer {
-        let mut peer = test_peer("cell_test");
+        Self::of(test_peer("cell_test"))
+    }
+
+    /// A customer of the cell in `namespace` (e.g. `/cell1`): its `orders`, `order_status` and
+    /// `placements`.
+    pub fn in_namespace(namespace: &str) -> Customer {
+        let args = ["--ros-args", "-r", &format!("__ns:={namespace}")].map(String::from);
+        let peer = cell_runtime::CellNode::start_with_args("cell_test", &[], args)
+            .expect("test peer node starts");
+        Self::of(peer)
+    }
+
+    fn of(mut peer: cell_runtime::CellNode) -> Customer {
         let orders = peer
             .advertise(topics::ORDERS.with_qos(Qos::Reliable(10)))
             .unwrap();

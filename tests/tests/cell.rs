@@ -372,3 +372,29 @@ fn packing_order_follows_a_real_time_order_to_its_end_and_exits_by_its_final_sta
     assert!(stdout.contains("status DONE"), "{stdout}");
     assert_eq!(stdout.matches(") in the box").count(), 3, "{stdout}");
 }
+
+#[test]
+fn an_arm_packing_hulls_and_a_placer_packing_primitives_say_so_at_the_first_object() {
+    let Some(dataset) = boxed::dataset::shared_for_tests() else {
+        return;
+    };
+    if !isolated("an_arm_packing_hulls_and_a_placer_packing_primitives_say_so_at_the_first_object")
+    {
+        return;
+    }
+    let meshes =
+        boxed::dataset::default_meshes_dir().unwrap_or_else(|| dataset.with_file_name("meshes"));
+    // mesh_dir for arm_sim alone: the placer packs primitives.
+    let mesh_dir = format!("mesh_dir:={}", meshes.display());
+    let cell = Cell::launch_with(&["--param", "arm_sim", &mesh_dir]);
+    let (end, placed) = cell.pack("shapes", &["sugar box", "apple"]);
+    assert_eq!(end.state, OrderStatus::FAILED, "{end:?}");
+    let reason = &end.reason;
+    assert!(reason.contains("shapes differ"), "{reason}");
+    assert!(
+        reason.contains("primitives") && reason.contains("hulls of"),
+        "{reason}"
+    );
+    assert!(!reason.contains("outside the box"), "{reason}");
+    assert!(placed.iter().all(|p| !p.in_box), "{placed:?}");
+}

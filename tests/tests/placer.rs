@@ -76,6 +76,7 @@ fn request(object: &str, packed: &[(String, Pose)], to_come: &[String]) -> Place
         max_above_rim: -1.0,
         drop_tests: -1,
         quick: false,
+        ..Default::default()
     }
 }
 
@@ -270,4 +271,93 @@ fn a_cyclone_dds_python_peer_packs_an_order_with_next_object_and_place_object() 
     for [x, y, z] in placed {
         assert!(x.abs() < 0.173 && y.abs() < 0.114 && z > 0.0, "{stdout}");
     }
+}
+
+/// A request that takes the placer long: an apple into the empty box with 99 objects still to
+/// come (the lookahead tries where each would go), and a deadline of its own far off.
+fn slow_request() -> PlaceObjectRequest {
+    let mix = [
+        "cracker box",
+        "bleach cleanser",
+        "mug",
+        "banana",
+        "strawberry",
+        "pear",
+    ];
+    let to_come: Vec<String> = (0..99).map(|k| mix[k % mix.len()].to_string()).collect();
+    PlaceObjectRequest {
+        deadline: 600.0,
+        ..request("apple", &[], &to_come)
+    }
+}
+
+/// Sends `request` without waiting; its id.
+fn send(client: &Peer, request: &PlaceObjectRequest) -> ros2_client::RmwRequestId {
+    within(WAIT, client.place.async_send_request(request.clone()))
+        .expect("sent in time")
+        .expect("sent")
+}
+
+/// The answers that come within `timeout`, until the one to `wanted`.
+fn answers_until(
+    client: &Peer,
+    wanted: ros2_client::RmwRequestId,
+    timeout: Duration,
+) -> Vec<(ros2_client::RmwRequestId, PlaceObjectResponse)> {
+    let deadline = std::time::Instant::now() + timeout;
+    let mut got = Vec::new();
+    while std::time::Instant::now() < deadline {
+        match client.place.receive_response() {
+            Ok(Some((id, answer))) => {
+                let done = id == wanted;
+                got.push((id, answer));
+                if done {
+                    break;
+                }
+            }
+            _ => std::thread::sleep(Duration::from_millis(5)),
+        }
+    }
+    got
+}
+
+#[test]
+fn a_quick_request_is_answered_while_a_full_one_computes_and_sigterm_stops_it_mid_request() {
+    if !isolated(
+        "a_quick_request_is_answered_while_a_full_one_computes_and_sigterm_stops_it_mid_request",
+    ) {
+        return;
+    }
+    let mut placer = NodeProcess::ready("placer", &["workers:=1"]);
+    let client = Peer::new();
+    let full = send(&client, &slow_request());
+    let quick = PlaceObjectRequest {
+        quick: true,
+        ..request("pudding box", &[], &["apple".into()])
+    };
+    let quick = send(&client, &quick);
+    let answers = answers_until(&client, quick, ANSWER);
+    let ids: Vec<_> = answers.iter().map(|(id, _)| *id).collect();
+    assert_eq!(
+        ids,
+        [quick],
+        "the quick answer first, the full one still computing"
+    );
+    let (_, answer) = &answers[0];
+    assert!(
+        answer.ok && answer.result == PlaceObjectResponse::PLACED,
+        "{answer:?}"
+    );
+    // SIGTERM while the full request is still being computed: the node ends cleanly, at once.
+    assert!(
+        client.place.receive_response().unwrap().is_none(),
+        "{full:?} answered"
+    );
+    let asked = std::time::Instant::now();
+    let code = placer.stop();
+    eprintln!(
+        "placer stopped {:?} after SIGTERM, mid-request",
+        asked.elapsed()
+    );
+    assert_eq!(code, Some(0), "{}", placer.log_lines().join("\n"));
 }

@@ -1036,10 +1036,7 @@ impl<'a> Run<'a> {
             .collect();
         let max = self.config.place.max_above_rim;
         let (request, to_come) = place::request(&self.cell, i, &self.placed, &avoid, max, quick);
-        let answer = self
-            .placer
-            .place_object(&request)
-            .map_err(|e| format!("placer: {e}"))?;
+        let answer = place::ask(self.placer, &request)?;
         Ok(answer.map(|p| Chosen::of(&p, &to_come)))
     }
 

@@ -2,7 +2,7 @@
 //! request alone (idempotent), so a request lost to a server that has not matched yet (just
 //! started, or restarted) is simply sent again.
 
-use ros2_client::{Client, Message, Node};
+use ros2_client::{Client, Message, Node, RmwRequestId};
 use std::time::{Duration, Instant};
 
 /// Why a call got no answer.
@@ -22,8 +22,11 @@ pub fn within<T>(timeout: Duration, work: impl std::future::Future<Output = T>) 
     }))
 }
 
-/// Sends `request` (again every `retry_every`) until an answer comes or `timeout` has passed.
-/// Blocks the calling thread.
+/// Sends `request` and waits for its answer until `timeout` has passed; sends it again after
+/// `retry_every`, then after twice as long each time (up to 8 `retry_every`), in case the first
+/// was lost to a server that had not matched yet. An answer to any of the sends is taken: a
+/// server slower than `retry_every` is still heard (a call abandoned at each retry never was, and
+/// each retry queued one more computation behind the rest). Blocks the calling thread.
 pub fn call_until_answered<Req, Resp>(
     client: &Client<Req, Resp>,
     node: &Node,
@@ -36,19 +39,44 @@ where
     Resp: Message + 'static,
 {
     let deadline = Instant::now() + timeout;
+    let mut sent: Vec<RmwRequestId> = Vec::new();
+    let mut wait = retry_every;
     loop {
-        let attempt = deadline
-            .saturating_duration_since(Instant::now())
-            .min(retry_every);
+        let attempt = deadline.saturating_duration_since(Instant::now()).min(wait);
         let answer = within(attempt, async {
             client.wait_for_service(node).await;
-            client.async_call_service(request.clone()).await
+            let id = client
+                .async_send_request(request.clone())
+                .await
+                .map_err(|e| CallError::Failed(format!("{e:?}")))?;
+            sent.push(id);
+            answer_to(client, &sent).await
         });
         match answer {
-            Some(Ok(response)) => return Ok(response),
-            Some(Err(e)) => return Err(CallError::Failed(format!("{e:?}"))),
+            Some(result) => return result,
             None if Instant::now() >= deadline => return Err(CallError::Timeout(timeout)),
-            None => {}
+            None => wait = (wait * 2).min(retry_every * 8),
+        }
+    }
+}
+
+/// The first answer to any of the requests `sent`.
+async fn answer_to<Req, Resp>(
+    client: &Client<Req, Resp>,
+    sent: &[RmwRequestId],
+) -> Result<Resp, CallError>
+where
+    Req: Message + 'static,
+    Resp: Message + 'static,
+{
+    loop {
+        match client.receive_response() {
+            Ok(Some((id, response))) if sent.contains(&id) => return Ok(response),
+            Ok(Some(_)) => {}
+            Ok(None) => {
+                smol::Timer::after(Duration::from_millis(1)).await;
+            }
+            Err(e) => return Err(CallError::Failed(format!("{e:?}"))),
         }
     }
 }

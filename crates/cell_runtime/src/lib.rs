@@ -13,6 +13,7 @@ pub mod matched;
 pub mod netns;
 pub mod node;
 pub mod params;
+pub mod receive;
 pub mod security;
 pub mod shutdown;
 

@@ -8,6 +8,7 @@
 //! `/place_object` serves: it rebuilds the box from the request and answers with the pose, the
 //! grasp and the approach.
 
+pub mod deadline;
 pub mod height_map;
 pub mod load_book;
 pub mod orient;
@@ -17,6 +18,7 @@ pub mod search;
 pub mod service;
 pub mod verify;
 
+pub use deadline::Deadline;
 pub use height_map::{HeightMap, Profile, Sample};
 pub use load_book::LoadBook;
 pub use search::*;

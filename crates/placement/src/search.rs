@@ -61,6 +61,7 @@
 //!    box, did no harm and ended on nothing fragile that its whole weight would load past
 //!    [`verify::END_SHARE`] of its limit).
 
+use crate::deadline::Deadline;
 use crate::height_map::{HeightMap, Profile, Sample};
 use crate::load_book::LoadBook;
 use crate::verify::{self, Verdict};
@@ -316,6 +317,8 @@ pub enum Cause {
     Overlap,
     /// Passed every check, but it moved, tipped or overloaded something when dropped.
     Drop,
+    /// The deadline passed before any place passed its drop test.
+    Deadline,
 }
 
 impl Cause {
@@ -328,6 +331,7 @@ impl Cause {
             Cause::Reach => "out of reach",
             Cause::Overlap => "overlaps (parry3d)",
             Cause::Drop => "failed the drop test",
+            Cause::Deadline => "no place tested in time",
         }
     }
 }
@@ -382,7 +386,13 @@ pub struct Placer {
     /// Places objects fell out of (object, body pose in the box frame): not taken again, in any
     /// orientation.
     fell_from: Vec<(usize, Pose)>,
+    /// When [`Placer::choose`] must answer: the lookahead stops at [`LOOKAHEAD_SHARE`] of the
+    /// time, the drop tests at the deadline.
+    deadline: Deadline,
 }
+
+/// Share of a deadline's time the lookahead may take; the drop tests have the rest.
+pub const LOOKAHEAD_SHARE: f64 = 0.5;
 
 impl Placer {
     pub fn new(params: PlaceParams) -> Placer {
@@ -390,7 +400,14 @@ impl Placer {
             params,
             profiles: Vec::new(),
             fell_from: Vec::new(),
+            deadline: Deadline::none(),
         }
+    }
+
+    /// Searches from now on end by `deadline`: with the best place tested by then, or
+    /// [`Cause::Deadline`].
+    pub fn set_deadline(&mut self, deadline: Deadline) {
+        self.deadline = deadline;
     }
 
     /// Object `obj` fell out of the box from its placement at world body pose `pose`: that
@@ -462,7 +479,15 @@ impl Placer {
         // Past the best ones, each other face up still gets its best safe, stable candidate
         // looked at: a pose people seldom use (a bleach lying down) may be what leaves room.
         let rest_of = |c: &Candidate| profiles[c.orientation].rest;
+        let until = self.deadline.share(LOOKAHEAD_SHARE);
         for (k, c) in candidates.iter().enumerate() {
+            if until.passed() {
+                log::debug!(
+                    "{}: lookahead cut short by the deadline",
+                    cell.objects[obj].id
+                );
+                break;
+            }
             let new_rest = || {
                 c.excess == 0.0
                     && c.stable
@@ -484,6 +509,9 @@ impl Placer {
             let mut on_top: Option<HeightMap> = None;
             let mut lost = Vec::new();
             for &f in &fitting {
+                if until.passed() {
+                    break;
+                }
                 if fragile.contains(&f) {
                     let on_top = on_top.get_or_insert_with(|| {
                         let mut m = after.clone();
@@ -508,6 +536,10 @@ impl Placer {
                 } else if !fits(self, f, &after) {
                     lost.push(f);
                 }
+            }
+            if until.passed() {
+                // Cut short: its figure is not known.
+                break;
             }
             let lost_volume: f64 = lost.iter().map(|&f| cell.objects[f].spec.volume()).sum();
             if displaces.as_ref().is_none_or(|(v, _)| lost_volume < *v) {
@@ -692,7 +724,12 @@ impl Placer {
         let mut drop_tests = verify::Drops::new(cell, obj, placed, params);
         let mut fallback: Option<Placement> = None;
         let weight = weight_of(cell, obj);
+        let mut late = false;
         for c in candidates.iter().take(200) {
+            if self.deadline.passed() {
+                late = true;
+                break;
+            }
             let near = |f: &&(usize, f64, f64)| {
                 f.0 == c.orientation && (f.1 - c.x).abs() < 0.02 && (f.2 - c.y).abs() < 0.02
             };
@@ -731,12 +768,18 @@ impl Placer {
                 fallback = Some(place(c, pose, Some(verdict)));
             }
         }
-        fallback.ok_or_else(|| NoPlace {
-            reason: format!("no stable place left in the box for {} (box full)", o.id),
-            cause: if drops > 0 {
-                Cause::Drop
-            } else {
-                Cause::Overlap
+        fallback.ok_or_else(|| match late {
+            true => NoPlace {
+                reason: format!("no place for {} passed its drop test in time", o.id),
+                cause: Cause::Deadline,
+            },
+            false => NoPlace {
+                reason: format!("no stable place left in the box for {} (box full)", o.id),
+                cause: if drops > 0 {
+                    Cause::Drop
+                } else {
+                    Cause::Overlap
+                },
             },
         })
     }

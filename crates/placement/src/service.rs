@@ -9,6 +9,7 @@
 //! the objects' underside profiles), so the same request gives the same answer, bit for bit, on
 //! any placer, after any restart.
 
+use crate::deadline::Deadline;
 use crate::height_map::Profile;
 use crate::rebuild::{self, Rebuilt};
 use crate::search::{self, Cause, PlaceParams, Placement, Search};
@@ -77,6 +78,28 @@ pub struct PlaceRequest {
     pub drop_tests: Option<usize>,
     /// Only whether there is room: the first place that passes the map checks, no drop test.
     pub quick: bool,
+    /// The shapes the caller packs ([`cell_world::cell::shape_set`]); `None`: not said (no check).
+    pub shapes: Option<String>,
+    /// Seconds to answer by; `None`: the placer's deadline.
+    pub deadline: Option<f64>,
+}
+
+impl PlaceRequest {
+    /// Object `object` into an empty box, with the placer's own settings.
+    pub fn new(object: Item, frame: Frame) -> PlaceRequest {
+        PlaceRequest {
+            object,
+            frame,
+            contents: Vec::new(),
+            to_come: Vec::new(),
+            avoid: Vec::new(),
+            max_above_rim: None,
+            drop_tests: None,
+            quick: false,
+            shapes: None,
+            deadline: None,
+        }
+    }
 }
 
 /// A request the placer refuses, with why.
@@ -101,6 +124,10 @@ pub enum RequestError {
     Count(String),
     #[error("max_above_rim {0} is not a height from 0 to 0.5 m")]
     MaxAboveRim(f64),
+    #[error("deadline {0} is not a time from 0 to 3600 s")]
+    Deadline(f64),
+    #[error("shapes differ: the caller packs {caller}, this placer packs {placer} (give both nodes the same mesh_dir: cell.sh --meshes DIR gives both)")]
+    Shapes { caller: String, placer: String },
 }
 
 /// How the object is held: the tool-centre point's pose in the object's body frame (pointing
@@ -171,6 +198,7 @@ pub struct Placer {
     config: CellConfig,
     params: PlaceParams,
     template: Cell,
+    shapes: String,
     hulls: RefCell<HashMap<String, Option<SharedShape>>>,
     profiles: RefCell<HashMap<ShapeAtRest, Rc<[Profile]>>>,
 }
@@ -184,11 +212,13 @@ impl Placer {
         params: PlaceParams,
     ) -> Result<Placer, CellError> {
         let template = Cell::empty(&config, &catalog)?;
+        let shapes = template.shapes.clone();
         Ok(Placer {
             catalog,
             config,
             params,
             template,
+            shapes,
             hulls: RefCell::new(HashMap::new()),
             profiles: RefCell::new(HashMap::new()),
         })
@@ -202,8 +232,37 @@ impl Placer {
         &self.catalog
     }
 
-    /// The answer to `request`, or why it is refused.
+    pub fn config(&self) -> &CellConfig {
+        &self.config
+    }
+
+    /// The shapes it packs ([`cell_world::cell::shape_set`]).
+    pub fn shapes(&self) -> &str {
+        &self.shapes
+    }
+
+    /// The answer to `request` (by its deadline, if it says one), or why it is refused.
     pub fn answer(&self, request: &PlaceRequest) -> Result<PlaceAnswer, RequestError> {
+        let deadline = match request.deadline {
+            Some(s) => Deadline::after(deadline_of(s)?),
+            None => Deadline::none(),
+        };
+        self.answer_by(request, deadline)
+    }
+
+    /// The answer to `request` by `deadline` (the request's own is not looked at), or why it is
+    /// refused.
+    pub fn answer_by(
+        &self,
+        request: &PlaceRequest,
+        deadline: Deadline,
+    ) -> Result<PlaceAnswer, RequestError> {
+        if let Some(caller) = request.shapes.as_ref().filter(|s| **s != self.shapes) {
+            return Err(RequestError::Shapes {
+                caller: caller.clone(),
+                placer: self.shapes.clone(),
+            });
+        }
         let params = self.params_for(request)?;
         let rebuilt = rebuild::rebuild(self, request)?;
         let Rebuilt {
@@ -213,6 +272,7 @@ impl Placer {
             avoid,
         } = &rebuilt;
         let mut search_placer = search::Placer::new(params.clone());
+        search_placer.set_deadline(deadline);
         for i in 0..cell.objects.len() {
             search_placer.set_profiles(i, self.profiles(cell, i));
         }
@@ -337,6 +397,15 @@ impl Placer {
     }
 }
 
+/// A request's deadline (s) as a duration, if it is one from 0 to an hour.
+pub fn deadline_of(seconds: f64) -> Result<std::time::Duration, RequestError> {
+    if (0.0..=3600.0).contains(&seconds) {
+        Ok(std::time::Duration::from_secs_f64(seconds))
+    } else {
+        Err(RequestError::Deadline(seconds))
+    }
+}
+
 /// The body axis nearest to pointing up, for a direction `up` in the body frame.
 fn face_up(up: Vector) -> &'static str {
     let names = [
@@ -386,14 +455,9 @@ mod tests {
 
     fn request(object: &str, contents: Vec<Item>) -> PlaceRequest {
         PlaceRequest {
-            object: upright(object, 0.0, -0.45, -0.0),
-            frame: Frame::Box,
             contents,
             to_come: vec![upright("013 apple", 0.2, -0.45, 0.0)],
-            avoid: Vec::new(),
-            max_above_rim: None,
-            drop_tests: None,
-            quick: false,
+            ..PlaceRequest::new(upright(object, 0.0, -0.45, -0.0), Frame::Box)
         }
     }
 
@@ -479,6 +543,40 @@ mod tests {
         let no = p_answer(&r).expect_err("no room");
         assert_eq!(no.cause, Cause::TooHigh, "{no:?}");
         assert!(no.reason.contains("box full"), "{no:?}");
+    }
+
+    #[test]
+    fn a_request_packing_other_shapes_is_refused_naming_both() {
+        let mut r = request("013 apple", vec![can_at(0.1, 0.05)]);
+        r.shapes = Some("hulls of 80 meshes 0123456789abcdef".into());
+        let err = placer().answer(&r).expect_err("refused").to_string();
+        assert!(
+            err.contains("hulls of 80 meshes 0123456789abcdef") && err.contains("primitives"),
+            "{err}"
+        );
+        r.shapes = Some("primitives".into());
+        assert!(p_answer(&r).is_ok());
+    }
+
+    #[test]
+    fn past_its_deadline_a_search_answers_no_place_in_time_and_a_quick_one_still_places() {
+        let mut r = request("008 pudding box", vec![can_at(0.1, 0.05)]);
+        r.deadline = Some(0.0);
+        let no = p_answer(&r).expect_err("no place in time");
+        assert_eq!(no.cause, Cause::Deadline, "{no:?}");
+        assert!(no.reason.contains("in time"), "{no:?}");
+        r.quick = true;
+        assert!(p_answer(&r).is_ok());
+        r.deadline = Some(-1.0);
+        assert!(placer().answer(&r).is_err());
+        // Never reached: the same answer as without one, bit for bit.
+        let mut slow = request("008 pudding box", vec![can_at(0.1, 0.05)]);
+        slow.deadline = Some(3600.0);
+        let none = request("008 pudding box", vec![can_at(0.1, 0.05)]);
+        assert_eq!(
+            format!("{:?}", p_answer(&slow)),
+            format!("{:?}", p_answer(&none))
+        );
     }
 
     fn p_answer(r: &PlaceRequest) -> PlaceAnswer {

@@ -164,7 +164,7 @@ enum Ending<'a> {
     Canceled,
 }
 
-pub use placer::pose_msg;
+pub use place_service::pose_msg;
 
 /// A pose as a transform message.
 pub fn transform_msg(p: &FramePose) -> geometry_msgs::Transform {

@@ -8,7 +8,7 @@
 //! only turns its results into messages.
 
 use arm_episode::episode::{EpisodeConfig, ObjectOutcome, Observer, Snapshot};
-use arm_episode::place::PlaceObject;
+use arm_episode::place::{PlaceObject, PlacerError};
 use arm_episode::{NextAnswer, NextObject};
 use arm_sim::execution_log::{ExecutionLog, INTERRUPTED};
 use arm_sim::executor::{self, Executor};
@@ -57,6 +57,12 @@ fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
         "max_above_rim" => check::number(value, 0.0..=0.5).map(drop),
         "placer" => check::one_of(value, &["in_process", "service"]).map(drop),
         "place_object_timeout" => check::number(value, 0.1..=3600.0).map(drop),
+        "place_object_service" => {
+            check::text(value).and_then(|t| match t.is_empty() || t.contains(char::is_whitespace) {
+                true => Err("must be a service name".into()),
+                false => Ok(()),
+            })
+        }
         _ => Err("is not a parameter of arm_sim".into()),
     }
 }
@@ -84,7 +90,9 @@ fn run() -> anyhow::Result<()> {
     };
     let next_object = cell.client_of(topics::NEXT_OBJECT, settings.mapping)?;
     let mut placing = if cell.param_str("placer") == "service" {
-        Placing::Service(cell.client_of(topics::PLACE_OBJECT, settings.mapping)?)
+        // Relative names resolve in the node's namespace; `/place_object` is one shared placer.
+        let name = &settings.place_object_service;
+        Placing::Service(cell.client::<packing_msgs::srv::PlaceObject>(name, settings.mapping)?)
     } else {
         let (cell_config, place) = (settings.config.cell.clone(), settings.config.place.clone());
         Placing::InProcess(Placer::new(catalog.clone(), cell_config, place)?)
@@ -145,6 +153,7 @@ fn defaults() -> Vec<(&'static str, ParamValue)> {
         ("urdf_dir", text("")),
         ("placer", text("in_process")),
         ("place_object_timeout", ParamValue::Double(30.0)),
+        ("place_object_service", text(topics::PLACE_OBJECT.name)),
         ("send_layout", ParamValue::Boolean(false)),
     ]
 }
@@ -156,6 +165,8 @@ struct Settings {
     auto_execute: bool,
     next_object_timeout: Duration,
     place_object_timeout: Duration,
+    /// The placer's service (relative: in the node's namespace).
+    place_object_service: String,
     mapping: ros2_client::ServiceMapping,
 }
 
@@ -184,6 +195,7 @@ impl Settings {
             place_object_timeout: Duration::from_secs_f64(
                 number("place_object_timeout", 30.0).max(0.1),
             ),
+            place_object_service: cell.param_str("place_object_service"),
             mapping: cell_runtime::service_mapping(&cell.param_str("service_mapping"))?,
         })
     }
@@ -352,6 +364,7 @@ impl Run<'_> {
                     node: self.node,
                     timeout: self.settings.place_object_timeout,
                     stopping: self.stopping,
+                    service: &self.settings.place_object_service,
                 };
                 &mut over_dds
             }
@@ -534,19 +547,29 @@ struct PlacerOverDds<'a> {
     node: &'a Node,
     timeout: Duration,
     stopping: &'a AtomicBool,
+    service: &'a str,
 }
 
 impl PlaceObject for PlacerOverDds<'_> {
-    fn place_object(&mut self, request: &PlaceRequest) -> Result<PlaceAnswer, String> {
-        let message = placer::message_of(request);
+    fn place_object(&mut self, request: &PlaceRequest) -> Result<PlaceAnswer, PlacerError> {
+        let service = self.service.to_string();
+        let message = place_service::message_of(request);
         let response = ask(
             self.client,
             self.node,
             &message,
             self.timeout,
             self.stopping,
-            "/place_object",
-        )?;
-        placer::answer_of(&response)
+            self.service,
+        )
+        .map_err(|reason| match self.stopping.load(Ordering::Relaxed) {
+            true => PlacerError::Interrupted(reason),
+            false => PlacerError::NoAnswer {
+                service: service.clone(),
+                waited: self.timeout.as_secs_f64(),
+            },
+        })?;
+        place_service::answer_of(&response)
+            .map_err(|reason| PlacerError::Refused { service, reason })
     }
 }

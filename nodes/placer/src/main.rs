@@ -1,14 +1,22 @@
-//! The placer node: serves `/place_object` (where and how to put an object in the box) with the
-//! placement library; see the crate's README for the contract. Stateless: each answer depends on
-//! its request alone.
+//! The placer node: serves `/place_object` (where and how to put an object in the box) with a
+//! pool of placement workers ([`place_service::Workers`]); see the crate's README for the
+//! contract. Stateless: each answer depends on its request alone.
 
 use cell_runtime::params::check;
 use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use futures::StreamExt;
+use packing_msgs::srv::PlaceObjectResponse;
 use packing_msgs::topics;
+use place_service::{PoolConfig, Workers};
 use placement::service::Placer;
 use placement::PlaceParams;
 use std::process::ExitCode;
+use std::time::Duration;
+
+/// Time a request has when it says none (s).
+const DEADLINE_S: f64 = 10.0;
+/// An answer that took longer than this is logged.
+const SLOW: Duration = Duration::from_secs(1);
 
 fn main() -> ExitCode {
     cell_runtime::exit_code("placer", run())
@@ -21,6 +29,8 @@ fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
         "service_mapping" => check::one_of(value, &["enhanced", "cyclone"]).map(drop),
         "max_above_rim" => check::number(value, 0.0..=0.5).map(drop),
         "drop_tests" => check::integer(value, 0..=1000).map(drop),
+        "workers" => check::integer(value, 0..=64).map(drop),
+        "deadline" => check::number(value, 0.01..=3600.0).map(drop),
         _ => Err("is not a parameter of placer".into()),
     }
 }
@@ -55,6 +65,18 @@ fn placer_of(cell: &CellNode) -> anyhow::Result<Placer> {
     Ok(Placer::new(catalog, config, params)?)
 }
 
+/// The pool's size and deadline the parameters say (`workers` 0: one per core).
+fn pool_of(cell: &CellNode) -> PoolConfig {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    PoolConfig {
+        workers: match cell.param_i64("workers").unwrap_or(0) {
+            n if n > 0 => n as usize,
+            _ => cores,
+        },
+        deadline: Duration::from_secs_f64(cell.param_f64("deadline").unwrap_or(DEADLINE_S)),
+    }
+}
+
 fn run() -> anyhow::Result<()> {
     let text = |s: &str| ParamValue::String(s.into());
     let mut cell = CellNode::start_validated(
@@ -69,40 +91,62 @@ fn run() -> anyhow::Result<()> {
                 "drop_tests",
                 ParamValue::Integer(PlaceParams::default().verify_budget as i64),
             ),
+            ("workers", ParamValue::Integer(0)),
+            ("deadline", ParamValue::Double(DEADLINE_S)),
         ],
         validate,
     )?;
+    // Built here first, so a bad catalog or URDF stops the node at start with the reason.
     let placer = placer_of(&cell)?;
     let server = cell.serve(
         topics::PLACE_OBJECT,
         cell_runtime::service_mapping(&cell.param_str("service_mapping"))?,
     )?;
     let log = &cell.logger;
+    let pool = pool_of(&cell);
     info!(
         log,
-        "ready: shapes from {}, tops up to {:.2} m above the rim, {} drop tests a placement",
-        match cell.param_str("mesh_dir") {
-            d if d.is_empty() => "the catalog's primitives".to_string(),
-            d => d,
-        },
+        "ready: shapes {}, tops up to {:.2} m above the rim, {} drop tests a placement, {} workers and one for quick requests, {} s to answer",
+        placer.shapes(),
         placer.params().max_above_rim,
-        placer.params().verify_budget
+        placer.params().verify_budget,
+        pool.workers,
+        pool.deadline.as_secs_f64()
     );
-    let answer_requests = server.receive_request_stream().for_each(|request| async {
-        match request {
-            Ok((id, request)) => {
-                let response = placer::respond(&placer, &request);
-                if !response.ok {
-                    warn!(log, "place_object {:?}: {}", request.object, response.error);
-                }
-                if let Err(e) = server.async_send_response(id, response).await {
-                    error!(log, "could not answer place_object: {e:?}");
-                }
+    let (catalog, config, params) = (
+        placer.catalog().clone(),
+        placer.config().clone(),
+        placer.params().clone(),
+    );
+    let (workers, answers) = Workers::start(pool, move || {
+        Placer::new(catalog.clone(), config.clone(), params.clone()).map_err(|e| e.to_string())
+    });
+    let (workers, server) = (&workers, &server);
+    let take_requests = server
+        .receive_request_stream()
+        .for_each(|request| async move {
+            match request {
+                Ok((id, request)) => workers.take(id, request),
+                Err(e) => warn!(log, "dropped a malformed /place_object request: {e:?}"),
             }
-            Err(e) => warn!(log, "dropped a malformed /place_object request: {e:?}"),
+        });
+    let send_answers = answers.for_each(|answer| async move {
+        let response = answer.response;
+        if !response.ok {
+            warn!(log, "place_object refused: {}", response.error);
+        } else if response.result == PlaceObjectResponse::DEADLINE || answer.took > SLOW {
+            let (took, computing) = (answer.took.as_secs_f64(), answer.computing.as_secs_f64());
+            warn!(
+                log,
+                "place_object took {took:.1} s ({computing:.1} s computing): {}", response.reason
+            );
+        }
+        if let Err(e) = server.async_send_response(answer.caller, response).await {
+            error!(log, "could not answer place_object: {e:?}");
         }
     });
-    run_until_shutdown(answer_requests)?;
+    run_until_shutdown(futures::future::join(take_requests, send_answers))?;
+    workers.stop();
     log.info("shutting down");
     Ok(())
 }

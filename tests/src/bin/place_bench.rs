@@ -52,7 +52,7 @@ fn main() {
     wait_for_service(&peer, &client, Duration::from_secs(20));
     std::thread::sleep(DISCOVERY_SETTLES);
     for (n, request) in &requests {
-        let message = placer::message_of(request);
+        let message = place_service::message_of(request);
         let mut latencies = Vec::with_capacity(calls);
         for _ in 0..calls {
             let sent = Instant::now();
@@ -87,14 +87,9 @@ fn requests(placer: &Placer) -> Vec<(usize, PlaceRequest)> {
     let mut out = Vec::new();
     for (k, name) in items.iter().enumerate() {
         let request = PlaceRequest {
-            object: item(name),
-            frame: Frame::World,
             contents: contents.clone(),
             to_come: items[k + 1..].iter().map(|n| item(n)).collect(),
-            avoid: Vec::new(),
-            max_above_rim: None,
-            drop_tests: None,
-            quick: false,
+            ..PlaceRequest::new(item(name), Frame::World)
         };
         if [0, 10, 20].contains(&k) {
             out.push((k, request.clone()));

@@ -1,8 +1,10 @@
 //! What the arm bench needs besides the cell's own libraries: the planner node's own library
 //! with one order planned ([`CellPlanner`]), and people's own placements of a BoxED scene
-//! replayed in our box, counted as an episode ([`replay`]).
+//! replayed in our box, counted as an episode ([`replay`]); orders packed through the launched
+//! cell ([`through_cell`]).
 
 pub mod replay;
+pub mod through_cell;
 
 use packing_msgs::msg::Order;
 use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};

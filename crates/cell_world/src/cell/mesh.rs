@@ -12,6 +12,43 @@ pub fn mesh_file(dir: &Path, spec: &ObjectSpec) -> Option<PathBuf> {
     boxed::dataset::mesh_file(dir, &spec.name)
 }
 
+/// What a cell packs as shapes, for two nodes to check they agree: `primitives`, or `hulls`
+/// and a fingerprint of the catalog's mesh files (FNV-1a over each one's name and bytes, in
+/// catalog order), so the same meshes agree in any folder on any host and other meshes do not.
+/// Each folder's is read once per process (every order and every request asks).
+pub fn shape_set(dir: Option<&Path>, catalog: &catalog::Catalog) -> String {
+    type Known = std::collections::HashMap<(PathBuf, Vec<String>), String>;
+    static KNOWN: std::sync::Mutex<Option<Known>> = std::sync::Mutex::new(None);
+    let Some(dir) = dir else {
+        return "primitives".to_string();
+    };
+    let key = (
+        dir.to_path_buf(),
+        catalog.objects.iter().map(|s| s.name.clone()).collect(),
+    );
+    let mut known = KNOWN.lock().unwrap_or_else(|e| e.into_inner());
+    known
+        .get_or_insert_with(Known::new)
+        .entry(key)
+        .or_insert_with(|| fingerprint(dir, catalog))
+        .clone()
+}
+
+fn fingerprint(dir: &Path, catalog: &catalog::Catalog) -> String {
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut files = 0;
+    for spec in &catalog.objects {
+        let Some(bytes) = mesh_file(dir, spec).and_then(|p| std::fs::read(p).ok()) else {
+            continue;
+        };
+        files += 1;
+        for &b in spec.name.as_bytes().iter().chain(&bytes) {
+            hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    format!("hulls of {files} meshes {hash:016x}")
+}
+
 /// True for the BoxED meshes stored Y-up (`101 Bread`); the others are z-up.
 pub fn y_up(name: &str) -> bool {
     name.starts_with("101 ")
@@ -187,6 +224,28 @@ mod tests {
         std::fs::write(dir.join("013 Apple.obj"), "v nan nan nan\nv 1 2\nf 1 2 3\n").unwrap();
         assert!(hull_from_mesh(&dir, spec).is_none());
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_same_meshes_in_any_folder_are_one_shape_set_and_other_meshes_another() {
+        let catalog = catalog::Catalog::builtin();
+        let dirs = ["a", "b", "c"]
+            .map(|n| std::env::temp_dir().join(format!("shape_set_{n}_{}", std::process::id())));
+        let cube = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n";
+        for (dir, text) in dirs
+            .iter()
+            .zip([cube, cube, "v 0 0 0\nv 2 0 0\nv 0 1 0\nv 0 0 1\n"])
+        {
+            std::fs::create_dir_all(dir).unwrap();
+            std::fs::write(dir.join("013 Apple.obj"), text).unwrap();
+        }
+        let [a, b, c] = dirs.each_ref().map(|d| shape_set(Some(d), &catalog));
+        assert_eq!(a, b);
+        assert!(a.starts_with("hulls of 1 meshes ") && a != c, "{a} {c}");
+        assert_eq!(shape_set(None, &catalog), "primitives");
+        for dir in &dirs {
+            let _ = std::fs::remove_dir_all(dir);
+        }
     }
 
     #[test]

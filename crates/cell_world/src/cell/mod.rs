@@ -21,8 +21,8 @@ mod object;
 mod urdf;
 
 pub use mesh::{
-    hull_from_mesh, mesh_file, mesh_origin_in_body, tooth_origin_in_body, y_up, TOOTH_MODEL,
-    TOOTH_MODEL_SCALE,
+    hull_from_mesh, mesh_file, mesh_origin_in_body, shape_set, tooth_origin_in_body, y_up,
+    TOOTH_MODEL, TOOTH_MODEL_SCALE,
 };
 pub use object::{yaw_and_rest, CellObject};
 pub use urdf::{Arm, ArmJoint};
@@ -121,6 +121,8 @@ pub struct Cell {
     pub steps: u64,
     /// How the shapes were made, for reports ("primitives" or "hulls from `<dir>` (...)").
     pub shapes_note: String,
+    /// What it packs as shapes, for nodes to check they agree ([`shape_set`]).
+    pub shapes: String,
 }
 
 impl Cell {
@@ -180,6 +182,7 @@ impl Cell {
             time: 0.0,
             steps: 0,
             shapes_note: "primitives".to_string(),
+            shapes: shape_set(config.mesh_dir.as_deref(), catalog),
         })
     }
 
@@ -261,6 +264,7 @@ impl Cell {
             time: self.time,
             steps: self.steps,
             shapes_note: self.shapes_note.clone(),
+            shapes: self.shapes.clone(),
         }
     }
 

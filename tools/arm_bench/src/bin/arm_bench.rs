@@ -144,6 +144,13 @@ struct Args {
     /// placement's candidates and drop tests).
     #[arg(long)]
     log: Option<log::Level>,
+    /// Pack the BoxED scenes through the launched cell instead (policy `planner` only): for each
+    /// scene `launch_scripts/cell.sh` starts the nodes in a private network namespace, with the
+    /// scene's table, the planner told the layout, and the same shapes; the order goes to
+    /// `/orders` and the figures come from `/order_status` and `/placements` (those these do not
+    /// carry, such as heights over the rim, are null in the JSON).
+    #[arg(long)]
+    cell: bool,
 }
 
 /// Prints the arm simulation's log records on stderr.
@@ -172,6 +179,10 @@ macro_rules! say {
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
+    if args.cell {
+        check_cell_args(&args)?;
+        arm_bench::through_cell::enter_private_network()?;
+    }
     if let Some(level) = args.log {
         if log::set_logger(&StderrLog).is_ok() {
             log::set_max_level(level.to_level_filter());
@@ -238,6 +249,7 @@ fn main() -> anyhow::Result<()> {
                     items,
                     layout: Layout::Auto,
                     table: None,
+                    scene_dir: None,
                     people: None,
                     scene: None,
                 })
@@ -286,16 +298,17 @@ fn main() -> anyhow::Result<()> {
             .iter()
             .map(|(name, s)| {
                 let objects = s.objects.max(1) as f64;
+                let known = |v: serde_json::Value| if s.through_cell { serde_json::Value::Null } else { v };
                 (
                     name.clone(),
                     serde_json::json!({
                         "objects": s.objects,
                         "in_box": s.in_box as f64 / objects,
-                        "below_rim": s.below_rim as f64 / objects,
+                        "below_rim": known(serde_json::json!(s.below_rim as f64 / objects)),
                         "completed": s.complete as f64 / s.orders.max(1) as f64,
                         "done": s.done as f64 / s.orders.max(1) as f64,
-                        "utility": s.utility / s.orders.max(1) as f64,
-                        "top_over_rim_median": median(&s.tops),
+                        "utility": known(serde_json::json!(s.utility / s.orders.max(1) as f64)),
+                        "top_over_rim_median": known(serde_json::json!(median(&s.tops))),
                         "fragile_over": s.fragile_over as f64 / s.fragile.max(1) as f64,
                         "wall_s": s.wall_s,
                         "not_in_box": s.causes.iter().map(|(k, n)| (k.clone(), serde_json::json!(n))).collect::<serde_json::Map<_, _>>(),
@@ -303,6 +316,7 @@ fn main() -> anyhow::Result<()> {
                         "releases_overlapping": s.overlapping,
                         "releases_overlapping_where_released": s.overlapping_at_release,
                         "worst_start_penetration_m": s.worst_start.0,
+                        "in_box_by_order": s.in_box_by_order.iter().map(|(k, v)| (k.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
                     }),
                 )
             })
@@ -334,6 +348,8 @@ struct BenchOrder {
     layout: Layout,
     /// The scene's table, to lay out another order of the same items (the planner's sequence).
     table: Option<SceneTable>,
+    /// The scene's folder, as arm_sim's `scene` parameter takes it.
+    scene_dir: Option<PathBuf>,
     people: Option<Vec<String>>,
     scene: Option<boxed::dataset::Scene>,
 }
@@ -370,6 +386,7 @@ fn scene_orders(
             }
             people.extend(left);
             Ok(BenchOrder {
+                scene_dir: Some(dir.join(&table.key)),
                 id: table.key.clone(),
                 items,
                 layout,
@@ -711,6 +728,13 @@ fn packing_outcome(
             continue;
         }
         let start = Instant::now();
+        if args.cell {
+            let mut stats = through_cell(name, orders, args, catalog)?;
+            stats.wall_s = start.elapsed().as_secs_f64();
+            say_policy(args, name, &stats, catalog);
+            figures.push((name.clone(), stats));
+            continue;
+        }
         let outs = pack_all(name, orders, args, config, catalog, model.as_ref())?;
         if let Some(dir) = &args.svg_dir {
             draw_boxes(dir, name, orders, &outs, catalog, args.max_above_rim)?;
@@ -764,6 +788,10 @@ struct Stats {
     /// Releases starting [`OVERLAP`] or deeper in something where the person released it.
     overlapping_at_release: usize,
     worst_start: (f64, String),
+    /// Each order's objects in the box, sorted by name.
+    in_box_by_order: Vec<(String, Vec<String>)>,
+    /// Packed through the launched cell: the figures its messages do not carry are not known.
+    through_cell: bool,
 }
 
 /// Adds one to `key`'s count.
@@ -807,6 +835,14 @@ impl Stats {
             count(&mut self.causes, cause.clone());
             count(&mut self.by_object, (o.name.clone(), cause));
         }
+        let mut names: Vec<String> = out
+            .objects
+            .iter()
+            .filter(|o| o.in_box)
+            .map(|o| o.name.clone())
+            .collect();
+        names.sort();
+        self.in_box_by_order.push((out.order_id.clone(), names));
         let (in_box, below) = out.in_box_count();
         self.in_box += in_box;
         self.below_rim += below;
@@ -957,4 +993,140 @@ fn draw_orders(catalog: &Catalog, n: usize, seed: u64) -> Vec<Vec<String>> {
         }
     }
     orders
+}
+
+/// The bench flags the cell's nodes take from their parameter files only: with `--cell` each must
+/// keep its default, so bench and cell pack the same way.
+fn check_cell_args(args: &Args) -> anyhow::Result<()> {
+    let defaults = placement::PlaceParams::default();
+    let changed = [
+        ("--rate", args.rate != 240.0),
+        ("--max-above-rim", args.max_above_rim != 0.10),
+        ("--weights", !args.weights.is_empty()),
+        ("--urdf-dir", args.urdf_dir.is_some()),
+        ("--no-verify", args.no_verify),
+        ("--yield-to-displaced", args.yield_to_displaced),
+        ("--careless", args.careless),
+        ("--no-repick", args.no_repick),
+        ("--settle", args.settle != defaults.settle),
+        ("--drops", args.drops != defaults.verify_budget),
+        ("--no-lookahead", args.no_lookahead),
+        ("--svg-dir", args.svg_dir.is_some()),
+    ];
+    let changed: Vec<&str> = changed
+        .iter()
+        .filter(|(_, c)| *c)
+        .map(|(f, _)| *f)
+        .collect();
+    if !changed.is_empty() {
+        anyhow::bail!(
+            "--cell packs with the nodes' own parameters: leave out {}",
+            changed.join(", ")
+        );
+    }
+    if args.policy.iter().any(|p| p != "planner") {
+        anyhow::bail!("--cell packs with the cell's planner: give --policy planner");
+    }
+    Ok(())
+}
+
+/// Packs each BoxED scene of `orders` through the launched cell, one cell at a time: arm_sim
+/// given the scene's table, its seed as the bench's, the shapes as the bench's.
+fn through_cell(
+    name: &str,
+    orders: &[BenchOrder],
+    args: &Args,
+    catalog: &Catalog,
+) -> anyhow::Result<Stats> {
+    use arm_bench::through_cell::{pack, LaunchedCell};
+    let mut stats = Stats {
+        through_cell: true,
+        ..Stats::default()
+    };
+    for (k, order) in orders.iter().enumerate() {
+        let Some(scene) = &order.scene_dir else {
+            say!(
+                args,
+                "{name:<10} {}: not a BoxED scene, packed by the bench only",
+                order.id
+            );
+            continue;
+        };
+        let seed = args.seed.wrapping_add(k as u64);
+        let mut launch: Vec<String> = [
+            format!("scene:={}", scene.display()),
+            format!("seed:={seed}"),
+            format!("send_layout:={}", args.layout),
+        ]
+        .into_iter()
+        .flat_map(|p| ["--param".to_string(), "arm_sim".to_string(), p])
+        .collect();
+        if let (Some(dir), false) = (mesh_dir(args), args.primitives) {
+            launch.extend(["--meshes".to_string(), dir.display().to_string()]);
+        }
+        let cell = LaunchedCell::start(&launch)?;
+        let out = pack(&cell, &order.id, &order.items)?;
+        drop(cell);
+        if args.verbose {
+            say!(
+                args,
+                "{name:<10} {}: {} of {} in the box: {}",
+                order.id,
+                out.in_box().len(),
+                order.items.len(),
+                out.end.reason
+            );
+        }
+        stats.add_cell(&out, &order.items, catalog);
+    }
+    Ok(stats)
+}
+
+impl Stats {
+    /// An order packed through the cell, as its messages tell it.
+    fn add_cell(
+        &mut self,
+        out: &arm_bench::through_cell::CellOutcome,
+        items: &[String],
+        catalog: &Catalog,
+    ) {
+        let in_box = out.in_box();
+        self.orders += 1;
+        self.objects += items.len();
+        self.in_box += in_box.len();
+        self.complete += (in_box.len() == items.len()) as usize;
+        match out.end.state {
+            packing_msgs::msg::OrderStatus::DONE => self.done += 1,
+            _ => self.reasons.push(out.end.reason.clone()),
+        }
+        for p in out.placements.iter().filter(|p| !p.in_box) {
+            let cause = if p.note.is_empty() {
+                "unknown"
+            } else {
+                p.note.as_str()
+            };
+            count(&mut self.causes, cause.to_string());
+            count(&mut self.by_object, (p.object.clone(), cause.to_string()));
+        }
+        self.volume_in_box += in_box
+            .iter()
+            .filter_map(|n| catalog.get(n))
+            .map(|s| s.volume())
+            .sum::<f64>();
+        self.fragile += items
+            .iter()
+            .filter(|n| catalog.get(n).is_some_and(|s| s.is_fragile()))
+            .count();
+        let over = out.overloads();
+        for (object, peak, limit) in &over {
+            self.overloaded.push(format!(
+                "{} {object} {peak:.1}/{limit:.1} N",
+                out.end.order_id
+            ));
+        }
+        self.fragile_over += over.len();
+        self.orders_over += (!over.is_empty()) as usize;
+        self.in_box_by_order
+            .push((out.end.order_id.clone(), in_box));
+    }
 }

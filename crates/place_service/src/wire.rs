@@ -1,6 +1,7 @@
-//! The placer node's step, free of DDS: `/place_object` messages to and from the placement
-//! library's request and answer ([`placement::service`]). Every conversion copies the `f64`s as
-//! they are, so a request sent over DDS is answered exactly as the same request in-process.
+//! `/place_object` messages to and from the placement library's request and answer
+//! ([`placement::service`]), for the placer and for its clients. Every conversion copies the
+//! `f64`s as they are, so a request sent over DDS is answered exactly as the same request
+//! in-process.
 
 use cell_world::convert::FramePose;
 use packing_msgs::geometry_msgs;
@@ -8,12 +9,27 @@ use packing_msgs::srv::{PlaceObjectRequest, PlaceObjectResponse};
 use placement::service::{
     DropSeen, Frame, Grasp, Item, NoRoom, Place, PlaceAnswer, PlaceRequest, Placer, RequestError,
 };
-use placement::Cause;
+use placement::{Cause, Deadline};
 
-/// Answers one `/place_object` request with `placer`: the placement, no place (with the check
-/// that stopped it), or `ok = false` with why the request is refused.
+/// Answers one `/place_object` request with `placer` (by the request's deadline, if it says
+/// one): the placement, no place (with the check that stopped it), or `ok = false` with why the
+/// request is refused.
 pub fn respond(placer: &Placer, request: &PlaceObjectRequest) -> PlaceObjectResponse {
-    match request_of(request).and_then(|r| placer.answer(&r)) {
+    refused_or(request_of(request).and_then(|r| placer.answer(&r)))
+}
+
+/// [`respond`] by `deadline` (the request's own is not looked at: the caller made `deadline`
+/// of it).
+pub fn respond_by(
+    placer: &Placer,
+    request: &PlaceObjectRequest,
+    deadline: Deadline,
+) -> PlaceObjectResponse {
+    refused_or(request_of(request).and_then(|r| placer.answer_by(&r, deadline)))
+}
+
+fn refused_or(answer: Result<PlaceAnswer, RequestError>) -> PlaceObjectResponse {
+    match answer {
         Ok(answer) => response_of(&answer),
         Err(e) => PlaceObjectResponse {
             ok: false,
@@ -85,7 +101,18 @@ pub fn request_of(msg: &PlaceObjectRequest) -> Result<PlaceRequest, RequestError
             .then_some(msg.max_above_rim),
         drop_tests: usize::try_from(msg.drop_tests).ok(),
         quick: msg.quick,
+        shapes: Some(msg.shapes.clone()).filter(|s| !s.is_empty()),
+        deadline: deadline_of(msg.deadline)?,
     })
+}
+
+/// A message's deadline: none when it is 0 or negative (the placer's), else seconds up to an
+/// hour.
+fn deadline_of(seconds: f64) -> Result<Option<f64>, RequestError> {
+    if seconds <= 0.0 {
+        return Ok(None);
+    }
+    placement::service::deadline_of(seconds).map(|_| Some(seconds))
 }
 
 /// The message of a library request (what a client sends).
@@ -110,6 +137,8 @@ pub fn message_of(request: &PlaceRequest) -> PlaceObjectRequest {
             .drop_tests
             .map_or(-1, |n| i32::try_from(n).unwrap_or(i32::MAX)),
         quick: request.quick,
+        shapes: request.shapes.clone().unwrap_or_default(),
+        deadline: request.deadline.unwrap_or(0.0),
     }
 }
 
@@ -123,6 +152,7 @@ pub fn result_code(cause: Cause) -> u8 {
         Cause::Reach => PlaceObjectResponse::OUT_OF_REACH,
         Cause::Overlap => PlaceObjectResponse::OVERLAP,
         Cause::Drop => PlaceObjectResponse::DROP_FAILED,
+        Cause::Deadline => PlaceObjectResponse::DEADLINE,
     }
 }
 
@@ -135,6 +165,7 @@ fn cause_of(code: u8) -> Option<Cause> {
         Cause::Reach,
         Cause::Overlap,
         Cause::Drop,
+        Cause::Deadline,
     ]
     .into_iter()
     .find(|&c| result_code(c) == code)
@@ -248,6 +279,8 @@ mod tests {
             max_above_rim: Some(0.05),
             drop_tests: Some(3),
             quick: false,
+            shapes: Some("primitives".into()),
+            deadline: Some(60.0),
         }
     }
 
@@ -292,6 +325,12 @@ mod tests {
         let mut m = message_of(&request());
         m.object = "anvil".into();
         assert!(respond(&placer, &m).error.contains("not in the catalog"));
+        let mut m = message_of(&request());
+        m.deadline = f64::NAN;
+        assert!(respond(&placer, &m).error.contains("deadline"));
+        let mut m = message_of(&request());
+        m.shapes = "hulls of 3 meshes 00ff".into();
+        assert!(respond(&placer, &m).error.contains("shapes differ"));
         assert_eq!(
             answer_of(&respond(&placer, &m)).map(|_| ()),
             Err(respond(&placer, &m).error)
@@ -300,7 +339,13 @@ mod tests {
 
     #[test]
     fn no_place_crosses_the_wire_with_its_cause() {
-        for cause in [Cause::NoPose, Cause::TooHigh, Cause::Reach, Cause::Drop] {
+        for cause in [
+            Cause::NoPose,
+            Cause::TooHigh,
+            Cause::Reach,
+            Cause::Drop,
+            Cause::Deadline,
+        ] {
             let answer: PlaceAnswer = Err(NoRoom {
                 cause,
                 reason: "why".into(),
