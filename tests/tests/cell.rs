@@ -233,22 +233,24 @@ fn pack_scene_p11_s1(dataset: &std::path::Path) -> (OrderStatus, Vec<PlacementRe
     (end, placements)
 }
 
-/// The same scene packed by the bench's code path in this process: the planner node's library,
-/// the placer library in-process, the episode with arm_sim's defaults.
+/// An order packed by the bench's code path in this process: the planner node's library, the
+/// placer library in-process, the episode with arm_sim's defaults and the mesh hulls. Laid out
+/// as the BoxED scene `table` (the planner told the layout), or as arm_sim lays out any order.
 fn bench_placements(
-    dataset: &std::path::Path,
+    table: Option<&cell_world::scene::SceneTable>,
     key: &str,
     items: &[String],
 ) -> Vec<PlacementResult> {
     let catalog = catalog::Catalog::builtin();
-    let table = cell_world::scene::SceneTable::load(&dataset.join(key), &catalog).unwrap();
     let model = sequence::Model::builtin();
     let planner = arm_bench::CellPlanner::new(&model, "choice_medoid", true, key, items).unwrap();
     let sequence = planner.sequence().to_vec();
     let mut config = arm_episode::EpisodeConfig::default();
-    config.cell.layout = table.layout_for(&sequence, &catalog).unwrap();
+    if let Some(table) = table {
+        config.cell.layout = table.layout_for(&sequence, &catalog).unwrap();
+        config.send_layout = true;
+    }
     config.cell.mesh_dir = boxed::dataset::default_meshes_dir();
-    config.send_layout = true;
     let out = arm_episode::run_order(
         &config,
         &catalog,
@@ -257,7 +259,76 @@ fn bench_placements(
         &mut planner.asked(key),
         &mut arm_episode::episode::NoObserver,
     );
-    arm_sim::executor::placement_results(&out, config.place.max_above_rim)
+    order_execution::executor::placement_results(&out, config.place.max_above_rim)
+}
+
+/// The same in both, to the bit: index, object, in the box, final pose.
+fn assert_same_placements(key: &str, cell: &[PlacementResult], bench: &[PlacementResult]) {
+    assert_eq!(cell.len(), bench.len(), "{key}");
+    for (c, b) in cell.iter().zip(bench) {
+        let what = |p: &PlacementResult| {
+            let (a, q) = (&p.pose.position, &p.pose.orientation);
+            (
+                p.index,
+                p.object.clone(),
+                p.in_box,
+                [a.x, a.y, a.z, q.x, q.y, q.z, q.w].map(f64::to_bits),
+            )
+        };
+        assert_eq!(what(c), what(b), "{key}: the cell {c:?}\nthe bench {b:?}");
+    }
+}
+
+/// 21 items with four half egg cartons and two strawberries still to come from the first pick:
+/// the placer's answers take more than the 1 s after which arm_sim sends a request again, and
+/// once each resend was abandoned with its answer, so the first call was never answered.
+const EGG_CARTONS: [&str; 21] = [
+    "half egg carton",
+    "half egg carton",
+    "half egg carton",
+    "half egg carton",
+    "apple",
+    "apple",
+    "apple",
+    "apple",
+    "pear",
+    "pear",
+    "strawberry",
+    "strawberry",
+    "cracker box",
+    "sugar box",
+    "tomato soup can",
+    "mustard bottle",
+    "bleach cleanser",
+    "masterchef can",
+    "potted meat can",
+    "pudding box",
+    "tuna fish can",
+];
+
+#[test]
+fn an_order_with_four_egg_cartons_that_once_hung_is_packed_by_the_cell_as_by_the_bench() {
+    let Some(dataset) = boxed::dataset::shared_for_tests() else {
+        return;
+    };
+    if !isolated(
+        "an_order_with_four_egg_cartons_that_once_hung_is_packed_by_the_cell_as_by_the_bench",
+    ) {
+        return;
+    }
+    let meshes =
+        boxed::dataset::default_meshes_dir().unwrap_or_else(|| dataset.with_file_name("meshes"));
+    let cell = Cell::launch_with(&["--meshes", &meshes.display().to_string()]);
+    let key = "eggs";
+    let (end, placed) = cell.pack(key, &EGG_CARTONS);
+    assert_honest(key, &end, &placed);
+    assert!(!end.reason.contains("no answer"), "{end:?}");
+    let catalog = catalog::Catalog::builtin();
+    let items: Vec<String> = EGG_CARTONS
+        .iter()
+        .map(|n| catalog.lookup(n).unwrap().name.clone())
+        .collect();
+    assert_same_placements(key, &placed, &bench_placements(None, key, &items));
 }
 
 #[test]
@@ -271,20 +342,10 @@ fn three_boxed_scenes_are_packed_by_the_cell_exactly_as_the_bench_packs_them() {
     for key in ["p3_s1", "p11_s1", "p2_s1"] {
         let (end, cell, items) = pack_scene(&dataset, key);
         assert_honest(key, &end, &cell);
-        let bench = bench_placements(&dataset, key, &items);
-        assert_eq!(cell.len(), bench.len(), "{key}");
-        for (c, b) in cell.iter().zip(&bench) {
-            let what = |p: &PlacementResult| {
-                let (a, q) = (&p.pose.position, &p.pose.orientation);
-                (
-                    p.index,
-                    p.object.clone(),
-                    p.in_box,
-                    [a.x, a.y, a.z, q.x, q.y, q.z, q.w].map(f64::to_bits),
-                )
-            };
-            assert_eq!(what(c), what(b), "{key}: the cell {c:?}\nthe bench {b:?}");
-        }
+        let catalog = catalog::Catalog::builtin();
+        let table = cell_world::scene::SceneTable::load(&dataset.join(key), &catalog).unwrap();
+        let bench = bench_placements(Some(&table), key, &items);
+        assert_same_placements(key, &cell, &bench);
     }
 }
 

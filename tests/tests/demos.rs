@@ -10,7 +10,7 @@ use cell_tests::*;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
-use vr_sim::schedule::{self, Item};
+use vr_streams::schedule::{self, Item};
 
 const WAIT: Duration = Duration::from_secs(60);
 

@@ -19,6 +19,8 @@ use std::time::Duration;
 const WAIT: Duration = Duration::from_secs(30);
 /// A placement with ten drop tests takes tens of milliseconds; a slow machine gets more.
 const ANSWER: Duration = Duration::from_secs(60);
+/// Robust objects in the box under the slow request's fragile ones.
+const UNDER: [&str; 3] = ["cracker box", "sugar box", "mustard bottle"];
 const ITEMS: [&str; 6] = [
     "cracker box",
     "tomato soup can",
@@ -273,21 +275,32 @@ fn a_cyclone_dds_python_peer_packs_an_order_with_next_object_and_place_object() 
     }
 }
 
-/// A request that takes the placer long: an apple into the empty box with 99 objects still to
-/// come (the lookahead tries where each would go), and a deadline of its own far off.
-fn slow_request() -> PlaceObjectRequest {
-    let mix = [
-        "cracker box",
-        "bleach cleanser",
-        "mug",
-        "banana",
-        "strawberry",
-        "pear",
-    ];
-    let to_come: Vec<String> = (0..99).map(|k| mix[k % mix.len()].to_string()).collect();
+/// The box packed by the placer itself with `items`, one after the other: each object's name
+/// and predicted settled pose.
+fn packed_by(client: &Peer, items: &[&str]) -> Vec<(String, Pose)> {
+    let mut packed: Vec<(String, Pose)> = Vec::new();
+    for (k, item) in items.iter().enumerate() {
+        let to_come: Vec<String> = items[k + 1..].iter().map(|s| s.to_string()).collect();
+        let placed = client.place(&request(item, &packed, &to_come));
+        if placed.ok && placed.result == PlaceObjectResponse::PLACED {
+            packed.push((item.to_string(), placed.settled_pose));
+        }
+    }
+    packed
+}
+
+/// A request that takes the placer long: a full box (`packed`), and up to 100 objects in all
+/// (for each candidate place the lookahead looks where each still to come would go), with a deadline of its
+/// own far off.
+fn slow_request(object: &str, packed: &[(String, Pose)]) -> PlaceObjectRequest {
+    // Fragile ones: the lookahead finds each its best place on top, in turn.
+    let mix = ["half egg carton", "bread", "strawberry", "banana"];
+    let count = 99 - packed.len();
+    let to_come: Vec<String> = (0..count).map(|k| mix[k % mix.len()].to_string()).collect();
     PlaceObjectRequest {
         deadline: 600.0,
-        ..request("apple", &[], &to_come)
+        drop_tests: 1000,
+        ..request(object, packed, &to_come)
     }
 }
 
@@ -330,7 +343,12 @@ fn a_quick_request_is_answered_while_a_full_one_computes_and_sigterm_stops_it_mi
     }
     let mut placer = NodeProcess::ready("placer", &["workers:=1"]);
     let client = Peer::new();
-    let full = send(&client, &slow_request());
+    let packed = packed_by(&client, &UNDER);
+    // Seconds each; the second waits for the one worker.
+    let full = [
+        send(&client, &slow_request("apple", &packed)),
+        send(&client, &slow_request("orange", &packed)),
+    ];
     let quick = PlaceObjectRequest {
         quick: true,
         ..request("pudding box", &[], &["apple".into()])
@@ -348,7 +366,7 @@ fn a_quick_request_is_answered_while_a_full_one_computes_and_sigterm_stops_it_mi
         answer.ok && answer.result == PlaceObjectResponse::PLACED,
         "{answer:?}"
     );
-    // SIGTERM while the full request is still being computed: the node ends cleanly, at once.
+    // SIGTERM while the full requests are still being computed: the node ends cleanly, at once.
     assert!(
         client.place.receive_response().unwrap().is_none(),
         "{full:?} answered"
@@ -360,4 +378,30 @@ fn a_quick_request_is_answered_while_a_full_one_computes_and_sigterm_stops_it_mi
         asked.elapsed()
     );
     assert_eq!(code, Some(0), "{}", placer.log_lines().join("\n"));
+}
+
+#[test]
+fn an_answer_slower_than_the_resend_interval_is_still_heard() {
+    if !isolated("an_answer_slower_than_the_resend_interval_is_still_heard") {
+        return;
+    }
+    let _placer = NodeProcess::ready("placer", &["workers:=1"]);
+    let client = Peer::new();
+    let packed = packed_by(&client, &UNDER);
+    // Seconds to answer, resent every 0.2 s at first as arm_sim resends after its 1 s: every
+    // answer but to the last send was once thrown away, and each send queued one more search.
+    let retry_every = Duration::from_millis(200);
+    let request = slow_request("apple", &packed);
+    let asked = std::time::Instant::now();
+    let answer = cell_runtime::call::call_until_answered(
+        &client.place,
+        &client.peer.node,
+        &request,
+        ANSWER,
+        retry_every,
+    )
+    .expect("answered");
+    let took = asked.elapsed();
+    assert!(answer.ok, "{answer:?}");
+    eprintln!("answered in {took:?}, resent every {retry_every:?} and then less often");
 }

@@ -1,6 +1,6 @@
 //! Asking the planner what to pack next: the [`NextObject`] trait the executor calls before each
 //! pick. The node asks `/next_object` over DDS and the bench the planner node's own library, both
-//! through `arm_sim::planner_call`; tests use plain callbacks and [`crate::policy`].
+//! through `order_execution::planner_call`; tests use plain callbacks and [`crate::policy`].
 
 /// The planner's answer.
 #[derive(Debug, Clone, PartialEq, Default)]

@@ -4,7 +4,7 @@
 //! between the two over its footprint.
 
 use crate::orient;
-use crate::search::CELL;
+use crate::params::CELL;
 use cell_world::cell::Cell;
 use rapier3d::math::{Pose, Real, Rotation, Vector};
 use rapier3d::parry::bounding_volume::Aabb;

@@ -2,7 +2,7 @@
 //! releases that had each of its body axes pointing up (+x, -x, +y, -y, +z, -z of our body
 //! frame, the catalog's upright bounding box). People stood the bleach and the mustard upright
 //! (95-97%), the cracker box mostly, the pudding box on its edge; a placement that packs an
-//! object the way people did costs less ([`crate::search::Weights::pose`]).
+//! object the way people did costs less ([`crate::params::Weights::pose`]).
 //!
 //! Derived from the dataset's release rotations mapped into our body frame
 //! (`arm_bench`'s `replay::body_rotation`) by the `people_faces` binary, kept in

@@ -1,7 +1,7 @@
 //! Where to put the next object in the box: a height-map search over the object's orientations,
 //! scored like the strongest published placers, then checked in rapier itself.
 //!
-//! 1. The box floor is rasterised in 5 mm cells ([`CELL`]); each cell's height is a ray cast
+//! 1. The box floor is rasterised in 5 mm cells ([`crate::CELL`]); each cell's height is a ray cast
 //!    straight down against the objects already in the box (their real, settled poses), and
 //!    remembers which object it hit ([`HeightMap`]).
 //! 2. Orientations: the object's stable resting poses times yaws that a top-down grasp can hold
@@ -11,14 +11,14 @@
 //! 3. Candidate positions, as Wang & Hauser (ICRA 2019) and Zhao et al. (TOG 2023) take them: the
 //!    footprint against a wall or against a step of the height map (where an equal-height region
 //!    ends), on either side of it, and a finger's width away from it; every combination of such x
-//!    and y positions inside the walls (3 mm gap, [`WALL_GAP`]).
+//!    and y positions inside the walls (3 mm gap, [`crate::WALL_GAP`]).
 //! 4. Kept when the top stands at most `max_above_rim` over the rim and the fingers fit: the
 //!    strips where they pass down beside the object (12 mm thick, 20 mm wide, to 3 cm below its
 //!    top) are clear of neighbours and walls. Stable by the map (on the floor, or its centre of
-//!    mass over what it touches with at least [`MIN_SUPPORT`] of its flat underside supported)
+//!    mass over what it touches with at least [`crate::MIN_SUPPORT`] of its flat underside supported)
 //!    comes first; a place the map calls unstable is still tried after every stable one, since
 //!    the drop test has the last word (bread lying over fruit often stays put).
-//! 5. Score ([`Weights`]), lower first: deepest bottom first with least gap left under it
+//! 5. Score ([`crate::Weights`]), lower first: deepest bottom first with least gap left under it
 //!    (height-map minimisation), a low top (below the rim if it can be), the far end of the box
 //!    (as far as the arm reaches in that pose; a pose it does not carry to the far wall, a tall
 //!    item standing, from the arm's wall out) and its left side first (people start in a corner
@@ -35,12 +35,12 @@
 //!    A place an object fell out of before is not chosen for it again ([`Placer::fell_from`]).
 //! 6. Loads: the object's weight is shared among the objects under it and passed down through what
 //!    supports them ([`LoadBook`]); a candidate is safe if every fragile object stays below
-//!    [`SAFETY`] of its load limit; unsafe ones come after every safe one.
+//!    [`crate::SAFETY`] of its load limit; unsafe ones come after every safe one.
 //!    The arm must reach the place: carried out from the base along the place's bearing with its
 //!    bottom 2 cm over the rim, over what stands between the arm's wall and the place
 //!    ([`HeightMap::approach`]) and over what stands within 1 cm of it, the TCP has to be within
 //!    reach ([`cell_world::reach::reaches`]), so tall objects go nearer the arm.
-//! 7. Lookahead ([`LOOKAHEAD`] best distinct candidates, and the best safe, stable one of each
+//! 7. Lookahead ([`crate::lookahead`], [`crate::LOOKAHEAD`] best distinct candidates, and the best safe, stable one of each
 //!    other face up): one that takes the last place of an object still on the table goes after
 //!    those that do not. Each robust object that has a place now must still have one with the
 //!    candidate's footprint raised to its top; the fragile ones, which go on top last, must fit
@@ -61,178 +61,20 @@
 //!    box, did no harm and ended on nothing fragile that its whole weight would load past
 //!    [`verify::END_SHARE`] of its limit).
 
+use crate::candidates::{candidate_pose, candidates, weight_of, Candidate, ProfileCache};
+pub use crate::candidates::{
+    people_along, profiles_of, Cause, NoPlace, Search, CARRY_CLEARANCE, PEOPLE_ALONG,
+};
 use crate::deadline::Deadline;
-use crate::height_map::{HeightMap, Profile, Sample};
+use crate::height_map::{HeightMap, Profile};
 use crate::load_book::LoadBook;
+use crate::lookahead::Lookahead;
+use crate::orient::Orientation;
+use crate::params::{PlaceParams, CLEARANCE};
 use crate::verify::{self, Verdict};
-
-use crate::orient::{self, Orientation};
 use cell_world::cell::Cell;
-use cell_world::reach::{self, GRASP_DEPTH};
 use rapier3d::math::{Pose, Real, Vector};
 use std::rc::Rc;
-
-/// Height-map cell size and candidate grid (m).
-pub const CELL: f64 = 0.005;
-/// Share of a load limit the placement allows itself.
-pub const SAFETY: f64 = 0.6;
-/// Gap left between an object's footprint and the walls (m).
-pub const WALL_GAP: f64 = 0.003;
-/// Least share of the flat underside that must rest on something (off the floor).
-pub const MIN_SUPPORT: f64 = 0.3;
-/// How far above its resting height an object is released (m).
-pub const CLEARANCE: f64 = 0.004;
-/// A finger: thickness across the jaws and width along them (m, `urdf/arm.urdf`).
-pub const FINGER_THICKNESS: f64 = 0.012;
-pub const FINGER_WIDTH: f64 = 0.02;
-
-/// How many of the best distinct candidates the lookahead compares.
-pub const LOOKAHEAD: usize = 8;
-
-/// Cost weights. Lengths in metres, shares 0..1.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Weights {
-    /// Mean gap left under the object.
-    pub gap: f64,
-    /// Height of its lowest point (deepest first).
-    pub base: f64,
-    /// Height of its top.
-    pub top: f64,
-    /// How far its top stands above the rim.
-    pub above: f64,
-    /// Distance of its far side from the far wall (the box's long side runs away from the arm),
-    /// over the box length.
-    pub far: f64,
-    /// Distance of its left side from the left wall, over the box width.
-    pub side: f64,
-    /// Unsupported share of its flat underside.
-    pub support: f64,
-    /// A pose that needs a regrasp.
-    pub turn: f64,
-    /// Share of the footprint's bounding rectangle the object does not cover (a box turned 45
-    /// degrees wastes the corners around it).
-    pub waste: f64,
-    /// Share of the box floor the footprint covers (a tall item standing leaves room beside it).
-    pub area: f64,
-    /// Mean step (m) between its top and the surface just around its footprint (walls do not
-    /// count): a level top surface leaves room for wide flat things later. (Counting a wall as
-    /// standing to the rim kept tall items standing more often but packed less: 80.2% against
-    /// 83.1% of the objects of 20 BoxED scenes in the box.)
-    pub bump: f64,
-    /// Share of people's releases of the product that had another face up than this resting
-    /// pose ([`crate::people_faces`]; only for objects with more than one resting pose). 0.02
-    /// on 50 BoxED scenes: 96.5% in the box, 86% completed, 1 of 317 fragile objects overloaded;
-    /// 0: 96.9%, 86%, 3; 0.03: 95.4%, 84%, 3.
-    pub pose: f64,
-    /// For a round thing (fruit, a ball, a can lying down), how far (m) its centre rests above
-    /// the rim: the walls no longer hold it when it rolls.
-    pub roll: f64,
-    /// Distance along the long side (over the half length) of its centre from where people put
-    /// an object at this point of the order ([`people_along`]).
-    pub people: f64,
-}
-
-impl Default for Weights {
-    fn default() -> Self {
-        Weights {
-            gap: 1.0,
-            base: 0.3,
-            top: 0.02,
-            above: 0.02,
-            far: 0.02,
-            side: 0.005,
-            support: 0.03,
-            turn: 0.003,
-            waste: 0.01,
-            area: 0.03,
-            bump: 0.15,
-            people: 0.0,
-            pose: 0.02,
-            roll: 1.0,
-        }
-    }
-}
-
-impl Weights {
-    /// Sets weights from `name=value` pairs separated by commas (`top=0.05,far=0.01`), for the
-    /// bench's comparisons.
-    pub fn set(&mut self, text: &str) -> Result<(), String> {
-        for pair in text.split(',').filter(|p| !p.trim().is_empty()) {
-            let (k, v) = pair
-                .split_once('=')
-                .ok_or_else(|| format!("weight `{pair}` is not name=value"))?;
-            let v: f64 = v
-                .trim()
-                .parse()
-                .map_err(|_| format!("weight `{pair}`: not a number"))?;
-            let slot = match k.trim() {
-                "gap" => &mut self.gap,
-                "base" => &mut self.base,
-                "top" => &mut self.top,
-                "above" => &mut self.above,
-                "far" => &mut self.far,
-                "side" => &mut self.side,
-                "support" => &mut self.support,
-                "turn" => &mut self.turn,
-                "waste" => &mut self.waste,
-                "area" => &mut self.area,
-                "bump" => &mut self.bump,
-                "people" => &mut self.people,
-                "pose" => &mut self.pose,
-                "roll" => &mut self.roll,
-                other => return Err(format!("unknown weight `{other}`")),
-            };
-            *slot = v;
-        }
-        Ok(())
-    }
-}
-
-/// What shapes the placement.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlaceParams {
-    /// How far (m) a top may stand above the rim (placement and "in the box").
-    pub max_above_rim: f64,
-    pub weights: Weights,
-    /// Drop candidates in a copy of the world before taking them.
-    pub verify: bool,
-    /// Most drops per placement: 20 placed 96.2% of the objects of the 50 development scenes in
-    /// the box and overloaded 0.9% of their fragile ones, 10 placed 95.7% and overloaded 1.3%
-    /// (more places that come to rest, fewer fallbacks), in about the same time.
-    pub verify_budget: usize,
-    /// Simulated settling time (s) of a drop.
-    pub settle: f64,
-    /// A drop is accepted if the object moved less than this (m) and tilted less than `max_tilt`.
-    pub max_move: f64,
-    pub max_tilt: f64,
-    /// Put first the best candidates that take no remaining object's last place
-    /// (`Placer::by_last_places`).
-    pub lookahead: bool,
-    /// Which way up people packed each product (the `pose` weight).
-    pub faces: std::sync::Arc<crate::people_faces::PeopleFaces>,
-    /// Report the object whose last place even the best candidate takes
-    /// ([`Placement::displaces`]), so that the order loop lets it go first. Off: on 20 BoxED
-    /// scenes it completed more orders (heuristic 15% -> 20-50%) but left more objects out of
-    /// the box (85.6% -> 78.5-84.2%) and overloaded more fragile ones (0 -> 1.5-5.9%).
-    pub yield_to_displaced: bool,
-}
-
-impl Default for PlaceParams {
-    fn default() -> Self {
-        PlaceParams {
-            max_above_rim: 0.10,
-            weights: Weights::default(),
-            verify: true,
-            verify_budget: 20,
-            settle: 0.3,
-            max_move: 0.02,
-            max_tilt: 15f64.to_radians(),
-            lookahead: true,
-            faces: std::sync::Arc::new(crate::people_faces::PeopleFaces::builtin()),
-            yield_to_displaced: false,
-        }
-    }
-}
 
 /// A chosen place.
 #[derive(Debug, Clone)]
@@ -260,9 +102,6 @@ pub struct Placement {
     pub displaces: Vec<usize>,
 }
 
-/// Clearance (m) of a carried object's bottom over the rim and what it passes.
-pub const CARRY_CLEARANCE: f64 = 0.02;
-
 /// The TCP above the place while object `obj` is carried in: `tcp` (the TCP at its release,
 /// the object at body pose `pose`) raised until the object's bottom is at `carry_bottom` (box
 /// frame).
@@ -275,130 +114,25 @@ pub fn carried_above(cell: &Cell, obj: usize, pose: &Pose, tcp: &Pose, carry_bot
         tcp.rotation,
     )
 }
-/// Cells (1 cm) around a place that a carried object's bottom clears as well, for its sway.
-/// It comes in along the place's bearing, so neighbours beside the way are not passed over.
-const CARRY_AROUND: i64 = 2;
-
-struct Candidate {
-    cost: f64,
-    /// Index into the object's profiles.
-    orientation: usize,
-    x: f64,
-    y: f64,
-    base: f64,
-    top: f64,
-    supports: Vec<(usize, f64)>,
-    excess: f64,
-    overloads: Vec<usize>,
-    /// Needs a drop test: it does not stand flat on the floor.
-    check: bool,
-    /// Stable by the map (on the floor, or enough support under its centre of mass).
-    stable: bool,
-    carry_bottom: f64,
-}
-
-/// The check that stopped an object's most promising places when none was left: the map checks
-/// in the order they are made (a position that passes one goes on to the next), then parry3d and
-/// the drop test. The bench counts these per object left out.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Cause {
-    /// No graspable pose, or no footprint fits the inner walls at all.
-    NoPose,
-    /// Every position puts its top more than `max_above_rim` over the rim.
-    TooHigh,
-    /// Low enough somewhere, but never stable there.
-    Unstable,
-    /// Low and stable somewhere, but the fingers had no room beside it.
-    Fingers,
-    /// Passed the map checks somewhere, but out of the arm's reach there.
-    Reach,
-    /// Passed the map checks, but parry3d found it touching a neighbour or a wall.
-    Overlap,
-    /// Passed every check, but it moved, tipped or overloaded something when dropped.
-    Drop,
-    /// The deadline passed before any place passed its drop test.
-    Deadline,
-}
-
-impl Cause {
-    pub fn label(self) -> &'static str {
-        match self {
-            Cause::NoPose => "no pose fits",
-            Cause::TooHigh => "too high everywhere",
-            Cause::Unstable => "unstable",
-            Cause::Fingers => "no room for the fingers",
-            Cause::Reach => "out of reach",
-            Cause::Overlap => "overlaps (parry3d)",
-            Cause::Drop => "failed the drop test",
-            Cause::Deadline => "no place tested in time",
-        }
-    }
-}
-
-/// Why a search found no place: the reason for people and the check that stopped it.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct NoPlace {
-    pub reason: String,
-    pub cause: Cause,
-}
-
-/// Positions turned down by each map check (the first one each failed).
-#[derive(Debug, Clone, Copy, Default)]
-struct Rejections {
-    too_high: usize,
-    unstable: usize,
-    fingers: usize,
-    reach: usize,
-}
-
-impl Rejections {
-    /// The furthest check some position got to and failed.
-    fn cause(&self) -> Cause {
-        if self.reach > 0 {
-            Cause::Reach
-        } else if self.fingers > 0 {
-            Cause::Fingers
-        } else if self.unstable > 0 {
-            Cause::Unstable
-        } else if self.too_high > 0 {
-            Cause::TooHigh
-        } else {
-            Cause::NoPose
-        }
-    }
-}
-
-/// How much searching a call does.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Search {
-    /// Is there any place at all? Stops at the first candidate that passes the map checks.
-    Any,
-    /// The best place, checked with parry3d and, where needed, by a drop in rapier.
-    Best,
-}
 
 /// The placement search of one episode: parameters and each object's profiles (they depend only
 /// on its shape, so they are sampled once).
 pub struct Placer {
     pub params: PlaceParams,
-    profiles: Vec<Option<Rc<[Profile]>>>,
+    profiles: ProfileCache,
     /// Places objects fell out of (object, body pose in the box frame): not taken again, in any
     /// orientation.
     fell_from: Vec<(usize, Pose)>,
-    /// When [`Placer::choose`] must answer: the lookahead stops at [`LOOKAHEAD_SHARE`] of the
+    /// When [`Placer::choose`] must answer: the lookahead stops at [`crate::LOOKAHEAD_SHARE`] of the
     /// time, the drop tests at the deadline.
     deadline: Deadline,
 }
-
-/// Share of a deadline's time the lookahead may take; the drop tests have the rest.
-pub const LOOKAHEAD_SHARE: f64 = 0.5;
 
 impl Placer {
     pub fn new(params: PlaceParams) -> Placer {
         Placer {
             params,
-            profiles: Vec::new(),
+            profiles: ProfileCache::default(),
             fell_from: Vec::new(),
             deadline: Deadline::none(),
         }
@@ -416,211 +150,14 @@ impl Placer {
         self.fell_from.push((obj, cell.box_frame.inv_mul(&pose)));
     }
 
-    /// Puts first, of the best [`LOOKAHEAD`] distinct candidates and the best safe, stable one
-    /// of each other face up, the ones that take the last place of no remaining object: in the
-    /// height map with the candidate's footprint raised to its top, each robust object that has
-    /// a place now (the map checks, as [`Search::Any`]) must still have one, and the fragile ones
-    /// that have one now must fit together over the robust ones' volume poured into the lowest
-    /// cells (each takes its best place in turn, largest first, and raises the map there). The
-    /// candidate costs the volume of those that lost every place; it stops at the first that
-    /// costs nothing. Each candidate's near neighbours (same pose, within 2 cm) go with it, the
-    /// rest keeps its order after them. Also returns the objects whose last place even the best
-    /// of them takes.
-    #[allow(clippy::too_many_arguments)] // the search's inputs, as `candidates` takes them
-    fn by_last_places(
-        &mut self,
-        cell: &Cell,
-        obj: usize,
-        placed: &[usize],
-        profiles: &[Profile],
-        map: &HeightMap,
-        book: &LoadBook,
-        mut candidates: Vec<Candidate>,
-    ) -> (Vec<Candidate>, Vec<usize>) {
-        let params = self.params.clone();
-        let along = people_along(placed.len() as f64 / cell.objects.len().max(1) as f64);
-        let fits = |placer: &mut Placer, f: usize, map: &HeightMap| {
-            let prof = placer.profiles(cell, f);
-            let (found, _, _) =
-                self::candidates(cell, f, &prof, map, book, &params, Search::Any, along);
-            !found.is_empty()
-        };
-        let fitting: Vec<usize> = (0..cell.objects.len())
-            .filter(|i| *i != obj && !placed.contains(i))
-            .filter(|&i| fits(self, i, map))
-            .collect();
-        if fitting.is_empty() {
-            return (candidates, Vec::new());
-        }
-        // Robust first (each is checked on its own), then the fragile ones largest first.
-        let mut fitting = fitting;
-        fitting.sort_by(|&a, &b| {
-            let (a, b) = (&cell.objects[a].spec, &cell.objects[b].spec);
-            a.is_fragile()
-                .cmp(&b.is_fragile())
-                .then(b.volume().total_cmp(&a.volume()))
-        });
-        let fragile: Vec<usize> = fitting
-            .iter()
-            .copied()
-            .filter(|&f| cell.objects[f].spec.is_fragile())
-            .collect();
-        let robust_volume: f64 = fitting
-            .iter()
-            .filter(|f| !fragile.contains(f))
-            .map(|&f| cell.objects[f].spec.volume())
-            .sum();
-        let near = |a: &Candidate, b: &Candidate| {
-            a.orientation == b.orientation && (a.x - b.x).abs() < 0.02 && (a.y - b.y).abs() < 0.02
-        };
-        let mut picked: Vec<(usize, f64)> = Vec::new();
-        // What the least-taking candidate so far takes.
-        let mut displaces: Option<(f64, Vec<usize>)> = None;
-        // Past the best ones, each other face up still gets its best safe, stable candidate
-        // looked at: a pose people seldom use (a bleach lying down) may be what leaves room.
-        let rest_of = |c: &Candidate| profiles[c.orientation].rest;
-        let until = self.deadline.share(LOOKAHEAD_SHARE);
-        for (k, c) in candidates.iter().enumerate() {
-            if until.passed() {
-                log::debug!(
-                    "{}: lookahead cut short by the deadline",
-                    cell.objects[obj].id
-                );
-                break;
-            }
-            let new_rest = || {
-                c.excess == 0.0
-                    && c.stable
-                    && picked
-                        .iter()
-                        .all(|&(j, _)| rest_of(&candidates[j]).angle_between(rest_of(c)) > 1e-3)
-            };
-            if picked.len() >= LOOKAHEAD && !new_rest() {
-                continue;
-            }
-            if picked.iter().any(|&(j, _)| near(&candidates[j], c)) {
-                continue;
-            }
-            let mut after = map.clone();
-            raise(&mut after, &profiles[c.orientation], c, obj);
-            // A robust object needs a place of its own; the fragile ones, which go on top last,
-            // need theirs together over what the robust ones will fill: each takes its best
-            // place in turn, largest first.
-            let mut on_top: Option<HeightMap> = None;
-            let mut lost = Vec::new();
-            for &f in &fitting {
-                if until.passed() {
-                    break;
-                }
-                if fragile.contains(&f) {
-                    let on_top = on_top.get_or_insert_with(|| {
-                        let mut m = after.clone();
-                        m.pour(robust_volume);
-                        m
-                    });
-                    let prof = self.profiles(cell, f);
-                    let (found, _, _) = self::candidates(
-                        cell,
-                        f,
-                        &prof,
-                        on_top,
-                        book,
-                        &params,
-                        Search::Best,
-                        along,
-                    );
-                    match found.iter().find(|b| b.excess == 0.0 && b.stable) {
-                        Some(b) => raise(on_top, &prof[b.orientation], b, f),
-                        None => lost.push(f),
-                    }
-                } else if !fits(self, f, &after) {
-                    lost.push(f);
-                }
-            }
-            if until.passed() {
-                // Cut short: its figure is not known.
-                break;
-            }
-            let lost_volume: f64 = lost.iter().map(|&f| cell.objects[f].spec.volume()).sum();
-            if displaces.as_ref().is_none_or(|(v, _)| lost_volume < *v) {
-                displaces = Some((lost_volume, lost.clone()));
-            }
-            let lost = lost_volume;
-            picked.push((k, lost));
-            if lost == 0.0 {
-                break;
-            }
-        }
-        log::debug!(
-            "{}: last places taken (m^3) by the best distinct candidates: {:?}",
-            cell.objects[obj].id,
-            picked.iter().map(|&(_, v)| v).collect::<Vec<_>>()
-        );
-        reorder(&mut candidates, &picked, near);
-        let mut displaces = displaces.map(|(_, d)| d).unwrap_or_default();
-        // Letting the displaced one go first pays only if this one still has a safe, stable
-        // place after it (else it would be left out, or overload the one let in).
-        if !params.yield_to_displaced {
-            displaces.clear();
-        }
-        if let Some(&j) = displaces.first() {
-            if !self.room_after(cell, obj, profiles, map, book, j, along) {
-                displaces.clear();
-            }
-        }
-        (candidates, displaces)
-    }
-
-    /// Object `obj` still has a safe, stable place once object `j` has taken its best one.
-    #[allow(clippy::too_many_arguments)] // the search's inputs and the one to go first
-    fn room_after(
-        &mut self,
-        cell: &Cell,
-        obj: usize,
-        profiles: &[Profile],
-        map: &HeightMap,
-        book: &LoadBook,
-        j: usize,
-        along: f64,
-    ) -> bool {
-        let params = self.params.clone();
-        let prof = self.profiles(cell, j);
-        let (found, _, _) =
-            self::candidates(cell, j, &prof, map, book, &params, Search::Best, along);
-        let Some(b) = found.iter().find(|b| b.excess == 0.0 && b.stable) else {
-            return false;
-        };
-        let mut after = map.clone();
-        raise(&mut after, &prof[b.orientation], b, j);
-        let (mine, _, _) = self::candidates(
-            cell,
-            obj,
-            profiles,
-            &after,
-            book,
-            &params,
-            Search::Any,
-            along,
-        );
-        mine.first().is_some_and(|c| c.excess == 0.0 && c.stable)
-    }
-
     fn profiles(&mut self, cell: &Cell, obj: usize) -> Rc<[Profile]> {
-        if self.profiles.len() < cell.objects.len() {
-            self.profiles.resize(cell.objects.len(), None);
-        }
-        self.profiles[obj]
-            .get_or_insert_with(|| profiles_of(cell, obj).into())
-            .clone()
+        self.profiles.of(cell, obj)
     }
 
     /// Gives object `obj` the profiles [`profiles_of`] makes for it (sampled before, for an
     /// object of the same shape resting the same way on the table).
     pub fn set_profiles(&mut self, obj: usize, profiles: Rc<[Profile]>) {
-        if self.profiles.len() <= obj {
-            self.profiles.resize(obj + 1, None);
-        }
-        self.profiles[obj] = Some(profiles);
+        self.profiles.set(obj, profiles);
     }
 
     /// Chooses where object `obj` goes, given the objects already in the box. `Err` says why
@@ -685,7 +222,12 @@ impl Placer {
             return Ok(place(c, pose, None));
         }
         let (candidates, displaces) = if params.lookahead {
-            self.by_last_places(cell, obj, placed, &profiles, &map, book, candidates)
+            let mut lookahead = Lookahead {
+                cache: &mut self.profiles,
+                params: &self.params,
+                deadline: &self.deadline,
+            };
+            lookahead.by_last_places(cell, obj, placed, &profiles, &map, book, candidates)
         } else {
             (candidates, Vec::new())
         };
@@ -785,637 +327,6 @@ impl Placer {
     }
 }
 
-/// Object `obj`'s profiles: one per orientation it may be packed in ([`orient::orientations`]
-/// from its resting pose on the table). They depend only on its shape and that resting pose.
-pub fn profiles_of(cell: &Cell, obj: usize) -> Vec<Profile> {
-    let o = &cell.objects[obj];
-    orient::orientations(o, o.rest)
-        .into_iter()
-        .map(|p| Profile::of(cell, obj, p.rest, p.yaw))
-        .collect()
-}
-
-/// Where people put the objects of an order along the box's long side, by tenths of the order
-/// (the k-th of n objects is in tenth 10 k / n): the median of BoxED's place positions
-/// (`placeTranslation` x, over the inner half length; 4008 first placements of 228 scenes),
-/// with the end people start from at -1. People start in a corner with the tall things (cracker
-/// box, bleach, sugar box) and fill along the long side; this arm stands tall things only in the
-/// half of the box nearer itself, so their end is the arm's (the box's -x).
-pub const PEOPLE_ALONG: [f64; 10] = [
-    -0.58, -0.47, -0.24, 0.04, 0.17, 0.34, 0.40, 0.45, 0.42, 0.42,
-];
-
-/// [`PEOPLE_ALONG`] at `progress` (share of the order packed, 0..1).
-pub fn people_along(progress: f64) -> f64 {
-    PEOPLE_ALONG[((progress * 10.0) as usize).min(9)]
-}
-
-/// Raises `map` under candidate `c` (in pose `p`) to its top, as object `owner`.
-fn raise(map: &mut HeightMap, p: &Profile, c: &Candidate, owner: usize) {
-    let kx = ((c.x - map.origin[0]) / CELL).round() as i64;
-    let ky = ((c.y - map.origin[1]) / CELL).round() as i64;
-    let (nx, ny) = (map.nx as i64, map.ny as i64);
-    for s in &p.samples {
-        let (ix, iy) = (kx + s.mx as i64, ky + s.my as i64);
-        if ix >= 0 && iy >= 0 && ix < nx && iy < ny {
-            let i = (ix * ny + iy) as usize;
-            if c.top > map.height[i] {
-                map.height[i] = c.top;
-                map.owner[i] = Some(owner);
-            }
-        }
-    }
-}
-
-/// Reorders candidates by the lookahead's figure for each `picked` one (candidate index, volume
-/// left out; lower first): each candidate goes with the first picked one it is `near`, those
-/// near none after every group; safe before unsafe and stable before unstable as before, ties
-/// in score order.
-fn reorder(
-    candidates: &mut Vec<Candidate>,
-    picked: &[(usize, f64)],
-    near: impl Fn(&Candidate, &Candidate) -> bool,
-) {
-    let keys: Vec<f64> = candidates
-        .iter()
-        .map(|c| {
-            picked
-                .iter()
-                .find(|&&(j, _)| near(&candidates[j], c))
-                .map_or(f64::INFINITY, |&(_, out)| out)
-        })
-        .collect();
-    let mut order: Vec<usize> = (0..candidates.len()).collect();
-    order.sort_by(|&a, &b| {
-        (candidates[a].excess > 0.0)
-            .cmp(&(candidates[b].excess > 0.0))
-            .then(candidates[b].stable.cmp(&candidates[a].stable))
-            .then(keys[a].total_cmp(&keys[b]))
-    });
-    let mut slots: Vec<Option<Candidate>> = candidates.drain(..).map(Some).collect();
-    candidates.extend(order.into_iter().filter_map(|k| slots[k].take()));
-}
-
-/// Every candidate for `obj` over its profiles, best first; whether any footprint fits the box at
-/// all; and what the map checks turned down. `along`: where people put an object at this point
-/// of the order ([`people_along`]).
-#[allow(clippy::too_many_arguments)] // the search's inputs
-fn candidates(
-    cell: &Cell,
-    obj: usize,
-    profiles: &[Profile],
-    map: &HeightMap,
-    book: &LoadBook,
-    params: &PlaceParams,
-    search: Search,
-    along: f64,
-) -> (Vec<Candidate>, bool, Rejections) {
-    let o = &cell.objects[obj];
-    let box_ = BoxView::of(cell, map);
-    let mut out = Vec::new();
-    let mut fits_footprint = false;
-    let mut dropped = Rejections::default();
-    for (oi, p) in profiles.iter().enumerate() {
-        let Some(pose) = PoseTerms::of(cell, map, obj, p, params, &box_) else {
-            continue;
-        };
-        fits_footprint = true;
-        for &kx in &pose.xs {
-            for &ky in &pose.ys {
-                let at = Spot { p, kx, ky };
-                match candidate_at(cell, obj, map, book, params, &box_, &pose, at, along) {
-                    Ok(mut c) => {
-                        c.orientation = oi;
-                        dropped.unstable += !c.stable as usize;
-                        let done = search == Search::Any && c.excess == 0.0 && c.stable;
-                        out.push(c);
-                        if done {
-                            return (out, true, dropped);
-                        }
-                    }
-                    Err(Reject::TooHigh) => dropped.too_high += 1,
-                    Err(Reject::Fingers { unstable }) => {
-                        dropped.unstable += unstable as usize;
-                        dropped.fingers += 1;
-                    }
-                    Err(Reject::Reach { unstable }) => {
-                        dropped.unstable += unstable as usize;
-                        dropped.reach += 1;
-                    }
-                }
-            }
-        }
-    }
-    log::debug!(
-        "{}: {} candidates; dropped: {} too high, {} unstable, {} no room for the fingers, {} out of reach",
-        o.id,
-        out.len(),
-        dropped.too_high,
-        dropped.unstable,
-        dropped.fingers,
-        dropped.reach
-    );
-    sort_candidates(&mut out);
-    if search == Search::Best && log::log_enabled!(log::Level::Trace) {
-        trace_best_per_pose(&o.id, profiles, &out);
-    }
-    (out, fits_footprint, dropped)
-}
-
-/// What every candidate of a search needs of the box: its inner half size and depth, the
-/// height limit, the map's steps and what stands on the way in from the base.
-struct BoxView {
-    hx: f64,
-    hy: f64,
-    depth: f64,
-    col_steps: Vec<bool>,
-    row_steps: Vec<bool>,
-    /// For each map cell, the highest surface on the line from it towards the base.
-    approach: Vec<f64>,
-}
-
-impl BoxView {
-    fn of(cell: &Cell, map: &HeightMap) -> BoxView {
-        let (hx, hy, depth) = cell.box_inner();
-        let (col_steps, row_steps) = map.steps();
-        // What an object carried out from the base along its place's bearing passes over.
-        let base = cell.box_frame.inv_mul(&cell.arm.mount).translation;
-        BoxView {
-            hx,
-            hy,
-            depth,
-            col_steps,
-            row_steps,
-            approach: map.approach([base.x as f64, base.y as f64]),
-        }
-    }
-}
-
-/// What a candidate's cost takes from its pose alone, and the positions tried in it.
-struct PoseTerms {
-    turned: bool,
-    /// Share of people's releases with another face up.
-    unlike_people: f64,
-    rolls: bool,
-    waste: f64,
-    area: f64,
-    /// How far the object hangs below the TCP.
-    hang: f64,
-    far_edge: f64,
-    near_edge: f64,
-    /// The arm does not carry it to the far wall in this pose.
-    reach_limited: bool,
-    xs: Vec<i64>,
-    ys: Vec<i64>,
-}
-
-impl PoseTerms {
-    /// `None` when the footprint does not fit inside the walls in this pose.
-    fn of(
-        cell: &Cell,
-        map: &HeightMap,
-        obj: usize,
-        p: &Profile,
-        params: &PlaceParams,
-        b: &BoxView,
-    ) -> Option<PoseTerms> {
-        let o = &cell.objects[obj];
-        let several_rests = orient::rests(o).len() > 1;
-        let unlike_people = match params.faces.share(&o.spec.name, p.rest) {
-            Some(share) if several_rests => 1.0 - share,
-            _ => 0.0,
-        };
-        let rolls = match o.spec.shape {
-            catalog::Shape::Sphere | catalog::Shape::Capsule => true,
-            catalog::Shape::Cylinder => (p.rest * Vector::Z).z.abs() < 0.99,
-            catalog::Shape::Box => false,
-        };
-        let rectangle = ((p.span[1] - p.span[0] + 1) * (p.span[3] - p.span[2] + 1)) as f64;
-        let ((kx0, kx1), (ky0, ky1)) = k_ranges(map, p, b.hx, b.hy);
-        if kx1 < kx0 || ky1 < ky0 {
-            return None;
-        }
-        let finger_cells = ((FINGER_THICKNESS + 0.002) / CELL).ceil() as i64;
-        // The far end the arm reaches in this pose (carried in over the rim, on the box's centre
-        // line, where it reaches farthest): "far side first" counts from there, so a tall object
-        // standing is not put off for lying flat farther out. A pose the arm does not carry to
-        // the far wall (a tall item standing) fills from the arm's wall out instead, so the next
-        // such item still finds a reachable place.
-        let far_kx = farthest_reached(cell, map, p, kx0, kx1);
-        Some(PoseTerms {
-            turned: p.rest.angle_between(o.rest) > 1e-3,
-            unlike_people,
-            rolls,
-            waste: 1.0 - p.samples.len() as f64 / rectangle.max(1.0),
-            area: p.samples.len() as f64 / (map.nx * map.ny) as f64,
-            hang: p.height - GRASP_DEPTH.min(p.height / 2.0),
-            far_edge: map.origin[0] + far_kx as f64 * CELL + p.maxs[0],
-            near_edge: map.origin[0] + kx0 as f64 * CELL + p.mins[0],
-            reach_limited: far_kx < kx1,
-            xs: positions(
-                &b.col_steps,
-                (kx0, kx1),
-                (p.span[0], p.span[1]),
-                finger_cells,
-            ),
-            ys: positions(
-                &b.row_steps,
-                (ky0, ky1),
-                (p.span[2], p.span[3]),
-                finger_cells,
-            ),
-        })
-    }
-}
-
-/// A profile at grid position (kx, ky).
-#[derive(Clone, Copy)]
-struct Spot<'a> {
-    p: &'a Profile,
-    kx: i64,
-    ky: i64,
-}
-
-impl Spot<'_> {
-    /// The map cell under sample `s`, if inside the map.
-    fn cell_of(&self, map: &HeightMap, s: &Sample) -> Option<usize> {
-        let (nx, ny) = (map.nx as i64, map.ny as i64);
-        let (ix, iy) = (self.kx + s.mx as i64, self.ky + s.my as i64);
-        (ix >= 0 && iy >= 0 && ix < nx && iy < ny).then(|| (ix * ny + iy) as usize)
-    }
-
-    /// Resting height of the lowest point: it sinks until some part touches. `None` when the
-    /// footprint leaves the map or the top passes `limit`.
-    fn base(&self, map: &HeightMap, limit: f64) -> Option<f64> {
-        let mut base: f64 = 0.0;
-        for s in &self.p.samples {
-            let k = self.cell_of(map, s)?;
-            base = base.max(map.height[k] - s.b);
-            if base + self.p.height > limit {
-                return None;
-            }
-        }
-        Some(base)
-    }
-
-    /// What the underside touches resting at `base`.
-    fn touch(&self, map: &HeightMap, base: f64) -> Touch {
-        let mut t = Touch {
-            touching: 0,
-            owners: Vec::new(),
-            lo: [f64::MAX; 2],
-            hi: [f64::MIN; 2],
-            gap: 0.0,
-        };
-        for s in &self.p.samples {
-            let Some(k) = self.cell_of(map, s) else {
-                continue;
-            };
-            t.gap += base + s.b - map.height[k];
-            if map.height[k] - s.b >= base - 0.004 {
-                t.touching += 1;
-                let (dx, dy) = (s.mx as f64 * CELL, s.my as f64 * CELL);
-                t.lo = [t.lo[0].min(dx), t.lo[1].min(dy)];
-                t.hi = [t.hi[0].max(dx), t.hi[1].max(dy)];
-                if let Some(owner) = map.owner[k] {
-                    match t.owners.iter_mut().find(|(x, _)| *x == owner) {
-                        Some(e) => e.1 += 1.0,
-                        None => t.owners.push((owner, 1.0)),
-                    }
-                }
-            }
-        }
-        t
-    }
-
-    /// Box-frame height its bottom clears carried in: over the rim, what stands within 1 cm of
-    /// its footprint, and what stands between the arm's wall and the place (it comes in from
-    /// the base along the place's bearing).
-    fn carry_bottom(&self, map: &HeightMap, b: &BoxView) -> f64 {
-        let (p, nx, ny) = (self.p, map.nx as i64, map.ny as i64);
-        let around = CARRY_AROUND;
-        let mut carry_bottom = b.depth;
-        for ix in (self.kx + p.span[0] as i64 - around).max(0)
-            ..=(self.kx + p.span[1] as i64 + around).min(nx - 1)
-        {
-            for iy in (self.ky + p.span[2] as i64 - around).max(0)
-                ..=(self.ky + p.span[3] as i64 + around).min(ny - 1)
-            {
-                carry_bottom = carry_bottom.max(map.height[(ix * ny + iy) as usize]);
-            }
-        }
-        let on_the_way = p
-            .samples
-            .iter()
-            .filter_map(|s| self.cell_of(map, s))
-            .fold(0.0, |m: f64, k| m.max(b.approach[k]));
-        carry_bottom.max(on_the_way) + CARRY_CLEARANCE
-    }
-
-    /// Mean step between its top and the surface just around its footprint.
-    fn bump(&self, map: &HeightMap, top: f64) -> f64 {
-        let (p, nx, ny) = (self.p, map.nx as i64, map.ny as i64);
-        let (mut steps, mut around) = (0.0, 0usize);
-        let (x0, x1) = (
-            self.kx + p.span[0] as i64 - 1,
-            self.kx + p.span[1] as i64 + 1,
-        );
-        let (y0, y1) = (
-            self.ky + p.span[2] as i64 - 1,
-            self.ky + p.span[3] as i64 + 1,
-        );
-        let mut add = |ix: i64, iy: i64| {
-            if ix >= 0 && iy >= 0 && ix < nx && iy < ny {
-                steps += (top - map.height[(ix * ny + iy) as usize]).abs();
-                around += 1;
-            }
-        };
-        for iy in y0 + 1..y1 {
-            add(x0, iy);
-            add(x1, iy);
-        }
-        for ix in x0 + 1..x1 {
-            add(ix, y0);
-            add(ix, y1);
-        }
-        steps / around.max(1) as f64
-    }
-}
-
-/// What an underside touches at its resting height.
-struct Touch {
-    /// Samples touching, and how many of them each object owns.
-    touching: usize,
-    owners: Vec<(usize, f64)>,
-    /// Bounds of the touching samples relative to the body origin.
-    lo: [f64; 2],
-    hi: [f64; 2],
-    /// Sum of the gaps left under the samples.
-    gap: f64,
-}
-
-/// Why a position is not a candidate (`unstable`: it was not stable by the map either).
-enum Reject {
-    TooHigh,
-    Fingers { unstable: bool },
-    Reach { unstable: bool },
-}
-
-/// The candidate at `at`, or the map check it fails (its orientation index is set by the caller).
-#[allow(clippy::too_many_arguments)] // the search's inputs and the position
-fn candidate_at(
-    cell: &Cell,
-    obj: usize,
-    map: &HeightMap,
-    book: &LoadBook,
-    params: &PlaceParams,
-    b: &BoxView,
-    pose: &PoseTerms,
-    at: Spot,
-    along: f64,
-) -> Result<Candidate, Reject> {
-    let p = at.p;
-    let limit = b.depth + params.max_above_rim - 0.001;
-    let base = at.base(map, limit).ok_or(Reject::TooHigh)?;
-    let top = base + p.height;
-    let x = map.origin[0] + at.kx as f64 * CELL;
-    let y = map.origin[1] + at.ky as f64 * CELL;
-    let t = at.touch(map, base);
-    let support = (t.touching as f64 / p.flat as f64).min(1.0);
-    let on_floor = base < 0.003;
-    // Stable: on the floor, or the centre of mass over what it touches, enough support. Not
-    // stable by the map: tried only after every stable place, and dropped in physics first,
-    // which has the last word (bread over fruit often stays put).
-    let m = CELL / 2.0;
-    let stable = on_floor
-        || (support >= MIN_SUPPORT
-            && p.com[0] >= t.lo[0] - m
-            && p.com[0] <= t.hi[0] + m
-            && p.com[1] >= t.lo[1] - m
-            && p.com[1] <= t.hi[1] + m);
-    if !fingers_fit(map, p, x, y, top, b.depth, b.hx, b.hy) {
-        return Err(Reject::Fingers { unstable: !stable });
-    }
-    // The arm must reach the TCP carried in there (tall objects go nearer the arm).
-    let carry_bottom = at.carry_bottom(map, b);
-    let tcp = cell.box_frame
-        * Vector::new(
-            (x + p.grip_centre[0]) as Real,
-            (y + p.grip_centre[1]) as Real,
-            (carry_bottom + pose.hang) as Real,
-        );
-    if !reach::reaches(cell, tcp) {
-        return Err(Reject::Reach { unstable: !stable });
-    }
-    let n = t.touching.max(1) as f64;
-    let supports: Vec<(usize, f64)> = t.owners.iter().map(|(w, c)| (*w, c / n)).collect();
-    let (excess, overloads) = overloads(cell, book, &supports, weight_of(cell, obj));
-    let w = params.weights;
-    let bump = if w.bump != 0.0 {
-        at.bump(map, top)
-    } else {
-        0.0
-    };
-    let (hx, hy, depth) = (b.hx, b.hy, b.depth);
-    let far = if pose.reach_limited {
-        ((x + p.mins[0]) - pose.near_edge).max(0.0) / (2.0 * hx)
-    } else {
-        (pose.far_edge - (x + p.maxs[0])).max(0.0) / (2.0 * hx)
-    };
-    let people = ((x + (p.mins[0] + p.maxs[0]) / 2.0) / hx - along).abs();
-    // A pose the arm reaches only near its wall fills that wall from the left corner by its
-    // centre, not its far side: a tall item stands along the side wall and leaves the arm's
-    // wall to the next one (a cracker box across it takes all the reachable standing room of
-    // p11_s1's two bleach cleansers).
-    let side = if pose.reach_limited {
-        (hy - (y + (p.mins[1] + p.maxs[1]) / 2.0)) / (2.0 * hy)
-    } else {
-        (hy - (y + p.maxs[1])) / (2.0 * hy)
-    };
-    let gap = t.gap / p.samples.len() as f64;
-    let cost = w.gap * gap
-        + w.base * base
-        + w.top * top
-        + w.above * (top - depth).max(0.0)
-        + w.far * far
-        + w.side * side
-        + w.support * (1.0 - support)
-        + w.waste * pose.waste
-        + w.area * pose.area
-        + w.bump * bump
-        + w.people * people
-        + w.pose * pose.unlike_people
-        + if pose.rolls {
-            w.roll * (base + p.height / 2.0 - depth).max(0.0)
-        } else {
-            0.0
-        }
-        + if pose.turned { w.turn } else { 0.0 };
-    Ok(Candidate {
-        cost,
-        orientation: 0,
-        x,
-        y,
-        base,
-        top,
-        supports,
-        excess,
-        overloads,
-        check: !(on_floor && p.flat_bottom),
-        stable,
-        carry_bottom,
-    })
-}
-
-/// How far the most loaded fragile object goes past [`SAFETY`] of its limit (0: none) with
-/// `weight` added on `supports`, and which fragile objects go past it.
-fn overloads(
-    cell: &Cell,
-    book: &LoadBook,
-    supports: &[(usize, f64)],
-    weight: f64,
-) -> (f64, Vec<usize>) {
-    let mut adds = Vec::new();
-    book.spread(supports, weight, &mut adds, 0);
-    let mut excess: f64 = 0.0;
-    let mut overloads = Vec::new();
-    for (f, add) in &adds {
-        if let Some(limit) = cell.objects[*f].spec.load_limit {
-            let after = book.load(*f) + add;
-            if after > SAFETY * limit {
-                excess = excess.max(after / limit);
-                overloads.push(*f);
-            }
-        }
-    }
-    (excess, overloads)
-}
-
-/// Safe candidates first (by cost); then the least overloading. The sort is stable and the
-/// candidates come in a fixed order, so ties always break the same way.
-fn sort_candidates(out: &mut [Candidate]) {
-    out.sort_by(|a, b| {
-        (a.excess > 0.0)
-            .cmp(&(b.excess > 0.0))
-            .then(b.stable.cmp(&a.stable))
-            .then(a.excess.total_cmp(&b.excess))
-            .then(a.cost.total_cmp(&b.cost))
-    });
-}
-
-/// The best candidate of each pose, for comparing orientations (`--log trace`).
-fn trace_best_per_pose(id: &str, profiles: &[Profile], out: &[Candidate]) {
-    let mut seen: Vec<usize> = Vec::new();
-    for c in out {
-        if !seen.contains(&c.orientation) {
-            seen.push(c.orientation);
-            let p = &profiles[c.orientation];
-            log::trace!(
-                "{id}: best in pose {} ({:.3} m high): cost {:.4} at ({:.3}, {:.3}), top {:.3}, \
-                 excess {:.2}, stable {}",
-                c.orientation,
-                p.height,
-                c.cost,
-                c.x,
-                c.y,
-                c.top,
-                c.excess,
-                c.stable
-            );
-        }
-    }
-}
-
-/// Grid positions k of the body origin (at `map.origin + k * CELL`, so sample (mx, my) is cell
-/// k + m) that keep the footprint inside the walls, along x and along y.
-fn k_ranges(map: &HeightMap, p: &Profile, hx: f64, hy: f64) -> ((i64, i64), (i64, i64)) {
-    let k_range = |origin: f64, half: f64, lo: f64, hi: f64| {
-        let a = ((-half + WALL_GAP - lo - origin) / CELL - 1e-9).ceil() as i64;
-        let b = ((half - WALL_GAP - hi - origin) / CELL + 1e-9).floor() as i64;
-        (a, b)
-    };
-    (
-        k_range(map.origin[0], hx, p.mins[0], p.maxs[0]),
-        k_range(map.origin[1], hy, p.mins[1], p.maxs[1]),
-    )
-}
-
-/// The farthest grid position along x in `kx0..=kx1` where the arm reaches the TCP of an object
-/// in pose `p` carried in over the rim, on the box's centre line (where it reaches farthest);
-/// `kx0` when it reaches none.
-fn farthest_reached(cell: &Cell, map: &HeightMap, p: &Profile, kx0: i64, kx1: i64) -> i64 {
-    let depth = cell.box_inner().2;
-    let hang = p.height - GRASP_DEPTH.min(p.height / 2.0);
-    let mut far_kx = kx1;
-    while far_kx > kx0 {
-        let x = map.origin[0] + far_kx as f64 * CELL + p.grip_centre[0];
-        let tcp =
-            cell.box_frame * Vector::new(x as Real, 0.0, (depth + CARRY_CLEARANCE + hang) as Real);
-        if reach::reaches(cell, tcp) {
-            break;
-        }
-        far_kx -= 1;
-    }
-    far_kx
-}
-
-/// Grid positions along one axis for a footprint whose samples span cells `span` of the body
-/// origin: against either wall, and against each step of the height map from either side, touching
-/// it or a finger's width (`finger` cells) away; sorted, without repeats, inside `range`.
-fn positions(steps: &[bool], range: (i64, i64), span: (i32, i32), finger: i64) -> Vec<i64> {
-    let (lo, hi) = range;
-    let (m0, m1) = (span.0 as i64, span.1 as i64);
-    let mut out = vec![lo, hi, lo + finger, hi - finger];
-    for (c, _) in steps.iter().enumerate().filter(|(_, s)| **s) {
-        let c = c as i64;
-        // First footprint cell at c (the region right of the step), or last at c - 1 (left of it).
-        out.extend([c - m0, c - m0 + finger, c - 1 - m1, c - 1 - m1 - finger]);
-    }
-    out.retain(|k| (lo..=hi).contains(k));
-    out.sort_unstable();
-    out.dedup();
-    out
-}
-
-/// True when both fingers can pass down beside the object at box (x, y) with its top at `top`: the
-/// strips they need (a finger's thickness beyond each face across the jaws, a finger's width
-/// along them, down to the finger tips) hold nothing higher than the tips, inside the walls or
-/// over their top.
-#[allow(clippy::too_many_arguments)] // the candidate's numbers, each used once
-fn fingers_fit(
-    map: &HeightMap,
-    p: &Profile,
-    x: f64,
-    y: f64,
-    top: f64,
-    depth: f64,
-    hx: f64,
-    hy: f64,
-) -> bool {
-    let tip = top - GRASP_DEPTH.min(p.height / 2.0);
-    let (cx, cy) = (x + p.grip_centre[0], y + p.grip_centre[1]);
-    let (ux, uy) = (p.jaw[0], p.jaw[1]);
-    let (vx, vy) = (-uy, ux);
-    for side in [-1.0, 1.0] {
-        for t in [0.002, 0.007, FINGER_THICKNESS] {
-            for s in [-FINGER_WIDTH / 2.0, 0.0, FINGER_WIDTH / 2.0] {
-                let d = side * (p.half_width + t);
-                let (px, py) = (cx + ux * d + vx * s, cy + uy * d + vy * s);
-                let outside = px.abs() > hx || py.abs() > hy;
-                let h = if outside {
-                    depth
-                } else {
-                    map.at(px, py, depth)
-                };
-                if h > tip - 0.002 {
-                    return false;
-                }
-            }
-        }
-    }
-    true
-}
-
 /// Records a placement in the load book.
 pub fn commit(book: &mut LoadBook, cell: &Cell, obj: usize, placement: &Placement) {
     book.commit(obj, placement.supports.clone(), weight_of(cell, obj));
@@ -1424,21 +335,6 @@ pub fn commit(book: &mut LoadBook, cell: &Cell, obj: usize, placement: &Placemen
 /// Takes a placement's record out of the load book: object `obj` has left the box.
 pub fn uncommit(book: &mut LoadBook, cell: &Cell, obj: usize) {
     book.remove(obj, weight_of(cell, obj));
-}
-
-/// Object `obj`'s weight (N).
-fn weight_of(cell: &Cell, obj: usize) -> f64 {
-    cell.objects[obj].spec.mass * crate::load_book::GRAVITY
-}
-
-/// World body pose with the profile's body origin at box (x, y) and its lowest point at box
-/// height z.
-fn candidate_pose(cell: &Cell, p: &Profile, x: f64, y: f64, z: f64) -> Pose {
-    let local = Pose::from_parts(
-        Vector::new(x as Real, y as Real, (z - p.mins[2]) as Real),
-        orient::rotation(p.rest, p.yaw),
-    );
-    cell.box_frame * local
 }
 
 /// Least distance (m) a released object keeps from the objects and walls around it: the grid
@@ -1518,15 +414,6 @@ mod tests {
                 PEOPLE_ALONG[t]
             );
         }
-    }
-
-    #[test]
-    fn candidate_positions_are_walls_and_both_sides_of_each_step() {
-        let mut steps = vec![false; 20];
-        steps[10] = true;
-        // Footprint cells -2..=2 of the origin, origin allowed at 2..=17, fingers 3 cells.
-        let xs = positions(&steps, (2, 17), (-2, 2), 3);
-        assert_eq!(xs, vec![2, 4, 5, 7, 12, 14, 15, 17]);
     }
 
     #[test]

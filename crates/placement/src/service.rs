@@ -11,8 +11,9 @@
 
 use crate::deadline::Deadline;
 use crate::height_map::Profile;
+use crate::params::PlaceParams;
 use crate::rebuild::{self, Rebuilt};
-use crate::search::{self, Cause, PlaceParams, Placement, Search};
+use crate::search::{self, Cause, Placement, Search};
 use arm_motion::grasp;
 use catalog::Catalog;
 use cell_world::cell::{Cell, CellConfig, CellError};

@@ -6,7 +6,7 @@
 //! copy runs `settle` seconds of simulated time. The episode's own world is not touched, and the
 //! copy is stepped on this thread, so the check is as deterministic as the episode.
 
-use crate::search::{PlaceParams, SAFETY};
+use crate::params::{PlaceParams, SAFETY};
 use cell_world::box_fit::box_fit;
 use cell_world::cell::Cell;
 use cell_world::{loads, touch};
@@ -288,7 +288,7 @@ impl<'a> Drops<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::search::CLEARANCE;
+    use crate::params::CLEARANCE;
     use cell_world::cell::{Cell, CellConfig};
 
     /// Object `i`'s pose resting in the box at box (x, y) with its lowest point at height z.

@@ -10,14 +10,14 @@
 use arm_episode::episode::{EpisodeConfig, ObjectOutcome, Observer, Snapshot};
 use arm_episode::place::{PlaceObject, PlacerError};
 use arm_episode::{NextAnswer, NextObject};
-use arm_sim::execution_log::{ExecutionLog, INTERRUPTED};
-use arm_sim::executor::{self, Executor};
 use cell_runtime::call::{call_until_answered, CallError};
 use cell_runtime::logger::Logger;
 use cell_runtime::params::check;
 use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use cell_world::scene::SceneTable;
 use futures::StreamExt;
+use order_execution::execution_log::{ExecutionLog, INTERRUPTED};
+use order_execution::executor::{self, Executor};
 use packing_msgs::builtin_interfaces::Time;
 use packing_msgs::msg::{Order, OrderStatus, PackingSequence, PlacementResult};
 use packing_msgs::srv::{
@@ -519,7 +519,7 @@ impl NextObject for Planner<'_> {
             self.canceled = true;
             return Err(executor::CANCELED.into());
         }
-        let request = arm_sim::planner_call::request(self.order_id, placed, table);
+        let request = order_execution::planner_call::request(self.order_id, placed, table);
         let response = ask(
             self.client,
             self.node,
@@ -528,7 +528,7 @@ impl NextObject for Planner<'_> {
             self.stopping,
             "/next_object",
         )?;
-        arm_sim::planner_call::answer_of(response)
+        order_execution::planner_call::answer_of(response)
     }
 }
 

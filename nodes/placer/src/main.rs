@@ -7,9 +7,10 @@ use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use futures::StreamExt;
 use packing_msgs::srv::PlaceObjectResponse;
 use packing_msgs::topics;
-use place_service::{PoolConfig, Workers};
+use place_service::{Latencies, PoolConfig, Workers};
 use placement::service::Placer;
 use placement::PlaceParams;
+use std::cell::RefCell;
 use std::process::ExitCode;
 use std::time::Duration;
 
@@ -121,7 +122,8 @@ fn run() -> anyhow::Result<()> {
     let (workers, answers) = Workers::start(pool, move || {
         Placer::new(catalog.clone(), config.clone(), params.clone()).map_err(|e| e.to_string())
     });
-    let (workers, server) = (&workers, &server);
+    let latencies = RefCell::new(Latencies::default());
+    let (workers, server, latencies) = (&workers, &server, &latencies);
     let take_requests = server
         .receive_request_stream()
         .for_each(|request| async move {
@@ -132,9 +134,13 @@ fn run() -> anyhow::Result<()> {
         });
     let send_answers = answers.for_each(|answer| async move {
         let response = answer.response;
+        let late = response.result == PlaceObjectResponse::DEADLINE;
+        latencies
+            .borrow_mut()
+            .record(answer.took, response.ok && late);
         if !response.ok {
             warn!(log, "place_object refused: {}", response.error);
-        } else if response.result == PlaceObjectResponse::DEADLINE || answer.took > SLOW {
+        } else if late || answer.took > SLOW {
             let (took, computing) = (answer.took.as_secs_f64(), answer.computing.as_secs_f64());
             warn!(
                 log,
@@ -147,6 +153,6 @@ fn run() -> anyhow::Result<()> {
     });
     run_until_shutdown(futures::future::join(take_requests, send_answers))?;
     workers.stop();
-    log.info("shutting down");
+    info!(log, "shutting down; {}", latencies.borrow().summary());
     Ok(())
 }

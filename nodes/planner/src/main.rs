@@ -8,7 +8,7 @@ use cell_runtime::{
 use futures::StreamExt;
 use packing_msgs::msg::{Order, OrderStatus};
 use packing_msgs::topics;
-use planner::{store::OrderStore, Planned, Planner};
+use planning::{store::OrderStore, Planned, Planner};
 use sequence::Method;
 use std::cell::RefCell;
 use std::path::PathBuf;
@@ -75,8 +75,8 @@ fn run() -> anyhow::Result<()> {
             ("busy_poll_us", ParamValue::Integer(1000)),
             ("catalog", text("")),
             // The box's centre in the world frame, for layouts given in `world` (cell.urdf's).
-            ("box_x", ParamValue::Double(planner::CELL_BOX_XY[0])),
-            ("box_y", ParamValue::Double(planner::CELL_BOX_XY[1])),
+            ("box_x", ParamValue::Double(planning::CELL_BOX_XY[0])),
+            ("box_y", ParamValue::Double(planning::CELL_BOX_XY[1])),
             // A week; 0 keeps orders for ever.
             ("order_memory_s", ParamValue::Double(604_800.0)),
         ],
@@ -102,8 +102,8 @@ fn run() -> anyhow::Result<()> {
         path => catalog::Catalog::load(path.as_ref())?,
     };
     let box_xy = [
-        cell.param_f64("box_x").unwrap_or(planner::CELL_BOX_XY[0]),
-        cell.param_f64("box_y").unwrap_or(planner::CELL_BOX_XY[1]),
+        cell.param_f64("box_x").unwrap_or(planning::CELL_BOX_XY[0]),
+        cell.param_f64("box_y").unwrap_or(planning::CELL_BOX_XY[1]),
     ];
     let planner = Planner::new(model, method, store)
         .with_catalog(catalog)

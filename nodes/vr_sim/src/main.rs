@@ -21,8 +21,8 @@ use std::cell::RefCell;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
-use vr_sim::pacer::{Pace, Paced, Pacer, Publish, SceneDone, Window};
-use vr_sim::schedule::{self, Item};
+use vr_streams::pacer::{Pace, Paced, Pacer, Publish, SceneDone, Window};
+use vr_streams::schedule::{self, Item};
 
 fn main() -> ExitCode {
     cell_runtime::exit_code("vr_sim", run())

@@ -1,9 +1,10 @@
 //! What the arm bench needs besides the cell's own libraries: the planner node's own library
 //! with one order planned ([`CellPlanner`]), and people's own placements of a BoxED scene
 //! replayed in our box, counted as an episode ([`replay`]); orders packed through the launched
-//! cell ([`through_cell`]).
+//! cell ([`through_cell`]); a policy's totals over a run ([`stats`]).
 
 pub mod replay;
+pub mod stats;
 pub mod through_cell;
 
 use packing_msgs::msg::Order;
@@ -13,7 +14,7 @@ use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};
 /// sequence, careful unless told otherwise), so `/next_object` answers here as in the cell: the
 /// sequence while execution follows it, re-planned after a deviation.
 pub struct CellPlanner {
-    planner: planner::Planner,
+    planner: planning::Planner,
     /// The published sequence: the order's items in planned order, as arm_sim lays them out.
     sequence: Vec<String>,
     /// The planner's state folder, removed with it.
@@ -31,9 +32,9 @@ impl CellPlanner {
         items: &[String],
     ) -> anyhow::Result<CellPlanner> {
         let state = tempfile::tempdir()?;
-        let (store, _) = planner::store::OrderStore::open(state.path())?;
+        let (store, _) = planning::store::OrderStore::open(state.path())?;
         let method = method.parse()?;
-        let mut planner = planner::Planner::new(model.clone(), method, store);
+        let mut planner = planning::Planner::new(model.clone(), method, store);
         planner.configure(method, 5, 3, careful);
         let order = Order {
             order_id: order_id.to_string(),
@@ -41,8 +42,8 @@ impl CellPlanner {
             ..Default::default()
         };
         let sequence = match planner.plan_order(&order)? {
-            planner::Planned::New(s) => s.objects,
-            planner::Planned::Known => items.to_vec(),
+            planning::Planned::New(s) => s.objects,
+            planning::Planned::Known => items.to_vec(),
         };
         Ok(CellPlanner {
             planner,
@@ -66,10 +67,10 @@ impl CellPlanner {
     pub fn asked(
         &self,
         order_id: &str,
-    ) -> arm_sim::planner_call::Service<
+    ) -> order_execution::planner_call::Service<
         impl FnMut(&NextObjectRequest) -> Result<NextObjectResponse, String> + '_,
     > {
-        arm_sim::planner_call::Service {
+        order_execution::planner_call::Service {
             order_id: order_id.to_string(),
             call: move |r: &NextObjectRequest| Ok(self.next_object(r)),
         }

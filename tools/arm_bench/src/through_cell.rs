@@ -51,21 +51,25 @@ pub struct CellOutcome {
     pub end: OrderStatus,
     /// The last placement message of each index, in packing order.
     pub placements: Vec<PlacementResult>,
-    /// The cell's log (every node's lines, prefixed with its name).
-    pub log: Vec<String>,
+    /// What the placer said of its answer times (known once the cell has stopped).
+    pub placer: Option<PlacerTimes>,
 }
 
 /// The cell as `cell.sh` starts it with `args`, running until dropped.
 pub struct LaunchedCell {
     child: Child,
     log: Arc<Mutex<Vec<String>>>,
+    /// The nodes' home: their state (the planner's orders, arm_sim's execution log) is this
+    /// run's alone, so an order id packed before is packed again.
+    _home: tempfile::TempDir,
 }
 
 impl LaunchedCell {
-    /// Starts `cell.sh args` with the binaries beside this one, and waits until the four nodes
-    /// that pack said they are ready.
+    /// Starts `cell.sh args` with the binaries beside this one and a home of its own, and waits
+    /// until the four nodes that pack said they are ready.
     pub fn start(args: &[String]) -> anyhow::Result<LaunchedCell> {
         let root = workspace_root();
+        let home = tempfile::tempdir()?;
         let bin = std::env::current_exe()?
             .parent()
             .map(Path::to_path_buf)
@@ -74,6 +78,7 @@ impl LaunchedCell {
             .args(args)
             .current_dir(&root)
             .env("PACKING_BIN", bin)
+            .env("HOME", home.path())
             .env("PACKING_SKIP", "viz cell_description")
             .stdin(Stdio::null())
             .stdout(Stdio::null())
@@ -88,7 +93,11 @@ impl LaunchedCell {
                 }
             });
         }
-        let cell = LaunchedCell { child, log };
+        let cell = LaunchedCell {
+            child,
+            log,
+            _home: home,
+        };
         for node in ["intake", "planner", "placer", "arm_sim"] {
             if !cell.wait_for_log(&format!("{node} | INFO ready"), START) {
                 anyhow::bail!("{node} did not start:\n{}", cell.log().join("\n"));
@@ -113,11 +122,62 @@ impl LaunchedCell {
     }
 }
 
-impl Drop for LaunchedCell {
-    fn drop(&mut self) {
-        // cell.sh stops every node on SIGTERM (and kills one that does not stop).
+impl LaunchedCell {
+    /// Stops the cell (every node on SIGTERM; `cell.sh` kills one that does not stop) and
+    /// returns its whole log, the nodes' last words included.
+    pub fn stop(mut self) -> Vec<String> {
+        self.terminate();
+        // The log's reader ends with the script's stderr.
+        std::thread::sleep(Duration::from_millis(100));
+        self.log()
+    }
+
+    fn terminate(&mut self) {
         unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
         let _ = self.child.wait();
+    }
+}
+
+impl Drop for LaunchedCell {
+    fn drop(&mut self) {
+        self.terminate();
+    }
+}
+
+/// What the placer node said of its answer times when it stopped
+/// (`place_service::Latencies::summary`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PlacerTimes {
+    pub answers: usize,
+    pub p50_ms: f64,
+    pub p99_ms: f64,
+    pub max_ms: f64,
+    pub over_1s: usize,
+    pub deadline: usize,
+}
+
+impl PlacerTimes {
+    /// From the placer's last line in a cell's log, if it said it.
+    pub fn from_log(log: &[String]) -> Option<PlacerTimes> {
+        let line = log
+            .iter()
+            .rev()
+            .find(|l| l.starts_with("placer |") && l.contains("answered "))?;
+        let after = |key: &str| -> Option<f64> {
+            let rest = &line[line.find(key)? + key.len()..];
+            let end = rest
+                .find(|c: char| !c.is_ascii_digit() && c != '.')
+                .unwrap_or(rest.len());
+            rest[..end].parse().ok()
+        };
+        Some(PlacerTimes {
+            answers: after("answered ")? as usize,
+            p50_ms: after("p50 ")?,
+            p99_ms: after("p99 ")?,
+            max_ms: after("max ")?,
+            over_1s: after("over 1 s: ")? as usize,
+            deadline: after("DEADLINE: ")? as usize,
+        })
     }
 }
 
@@ -160,11 +220,19 @@ pub fn pack(cell: &LaunchedCell, id: &str, items: &[String]) -> anyhow::Result<C
     Ok(CellOutcome {
         end,
         placements: placed,
-        log: cell.log(),
+        placer: None,
     })
 }
 
 impl CellOutcome {
+    /// The outcome with what the placer said when `log`'s cell stopped.
+    pub fn with_placer_times(self, log: &[String]) -> CellOutcome {
+        CellOutcome {
+            placer: PlacerTimes::from_log(log),
+            ..self
+        }
+    }
+
     /// The objects that ended in the box, sorted by name.
     pub fn in_box(&self) -> Vec<String> {
         let mut names: Vec<String> = self
@@ -190,5 +258,30 @@ impl CellOutcome {
             }
         }
         over
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_placers_last_line_gives_its_answer_times() {
+        let log = [
+            "placer | INFO ready: shapes primitives".to_string(),
+            "placer | INFO shutting down; answered 23 requests: p50 120 ms, p99 950 ms, max 980 ms; over 1 s: 0; DEADLINE: 0".to_string(),
+            "cell: a node exited; stopping the cell".to_string(),
+        ];
+        let times = PlacerTimes::from_log(&log).unwrap();
+        let want = PlacerTimes {
+            answers: 23,
+            p50_ms: 120.0,
+            p99_ms: 950.0,
+            max_ms: 980.0,
+            over_1s: 0,
+            deadline: 0,
+        };
+        assert_eq!(times, want);
+        assert_eq!(PlacerTimes::from_log(&log[..1]), None);
     }
 }

@@ -19,6 +19,7 @@
 //! `cargo run --release -p arm_bench --bin arm_bench -- --help`
 
 use arm_bench::replay::{self, Release};
+use arm_bench::stats::{count, place_object_times, volume_in_box, Stats, OVERLAP};
 use arm_episode::episode::{run_order, EpisodeConfig, EpisodeOutcome, NoObserver, OrderOutcome};
 use arm_episode::policy;
 use catalog::Catalog;
@@ -296,30 +297,7 @@ fn main() -> anyhow::Result<()> {
         let (scenes, figures) = json.unwrap_or((0, Vec::new()));
         let policies: serde_json::Map<String, serde_json::Value> = figures
             .iter()
-            .map(|(name, s)| {
-                let objects = s.objects.max(1) as f64;
-                let known = |v: serde_json::Value| if s.through_cell { serde_json::Value::Null } else { v };
-                (
-                    name.clone(),
-                    serde_json::json!({
-                        "objects": s.objects,
-                        "in_box": s.in_box as f64 / objects,
-                        "below_rim": known(serde_json::json!(s.below_rim as f64 / objects)),
-                        "completed": s.complete as f64 / s.orders.max(1) as f64,
-                        "done": s.done as f64 / s.orders.max(1) as f64,
-                        "utility": known(serde_json::json!(s.utility / s.orders.max(1) as f64)),
-                        "top_over_rim_median": known(serde_json::json!(median(&s.tops))),
-                        "fragile_over": s.fragile_over as f64 / s.fragile.max(1) as f64,
-                        "wall_s": s.wall_s,
-                        "not_in_box": s.causes.iter().map(|(k, n)| (k.clone(), serde_json::json!(n))).collect::<serde_json::Map<_, _>>(),
-                        "releases": s.releases,
-                        "releases_overlapping": s.overlapping,
-                        "releases_overlapping_where_released": s.overlapping_at_release,
-                        "worst_start_penetration_m": s.worst_start.0,
-                        "in_box_by_order": s.in_box_by_order.iter().map(|(k, v)| (k.clone(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>(),
-                    }),
-                )
-            })
+            .map(|(name, s)| (name.clone(), s.json()))
             .collect();
         println!(
             "{}",
@@ -336,9 +314,6 @@ fn mesh_dir(args: &Args) -> Option<PathBuf> {
         .or_else(boxed::dataset::default_meshes_dir)
         .filter(|d| d.is_dir())
 }
-
-/// A release in the people replay that starts this deep (m) or deeper in something overlaps.
-const OVERLAP: f64 = 0.002;
 
 /// One order of a packing run: its items (on the table in this order), how they lie there, and
 /// for BoxED scenes the order the person packed them in and the scene itself (for the replay).
@@ -454,7 +429,7 @@ fn draw_boxes(
     std::fs::create_dir_all(dir)?;
     for (k, (out, _)) in outs {
         let id = &orders[*k].id;
-        let placements = arm_sim::executor::placement_results(out, max_above_rim);
+        let placements = order_execution::executor::placement_results(out, max_above_rim);
         let picture = box_picture::packed_box(id, catalog, &placements);
         let file: String = format!("{name}_{id}.svg")
             .chars()
@@ -754,146 +729,6 @@ fn packing_outcome(
     Ok(figures)
 }
 
-#[derive(Default)]
-struct Stats {
-    orders: usize,
-    /// Orders that ended DONE, and orders with every object in the box (the same, as an order
-    /// is DONE only then).
-    done: usize,
-    complete: usize,
-    /// Sum over orders of the utility (objects' volume / box volume up to the highest top).
-    utility: f64,
-    /// Each order's highest top over the rim (m), of the objects in the box.
-    tops: Vec<f64>,
-    objects: usize,
-    in_box: usize,
-    below_rim: usize,
-    fragile: usize,
-    fragile_over: usize,
-    orders_over: usize,
-    /// Sum of the bounding volumes (m^3) of the objects that ended in the box.
-    volume_in_box: f64,
-    reasons: Vec<String>,
-    /// Objects not in the box per cause ([`arm_episode::episode::ObjectOutcome::failure`]), and per
-    /// (object name, cause).
-    causes: Vec<(String, usize)>,
-    by_object: Vec<((String, String), usize)>,
-    /// Fragile objects over their limit, per order and object id, with the peak and the limit (N).
-    overloaded: Vec<String>,
-    wall_s: f64,
-    /// People replay: releases, those starting [`OVERLAP`] or deeper in something, and the
-    /// deepest start (m) with what it was.
-    releases: usize,
-    overlapping: usize,
-    /// Releases starting [`OVERLAP`] or deeper in something where the person released it.
-    overlapping_at_release: usize,
-    worst_start: (f64, String),
-    /// Each order's objects in the box, sorted by name.
-    in_box_by_order: Vec<(String, Vec<String>)>,
-    /// Packed through the launched cell: the figures its messages do not carry are not known.
-    through_cell: bool,
-}
-
-/// Adds one to `key`'s count.
-fn count<K: PartialEq>(counts: &mut Vec<(K, usize)>, key: K) {
-    match counts.iter_mut().find(|(k, _)| *k == key) {
-        Some(e) => e.1 += 1,
-        None => counts.push((key, 1)),
-    }
-}
-
-impl Stats {
-    fn add_releases(&mut self, releases: &[Release]) {
-        self.releases += releases.len();
-        for r in releases {
-            self.overlapping += (r.depth >= OVERLAP) as usize;
-            self.overlapping_at_release += (r.depth_at_release >= OVERLAP) as usize;
-            if r.depth > self.worst_start.0 {
-                self.worst_start = (r.depth, format!("{} into {}", r.object, r.with));
-            }
-        }
-    }
-
-    fn add(&mut self, out: &EpisodeOutcome, catalog: &Catalog) {
-        self.volume_in_box += volume_in_box(out, catalog);
-        self.orders += 1;
-        self.complete += (!out.objects.is_empty() && out.objects.iter().all(|o| o.in_box)) as usize;
-        let (utility, top) = fullness(out, catalog);
-        self.utility += utility;
-        self.tops.extend(top);
-        match &out.outcome {
-            OrderOutcome::Done => self.done += 1,
-            OrderOutcome::Failed(r) => self.reasons.push(r.clone()),
-        }
-        self.objects += out.objects.len();
-        for o in out.objects.iter().filter(|o| !o.in_box) {
-            let cause = o
-                .failure
-                .as_ref()
-                .map_or("unknown", |f| f.label())
-                .to_string();
-            count(&mut self.causes, cause.clone());
-            count(&mut self.by_object, (o.name.clone(), cause));
-        }
-        let mut names: Vec<String> = out
-            .objects
-            .iter()
-            .filter(|o| o.in_box)
-            .map(|o| o.name.clone())
-            .collect();
-        names.sort();
-        self.in_box_by_order.push((out.order_id.clone(), names));
-        let (in_box, below) = out.in_box_count();
-        self.in_box += in_box;
-        self.below_rim += below;
-        self.fragile += out.fragile.len();
-        let over = out.violations().len();
-        for f in out.violations() {
-            self.overloaded.push(format!(
-                "{} {} {:.1}/{:.1} N",
-                out.order_id, f.object, f.peak_load, f.limit
-            ));
-        }
-        self.fragile_over += over;
-        self.orders_over += (over > 0) as usize;
-    }
-}
-
-/// How full an order's box is, as Zhao et al. (TOG 2023) count it: the volume of the objects in
-/// the box over the box's inner volume up to the highest top of them (the rim at least), and that
-/// top over the rim (m; `None`: the box is empty).
-fn fullness(out: &EpisodeOutcome, catalog: &Catalog) -> (f64, Option<f64>) {
-    let top = out
-        .objects
-        .iter()
-        .filter(|o| o.in_box)
-        .map(|o| o.above_rim)
-        .reduce(f64::max);
-    let b = &catalog.box_spec.inner;
-    let height = b[2] + top.unwrap_or(0.0).max(0.0);
-    (volume_in_box(out, catalog) / (b[0] * b[1] * height), top)
-}
-
-/// The bounding volumes (m^3) of an order's objects that ended in the box.
-fn volume_in_box(out: &EpisodeOutcome, catalog: &Catalog) -> f64 {
-    out.objects
-        .iter()
-        .filter(|o| o.in_box)
-        .filter_map(|o| catalog.get(&o.name).map(|s| s.volume()))
-        .sum()
-}
-
-/// The median of `v` (0 when empty).
-fn median(v: &[f64]) -> f64 {
-    let mut v = v.to_vec();
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => 0.0,
-        n if n % 2 == 1 => v[n / 2],
-        n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
-    }
-}
-
 /// Physics step time (s) with the arm and 20 objects dropped in a heap into the box: 10 s at the
 /// configured rate, timing `world.step()` alone. Returns it and how many objects rest in the box.
 fn pile_step_time(config: &EpisodeConfig, catalog: &Catalog, items: &[String]) -> (f64, usize) {
@@ -1066,67 +901,24 @@ fn through_cell(
         }
         let cell = LaunchedCell::start(&launch)?;
         let out = pack(&cell, &order.id, &order.items)?;
-        drop(cell);
+        let out = out.with_placer_times(&cell.stop());
         if args.verbose {
             say!(
                 args,
-                "{name:<10} {}: {} of {} in the box: {}",
+                "{name:<10} {}: {} of {} in the box; /place_object {:?}: {}",
                 order.id,
                 out.in_box().len(),
                 order.items.len(),
+                out.placer,
                 out.end.reason
             );
         }
         stats.add_cell(&out, &order.items, catalog);
     }
+    say!(
+        args,
+        "{name:<10} /place_object: {}",
+        place_object_times(&stats.placer_times)
+    );
     Ok(stats)
-}
-
-impl Stats {
-    /// An order packed through the cell, as its messages tell it.
-    fn add_cell(
-        &mut self,
-        out: &arm_bench::through_cell::CellOutcome,
-        items: &[String],
-        catalog: &Catalog,
-    ) {
-        let in_box = out.in_box();
-        self.orders += 1;
-        self.objects += items.len();
-        self.in_box += in_box.len();
-        self.complete += (in_box.len() == items.len()) as usize;
-        match out.end.state {
-            packing_msgs::msg::OrderStatus::DONE => self.done += 1,
-            _ => self.reasons.push(out.end.reason.clone()),
-        }
-        for p in out.placements.iter().filter(|p| !p.in_box) {
-            let cause = if p.note.is_empty() {
-                "unknown"
-            } else {
-                p.note.as_str()
-            };
-            count(&mut self.causes, cause.to_string());
-            count(&mut self.by_object, (p.object.clone(), cause.to_string()));
-        }
-        self.volume_in_box += in_box
-            .iter()
-            .filter_map(|n| catalog.get(n))
-            .map(|s| s.volume())
-            .sum::<f64>();
-        self.fragile += items
-            .iter()
-            .filter(|n| catalog.get(n).is_some_and(|s| s.is_fragile()))
-            .count();
-        let over = out.overloads();
-        for (object, peak, limit) in &over {
-            self.overloaded.push(format!(
-                "{} {object} {peak:.1}/{limit:.1} N",
-                out.end.order_id
-            ));
-        }
-        self.fragile_over += over.len();
-        self.orders_over += (!over.is_empty()) as usize;
-        self.in_box_by_order
-            .push((out.end.order_id.clone(), in_box));
-    }
 }
