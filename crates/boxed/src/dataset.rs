@@ -96,14 +96,8 @@ pub enum DatasetError {
     Invalid { path: PathBuf, what: String },
 }
 
-/// A rigid pose exactly as BoxED stores it (Unity world frame, left-handed, Y up).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, serde::Serialize)]
-pub struct Pose {
-    /// Row-major 3x3 rotation matrix.
-    pub rotation: [[f64; 3]; 3],
-    /// Metres.
-    pub translation: [f64; 3],
-}
+/// A rigid pose exactly as BoxED stores it ([`crate::frame::UnityPose`]).
+pub use crate::frame::UnityPose as Pose;
 
 /// One placement: an object picked up and released in the box.
 #[derive(Debug, Clone, PartialEq)]

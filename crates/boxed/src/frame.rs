@@ -7,8 +7,16 @@
 //! which keeps det +1, so composing poses before or after conversion gives the same result.
 //! No offset is added: the table top, about 0.70 m up Unity's Y in the data, is 0.70 m up Z.
 
-use crate::dataset;
 use packing_msgs::geometry_msgs::{Point, Pose, Quaternion};
+
+/// A rigid pose exactly as BoxED stores it (Unity world frame, left-handed, Y up).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Deserialize, serde::Serialize)]
+pub struct UnityPose {
+    /// Row-major 3x3 rotation matrix.
+    pub rotation: [[f64; 3]; 3],
+    /// Metres.
+    pub translation: [f64; 3],
+}
 
 pub type Matrix = [[f64; 3]; 3];
 
@@ -54,7 +62,7 @@ pub struct Rigid {
 
 impl Rigid {
     /// A BoxED pose (Unity frame) in the ROS frame.
-    pub fn from_unity(pose: &dataset::Pose) -> Rigid {
+    pub fn from_unity(pose: &UnityPose) -> Rigid {
         Rigid {
             rotation: mul(&mul(&C, &pose.rotation), &transpose(&C)),
             translation: apply(&C, pose.translation),
@@ -142,8 +150,8 @@ pub fn quaternion(m: &Matrix) -> [f64; 4] {
 mod tests {
     use super::*;
 
-    fn unity(rotation: Matrix, translation: [f64; 3]) -> dataset::Pose {
-        dataset::Pose {
+    fn unity(rotation: Matrix, translation: [f64; 3]) -> UnityPose {
+        UnityPose {
             rotation,
             translation,
         }
@@ -221,7 +229,8 @@ mod tests {
         let Some(dir) = crate::dataset::shared_for_tests() else {
             return;
         };
-        let scenes = dataset::load_dataset(&dir, dataset::LoadOptions::default()).unwrap();
+        let options = crate::dataset::LoadOptions::default();
+        let scenes = crate::dataset::load_dataset(&dir, options).unwrap();
         let mut heights = Vec::new();
         for s in &scenes {
             for o in &s.initial_objects {

@@ -1,8 +1,18 @@
 //! The arm's reach with the tool pointing down, and the gripper's sizes: what the layout, the
 //! placement and the motion all ask (from the UR5 link lengths of `urdf/arm.urdf`).
 
-use crate::cell::Cell;
-use rapier3d::math::{Real, Rotation, Vector};
+use rapier3d::math::{Pose, Real, Rotation, Vector};
+
+/// Where the arm's base stands (the cell's mount pose): all reach needs of a cell.
+pub trait Mount {
+    fn mount(&self) -> Pose;
+}
+
+impl<T: Mount + ?Sized> Mount for &T {
+    fn mount(&self) -> Pose {
+        (**self).mount()
+    }
+}
 
 /// How deep (m) the finger tips reach below the object's top at most.
 pub const GRASP_DEPTH: f64 = 0.03;
@@ -27,20 +37,20 @@ const REACH: f64 = 0.425 + 0.39225 - 0.02;
 
 /// Highest world z the TCP reaches pointing down at horizontal distance `r` (m) from the base
 /// axis; `None` when out of reach at any height.
-pub fn max_tool_down_z(cell: &Cell, r: f64) -> Option<f64> {
+pub fn max_tool_down_z(cell: &impl Mount, r: f64) -> Option<f64> {
     let planar = r * r - WRIST_OFFSET * WRIST_OFFSET;
     let rise = REACH * REACH - planar.max(0.0);
     (rise >= 0.0)
-        .then(|| cell.arm.mount.translation.z as f64 + SHOULDER_Z + rise.sqrt() - WRIST_ABOVE_TCP)
+        .then(|| cell.mount().translation.z as f64 + SHOULDER_Z + rise.sqrt() - WRIST_ABOVE_TCP)
 }
 
 /// Horizontal distance (m) of world position `p` from the base axis.
-pub fn radius(cell: &Cell, p: Vector) -> f64 {
-    cylindrical(p, cell.arm.mount.translation).0
+pub fn radius(cell: &impl Mount, p: Vector) -> f64 {
+    cylindrical(p, cell.mount().translation).0
 }
 
 /// True when the TCP can point down at world position `p`.
-pub fn reaches(cell: &Cell, p: Vector) -> bool {
+pub fn reaches(cell: &impl Mount, p: Vector) -> bool {
     max_tool_down_z(cell, radius(cell, p)).is_some_and(|z| p.z as f64 <= z)
 }
 

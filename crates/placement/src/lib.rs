@@ -17,6 +17,7 @@ pub mod orient;
 pub mod params;
 pub mod people_faces;
 pub mod rebuild;
+pub mod request;
 pub mod search;
 pub mod service;
 pub mod verify;

@@ -8,21 +8,28 @@
 //! lookahead's), parked where they touch nothing; the search drops the object itself.
 
 use crate::orient;
-use crate::service::{Frame, PlaceRequest, Placer, RequestError, MAX_OBJECTS, SETTLE};
+use crate::request::{Frame, PlaceRequest, RequestError, MAX_OBJECTS, MAX_OVERLAP, SETTLE};
+use catalog::{Catalog, ObjectSpec};
 use cell_world::box_fit::over_the_box;
 use cell_world::cell::{yaw_and_rest, Cell, CellObject};
 use cell_world::convert::{self, FramePose};
 use cell_world::touch;
 use rapier3d::math::{Pose, Rotation, Vector};
 use rapier3d::prelude::RigidBodyType;
+use rapier3d::prelude::SharedShape;
 
 /// How far (m) a content may reach below the floor: a settled hull sinks into it by a few
 /// millimetres.
 pub const OUTSIDE_SLACK: f64 = 0.01;
-/// Deepest overlap (m) between two contents that the rebuild accepts: settled neighbours touch,
-/// and in rapier a tuna can hull was seen resting 3.7 cm deep in a mug's (hulls of a pile sink
-/// into each other at times).
-pub const MAX_OVERLAP: f64 = 0.05;
+
+/// What a rebuild needs of the placer: an empty cell of its geometry, its catalog, and each
+/// object's shape (a mesh hull, or `None`: the catalog's primitive).
+pub trait Shapes {
+    fn empty_cell(&self) -> Cell;
+    fn catalog(&self) -> &Catalog;
+    fn lookup(&self, name: &str) -> Result<&ObjectSpec, RequestError>;
+    fn hull(&self, spec: &ObjectSpec) -> Option<SharedShape>;
+}
 
 /// The rebuilt cell: the contents first (in packing order), then the object, then what is to come.
 pub struct Rebuilt {
@@ -44,7 +51,7 @@ impl Rebuilt {
 
 /// Rebuilds the cell `request` describes, or says what is wrong with it. A quick request needs
 /// no physics (no drop tests, no loads), so its box is not settled.
-pub fn rebuild(placer: &Placer, request: &PlaceRequest) -> Result<Rebuilt, RequestError> {
+pub fn rebuild(placer: &impl Shapes, request: &PlaceRequest) -> Result<Rebuilt, RequestError> {
     let n = request.contents.len() + 1 + request.to_come.len();
     if n > MAX_OBJECTS {
         return Err(RequestError::TooMany(n));

@@ -12,7 +12,8 @@
 use crate::deadline::Deadline;
 use crate::height_map::Profile;
 use crate::params::PlaceParams;
-use crate::rebuild::{self, Rebuilt};
+use crate::rebuild::{self, Rebuilt, Shapes};
+pub use crate::request::*;
 use crate::search::{self, Cause, Placement, Search};
 use arm_motion::grasp;
 use catalog::Catalog;
@@ -24,112 +25,6 @@ use rapier3d::prelude::SharedShape;
 use std::cell::RefCell;
 use std::collections::HashMap;
 use std::rc::Rc;
-
-/// Simulated time (s) the rebuilt box settles before the search: its contacts and the loads
-/// they carry are the pile's own.
-pub const SETTLE: f64 = 0.1;
-
-/// Most objects a request may name (in the box, the object, still to come).
-pub const MAX_OBJECTS: usize = 100;
-
-/// The frame of a request's poses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Frame {
-    /// The cell's world (REP 103, the floor under the arm base).
-    World,
-    /// The box: the centre of its inner floor, x along its long side away from the arm.
-    Box,
-}
-
-impl Frame {
-    pub fn parse(name: &str) -> Result<Frame, RequestError> {
-        match name {
-            "world" => Ok(Frame::World),
-            "box" => Ok(Frame::Box),
-            other => Err(RequestError::Frame(other.to_string())),
-        }
-    }
-}
-
-/// An object and its body pose (the centre of its catalog bounding box, turned as it lies).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Item {
-    /// Catalog name, as people type it.
-    pub name: String,
-    pub pose: FramePose,
-}
-
-/// Everything a placement depends on.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlaceRequest {
-    /// The object to place and where it is now (on the table, or held): its resting pose there
-    /// is the one a place without a regrasp keeps.
-    pub object: Item,
-    pub frame: Frame,
-    /// What is in the box, in the order it was packed, as it lies now.
-    pub contents: Vec<Item>,
-    /// What is still to come after it (on the table), in planned order: the lookahead keeps a
-    /// place for each.
-    pub to_come: Vec<Item>,
-    /// Release poses this object fell out of the box from before: not chosen again.
-    pub avoid: Vec<FramePose>,
-    /// How far (m) a top may stand above the rim; `None`: the placer's.
-    pub max_above_rim: Option<f64>,
-    /// Most drop tests; `None`: the placer's.
-    pub drop_tests: Option<usize>,
-    /// Only whether there is room: the first place that passes the map checks, no drop test.
-    pub quick: bool,
-    /// The shapes the caller packs ([`cell_world::cell::shape_set`]); `None`: not said (no check).
-    pub shapes: Option<String>,
-    /// Seconds to answer by; `None`: the placer's deadline.
-    pub deadline: Option<f64>,
-}
-
-impl PlaceRequest {
-    /// Object `object` into an empty box, with the placer's own settings.
-    pub fn new(object: Item, frame: Frame) -> PlaceRequest {
-        PlaceRequest {
-            object,
-            frame,
-            contents: Vec::new(),
-            to_come: Vec::new(),
-            avoid: Vec::new(),
-            max_above_rim: None,
-            drop_tests: None,
-            quick: false,
-            shapes: None,
-            deadline: None,
-        }
-    }
-}
-
-/// A request the placer refuses, with why.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum RequestError {
-    #[error("{name:?} is not in the catalog{}", closest.as_ref().map(|c| format!(" (closest: {c:?})")).unwrap_or_default())]
-    UnknownObject {
-        name: String,
-        closest: Option<String>,
-    },
-    #[error("unknown frame {0:?}: poses are in \"world\" or \"box\"")]
-    Frame(String),
-    #[error("the pose of {0} is not a finite pose with a unit quaternion")]
-    BadPose(String),
-    #[error("{0} lies outside the box")]
-    Outside(String),
-    #[error("{a} and {b} overlap by {:.1} mm (at most {:.0} mm)", depth * 1000.0, crate::rebuild::MAX_OVERLAP * 1000.0)]
-    Overlap { a: String, b: String, depth: f64 },
-    #[error("{0} objects in one request: at most {MAX_OBJECTS}")]
-    TooMany(usize),
-    #[error("{0}")]
-    Count(String),
-    #[error("max_above_rim {0} is not a height from 0 to 0.5 m")]
-    MaxAboveRim(f64),
-    #[error("deadline {0} is not a time from 0 to 3600 s")]
-    Deadline(f64),
-    #[error("shapes differ: the caller packs {caller}, this placer packs {placer} (give both nodes the same mesh_dir: cell.sh --meshes DIR gives both)")]
-    Shapes { caller: String, placer: String },
-}
 
 /// How the object is held: the tool-centre point's pose in the object's body frame (pointing
 /// down, the jaws across its narrower side) and each finger's opening when closed on it.
@@ -311,31 +206,6 @@ impl Placer {
         Ok(params)
     }
 
-    /// The catalog, for the rebuild.
-    pub(crate) fn lookup(&self, name: &str) -> Result<&catalog::ObjectSpec, RequestError> {
-        self.catalog
-            .lookup(name)
-            .ok_or_else(|| RequestError::UnknownObject {
-                name: name.to_string(),
-                closest: self.catalog.closest(name).map(|s| s.name.clone()),
-            })
-    }
-
-    /// The shape of `spec`: its mesh hull when the cell packs hulls and it has one.
-    pub(crate) fn hull(&self, spec: &catalog::ObjectSpec) -> Option<SharedShape> {
-        let dir = self.config.mesh_dir.as_deref()?;
-        self.hulls
-            .borrow_mut()
-            .entry(spec.name.clone())
-            .or_insert_with(|| cell_world::cell::hull_from_mesh(dir, spec))
-            .clone()
-    }
-
-    /// A fork of the empty cell, for the rebuild.
-    pub(crate) fn empty_cell(&self) -> Cell {
-        self.template.fork()
-    }
-
     /// Object `i`'s profiles, sampled once per shape and resting pose on the table.
     fn profiles(&self, cell: &Cell, i: usize) -> Rc<[Profile]> {
         let o = &cell.objects[i];
@@ -398,12 +268,33 @@ impl Placer {
     }
 }
 
-/// A request's deadline (s) as a duration, if it is one from 0 to an hour.
-pub fn deadline_of(seconds: f64) -> Result<std::time::Duration, RequestError> {
-    if (0.0..=3600.0).contains(&seconds) {
-        Ok(std::time::Duration::from_secs_f64(seconds))
-    } else {
-        Err(RequestError::Deadline(seconds))
+impl Shapes for Placer {
+    fn empty_cell(&self) -> Cell {
+        self.template.fork()
+    }
+
+    fn catalog(&self) -> &Catalog {
+        &self.catalog
+    }
+
+    /// The catalog, for the rebuild.
+    fn lookup(&self, name: &str) -> Result<&catalog::ObjectSpec, RequestError> {
+        self.catalog
+            .lookup(name)
+            .ok_or_else(|| RequestError::UnknownObject {
+                name: name.to_string(),
+                closest: self.catalog.closest(name).map(|s| s.name.clone()),
+            })
+    }
+
+    /// The shape of `spec`: its mesh hull when the cell packs hulls and it has one.
+    fn hull(&self, spec: &catalog::ObjectSpec) -> Option<SharedShape> {
+        let dir = self.config.mesh_dir.as_deref()?;
+        self.hulls
+            .borrow_mut()
+            .entry(spec.name.clone())
+            .or_insert_with(|| cell_world::cell::hull_from_mesh(dir, spec))
+            .clone()
     }
 }
 

@@ -152,7 +152,7 @@ fn defaults() -> Vec<(&'static str, ParamValue)> {
         ("state_dir", text(&default_state_dir())),
         ("urdf_dir", text("")),
         ("placer", text("in_process")),
-        ("place_object_timeout", ParamValue::Double(30.0)),
+        ("place_object_timeout", ParamValue::Double(60.0)),
         ("place_object_service", text(topics::PLACE_OBJECT.name)),
         ("send_layout", ParamValue::Boolean(false)),
     ]
@@ -193,7 +193,7 @@ impl Settings {
                 number("next_object_timeout", 10.0).max(0.1),
             ),
             place_object_timeout: Duration::from_secs_f64(
-                number("place_object_timeout", 30.0).max(0.1),
+                number("place_object_timeout", 60.0).max(0.1),
             ),
             place_object_service: cell.param_str("place_object_service"),
             mapping: cell_runtime::service_mapping(&cell.param_str("service_mapping"))?,

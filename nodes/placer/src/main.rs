@@ -15,7 +15,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 /// Time a request has when it says none (s).
-const DEADLINE_S: f64 = 10.0;
+const DEADLINE_S: f64 = 30.0;
 /// An answer that took longer than this is logged.
 const SLOW: Duration = Duration::from_secs(1);
 

@@ -125,6 +125,12 @@ pub struct Cell {
     pub shapes: String,
 }
 
+impl crate::reach::Mount for Cell {
+    fn mount(&self) -> Pose {
+        self.arm.mount
+    }
+}
+
 impl Cell {
     /// Builds the cell for an order's items (catalog names, repeated for copies).
     pub fn new(
