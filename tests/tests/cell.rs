@@ -279,9 +279,10 @@ fn assert_same_placements(key: &str, cell: &[PlacementResult], bench: &[Placemen
     }
 }
 
-/// 21 items with four half egg cartons and two strawberries still to come from the first pick:
-/// the placer's answers take more than the 1 s after which arm_sim sends a request again, and
-/// once each resend was abandoned with its answer, so the first call was never answered.
+/// 21 items (12.4 L of the box's 13 L) with four half egg cartons and two strawberries still to
+/// come from the first pick: the placer's answers take more than the 1 s after which arm_sim
+/// sends a request again, and once each resend was abandoned with its answer, so the first call
+/// was never answered.
 const EGG_CARTONS: [&str; 21] = [
     "half egg carton",
     "half egg carton",
@@ -295,15 +296,15 @@ const EGG_CARTONS: [&str; 21] = [
     "pear",
     "strawberry",
     "strawberry",
-    "cracker box",
     "sugar box",
     "tomato soup can",
-    "mustard bottle",
     "bleach cleanser",
     "masterchef can",
     "potted meat can",
     "pudding box",
     "tuna fish can",
+    "plum",
+    "lemon",
 ];
 
 #[test]
