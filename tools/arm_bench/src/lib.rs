@@ -1,9 +1,12 @@
 //! What the arm bench needs besides the cell's own libraries: the planner node's own library
 //! with one order planned ([`CellPlanner`]), and people's own placements of a BoxED scene
 //! replayed in our box, counted as an episode ([`replay`]); orders packed through the launched
-//! cell ([`through_cell`]); a policy's totals over a run ([`stats`]).
+//! cell ([`through_cell`]); a policy's totals over a run ([`stats`]); the orders it packs
+//! ([`orders`]) and the speed benchmarks ([`speed`]).
 
+pub mod orders;
 pub mod replay;
+pub mod speed;
 pub mod stats;
 pub mod through_cell;
 

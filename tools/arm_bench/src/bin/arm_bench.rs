@@ -18,15 +18,15 @@
 //!
 //! `cargo run --release -p arm_bench --bin arm_bench -- --help`
 
+use arm_bench::orders::{draw_orders, scene_orders, BenchOrder};
 use arm_bench::replay::{self, Release};
+use arm_bench::speed::{pile_step_time, timed_episode};
 use arm_bench::stats::{count, place_object_times, volume_in_box, Stats, OVERLAP};
 use arm_episode::episode::{run_order, EpisodeConfig, EpisodeOutcome, NoObserver, OrderOutcome};
 use arm_episode::policy;
 use catalog::Catalog;
 use cell_world::cell::Layout;
-use cell_world::scene::SceneTable;
 use clap::Parser;
-use rand::{seq::SliceRandom, Rng, SeedableRng};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -313,64 +313,6 @@ fn mesh_dir(args: &Args) -> Option<PathBuf> {
         .clone()
         .or_else(boxed::dataset::default_meshes_dir)
         .filter(|d| d.is_dir())
-}
-
-/// One order of a packing run: its items (on the table in this order), how they lie there, and
-/// for BoxED scenes the order the person packed them in and the scene itself (for the replay).
-struct BenchOrder {
-    id: String,
-    items: Vec<String>,
-    layout: Layout,
-    /// The scene's table, to lay out another order of the same items (the planner's sequence).
-    table: Option<SceneTable>,
-    /// The scene's folder, as arm_sim's `scene` parameter takes it.
-    scene_dir: Option<PathBuf>,
-    people: Option<Vec<String>>,
-    scene: Option<boxed::dataset::Scene>,
-}
-
-/// `n` scenes spread evenly over a BoxED dataset, each as its table's objects in its layout.
-fn scene_orders(
-    dir: &Path,
-    n: usize,
-    held_out: bool,
-    catalog: &Catalog,
-) -> anyhow::Result<Vec<BenchOrder>> {
-    let scenes = boxed::dataset::load_dataset(dir, Default::default())?;
-    let n = n.min(scenes.len());
-    let picked: Vec<usize> = (0..n).map(|i| i * scenes.len() / n).collect();
-    let chosen: Vec<usize> = if held_out {
-        (0..scenes.len()).filter(|i| !picked.contains(i)).collect()
-    } else {
-        picked
-    };
-    chosen
-        .into_iter()
-        .map(|i| {
-            let scene = &scenes[i];
-            let table = SceneTable::from_scene(scene, catalog)?;
-            let items = table.items();
-            let layout = table.layout_for(&items, catalog)?;
-            // The person's order; a table object they never placed goes last.
-            let mut people = scene.order();
-            let mut left = items.clone();
-            for p in &people {
-                if let Some(k) = left.iter().position(|x| x == p) {
-                    left.remove(k);
-                }
-            }
-            people.extend(left);
-            Ok(BenchOrder {
-                scene_dir: Some(dir.join(&table.key)),
-                id: table.key.clone(),
-                items,
-                layout,
-                table: Some(table),
-                people: Some(people),
-                scene: Some(scene.clone()),
-            })
-        })
-        .collect()
 }
 
 /// Packs every order with policy `name`, `args.jobs` at a time, one world each: the outcomes in
@@ -729,56 +671,6 @@ fn packing_outcome(
     Ok(figures)
 }
 
-/// Physics step time (s) with the arm and 20 objects dropped in a heap into the box: 10 s at the
-/// configured rate, timing `world.step()` alone. Returns it and how many objects rest in the box.
-fn pile_step_time(config: &EpisodeConfig, catalog: &Catalog, items: &[String]) -> (f64, usize) {
-    use cell_world::cell::Cell;
-    use rapier3d::math::{Pose, Real, Vector};
-    let mut cfg = config.cell.clone();
-    cfg.layout = Layout::Auto;
-    let mut cell = Cell::new(&cfg, catalog, items).expect("the bench items fit on the table");
-    arm_motion::motion::go_home(&mut cell);
-    let b = cell.box_frame.translation;
-    for i in 0..cell.objects.len() {
-        let (col, row, layer) = (i % 3, (i / 3) % 2, i / 6);
-        let p = Vector::new(
-            -0.1 + 0.1 * col as Real,
-            -0.05 + 0.1 * row as Real,
-            0.06 + 0.09 * layer as Real,
-        );
-        let rot = cell.objects[i].rest;
-        cell.world.bodies[cell.objects[i].body].set_position(Pose::from_parts(b + p, rot), true);
-    }
-    let steps = 2400;
-    let start = Instant::now();
-    for _ in 0..steps {
-        cell.world.step();
-    }
-    let per_step = start.elapsed().as_secs_f64() / steps as f64;
-    let in_box = (0..cell.objects.len())
-        .filter(|&i| cell_world::box_fit::in_box(&cell, i, config.place.max_above_rim))
-        .count();
-    (per_step, in_box)
-}
-
-fn timed_episode(
-    config: &EpisodeConfig,
-    catalog: &Catalog,
-    items: &[String],
-) -> (EpisodeOutcome, f64) {
-    let order = policy::heuristic(catalog, items);
-    let start = Instant::now();
-    let out = run_order(
-        config,
-        catalog,
-        "bench",
-        items,
-        &mut policy::scripted(order),
-        &mut NoObserver,
-    );
-    (out, start.elapsed().as_secs_f64())
-}
-
 fn report_speed(args: &Args, what: &str, (out, wall): &(EpisodeOutcome, f64)) {
     let in_box = out.objects.iter().filter(|o| o.in_box).count();
     let outside = out.outside_box();
@@ -798,36 +690,6 @@ fn report_speed(args: &Args, what: &str, (out, wall): &(EpisodeOutcome, f64)) {
             OrderOutcome::Failed(r) => format!("failed: {r}"),
         }
     );
-}
-
-/// Orders like BoxED scenes: objects drawn at random (up to 3 copies of one), until their bounding
-/// volumes reach a target drawn in 70-90% of the box volume; an object that would pass 90% is skipped.
-fn draw_orders(catalog: &Catalog, n: usize, seed: u64) -> Vec<Vec<String>> {
-    let mut rng = rand::rngs::StdRng::seed_from_u64(seed ^ 0x5eed_0bde);
-    let box_volume = catalog.box_spec.volume();
-    let mut orders = Vec::with_capacity(n);
-    while orders.len() < n {
-        let target = rng.random_range(0.7..0.9) * box_volume;
-        let mut pool: Vec<&catalog::ObjectSpec> =
-            catalog.objects.iter().flat_map(|o| [o, o, o]).collect();
-        pool.shuffle(&mut rng);
-        let mut items = Vec::new();
-        let mut volume = 0.0;
-        for o in pool {
-            if volume >= target {
-                break;
-            }
-            if volume + o.volume() > 0.9 * box_volume {
-                continue;
-            }
-            volume += o.volume();
-            items.push(o.name.clone());
-        }
-        if volume >= 0.7 * box_volume {
-            orders.push(items);
-        }
-    }
-    orders
 }
 
 /// The bench flags the cell's nodes take from their parameter files only: with `--cell` each must
