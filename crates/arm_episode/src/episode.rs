@@ -204,6 +204,22 @@ impl EpisodeOutcome {
         )
     }
 
+    /// A digest of every object's final pose (FNV-1a over the bits of each coordinate): two runs
+    /// that end with the same digest ended bit for bit alike.
+    pub fn poses_digest(&self) -> u64 {
+        let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+        let coordinates = self
+            .objects
+            .iter()
+            .flat_map(|o| o.pose.position.iter().chain(&o.pose.orientation));
+        for bits in coordinates.map(|c| c.to_bits()) {
+            for byte in bits.to_le_bytes() {
+                hash = (hash ^ byte as u64).wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+        hash
+    }
+
     /// Ids of the objects that did not end in the box.
     pub fn outside_box(&self) -> Vec<&str> {
         self.objects

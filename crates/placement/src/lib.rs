@@ -20,6 +20,7 @@ pub mod rebuild;
 pub mod request;
 pub mod search;
 pub mod service;
+mod spot;
 pub mod verify;
 
 pub use deadline::Deadline;

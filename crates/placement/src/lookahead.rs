@@ -218,18 +218,9 @@ impl Lookahead<'_> {
                     m
                 });
                 let prof = self.cache.of(ahead.cell, f);
-                let (found, _, _) = candidates::candidates(
-                    ahead.cell,
-                    f,
-                    &prof,
-                    on_top,
-                    ahead.book,
-                    ahead.params,
-                    Search::Best,
-                    ahead.along,
-                );
-                match found.iter().find(|b| b.excess == 0.0 && b.stable) {
-                    Some(b) => raise(on_top, &prof[b.orientation], b, f),
+                let (cell, book, params) = (ahead.cell, ahead.book, ahead.params);
+                match candidates::best_safe(cell, f, &prof, on_top, book, params, ahead.along) {
+                    Some(b) => raise(on_top, &prof[b.orientation], &b, f),
                     None => lost.push(f),
                 }
             } else if !self.fits(ahead, f, &after) {
@@ -269,13 +260,11 @@ impl Lookahead<'_> {
     ) -> bool {
         let params = self.params.clone();
         let prof = self.cache.of(cell, j);
-        let (found, _, _) =
-            candidates::candidates(cell, j, &prof, map, book, &params, Search::Best, along);
-        let Some(b) = found.iter().find(|b| b.excess == 0.0 && b.stable) else {
+        let Some(b) = candidates::best_safe(cell, j, &prof, map, book, &params, along) else {
             return false;
         };
         let mut after = map.clone();
-        raise(&mut after, &prof[b.orientation], b, j);
+        raise(&mut after, &prof[b.orientation], &b, j);
         let (mine, _, _) = candidates::candidates(
             cell,
             obj,

@@ -413,11 +413,12 @@ fn say_order(
     let filled = volume_in_box(out, catalog);
     say!(
         args,
-        "  {name} {}: {in_box}/{} in box ({below} below the rim), {:.0}% filled, {:?}",
+        "  {name} {}: {in_box}/{} in box ({below} below the rim), {:.0}% filled, {:?}, poses {:016x}",
         id,
         out.objects.len(),
         100.0 * filled / catalog.box_spec.volume(),
-        out.outcome
+        out.outcome,
+        out.poses_digest()
     );
     for o in out.objects.iter().filter(|o| o.placed && !o.in_box) {
         let p = &o.pose.position;
