@@ -10,7 +10,7 @@ use crate::params::{PlaceParams, CELL};
 use crate::spot::{candidate_at, candidate_resting_at, cost_bound, BoxView, ObjectSearch, PoseTerms, Reject, Want, BOUND_SLACK};
 use cell_world::cell::Cell;
 use rapier3d::math::{Pose, Real, Vector};
-use std::rc::Rc;
+use std::sync::Arc;
 
 /// Clearance (m) of a carried object's bottom over the rim and what it passes.
 pub const CARRY_CLEARANCE: f64 = 0.02;
@@ -103,10 +103,10 @@ pub(crate) fn weight_of(cell: &Cell, obj: usize) -> f64 {
 /// Each object's profiles ([`profiles_of`]), sampled once: they depend only on its shape and
 /// resting pose.
 #[derive(Default)]
-pub(crate) struct ProfileCache(Vec<Option<Rc<[Profile]>>>);
+pub(crate) struct ProfileCache(Vec<Option<Arc<[Profile]>>>);
 
 impl ProfileCache {
-    pub(crate) fn of(&mut self, cell: &Cell, obj: usize) -> Rc<[Profile]> {
+    pub(crate) fn of(&mut self, cell: &Cell, obj: usize) -> Arc<[Profile]> {
         if self.0.len() < cell.objects.len() {
             self.0.resize(cell.objects.len(), None);
         }
@@ -115,7 +115,7 @@ impl ProfileCache {
             .clone()
     }
 
-    pub(crate) fn set(&mut self, obj: usize, profiles: Rc<[Profile]>) {
+    pub(crate) fn set(&mut self, obj: usize, profiles: Arc<[Profile]>) {
         if self.0.len() <= obj {
             self.0.resize(obj + 1, None);
         }

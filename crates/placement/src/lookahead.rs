@@ -9,20 +9,22 @@ use crate::height_map::{HeightMap, Profile};
 use crate::load_book::LoadBook;
 use crate::params::PlaceParams;
 use cell_world::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
 
 /// How many of the best distinct candidates the lookahead compares.
 pub const LOOKAHEAD: usize = 8;
 
 /// What the lookahead looks at for every candidate: the objects still to come that fit now
-/// (robust first, then the fragile ones largest first), which of them are fragile, and the
-/// robust ones' volume.
+/// (robust first, then the fragile ones largest first) with their profiles, which of them are
+/// fragile, and the robust ones' volume.
 struct Ahead<'a> {
     cell: &'a Cell,
     book: &'a LoadBook,
     params: &'a PlaceParams,
     along: f64,
-    fitting: &'a [usize],
-    fragile: &'a [usize],
+    fitting: Vec<(usize, Arc<[Profile]>)>,
+    fragile: Vec<usize>,
     robust_volume: f64,
 }
 
@@ -94,91 +96,32 @@ impl Lookahead<'_> {
             book,
             params: &params,
             along,
-            fitting: &[],
-            fragile: &[],
+            fitting: Vec::new(),
+            fragile: Vec::new(),
             robust_volume: 0.0,
         };
-        let fitting: Vec<usize> = (0..cell.objects.len())
-            .filter(|i| *i != obj && !placed.contains(i))
-            .filter(|&i| self.fits(&ahead, i, map))
-            .collect();
-        if fitting.is_empty() {
+        self.still_fitting(&mut ahead, obj, placed, map);
+        if ahead.fitting.is_empty() {
             return (candidates, Vec::new());
         }
-        // Robust first (each is checked on its own), then the fragile ones largest first.
-        let mut fitting = fitting;
-        fitting.sort_by(|&a, &b| {
-            let (a, b) = (&cell.objects[a].spec, &cell.objects[b].spec);
-            a.is_fragile()
-                .cmp(&b.is_fragile())
-                .then(b.volume().total_cmp(&a.volume()))
-        });
-        let fragile: Vec<usize> = fitting
-            .iter()
-            .copied()
-            .filter(|&f| cell.objects[f].spec.is_fragile())
-            .collect();
-        let robust_volume: f64 = fitting
-            .iter()
-            .filter(|f| !fragile.contains(f))
-            .map(|&f| cell.objects[f].spec.volume())
-            .sum();
-        ahead.fitting = &fitting;
-        ahead.fragile = &fragile;
-        ahead.robust_volume = robust_volume;
-        let near = |a: &Candidate, b: &Candidate| {
-            a.orientation == b.orientation && (a.x - b.x).abs() < 0.02 && (a.y - b.y).abs() < 0.02
-        };
-        let mut picked: Vec<(usize, f64)> = Vec::new();
-        // What the least-taking candidate so far takes.
-        let mut displaces: Option<(f64, Vec<usize>)> = None;
-        // Past the best ones, each other face up still gets its best safe, stable candidate
-        // looked at: a pose people seldom use (a bleach lying down) may be what leaves room.
-        let rest_of = |c: &Candidate| profiles[c.orientation].rest;
+        let compared = compared(&candidates, profiles);
         let until = self.deadline.share(LOOKAHEAD_SHARE);
-        for (k, c) in candidates.iter().enumerate() {
-            if until.passed() {
-                log::debug!(
-                    "{}: lookahead cut short by the deadline",
-                    cell.objects[obj].id
-                );
-                break;
-            }
-            let new_rest = || {
-                c.excess == 0.0
-                    && c.stable
-                    && picked
-                        .iter()
-                        .all(|&(j, _)| rest_of(&candidates[j]).angle_between(rest_of(c)) > 1e-3)
-            };
-            if picked.len() >= LOOKAHEAD && !new_rest() {
-                continue;
-            }
-            if picked.iter().any(|&(j, _)| near(&candidates[j], c)) {
-                continue;
-            }
-            let after_c = (map, &profiles[c.orientation], c, obj);
-            let Some(lost) = self.lost_after(&ahead, after_c, &until) else {
-                // Cut short: its figure is not known.
-                break;
-            };
-            let lost_volume: f64 = lost.iter().map(|&f| cell.objects[f].spec.volume()).sum();
-            if displaces.as_ref().is_none_or(|(v, _)| lost_volume < *v) {
-                displaces = Some((lost_volume, lost.clone()));
-            }
-            let lost = lost_volume;
-            picked.push((k, lost));
-            if lost == 0.0 {
-                break;
-            }
+        let losses = losses(&ahead, (map, profiles, obj), &candidates, &compared, &until);
+        if losses.len() < compared.len() && losses.last().is_none_or(|(_, v)| *v > 0.0) {
+            log::debug!("{}: lookahead cut short by the deadline", cell.objects[obj].id);
         }
+        let picked: Vec<(usize, f64)> = (compared.iter().zip(&losses))
+            .map(|(&k, (_, volume))| (k, *volume))
+            .collect();
         log::debug!(
             "{}: last places taken (m^3) by the best distinct candidates: {:?}",
             cell.objects[obj].id,
             picked.iter().map(|&(_, v)| v).collect::<Vec<_>>()
         );
         reorder(&mut candidates, &picked, near);
-        let mut displaces = displaces.map(|(_, d)| d).unwrap_or_default();
+        // What the least-taking candidate takes (the first of equals).
+        let least = losses.iter().reduce(|a, b| if b.1 < a.1 { b } else { a });
+        let mut displaces = least.map(|(d, _)| d.clone()).unwrap_or_default();
         // Letting the displaced one go first pays only if this one still has a safe, stable
         // place after it (else it would be left out, or overload the one let in).
         if !params.yield_to_displaced {
@@ -192,58 +135,30 @@ impl Lookahead<'_> {
         (candidates, displaces)
     }
 
-    /// The objects still to come that lose every place once `obj` takes candidate `c`
-    /// (`after`: the map, its profile, the candidate, the object): a robust one needs a place of
-    /// its own; the fragile ones, which go on top last, need theirs together over what the
-    /// robust ones will fill, each taking its best place in turn, largest first. `None`: the
-    /// deadline passed before all were looked at.
-    fn lost_after(
-        &mut self,
-        ahead: &Ahead,
-        (map, profile, c, obj): (&HeightMap, &Profile, &Candidate, usize),
-        until: &Deadline,
-    ) -> Option<Vec<usize>> {
-        let mut after = map.clone();
-        raise(&mut after, profile, c, obj);
-        let mut on_top: Option<HeightMap> = None;
-        let mut lost = Vec::new();
-        for &f in ahead.fitting {
-            if until.passed() {
-                return None;
-            }
-            if ahead.fragile.contains(&f) {
-                let on_top = on_top.get_or_insert_with(|| {
-                    let mut m = after.clone();
-                    m.pour(ahead.robust_volume);
-                    m
-                });
-                let prof = self.cache.of(ahead.cell, f);
-                let (cell, book, params) = (ahead.cell, ahead.book, ahead.params);
-                match candidates::best_safe(cell, f, &prof, on_top, book, params, ahead.along) {
-                    Some(b) => raise(on_top, &prof[b.orientation], &b, f),
-                    None => lost.push(f),
-                }
-            } else if !self.fits(ahead, f, &after) {
-                lost.push(f);
+    /// Fills `ahead` with the objects still to come (not `obj`, not `placed`) that have a
+    /// place in `map` now, robust first, then the fragile ones largest first.
+    fn still_fitting(&mut self, ahead: &mut Ahead, obj: usize, placed: &[usize], map: &HeightMap) {
+        let cell = ahead.cell;
+        let mut fitting: Vec<(usize, Arc<[Profile]>)> = Vec::new();
+        for f in (0..cell.objects.len()).filter(|i| *i != obj && !placed.contains(i)) {
+            let prof = self.cache.of(cell, f);
+            if fits(ahead, f, &prof, map) {
+                fitting.push((f, prof));
             }
         }
-        (!until.passed()).then_some(lost)
-    }
-
-    /// Object `f` has some place in `map`.
-    fn fits(&mut self, ahead: &Ahead, f: usize, map: &HeightMap) -> bool {
-        let prof = self.cache.of(ahead.cell, f);
-        let (found, _, _) = candidates::candidates(
-            ahead.cell,
-            f,
-            &prof,
-            map,
-            ahead.book,
-            ahead.params,
-            Search::Any,
-            ahead.along,
-        );
-        !found.is_empty()
+        fitting.sort_by(|(a, _), (b, _)| {
+            let (a, b) = (&cell.objects[*a].spec, &cell.objects[*b].spec);
+            a.is_fragile()
+                .cmp(&b.is_fragile())
+                .then(b.volume().total_cmp(&a.volume()))
+        });
+        let fragile = |f: usize| cell.objects[f].spec.is_fragile();
+        ahead.fragile = fitting.iter().map(|(f, _)| *f).filter(|&f| fragile(f)).collect();
+        ahead.robust_volume = (fitting.iter())
+            .filter(|(f, _)| !fragile(*f))
+            .map(|(f, _)| cell.objects[*f].spec.volume())
+            .sum();
+        ahead.fitting = fitting;
     }
 
     /// Object `obj` still has a safe, stable place once object `j` has taken its best one.
@@ -277,4 +192,140 @@ impl Lookahead<'_> {
         );
         mine.first().is_some_and(|c| c.excess == 0.0 && c.stable)
     }
+}
+
+/// Two candidates the lookahead takes for one: same pose, within 2 cm.
+fn near(a: &Candidate, b: &Candidate) -> bool {
+    a.orientation == b.orientation && (a.x - b.x).abs() < 0.02 && (a.y - b.y).abs() < 0.02
+}
+
+/// The candidates the lookahead compares, in order: the best [`LOOKAHEAD`] distinct ones (none
+/// near one before it), then the best safe, stable one of each other face up.
+fn compared(candidates: &[Candidate], profiles: &[Profile]) -> Vec<usize> {
+    let rest_of = |c: &Candidate| profiles[c.orientation].rest;
+    let mut compared: Vec<usize> = Vec::new();
+    for (k, c) in candidates.iter().enumerate() {
+        // Past the best ones, each other face up still gets its best safe, stable candidate
+        // looked at: a pose people seldom use (a bleach lying down) may be what leaves room.
+        let new_rest = || {
+            c.excess == 0.0
+                && c.stable
+                && (compared.iter())
+                    .all(|&j| rest_of(&candidates[j]).angle_between(rest_of(c)) > 1e-3)
+        };
+        if compared.len() >= LOOKAHEAD && !new_rest() {
+            continue;
+        }
+        if !compared.iter().any(|&j| near(&candidates[j], c)) {
+            compared.push(k);
+        }
+    }
+    compared
+}
+
+/// What each `compared` candidate (of object `obj`, in map and profiles `now`) takes: the
+/// objects that lose their last place and their volume, in order, up to the first that takes
+/// nothing or the deadline. Computed on every core: each is the same on any.
+fn losses(
+    ahead: &Ahead,
+    now: (&HeightMap, &[Profile], usize),
+    candidates: &[Candidate],
+    compared: &[usize],
+    until: &Deadline,
+) -> Vec<(Vec<usize>, f64)> {
+    let (map, profiles, obj) = now;
+    let next = AtomicUsize::new(0);
+    // Past the first that takes nothing (or is cut short), nothing more is started.
+    let end = AtomicUsize::new(compared.len());
+    let work = || {
+        let mut done = Vec::new();
+        loop {
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            if i >= end.load(Ordering::Relaxed) {
+                return done;
+            }
+            let c = &candidates[compared[i]];
+            let lost = lost_after(ahead, (map, &profiles[c.orientation], c, obj), until);
+            let volume = lost.as_ref().map(|l| volume_of(ahead.cell, l));
+            if volume.is_none_or(|v| v == 0.0) {
+                end.fetch_min(i + 1, Ordering::Relaxed);
+            }
+            done.push((i, lost.zip(volume)));
+        }
+    };
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut slots: Vec<Option<(Vec<usize>, f64)>> = vec![None; compared.len()];
+    std::thread::scope(|scope| {
+        let helpers: Vec<_> = (1..threads).map(|_| scope.spawn(work)).collect();
+        let mine = work();
+        let theirs = helpers.into_iter().flat_map(|h| h.join().unwrap_or_default());
+        for (i, result) in mine.into_iter().chain(theirs) {
+            slots[i] = result;
+        }
+    });
+    let mut out = Vec::new();
+    for slot in slots {
+        let Some((lost, volume)) = slot else { break };
+        out.push((lost, volume));
+        if volume == 0.0 {
+            break;
+        }
+    }
+    out
+}
+
+fn volume_of(cell: &Cell, objects: &[usize]) -> f64 {
+    objects.iter().map(|&f| cell.objects[f].spec.volume()).sum()
+}
+
+/// The objects still to come that lose every place once `obj` takes candidate `c`
+/// (`after`: the map, its profile, the candidate, the object): a robust one needs a place of
+/// its own; the fragile ones, which go on top last, need theirs together over what the
+/// robust ones will fill, each taking its best place in turn, largest first. `None`: the
+/// deadline passed before all were looked at.
+fn lost_after(
+    ahead: &Ahead,
+    (map, profile, c, obj): (&HeightMap, &Profile, &Candidate, usize),
+    until: &Deadline,
+) -> Option<Vec<usize>> {
+    let mut after = map.clone();
+    raise(&mut after, profile, c, obj);
+    let mut on_top: Option<HeightMap> = None;
+    let mut lost = Vec::new();
+    let (cell, book, params) = (ahead.cell, ahead.book, ahead.params);
+    for (f, prof) in &ahead.fitting {
+        if until.passed() {
+            return None;
+        }
+        let f = *f;
+        if ahead.fragile.contains(&f) {
+            let on_top = on_top.get_or_insert_with(|| {
+                let mut m = after.clone();
+                m.pour(ahead.robust_volume);
+                m
+            });
+            match candidates::best_safe(cell, f, prof, on_top, book, params, ahead.along) {
+                Some(b) => raise(on_top, &prof[b.orientation], &b, f),
+                None => lost.push(f),
+            }
+        } else if !fits(ahead, f, prof, &after) {
+            lost.push(f);
+        }
+    }
+    (!until.passed()).then_some(lost)
+}
+
+/// Object `f` (profiles `prof`) has some place in `map`.
+fn fits(ahead: &Ahead, f: usize, prof: &[Profile], map: &HeightMap) -> bool {
+    let (found, _, _) = candidates::candidates(
+        ahead.cell,
+        f,
+        prof,
+        map,
+        ahead.book,
+        ahead.params,
+        Search::Any,
+        ahead.along,
+    );
+    !found.is_empty()
 }

@@ -74,7 +74,7 @@ use crate::params::{PlaceParams, CLEARANCE};
 use crate::verify::{self, Verdict};
 use cell_world::cell::Cell;
 use rapier3d::math::{Pose, Real, Vector};
-use std::rc::Rc;
+use std::sync::Arc;
 
 /// A chosen place.
 #[derive(Debug, Clone)]
@@ -150,13 +150,13 @@ impl Placer {
         self.fell_from.push((obj, cell.box_frame.inv_mul(&pose)));
     }
 
-    fn profiles(&mut self, cell: &Cell, obj: usize) -> Rc<[Profile]> {
+    fn profiles(&mut self, cell: &Cell, obj: usize) -> Arc<[Profile]> {
         self.profiles.of(cell, obj)
     }
 
     /// Gives object `obj` the profiles [`profiles_of`] makes for it (sampled before, for an
     /// object of the same shape resting the same way on the table).
-    pub fn set_profiles(&mut self, obj: usize, profiles: Rc<[Profile]>) {
+    pub fn set_profiles(&mut self, obj: usize, profiles: Arc<[Profile]>) {
         self.profiles.set(obj, profiles);
     }
 

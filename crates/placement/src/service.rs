@@ -24,7 +24,7 @@ use rapier3d::math::{Pose, Real, Rotation, Vector};
 use rapier3d::prelude::SharedShape;
 use std::cell::RefCell;
 use std::collections::HashMap;
-use std::rc::Rc;
+use std::sync::Arc;
 
 /// How the object is held: the tool-centre point's pose in the object's body frame (pointing
 /// down, the jaws across its narrower side) and each finger's opening when closed on it.
@@ -96,7 +96,7 @@ pub struct Placer {
     template: Cell,
     shapes: String,
     hulls: RefCell<HashMap<String, Option<SharedShape>>>,
-    profiles: RefCell<HashMap<ShapeAtRest, Rc<[Profile]>>>,
+    profiles: RefCell<HashMap<ShapeAtRest, Arc<[Profile]>>>,
 }
 
 impl Placer {
@@ -207,7 +207,7 @@ impl Placer {
     }
 
     /// Object `i`'s profiles, sampled once per shape and resting pose on the table.
-    fn profiles(&self, cell: &Cell, i: usize) -> Rc<[Profile]> {
+    fn profiles(&self, cell: &Cell, i: usize) -> Arc<[Profile]> {
         let o = &cell.objects[i];
         let key = (o.spec.name.clone(), o.rest.to_array().map(f32::to_bits));
         self.profiles
