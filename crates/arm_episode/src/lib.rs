@@ -11,6 +11,7 @@
 
 pub mod episode;
 pub mod next_object;
+pub mod outcome;
 pub mod place;
 pub mod policy;
 pub mod sequencing;
