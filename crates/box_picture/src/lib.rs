@@ -11,7 +11,7 @@
 //! on the table are listed. Higher objects are drawn over lower ones from above, nearer over
 //! farther from the side.
 
-use catalog::{Catalog, Shape};
+use catalog::{Catalog, ObjectSpec, Shape};
 use packing_msgs::geometry_msgs::{Point, Quaternion};
 use packing_msgs::msg::PlacementResult;
 use std::fmt::Write as _;
@@ -74,7 +74,6 @@ fn outlines(
 
 /// The SVG of an order's packed box. `placements` in any order; those not in the box are listed.
 pub fn packed_box(order_id: &str, catalog: &Catalog, placements: &[PlacementResult]) -> String {
-    let [inner_x, inner_y, rim] = catalog.box_spec.inner;
     let mut placements: Vec<&PlacementResult> = placements.iter().collect();
     placements.sort_by_key(|p| p.index);
     let packed: Vec<&PlacementResult> = placements.iter().copied().filter(|p| p.in_box).collect();
@@ -83,6 +82,24 @@ pub fn packed_box(order_id: &str, catalog: &Catalog, placements: &[PlacementResu
         .filter(|p| !p.in_box)
         .map(|p| p.object.as_str())
         .collect();
+    let (drawn, unknown) = draw_packed(catalog, &packed);
+    let layout = Layout::new(catalog.box_spec.inner, drawn.len() + 3);
+
+    let mut svg = String::new();
+    header(&mut svg, &layout, order_id, packed.len(), placements.len());
+    top_view(&mut svg, &layout, &drawn);
+    side_view(&mut svg, &layout, &drawn);
+    legend(&mut svg, &layout, &drawn, &left, &unknown);
+    svg.push_str("</svg>\n");
+    svg
+}
+
+/// The packed objects as drawn, numbered and coloured in packing order, and the names of those
+/// the catalog does not know (not drawn, only listed).
+fn draw_packed<'a>(
+    catalog: &Catalog,
+    packed: &[&'a PlacementResult],
+) -> (Vec<Drawn<'a>>, Vec<&'a str>) {
     let mut drawn = Vec::new();
     let mut unknown = Vec::new();
     for (i, p) in packed.iter().enumerate() {
@@ -90,10 +107,18 @@ pub fn packed_box(order_id: &str, catalog: &Catalog, placements: &[PlacementResu
             unknown.push(p.object.as_str());
             continue;
         };
+        drawn.push(Drawn::new(i, packed.len(), spec, p));
+    }
+    (drawn, unknown)
+}
+
+impl<'a> Drawn<'a> {
+    /// The `i`th of `n` packed objects, `spec` from the catalog, where it settled.
+    fn new(i: usize, n: usize, spec: &ObjectSpec, p: &'a PlacementResult) -> Drawn<'a> {
         let corners = corners(spec.size, &p.pose.position, &p.pose.orientation);
-        let (r, g, b) = ramp(i, packed.len());
+        let (r, g, b) = ramp(i, n);
         let (top, side) = outlines(spec.shape, spec.size, &corners, &p.pose.orientation);
-        drawn.push(Drawn {
+        Drawn {
             number: i + 1,
             name: &p.object,
             top,
@@ -101,34 +126,67 @@ pub fn packed_box(order_id: &str, catalog: &Catalog, placements: &[PlacementResu
             height: corners.iter().map(|c| c[2]).fold(f64::MIN, f64::max),
             near_y: corners.iter().map(|c| c[1]).fold(f64::MAX, f64::min),
             colour: format!("#{r:02x}{g:02x}{b:02x}"),
-        });
+        }
+    }
+}
+
+/// Where things go in the picture: the top view, then the side view to its right; the legend
+/// below both.
+struct Layout {
+    /// The box's inside (m): length along x, width along y, the rim's height above the floor.
+    inner_x: f64,
+    inner_y: f64,
+    rim: f64,
+    /// Left edge of the side view's panel (px).
+    side_x0: f64,
+    /// Height of the taller view (px): the legend starts below it.
+    views_h: f64,
+    width: f64,
+    height: f64,
+}
+
+impl Layout {
+    fn new([inner_x, inner_y, rim]: [f64; 3], legend_lines: usize) -> Layout {
+        let panel_w = inner_x * SCALE + 2.0 * MARGIN;
+        let top_h = inner_y * SCALE + 2.0 * MARGIN;
+        let side_h = (rim + HEADROOM) * SCALE + 2.0 * MARGIN;
+        let views_h = top_h.max(side_h);
+        Layout {
+            inner_x,
+            inner_y,
+            rim,
+            side_x0: panel_w + MARGIN,
+            views_h,
+            width: 2.0 * panel_w + MARGIN,
+            height: views_h + 18.0 * legend_lines as f64 + MARGIN,
+        }
     }
 
-    // Panels: the top view, then the side view to its right; the legend below both.
-    let panel_w = inner_x * SCALE + 2.0 * MARGIN;
-    let top_h = inner_y * SCALE + 2.0 * MARGIN;
-    let side_h = (rim + HEADROOM) * SCALE + 2.0 * MARGIN;
-    let views_h = top_h.max(side_h);
-    let legend_lines = drawn.len() + 3;
-    let width = 2.0 * panel_w + MARGIN;
-    let height = views_h + 18.0 * legend_lines as f64 + MARGIN;
-    // Box coordinates (m, box frame) to pixels.
-    let top_px = |[x, y]: [f64; 2]| {
+    /// Box coordinates (m, box frame) to pixels, from above.
+    fn top_px(&self, [x, y]: [f64; 2]) -> [f64; 2] {
         [
-            MARGIN + (x + inner_x / 2.0) * SCALE,
-            MARGIN + (inner_y / 2.0 - y) * SCALE,
+            MARGIN + (x + self.inner_x / 2.0) * SCALE,
+            MARGIN + (self.inner_y / 2.0 - y) * SCALE,
         ]
-    };
-    let side_x0 = panel_w + MARGIN;
-    let side_px = |[x, z]: [f64; 2]| {
-        [
-            side_x0 + MARGIN + (x + inner_x / 2.0) * SCALE,
-            MARGIN + (rim + HEADROOM - z) * SCALE,
-        ]
-    };
+    }
 
-    let fy_label = |rim: f64| MARGIN + (rim / 2.0 + HEADROOM) * SCALE;
-    let mut svg = String::new();
+    /// Box coordinates (m, box frame) to pixels, from the side.
+    fn side_px(&self, [x, z]: [f64; 2]) -> [f64; 2] {
+        [
+            self.side_x0 + MARGIN + (x + self.inner_x / 2.0) * SCALE,
+            MARGIN + (self.rim + HEADROOM - z) * SCALE,
+        ]
+    }
+
+    /// Whether `d` stands above the rim (by more than a millimetre), so is outlined in red.
+    fn above_rim(&self, d: &Drawn) -> bool {
+        d.height > self.rim + 0.001
+    }
+}
+
+/// The opening tag, the background and the two views' titles.
+fn header(svg: &mut String, layout: &Layout, order_id: &str, packed: usize, placed: usize) {
+    let Layout { width, height, .. } = *layout;
     let _ = writeln!(
         svg,
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{height:.0}\" \
@@ -139,26 +197,39 @@ pub fn packed_box(order_id: &str, catalog: &Catalog, placements: &[PlacementResu
         svg,
         "<text x=\"{MARGIN}\" y=\"22\" font-size=\"15\">order {}: {} of {} in the box, from above</text>",
         escape(order_id),
-        packed.len(),
-        placements.len()
+        packed,
+        placed
     );
     let _ = writeln!(
         svg,
         "<text x=\"{}\" y=\"22\" font-size=\"15\">from the side (looking along +y), rim dashed</text>",
-        side_x0 + MARGIN
+        layout.side_x0 + MARGIN
     );
+}
 
-    // Top view: the inner walls, then the objects, lowest first.
-    let [x0, y0] = top_px([-inner_x / 2.0, inner_y / 2.0]);
+/// Top view: the inner walls, where the arm is (in both views), then the objects, lowest first.
+fn top_view(svg: &mut String, layout: &Layout, drawn: &[Drawn]) {
+    let Layout {
+        inner_x,
+        inner_y,
+        rim,
+        side_x0,
+        ..
+    } = *layout;
+    let [x0, y0] = layout.top_px([-inner_x / 2.0, inner_y / 2.0]);
     let _ = writeln!(
         svg,
         "<rect x=\"{x0:.1}\" y=\"{y0:.1}\" width=\"{:.1}\" height=\"{:.1}\" fill=\"#f4ead9\" stroke=\"#8a6d3b\" stroke-width=\"3\"/>",
         inner_x * SCALE,
         inner_y * SCALE
     );
+    // "arm" on the arm's side (-x) of each view, half way down the box.
     for (x, y) in [
         (x0 - 30.0, y0 + inner_y * SCALE / 2.0),
-        (side_x0 + MARGIN - 30.0, fy_label(rim)),
+        (
+            side_x0 + MARGIN - 30.0,
+            MARGIN + (rim / 2.0 + HEADROOM) * SCALE,
+        ),
     ] {
         let _ = writeln!(
             svg,
@@ -168,12 +239,16 @@ pub fn packed_box(order_id: &str, catalog: &Catalog, placements: &[PlacementResu
     let mut by_height: Vec<&Drawn> = drawn.iter().collect();
     by_height.sort_by(|a, b| a.height.total_cmp(&b.height));
     for d in &by_height {
-        polygon(&mut svg, "top", d, &d.top, top_px, d.height > rim + 0.001);
+        let to_px = |p| layout.top_px(p);
+        polygon(svg, "top", d, &d.top, to_px, layout.above_rim(d));
     }
+}
 
-    // Side view: walls and floor, the rim, the objects, farthest (largest y) first.
-    let [fx0, fy] = side_px([-inner_x / 2.0, 0.0]);
-    let [fx1, ry] = side_px([inner_x / 2.0, rim]);
+/// Side view: walls and floor, the objects, farthest (largest y) first, then the rim over them.
+fn side_view(svg: &mut String, layout: &Layout, drawn: &[Drawn]) {
+    let Layout { inner_x, rim, .. } = *layout;
+    let [fx0, fy] = layout.side_px([-inner_x / 2.0, 0.0]);
+    let [fx1, ry] = layout.side_px([inner_x / 2.0, rim]);
     let _ = writeln!(
         svg,
         "<polyline points=\"{fx0:.1},{ry:.1} {fx0:.1},{fy:.1} {fx1:.1},{fy:.1} {fx1:.1},{ry:.1}\" fill=\"#f4ead9\" stroke=\"#8a6d3b\" stroke-width=\"3\"/>"
@@ -181,14 +256,8 @@ pub fn packed_box(order_id: &str, catalog: &Catalog, placements: &[PlacementResu
     let mut by_depth: Vec<&Drawn> = drawn.iter().collect();
     by_depth.sort_by(|a, b| b.near_y.total_cmp(&a.near_y));
     for d in &by_depth {
-        polygon(
-            &mut svg,
-            "side",
-            d,
-            &d.side,
-            side_px,
-            d.height > rim + 0.001,
-        );
+        let to_px = |p| layout.side_px(p);
+        polygon(svg, "side", d, &d.side, to_px, layout.above_rim(d));
     }
     let _ = writeln!(
         svg,
@@ -202,11 +271,13 @@ pub fn packed_box(order_id: &str, catalog: &Catalog, placements: &[PlacementResu
         fx1 + 18.0,
         ry + 4.0
     );
+}
 
-    // Legend: packing order, what stands above the rim, what was left out.
-    let mut y = views_h + 10.0;
-    for d in &drawn {
-        let above = d.height - rim;
+/// Legend, below the views: packing order, what stands above the rim, what was left out.
+fn legend(svg: &mut String, layout: &Layout, drawn: &[Drawn], left: &[&str], unknown: &[&str]) {
+    let mut y = layout.views_h + 10.0;
+    for d in drawn {
+        let above = d.height - layout.rim;
         let note = if above > 0.001 {
             format!(" (stands {:.1} cm above the rim)", above * 100.0)
         } else {
@@ -225,6 +296,19 @@ pub fn packed_box(order_id: &str, catalog: &Catalog, placements: &[PlacementResu
         );
         y += 18.0;
     }
+    for line in not_drawn(left, unknown) {
+        let _ = writeln!(
+            svg,
+            "<text x=\"{MARGIN}\" y=\"{:.1}\">{}</text>",
+            y + 4.0,
+            escape(&line)
+        );
+        y += 18.0;
+    }
+}
+
+/// The legend's last lines: what is not in the picture, or that nothing is missing.
+fn not_drawn(left: &[&str], unknown: &[&str]) -> Vec<String> {
     let mut rest = Vec::new();
     if !left.is_empty() {
         rest.push(format!("left out: {}", left.join(", ")));
@@ -238,17 +322,7 @@ pub fn packed_box(order_id: &str, catalog: &Catalog, placements: &[PlacementResu
     if rest.is_empty() {
         rest.push("nothing left out".into());
     }
-    for line in rest {
-        let _ = writeln!(
-            svg,
-            "<text x=\"{MARGIN}\" y=\"{:.1}\">{}</text>",
-            y + 4.0,
-            escape(&line)
-        );
-        y += 18.0;
-    }
-    svg.push_str("</svg>\n");
-    svg
+    rest
 }
 
 fn polygon(

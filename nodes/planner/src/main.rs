@@ -1,12 +1,14 @@
 //! The sequence planner node: `/orders/accepted` in; `/packing_sequence` and `/order_status`
 //! (PLANNED) out; serves `/next_object`.
 
+use cell_runtime::logger::Logger;
 use cell_runtime::params::check;
 use cell_runtime::{
     error, info, run_until_shutdown_polling, service_mapping, warn, CellNode, ParamValue,
 };
 use futures::StreamExt;
-use packing_msgs::msg::{Order, OrderStatus};
+use packing_msgs::msg::{Order, OrderStatus, PackingSequence};
+use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};
 use packing_msgs::topics;
 use planning::{store::OrderStore, Planned, Planner};
 use sequence::Method;
@@ -60,28 +62,30 @@ fn plan(cell: &CellNode, planner: &RefCell<Planner>, order: &Order) -> anyhow::R
     planner.plan_order(order)
 }
 
-fn run() -> anyhow::Result<()> {
+/// The planner's parameters and their defaults.
+fn parameters() -> Vec<(&'static str, ParamValue)> {
     let text = |s: &str| ParamValue::String(s.into());
-    let mut cell = CellNode::start_validated(
-        "planner",
-        &[
-            ("model", text("")),
-            ("method", text("choice_medoid")),
-            ("careful", ParamValue::Boolean(true)),
-            ("beam_width", ParamValue::Integer(5)),
-            ("chunk_length", ParamValue::Integer(3)),
-            ("state_dir", text(&default_state_dir())),
-            ("service_mapping", text("enhanced")),
-            ("busy_poll_us", ParamValue::Integer(1000)),
-            ("catalog", text("")),
-            // The box's centre in the world frame, for layouts given in `world` (cell.urdf's).
-            ("box_x", ParamValue::Double(planning::CELL_BOX_XY[0])),
-            ("box_y", ParamValue::Double(planning::CELL_BOX_XY[1])),
-            // A week; 0 keeps orders for ever.
-            ("order_memory_s", ParamValue::Double(604_800.0)),
-        ],
-        validate,
-    )?;
+    vec![
+        ("model", text("")),
+        ("method", text("choice_medoid")),
+        ("careful", ParamValue::Boolean(true)),
+        ("beam_width", ParamValue::Integer(5)),
+        ("chunk_length", ParamValue::Integer(3)),
+        ("state_dir", text(&default_state_dir())),
+        ("service_mapping", text("enhanced")),
+        ("busy_poll_us", ParamValue::Integer(1000)),
+        ("catalog", text("")),
+        // The box's centre in the world frame, for layouts given in `world` (cell.urdf's).
+        ("box_x", ParamValue::Double(planning::CELL_BOX_XY[0])),
+        ("box_y", ParamValue::Double(planning::CELL_BOX_XY[1])),
+        // A week; 0 keeps orders for ever.
+        ("order_memory_s", ParamValue::Double(604_800.0)),
+    ]
+}
+
+/// The planner the parameters describe, with the orders its state directory kept (skipped
+/// lines are warned about), and that directory.
+fn restore_planner(cell: &CellNode) -> anyhow::Result<(Planner, PathBuf)> {
     let model = match cell.param_str("model").as_str() {
         "" => sequence::Model::builtin(),
         path => sequence::Model::load(path.as_ref())?,
@@ -108,6 +112,58 @@ fn run() -> anyhow::Result<()> {
     let planner = Planner::new(model, method, store)
         .with_catalog(catalog)
         .with_box_at(box_xy);
+    Ok((planner, state_dir))
+}
+
+/// The PLANNED status of an order, stamped as its sequence is.
+fn planned_status(order: &Order, sequence: &PackingSequence) -> OrderStatus {
+    OrderStatus {
+        stamp: sequence.stamp.clone(),
+        order_id: order.order_id.clone(),
+        state: OrderStatus::PLANNED,
+        reason: String::new(),
+    }
+}
+
+/// The FAILED status of an order that cannot be planned, with why.
+fn failed_status(order: &Order, error: &anyhow::Error) -> OrderStatus {
+    OrderStatus {
+        stamp: packing_msgs::builtin_interfaces::Time::now(),
+        order_id: order.order_id.clone(),
+        state: OrderStatus::FAILED,
+        reason: format!("planner: {error:#}"),
+    }
+}
+
+/// Logs the `what` (status, sequence) of `order` if it could not be published.
+fn log_unsent<E: std::fmt::Debug>(log: &Logger, sent: Result<(), E>, what: &str, order: &Order) {
+    if let Err(e) = sent {
+        error!(
+            log,
+            "could not publish the {what} of {:?}: {e:?}", order.order_id
+        );
+    }
+}
+
+/// The answer to a `/next_object` request; a refusal is logged.
+fn next_object(
+    planner: &RefCell<Planner>,
+    log: &Logger,
+    request: &NextObjectRequest,
+) -> NextObjectResponse {
+    let response = planner.borrow().next_object(request);
+    if !response.ok {
+        warn!(
+            log,
+            "next_object {:?}: {}", request.order_id, response.error
+        );
+    }
+    response
+}
+
+fn run() -> anyhow::Result<()> {
+    let mut cell = CellNode::start_validated("planner", &parameters(), validate)?;
+    let (planner, state_dir) = restore_planner(&cell)?;
     let planner = RefCell::new(planner);
     configure(&cell, &mut planner.borrow_mut())?;
 
@@ -138,35 +194,14 @@ fn run() -> anyhow::Result<()> {
                         order.order_id,
                         sequence.objects.join(", ")
                     );
-                    let status = OrderStatus {
-                        stamp: sequence.stamp.clone(),
-                        order_id: order.order_id.clone(),
-                        state: OrderStatus::PLANNED,
-                        reason: String::new(),
-                    };
-                    if let Err(e) = statuses.publish(status) {
-                        error!(
-                            log,
-                            "could not publish the status of {:?}: {e:?}", order.order_id
-                        );
-                    }
-                    if let Err(e) = sequences.publish(sequence) {
-                        error!(
-                            log,
-                            "could not publish the sequence of {:?}: {e:?}", order.order_id
-                        );
-                    }
+                    let status = planned_status(&order, &sequence);
+                    log_unsent(log, statuses.publish(status), "status", &order);
+                    log_unsent(log, sequences.publish(sequence), "sequence", &order);
                 }
                 Ok(Planned::Known) => {}
                 Err(e) => {
                     error!(log, "cannot plan {:?}: {e:#}", order.order_id);
-                    let failed = OrderStatus {
-                        stamp: packing_msgs::builtin_interfaces::Time::now(),
-                        order_id: order.order_id.clone(),
-                        state: OrderStatus::FAILED,
-                        reason: format!("planner: {e:#}"),
-                    };
-                    let _ = statuses.publish(failed);
+                    let _ = statuses.publish(failed_status(&order, &e));
                 }
             },
             Err(e) => warn!(log, "dropped a malformed /orders/accepted sample: {e:?}"),
@@ -176,13 +211,7 @@ fn run() -> anyhow::Result<()> {
     let answer_requests = server.receive_request_stream().for_each(|request| async {
         match request {
             Ok((id, request)) => {
-                let response = planner.borrow().next_object(&request);
-                if !response.ok {
-                    warn!(
-                        log,
-                        "next_object {:?}: {}", request.order_id, response.error
-                    );
-                }
+                let response = next_object(&planner, log, &request);
                 if let Err(e) = server.async_send_response(id, response).await {
                     error!(log, "could not answer next_object: {e:?}");
                 }

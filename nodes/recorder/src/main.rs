@@ -9,9 +9,14 @@ use cell_runtime::logger::Logger;
 use cell_runtime::params::check;
 use cell_runtime::{info, qos, run_until_shutdown, service_mapping, warn, CellNode, ParamValue};
 use futures::stream::{LocalBoxStream, StreamExt};
+use futures::Future;
 use packing_msgs::msg::RecorderStatus;
+use packing_msgs::srv::{
+    StartRecordingRequest, StartRecordingResponse, StopRecordingRequest, StopRecordingResponse,
+};
 use packing_msgs::topics;
 use recorder::{Command, Effect, Note, Options, Reply, Writer};
+use ros2_client::{Server, ServiceMapping};
 use std::process::ExitCode;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -87,43 +92,73 @@ fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
     }
 }
 
+/// The recorder's parameters and their defaults.
+fn parameters() -> Vec<(&'static str, ParamValue)> {
+    vec![
+        ("topics", ParamValue::String(recorder::default_topics())),
+        ("output", ParamValue::String("bags/demos".into())),
+        ("autostart", ParamValue::Boolean(true)),
+        ("per_scene", ParamValue::Boolean(false)),
+        ("compression", ParamValue::String("zstd".into())),
+        ("chunk_size_kb", ParamValue::Integer(1024)),
+        ("split_size_mb", ParamValue::Integer(0)),
+        ("split_duration_s", ParamValue::Double(0.0)),
+        ("flush_period_s", ParamValue::Double(0.5)),
+        ("service_mapping", ParamValue::String("enhanced".into())),
+    ]
+}
+
+/// What the parameters say, read once at start.
+struct Settings {
+    topics: Vec<TopicSpec>,
+    options: Options,
+    /// Where a recording goes when a start request names no other place.
+    output: String,
+    flush_period: Duration,
+    mapping: ServiceMapping,
+}
+
+impl Settings {
+    fn read(cell: &CellNode) -> Result<Settings> {
+        let topics = recorder::parse_topics(&cell.param_str("topics"))?;
+        let positive = |v: f64| (v > 0.0).then_some(v);
+        let options = Options {
+            writer: WriterOptions {
+                compression: cell
+                    .param_str("compression")
+                    .parse::<Compression>()
+                    .map_err(|e| anyhow!(e))?,
+                chunk_size: cell.param_i64("chunk_size_kb").unwrap_or(1024).max(1) as u64 * 1024,
+                split_size: positive(cell.param_i64("split_size_mb").unwrap_or(0) as f64)
+                    .map(|mb| (mb * 1024.0 * 1024.0) as u64),
+                split_duration: positive(cell.param_f64("split_duration_s").unwrap_or(0.0))
+                    .map(|s| (s * 1e9) as u64),
+            },
+            per_scene: cell.param_bool("per_scene").unwrap_or(false),
+        };
+        let output = cell.param_str("output");
+        let flush_period =
+            Duration::from_secs_f64(cell.param_f64("flush_period_s").unwrap_or(0.5).max(0.01));
+        let mapping = service_mapping(&cell.param_str("service_mapping"))?;
+        Ok(Settings {
+            topics,
+            options,
+            output,
+            flush_period,
+            mapping,
+        })
+    }
+}
+
 fn run() -> Result<()> {
-    let mut cell = CellNode::start_validated(
-        "recorder",
-        &[
-            ("topics", ParamValue::String(recorder::default_topics())),
-            ("output", ParamValue::String("bags/demos".into())),
-            ("autostart", ParamValue::Boolean(true)),
-            ("per_scene", ParamValue::Boolean(false)),
-            ("compression", ParamValue::String("zstd".into())),
-            ("chunk_size_kb", ParamValue::Integer(1024)),
-            ("split_size_mb", ParamValue::Integer(0)),
-            ("split_duration_s", ParamValue::Double(0.0)),
-            ("flush_period_s", ParamValue::Double(0.5)),
-            ("service_mapping", ParamValue::String("enhanced".into())),
-        ],
-        validate,
-    )?;
-    let topics = recorder::parse_topics(&cell.param_str("topics"))?;
-    let positive = |v: f64| (v > 0.0).then_some(v);
-    let options = Options {
-        writer: WriterOptions {
-            compression: cell
-                .param_str("compression")
-                .parse::<Compression>()
-                .map_err(|e| anyhow!(e))?,
-            chunk_size: cell.param_i64("chunk_size_kb").unwrap_or(1024).max(1) as u64 * 1024,
-            split_size: positive(cell.param_i64("split_size_mb").unwrap_or(0) as f64)
-                .map(|mb| (mb * 1024.0 * 1024.0) as u64),
-            split_duration: positive(cell.param_f64("split_duration_s").unwrap_or(0.0))
-                .map(|s| (s * 1e9) as u64),
-        },
-        per_scene: cell.param_bool("per_scene").unwrap_or(false),
-    };
-    let output = cell.param_str("output");
-    let flush_period =
-        Duration::from_secs_f64(cell.param_f64("flush_period_s").unwrap_or(0.5).max(0.01));
-    let mapping = service_mapping(&cell.param_str("service_mapping"))?;
+    let mut cell = CellNode::start_validated("recorder", &parameters(), validate)?;
+    let Settings {
+        topics,
+        options,
+        output,
+        flush_period,
+        mapping,
+    } = Settings::read(&cell)?;
 
     let sources: Vec<Box<dyn Source>> = topics
         .iter()
@@ -141,76 +176,19 @@ fn run() -> Result<()> {
         .name("bag writer".into())
         .spawn(move || feed(writer, inbox, status_tx, log_tx))?;
     if cell.param_bool("autostart").unwrap_or(true) {
-        let start = |reply| Command::Start {
-            output: output.clone(),
-            reply,
-        };
-        match smol::block_on(ask(&commands, start)) {
-            Some(Reply::Started(answer)) if answer.ok => {}
-            Some(Reply::Started(answer)) => {
-                return Err(anyhow!("cannot start recording: {}", answer.message))
-            }
-            _ => return Err(anyhow!("the writer thread died")),
-        }
+        autostart(&commands, &output)?;
     }
     let log = &cell.logger;
     info!(
         log,
         "ready: recording {} topics ({})",
         topics.len(),
-        topics
-            .iter()
-            .map(|t| t.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
+        topic_names(&topics)
     );
 
-    let inputs = futures::stream::select_all(
-        sources
-            .iter()
-            .enumerate()
-            .map(|(i, s)| s.bytes().map(move |r| (i, r)).boxed_local()),
-    )
-    .for_each(|(topic, r)| {
-        match r {
-            Ok(data) => {
-                let log_time = now_ns();
-                commands
-                    .send(Command::Message {
-                        topic,
-                        log_time,
-                        data,
-                    })
-                    .ok();
-            }
-            Err(e) => warn!(log, "a malformed sample on {}: {e}", topics[topic].name),
-        }
-        futures::future::ready(())
-    });
-    let starts = start_server.receive_request_stream().for_each(|r| async {
-        if let Ok((id, request)) = r {
-            let output = if request.output.is_empty() {
-                output.clone()
-            } else {
-                request.output
-            };
-            let start = |reply| Command::Start { output, reply };
-            if let Some(Reply::Started(answer)) = ask(&commands, start).await {
-                let _ = start_server.async_send_response(id, answer).await;
-            }
-        }
-    });
-    let stops = stop_server.receive_request_stream().for_each(|r| async {
-        if let Ok((id, request)) = r {
-            if !request.reason.is_empty() {
-                info!(log, "stop requested: {}", request.reason);
-            }
-            let stop = |reply| Command::Stop { reply };
-            if let Some(Reply::Stopped(answer)) = ask(&commands, stop).await {
-                let _ = stop_server.async_send_response(id, answer).await;
-            }
-        }
-    });
+    let inputs = forward_samples(&sources, &topics, &commands, log);
+    let starts = serve_starts(&start_server, &output, &commands);
+    let stops = serve_stops(&stop_server, &commands, log);
     let statuses = status_rx.for_each(|s| {
         let _ = status_pub.publish(s);
         futures::future::ready(())
@@ -229,6 +207,106 @@ fn run() -> Result<()> {
         say(log, note);
     }
     Ok(())
+}
+
+/// Starts recording into `output` before serving anything (the `autostart` parameter): the
+/// node does not run if it cannot.
+fn autostart(commands: &mpsc::Sender<Command<Answer>>, output: &str) -> Result<()> {
+    let start = |reply| Command::Start {
+        output: output.to_owned(),
+        reply,
+    };
+    match smol::block_on(ask(commands, start)) {
+        Some(Reply::Started(answer)) if answer.ok => Ok(()),
+        Some(Reply::Started(answer)) => Err(anyhow!("cannot start recording: {}", answer.message)),
+        _ => Err(anyhow!("the writer thread died")),
+    }
+}
+
+/// The recorded topics' names, for the log: `a, b, c`.
+fn topic_names(topics: &[TopicSpec]) -> String {
+    topics
+        .iter()
+        .map(|t| t.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Sends every sample of every recorded topic to the writer, stamped with when it came; a
+/// malformed one is warned about.
+fn forward_samples<'a>(
+    sources: &'a [Box<dyn Source>],
+    topics: &'a [TopicSpec],
+    commands: &'a mpsc::Sender<Command<Answer>>,
+    log: &'a Logger,
+) -> impl Future<Output = ()> + 'a {
+    futures::stream::select_all(
+        sources
+            .iter()
+            .enumerate()
+            .map(|(i, s)| s.bytes().map(move |r| (i, r)).boxed_local()),
+    )
+    .for_each(move |(topic, r)| {
+        match r {
+            Ok(data) => {
+                let log_time = now_ns();
+                commands
+                    .send(Command::Message {
+                        topic,
+                        log_time,
+                        data,
+                    })
+                    .ok();
+            }
+            Err(e) => warn!(log, "a malformed sample on {}: {e}", topics[topic].name),
+        }
+        futures::future::ready(())
+    })
+}
+
+/// Serves `recorder/start`: the writer starts recording into the request's output, or into
+/// `output` if it names none, and its answer is sent back.
+fn serve_starts<'a>(
+    server: &'a Server<StartRecordingRequest, StartRecordingResponse>,
+    output: &'a str,
+    commands: &'a mpsc::Sender<Command<Answer>>,
+) -> impl Future<Output = ()> + 'a {
+    server
+        .receive_request_stream()
+        .for_each(move |r| async move {
+            if let Ok((id, request)) = r {
+                let output = if request.output.is_empty() {
+                    output.to_owned()
+                } else {
+                    request.output
+                };
+                let start = |reply| Command::Start { output, reply };
+                if let Some(Reply::Started(answer)) = ask(commands, start).await {
+                    let _ = server.async_send_response(id, answer).await;
+                }
+            }
+        })
+}
+
+/// Serves `recorder/stop`: the writer closes the recording, and its answer is sent back.
+fn serve_stops<'a>(
+    server: &'a Server<StopRecordingRequest, StopRecordingResponse>,
+    commands: &'a mpsc::Sender<Command<Answer>>,
+    log: &'a Logger,
+) -> impl Future<Output = ()> + 'a {
+    server
+        .receive_request_stream()
+        .for_each(move |r| async move {
+            if let Ok((id, request)) = r {
+                if !request.reason.is_empty() {
+                    info!(log, "stop requested: {}", request.reason);
+                }
+                let stop = |reply| Command::Stop { reply };
+                if let Some(Reply::Stopped(answer)) = ask(commands, stop).await {
+                    let _ = server.async_send_response(id, answer).await;
+                }
+            }
+        })
 }
 
 /// Sends the writer a start or stop and waits for its answer (None if the writer thread died).
