@@ -40,7 +40,7 @@
 
 use crate::attributes::Attributes;
 use crate::chain::{Catalog, Chain, Pair, START};
-use crate::choice::ChoiceModel;
+use crate::choice::{ChoiceModel, ChoiceParams};
 use crate::features::{ATTRIBUTE_FEATURES, D, FEATURES, LAYOUT_AT};
 use crate::model::{Model, ObjectStats, TrainParams, TrainingSummary};
 use crate::table::Table;
@@ -317,142 +317,16 @@ impl From<&Model> for ModelFile {
 
 impl TryFrom<ModelFile> for Model {
     type Error = String;
+    /// Checks the header, upgrades an older version, then reads the states, the chain, the
+    /// choice tables and the objects; the first part that does not fit is the error.
     fn try_from(f: ModelFile) -> Result<Model, String> {
-        if f.format != FORMAT {
-            return Err(format!("format is {:?}, expected {FORMAT:?}", f.format));
-        }
-        if f.version > VERSION {
-            return Err(format!(
-                "version {} is newer than this reader ({VERSION})",
-                f.version
-            ));
-        }
+        check_header(&f)?;
         let f = upgrade(f);
-        if f.states.first().map(String::as_str) != Some("start") {
-            return Err("states must begin with \"start\"".into());
-        }
-        let catalog = Catalog::new(f.states[1..].to_vec());
-        if catalog.len() + 1 != f.states.len() {
-            return Err("states repeat a name".into());
-        }
-        let n = catalog.len();
-        let state = |name: &str, what: &str| -> Result<usize, String> {
-            if name == "start" {
-                Ok(START)
-            } else {
-                catalog
-                    .get(name)
-                    .map(|i| i + 1)
-                    .ok_or_else(|| format!("{what}: {name:?} is not a state"))
-            }
-        };
-        let object = |name: &str, what: &str| -> Result<usize, String> {
-            catalog
-                .get(name)
-                .ok_or_else(|| format!("{what}: {name:?} is not an object"))
-        };
-        let mut weights = Vec::with_capacity(f.pairs.len());
-        for p in &f.pairs {
-            let from = state(&p.from, "pairs")?;
-            let to = state(&p.to, "pairs")?;
-            if to == START || !(p.probability.is_finite() && p.probability >= 0.0) {
-                return Err(format!("pairs: {} -> {} is invalid", p.from, p.to));
-            }
-            weights.push((from, to, p.probability));
-        }
-        let chain = Chain::from_weights(n + 1, &weights);
-        let mut choice = ChoiceModel::zeros(n, &f.params.choice);
-        let bins = f.params.choice.bins.max(1);
-        choice.weights = weights_of(&f.choice.weights, "choice.weights")?;
-        if let Some(w) = &f.choice.layout_weights {
-            choice.layout_weights = Some(weights_of(w, "choice.layout_weights")?);
-        }
-        for c in &f.choice.precedes {
-            let a = object(&c.from, "choice.precedes")?;
-            let b = object(&c.to, "choice.precedes")?;
-            choice.prec.set(a, b, c.count);
-        }
-        for (t, what, table) in [
-            (&f.choice.next, "choice.next", &mut choice.next),
-            (&f.choice.next2, "choice.next2", &mut choice.next2),
-        ] {
-            for c in t {
-                let s = state(&c.from, what)?;
-                let o = object(&c.to, what)?;
-                table.set(s, o, c.count);
-            }
-        }
-        // Per object, one entry per progress bin; the object's index, once the count fits.
-        let binned = |name: &str, len: usize, what: &str| -> Result<usize, String> {
-            let o = object(name, what)?;
-            if len != bins {
-                return Err(format!(
-                    "{what}: {name:?} has {len} bins, params say {bins}"
-                ));
-            }
-            Ok(o)
-        };
-        for p in &f.choice.positions {
-            let o = binned(&p.name, p.bins.len(), "choice.positions")?;
-            choice.pos[o * bins..(o + 1) * bins].copy_from_slice(&p.bins);
-            choice.items[o] = p.bins.iter().sum();
-        }
-        for p in &f.choice.rate_pos {
-            let o = binned(&p.name, p.bins.len(), "choice.rate_pos")?;
-            choice.rate_pos[o * bins..(o + 1) * bins].copy_from_slice(&p.bins);
-        }
-        for (t, what, table) in [
-            (
-                &f.choice.rate_packed,
-                "choice.rate_packed",
-                &mut choice.rate_packed,
-            ),
-            (
-                &f.choice.rate_left,
-                "choice.rate_left",
-                &mut choice.rate_left,
-            ),
-        ] {
-            for r in t {
-                let a = object(&r.from, what)?;
-                let b = object(&r.to, what)?;
-                table.set(a, b, [r.available, r.chosen]);
-            }
-        }
-        for r in &f.choice.rate_last {
-            let s = state(&r.from, "choice.rate_last")?;
-            let o = object(&r.to, "choice.rate_last")?;
-            choice.rate_last.set(s, o, [r.available, r.chosen]);
-        }
-        if f.choice.rate_last_pos.len() > 2 {
-            return Err("choice.rate_last_pos: more than two halves".into());
-        }
-        for (h, t) in f.choice.rate_last_pos.iter().enumerate() {
-            for r in t {
-                let s = state(&r.from, "choice.rate_last_pos")?;
-                let o = object(&r.to, "choice.rate_last_pos")?;
-                choice
-                    .rate_last_pos
-                    .set(h * (n + 1) + s, o, [r.available, r.chosen]);
-            }
-        }
-        let mut objects = vec![None; n];
-        for o in f.objects {
-            let i = object(&o.name, "objects")?;
-            objects[i] = Some(o);
-        }
-        let objects: Vec<ObjectStats> = objects
-            .into_iter()
-            .enumerate()
-            .map(|(i, o)| {
-                o.unwrap_or(ObjectStats {
-                    name: catalog.names[i].clone(),
-                    sequences: 0,
-                    items: 0,
-                    mean_position: 0.5,
-                })
-            })
-            .collect();
+        let catalog = catalog_of(&f.states)?;
+        let names = Names { catalog: &catalog };
+        let chain = chain_of(&f.pairs, &names)?;
+        let mut choice = choice_of(&f.choice, &f.params.choice, &names)?;
+        let objects = objects_of(f.objects, &names)?;
         choice.key = objects.iter().map(|o| o.mean_position).collect();
         choice.set_attributes(Attributes::of_names(
             &catalog.names,
@@ -463,6 +337,202 @@ impl TryFrom<ModelFile> for Model {
             f.params, f.training, catalog, objects, f.pairs, chain, choice,
         ))
     }
+}
+
+/// Refuses another format, and a version newer than this reader's.
+fn check_header(f: &ModelFile) -> Result<(), String> {
+    if f.format != FORMAT {
+        return Err(format!("format is {:?}, expected {FORMAT:?}", f.format));
+    }
+    if f.version > VERSION {
+        return Err(format!(
+            "version {} is newer than this reader ({VERSION})",
+            f.version
+        ));
+    }
+    Ok(())
+}
+
+/// The catalog of the file's states: `start` first, then each object once.
+fn catalog_of(states: &[String]) -> Result<Catalog, String> {
+    if states.first().map(String::as_str) != Some("start") {
+        return Err("states must begin with \"start\"".into());
+    }
+    let catalog = Catalog::new(states[1..].to_vec());
+    if catalog.len() + 1 != states.len() {
+        return Err("states repeat a name".into());
+    }
+    Ok(catalog)
+}
+
+/// The file's names as indices of the catalog; `what` names the field in an error.
+struct Names<'a> {
+    catalog: &'a Catalog,
+}
+
+impl Names<'_> {
+    /// A chain state: [`START`] or an object's index + 1.
+    fn state(&self, name: &str, what: &str) -> Result<usize, String> {
+        if name == "start" {
+            Ok(START)
+        } else {
+            self.catalog
+                .get(name)
+                .map(|i| i + 1)
+                .ok_or_else(|| format!("{what}: {name:?} is not a state"))
+        }
+    }
+
+    /// An object's index.
+    fn object(&self, name: &str, what: &str) -> Result<usize, String> {
+        self.catalog
+            .get(name)
+            .ok_or_else(|| format!("{what}: {name:?} is not an object"))
+    }
+}
+
+/// The chain of the file's kept transitions (from a state to an object, probability >= 0).
+fn chain_of(pairs: &[Pair], names: &Names) -> Result<Chain, String> {
+    let n = names.catalog.len();
+    let mut weights = Vec::with_capacity(pairs.len());
+    for p in pairs {
+        let from = names.state(&p.from, "pairs")?;
+        let to = names.state(&p.to, "pairs")?;
+        if to == START || !(p.probability.is_finite() && p.probability >= 0.0) {
+            return Err(format!("pairs: {} -> {} is invalid", p.from, p.to));
+        }
+        weights.push((from, to, p.probability));
+    }
+    Ok(Chain::from_weights(n + 1, &weights))
+}
+
+/// The choice model's weights and count tables (the caller derives the logs once the mean
+/// positions and attributes are set).
+fn choice_of(
+    file: &ChoiceFile,
+    params: &ChoiceParams,
+    names: &Names,
+) -> Result<ChoiceModel, String> {
+    let mut choice = ChoiceModel::zeros(names.catalog.len(), params);
+    let bins = params.bins.max(1);
+    choice.weights = weights_of(&file.weights, "choice.weights")?;
+    if let Some(w) = &file.layout_weights {
+        choice.layout_weights = Some(weights_of(w, "choice.layout_weights")?);
+    }
+    read_counts(file, names, &mut choice)?;
+    read_binned(file, bins, names, &mut choice)?;
+    read_rates(file, names, &mut choice)?;
+    Ok(choice)
+}
+
+/// The pair and transition counts: `precedes`, `next` and `next2`.
+fn read_counts(file: &ChoiceFile, names: &Names, choice: &mut ChoiceModel) -> Result<(), String> {
+    for c in &file.precedes {
+        let a = names.object(&c.from, "choice.precedes")?;
+        let b = names.object(&c.to, "choice.precedes")?;
+        choice.prec.set(a, b, c.count);
+    }
+    for (t, what, table) in [
+        (&file.next, "choice.next", &mut choice.next),
+        (&file.next2, "choice.next2", &mut choice.next2),
+    ] {
+        for c in t {
+            let s = names.state(&c.from, what)?;
+            let o = names.object(&c.to, what)?;
+            table.set(s, o, c.count);
+        }
+    }
+    Ok(())
+}
+
+/// The tables with one entry per object and progress bin: `positions` (which also give each
+/// object's items) and `rate_pos`.
+fn read_binned(
+    file: &ChoiceFile,
+    bins: usize,
+    names: &Names,
+    choice: &mut ChoiceModel,
+) -> Result<(), String> {
+    // Per object, one entry per progress bin; the object's index, once the count fits.
+    let binned = |name: &str, len: usize, what: &str| -> Result<usize, String> {
+        let o = names.object(name, what)?;
+        if len != bins {
+            return Err(format!(
+                "{what}: {name:?} has {len} bins, params say {bins}"
+            ));
+        }
+        Ok(o)
+    };
+    for p in &file.positions {
+        let o = binned(&p.name, p.bins.len(), "choice.positions")?;
+        choice.pos[o * bins..(o + 1) * bins].copy_from_slice(&p.bins);
+        choice.items[o] = p.bins.iter().sum();
+    }
+    for p in &file.rate_pos {
+        let o = binned(&p.name, p.bins.len(), "choice.rate_pos")?;
+        choice.rate_pos[o * bins..(o + 1) * bins].copy_from_slice(&p.bins);
+    }
+    Ok(())
+}
+
+/// The choice rates given another object packed or left, the last object, and the last
+/// object per half of the order.
+fn read_rates(file: &ChoiceFile, names: &Names, choice: &mut ChoiceModel) -> Result<(), String> {
+    let n = names.catalog.len();
+    for (t, what, table) in [
+        (
+            &file.rate_packed,
+            "choice.rate_packed",
+            &mut choice.rate_packed,
+        ),
+        (&file.rate_left, "choice.rate_left", &mut choice.rate_left),
+    ] {
+        for r in t {
+            let a = names.object(&r.from, what)?;
+            let b = names.object(&r.to, what)?;
+            table.set(a, b, [r.available, r.chosen]);
+        }
+    }
+    for r in &file.rate_last {
+        let s = names.state(&r.from, "choice.rate_last")?;
+        let o = names.object(&r.to, "choice.rate_last")?;
+        choice.rate_last.set(s, o, [r.available, r.chosen]);
+    }
+    if file.rate_last_pos.len() > 2 {
+        return Err("choice.rate_last_pos: more than two halves".into());
+    }
+    for (h, t) in file.rate_last_pos.iter().enumerate() {
+        for r in t {
+            let s = names.state(&r.from, "choice.rate_last_pos")?;
+            let o = names.object(&r.to, "choice.rate_last_pos")?;
+            choice
+                .rate_last_pos
+                .set(h * (n + 1) + s, o, [r.available, r.chosen]);
+        }
+    }
+    Ok(())
+}
+
+/// Each object's statistics, in catalog order; an object the file does not list gets none
+/// (mean position 0.5).
+fn objects_of(listed: Vec<ObjectStats>, names: &Names) -> Result<Vec<ObjectStats>, String> {
+    let mut objects = vec![None; names.catalog.len()];
+    for o in listed {
+        let i = names.object(&o.name, "objects")?;
+        objects[i] = Some(o);
+    }
+    Ok(objects
+        .into_iter()
+        .enumerate()
+        .map(|(i, o)| {
+            o.unwrap_or(ObjectStats {
+                name: names.catalog.names[i].clone(),
+                sequences: 0,
+                items: 0,
+                mean_position: 0.5,
+            })
+        })
+        .collect())
 }
 
 /// One weight per feature, from the file's map of them (`what` names it in an error).
