@@ -169,7 +169,9 @@ impl Placer {
         } = &rebuilt;
         let mut search_placer = search::Placer::new(params.clone());
         search_placer.set_deadline(deadline);
-        for i in 0..cell.objects.len() {
+        // Only what is still to place: a settled object's resting pose is new at every request,
+        // and the search never asks for its profiles.
+        for i in (0..cell.objects.len()).filter(|i| !placed.contains(i)) {
             search_placer.set_profiles(i, self.profiles(cell, i));
         }
         for at in avoid {
