@@ -3,13 +3,18 @@
 //! best safe, stable one (`best_safe`); why none was left ([`Cause`]); each object's profiles
 //! ([`profiles_of`]).
 
+use crate::column_bound::{column_bound, ColumnTables, Runs};
 use crate::height_map::{HeightMap, Profile};
 use crate::load_book::LoadBook;
 use crate::orient;
 use crate::params::{PlaceParams, CELL};
-use crate::spot::{candidate_at, candidate_resting_at, cost_bound, BoxView, ObjectSearch, PoseTerms, Reject, Want, BOUND_SLACK};
-use cell_world::cell::Cell;
+use crate::spot::{
+    candidate_at, candidate_resting_at, cost_bound, BoxView, ObjectSearch, PoseTerms, Reject, Want,
+    BOUND_SLACK,
+};
+use cell_world::cell::{Cell, GRAVITY};
 use rapier3d::math::{Pose, Real, Vector};
+use std::collections::BinaryHeap;
 use std::sync::Arc;
 
 /// Clearance (m) of a carried object's bottom over the rim and what it passes.
@@ -97,7 +102,7 @@ pub fn people_along(progress: f64) -> f64 {
 
 /// Object `obj`'s weight (N).
 pub(crate) fn weight_of(cell: &Cell, obj: usize) -> f64 {
-    cell.objects[obj].spec.mass * crate::load_book::GRAVITY
+    cell.objects[obj].spec.mass * GRAVITY
 }
 
 /// Each object's profiles ([`profiles_of`]), sampled once: they depend only on its shape and
@@ -122,7 +127,6 @@ impl ProfileCache {
         self.0[obj] = Some(profiles);
     }
 }
-
 
 pub(crate) struct Candidate {
     pub(crate) cost: f64,
@@ -268,8 +272,9 @@ pub(crate) fn candidates(
 }
 
 /// The first safe, stable candidate of [`candidates`]' `Search::Best` order, if any: the one of
-/// least cost, the first tried among equals. Positions are scored in the order of a bound of
-/// their cost ([`cost_bound`]) until the bound passes the best cost found.
+/// least cost, the first tried among equals. Every position gets a cheap bound of its cost
+/// ([`column_bound`]); the least bound pending is made tighter ([`cost_bound`]) or, when it is
+/// that already, scored; the search ends when the least bound pending passes the best cost.
 pub(crate) fn best_safe(
     cell: &Cell,
     obj: usize,
@@ -288,43 +293,56 @@ pub(crate) fn best_safe(
         box_: BoxView::of(cell, map),
         along,
     };
-    let poses: Vec<Option<PoseTerms>> = profiles
+    let poses: Vec<Option<(PoseTerms, Runs)>> = profiles
         .iter()
-        .map(|p| PoseTerms::of(cell, map, obj, p, params, &s.box_))
+        .map(|p| PoseTerms::of(cell, map, obj, p, params, &s.box_).map(|t| (t, Runs::of(p))))
         .collect();
     let w = params.weights;
-    // The bound holds only while the terms measured after it cannot lower the cost.
-    let bounded = w.gap >= 0.0 && w.support >= 0.0 && w.bump >= 0.0;
-    // (bound, base, orientation, kx, ky), in the order `candidates` tries them: the index in
-    // it breaks ties of cost as that order does.
-    let mut tries: Vec<(f64, f64, usize, i64, i64)> = Vec::new();
+    // Each bound holds only while the terms it does not measure cannot lower the cost.
+    let tight = w.gap >= 0.0 && w.support >= 0.0 && w.bump >= 0.0;
+    let loose = tight && w.base >= 0.0 && w.top >= 0.0 && w.above >= 0.0 && w.roll >= 0.0;
+    let tables = ColumnTables::of(map);
+    // (orientation, kx, ky) in the order `candidates` tries them: the index breaks ties.
+    let mut tries: Vec<(usize, i64, i64)> = Vec::new();
+    let mut pending = BinaryHeap::new();
     for (oi, (p, pose)) in profiles.iter().zip(&poses).enumerate() {
-        let Some(pose) = pose else { continue };
+        let Some((pose, runs)) = pose else { continue };
         for &kx in &pose.xs {
             for &ky in &pose.ys {
-                let Some((bound, base)) = cost_bound(&s, pose, pose.spot(p, kx, ky)) else {
+                let at = pose.spot(p, kx, ky);
+                let Some(bound) = column_bound(&s, pose, at, (&tables, runs)) else {
                     continue;
                 };
-                let bound = if bounded { bound } else { f64::NEG_INFINITY };
-                tries.push((bound, base, oi, kx, ky));
+                let bound = if loose { bound } else { f64::NEG_INFINITY };
+                pending.push(Pending::new(bound, tries.len(), None));
+                tries.push((oi, kx, ky));
             }
         }
     }
-    let mut order: Vec<usize> = (0..tries.len()).collect();
-    order.sort_by(|&a, &b| tries[a].0.total_cmp(&tries[b].0));
     let mut best: Option<(Candidate, usize)> = None;
-    for i in order {
-        let (bound, base, oi, kx, ky) = tries[i];
-        if best.as_ref().is_some_and(|(b, _)| bound > b.cost + BOUND_SLACK) {
+    while let Some(next) = pending.pop() {
+        if best
+            .as_ref()
+            .is_some_and(|(b, _)| next.bound > b.cost + BOUND_SLACK)
+        {
             break;
         }
-        let (p, Some(pose)) = (&profiles[oi], &poses[oi]) else {
+        let (oi, kx, ky) = tries[next.index];
+        let (p, Some((pose, _))) = (&profiles[oi], &poses[oi]) else {
             continue;
         };
         let at = pose.spot(p, kx, ky);
+        let Some(base) = next.base else {
+            if let Some((bound, base)) = cost_bound(&s, pose, at) {
+                let bound = if tight { bound } else { f64::NEG_INFINITY };
+                pending.push(Pending::new(bound, next.index, Some(base)));
+            }
+            continue;
+        };
         let Ok(mut c) = candidate_resting_at(&s, pose, at, base, Want::SafeStable) else {
             continue;
         };
+        let i = next.index;
         let better = best
             .as_ref()
             .is_none_or(|(b, j)| c.cost.total_cmp(&b.cost).then(i.cmp(j)).is_lt());
@@ -335,6 +353,44 @@ pub(crate) fn best_safe(
     }
     best.map(|(c, _)| c)
 }
+
+/// A position waiting in [`best_safe`]: its bound so far, its index in the order tried, and its
+/// resting height once the tight bound has measured it.
+struct Pending {
+    bound: f64,
+    index: usize,
+    base: Option<f64>,
+}
+
+impl Pending {
+    fn new(bound: f64, index: usize, base: Option<f64>) -> Pending {
+        Pending { bound, index, base }
+    }
+}
+
+// The heap pops the least bound first.
+impl Ord for Pending {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        other
+            .bound
+            .total_cmp(&self.bound)
+            .then(other.index.cmp(&self.index))
+    }
+}
+
+impl PartialOrd for Pending {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl PartialEq for Pending {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other).is_eq()
+    }
+}
+
+impl Eq for Pending {}
 
 /// Safe candidates first (by cost); then the least overloading. The sort is stable and the
 /// candidates come in a fixed order, so ties always break the same way.
@@ -380,4 +436,3 @@ pub(crate) fn candidate_pose(cell: &Cell, p: &Profile, x: f64, y: f64, z: f64) -
     );
     cell.box_frame * local
 }
-

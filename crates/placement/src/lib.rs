@@ -9,6 +9,7 @@
 //! grasp and the approach.
 
 pub mod candidates;
+mod column_bound;
 pub mod deadline;
 pub mod height_map;
 pub mod load_book;

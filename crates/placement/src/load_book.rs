@@ -1,11 +1,8 @@
 //! Estimated static loads on the objects in the box, kept across the placements of an episode: a
 //! new object's weight is shared among what it rests on and passed down the support graph.
 
-use cell_world::cell::Cell;
+use cell_world::cell::{Cell, GRAVITY};
 use cell_world::loads;
-
-/// Gravity (m/s^2) of the cell's world.
-pub const GRAVITY: f64 = 9.81;
 
 /// Estimated static loads, kept across placements of an episode.
 #[derive(Debug, Clone, Default)]

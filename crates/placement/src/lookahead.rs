@@ -108,7 +108,10 @@ impl Lookahead<'_> {
         let until = self.deadline.share(LOOKAHEAD_SHARE);
         let losses = losses(&ahead, (map, profiles, obj), &candidates, &compared, &until);
         if losses.len() < compared.len() && losses.last().is_none_or(|(_, v)| *v > 0.0) {
-            log::debug!("{}: lookahead cut short by the deadline", cell.objects[obj].id);
+            log::debug!(
+                "{}: lookahead cut short by the deadline",
+                cell.objects[obj].id
+            );
         }
         let picked: Vec<(usize, f64)> = (compared.iter().zip(&losses))
             .map(|(&k, (_, volume))| (k, *volume))
@@ -153,7 +156,11 @@ impl Lookahead<'_> {
                 .then(b.volume().total_cmp(&a.volume()))
         });
         let fragile = |f: usize| cell.objects[f].spec.is_fragile();
-        ahead.fragile = fitting.iter().map(|(f, _)| *f).filter(|&f| fragile(f)).collect();
+        ahead.fragile = fitting
+            .iter()
+            .map(|(f, _)| *f)
+            .filter(|&f| fragile(f))
+            .collect();
         ahead.robust_volume = (fitting.iter())
             .filter(|(f, _)| !fragile(*f))
             .map(|(f, _)| cell.objects[*f].spec.volume())
@@ -258,7 +265,9 @@ fn losses(
     std::thread::scope(|scope| {
         let helpers: Vec<_> = (1..threads).map(|_| scope.spawn(work)).collect();
         let mine = work();
-        let theirs = helpers.into_iter().flat_map(|h| h.join().unwrap_or_default());
+        let theirs = helpers
+            .into_iter()
+            .flat_map(|h| h.join().unwrap_or_default());
         for (i, result) in mine.into_iter().chain(theirs) {
             slots[i] = result;
         }

@@ -21,6 +21,10 @@ pub const FINGER_THICKNESS: f64 = 0.012;
 
 pub const FINGER_WIDTH: f64 = 0.02;
 
+/// How far (m) a top may stand above the rim unless a caller says otherwise: the default of
+/// [`PlaceParams::max_above_rim`] and of the nodes' and the bench's `max_above_rim`.
+pub const MAX_ABOVE_RIM: f64 = 0.10;
+
 /// Cost weights. Lengths in metres, shares 0..1.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Weights {
@@ -152,7 +156,7 @@ pub struct PlaceParams {
 impl Default for PlaceParams {
     fn default() -> Self {
         PlaceParams {
-            max_above_rim: 0.10,
+            max_above_rim: MAX_ABOVE_RIM,
             weights: Weights::default(),
             verify: true,
             verify_budget: 20,

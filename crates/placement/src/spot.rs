@@ -2,6 +2,7 @@
 //! pass (height, fingers, reach) and its score ([`candidate_at`]), what every position of a
 //! search shares ([`BoxView`], [`PoseTerms`]), and which positions are tried ([`positions`]).
 
+use crate::candidates::CARRY_CLEARANCE;
 use crate::candidates::{weight_of, Candidate};
 use crate::height_map::{HeightMap, Profile, Sample};
 use crate::load_book::LoadBook;
@@ -9,7 +10,6 @@ use crate::orient;
 use crate::params::{
     PlaceParams, CELL, FINGER_THICKNESS, FINGER_WIDTH, MIN_SUPPORT, SAFETY, WALL_GAP,
 };
-use crate::candidates::CARRY_CLEARANCE;
 use cell_world::cell::Cell;
 use cell_world::reach::{self, GRASP_DEPTH};
 use rapier3d::math::{Real, Vector};
@@ -193,7 +193,10 @@ impl Spot<'_> {
     fn base_and_gap(&self, map: &HeightMap, limit: f64) -> Option<(f64, f64)> {
         let origin = self.origin_cell(map)?;
         let (mut base, mut under) = ([0.0f64; 4], [0.0f64; 4]);
-        let samples = self.cells.chunks_exact(4).zip(self.p.samples.chunks_exact(4));
+        let samples = self
+            .cells
+            .chunks_exact(4)
+            .zip(self.p.samples.chunks_exact(4));
         for (cells, s) in samples {
             for j in 0..4 {
                 let h = map.height[(origin + cells[j]) as usize];
@@ -272,7 +275,9 @@ impl Spot<'_> {
             }
         }
         let on_the_way = match self.origin_cell(map) {
-            Some(origin) => self.under(origin).fold(0.0, |m: f64, (k, _)| m.max(b.approach[k])),
+            Some(origin) => self
+                .under(origin)
+                .fold(0.0, |m: f64, (k, _)| m.max(b.approach[k])),
             None => 0.0,
         };
         carry_bottom.max(on_the_way) + CARRY_CLEARANCE
@@ -323,8 +328,12 @@ struct Touch {
 /// Why a position is not a candidate (`unstable`: it was not stable by the map either).
 pub(crate) enum Reject {
     TooHigh,
-    Fingers { unstable: bool },
-    Reach { unstable: bool },
+    Fingers {
+        unstable: bool,
+    },
+    Reach {
+        unstable: bool,
+    },
     /// Not what the search wants ([`Want::SafeStable`]).
     Unwanted,
 }
@@ -346,7 +355,7 @@ const GAP_ROUNDING: f64 = 1e-9;
 
 impl ObjectSearch<'_> {
     /// The highest a top may stand (box frame).
-    fn height_limit(&self) -> f64 {
+    pub(crate) fn height_limit(&self) -> f64 {
         self.box_.depth + self.params.max_above_rim - 0.001
     }
 }
@@ -361,9 +370,15 @@ pub(crate) const BOUND_SLACK: f64 = 1e-9;
 /// [`candidate_at`] says too high.
 pub(crate) fn cost_bound(s: &ObjectSearch, pose: &PoseTerms, at: Spot) -> Option<(f64, f64)> {
     let (base, gap) = at.base_and_gap(s.map, s.height_limit())?;
+    Some((least_cost(s, pose, at, base, gap - GAP_ROUNDING), base))
+}
+
+/// The cost at `at` resting at `base` with mean gap `gap` (at least 0), full support and no
+/// bump: what a bound takes for the terms it has not measured.
+pub(crate) fn least_cost(s: &ObjectSearch, pose: &PoseTerms, at: Spot, base: f64, gap: f64) -> f64 {
     let mut terms = CostTerms::at(s, pose, at.p, at.xy(s.map), base);
-    terms.gap = (gap - GAP_ROUNDING).max(0.0);
-    Some((terms.cost(s, pose, at.p), base))
+    terms.gap = gap.max(0.0);
+    terms.cost(s, pose, at.p)
 }
 
 /// Which candidates a search wants.
@@ -577,7 +592,12 @@ fn farthest_reached(cell: &Cell, map: &HeightMap, p: &Profile, kx0: i64, kx1: i6
 /// Grid positions along one axis for a footprint whose samples span cells `span` of the body
 /// origin: against either wall, and against each step of the height map from either side, touching
 /// it or a finger's width (`finger` cells) away; sorted, without repeats, inside `range`.
-pub(crate) fn positions(steps: &[bool], range: (i64, i64), span: (i32, i32), finger: i64) -> Vec<i64> {
+pub(crate) fn positions(
+    steps: &[bool],
+    range: (i64, i64),
+    span: (i32, i32),
+    finger: i64,
+) -> Vec<i64> {
     let (lo, hi) = range;
     let (m0, m1) = (span.0 as i64, span.1 as i64);
     let mut out = vec![lo, hi, lo + finger, hi - finger];

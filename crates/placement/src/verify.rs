@@ -8,7 +8,7 @@
 
 use crate::params::{PlaceParams, SAFETY};
 use cell_world::box_fit::box_fit;
-use cell_world::cell::Cell;
+use cell_world::cell::{Cell, GRAVITY};
 use cell_world::{loads, touch};
 use rapier3d::math::{Pose, Vector};
 
@@ -123,7 +123,7 @@ pub fn drop_test(
             Some((f, limit, loads::load_on(cell, f)))
         })
         .collect();
-    let added = ADDED_LOAD + 0.1 * fork.objects[obj].spec.mass * 9.81;
+    let added = ADDED_LOAD + 0.1 * fork.objects[obj].spec.mass * GRAVITY;
     let in_box_before = in_the_box(&fork, placed, params);
     let mut load = vec![0.0; fragile.len()];
     // Peaks as the episode measures them: a tipping bottle that hits a peach overloads it.
