@@ -2,8 +2,9 @@
 #![allow(clippy::unwrap_used)]
 //! Generates the Rust types of the interfaces from their `.msg` / `.srv` / `.action` files, so
 //! those files are the one source of truth. `msg/`, `srv/` and `action/` are this package's own;
-//! `ros/<package>/msg/` holds the standard ROS 2 messages we use (same fields, same order, so they
-//! are wire-compatible).
+//! `control_msgs/{msg,action}/` is our copy of the part of ros-controls' control_msgs the arm
+//! speaks (an interface package of its own, see `INTERFACES`); `ros/<package>/msg/` holds the
+//! standard ROS 2 messages we use (same fields, same order, so they are wire-compatible).
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -13,6 +14,19 @@ use std::path::{Path, PathBuf};
 mod type_hash;
 
 const OWN_PACKAGE: &str = "packing_msgs";
+
+/// The interface packages generated with their services and actions, and their folders (with
+/// `msg/`, `srv/`, `action/`). This package's own go to the crate's `msg`, `srv` and `action`
+/// modules; another's to a module of its name, with `srv` and `action` inside
+/// (`control_msgs::GripperCommand`, `control_msgs::action::GripperCommand`).
+const INTERFACES: [(&str, &str); 2] = [(OWN_PACKAGE, "."), ("control_msgs", "control_msgs")];
+
+/// One interface package's services and actions, each with its parts.
+struct Package {
+    name: &'static str,
+    services: Vec<(String, Vec<Definition>)>,
+    actions: Vec<(String, Vec<Definition>)>,
+}
 
 struct Field {
     ty: String,
@@ -35,38 +49,67 @@ struct Definition {
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
-    for dir in ["msg", "srv", "action", "ros"] {
+    for dir in ["msg", "srv", "action", "ros", "control_msgs"] {
         println!("cargo:rerun-if-changed={dir}");
     }
     let messages = read_messages(&root);
-    let services = read_parts(&root.join("srv"), "srv", &["Request", "Response"]);
-    let actions = read_parts(
-        &root.join("action"),
-        "action",
-        &["Goal", "Result", "Feedback"],
-    );
+    let packages: Vec<Package> = INTERFACES
+        .iter()
+        .map(|&(name, dir)| Package {
+            name,
+            services: read_parts(
+                &root.join(dir).join("srv"),
+                name,
+                "srv",
+                &["Request", "Response"],
+            ),
+            actions: read_parts(
+                &root.join(dir).join("action"),
+                name,
+                "action",
+                &["Goal", "Result", "Feedback"],
+            ),
+        })
+        .collect();
 
     let mut hashes = type_hash::Descriptions::default();
     for def in messages.values() {
         hashes.add(format!("{}/msg/{}", def.package, def.name), def);
     }
-    for (name, parts) in &services {
-        hashes.add(format!("{OWN_PACKAGE}/srv/{name}_Request"), &parts[0]);
-        hashes.add(format!("{OWN_PACKAGE}/srv/{name}_Response"), &parts[1]);
-    }
-    for (name, parts) in &actions {
-        hashes.add_action(OWN_PACKAGE, name, parts);
+    for package in &packages {
+        let p = package.name;
+        for (name, parts) in &package.services {
+            hashes.add(format!("{p}/srv/{name}_Request"), &parts[0]);
+            hashes.add(format!("{p}/srv/{name}_Response"), &parts[1]);
+        }
+        for (name, parts) in &package.actions {
+            hashes.add_action(p, name, parts);
+        }
     }
 
+    // Each package's `srv` and `action` modules: at the crate's root for this package's own,
+    // inside the package's module for another's.
+    let mut modules = BTreeMap::new();
+    for package in &packages {
+        assert!(
+            package.name == OWN_PACKAGE || messages.values().any(|d| d.package == package.name),
+            "{}: its srv and action modules go inside its messages' module: it needs a .msg",
+            package.name
+        );
+        let mut code = String::new();
+        emit_services(&mut code, package, &hashes);
+        emit_actions(&mut code, package, &hashes);
+        modules.insert(package.name, code);
+    }
     let mut out = String::new();
-    emit_messages(&mut out, &messages, &hashes);
-    emit_services(&mut out, &services, &hashes);
-    emit_actions(&mut out, &actions, &hashes);
+    emit_messages(&mut out, &messages, &hashes, &modules);
+    out.push_str(&modules[OWN_PACKAGE]);
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").unwrap());
     std::fs::write(out_dir.join("generated.rs"), out).unwrap();
 }
 
-/// The standard messages (`ros/<package>/msg/`) and this package's own (`msg/`), by full name.
+/// The standard messages (`ros/<package>/msg/`) and those of `INTERFACES` (`msg/`,
+/// `control_msgs/msg/`), by full name.
 fn read_messages(root: &Path) -> BTreeMap<String, Definition> {
     let mut messages = BTreeMap::new();
     for package_dir in sorted_dirs(&root.join("ros")) {
@@ -81,16 +124,23 @@ fn read_messages(root: &Path) -> BTreeMap<String, Definition> {
             messages.insert(full_name(&def.package, &def.name), def);
         }
     }
-    for file in sorted_files(&root.join("msg"), "msg") {
-        let def = parse_file(OWN_PACKAGE, &file, &read(&file));
-        messages.insert(full_name(&def.package, &def.name), def);
+    for (package, dir) in INTERFACES {
+        for file in sorted_files(&root.join(dir).join("msg"), "msg") {
+            let def = parse_file(package, &file, &read(&file));
+            messages.insert(full_name(&def.package, &def.name), def);
+        }
     }
     messages
 }
 
 /// Services or actions of `dir`: each file's name and its parts, split at `---` lines and named
 /// `<Name><Part>` (`NextObjectRequest`, `PackOrderFeedback`).
-fn read_parts(dir: &Path, ext: &str, parts: &[&str]) -> Vec<(String, Vec<Definition>)> {
+fn read_parts(
+    dir: &Path,
+    package: &str,
+    ext: &str,
+    parts: &[&str],
+) -> Vec<(String, Vec<Definition>)> {
     if !dir.exists() {
         return Vec::new();
     }
@@ -109,7 +159,7 @@ fn read_parts(dir: &Path, ext: &str, parts: &[&str]) -> Vec<(String, Vec<Definit
             .iter()
             .zip(parts)
             .map(|(text, part)| {
-                let mut def = parse_file(OWN_PACKAGE, &file, text);
+                let mut def = parse_file(package, &file, text);
                 def.name = format!("{name}{part}");
                 def
             })
@@ -123,6 +173,7 @@ fn emit_messages(
     out: &mut String,
     messages: &BTreeMap<String, Definition>,
     hashes: &type_hash::Descriptions,
+    modules: &BTreeMap<&str, String>,
 ) {
     let mut by_package: BTreeMap<&str, Vec<&Definition>> = BTreeMap::new();
     for def in messages.values() {
@@ -139,52 +190,55 @@ fn emit_messages(
             let hash = hashes.hash(&format!("{}/msg/{}", def.package, def.name));
             emit_struct(out, def, Some((&definition, &hash)));
         }
+        if *package != OWN_PACKAGE {
+            out.push_str(modules.get(package).map_or("", String::as_str));
+        }
         writeln!(out, "}}").unwrap();
     }
 }
 
-fn emit_services(
-    out: &mut String,
-    services: &[(String, Vec<Definition>)],
-    hashes: &type_hash::Descriptions,
-) {
+fn emit_services(out: &mut String, package: &Package, hashes: &type_hash::Descriptions) {
+    if package.services.is_empty() && package.name != OWN_PACKAGE {
+        return;
+    }
+    let p = package.name;
     writeln!(out, "pub mod srv {{").unwrap();
-    for (name, parts) in services {
+    for (name, parts) in &package.services {
         for part in parts {
             emit_struct(out, part, None);
         }
         writeln!(
             out,
-            "/// The `{OWN_PACKAGE}/srv/{name}` service.\npub struct {name};\n\
+            "/// The `{p}/srv/{name}` service.\npub struct {name};\n\
              impl crate::RosService for {name} {{\n  type Request = {name}Request;\n  \
-             type Response = {name}Response;\n  const PACKAGE: &'static str = \"{OWN_PACKAGE}\";\n  \
+             type Response = {name}Response;\n  const PACKAGE: &'static str = \"{p}\";\n  \
              const NAME: &'static str = \"{name}\";\n  const REQUEST_HASH: &'static str = \"{}\";\n  \
              const RESPONSE_HASH: &'static str = \"{}\";\n}}",
-            hashes.hash(&format!("{OWN_PACKAGE}/srv/{name}_Request")),
-            hashes.hash(&format!("{OWN_PACKAGE}/srv/{name}_Response"))
+            hashes.hash(&format!("{p}/srv/{name}_Request")),
+            hashes.hash(&format!("{p}/srv/{name}_Response"))
         )
         .unwrap();
     }
     writeln!(out, "}}").unwrap();
 }
 
-fn emit_actions(
-    out: &mut String,
-    actions: &[(String, Vec<Definition>)],
-    hashes: &type_hash::Descriptions,
-) {
+fn emit_actions(out: &mut String, package: &Package, hashes: &type_hash::Descriptions) {
+    if package.actions.is_empty() && package.name != OWN_PACKAGE {
+        return;
+    }
+    let p = package.name;
     writeln!(out, "pub mod action {{").unwrap();
-    for (name, parts) in actions {
+    for (name, parts) in &package.actions {
         for part in parts {
             emit_struct(out, part, None);
         }
-        let hash = |part: &str| hashes.hash(&format!("{OWN_PACKAGE}/action/{name}_{part}"));
+        let hash = |part: &str| hashes.hash(&format!("{p}/action/{name}_{part}"));
         writeln!(
             out,
-            "/// The `{OWN_PACKAGE}/action/{name}` action.\npub struct {name};\n\
+            "/// The `{p}/action/{name}` action.\npub struct {name};\n\
              impl crate::RosAction for {name} {{\n  type Goal = {name}Goal;\n  \
              type Result = {name}Result;\n  type Feedback = {name}Feedback;\n  \
-             const PACKAGE: &'static str = \"{OWN_PACKAGE}\";\n  const NAME: &'static str = \"{name}\";\n  \
+             const PACKAGE: &'static str = \"{p}\";\n  const NAME: &'static str = \"{name}\";\n  \
              const TYPE_HASHES: ros2_client::action::ActionTypeHashes = \
              ros2_client::action::ActionTypeHashes {{\n    send_goal_request: {:?},\n    \
              send_goal_response: {:?},\n    get_result_request: {:?},\n    \
@@ -194,6 +248,18 @@ fn emit_actions(
             hash("GetResult_Request"),
             hash("GetResult_Response"),
             hash("FeedbackMessage"),
+        )
+        .unwrap();
+        writeln!(
+            out,
+            "impl {name} {{\n  /// The RIHS01 hashes of its goal, result and feedback \
+             (`{p}/action/{name}_Goal`, ...), which the types above carry.\n  \
+             pub const GOAL_HASH: &'static str = {:?};\n  \
+             pub const RESULT_HASH: &'static str = {:?};\n  \
+             pub const FEEDBACK_HASH: &'static str = {:?};\n}}",
+            hash("Goal"),
+            hash("Result"),
+            hash("Feedback"),
         )
         .unwrap();
     }

@@ -1,9 +1,11 @@
 //! Rust types of the `packing_msgs` ROS 2 interfaces and of the standard ROS 2 messages the cell
 //! uses, generated at build time from the `.msg` / `.srv` files beside this crate (see `build.rs`).
 //!
-//! Own messages are in [`msg`], services in [`srv`]; standard ones keep their ROS package name
-//! ([`geometry_msgs::Pose`], [`builtin_interfaces::Time`], ...). Field order follows the files, so
-//! the plain CDR that ros2-client writes is what any ROS 2 node expects.
+//! Own messages are in [`msg`], services in [`srv`], actions in [`action`]; standard ones keep
+//! their ROS package name ([`geometry_msgs::Pose`], [`builtin_interfaces::Time`], ...), and so do
+//! ros-controls' ([`control_msgs::JointTolerance`], with its actions in [`control_msgs::action`]).
+//! Field order follows the files, so the plain CDR that ros2-client writes is what any ROS 2
+//! node expects.
 //!
 //! [`topics`] is the graph contract (every topic and service with its type and QoS), [`qos`] the
 //! QoS profiles it is made of.
@@ -223,6 +225,138 @@ mod tests {
         assert_ne!(
             srv::NextObject::REQUEST_HASH,
             srv::NextObject::RESPONSE_HASH
+        );
+    }
+
+    #[test]
+    fn control_msgs_hash_as_ros_controls_control_msgs() {
+        // From rosidl_generator_type_description (Jazzy) building msgs/control_msgs, whose files
+        // are those of ros-controls/control_msgs (branch jazzy, 5.8.0), and from Jazzy's own
+        // trajectory_msgs and geometry_msgs (share/<pkg>/msg/<Name>.json).
+        use control_msgs::action::{FollowJointTrajectory, GripperCommand};
+        let follow = FollowJointTrajectory::TYPE_HASHES;
+        let gripper = GripperCommand::TYPE_HASHES;
+        let rosidl = [
+            (
+                FollowJointTrajectory::GOAL_HASH,
+                "8a9060704b269608f5a340934cc26e66869dd14bdac29e2e7fd9ec8b9882d205",
+            ),
+            (
+                FollowJointTrajectory::RESULT_HASH,
+                "8002e99ed2c14c6faa522f2a93c26d744c5982f254f9e98ff9c6f19789bdb220",
+            ),
+            (
+                FollowJointTrajectory::FEEDBACK_HASH,
+                "3fd0aaecf71725121ae1ff7f01098a5e0da581e672be18a6b2c286cb43d96b49",
+            ),
+            (
+                follow.send_goal_request,
+                "179c93691f1f6d1d115881ff88c3917b7cc6eac2ba4bf56766cc7c4389e19ef1",
+            ),
+            (
+                follow.send_goal_response,
+                "e6a48ba740ae254500129a877f0b071be8663a115da1a539b74599cc97921fbf",
+            ),
+            (
+                follow.get_result_request,
+                "ecf7ea8463d3beec7084bca75216d0b01b87b6e1e4e09679bb26093041efcbe9",
+            ),
+            (
+                follow.get_result_response,
+                "08eefbaa146ce02ba45898d5e99160afd6c4c54a30d159aee0f2ca6035b1580f",
+            ),
+            (
+                follow.feedback_message,
+                "80398fcb9674a79081a9906e2ccf0c804dd7cb15e22e362e606ee87186beab71",
+            ),
+            (
+                GripperCommand::GOAL_HASH,
+                "607d9f41eb241e1922e90f02125e87ae6bfb78f7f64a71dc92630263d01f8b6d",
+            ),
+            (
+                GripperCommand::RESULT_HASH,
+                "bf512d5aa6a0e4fe4d8be22b2ec4a1973c3d250fa1f65e47450322c25c45c0a0",
+            ),
+            (
+                GripperCommand::FEEDBACK_HASH,
+                "8f7c520077bab528bb9161ee3b83c81eee1f8aecadb8922ce82c79d667a819c4",
+            ),
+            (
+                gripper.send_goal_request,
+                "1b869b7b4042272dc0f8ed65468c4e57c9e532ea5e53ce74fda0767eefbfa983",
+            ),
+            (
+                gripper.send_goal_response,
+                "0c8dda5e9d39ab5e3162b66e79b292a4258659ddfcf8722d39463f718b6c59bc",
+            ),
+            (
+                gripper.get_result_request,
+                "1a3308da3acbc62cd8a3c823de80ba9e5f9b6bb6f6056d1ad6b29f5f285f97ae",
+            ),
+            (
+                gripper.get_result_response,
+                "32ed5e1b5906767a3e9914dca4c4aed22529918f6c2360e6fb382363d4df4b45",
+            ),
+            (
+                gripper.feedback_message,
+                "392ff03fcd872f9dc2405cbeb2897fcf011ad9998458b6aa85c603b8a49e431d",
+            ),
+            (
+                control_msgs::GripperCommand::TYPE_HASH,
+                "57eb8f326c9889ca8bb34ead82cc94cc09bf6bc5c3b6c09546dca3a00b589890",
+            ),
+            (
+                control_msgs::JointTolerance::TYPE_HASH,
+                "c254f9cece0f3b733017b6990fd46d1326e25242d6b8844398c97d9a88e7d648",
+            ),
+            (
+                control_msgs::JointComponentTolerance::TYPE_HASH,
+                "739ea7566931944d33830fa10f1bf5e7a7fbdc3172bce7a7eaac642bd6e3ffa4",
+            ),
+            (
+                trajectory_msgs::JointTrajectory::TYPE_HASH,
+                "179b33eba59d676f6d967ac71fe35e7ca2f64b2f3928f4a018cec115e213796e",
+            ),
+            (
+                trajectory_msgs::JointTrajectoryPoint::TYPE_HASH,
+                "de8907036d8bd45aac6f30cc9044a3d4a329c42cbf719aff7d95a584cfa532d7",
+            ),
+            (
+                trajectory_msgs::MultiDOFJointTrajectory::TYPE_HASH,
+                "3a18fd095292a65cfde8833c72985a30af981f3ec44494655c6267262b443a4a",
+            ),
+            (
+                trajectory_msgs::MultiDOFJointTrajectoryPoint::TYPE_HASH,
+                "6ada1085b5ee64eaa069b074968e69f0e27c8c5e6f5bb0586dd1c834ef0e32b8",
+            ),
+            (
+                geometry_msgs::Twist::TYPE_HASH,
+                "9c45bf16fe0983d80e3cfe750d6835843d265a9a6c46bd2e609fcddde6fb8d2a",
+            ),
+            (
+                geometry_msgs::Transform::TYPE_HASH,
+                "beb83fbe698636351461f6f35d1abb20010c43d55374d81bd041f1ba2581fddc",
+            ),
+            (
+                builtin_interfaces::Duration::TYPE_HASH,
+                "e8d009f659816f758b75334ee1a9ca5b5c0b859843261f14c7f937349599d93b",
+            ),
+        ];
+        for (ours, theirs) in rosidl {
+            assert_eq!(ours, format!("RIHS01_{theirs}"));
+        }
+        assert_eq!(
+            (FollowJointTrajectory::PACKAGE, GripperCommand::NAME),
+            ("control_msgs", "GripperCommand")
+        );
+        assert_eq!(
+            control_msgs::action::FollowJointTrajectoryResult::PATH_TOLERANCE_VIOLATED,
+            -4
+        );
+        assert_eq!(control_msgs::JointComponentTolerance::ROTATION, 5);
+        assert!(
+            action::PackOrder::GOAL_HASH != action::PackOrder::RESULT_HASH,
+            "every action has its parts' hashes"
         );
     }
 

@@ -5,6 +5,7 @@
 //! streams are absolute, as the recorder and the bags name them.
 
 use crate::action::PackOrder;
+use crate::control_msgs::action::{FollowJointTrajectory, GripperCommand};
 use crate::msg::{
     DemoEvent, DemoScene, Order, OrderStatus, PackingSequence, PlacementResult, RecorderStatus,
 };
@@ -132,6 +133,15 @@ pub const JOINT_STATES: Topic<sensor_msgs::JointState> =
 pub const TF: Topic<tf2_msgs::TFMessage> = Topic::new("tf", Qos::Reliable(100));
 pub const CLOCK: Topic<rosgraph_msgs::Clock> = Topic::new("clock", Qos::Reliable(10));
 
+// The arm's controllers, as ros2_control names them (a joint_trajectory_controller named
+// `arm_controller`, a gripper_action_controller named `gripper_controller`), so MoveIt, a real
+// arm's controllers and the simulated arm are one launch change apart.
+/// Moves the arm's joints along a trajectory (`control_msgs/action/FollowJointTrajectory`).
+pub const FOLLOW_JOINT_TRAJECTORY: Action<FollowJointTrajectory> =
+    Action::new("arm_controller/follow_joint_trajectory");
+/// Opens or closes the gripper (`control_msgs/action/GripperCommand`).
+pub const GRIPPER_COMMAND: Action<GripperCommand> = Action::new("gripper_controller/gripper_cmd");
+
 // What the cell looks like (nodes/viz): the URDF of the arm and the cell, as
 // robot_state_publisher latches it, and the scene (box, table, the order's objects in their own
 // `/tf` frames, a status text) as one marker array, re-sent whole (DELETEALL first) on each change.
@@ -175,6 +185,8 @@ mod tests {
             JOINT_STATES.name,
             TF.name,
             CLOCK.name,
+            FOLLOW_JOINT_TRAJECTORY.name,
+            GRIPPER_COMMAND.name,
             ROBOT_DESCRIPTION.name,
             CELL_MARKERS.name,
             VR_HEADSET.name,

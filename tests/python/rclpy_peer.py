@@ -12,6 +12,9 @@ with the reason on stderr when what it waits for never comes.
   pack ID ITEM...           send ITEMs as a /pack_order goal, print its feedback and result
   pack --cancel-after N ID ITEM...
                             the same, canceling the goal once N objects are placed
+  controllers               send a control_msgs FollowJointTrajectory goal to
+                            /arm_controller/follow_joint_trajectory and a GripperCommand goal to
+                            /gripper_controller/gripper_cmd, print their feedback and results
 """
 import json
 import sys
@@ -235,6 +238,65 @@ def pack(node, order_id, items, cancel_after=None):
     }
 
 
+def goal_round_trip(node, action_type, name, goal):
+    """Sends `goal` to the action `name`: (accepted, status, result, [feedback])"""
+    client = ActionClient(node, action_type, name)
+    if not client.wait_for_server(timeout_sec=WAIT):
+        fail(f"no {name} action server")
+    feedback = []
+    goal_future = client.send_goal_async(goal, feedback_callback=lambda m: feedback.append(m.feedback))
+    spin_until(node, goal_future.done, f"{name}'s answer to the goal")
+    handle = goal_future.result()
+    if not handle.accepted:
+        return False, None, None, feedback
+    result_future = handle.get_result_async()
+    spin_until(node, result_future.done, f"{name}'s result")
+    drained = time.monotonic() + 0.3  # feedback still on its way (a topic of its own)
+    spin_until(node, lambda: time.monotonic() > drained, "the feedback on its way")
+    wrapped = result_future.result()
+    return True, wrapped.status, wrapped.result, feedback
+
+
+def controllers(node):
+    # Imported here: only this command needs control_msgs and trajectory_msgs.
+    from builtin_interfaces.msg import Duration
+    from control_msgs.action import FollowJointTrajectory, GripperCommand
+    from control_msgs.msg import JointTolerance
+    from trajectory_msgs.msg import JointTrajectoryPoint
+    goal = FollowJointTrajectory.Goal()
+    goal.trajectory.header.frame_id = "base_link"
+    goal.trajectory.joint_names = ["shoulder", "elbow"]
+    goal.trajectory.points = [
+        JointTrajectoryPoint(positions=[0.1, 0.2], velocities=[0.0, 0.5],
+                             time_from_start=Duration(sec=1)),
+        JointTrajectoryPoint(positions=[0.3, 0.4], time_from_start=Duration(sec=2, nanosec=500)),
+    ]
+    goal.goal_tolerance = [JointTolerance(name="elbow", position=0.01)]
+    goal.goal_time_tolerance = Duration(sec=3)
+    accepted, status, result, feedback = goal_round_trip(
+        node, FollowJointTrajectory, "/arm_controller/follow_joint_trajectory", goal)
+    follow = {"accepted": accepted, "status": status,
+              "error_code": result.error_code if result else None,
+              "error_string": result.error_string if result else None,
+              "feedback": [{"joint_names": list(f.joint_names),
+                            "desired": list(f.desired.positions),
+                            "desired_at": [f.desired.time_from_start.sec,
+                                           f.desired.time_from_start.nanosec],
+                            "frame_id": f.header.frame_id} for f in feedback]}
+    command = GripperCommand.Goal()
+    command.command.position = 0.04
+    command.command.max_effort = 20.0
+    accepted, status, result, feedback = goal_round_trip(
+        node, GripperCommand, "/gripper_controller/gripper_cmd", command)
+    gripper = {"accepted": accepted, "status": status,
+               "position": result.position if result else None,
+               "effort": result.effort if result else None,
+               "reached_goal": result.reached_goal if result else None,
+               "feedback": [{"position": f.position, "reached_goal": f.reached_goal}
+                            for f in feedback]}
+    print(json.dumps({"follow": follow, "gripper": gripper}))
+
+
 def main():
     command, args = sys.argv[1], sys.argv[2:]
     rclpy.init()
@@ -252,6 +314,8 @@ def main():
             print(json.dumps(pack(node, args[2], args[3:], cancel_after=int(args[1]))))
         elif command == "pack":
             print(json.dumps(pack(node, args[0], args[1:])))
+        elif command == "controllers":
+            controllers(node)
         else:
             fail(f"unknown command {command}")
     finally:

@@ -1,12 +1,17 @@
 //! The cell checked by real ROS 2: rclpy from the ROS 2 Jazzy wheels on Fast DDS
-//! (`tests/python/rclpy_peer.py`), as a ROS 2 user's own node would talk to it. Each test runs in its own network namespace.
+//! (`tests/python/rclpy_peer.py`), as a ROS 2 user's own node would talk to it, and the arm's
+//! `control_msgs` actions as ros2_control and MoveIt see them. Each test runs in its own network
+//! namespace.
 
 // Test code: a failed unwrap is a failed test, with its location.
 #![allow(clippy::unwrap_used)]
 
 use cell_tests::*;
 use packing_msgs::topics;
+use ros2_client::action::{AsyncActionServer, GoalEndStatus};
 use serde_json::Value;
+use std::process::Stdio;
+use std::time::Duration;
 
 /// What `rclpy_peer.py COMMAND ARGS...` printed.
 fn peer(command: &str, args: &[&str]) -> Value {
@@ -91,6 +96,215 @@ fn rclpy_sees_every_endpoint_with_its_own_type_hash() {
         assert!(own.contains_key(ty), "rclpy saw no endpoint of {ty}");
     }
     assert!(compared > 40, "only {compared} endpoints compared");
+}
+
+/// The arm's two ros2_control actions (`control_msgs` FollowJointTrajectory on
+/// `arm_controller/follow_joint_trajectory`, GripperCommand on `gripper_controller/gripper_cmd`),
+/// served and called from Rust, announce on every endpoint the type hash rclpy computes from
+/// control_msgs (ros-controls' files, built by `tests/setup_ros.sh` unless the venv has its own):
+/// MoveIt and real controllers match them.
+#[test]
+fn rclpy_sees_the_controller_actions_with_control_msgs_own_type_hashes() {
+    if !isolated("rclpy_sees_the_controller_actions_with_control_msgs_own_type_hashes") {
+        return;
+    }
+    let mapping = ros2_client::ServiceMapping::Enhanced;
+    let mut controllers = test_peer("controllers");
+    let _arm = controllers
+        .action_server(topics::FOLLOW_JOINT_TRAJECTORY, mapping)
+        .unwrap();
+    let _gripper = controllers
+        .action_server(topics::GRIPPER_COMMAND, mapping)
+        .unwrap();
+    let mut executor = test_peer("executor");
+    let _arm_goals = executor
+        .action_client(topics::FOLLOW_JOINT_TRAJECTORY, mapping)
+        .unwrap();
+    let _gripper_goals = executor
+        .action_client(topics::GRIPPER_COMMAND, mapping)
+        .unwrap();
+    let graph = peer("graph", &["controllers", "executor"]);
+    let own = graph["rclpy"].as_object().unwrap();
+    let endpoints = graph["endpoints"].as_array().unwrap();
+    let mut compared = 0;
+    for e in endpoints {
+        let (topic, ty, hash) = (&e["topic"], e["type"].as_str().unwrap(), &e["hash"]);
+        if ty.starts_with("control_msgs::") {
+            let theirs = own.get(ty).unwrap_or_else(|| panic!("rclpy has no {ty}"));
+            assert_eq!(hash, theirs, "{topic} ({ty}): our hash is not rclpy's");
+            compared += 1;
+        }
+    }
+    for (action, topic) in [
+        (
+            "FollowJointTrajectory",
+            "arm_controller/follow_joint_trajectory",
+        ),
+        ("GripperCommand", "gripper_controller/gripper_cmd"),
+    ] {
+        for part in [
+            "SendGoal_Request",
+            "SendGoal_Response",
+            "GetResult_Request",
+            "GetResult_Response",
+            "FeedbackMessage",
+        ] {
+            let ty = format!("control_msgs::action::dds_::{action}_{part}_");
+            assert!(own.contains_key(&ty), "rclpy saw no endpoint of {ty}");
+        }
+        let feedback = format!("rt/{topic}/_action/feedback");
+        assert!(
+            endpoints.iter().any(|e| e["topic"] == feedback.as_str()
+                && e["node"] == "controllers"
+                && e["kind"] == "publisher"),
+            "no feedback publisher on {feedback}"
+        );
+    }
+    // Each action: goal and result requests and replies on both sides, feedback published and
+    // heard.
+    assert!(compared >= 20, "only {compared} endpoints compared");
+}
+
+/// Serves one goal: accepts it, publishes `answer`'s feedback, then its result (SUCCEEDED).
+async fn serve_one_goal<G, R, F>(
+    server: &AsyncActionServer<G, R, F>,
+    answer: impl FnOnce(G) -> (F, R),
+) -> Result<(), String>
+where
+    G: ros2_client::Message + Clone + 'static,
+    R: ros2_client::Message + Clone + 'static,
+    F: ros2_client::Message + std::fmt::Debug,
+{
+    let new = server
+        .receive_new_goal()
+        .await
+        .map_err(|e| format!("goal: {e:?}"))?;
+    let goal = server
+        .get_new_goal(new.clone())
+        .ok_or("no goal behind the handle")?;
+    let (feedback, result) = answer(goal);
+    let accepted = server
+        .accept_goal(new)
+        .await
+        .map_err(|e| format!("accept: {e:?}"))?;
+    let executing = server
+        .start_executing_goal(accepted)
+        .await
+        .map_err(|e| format!("execute: {e:?}"))?;
+    // The client's feedback reader discovered, not only its goal request.
+    smol::Timer::after(Duration::from_millis(500)).await;
+    server
+        .publish_feedback(executing.clone(), feedback)
+        .await
+        .map_err(|e| format!("feedback: {e:?}"))?;
+    server
+        .send_result_response(executing, GoalEndStatus::Succeeded, result)
+        .await
+        .map_err(|e| format!("result: {e:?}"))
+}
+
+/// rclpy sends goals to the two controller actions served from Rust: a FollowJointTrajectory
+/// goal (two joints, two points, a goal tolerance) and a GripperCommand goal arrive whole, and
+/// the feedback and results rclpy reads back are what Rust sent: the CDR of every part matches.
+#[test]
+fn rclpy_goals_to_the_controller_actions_arrive_whole_and_their_results_come_back() {
+    if !isolated("rclpy_goals_to_the_controller_actions_arrive_whole_and_their_results_come_back") {
+        return;
+    }
+    use packing_msgs::control_msgs::action::{
+        FollowJointTrajectoryFeedback, FollowJointTrajectoryGoal, FollowJointTrajectoryResult,
+        GripperCommandFeedback, GripperCommandGoal, GripperCommandResult,
+    };
+    let mapping = ros2_client::ServiceMapping::Enhanced;
+    let mut controllers = test_peer("controllers");
+    let arm = controllers
+        .action_server(topics::FOLLOW_JOINT_TRAJECTORY, mapping)
+        .unwrap();
+    let gripper = controllers
+        .action_server(topics::GRIPPER_COMMAND, mapping)
+        .unwrap();
+    let peer = rclpy("rclpy_peer.py", &["controllers"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let follow = |goal: FollowJointTrajectoryGoal| {
+        let trajectory = &goal.trajectory;
+        let last = trajectory.points.last().cloned().unwrap_or_default();
+        let tolerances: Vec<String> = goal
+            .goal_tolerance
+            .iter()
+            .map(|t| format!("{} {}", t.name, t.position))
+            .collect();
+        let summary = format!(
+            "{} points for {} in {}; goal tolerance {}; within {} s",
+            trajectory.points.len(),
+            trajectory.joint_names.join(","),
+            trajectory.header.frame_id,
+            tolerances.join(","),
+            goal.goal_time_tolerance.sec
+        );
+        let mut feedback = FollowJointTrajectoryFeedback {
+            joint_names: trajectory.joint_names.clone(),
+            desired: last,
+            ..Default::default()
+        };
+        feedback.header.frame_id = trajectory.header.frame_id.clone();
+        let result = FollowJointTrajectoryResult {
+            error_code: FollowJointTrajectoryResult::SUCCESSFUL,
+            error_string: summary,
+        };
+        (feedback, result)
+    };
+    let grip = |goal: GripperCommandGoal| {
+        let feedback = GripperCommandFeedback {
+            position: goal.command.position / 2.0,
+            ..Default::default()
+        };
+        let result = GripperCommandResult {
+            position: goal.command.position,
+            effort: goal.command.max_effort,
+            stalled: false,
+            reached_goal: true,
+        };
+        (feedback, result)
+    };
+    let served = within(Duration::from_secs(90), async {
+        serve_one_goal(&arm, follow).await?;
+        serve_one_goal(&gripper, grip).await
+    });
+    let output = peer.wait_with_output().unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        output.status.success(),
+        "rclpy_peer.py controllers failed: {}\n{stdout}\n{}",
+        output.status,
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert_eq!(served, Some(Ok(())), "the goals were not served in time");
+    let out: Value = serde_json::from_str(stdout.trim()).unwrap();
+    let follow = &out["follow"];
+    assert_eq!(follow["status"], 4, "SUCCEEDED: {out}");
+    assert_eq!(follow["error_code"], 0, "{out}");
+    assert_eq!(
+        follow["error_string"],
+        "2 points for shoulder,elbow in base_link; goal tolerance elbow 0.01; within 3 s",
+        "{out}"
+    );
+    let feedback = &follow["feedback"][0];
+    assert_eq!(
+        feedback["joint_names"],
+        serde_json::json!(["shoulder", "elbow"])
+    );
+    assert_eq!(feedback["desired"], serde_json::json!([0.3, 0.4]), "{out}");
+    assert_eq!(feedback["desired_at"], serde_json::json!([2, 500]), "{out}");
+    assert_eq!(feedback["frame_id"], "base_link", "{out}");
+    let gripper = &out["gripper"];
+    assert_eq!(gripper["status"], 4, "SUCCEEDED: {out}");
+    assert_eq!(gripper["position"], 0.04, "{out}");
+    assert_eq!(gripper["effort"], 20.0, "{out}");
+    assert_eq!(gripper["reached_goal"], true, "{out}");
+    assert_eq!(gripper["feedback"][0]["position"], 0.02, "{out}");
 }
 
 /// An rclpy `rosgraph_msgs/Clock` publisher drives a node started with `use_sim_time:=true`:
