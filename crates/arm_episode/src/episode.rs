@@ -79,6 +79,10 @@ const SETTLE_STEP: f64 = 0.1;
 /// Most time (s) the arm waits for a sticking-out object a placement set moving.
 const STRAIGHTEN_WAIT: f64 = 1.0;
 
+/// The observer's default rate (Hz of simulated time): [`EpisodeConfig::observe_hz`], and
+/// `arm_sim`'s `joint_state_hz` (`/joint_states`, `/tf`, `/clock`).
+pub const OBSERVE_HZ: f64 = 50.0;
+
 /// What shapes an episode.
 #[derive(Debug, Clone)]
 pub struct EpisodeConfig {
@@ -105,7 +109,7 @@ impl Default for EpisodeConfig {
         EpisodeConfig {
             cell: CellConfig::default(),
             speeds: Speeds::default(),
-            observe_hz: 50.0,
+            observe_hz: OBSERVE_HZ,
             final_settle: 1.0,
             max_tracking_error: 0.005,
             place: PlaceParams::default(),

@@ -12,6 +12,7 @@ use cell_world::cell::Cell;
 use cell_world::convert;
 pub use cell_world::reach::{
     at_radius, cylindrical, max_tool_down_z, radius, reaches, tool_down, FINGER_MAX, NEAREST,
+    REACH_MARGIN,
 };
 use rapier3d::dynamics::InverseKinematicsOption;
 use rapier3d::math::{Pose, Real, Vector};

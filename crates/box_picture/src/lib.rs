@@ -17,7 +17,8 @@ use packing_msgs::msg::PlacementResult;
 use std::fmt::Write as _;
 
 /// Where the `box` frame (centre of the inner floor) is in the world: `urdf/cell.urdf`'s
-/// `world_to_box` joint.
+/// `world_to_box` joint, the source of truth (`planning::CELL_BOX_XY` is this too): a test checks
+/// this against it.
 pub const BOX_ORIGIN: [f64; 3] = [0.48, 0.0, 0.865];
 /// Pixels per metre.
 const SCALE: f64 = 1000.0;
@@ -589,9 +590,17 @@ mod tests {
 
     #[test]
     fn the_box_origin_is_the_one_in_the_cell_urdf() {
+        assert_eq!(urdf_box_origin(), BOX_ORIGIN);
+    }
+
+    /// The `xyz` of `urdf/cell.urdf`'s `world_to_box` joint: where the `box` frame is in the world.
+    fn urdf_box_origin() -> Vec<f64> {
         let urdf = include_str!("../../../urdf/cell.urdf");
         let joint = urdf.split("<joint name=\"world_to_box\"").nth(1).unwrap();
-        assert!(joint.contains("<origin xyz=\"0.48 0 0.865\""), "{joint}");
+        let joint = joint.split("</joint>").next().unwrap();
+        let xyz = joint.split("<origin xyz=\"").nth(1).unwrap();
+        let xyz = xyz.split('"').next().unwrap();
+        xyz.split_whitespace().map(|v| v.parse().unwrap()).collect()
     }
 
     #[test]

@@ -219,11 +219,26 @@ pub fn from_scene(
 mod tests {
     use super::*;
 
-    /// The cell's table: base at the origin, the box 0.48 m ahead (outer 0.378 x 0.26 m).
+    /// The box's centre (x, y) in the world frame of `urdf/cell.urdf`, 0.48 m ahead of the base.
+    const BOX_CENTRE: [f64; 2] = [0.48, 0.0];
+
+    #[test]
+    fn the_box_centre_is_the_box_origin_in_the_cell_urdf() {
+        let cell =
+            rapier3d_urdf::urdf_rs::read_from_string(crate::cell::BUILTIN_CELL_URDF).unwrap();
+        let joint = cell
+            .joints
+            .iter()
+            .find(|j| j.name == "world_to_box")
+            .unwrap();
+        assert_eq!(joint.origin.xyz[..2], BOX_CENTRE);
+    }
+
+    /// The cell's table: base at the origin, the box at [`BOX_CENTRE`] (outer 0.378 x 0.26 m).
     fn area() -> TableArea {
         TableArea {
             base: [0.0, 0.0],
-            box_centre: [0.48, 0.0],
+            box_centre: BOX_CENTRE,
             box_yaw: 0.0,
             box_half: [0.189, 0.13],
         }

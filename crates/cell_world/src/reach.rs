@@ -35,6 +35,10 @@ const WRIST_OFFSET: f64 = 0.13585 - 0.1197 + 0.093;
 const WRIST_ABOVE_TCP: f64 = 0.09465 + 0.0823 + 0.14;
 const REACH: f64 = 0.425 + 0.39225 - 0.02;
 
+/// How far (m) below the highest TCP height [`max_tool_down_z`] gives the arm is sent at most, so
+/// its targets stay inside the reach rather than on its edge.
+pub const REACH_MARGIN: f64 = 0.005;
+
 /// Highest world z the TCP reaches pointing down at horizontal distance `r` (m) from the base
 /// axis; `None` when out of reach at any height.
 pub fn max_tool_down_z(cell: &impl Mount, r: f64) -> Option<f64> {

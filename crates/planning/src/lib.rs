@@ -26,7 +26,9 @@ pub struct Planner {
     box_xy: [f64; 2],
 }
 
-/// The box's centre in the world frame of `urdf/cell.urdf` (the `box` link), x and y.
+/// The box's centre in the world frame of `urdf/cell.urdf` (the `box` link), x and y. The URDF
+/// is the source of truth (`cell_world` reads it; `box_picture::BOX_ORIGIN` is this too): a test
+/// checks this against its `world_to_box` joint.
 pub const CELL_BOX_XY: [f64; 2] = [0.48, 0.0];
 
 /// What became of an accepted order.
@@ -221,6 +223,21 @@ impl Planner {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_cell_box_xy_is_the_box_origin_in_the_cell_urdf() {
+        assert_eq!(urdf_box_origin()[..2], CELL_BOX_XY);
+    }
+
+    /// The `xyz` of `urdf/cell.urdf`'s `world_to_box` joint: where the `box` frame is in the world.
+    fn urdf_box_origin() -> Vec<f64> {
+        let urdf = include_str!("../../../urdf/cell.urdf");
+        let joint = urdf.split("<joint name=\"world_to_box\"").nth(1).unwrap();
+        let joint = joint.split("</joint>").next().unwrap();
+        let xyz = joint.split("<origin xyz=\"").nth(1).unwrap();
+        let xyz = xyz.split('"').next().unwrap();
+        xyz.split_whitespace().map(|v| v.parse().unwrap()).collect()
+    }
 
     fn planner(dir: &std::path::Path) -> Planner {
         planner_with(dir, "beam3")

@@ -15,7 +15,9 @@ use catalog::{ObjectSpec, Shape};
 
 /// Known objects an unseen object borrows its behaviour from.
 pub const NEIGHBOURS: usize = 4;
-/// Standard gravity (N per kg), to compare masses with load limits.
+/// Standard gravity (N per kg), to compare masses with load limits: the cell's
+/// `cell_world::cell::GRAVITY`, repeated here because this light crate does not depend on the
+/// physics (keep the two equal).
 const G: f64 = 9.81;
 
 /// Shape class: what matters for packing (stacks, rolls), coarser than the collision shape.

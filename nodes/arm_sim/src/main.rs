@@ -7,13 +7,14 @@
 //! `/clock` at `joint_state_hz` of simulated time. The physics is the `arm_sim` library; this file
 //! only turns its results into messages.
 
-use arm_episode::episode::{EpisodeConfig, ObjectOutcome, Observer, Snapshot};
+use arm_episode::episode::{EpisodeConfig, ObjectOutcome, Observer, Snapshot, OBSERVE_HZ};
 use arm_episode::place::{PlaceObject, PlacerError};
 use arm_episode::{NextAnswer, NextObject};
 use cell_runtime::call::{call_until_answered, CallError};
 use cell_runtime::logger::Logger;
 use cell_runtime::params::check;
 use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
+use cell_world::cell::RATE_HZ;
 use cell_world::scene::SceneTable;
 use futures::StreamExt;
 use order_execution::execution_log::{ExecutionLog, INTERRUPTED};
@@ -26,6 +27,7 @@ use packing_msgs::srv::{
 use packing_msgs::topics;
 use packing_msgs::{rosgraph_msgs, sensor_msgs, std_msgs, tf2_msgs};
 use placement::service::{PlaceAnswer, PlaceRequest, Placer};
+use placement::MAX_ABOVE_RIM;
 use ros2_client::{Client, Node, Publisher, Subscription};
 use std::cell::RefCell;
 use std::collections::HashSet;
@@ -140,15 +142,15 @@ fn defaults() -> Vec<(&'static str, ParamValue)> {
     vec![
         ("catalog", text("")),
         ("mesh_dir", text("")),
-        ("rate_hz", ParamValue::Double(240.0)),
-        ("joint_state_hz", ParamValue::Double(50.0)),
+        ("rate_hz", ParamValue::Double(RATE_HZ)),
+        ("joint_state_hz", ParamValue::Double(OBSERVE_HZ)),
         ("pacing", text("fast")),
         ("auto_execute", ParamValue::Boolean(true)),
         ("seed", ParamValue::Integer(0)),
         ("service_mapping", text("enhanced")),
         ("next_object_timeout", ParamValue::Double(10.0)),
         ("scene", text("")),
-        ("max_above_rim", ParamValue::Double(0.10)),
+        ("max_above_rim", ParamValue::Double(MAX_ABOVE_RIM)),
         ("state_dir", text(&default_state_dir())),
         ("urdf_dir", text("")),
         ("placer", text("in_process")),
@@ -174,8 +176,8 @@ impl Settings {
     fn of(cell: &CellNode) -> anyhow::Result<Settings> {
         let number = |name: &str, default: f64| cell.param_f64(name).unwrap_or(default);
         let mut config = EpisodeConfig::default();
-        config.cell.dt = 1.0 / number("rate_hz", 240.0).clamp(30.0, 2000.0);
-        config.observe_hz = number("joint_state_hz", 50.0).clamp(1.0, 1000.0);
+        config.cell.dt = 1.0 / number("rate_hz", RATE_HZ).clamp(30.0, 2000.0);
+        config.observe_hz = number("joint_state_hz", OBSERVE_HZ).clamp(1.0, 1000.0);
         config.cell.seed = cell.param_i64("seed").unwrap_or(0) as u64;
         let folder = |name: &str| match cell.param_str(name) {
             d if d.is_empty() => None,
@@ -183,7 +185,7 @@ impl Settings {
         };
         config.cell.urdf_dir = folder("urdf_dir");
         config.cell.mesh_dir = folder("mesh_dir");
-        config.place.max_above_rim = number("max_above_rim", 0.10).clamp(0.0, 0.5);
+        config.place.max_above_rim = number("max_above_rim", MAX_ABOVE_RIM).clamp(0.0, 0.5);
         config.send_layout = cell.param_bool("send_layout").unwrap_or(false);
         Ok(Settings {
             config,

@@ -9,7 +9,7 @@ use packing_msgs::srv::PlaceObjectResponse;
 use packing_msgs::topics;
 use place_service::{Latencies, PoolConfig, Workers};
 use placement::service::Placer;
-use placement::PlaceParams;
+use placement::{PlaceParams, MAX_ABOVE_RIM};
 use std::cell::RefCell;
 use std::process::ExitCode;
 use std::time::Duration;
@@ -58,7 +58,7 @@ fn placer_of(cell: &CellNode) -> anyhow::Result<Placer> {
         .param_i64("drop_tests")
         .map_or(defaults.verify_budget, |n| n.max(0) as usize);
     let params = PlaceParams {
-        max_above_rim: cell.param_f64("max_above_rim").unwrap_or(0.10),
+        max_above_rim: cell.param_f64("max_above_rim").unwrap_or(MAX_ABOVE_RIM),
         verify: verify_budget > 0,
         verify_budget,
         ..defaults
@@ -87,7 +87,7 @@ fn run() -> anyhow::Result<()> {
             ("mesh_dir", text("")),
             ("urdf_dir", text("")),
             ("service_mapping", text("enhanced")),
-            ("max_above_rim", ParamValue::Double(0.10)),
+            ("max_above_rim", ParamValue::Double(MAX_ABOVE_RIM)),
             (
                 "drop_tests",
                 ParamValue::Integer(PlaceParams::default().verify_budget as i64),

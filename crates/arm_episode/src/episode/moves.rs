@@ -92,7 +92,7 @@ impl Run<'_> {
             .filter(|&f| f != o)
             .map(|f| loads::downward_force(&self.cell, f, o))
             .sum();
-        press > self.cell.objects[o].spec.mass * placement::load_book::GRAVITY + PRESS_LIMIT
+        press > self.cell.objects[o].spec.mass * cell_world::cell::GRAVITY + PRESS_LIMIT
     }
 
     /// Debugging: logs the first time a placed object has tilted by more than 0.2 rad from how it
@@ -157,7 +157,7 @@ impl Run<'_> {
     /// Highest world z the TCP reaches pointing down at `p`'s horizontal position.
     pub(super) fn reach_z(&self, p: Vector) -> f64 {
         let r = motion::radius(&self.cell, p);
-        motion::max_tool_down_z(&self.cell, r).map_or(p.z as f64, |m| m - 0.005)
+        motion::max_tool_down_z(&self.cell, r).map_or(p.z as f64, |m| m - motion::REACH_MARGIN)
     }
 
     /// Draws the held object in towards the base, at its height, until the arm reaches a TCP
@@ -166,7 +166,8 @@ impl Run<'_> {
     pub(super) fn draw_in(&mut self, z: f64, what: &str) -> Result<Pose, String> {
         let mut r_in = motion::radius(&self.cell, motion::tcp_pose(&self.cell).translation);
         while r_in > motion::NEAREST
-            && motion::max_tool_down_z(&self.cell, r_in).is_none_or(|top| top - 0.005 < z)
+            && motion::max_tool_down_z(&self.cell, r_in)
+                .is_none_or(|top| top - motion::REACH_MARGIN < z)
         {
             r_in -= 0.01;
         }
@@ -192,7 +193,7 @@ impl Run<'_> {
     /// The TCP at `p` raised to world height `z`, or as high as the arm reaches there.
     pub(super) fn raised(&self, p: Pose, z: f64) -> Pose {
         let r = motion::radius(&self.cell, p.translation);
-        let top = motion::max_tool_down_z(&self.cell, r).map_or(z, |m| m - 0.005);
+        let top = motion::max_tool_down_z(&self.cell, r).map_or(z, |m| m - motion::REACH_MARGIN);
         let z = z.min(top).max(p.translation.z as f64);
         Pose::from_parts(
             Vector::new(p.translation.x, p.translation.y, z as Real),

@@ -278,7 +278,7 @@ fn an_unreachable_place_fails_with_a_reason() {
 }
 
 #[test]
-fn the_observer_sees_joint_states_and_frames_at_50_hz() {
+fn the_observer_sees_joint_states_and_frames_at_the_default_observe_hz() {
     let catalog = Catalog::builtin();
     let items = names(&["007 tuna fish can"]);
     let mut times = Vec::new();
@@ -298,7 +298,7 @@ fn the_observer_sees_joint_states_and_frames_at_50_hz() {
     );
     assert_eq!(out.outcome, OrderOutcome::Done);
     let rate = (times.len() - 1) as f64 / (times.last().unwrap() - times[0]);
-    assert!((rate - 50.0).abs() < 1.0, "rate {rate}");
+    assert!((rate - OBSERVE_HZ).abs() < 1.0, "rate {rate}");
     assert!(frames > 2 + 12, "frames {frames}");
 }
 

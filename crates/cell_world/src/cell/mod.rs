@@ -42,6 +42,13 @@ pub mod groups {
     pub const OBJECT: Group = Group::GROUP_2;
 }
 
+/// The physics rate (Hz) of the standard cell: [`CellConfig::default`] steps `1.0 / RATE_HZ` s.
+pub const RATE_HZ: f64 = 240.0;
+
+/// Gravity (m/s^2) of the cell's world, pulling along -z; the weight (N) of a mass (kg) is
+/// `mass * GRAVITY`.
+pub const GRAVITY: f64 = 9.81;
+
 /// Relative motion (m) after which rapier recomputes a pair's contacts instead of reusing them.
 pub const CONTACT_RECYCLE_DISTANCE: Real = 0.005;
 
@@ -68,10 +75,10 @@ pub enum Layout {
     Scene(Vec<[f64; 2]>),
 }
 
-/// Everything that shapes a cell; `Default` is the standard cell (240 Hz, primitives).
+/// Everything that shapes a cell; `Default` is the standard cell ([`RATE_HZ`], primitives).
 #[derive(Debug, Clone)]
 pub struct CellConfig {
-    /// Physics step (s); 1/240 by default.
+    /// Physics step (s); `1.0 / RATE_HZ` by default.
     pub dt: f64,
     /// Folder with the BoxED OBJ meshes: objects become convex hulls. `None`: primitives.
     pub mesh_dir: Option<PathBuf>,
@@ -85,7 +92,7 @@ pub struct CellConfig {
 impl Default for CellConfig {
     fn default() -> Self {
         CellConfig {
-            dt: 1.0 / 240.0,
+            dt: 1.0 / RATE_HZ,
             mesh_dir: None,
             urdf_dir: None,
             seed: 0,
@@ -165,7 +172,7 @@ impl Cell {
     /// The cell without objects: the arm, the table and the box.
     pub fn empty(config: &CellConfig, catalog: &Catalog) -> Result<Cell, CellError> {
         let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, 0.0, -9.81);
+        world.gravity = Vector::new(0.0, 0.0, -GRAVITY as Real);
         world.integration_parameters.dt = config.dt as Real;
         // Contact recycling reuses a pair's contacts until the pair has moved 5 cm (default): a
         // tuna-can hull landing on one edge kept its stale contacts while it tipped flat and sank
@@ -355,6 +362,10 @@ impl Cell {
     }
 }
 
+/// Step (m) of the search for the farthest ring an object is picked from ([`footprint`]): a
+/// resolution of the layout, not a reach margin (that is [`crate::reach::REACH_MARGIN`]).
+const RADIUS_STEP: f64 = 0.005;
+
 /// Footprint at yaw 0 of an object in its rest orientation, and the farthest ring the arm picks
 /// it from: its grasp (the TCP [`crate::reach::GRASP_DEPTH`] below its top) lifted 6 cm, and
 /// lifted until its bottom clears the box rim by 3 cm, must be within reach
@@ -367,9 +378,9 @@ fn footprint(cell: &Cell, o: &CellObject) -> layout::Footprint {
     let need = (cell.table_top() + hang + 0.06).max(cell.rim_z() + 0.03 + hang);
     let mut max_radius = 0.3;
     while max_radius < 1.0
-        && crate::reach::max_tool_down_z(cell, max_radius + 0.005).is_some_and(|z| z >= need)
+        && crate::reach::max_tool_down_z(cell, max_radius + RADIUS_STEP).is_some_and(|z| z >= need)
     {
-        max_radius += 0.005;
+        max_radius += RADIUS_STEP;
     }
     layout::Footprint {
         half: [half.x as f64, half.y as f64],

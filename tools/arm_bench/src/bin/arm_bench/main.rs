@@ -21,12 +21,13 @@
 use arm_bench::orders::{draw_orders, scene_orders, BenchOrder};
 use arm_bench::replay::{self, Release};
 use arm_bench::speed::{pile_step_time, timed_episode};
-use arm_bench::stats::{count, place_object_times, volume_in_box, Stats, OVERLAP};
+use arm_bench::stats::{count, volume_in_box, Stats, OVERLAP};
 use arm_episode::episode::{run_order, EpisodeConfig, EpisodeOutcome, NoObserver, OrderOutcome};
 use arm_episode::policy;
 use catalog::Catalog;
-use cell_world::cell::Layout;
+use cell_world::cell::{Layout, RATE_HZ};
 use clap::Parser;
+use placement::MAX_ABOVE_RIM;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
@@ -59,7 +60,7 @@ struct Args {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Physics rate (Hz).
-    #[arg(long, default_value_t = 240.0)]
+    #[arg(long, default_value_t = RATE_HZ)]
     rate: f64,
     /// Skip the speed benchmarks (1, 2).
     #[arg(long)]
@@ -78,7 +79,7 @@ struct Args {
     #[arg(long, default_value_t = 2)]
     jobs: usize,
     /// How far (m) a top may stand above the rim.
-    #[arg(long, default_value_t = 0.10)]
+    #[arg(long, default_value_t = MAX_ABOVE_RIM)]
     max_above_rim: f64,
     /// Placement weights to override, `name=value,...` (gap, base, top, above, far, side,
     /// support, turn, waste, area, bump, people, pose, roll).
@@ -178,10 +179,12 @@ macro_rules! say {
     };
 }
 
+mod cell;
+
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
     if args.cell {
-        check_cell_args(&args)?;
+        cell::check_cell_args(&args)?;
         arm_bench::through_cell::enter_private_network()?;
     }
     if let Some(level) = args.log {
@@ -191,6 +194,25 @@ fn main() -> anyhow::Result<()> {
     }
     let catalog = Catalog::builtin();
     let meshes = mesh_dir(&args);
+    let config = episode_config(&args)?;
+    if !args.skip_speed {
+        speed(&args, &config, &catalog, meshes.as_deref());
+    }
+    let mut json = None;
+    if !args.skip_packing {
+        if args.orders > 0 {
+            drawn_orders_outcome(&args, &config, &catalog)?;
+        }
+        json = scenes_outcome(&args, &config, &catalog, meshes.as_deref())?;
+    }
+    if args.json {
+        print_json(json);
+    }
+    Ok(())
+}
+
+/// The episode the flags describe (the cell, the placement, the arm's repicks).
+fn episode_config(args: &Args) -> anyhow::Result<EpisodeConfig> {
     let mut config = EpisodeConfig::default();
     config.cell.dt = 1.0 / args.rate;
     config.cell.seed = args.seed;
@@ -208,103 +230,127 @@ fn main() -> anyhow::Result<()> {
         .weights
         .set(&args.weights)
         .map_err(anyhow::Error::msg)?;
+    Ok(config)
+}
 
-    if !args.skip_speed {
-        let items = arm_episode::policy::twenty_small_items();
-        say!(args, "== 20-object episode at {} Hz ==", args.rate);
-        let prim = timed_episode(&config, &catalog, &items);
-        report_speed(&args, "primitives", &prim);
-        match &meshes {
-            Some(dir) => {
-                let mut hull_config = config.clone();
-                hull_config.cell.mesh_dir = Some(dir.clone());
-                let hull = timed_episode(&hull_config, &catalog, &items);
-                report_speed(&args, "hulls", &hull);
-                say!(args, "== step time, arm + box + 20 hull objects ==");
-                say!(
-                    args,
-                    "episode: mean step {:.1} us over {} steps (whole step: IK, physics, load monitor, placement searches and drops)",
-                    hull.1 * 1e6 / hull.0.steps as f64,
-                    hull.0.steps
-                );
-                let (physics, pile) = pile_step_time(&hull_config, &catalog, &items);
-                say!(
-                    args,
-                    "pile: mean physics step {:.1} us over 2400 steps with 20 hulls dropped into the box ({pile} resting in it at the end); hulls from {}",
-                    physics * 1e6,
-                    dir.display()
-                );
-            }
-            None => say!(args, "hulls: no mesh folder (pass --meshes DIR); step time measured with primitives only"),
-        }
-    }
-
-    let mut json = None;
-    if !args.skip_packing {
-        if args.orders > 0 {
-            let orders: Vec<BenchOrder> = draw_orders(&catalog, args.orders, args.seed)
-                .into_iter()
-                .enumerate()
-                .map(|(k, items)| BenchOrder {
-                    id: format!("o{k}"),
-                    items,
-                    layout: Layout::Auto,
-                    table: None,
-                    scene_dir: None,
-                    people: None,
-                    scene: None,
-                })
-                .collect();
-            let title = format!(
-                "{} orders like BoxED scenes (70-90% of the box volume",
-                orders.len()
-            );
-            packing_outcome(&args, &config, &catalog, &title, &orders)?;
-        }
-        match args.dataset.clone().or_else(boxed::dataset::default_dir) {
-            Some(dir) if args.scenes > 0 => {
-                let mut orders = scene_orders(&dir, args.scenes, args.held_out, &catalog)?;
-                if !args.only.is_empty() {
-                    orders.retain(|o| args.only.contains(&o.id));
-                }
-                // Real shapes: with the catalog's boxes people's own placements score 92.5%,
-                // with the hulls 98.0% (the people replay).
-                let mut config = config.clone();
-                match (&meshes, args.primitives) {
-                    (Some(dir), false) => config.cell.mesh_dir = Some(dir.clone()),
-                    (None, false) => say!(
-                        args,
-                        "no BoxED meshes (pass --meshes DIR): the scenes are packed with the catalog primitives"
-                    ),
-                    (_, true) => {}
-                }
-                let title = format!(
-                    "{} BoxED scenes from {} (their tables mapped into reach",
-                    orders.len(),
-                    dir.display()
-                );
-                let figures = packing_outcome(&args, &config, &catalog, &title, &orders)?;
-                json = Some((orders.len(), figures));
-            }
-            Some(_) => {}
-            None => say!(
-                args,
-                "== BoxED scenes: skipped, no dataset (pass --dataset DIR or set BOXED_DATASET) =="
-            ),
-        }
-    }
-    if args.json {
-        let (scenes, figures) = json.unwrap_or((0, Vec::new()));
-        let policies: serde_json::Map<String, serde_json::Value> = figures
-            .iter()
-            .map(|(name, s)| (name.clone(), s.json()))
-            .collect();
-        println!(
-            "{}",
-            serde_json::json!({ "scenes": scenes, "policies": policies })
+/// Benchmarks 1 and 2: the 20-object episode with primitives and, when there are meshes, with
+/// hulls; the step time with hulls.
+fn speed(args: &Args, config: &EpisodeConfig, catalog: &Catalog, meshes: Option<&Path>) {
+    let items = arm_episode::policy::twenty_small_items();
+    say!(args, "== 20-object episode at {} Hz ==", args.rate);
+    let prim = timed_episode(config, catalog, &items);
+    report_speed(args, "primitives", &prim);
+    let Some(dir) = meshes else {
+        say!(
+            args,
+            "hulls: no mesh folder (pass --meshes DIR); step time measured with primitives only"
         );
-    }
+        return;
+    };
+    let mut hull_config = config.clone();
+    hull_config.cell.mesh_dir = Some(dir.to_path_buf());
+    let hull = timed_episode(&hull_config, catalog, &items);
+    report_speed(args, "hulls", &hull);
+    say!(args, "== step time, arm + box + 20 hull objects ==");
+    say!(
+        args,
+        "episode: mean step {:.1} us over {} steps (whole step: IK, physics, load monitor, placement searches and drops)",
+        hull.1 * 1e6 / hull.0.steps as f64,
+        hull.0.steps
+    );
+    let (physics, pile) = pile_step_time(&hull_config, catalog, &items);
+    say!(
+        args,
+        "pile: mean physics step {:.1} us over 2400 steps with 20 hulls dropped into the box ({pile} resting in it at the end); hulls from {}",
+        physics * 1e6,
+        dir.display()
+    );
+}
+
+/// Benchmark 3: the packing outcome of `--orders` orders drawn like BoxED scenes.
+fn drawn_orders_outcome(
+    args: &Args,
+    config: &EpisodeConfig,
+    catalog: &Catalog,
+) -> anyhow::Result<()> {
+    let orders: Vec<BenchOrder> = draw_orders(catalog, args.orders, args.seed)
+        .into_iter()
+        .enumerate()
+        .map(|(k, items)| BenchOrder {
+            id: format!("o{k}"),
+            items,
+            layout: Layout::Auto,
+            table: None,
+            scene_dir: None,
+            people: None,
+            scene: None,
+        })
+        .collect();
+    let title = format!(
+        "{} orders like BoxED scenes (70-90% of the box volume",
+        orders.len()
+    );
+    packing_outcome(args, config, catalog, &title, &orders)?;
     Ok(())
+}
+
+/// The number of BoxED scenes packed, and each policy's name and totals over them.
+type SceneFigures = (usize, Vec<(String, Stats)>);
+
+/// Benchmark 4: the packing outcome of the BoxED scenes, when the dataset is there and
+/// `--scenes` is not 0; the number of scenes and each policy's totals, for `--json`.
+fn scenes_outcome(
+    args: &Args,
+    config: &EpisodeConfig,
+    catalog: &Catalog,
+    meshes: Option<&Path>,
+) -> anyhow::Result<Option<SceneFigures>> {
+    let Some(dir) = args.dataset.clone().or_else(boxed::dataset::default_dir) else {
+        say!(
+            args,
+            "== BoxED scenes: skipped, no dataset (pass --dataset DIR or set BOXED_DATASET) =="
+        );
+        return Ok(None);
+    };
+    if args.scenes == 0 {
+        return Ok(None);
+    }
+    let mut orders = scene_orders(&dir, args.scenes, args.held_out, catalog)?;
+    if !args.only.is_empty() {
+        orders.retain(|o| args.only.contains(&o.id));
+    }
+    // Real shapes: with the catalog's boxes people's own placements score 92.5%,
+    // with the hulls 98.0% (the people replay).
+    let mut config = config.clone();
+    match (meshes, args.primitives) {
+        (Some(dir), false) => config.cell.mesh_dir = Some(dir.to_path_buf()),
+        (None, false) => say!(
+            args,
+            "no BoxED meshes (pass --meshes DIR): the scenes are packed with the catalog primitives"
+        ),
+        (_, true) => {}
+    }
+    let title = format!(
+        "{} BoxED scenes from {} (their tables mapped into reach",
+        orders.len(),
+        dir.display()
+    );
+    let figures = packing_outcome(args, &config, catalog, &title, &orders)?;
+    Ok(Some((orders.len(), figures)))
+}
+
+/// The scene figures as one JSON object on stdout (`--json`): `{"scenes": 0, "policies": {}}`
+/// when no scenes were packed.
+fn print_json(json: Option<SceneFigures>) {
+    let (scenes, figures) = json.unwrap_or((0, Vec::new()));
+    let policies: serde_json::Map<String, serde_json::Value> = figures
+        .iter()
+        .map(|(name, s)| (name.clone(), s.json()))
+        .collect();
+    println!(
+        "{}",
+        serde_json::json!({ "scenes": scenes, "policies": policies })
+    );
 }
 
 /// The BoxED mesh folder: `--meshes`, else `$BOXED_MESHES` or `shared/boxed/meshes` above here.
@@ -647,7 +693,7 @@ fn packing_outcome(
         }
         let start = Instant::now();
         if args.cell {
-            let mut stats = through_cell(name, orders, args, catalog)?;
+            let mut stats = cell::through_cell(name, orders, args, catalog)?;
             stats.wall_s = start.elapsed().as_secs_f64();
             say_policy(args, name, &stats, catalog);
             figures.push((name.clone(), stats));
@@ -691,97 +737,4 @@ fn report_speed(args: &Args, what: &str, (out, wall): &(EpisodeOutcome, f64)) {
             OrderOutcome::Failed(r) => format!("failed: {r}"),
         }
     );
-}
-
-/// The bench flags the cell's nodes take from their parameter files only: with `--cell` each must
-/// keep its default, so bench and cell pack the same way.
-fn check_cell_args(args: &Args) -> anyhow::Result<()> {
-    let defaults = placement::PlaceParams::default();
-    let changed = [
-        ("--rate", args.rate != 240.0),
-        ("--max-above-rim", args.max_above_rim != 0.10),
-        ("--weights", !args.weights.is_empty()),
-        ("--urdf-dir", args.urdf_dir.is_some()),
-        ("--no-verify", args.no_verify),
-        ("--yield-to-displaced", args.yield_to_displaced),
-        ("--careless", args.careless),
-        ("--no-repick", args.no_repick),
-        ("--settle", args.settle != defaults.settle),
-        ("--drops", args.drops != defaults.verify_budget),
-        ("--no-lookahead", args.no_lookahead),
-        ("--svg-dir", args.svg_dir.is_some()),
-    ];
-    let changed: Vec<&str> = changed
-        .iter()
-        .filter(|(_, c)| *c)
-        .map(|(f, _)| *f)
-        .collect();
-    if !changed.is_empty() {
-        anyhow::bail!(
-            "--cell packs with the nodes' own parameters: leave out {}",
-            changed.join(", ")
-        );
-    }
-    if args.policy.iter().any(|p| p != "planner") {
-        anyhow::bail!("--cell packs with the cell's planner: give --policy planner");
-    }
-    Ok(())
-}
-
-/// Packs each BoxED scene of `orders` through the launched cell, one cell at a time: arm_sim
-/// given the scene's table, its seed as the bench's, the shapes as the bench's.
-fn through_cell(
-    name: &str,
-    orders: &[BenchOrder],
-    args: &Args,
-    catalog: &Catalog,
-) -> anyhow::Result<Stats> {
-    use arm_bench::through_cell::{pack, LaunchedCell};
-    let mut stats = Stats {
-        through_cell: true,
-        ..Stats::default()
-    };
-    for (k, order) in orders.iter().enumerate() {
-        let Some(scene) = &order.scene_dir else {
-            say!(
-                args,
-                "{name:<10} {}: not a BoxED scene, packed by the bench only",
-                order.id
-            );
-            continue;
-        };
-        let seed = args.seed.wrapping_add(k as u64);
-        let mut launch: Vec<String> = [
-            format!("scene:={}", scene.display()),
-            format!("seed:={seed}"),
-            format!("send_layout:={}", args.layout),
-        ]
-        .into_iter()
-        .flat_map(|p| ["--param".to_string(), "arm_sim".to_string(), p])
-        .collect();
-        if let (Some(dir), false) = (mesh_dir(args), args.primitives) {
-            launch.extend(["--meshes".to_string(), dir.display().to_string()]);
-        }
-        let cell = LaunchedCell::start(&launch)?;
-        let out = pack(&cell, &order.id, &order.items)?;
-        let out = out.with_placer_times(&cell.stop());
-        if args.verbose {
-            say!(
-                args,
-                "{name:<10} {}: {} of {} in the box; /place_object {:?}: {}",
-                order.id,
-                out.in_box().len(),
-                order.items.len(),
-                out.placer,
-                out.end.reason
-            );
-        }
-        stats.add_cell(&out, &order.items, catalog);
-    }
-    say!(
-        args,
-        "{name:<10} /place_object: {}",
-        place_object_times(&stats.placer_times)
-    );
-    Ok(stats)
 }
