@@ -17,8 +17,9 @@
 //! what that left sticking out or on the table is packed again as above: the pile's last
 //! movements (an object leaning on a wall tipped over it as the arm went home) happen before the
 //! order ends, not after. Then the box settles for [`EpisodeConfig::final_settle`] seconds; then
-//! every object's final pose, whether it is in the box and below the rim ([`BoxFit`]), and the
-//! peak load measured on each fragile object below it ([`cell_world::loads`]) are reported.
+//! every object's final pose, whether it is in the box and below the rim
+//! ([`cell_world::box_fit::BoxFit`]), and the peak load measured on each fragile object below it
+//! ([`cell_world::loads`]) are reported.
 //!
 //! The order fails (with the reason) when an item is unknown or not on the table, when the planner
 //! fails, when what is left fits nowhere (box full), or when the arm cannot follow a path
@@ -45,7 +46,7 @@ use cell_world::cell::{Cell, CellConfig, CellError};
 use cell_world::convert::{self, FramePose};
 use cell_world::loads::{self, LoadMonitor};
 use cell_world::touch;
-use placement::service::{resting_rotation, NoRoom, Place, Placer};
+use placement::service::{resting_rotation, NoPlace, Place, Placer};
 use placement::{self, orient, PlaceParams};
 use rapier3d::math::{Pose, Real, Rotation, Vector};
 use rapier3d::prelude::{ColliderHandle, ImpulseJointHandle, RigidBodyType};

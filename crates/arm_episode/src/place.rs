@@ -116,7 +116,7 @@ pub fn request(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use placement::service::NoRoom;
+    use placement::service::NoPlace;
 
     /// A placer whose full requests get `full`, and quick ones `quick`; it notes what it was asked.
     struct Scripted {
@@ -136,7 +136,7 @@ mod tests {
     }
 
     fn no(cause: Cause) -> Result<PlaceAnswer, PlacerError> {
-        Ok(Err(NoRoom {
+        Ok(Err(NoPlace {
             cause,
             reason: cause.label().into(),
         }))

@@ -7,7 +7,7 @@ use cell_world::convert::FramePose;
 use packing_msgs::geometry_msgs;
 use packing_msgs::srv::{PlaceObjectRequest, PlaceObjectResponse};
 use placement::service::{
-    DropSeen, Frame, Grasp, Item, NoRoom, Place, PlaceAnswer, PlaceRequest, Placer, RequestError,
+    DropSeen, Frame, Grasp, Item, NoPlace, Place, PlaceAnswer, PlaceRequest, Placer, RequestError,
 };
 use placement::{Cause, Deadline};
 
@@ -222,7 +222,7 @@ pub fn answer_of(msg: &PlaceObjectResponse) -> Result<PlaceAnswer, String> {
     if msg.result != PlaceObjectResponse::PLACED {
         let cause = cause_of(msg.result)
             .ok_or_else(|| format!("unknown /place_object result {}", msg.result))?;
-        return Ok(Err(NoRoom {
+        return Ok(Err(NoPlace {
             cause,
             reason: msg.reason.clone(),
         }));
@@ -346,7 +346,7 @@ mod tests {
             Cause::Drop,
             Cause::Deadline,
         ] {
-            let answer: PlaceAnswer = Err(NoRoom {
+            let answer: PlaceAnswer = Err(NoPlace {
                 cause,
                 reason: "why".into(),
             });

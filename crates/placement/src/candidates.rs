@@ -1,5 +1,5 @@
 //! Candidate places for one object in the height map, over its profiles and the positions each
-//! tries ([`crate::spot`] checks and scores one): every one best first (`candidates`) or only the
+//! tries (the `spot` module checks and scores one): every one best first (`candidates`) or only the
 //! best safe, stable one (`best_safe`); why none was left ([`Cause`]); each object's profiles
 //! ([`profiles_of`]).
 
@@ -9,16 +9,13 @@ use crate::load_book::LoadBook;
 use crate::orient;
 use crate::params::{PlaceParams, CELL};
 use crate::spot::{
-    candidate_at, candidate_resting_at, cost_bound, BoxView, ObjectSearch, PoseTerms, Reject, Want,
-    BOUND_SLACK,
+    candidate_at, candidate_resting_at, cost_bound, Candidate, ObjectSearch, PoseTerms, Reject,
+    Want, BOUND_SLACK,
 };
-use cell_world::cell::{Cell, GRAVITY};
+use cell_world::cell::Cell;
 use rapier3d::math::{Pose, Real, Vector};
 use std::collections::BinaryHeap;
 use std::sync::Arc;
-
-/// Clearance (m) of a carried object's bottom over the rim and what it passes.
-pub const CARRY_CLEARANCE: f64 = 0.02;
 
 /// The check that stopped an object's most promising places when none was left: the map checks
 /// in the order they are made (a position that passes one goes on to the next), then parry3d and
@@ -100,11 +97,6 @@ pub fn people_along(progress: f64) -> f64 {
     PEOPLE_ALONG[((progress * 10.0) as usize).min(9)]
 }
 
-/// Object `obj`'s weight (N).
-pub(crate) fn weight_of(cell: &Cell, obj: usize) -> f64 {
-    cell.objects[obj].spec.mass * GRAVITY
-}
-
 /// Each object's profiles ([`profiles_of`]), sampled once: they depend only on its shape and
 /// resting pose.
 #[derive(Default)]
@@ -126,24 +118,6 @@ impl ProfileCache {
         }
         self.0[obj] = Some(profiles);
     }
-}
-
-pub(crate) struct Candidate {
-    pub(crate) cost: f64,
-    /// Index into the object's profiles.
-    pub(crate) orientation: usize,
-    pub(crate) x: f64,
-    pub(crate) y: f64,
-    pub(crate) base: f64,
-    pub(crate) top: f64,
-    pub(crate) supports: Vec<(usize, f64)>,
-    pub(crate) excess: f64,
-    pub(crate) overloads: Vec<usize>,
-    /// Needs a drop test: it does not stand flat on the floor.
-    pub(crate) check: bool,
-    /// Stable by the map (on the floor, or enough support under its centre of mass).
-    pub(crate) stable: bool,
-    pub(crate) carry_bottom: f64,
 }
 
 /// Positions turned down by each map check (the first one each failed).
@@ -228,15 +202,7 @@ pub(crate) fn candidates(
     search: Search,
     along: f64,
 ) -> (Vec<Candidate>, bool, Rejections) {
-    let s = ObjectSearch {
-        cell,
-        obj,
-        map,
-        book,
-        params,
-        box_: BoxView::of(cell, map),
-        along,
-    };
+    let s = ObjectSearch::new((cell, obj), (map, book), params, along);
     let mut out = Vec::new();
     let mut fits_footprint = false;
     let mut dropped = Rejections::default();
@@ -284,15 +250,7 @@ pub(crate) fn best_safe(
     params: &PlaceParams,
     along: f64,
 ) -> Option<Candidate> {
-    let s = ObjectSearch {
-        cell,
-        obj,
-        map,
-        book,
-        params,
-        box_: BoxView::of(cell, map),
-        along,
-    };
+    let s = ObjectSearch::new((cell, obj), (map, book), params, along);
     let poses: Vec<Option<(PoseTerms, Runs)>> = profiles
         .iter()
         .map(|p| PoseTerms::of(cell, map, obj, p, params, &s.box_).map(|t| (t, Runs::of(p))))

@@ -4,6 +4,11 @@
 use cell_world::cell::{Cell, GRAVITY};
 use cell_world::loads;
 
+/// Object `obj`'s weight (N).
+pub(crate) fn weight_of(cell: &Cell, obj: usize) -> f64 {
+    cell.objects[obj].spec.mass * GRAVITY
+}
+
 /// Estimated static loads, kept across placements of an episode.
 #[derive(Debug, Clone, Default)]
 pub struct LoadBook {

@@ -3,11 +3,12 @@
 //! [`LOOKAHEAD`] candidates and the best of each other face up, each checked against at most
 //! the request's objects still to come, within [`LOOKAHEAD_SHARE`] of the deadline.
 
-use crate::candidates::{self, people_along, raise, Candidate, ProfileCache, Search};
+use crate::candidates::{self, people_along, raise, ProfileCache, Search};
 use crate::deadline::Deadline;
 use crate::height_map::{HeightMap, Profile};
 use crate::load_book::LoadBook;
 use crate::params::PlaceParams;
+use crate::spot::Candidate;
 use cell_world::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;

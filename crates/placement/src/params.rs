@@ -4,6 +4,9 @@
 /// Height-map cell size and candidate grid (m).
 pub const CELL: f64 = 0.005;
 
+/// Clearance (m) of a carried object's bottom over the rim and what it passes.
+pub const CARRY_CLEARANCE: f64 = 0.02;
+
 /// Share of a load limit the placement allows itself.
 pub const SAFETY: f64 = 0.6;
 

@@ -61,16 +61,16 @@
 //!    box, did no harm and ended on nothing fragile that its whole weight would load past
 //!    [`verify::END_SHARE`] of its limit).
 
-use crate::candidates::{candidate_pose, candidates, weight_of, Candidate, ProfileCache};
-pub use crate::candidates::{
-    people_along, profiles_of, Cause, NoPlace, Search, CARRY_CLEARANCE, PEOPLE_ALONG,
-};
+use crate::candidates::{candidate_pose, candidates, ProfileCache};
+pub use crate::candidates::{people_along, profiles_of, Cause, NoPlace, Search, PEOPLE_ALONG};
 use crate::deadline::Deadline;
 use crate::height_map::{HeightMap, Profile};
-use crate::load_book::LoadBook;
+use crate::load_book::{weight_of, LoadBook};
 use crate::lookahead::Lookahead;
 use crate::orient::Orientation;
+pub use crate::params::CARRY_CLEARANCE;
 use crate::params::{PlaceParams, CLEARANCE};
+use crate::spot::Candidate;
 use crate::verify::{self, Verdict};
 use cell_world::cell::Cell;
 use rapier3d::math::{Pose, Real, Vector};

@@ -14,7 +14,7 @@ use crate::height_map::Profile;
 use crate::params::PlaceParams;
 use crate::rebuild::{self, Rebuilt, Shapes};
 pub use crate::request::*;
-use crate::search::{self, Cause, Placement, Search};
+use crate::search::{self, Placement, Search};
 use arm_motion::grasp;
 use catalog::Catalog;
 use cell_world::cell::{Cell, CellConfig, CellError};
@@ -75,14 +75,10 @@ pub struct Place {
     pub displaces: Vec<usize>,
 }
 
-/// No place now: the check that stopped the best candidates, and why for people.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NoRoom {
-    pub cause: Cause,
-    pub reason: String,
-}
+pub use crate::search::NoPlace;
 
-pub type PlaceAnswer = Result<Place, NoRoom>;
+/// A place, or none now: the check that stopped the best candidates, and why for people.
+pub type PlaceAnswer = Result<Place, NoPlace>;
 
 /// A catalog name and the bits of a resting pose on the table: what an object's profiles depend on.
 type ShapeAtRest = (String, [u32; 4]);
@@ -185,10 +181,7 @@ impl Placer {
         Ok(
             match search_placer.choose(cell, *object, placed, &book, search) {
                 Ok(p) => Ok(self.place_of(&rebuilt, request, &p, &params)),
-                Err(no) => Err(NoRoom {
-                    cause: no.cause,
-                    reason: no.reason,
-                }),
+                Err(no) => Err(no),
             },
         )
     }
@@ -325,6 +318,7 @@ pub fn resting_rotation(place: &Place) -> Rotation {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Cause;
 
     fn placer() -> Placer {
         Placer::new(

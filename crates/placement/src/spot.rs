@@ -2,17 +2,35 @@
 //! pass (height, fingers, reach) and its score ([`candidate_at`]), what every position of a
 //! search shares ([`BoxView`], [`PoseTerms`]), and which positions are tried ([`positions`]).
 
-use crate::candidates::CARRY_CLEARANCE;
-use crate::candidates::{weight_of, Candidate};
 use crate::height_map::{HeightMap, Profile, Sample};
-use crate::load_book::LoadBook;
+use crate::load_book::{weight_of, LoadBook};
 use crate::orient;
 use crate::params::{
-    PlaceParams, CELL, FINGER_THICKNESS, FINGER_WIDTH, MIN_SUPPORT, SAFETY, WALL_GAP,
+    PlaceParams, CARRY_CLEARANCE, CELL, FINGER_THICKNESS, FINGER_WIDTH, MIN_SUPPORT, SAFETY,
+    WALL_GAP,
 };
 use cell_world::cell::Cell;
 use cell_world::reach::{self, GRASP_DEPTH};
 use rapier3d::math::{Real, Vector};
+
+/// A candidate place of one object, with its cost and what it rests on.
+pub(crate) struct Candidate {
+    pub(crate) cost: f64,
+    /// Index into the object's profiles.
+    pub(crate) orientation: usize,
+    pub(crate) x: f64,
+    pub(crate) y: f64,
+    pub(crate) base: f64,
+    pub(crate) top: f64,
+    pub(crate) supports: Vec<(usize, f64)>,
+    pub(crate) excess: f64,
+    pub(crate) overloads: Vec<usize>,
+    /// Needs a drop test: it does not stand flat on the floor.
+    pub(crate) check: bool,
+    /// Stable by the map (on the floor, or enough support under its centre of mass).
+    pub(crate) stable: bool,
+    pub(crate) carry_bottom: f64,
+}
 
 /// Cells (1 cm) around a place that a carried object's bottom clears as well, for its sway.
 /// It comes in along the place's bearing, so neighbours beside the way are not passed over.
@@ -353,7 +371,24 @@ pub(crate) struct ObjectSearch<'a> {
 /// How far (m) the one-pass mean gap of [`Spot::base_and_gap`] may round above the measured one.
 const GAP_ROUNDING: f64 = 1e-9;
 
-impl ObjectSearch<'_> {
+impl<'a> ObjectSearch<'a> {
+    pub(crate) fn new(
+        (cell, obj): (&'a Cell, usize),
+        (map, book): (&'a HeightMap, &'a LoadBook),
+        params: &'a PlaceParams,
+        along: f64,
+    ) -> ObjectSearch<'a> {
+        ObjectSearch {
+            cell,
+            obj,
+            map,
+            book,
+            params,
+            box_: BoxView::of(cell, map),
+            along,
+        }
+    }
+
     /// The highest a top may stand (box frame).
     pub(crate) fn height_limit(&self) -> f64 {
         self.box_.depth + self.params.max_above_rim - 0.001

@@ -226,17 +226,8 @@ mod tests {
 
     #[test]
     fn the_cell_box_xy_is_the_box_origin_in_the_cell_urdf() {
-        assert_eq!(urdf_box_origin()[..2], CELL_BOX_XY);
-    }
-
-    /// The `xyz` of `urdf/cell.urdf`'s `world_to_box` joint: where the `box` frame is in the world.
-    fn urdf_box_origin() -> Vec<f64> {
-        let urdf = include_str!("../../../urdf/cell.urdf");
-        let joint = urdf.split("<joint name=\"world_to_box\"").nth(1).unwrap();
-        let joint = joint.split("</joint>").next().unwrap();
-        let xyz = joint.split("<origin xyz=\"").nth(1).unwrap();
-        let xyz = xyz.split('"').next().unwrap();
-        xyz.split_whitespace().map(|v| v.parse().unwrap()).collect()
+        // box_picture's BOX_ORIGIN is checked against urdf/cell.urdf by its own test.
+        assert_eq!(box_picture::BOX_ORIGIN[..2], CELL_BOX_XY);
     }
 
     fn planner(dir: &std::path::Path) -> Planner {

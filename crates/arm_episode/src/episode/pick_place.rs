@@ -233,7 +233,7 @@ impl Run<'_> {
         &mut self,
         i: usize,
         quick: bool,
-    ) -> Result<Result<Chosen, NoRoom>, String> {
+    ) -> Result<Result<Chosen, NoPlace>, String> {
         let avoid: Vec<Pose> = self
             .fell_from
             .iter()
