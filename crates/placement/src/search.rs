@@ -32,7 +32,8 @@
 //!    releases that had another face up ([`crate::people_faces`]): a bleach cleanser lying
 //!    flat leaves a level surface, but people stood it upright 95% of the time, and the floor it
 //!    would take is what the rest of the order needs.
-//!    A place an object fell out of before is not chosen for it again ([`Placer::fell_from`]).
+//!    A place an object fell out of before is not chosen for it again
+//!    ([`PlacementSearch::fell_from`]).
 //! 6. Loads: the object's weight is shared among the objects under it and passed down through what
 //!    supports them ([`LoadBook`]); a candidate is safe if every fragile object stays below
 //!    [`crate::SAFETY`] of its load limit; unsafe ones come after every safe one.
@@ -117,20 +118,20 @@ pub fn carried_above(cell: &Cell, obj: usize, pose: &Pose, tcp: &Pose, carry_bot
 
 /// The placement search of one episode: parameters and each object's profiles (they depend only
 /// on its shape, so they are sampled once).
-pub struct Placer {
+pub struct PlacementSearch {
     pub params: PlaceParams,
     profiles: ProfileCache,
     /// Places objects fell out of (object, body pose in the box frame): not taken again, in any
     /// orientation.
     fell_from: Vec<(usize, Pose)>,
-    /// When [`Placer::choose`] must answer: the lookahead stops at [`crate::LOOKAHEAD_SHARE`] of the
-    /// time, the drop tests at the deadline.
+    /// When [`PlacementSearch::choose`] must answer: the lookahead stops at
+    /// [`crate::LOOKAHEAD_SHARE`] of the time, the drop tests at the deadline.
     deadline: Deadline,
 }
 
-impl Placer {
-    pub fn new(params: PlaceParams) -> Placer {
-        Placer {
+impl PlacementSearch {
+    pub fn new(params: PlaceParams) -> PlacementSearch {
+        PlacementSearch {
             params,
             profiles: ProfileCache::default(),
             fell_from: Vec::new(),
@@ -425,7 +426,7 @@ mod tests {
             &["008 pudding box".to_string()],
         )
         .expect("cell");
-        let mut placer = Placer::new(PlaceParams::default());
+        let mut placer = PlacementSearch::new(PlaceParams::default());
         let p = placer
             .choose(&c, 0, &[], &LoadBook::default(), Search::Best)
             .expect("an empty box has room");

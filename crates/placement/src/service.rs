@@ -163,7 +163,7 @@ impl Placer {
             placed,
             avoid,
         } = &rebuilt;
-        let mut search_placer = search::Placer::new(params.clone());
+        let mut search_placer = search::PlacementSearch::new(params.clone());
         search_placer.set_deadline(deadline);
         // Only what is still to place: a settled object's resting pose is new at every request,
         // and the search never asks for its profiles.
