@@ -12,23 +12,10 @@ use arm_episode::policy;
 use catalog::Catalog;
 use cell_world::scene::SceneTable;
 
-/// Prints `log::debug!` lines to stderr when `PACK_ORDER_DEBUG` is set.
-struct Stderr;
-
-impl log::Log for Stderr {
-    fn enabled(&self, _: &log::Metadata) -> bool {
-        true
-    }
-    fn log(&self, record: &log::Record) {
-        eprintln!("{}", record.args());
-    }
-    fn flush(&self) {}
-}
-
 fn main() {
+    // `log::debug!` lines on stderr when `PACK_ORDER_DEBUG` is set.
     if std::env::var_os("PACK_ORDER_DEBUG").is_some() {
-        let _ = log::set_logger(&Stderr);
-        log::set_max_level(log::LevelFilter::Debug);
+        arm_bench::stderr_log::install(log::LevelFilter::Debug, &[]);
     }
     let catalog = Catalog::builtin();
     match Request::from_env(&catalog).and_then(|r| r.pack(&catalog)) {

@@ -2,12 +2,14 @@
 //! with one order planned ([`CellPlanner`]), and people's own placements of a BoxED scene
 //! replayed in our box, counted as an episode ([`replay`]); orders packed through the launched
 //! cell ([`through_cell`]); a policy's totals over a run ([`stats`]); the orders it packs
-//! ([`orders`]) and the speed benchmarks ([`speed`]).
+//! ([`orders`]), the speed benchmarks ([`speed`]) and the one stderr logger of the bench and its
+//! examples ([`stderr_log`]).
 
 pub mod orders;
 pub mod replay;
 pub mod speed;
 pub mod stats;
+pub mod stderr_log;
 pub mod through_cell;
 
 use packing_msgs::msg::Order;

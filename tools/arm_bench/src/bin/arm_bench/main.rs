@@ -155,23 +155,6 @@ struct Args {
     cell: bool,
 }
 
-/// Prints the arm simulation's log records on stderr.
-struct StderrLog;
-
-impl log::Log for StderrLog {
-    fn enabled(&self, metadata: &log::Metadata) -> bool {
-        ["arm_episode", "placement", "arm_motion", "cell_world"]
-            .iter()
-            .any(|t| metadata.target().starts_with(t))
-    }
-    fn log(&self, record: &log::Record) {
-        if self.enabled(record.metadata()) {
-            eprintln!("{} {}", record.level(), record.args());
-        }
-    }
-    fn flush(&self) {}
-}
-
 /// Prints to stdout, or to stderr when stdout carries the JSON.
 macro_rules! say {
     ($args:expr, $($t:tt)*) => {
@@ -188,9 +171,9 @@ fn main() -> anyhow::Result<()> {
         arm_bench::through_cell::enter_private_network()?;
     }
     if let Some(level) = args.log {
-        if log::set_logger(&StderrLog).is_ok() {
-            log::set_max_level(level.to_level_filter());
-        }
+        // The arm simulation's own records.
+        let targets = &["arm_episode", "placement", "arm_motion", "cell_world"];
+        arm_bench::stderr_log::install(level.to_level_filter(), targets);
     }
     let catalog = Catalog::builtin();
     let meshes = mesh_dir(&args);
