@@ -11,7 +11,7 @@ use crate::params::PlaceParams;
 use crate::spot::Candidate;
 use cell_world::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 /// How many of the best distinct candidates the lookahead compares.
 pub const LOOKAHEAD: usize = 8;
@@ -261,7 +261,7 @@ fn losses(
             done.push((i, lost.zip(volume)));
         }
     };
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = cores().min(compared.len());
     let mut slots: Vec<Option<(Vec<usize>, f64)>> = vec![None; compared.len()];
     std::thread::scope(|scope| {
         let helpers: Vec<_> = (1..threads).map(|_| scope.spawn(work)).collect();
@@ -282,6 +282,12 @@ fn losses(
         }
     }
     out
+}
+
+/// The cores this process may use (asked once: on Linux it reads the cgroup's files).
+fn cores() -> usize {
+    static CORES: OnceLock<usize> = OnceLock::new();
+    *CORES.get_or_init(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
 fn volume_of(cell: &Cell, objects: &[usize]) -> f64 {

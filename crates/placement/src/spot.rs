@@ -194,39 +194,18 @@ impl Spot<'_> {
         cells.zip(&self.p.samples)
     }
 
-    /// Resting height of the lowest point: it sinks until some part touches. `None` when the
-    /// footprint leaves the map or the top passes `limit`.
-    fn base(&self, map: &HeightMap, limit: f64) -> Option<f64> {
-        let origin = self.origin_cell(map)?;
-        let mut base: f64 = 0.0;
-        for (k, s) in self.under(origin) {
-            base = base.max(map.height[k] - s.b);
-        }
-        // The base only grows, so a top past the limit anywhere is past it at the end.
-        (base + self.p.height <= limit).then_some(base)
-    }
-
-    /// The resting height (as [`Spot::base`]) and, up to rounding, the mean gap left under the
-    /// samples resting there, in one pass of four independent sums.
+    /// Resting height of the lowest point (it sinks until some part touches) and, up to
+    /// rounding, the mean gap left under the samples resting there, in one pass of four
+    /// independent sums. `None` when the footprint leaves the map or the top passes `limit`.
     fn base_and_gap(&self, map: &HeightMap, limit: f64) -> Option<(f64, f64)> {
         let origin = self.origin_cell(map)?;
         let (mut base, mut under) = ([0.0f64; 4], [0.0f64; 4]);
-        let samples = self
-            .cells
-            .chunks_exact(4)
-            .zip(self.p.samples.chunks_exact(4));
-        for (cells, s) in samples {
-            for j in 0..4 {
-                let h = map.height[(origin + cells[j]) as usize];
-                base[j] = base[j].max(h - s[j].b);
-                under[j] += s[j].b - h;
-            }
+        for (i, (k, s)) in self.under(origin).enumerate() {
+            let h = map.height[k];
+            base[i % 4] = base[i % 4].max(h - s.b);
+            under[i % 4] += s.b - h;
         }
-        let rest = self.p.samples.len() / 4 * 4;
-        for (k, s) in self.under(origin).skip(rest) {
-            base[0] = base[0].max(map.height[k] - s.b);
-            under[0] += s.b - map.height[k];
-        }
+        // The base only grows, so a top past the limit anywhere is past it at the end.
         let base = base.into_iter().fold(0.0, f64::max);
         if base + self.p.height > limit {
             return None;
@@ -235,8 +214,8 @@ impl Spot<'_> {
         Some((base, base + under / self.p.samples.len() as f64))
     }
 
-    /// What the underside touches resting at `base` (which [`Spot::base`] gave: every sample
-    /// is in the map).
+    /// What the underside touches resting at `base` (which [`Spot::base_and_gap`] gave: every
+    /// sample is in the map).
     fn touch(&self, map: &HeightMap, base: f64) -> Touch {
         let mut t = Touch {
             touching: 0,
@@ -432,7 +411,7 @@ pub(crate) fn candidate_at(
     at: Spot,
     want: Want,
 ) -> Result<Candidate, Reject> {
-    let base = at.base(s.map, s.height_limit()).ok_or(Reject::TooHigh)?;
+    let (base, _) = (at.base_and_gap(s.map, s.height_limit())).ok_or(Reject::TooHigh)?;
     candidate_resting_at(s, pose, at, base, want)
 }
 
@@ -461,10 +440,18 @@ pub(crate) fn candidate_resting_at(
             && p.com[0] <= t.hi[0] + m
             && p.com[1] >= t.lo[1] - m
             && p.com[1] <= t.hi[1] + m);
-    let n = t.touching.max(1) as f64;
-    let supports: Vec<(usize, f64)> = t.owners.iter().map(|(w, c)| (*w, c / n)).collect();
-    let (excess, overloads) = overloads(s.cell, s.book, &supports, weight_of(s.cell, s.obj));
-    if want == Want::SafeStable && !(stable && excess == 0.0) {
+    let loads = || {
+        let n = t.touching.max(1) as f64;
+        let supports: Vec<(usize, f64)> = t.owners.iter().map(|(w, c)| (*w, c / n)).collect();
+        let (excess, overloads) = overloads(s.cell, s.book, &supports, weight_of(s.cell, s.obj));
+        (supports, excess, overloads)
+    };
+    // Only a search that wants safe places pays for the loads before the fingers and reach.
+    let early = (want == Want::SafeStable).then(loads);
+    if early
+        .as_ref()
+        .is_some_and(|(_, excess, _)| !(stable && *excess == 0.0))
+    {
         return Err(Reject::Unwanted);
     }
     if !fingers_fit(map, p, x, y, top, b.depth, b.hx, b.hy) {
@@ -481,6 +468,7 @@ pub(crate) fn candidate_resting_at(
     if !reach::reaches(s.cell, tcp) {
         return Err(Reject::Reach { unstable: !stable });
     }
+    let (supports, excess, overloads) = early.unwrap_or_else(loads);
     if s.params.weights.bump != 0.0 {
         terms.bump = at.bump(map, top);
     }
