@@ -342,17 +342,7 @@ impl<'a> Run<'a> {
 
     fn observe(&mut self) {
         let q = motion::joint_positions(&self.cell);
-        let mut frames =
-            Vec::with_capacity(4 + self.cell.arm.links.len() + self.cell.objects.len());
-        frames.push(("table".to_string(), convert::frame_pose(&self.cell.table)));
-        frames.push(("box".to_string(), convert::frame_pose(&self.cell.box_frame)));
-        for (name, link) in &self.cell.arm.links {
-            let pose = self.cell.arm.link_pose(*link);
-            frames.push((name.clone(), convert::frame_pose(&pose)));
-        }
-        for (i, o) in self.cell.objects.iter().enumerate() {
-            frames.push((o.id.clone(), convert::frame_pose(&self.cell.object_pose(i))));
-        }
+        let frames = self.cell.frames();
         self.observer.observe(&Snapshot {
             time: self.cell.time,
             joint_names: &self.joint_names,

@@ -220,12 +220,25 @@ fn displace(cell: &mut Cell, disp: &[Real], jump: bool) -> Pose {
 
 /// Sets the joints directly (no physics step), e.g. for the initial pose; `q` in `arm.joints` order.
 pub fn set_joint_positions(cell: &mut Cell, q: &[f64]) {
+    let disp = displacement_to(cell, q);
+    displace(cell, disp.as_slice(), true);
+}
+
+/// Moves the joints to `q` (`arm.joints` order) by the coming physics step, as a joint position
+/// controller commands them: a held object gets the TCP's velocity. Returns the new TCP pose.
+pub fn drive_joints(cell: &mut Cell, q: &[f64]) -> Pose {
+    let disp = displacement_to(cell, q);
+    displace(cell, disp.as_slice(), false)
+}
+
+/// The generalized displacement from the joints now to `q` (`arm.joints` order).
+fn displacement_to(cell: &Cell, q: &[f64]) -> rapier3d::na::DVector<Real> {
     let current = joint_positions(cell);
     let mut disp = convert::dvector_zeros(cell.arm.multibody().ndofs());
     for (j, (target, now)) in cell.arm.joints.iter().zip(q.iter().zip(current)) {
         disp[j.dof] = (target - now) as Real;
     }
-    displace(cell, disp.as_slice(), true);
+    disp
 }
 
 /// Solves the IK for `target` from the current joints and jumps there (no physics step).

@@ -249,6 +249,22 @@ impl Cell {
         *self.world.bodies[h].position()
     }
 
+    /// Every frame's pose in `world`, as `/tf` gives them: `table`, `box`, the arm's links (URDF
+    /// names), the objects (their ids).
+    pub fn frames(&self) -> Vec<(String, crate::convert::FramePose)> {
+        use crate::convert::frame_pose;
+        let mut frames = Vec::with_capacity(2 + self.arm.links.len() + self.objects.len());
+        frames.push(("table".to_string(), frame_pose(&self.table)));
+        frames.push(("box".to_string(), frame_pose(&self.box_frame)));
+        for (name, link) in &self.arm.links {
+            frames.push((name.clone(), frame_pose(&self.arm.link_pose(*link))));
+        }
+        for (i, o) in self.objects.iter().enumerate() {
+            frames.push((o.id.clone(), frame_pose(&self.object_pose(i))));
+        }
+        frames
+    }
+
     /// A copy of the cell with its own physics world (same bodies, contacts and sleep states) and
     /// arm, for trying a placement without touching the episode: stepping the copy never changes
     /// this cell.

@@ -23,6 +23,10 @@ pub struct ArmJoint {
     /// Index into `MultibodyJoint::coords()` holding the joint value.
     pub coord: usize,
     pub is_finger: bool,
+    /// The URDF's position limits (rad or m) and speed limit (rad/s or m/s).
+    pub lower: f64,
+    pub upper: f64,
+    pub max_velocity: f64,
 }
 
 /// The arm: its kinematic model, a multibody in body and joint sets of its own that the world
@@ -198,7 +202,7 @@ pub(super) fn load_arm(
         .iter()
         .map(|l| urdf.links[l.urdf_link_index].name.clone())
         .collect();
-    let joint_names: Vec<(String, bool)> = robot
+    let joint_names: Vec<(String, bool, rapier3d_urdf::urdf_rs::JointLimit)> = robot
         .joints
         .iter()
         .map(|j| {
@@ -206,6 +210,7 @@ pub(super) fn load_arm(
             (
                 uj.name.clone(),
                 !matches!(uj.joint_type, rapier3d_urdf::urdf_rs::JointType::Fixed),
+                uj.limit.clone(),
             )
         })
         .collect();
@@ -244,7 +249,7 @@ pub(super) fn load_arm(
         .get_multibody(tcp.multibody)
         .ok_or_else(no_multibody)?;
     let mut joints = Vec::new();
-    for (jh, (name, movable)) in handles.joints.iter().zip(joint_names) {
+    for (jh, (name, movable, limit)) in handles.joints.iter().zip(joint_names) {
         if !movable {
             continue;
         }
@@ -263,6 +268,9 @@ pub(super) fn load_arm(
             link_id,
             dof: link.assembly_id(),
             coord,
+            lower: limit.lower,
+            upper: limit.upper,
+            max_velocity: limit.velocity,
         });
     }
     let tcp_pose = *mb.link(tcp.id).ok_or_else(no_multibody)?.local_to_world();
