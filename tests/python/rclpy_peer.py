@@ -15,6 +15,9 @@ with the reason on stderr when what it waits for never comes.
   controllers               send a control_msgs FollowJointTrajectory goal to
                             /arm_controller/follow_joint_trajectory and a GripperCommand goal to
                             /gripper_controller/gripper_cmd, print their feedback and results
+  drive_arm                 drive arm_sim's simulated hardware as MoveIt would: a trajectory to
+                            a joint configuration, one with a wrong joint name, the gripper
+                            closed on nothing, a trajectory canceled mid-motion
 """
 import json
 import sys
@@ -297,6 +300,82 @@ def controllers(node):
     print(json.dumps({"follow": follow, "gripper": gripper}))
 
 
+def drive_arm(node):
+    from builtin_interfaces.msg import Duration
+    from control_msgs.action import FollowJointTrajectory, GripperCommand
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import JointTrajectoryPoint
+    states = []
+    node.create_subscription(JointState, "/joint_states", states.append, 10)
+    spin_until(node, lambda: states, "/joint_states")
+    joints = [n for n in states[-1].name if "finger" not in n]
+
+    def now():
+        s = states[-1]
+        return [s.position[list(s.name).index(n)] for n in joints]
+
+    def pause(seconds):
+        until = time.monotonic() + seconds
+        spin_until(node, lambda: time.monotonic() > until, "a pause")
+
+    def to(q, sec):
+        return JointTrajectoryPoint(positions=q, velocities=[0.0] * len(q),
+                                    time_from_start=Duration(sec=sec))
+
+    def goal(names, points):
+        g = FollowJointTrajectory.Goal()
+        g.trajectory.joint_names = names
+        g.trajectory.points = points
+        return g
+
+    arm_name = "/arm_controller/follow_joint_trajectory"
+    start = now()
+    target = [q + d for q, d in zip(start, [0.3, -0.2, 0.25, 0.1, 0.0, -0.2])]
+    _, status, result, feedback = goal_round_trip(
+        node, FollowJointTrajectory, arm_name, goal(joints, [to(start, 0), to(target, 2)]))
+    pause(0.3)
+    moved = {"status": status, "error_code": result.error_code, "feedback": len(feedback),
+             "off_by": max(abs(a - b) for a, b in zip(now(), target))}
+    wrong_names = ["shoulder"] + joints[1:]
+    _, status, result, _ = goal_round_trip(
+        node, FollowJointTrajectory, arm_name, goal(wrong_names, [to(target, 1)]))
+    wrong = {"status": status, "error_code": result.error_code,
+             "error_string": result.error_string}
+    close = GripperCommand.Goal()
+    close.command.position = 0.0
+    close.command.max_effort = 20.0
+    _, status, result, _ = goal_round_trip(
+        node, GripperCommand, "/gripper_controller/gripper_cmd", close)
+    gripper = {"status": status, "position": result.position, "stalled": result.stalled,
+               "reached_goal": result.reached_goal}
+    print(json.dumps({"moved": moved, "wrong_names": wrong, "gripper": gripper,
+                      "canceled": cancel_mid_motion(node, arm_name, goal(joints, [to(start, 4)]),
+                                                    now, pause, start)}))
+
+
+def cancel_mid_motion(node, name, goal, now, pause, target):
+    from control_msgs.action import FollowJointTrajectory
+    client = ActionClient(node, FollowJointTrajectory, name)
+    if not client.wait_for_server(timeout_sec=WAIT):
+        fail(f"no {name} action server")
+    goal_future = client.send_goal_async(goal)
+    spin_until(node, goal_future.done, f"{name}'s answer to the goal")
+    handle = goal_future.result()
+    result_future = handle.get_result_async()
+    pause(1.0)
+    canceling = handle.cancel_goal_async()
+    spin_until(node, canceling.done, "the cancel's answer")
+    spin_until(node, result_future.done, f"{name}'s result")
+    pause(0.3)
+    stopped = now()
+    pause(0.5)
+    later = now()
+    return {"status": result_future.result().status,
+            "cancel_accepted": bool(canceling.result().goals_canceling),
+            "moved_after": max(abs(a - b) for a, b in zip(later, stopped)),
+            "short_of_goal": max(abs(a - b) for a, b in zip(stopped, target))}
+
+
 def main():
     command, args = sys.argv[1], sys.argv[2:]
     rclpy.init()
@@ -316,6 +395,8 @@ def main():
             print(json.dumps(pack(node, args[0], args[1:])))
         elif command == "controllers":
             controllers(node)
+        elif command == "drive_arm":
+            drive_arm(node)
         else:
             fail(f"unknown command {command}")
     finally:

@@ -447,3 +447,44 @@ fn an_rclpy_cancel_stops_the_order_after_the_object_in_hand() {
         "{in_box} in the box: {out}"
     );
 }
+
+/// rclpy drives arm_sim's simulated hardware (`executive:=false`) as MoveIt drives a
+/// ros2_control arm: a FollowJointTrajectory goal to a joint configuration succeeds with
+/// `/joint_states` there; one naming a joint the arm does not have ends INVALID_JOINTS; the
+/// gripper closed on nothing reaches its goal; a goal canceled mid-motion ends CANCELED with the
+/// arm stopped short of it.
+#[test]
+fn rclpy_drives_the_simulated_arm_as_moveit_would() {
+    if !isolated("rclpy_drives_the_simulated_arm_as_moveit_would") {
+        return;
+    }
+    let state = tempfile::tempdir().unwrap();
+    let _arm = start_arm(state.path(), &["executive:=false", "pacing:=realtime"]);
+    let out = peer("drive_arm", &[]);
+    let (succeeded, canceled, aborted) = (4, 5, 6);
+    let moved = &out["moved"];
+    assert_eq!(moved["status"], succeeded, "{out}");
+    assert_eq!(moved["error_code"], 0, "{out}");
+    assert!(moved["off_by"].as_f64().unwrap() < 1e-3, "{out}");
+    assert!(moved["feedback"].as_u64().unwrap() > 10, "{out}");
+    let wrong = &out["wrong_names"];
+    assert_eq!(wrong["status"], aborted, "{out}");
+    assert_eq!(wrong["error_code"], -2, "INVALID_JOINTS: {out}");
+    assert!(
+        wrong["error_string"]
+            .as_str()
+            .unwrap()
+            .contains("`shoulder`"),
+        "{out}"
+    );
+    let gripper = &out["gripper"];
+    assert_eq!(gripper["status"], succeeded, "{out}");
+    assert_eq!(gripper["reached_goal"], true, "{out}");
+    assert_eq!(gripper["stalled"], false, "{out}");
+    assert_eq!(gripper["position"], 0.0, "{out}");
+    let cancel = &out["canceled"];
+    assert_eq!(cancel["status"], canceled, "{out}");
+    assert_eq!(cancel["cancel_accepted"], true, "{out}");
+    assert!(cancel["moved_after"].as_f64().unwrap() < 1e-9, "{out}");
+    assert!(cancel["short_of_goal"].as_f64().unwrap() > 0.05, "{out}");
+}

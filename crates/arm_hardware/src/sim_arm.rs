@@ -188,7 +188,7 @@ impl SimArm {
     }
 
     /// Each finger's opening now (m).
-    fn finger(&self) -> f64 {
+    pub fn finger(&self) -> f64 {
         let fingers = self.cell.arm.joints.iter().zip(&self.q);
         fingers
             .filter(|(j, _)| j.is_finger)

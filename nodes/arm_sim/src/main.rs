@@ -35,6 +35,8 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+mod hardware;
+
 fn main() -> ExitCode {
     cell_runtime::exit_code("arm_sim", run())
 }
@@ -52,7 +54,7 @@ fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
         "rate_hz" => check::number(value, 30.0..=2000.0).map(drop),
         "joint_state_hz" => check::number(value, 1.0..=1000.0).map(drop),
         "pacing" => check::one_of(value, &["fast", "realtime"]).map(drop),
-        "auto_execute" | "send_layout" => check::boolean(value).map(drop),
+        "auto_execute" | "send_layout" | "executive" => check::boolean(value).map(drop),
         "seed" => check::integer(value, 0..=i64::MAX).map(drop),
         "service_mapping" => check::one_of(value, &["enhanced", "cyclone"]).map(drop),
         "next_object_timeout" => check::number(value, 0.1..=3600.0).map(drop),
@@ -100,6 +102,9 @@ fn run() -> anyhow::Result<()> {
         Placing::InProcess(Placer::new(catalog.clone(), cell_config, place)?)
     };
     let out = Outputs::advertise(&mut cell)?;
+    if !cell.param_bool("executive").unwrap_or(true) {
+        return serve_as_hardware(&mut cell, &out, &settings, &catalog);
+    }
     let log = &cell.logger;
     log.info(&settings.ready_line());
     for id in &cut_off {
@@ -136,6 +141,26 @@ fn run() -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Only the simulated hardware: the arm's two actions over an empty table.
+fn serve_as_hardware(
+    cell: &mut CellNode,
+    out: &Outputs,
+    settings: &Settings,
+    catalog: &catalog::Catalog,
+) -> anyhow::Result<()> {
+    let config = &settings.config;
+    let world = cell_world::cell::Cell::new(&config.cell, catalog, &[])?;
+    let pacing = hardware::Pacing {
+        real_time: settings.real_time,
+        steps_per_snapshot: ((1.0 / config.cell.dt) / config.observe_hz)
+            .round()
+            .max(1.0) as u64,
+    };
+    hardware::serve(cell, out, arm_hardware::SimArm::new(world), pacing)?;
+    cell.logger.info("shutting down");
+    Ok(())
+}
+
 /// The node's parameters and their defaults.
 fn defaults() -> Vec<(&'static str, ParamValue)> {
     let text = |s: &str| ParamValue::String(s.into());
@@ -157,6 +182,7 @@ fn defaults() -> Vec<(&'static str, ParamValue)> {
         ("place_object_timeout", ParamValue::Double(60.0)),
         ("place_object_service", text(topics::PLACE_OBJECT.name)),
         ("send_layout", ParamValue::Boolean(false)),
+        ("executive", ParamValue::Boolean(true)),
     ]
 }
 
@@ -270,8 +296,9 @@ impl Outputs {
         }
     }
 
-    /// The arm as it is at simulated time `stamp`: the clock, its joints, every frame.
-    fn snapshot(&self, s: &Snapshot, stamp: Time) {
+    /// The arm as it is at simulated time `stamp`: the clock, its joints (with their velocities
+    /// when given), every frame.
+    fn snapshot(&self, s: &Snapshot, stamp: Time, velocity: &[f64]) {
         let _ = self.clock.publish(rosgraph_msgs::Clock {
             clock: stamp.clone(),
         });
@@ -282,7 +309,7 @@ impl Outputs {
             },
             name: s.joint_names.to_vec(),
             position: s.joint_positions.to_vec(),
-            velocity: Vec::new(),
+            velocity: velocity.to_vec(),
             effort: Vec::new(),
         });
         let _ = self.tf.publish(tf2_msgs::TFMessage {
@@ -355,7 +382,8 @@ impl Run<'_> {
                     std::thread::sleep(wait);
                 }
             }
-            self.out.snapshot(s, executor::sim_time(offset + s.time));
+            self.out
+                .snapshot(s, executor::sim_time(offset + s.time), &[]);
         };
         let mut over_dds;
         let placer: &mut dyn PlaceObject = match placing {
