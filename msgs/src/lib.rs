@@ -109,6 +109,22 @@ impl msg::OrderStatus {
         }
     }
 
+    /// A reason code's name, as `OrderStatus.msg` spells it (`BOX_FULL`).
+    pub fn reason_name(code: u8) -> &'static str {
+        match code {
+            Self::REASON_NONE => "NONE",
+            Self::REASON_INVALID_ORDER => "INVALID_ORDER",
+            Self::REASON_BOX_FULL => "BOX_FULL",
+            Self::REASON_OUTSIDE_THE_BOX => "OUTSIDE_THE_BOX",
+            Self::REASON_ARM_FAILED => "ARM_FAILED",
+            Self::REASON_PLANNER_FAILED => "PLANNER_FAILED",
+            Self::REASON_PLACER_FAILED => "PLACER_FAILED",
+            Self::REASON_CANCELED => "CANCELED",
+            Self::REASON_INTERRUPTED => "INTERRUPTED",
+            _ => "UNKNOWN",
+        }
+    }
+
     /// The terminal states: nothing more will happen to the order.
     pub fn is_final(state: u8) -> bool {
         matches!(

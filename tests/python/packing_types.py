@@ -67,6 +67,7 @@ class OrderStatus(IdlStruct, typename="packing_msgs::msg::dds_::OrderStatus_"):
     order_id: str
     state: uint8
     reason: str
+    reason_code: uint8
 
 
 @dataclass

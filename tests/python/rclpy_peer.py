@@ -38,6 +38,8 @@ WAIT = 60.0
 LATCHED = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 FINAL = {OrderStatus.REJECTED, OrderStatus.DONE, OrderStatus.FAILED}
+# A reason code's name, from the constants OrderStatus.msg declares (REASON_BOX_FULL, ...).
+REASONS = {getattr(OrderStatus, n): n for n in dir(OrderStatus) if n.startswith("REASON_")}
 
 
 def fail(reason):
@@ -183,6 +185,7 @@ def order(node, order_id, items):
     print(json.dumps({
         "states": [s.state for s in statuses],
         "reason": statuses[-1].reason,
+        "reason_code": REASONS.get(statuses[-1].reason_code),
         "sequence": list(sequences[0].objects) if sequences else [],
         # The last one at each index counts (one sent again says its object moved since).
         "placements": [{"object": p.object, "in_box": p.in_box}
@@ -234,6 +237,7 @@ def pack(node, order_id, items, cancel_after=None):
         "status": wrapped.status,
         "state": result.state,
         "reason": result.reason,
+        "reason_code": REASONS.get(result.reason_code),
         "placements": [{"object": p.object, "index": p.index, "in_box": p.in_box}
                        for p in result.placements],
         "feedback": feedback,

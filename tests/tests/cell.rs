@@ -89,6 +89,7 @@ fn an_order_that_cannot_be_packed_fails_with_a_reason_and_the_next_one_is_packed
     ];
     let (end, _) = cell.pack("too-much", &too_much);
     assert_eq!(end.state, OrderStatus::FAILED, "{end:?}");
+    assert_eq!(end.reason_code, OrderStatus::REASON_BOX_FULL, "{end:?}");
     assert!(!end.reason.is_empty(), "{end:?}");
     let (next, placements) = cell.pack("after", &["apple", "tuna fish can", "sugar box"]);
     assert_eq!(next.state, OrderStatus::DONE, "{next:?}");
@@ -451,6 +452,11 @@ fn an_arm_packing_hulls_and_a_placer_packing_primitives_say_so_at_the_first_obje
     let cell = Cell::launch_with(&["--param", "arm_sim", &mesh_dir]);
     let (end, placed) = cell.pack("shapes", &["sugar box", "apple"]);
     assert_eq!(end.state, OrderStatus::FAILED, "{end:?}");
+    assert_eq!(
+        end.reason_code,
+        OrderStatus::REASON_PLACER_FAILED,
+        "{end:?}"
+    );
     let reason = &end.reason;
     assert!(reason.contains("shapes differ"), "{reason}");
     assert!(

@@ -366,6 +366,7 @@ fn an_rclpy_order_is_packed_and_its_sequence_placements_and_next_object_arrive()
         [1, 3, 4, 5],
         "ACCEPTED, PLANNED, EXECUTING, DONE: {out}"
     );
+    assert_eq!(out["reason_code"], "REASON_NONE", "{out}");
     assert_eq!(out["sequence"].as_array().unwrap().len(), 2, "{out}");
     let placements = out["placements"].as_array().unwrap();
     assert_eq!(placements.len(), 2, "{out}");
@@ -388,6 +389,7 @@ fn an_rclpy_goal_packs_an_order_with_feedback_per_object_and_every_placement() {
     );
     assert_eq!(out["status"], 4, "SUCCEEDED: {out}");
     assert_eq!(out["state"], 5, "DONE: {out}");
+    assert_eq!(out["reason_code"], "REASON_NONE", "{out}");
     let placements = out["placements"].as_array().unwrap();
     assert_eq!(placements.len(), 3, "{out}");
     assert!(placements.iter().all(|p| p["in_box"] == true), "{out}");
@@ -428,6 +430,7 @@ fn an_rclpy_cancel_stops_the_order_after_the_object_in_hand() {
     assert_eq!(out["cancel_accepted"], true, "{out}");
     assert_eq!(out["status"], 5, "CANCELED: {out}");
     assert_eq!(out["state"], 7, "CANCELED: {out}");
+    assert_eq!(out["reason_code"], "REASON_CANCELED", "{out}");
     assert!(
         out["reason"]
             .as_str()

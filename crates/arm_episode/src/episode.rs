@@ -32,7 +32,8 @@ mod pick_place;
 mod repack;
 
 pub use crate::outcome::{
-    honest, note_leavers, object_outcome, EpisodeOutcome, Failure, ObjectOutcome, OrderOutcome,
+    honest, note_leavers, object_outcome, BoxFull, EpisodeOutcome, Failure, ObjectOutcome,
+    OrderFailure, OrderOutcome,
 };
 
 use crate::next_object::NextObject;
@@ -177,7 +178,10 @@ pub fn run_order(
             &mut placer,
             observer,
         ),
-        Err(e) => failed(order_id, format!("cannot build the placer: {e}")),
+        Err(e) => failed(
+            order_id,
+            OrderFailure::Setup(format!("cannot build the placer: {e}")),
+        ),
     }
 }
 
@@ -195,8 +199,10 @@ pub fn run_order_placing(
         Ok(c) => c,
         Err(e) => {
             let reason = match &e {
-                CellError::UnknownObject(_) | CellError::TableFull(_) => e.to_string(),
-                _ => format!("cannot build the cell: {e}"),
+                CellError::UnknownObject(_) | CellError::TableFull(_) => {
+                    OrderFailure::InvalidOrder(e.to_string())
+                }
+                _ => OrderFailure::Setup(format!("cannot build the cell: {e}")),
             };
             return failed(order_id, reason);
         }
@@ -211,7 +217,7 @@ pub fn run_order_placing(
 }
 
 /// An order that failed before anything moved.
-fn failed(order_id: &str, reason: String) -> EpisodeOutcome {
+fn failed(order_id: &str, reason: OrderFailure) -> EpisodeOutcome {
     EpisodeOutcome {
         order_id: order_id.to_string(),
         outcome: OrderOutcome::Failed(reason),
@@ -399,7 +405,7 @@ impl Packer for Run<'_> {
             .collect()
     }
 
-    fn try_pack(&mut self, i: usize, may_yield: bool) -> Result<Attempt, String> {
+    fn try_pack(&mut self, i: usize, may_yield: bool) -> Result<Attempt, OrderFailure> {
         self.pick_and_place(i, may_yield)
     }
 
@@ -410,7 +416,7 @@ impl Packer for Run<'_> {
         self.cell.objects.iter().map(|o| o.table_xy).collect()
     }
 
-    fn straighten(&mut self) -> Result<(), String> {
+    fn straighten(&mut self) -> Result<(), OrderFailure> {
         if !self.config.repick_fallen {
             return Ok(());
         }

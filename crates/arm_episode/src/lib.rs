@@ -18,6 +18,6 @@ pub mod sequencing;
 
 pub use episode::{
     run_order, run_order_placing, EpisodeConfig, EpisodeOutcome, ObjectOutcome, Observer,
-    OrderOutcome, Snapshot,
+    OrderFailure, OrderOutcome, Snapshot,
 };
 pub use next_object::{NextAnswer, NextObject};

@@ -10,7 +10,73 @@ use cell_world::loads::{self, FragileLoad, LoadMonitor};
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub enum OrderOutcome {
     Done,
-    Failed(String),
+    Failed(OrderFailure),
+}
+
+/// Why an order failed: the kind a client branches on, and what happened in words (its
+/// `Display` is the order's reason).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OrderFailure {
+    /// An item is not in the catalog or not on the table, or the table has no room for it:
+    /// nothing moved.
+    InvalidOrder(String),
+    /// The cell could not be set up (its URDF, its placer).
+    Setup(String),
+    /// What is left fits nowhere in the box now; everything else is packed.
+    BoxFull(BoxFull),
+    /// Everything was placed, but objects ended outside the box.
+    OutsideTheBox(String),
+    /// The arm could not follow a path.
+    Arm(String),
+    /// The planner erred, did not answer, asked for what is not on the table, or ended early.
+    Planner(String),
+    /// The placer refused the request or did not answer.
+    Placer(String),
+    /// Stopped on request, after the object in hand.
+    Canceled(String),
+    /// The node was asked to stop.
+    Interrupted(String),
+}
+
+/// The objects no place was left for.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct BoxFull {
+    /// Their ids, and the check that stopped each one's most promising places.
+    pub left_out: Vec<(String, Option<placement::Cause>)>,
+    /// Reasons other than the box having no room (an object no pose fits, time that ran
+    /// out), once each.
+    pub other_reasons: Vec<String>,
+    /// How many objects are packed, of how many.
+    pub packed: usize,
+    pub total: usize,
+}
+
+impl std::fmt::Display for OrderFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            OrderFailure::BoxFull(b) => {
+                let ids: Vec<&str> = b.left_out.iter().map(|(id, _)| id.as_str()).collect();
+                write!(
+                    f,
+                    "no room left in the box for {} (box full)",
+                    ids.join(", ")
+                )?;
+                for why in &b.other_reasons {
+                    write!(f, "; {why}")?;
+                }
+                write!(f, "; {} of {} objects packed", b.packed, b.total)
+            }
+            OrderFailure::InvalidOrder(why)
+            | OrderFailure::Setup(why)
+            | OrderFailure::OutsideTheBox(why)
+            | OrderFailure::Arm(why)
+            | OrderFailure::Planner(why)
+            | OrderFailure::Placer(why)
+            | OrderFailure::Canceled(why)
+            | OrderFailure::Interrupted(why) => f.write_str(why),
+        }
+    }
 }
 
 /// Where one object ended.
@@ -119,6 +185,14 @@ impl EpisodeOutcome {
         hash
     }
 
+    /// Why the order failed, in words ("" when it is done).
+    pub fn outcome_reason(&self) -> String {
+        match &self.outcome {
+            OrderOutcome::Done => String::new(),
+            OrderOutcome::Failed(why) => why.to_string(),
+        }
+    }
+
     /// Ids of the objects that did not end in the box.
     pub fn outside_box(&self) -> Vec<&str> {
         self.objects
@@ -149,12 +223,14 @@ pub fn honest(outcome: OrderOutcome, objects: &[ObjectOutcome]) -> OrderOutcome 
         })
         .collect();
     match outcome {
-        OrderOutcome::Done if !outside.is_empty() => OrderOutcome::Failed(format!(
-            "{} of {} objects in the box; outside: {}",
-            objects.len() - outside.len(),
-            objects.len(),
-            outside.join(", ")
-        )),
+        OrderOutcome::Done if !outside.is_empty() => {
+            OrderOutcome::Failed(OrderFailure::OutsideTheBox(format!(
+                "{} of {} objects in the box; outside: {}",
+                objects.len() - outside.len(),
+                objects.len(),
+                outside.join(", ")
+            )))
+        }
         other => other,
     }
 }

@@ -5,6 +5,7 @@
 //! depends on the request alone. A full request that gets no answer, or no place by its
 //! deadline, is asked again as a quick one ([`ask`]): an order does not fail for one late answer.
 
+use crate::outcome::OrderFailure;
 use cell_world::box_fit::{over_the_box, WALL_SLACK};
 use cell_world::cell::Cell;
 use cell_world::convert;
@@ -44,7 +45,10 @@ impl PlaceObject for Placer {
 /// Asks `placer`; a full request that gets no answer, or no place by its deadline, is asked
 /// again as a quick one (the first place that passes the map checks). `Err` says which
 /// service failed and how, both times.
-pub fn ask(placer: &mut dyn PlaceObject, request: &PlaceRequest) -> Result<PlaceAnswer, String> {
+pub fn ask(
+    placer: &mut dyn PlaceObject,
+    request: &PlaceRequest,
+) -> Result<PlaceAnswer, OrderFailure> {
     let first = placer.place_object(request);
     let late = match &first {
         Ok(Err(no)) => no.cause == Cause::Deadline,
@@ -52,17 +56,28 @@ pub fn ask(placer: &mut dyn PlaceObject, request: &PlaceRequest) -> Result<Place
         _ => false,
     };
     if request.quick || !late {
-        return first.map_err(|e| format!("placer: {e}"));
+        return first.map_err(|e| failure(format!("placer: {e}"), &e));
     }
     let quick = PlaceRequest {
         quick: true,
         ..request.clone()
     };
     log::debug!("{}: asked again, quick: {first:?}", request.object.name);
-    placer.place_object(&quick).map_err(|e| match first {
-        Err(f) => format!("placer: {f}; asked again quick: {e}"),
-        _ => format!("placer: no place in time; asked again quick: {e}"),
+    placer.place_object(&quick).map_err(|e| {
+        let why = match first {
+            Err(f) => format!("placer: {f}; asked again quick: {e}"),
+            _ => format!("placer: no place in time; asked again quick: {e}"),
+        };
+        failure(why, &e)
     })
+}
+
+/// The order's failure when the placer failed with `e` (said as `why`).
+fn failure(why: String, e: &PlacerError) -> OrderFailure {
+    match e {
+        PlacerError::Interrupted(_) => OrderFailure::Interrupted(why),
+        _ => OrderFailure::Placer(why),
+    }
 }
 
 /// The request for object `obj` of `cell`: what of `placed` lies in or on the box as it lies now
@@ -160,7 +175,7 @@ mod tests {
     fn ask_scripted(
         full: Result<PlaceAnswer, PlacerError>,
         quick: Result<PlaceAnswer, PlacerError>,
-    ) -> (Result<PlaceAnswer, String>, Vec<bool>) {
+    ) -> (Result<PlaceAnswer, OrderFailure>, Vec<bool>) {
         let mut placer = Scripted {
             full,
             quick,
@@ -189,7 +204,9 @@ mod tests {
             reason: "shapes differ".into(),
         });
         let (answer, asked) = ask_scripted(refused, no(Cause::Fingers));
-        let err = answer.expect_err("refused");
+        let Err(OrderFailure::Placer(err)) = answer else {
+            panic!("refused: {answer:?}");
+        };
         assert!(
             err.contains("/place_object refused the request: shapes differ"),
             "{err}"
@@ -204,7 +221,7 @@ mod tests {
         assert_eq!(asked, [false, true]);
         assert_eq!(
             err,
-            "placer: no answer from /place_object within 30.0 s; asked again quick: no answer from /place_object within 30.0 s"
+            OrderFailure::Placer("placer: no answer from /place_object within 30.0 s; asked again quick: no answer from /place_object within 30.0 s".into())
         );
     }
 }

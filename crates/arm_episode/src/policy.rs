@@ -44,7 +44,11 @@ pub struct Scripted {
 }
 
 impl NextObject for Scripted {
-    fn next_object(&mut self, placed: &[String], _: &[[f64; 2]]) -> Result<NextAnswer, String> {
+    fn next_object(
+        &mut self,
+        placed: &[String],
+        _: &[[f64; 2]],
+    ) -> Result<NextAnswer, crate::outcome::OrderFailure> {
         let mut left = self.sequence.clone();
         for p in placed {
             if let Some(k) = left.iter().position(|s| s == p) {

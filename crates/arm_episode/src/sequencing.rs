@@ -17,7 +17,9 @@
 //! The physics sits behind [`Packer`], so the loop is tested without it.
 
 use crate::next_object::NextObject;
+use crate::outcome::{BoxFull, OrderFailure};
 use catalog::Catalog;
+use placement::NoPlace;
 
 /// What one try to pack an object did.
 #[derive(Debug, Clone, PartialEq)]
@@ -25,7 +27,7 @@ pub enum Attempt {
     /// It is in the box.
     Packed,
     /// No room for it now (why); it is still on the table.
-    NoRoom(String),
+    NoRoom(NoPlace),
     /// It would take the last place of object `j`, which fits now: pack `j` first (it is still
     /// on the table).
     Yield(usize),
@@ -37,10 +39,10 @@ pub trait Packer {
     fn objects(&self) -> Vec<(String, String)>;
     /// Tries to pack object `i`; `Err` ends the order (the arm failed). `may_yield`: it may
     /// answer [`Attempt::Yield`].
-    fn try_pack(&mut self, i: usize, may_yield: bool) -> Result<Attempt, String>;
+    fn try_pack(&mut self, i: usize, may_yield: bool) -> Result<Attempt, OrderFailure>;
     /// Takes each packed object that sticks out of the box (over it, not in it) out and puts
     /// it in again, where the arm can; `Err` ends the order (the arm failed). They stay packed.
-    fn straighten(&mut self) -> Result<(), String> {
+    fn straighten(&mut self) -> Result<(), OrderFailure> {
         Ok(())
     }
     /// Waits, up to a settling time, until every packed object is at rest: done before the
@@ -67,18 +69,19 @@ pub fn pack(
     next: &mut dyn NextObject,
     catalog: &Catalog,
     placed: &mut Vec<usize>,
-) -> Result<(), String> {
+) -> Result<(), OrderFailure> {
     let objects = packer.objects();
     let table = packer.table();
     let n = objects.len();
     // For each object that found no room: how many were packed then, and why.
-    let mut no_room: Vec<Option<(usize, String)>> = vec![None; n];
+    let mut no_room: Vec<Option<(usize, NoPlace)>> = vec![None; n];
     loop {
         tidy(packer, placed, &mut no_room)?;
         let names: Vec<String> = placed.iter().map(|&i| objects[i].0.clone()).collect();
-        let answer = next
-            .next_object(&names, &table)
-            .map_err(|e| format!("next_object failed: {e}"))?;
+        let answer = next.next_object(&names, &table).map_err(|e| match e {
+            OrderFailure::Planner(e) => OrderFailure::Planner(format!("next_object failed: {e}")),
+            other => other,
+        })?;
         let left: Vec<usize> = (0..n).filter(|i| !placed.contains(i)).collect();
         let Some(typed) = answer.object else {
             if left.is_empty() {
@@ -89,23 +92,25 @@ pub fn pack(
                 return Ok(());
             }
             let ids: Vec<&str> = left.iter().map(|&i| objects[i].1.as_str()).collect();
-            return Err(format!(
+            return Err(OrderFailure::Planner(format!(
                 "the planner ended the order with {} object(s) still on the table: {}",
                 ids.len(),
                 ids.join(", ")
-            ));
+            )));
         };
         let spec = catalog.lookup(&typed).ok_or_else(|| {
-            format!("the planner asked for `{typed}`, which is not in the catalog")
+            OrderFailure::Planner(format!(
+                "the planner asked for `{typed}`, which is not in the catalog"
+            ))
         })?;
         let first = *left
             .iter()
             .find(|&&i| objects[i].0 == spec.name)
             .ok_or_else(|| {
-                format!(
+                OrderFailure::Planner(format!(
                     "the planner asked for {}, but none is left on the table",
                     spec.name
-                )
+                ))
             })?;
         // The planner's object, then its remaining order, then anything it did not mention.
         let mut order = vec![first];
@@ -158,25 +163,36 @@ pub fn pack(
             }
         }
         if !packed {
-            let ids: Vec<&str> = left.iter().map(|&i| objects[i].1.as_str()).collect();
-            let mut reasons: Vec<&str> = left
-                .iter()
-                .filter_map(|&i| no_room[i].as_ref().map(|(_, r)| r.as_str()))
-                .filter(|r| !r.contains("box full"))
-                .collect();
-            reasons.dedup();
-            let why = if reasons.is_empty() {
-                String::new()
-            } else {
-                format!("; {}", reasons.join("; "))
-            };
-            return Err(format!(
-                "no room left in the box for {} (box full){why}; {} of {n} objects packed",
-                ids.join(", "),
-                placed.len()
-            ));
+            return Err(box_full(&left, &objects, &no_room, placed.len()));
         }
     }
+}
+
+/// The order's end when none of `left` found room: each one's id and cause, the reasons other
+/// than no room (once each, in turn), and how many are packed.
+fn box_full(
+    left: &[usize],
+    objects: &[(String, String)],
+    no_room: &[Option<(usize, NoPlace)>],
+    packed: usize,
+) -> OrderFailure {
+    let why = |i: usize| no_room[i].as_ref().map(|(_, no)| no);
+    let mut other_reasons: Vec<String> = left
+        .iter()
+        .filter_map(|&i| why(i))
+        .filter(|no| !no.cause.box_full())
+        .map(|no| no.reason.clone())
+        .collect();
+    other_reasons.dedup();
+    OrderFailure::BoxFull(BoxFull {
+        left_out: left
+            .iter()
+            .map(|&i| (objects[i].1.clone(), why(i).map(|no| no.cause)))
+            .collect(),
+        other_reasons,
+        packed,
+        total: objects.len(),
+    })
 }
 
 /// Puts in again what sticks out of the box, and counts what fell onto the table as not
@@ -184,8 +200,8 @@ pub fn pack(
 fn tidy(
     packer: &mut dyn Packer,
     placed: &mut Vec<usize>,
-    no_room: &mut [Option<(usize, String)>],
-) -> Result<bool, String> {
+    no_room: &mut [Option<(usize, NoPlace)>],
+) -> Result<bool, OrderFailure> {
     packer.straighten()?;
     let fell = packer.fallen();
     for &j in &fell {
@@ -229,7 +245,7 @@ mod tests {
                 .map(|(i, n)| (n.to_string(), format!("{n} #{i}")))
                 .collect()
         }
-        fn try_pack(&mut self, i: usize, may_yield: bool) -> Result<Attempt, String> {
+        fn try_pack(&mut self, i: usize, may_yield: bool) -> Result<Attempt, OrderFailure> {
             self.tries.push(i);
             if let Some(&(_, j)) = self
                 .yields
@@ -243,12 +259,15 @@ mod tests {
                 .iter()
                 .any(|&(o, first)| o == i && !self.packed.contains(&first));
             if blocked || self.packed.len() >= self.slots {
-                return Ok(Attempt::NoRoom("no room (box full)".into()));
+                return Ok(Attempt::NoRoom(NoPlace {
+                    reason: "no room (box full)".into(),
+                    cause: placement::Cause::TooHigh,
+                }));
             }
             self.packed.push(i);
             Ok(Attempt::Packed)
         }
-        fn straighten(&mut self) -> Result<(), String> {
+        fn straighten(&mut self) -> Result<(), OrderFailure> {
             self.straightened.push(self.packed.len());
             Ok(())
         }
@@ -290,7 +309,7 @@ mod tests {
 
     /// Packs the fake's objects in the planner order sugar box, apple, plum: the outcome and the
     /// objects placed.
-    fn pack_in_order(packer: &mut Fake) -> (Result<(), String>, Vec<usize>) {
+    fn pack_in_order(packer: &mut Fake) -> (Result<(), OrderFailure>, Vec<usize>) {
         let mut planner = policy::scripted(vec![
             "004 sugar box".into(),
             "013 apple".into(),
@@ -381,7 +400,12 @@ mod tests {
         let (out, placed) = pack_in_order(&mut packer);
         assert_eq!(
             out,
-            Err("no room left in the box for 018 plum #2 (box full); 2 of 3 objects packed".into())
+            Err(OrderFailure::BoxFull(BoxFull {
+                left_out: vec![("018 plum #2".into(), Some(placement::Cause::TooHigh))],
+                other_reasons: Vec::new(),
+                packed: 2,
+                total: 3,
+            }))
         );
         assert_eq!(placed, vec![0, 1]);
     }

@@ -9,8 +9,8 @@
 //! far above it, turned by a regrasp, or why it is not in the box).
 
 use arm_episode::episode::{
-    run_order_placing, EpisodeConfig, EpisodeOutcome, ObjectOutcome, Observer, OrderOutcome,
-    Snapshot,
+    run_order_placing, EpisodeConfig, EpisodeOutcome, ObjectOutcome, Observer, OrderFailure,
+    OrderOutcome, Snapshot,
 };
 use arm_episode::next_object::NextObject;
 use arm_episode::place::PlaceObject;
@@ -35,9 +35,11 @@ pub struct Executor {
 /// What one order did.
 #[derive(Debug, Clone)]
 pub struct Execution {
-    /// The final state (`OrderStatus::DONE` or `FAILED`) and the reason.
+    /// The final state (`OrderStatus::DONE` or `FAILED`), the reason and its code
+    /// (`OrderStatus::REASON_*`).
     pub state: u8,
     pub reason: String,
+    pub reason_code: u8,
     /// One per object: packed ones in packing order, then those left on the table.
     pub placements: Vec<PlacementResult>,
     /// The episode, when it ran (not when the layout was impossible).
@@ -87,6 +89,7 @@ impl Executor {
                     return Execution {
                         state: OrderStatus::FAILED,
                         reason: e.to_string(),
+                        reason_code: OrderStatus::REASON_INVALID_ORDER,
                         placements: Vec::new(),
                         outcome: None,
                         summary: format!("failed {order_id}: {e}"),
@@ -106,10 +109,11 @@ impl Executor {
         );
         self.sim_offset += out.sim_time;
         let (in_box, below) = out.in_box_count();
-        let (state, reason, summary) = match &out.outcome {
+        let (state, reason, reason_code, summary) = match &out.outcome {
             OrderOutcome::Done => (
                 OrderStatus::DONE,
                 String::new(),
+                OrderStatus::REASON_NONE,
                 format!(
                     "done {order_id}: {in_box} of {} objects in the box ({below} below the rim), {} fragile overloads, {:.1} s simulated in {:.2} s",
                     out.objects.len(),
@@ -118,15 +122,17 @@ impl Executor {
                     start.elapsed().as_secs_f64()
                 ),
             ),
-            OrderOutcome::Failed(reason) => (
+            OrderOutcome::Failed(failure) => (
                 OrderStatus::FAILED,
-                reason.clone(),
-                format!("failed {order_id}: {reason}"),
+                failure.to_string(),
+                reason_code(failure),
+                format!("failed {order_id}: {failure}"),
             ),
         };
         Execution {
             state,
             reason,
+            reason_code,
             placements: placement_results(&out, self.config.place.max_above_rim),
             outcome: Some(out),
             summary,
@@ -149,6 +155,7 @@ impl Executor {
         let in_box = done.placements.iter().filter(|p| p.in_box).count();
         let total = done.placements.len();
         done.state = OrderStatus::CANCELED;
+        done.reason_code = OrderStatus::REASON_CANCELED;
         done.reason =
             format!("{CANCELED}: {in_box} of {total} objects in the box, the rest on the table");
         done.summary = format!("canceled {}: {}", out.order_id, done.reason);
@@ -156,11 +163,25 @@ impl Executor {
     }
 }
 
+/// The `OrderStatus` reason code of a failure.
+pub fn reason_code(failure: &OrderFailure) -> u8 {
+    match failure {
+        OrderFailure::InvalidOrder(_) => OrderStatus::REASON_INVALID_ORDER,
+        OrderFailure::BoxFull(_) => OrderStatus::REASON_BOX_FULL,
+        OrderFailure::OutsideTheBox(_) => OrderStatus::REASON_OUTSIDE_THE_BOX,
+        OrderFailure::Setup(_) | OrderFailure::Arm(_) => OrderStatus::REASON_ARM_FAILED,
+        OrderFailure::Planner(_) => OrderStatus::REASON_PLANNER_FAILED,
+        OrderFailure::Placer(_) => OrderStatus::REASON_PLACER_FAILED,
+        OrderFailure::Canceled(_) => OrderStatus::REASON_CANCELED,
+        OrderFailure::Interrupted(_) => OrderStatus::REASON_INTERRUPTED,
+    }
+}
+
 /// How an order ended, for what its placements say of the objects it did not pack.
 #[derive(Clone, Copy)]
 enum Ending<'a> {
     Done,
-    Failed(&'a str),
+    Failed(&'a OrderFailure),
     Canceled,
 }
 
@@ -271,7 +292,9 @@ fn note(o: &ObjectOutcome, ending: Ending, max_above_rim: f64) -> String {
         ),
         (true, false) => format!("frame {frame}: placed, but ended outside the box"),
         (false, _) => match ending {
-            Ending::Failed(r) if r.contains(&o.object) => {
+            Ending::Failed(OrderFailure::BoxFull(full))
+                if full.left_out.iter().any(|(id, _)| *id == o.object) =>
+            {
                 format!("frame {frame}: not packed, it fit nowhere in the box")
             }
             Ending::Failed(_) => format!("frame {frame}: not packed, the order failed before it"),
@@ -318,6 +341,7 @@ mod tests {
             |_: &[String]| -> Result<Option<String>, String> { Ok(Some("013 apple".into())) };
         let second = ex.execute("o2", &items, &mut wrong, &mut placer(), &mut NoObserver);
         assert_eq!(second.state, OrderStatus::FAILED);
+        assert_eq!(second.reason_code, OrderStatus::REASON_PLANNER_FAILED);
         assert!(
             second.reason.contains("none is left on the table"),
             "{}",
@@ -354,6 +378,7 @@ mod tests {
         let out = ex.canceled(done);
         assert_eq!(asked, 2);
         assert_eq!(out.state, OrderStatus::CANCELED);
+        assert_eq!(out.reason_code, OrderStatus::REASON_CANCELED);
         assert!(
             out.reason.contains("1 of 3 objects in the box"),
             "{}",
@@ -381,6 +406,7 @@ mod tests {
         let mut planner = policy::scripted(items.clone());
         let out = ex.execute("o", &items, &mut planner, &mut placer(), &mut NoObserver);
         assert_eq!(out.state, OrderStatus::FAILED);
+        assert_eq!(out.reason_code, OrderStatus::REASON_INVALID_ORDER);
         assert!(
             out.reason.contains("not on the table of scene p1_s1"),
             "{}",

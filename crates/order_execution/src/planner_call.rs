@@ -3,14 +3,14 @@
 //! (`cell_runtime::call`, sent again until a timeout: the planner answers from the order and what
 //! is placed alone); the bench hands it to the planner node's own library.
 
-use arm_episode::{NextAnswer, NextObject};
+use arm_episode::{NextAnswer, NextObject, OrderFailure};
 use packing_msgs::srv::{NextObjectRequest, NextObjectResponse};
 
 /// The answer a `/next_object` response gives: `Err` with the planner's error when it refused,
 /// no object when it says done.
-pub fn answer_of(response: NextObjectResponse) -> Result<NextAnswer, String> {
+pub fn answer_of(response: NextObjectResponse) -> Result<NextAnswer, OrderFailure> {
     if !response.ok {
-        return Err(response.error);
+        return Err(OrderFailure::Planner(response.error));
     }
     if response.done || response.object.is_empty() {
         return Ok(NextAnswer::default());
@@ -46,7 +46,12 @@ impl<F> NextObject for Service<F>
 where
     F: FnMut(&NextObjectRequest) -> Result<NextObjectResponse, String>,
 {
-    fn next_object(&mut self, placed: &[String], table: &[[f64; 2]]) -> Result<NextAnswer, String> {
-        answer_of((self.call)(&request(&self.order_id, placed, table))?)
+    fn next_object(
+        &mut self,
+        placed: &[String],
+        table: &[[f64; 2]],
+    ) -> Result<NextAnswer, OrderFailure> {
+        let request = request(&self.order_id, placed, table);
+        answer_of((self.call)(&request).map_err(OrderFailure::Planner)?)
     }
 }

@@ -42,6 +42,12 @@ pub enum Cause {
 }
 
 impl Cause {
+    /// The box has no room left for the object (rather than: no pose of it fits the box at
+    /// all, or the time ran out).
+    pub fn box_full(self) -> bool {
+        !matches!(self, Cause::NoPose | Cause::Deadline)
+    }
+
     pub fn label(self) -> &'static str {
         match self {
             Cause::NoPose => "no pose fits",

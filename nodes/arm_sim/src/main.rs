@@ -9,7 +9,7 @@
 
 use arm_episode::episode::{EpisodeConfig, ObjectOutcome, Observer, Snapshot, OBSERVE_HZ};
 use arm_episode::place::{PlaceObject, PlacerError};
-use arm_episode::{NextAnswer, NextObject};
+use arm_episode::{NextAnswer, NextObject, OrderFailure};
 use cell_runtime::call::{call_until_answered, CallError};
 use cell_runtime::logger::Logger;
 use cell_runtime::params::check;
@@ -109,7 +109,8 @@ fn run() -> anyhow::Result<()> {
     log.info(&settings.ready_line());
     for id in &cut_off {
         warn!(log, "{id} was cut off mid-order by a crash: FAILED");
-        out.status(log, id, OrderStatus::FAILED, INTERRUPTED.into());
+        let interrupted = (INTERRUPTED.into(), OrderStatus::REASON_INTERRUPTED);
+        out.status(log, id, OrderStatus::FAILED, interrupted);
     }
     let run = Run {
         settings: &settings,
@@ -284,12 +285,14 @@ impl Outputs {
         })
     }
 
-    fn status(&self, log: &Logger, order_id: &str, state: u8, reason: String) {
+    /// `reason` and its `OrderStatus::REASON_*` code.
+    fn status(&self, log: &Logger, order_id: &str, state: u8, reason: (String, u8)) {
         let msg = OrderStatus {
             stamp: Time::now(),
             order_id: order_id.to_string(),
             state,
-            reason,
+            reason: reason.0,
+            reason_code: reason.1,
         };
         if let Err(e) = self.statuses.publish(msg) {
             error!(log, "could not publish the status of {order_id}: {e:?}");
@@ -349,6 +352,7 @@ impl Run<'_> {
         if self.cancels.asked_for(id) {
             info!(log, "not executing {id}: canceled before it started");
             let reason = format!("{}: before it started", executor::CANCELED);
+            let reason = (reason, OrderStatus::REASON_CANCELED);
             self.out.status(log, id, OrderStatus::CANCELED, reason);
             return false;
         }
@@ -368,8 +372,8 @@ impl Run<'_> {
             error!(log, "not executing {id}: {e:#}");
             return;
         }
-        self.out
-            .status(log, id, OrderStatus::EXECUTING, String::new());
+        let none = (String::new(), OrderStatus::REASON_NONE);
+        self.out.status(log, id, OrderStatus::EXECUTING, none);
         let (n, laid_out) = (seq.objects.len(), executor.layout_note());
         log.info(&format!("executing {id}: {n} objects, laid out {laid_out}"));
         let mut planner = self.planner(id);
@@ -425,7 +429,8 @@ impl Run<'_> {
         if let Err(e) = executions.finish(id, finished, &done.reason) {
             error!(log, "could not record the end of {id}: {e:#}");
         }
-        self.out.status(log, id, done.state, done.reason);
+        self.out
+            .status(log, id, done.state, (done.reason, done.reason_code));
     }
 
     /// The planner, asked over DDS before each pick of order `order_id`.
@@ -544,10 +549,14 @@ struct Planner<'a> {
 }
 
 impl NextObject for Planner<'_> {
-    fn next_object(&mut self, placed: &[String], table: &[[f64; 2]]) -> Result<NextAnswer, String> {
+    fn next_object(
+        &mut self,
+        placed: &[String],
+        table: &[[f64; 2]],
+    ) -> Result<NextAnswer, OrderFailure> {
         if self.cancels.asked_for(self.order_id) {
             self.canceled = true;
-            return Err(executor::CANCELED.into());
+            return Err(OrderFailure::Canceled(executor::CANCELED.into()));
         }
         let request = order_execution::planner_call::request(self.order_id, placed, table);
         let response = ask(
@@ -557,7 +566,11 @@ impl NextObject for Planner<'_> {
             self.timeout,
             self.stopping,
             "/next_object",
-        )?;
+        )
+        .map_err(|e| match self.stopping.load(Ordering::Relaxed) {
+            true => OrderFailure::Interrupted(e),
+            false => OrderFailure::Planner(e),
+        })?;
         order_execution::planner_call::answer_of(response)
     }
 }

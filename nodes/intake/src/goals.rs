@@ -173,6 +173,7 @@ impl<H: Clone> Goals<H> {
         let result = PackOrderResult {
             state: status.state,
             reason: status.reason,
+            reason_code: status.reason_code,
             placements: goal.placements,
         };
         Progress::Finished(goal.handle, end, result)

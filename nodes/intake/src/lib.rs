@@ -211,15 +211,24 @@ impl Intake {
 
 impl Verdict {
     pub fn status(&self, order_id: &str) -> OrderStatus {
-        let (state, reason) = match self {
-            Verdict::Accepted(_) => (OrderStatus::ACCEPTED, String::new()),
-            Verdict::Rejected(reason) => (OrderStatus::REJECTED, reason.clone()),
+        let (state, reason, reason_code) = match self {
+            Verdict::Accepted(_) => (
+                OrderStatus::ACCEPTED,
+                String::new(),
+                OrderStatus::REASON_NONE,
+            ),
+            Verdict::Rejected(reason) => (
+                OrderStatus::REJECTED,
+                reason.clone(),
+                OrderStatus::REASON_INVALID_ORDER,
+            ),
         };
         OrderStatus {
             stamp: packing_msgs::builtin_interfaces::Time::now(),
             order_id: order_id.to_string(),
             state,
             reason,
+            reason_code,
         }
     }
 }

@@ -122,6 +122,7 @@ fn planned_status(order: &Order, sequence: &PackingSequence) -> OrderStatus {
         order_id: order.order_id.clone(),
         state: OrderStatus::PLANNED,
         reason: String::new(),
+        reason_code: OrderStatus::REASON_NONE,
     }
 }
 
@@ -132,6 +133,7 @@ fn failed_status(order: &Order, error: &anyhow::Error) -> OrderStatus {
         order_id: order.order_id.clone(),
         state: OrderStatus::FAILED,
         reason: format!("planner: {error:#}"),
+        reason_code: OrderStatus::REASON_PLANNER_FAILED,
     }
 }
 

@@ -7,6 +7,7 @@ use crate::replay::Release;
 use crate::through_cell::{CellOutcome, PlacerTimes};
 use arm_episode::episode::{EpisodeOutcome, OrderOutcome};
 use catalog::Catalog;
+use order_execution::executor::reason_code;
 
 /// A release in the people replay that starts this deep (m) or deeper in something overlaps.
 pub const OVERLAP: f64 = 0.002;
@@ -30,7 +31,8 @@ pub struct Stats {
     pub orders_over: usize,
     /// Sum of the bounding volumes (m^3) of the objects that ended in the box.
     pub volume_in_box: f64,
-    pub reasons: Vec<String>,
+    /// Each failed order's reason code (`OrderStatus::REASON_*`) and reason.
+    pub reasons: Vec<(u8, String)>,
     /// Objects not in the box per cause ([`arm_episode::episode::ObjectOutcome::failure`]), and per
     /// (object name, cause).
     pub causes: Vec<(String, usize)>,
@@ -82,7 +84,7 @@ impl Stats {
         self.tops.extend(top);
         match &out.outcome {
             OrderOutcome::Done => self.done += 1,
-            OrderOutcome::Failed(r) => self.reasons.push(r.clone()),
+            OrderOutcome::Failed(r) => self.reasons.push((reason_code(r), r.to_string())),
         }
         self.objects += out.objects.len();
         for o in out.objects.iter().filter(|o| !o.in_box) {
@@ -163,7 +165,9 @@ impl Stats {
         self.complete += (in_box.len() == items.len()) as usize;
         match out.end.state {
             packing_msgs::msg::OrderStatus::DONE => self.done += 1,
-            _ => self.reasons.push(out.end.reason.clone()),
+            _ => self
+                .reasons
+                .push((out.end.reason_code, out.end.reason.clone())),
         }
         for p in out.placements.iter().filter(|p| !p.in_box) {
             let cause = if p.note.is_empty() {

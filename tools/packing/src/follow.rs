@@ -132,15 +132,14 @@ impl OrderFollower {
 
     fn line(&self, step: Step) -> String {
         let status_line = |state: u8| {
-            let reason = self
-                .statuses
-                .iter()
-                .find(|s| s.state == state)
-                .map(|s| s.reason.as_str())
-                .unwrap_or_default();
-            match reason {
-                "" => format!("status {}", OrderStatus::state_name(state)),
-                reason => format!("status {}: {reason}", OrderStatus::state_name(state)),
+            let status = self.statuses.iter().find(|s| s.state == state);
+            let name = OrderStatus::state_name(state);
+            match status.filter(|s| s.reason_code != OrderStatus::REASON_NONE) {
+                Some(s) => {
+                    let code = OrderStatus::reason_name(s.reason_code);
+                    format!("status {name} ({code}): {}", s.reason)
+                }
+                None => format!("status {name}"),
             }
         };
         match step {
@@ -261,12 +260,16 @@ mod tests {
         let mut follow = OrderFollower::new("o1", 3);
         follow.status(OrderStatus {
             reason: "unknown item: x".into(),
+            reason_code: OrderStatus::REASON_INVALID_ORDER,
             ..status(OrderStatus::REJECTED)
         });
         follow.status(status(OrderStatus::DONE).clone_for("other"));
         assert!(follow.complete());
         assert_eq!(follow.final_state(), Some(OrderStatus::REJECTED));
-        assert_eq!(follow.lines(false), ["status REJECTED: unknown item: x"]);
+        assert_eq!(
+            follow.lines(false),
+            ["status REJECTED (INVALID_ORDER): unknown item: x"]
+        );
     }
 
     #[test]

@@ -16,7 +16,7 @@ impl Run<'_> {
     }
 
     /// Follows a move to its end; `Err` when the IK cannot keep the TCP on it.
-    pub(super) fn follow(&mut self, mv: &Move, what: &str) -> Result<(), String> {
+    pub(super) fn follow(&mut self, mv: &Move, what: &str) -> Result<(), OrderFailure> {
         self.follow_until(mv, what, None).map(|_| ())
     }
 
@@ -27,7 +27,7 @@ impl Run<'_> {
         mv: &Move,
         what: &str,
         touch: Option<ColliderHandle>,
-    ) -> Result<f64, String> {
+    ) -> Result<f64, OrderFailure> {
         let n = (mv.duration / self.cell.dt).ceil() as usize;
         let mut worst: f64 = 0.0;
         for k in 1..=n {
@@ -70,13 +70,13 @@ impl Run<'_> {
                     target.translation
                 );
                 let p = mv.to.translation;
-                return Err(format!(
+                return Err(OrderFailure::Arm(format!(
                     "cannot reach {what}: the arm cannot follow the path to ({:.3}, {:.3}, {:.3}) m (tracking error {:.1} mm)",
                     p.x,
                     p.y,
                     p.z,
                     actual * 1000.0
-                ));
+                )));
             }
         }
         Ok(0.0)
@@ -125,7 +125,12 @@ impl Run<'_> {
         }
     }
 
-    pub(super) fn move_to(&mut self, to: Pose, kind: PathKind, what: &str) -> Result<(), String> {
+    pub(super) fn move_to(
+        &mut self,
+        to: Pose,
+        kind: PathKind,
+        what: &str,
+    ) -> Result<(), OrderFailure> {
         let from = motion::tcp_pose(&self.cell);
         let mv = Move::new(from, to, kind, self.config.speeds);
         self.follow(&mv, what)
@@ -163,7 +168,7 @@ impl Run<'_> {
     /// Draws the held object in towards the base, at its height, until the arm reaches a TCP
     /// height of `z` (it reaches higher nearer in), or as near as [`motion::NEAREST`]. Returns
     /// the TCP pose there.
-    pub(super) fn draw_in(&mut self, z: f64, what: &str) -> Result<Pose, String> {
+    pub(super) fn draw_in(&mut self, z: f64, what: &str) -> Result<Pose, OrderFailure> {
         let mut r_in = motion::radius(&self.cell, motion::tcp_pose(&self.cell).translation);
         while r_in > motion::NEAREST
             && motion::max_tool_down_z(&self.cell, r_in)
@@ -176,7 +181,7 @@ impl Run<'_> {
 
     /// Moves the TCP straight towards or away from the base axis, at its height, to `r` from
     /// it (not at all if it is there). Returns the TCP pose there.
-    pub(super) fn move_to_radius(&mut self, r: f64, what: &str) -> Result<Pose, String> {
+    pub(super) fn move_to_radius(&mut self, r: f64, what: &str) -> Result<Pose, OrderFailure> {
         let here = motion::tcp_pose(&self.cell);
         if (motion::radius(&self.cell, here.translation) - r).abs() < 1e-4 {
             return Ok(here);

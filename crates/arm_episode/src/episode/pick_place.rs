@@ -6,13 +6,17 @@ use super::*;
 impl Run<'_> {
     /// Packs object `i`: `NoRoom` (and the object where it was) when it fits nowhere now; with
     /// `may_yield`, `Yield(j)` (and it where it was) when its place takes the last of object j.
-    pub(super) fn pick_and_place(&mut self, i: usize, may_yield: bool) -> Result<Attempt, String> {
+    pub(super) fn pick_and_place(
+        &mut self,
+        i: usize,
+        may_yield: bool,
+    ) -> Result<Attempt, OrderFailure> {
         self.note_leavers(false);
         let id = self.cell.objects[i].id.clone();
         // Room at all? Asked before the arm moves, so an object that fits nowhere costs no motion.
         if let Err(no) = self.place(i, true)? {
             self.failure[i] = Some(Failure::NoPlace(no.cause));
-            return Ok(Attempt::NoRoom(no.reason));
+            return Ok(Attempt::NoRoom(no));
         }
         let PickedUp {
             plan,
@@ -42,7 +46,7 @@ impl Run<'_> {
                     }
                     Err(no) => {
                         self.failure[i] = Some(Failure::NoPlace(no.cause));
-                        Attempt::NoRoom(no.reason)
+                        Attempt::NoRoom(no)
                     }
                 });
             }
@@ -67,7 +71,7 @@ impl Run<'_> {
     }
 
     /// Approaches object `i` from above, grasps it and lifts it clear of the table.
-    pub(super) fn pick_up(&mut self, i: usize, id: &str) -> Result<PickedUp, String> {
+    pub(super) fn pick_up(&mut self, i: usize, id: &str) -> Result<PickedUp, OrderFailure> {
         let axis = self.cell.arm.mount.translation;
         let tcp_now = motion::tcp_pose(&self.cell);
         let plan = grasp::plan(&self.cell, i, grasp::tool_yaw(&tcp_now));
@@ -101,7 +105,7 @@ impl Run<'_> {
         mut place: Chosen,
         obj_in_tcp: Pose,
         id: &str,
-    ) -> Result<(Chosen, Pose, Pose), String> {
+    ) -> Result<(Chosen, Pose, Pose), OrderFailure> {
         let mut tried_again = false;
         loop {
             let tcp_place = place.pose * obj_in_tcp.inverse();
@@ -141,7 +145,7 @@ impl Run<'_> {
         tcp_place: Pose,
         above_place: Pose,
         id: &str,
-    ) -> Result<(), String> {
+    ) -> Result<(), OrderFailure> {
         let axis = self.cell.arm.mount.translation;
         // Carried in along the place's bearing: drawn in towards the base to [`TURN_RADIUS`],
         // turned round the base there above what the turn passes, then out to above the place.
@@ -180,7 +184,11 @@ impl Run<'_> {
 
     /// Back the way it came from `tcp_place`: up, then in towards the base, clear of what
     /// stands beside the way.
-    pub(super) fn back_out(&mut self, tcp_place: Pose, above_place: Pose) -> Result<(), String> {
+    pub(super) fn back_out(
+        &mut self,
+        tcp_place: Pose,
+        above_place: Pose,
+    ) -> Result<(), OrderFailure> {
         let axis = self.cell.arm.mount.translation;
         let up = self.raised(
             tcp_place,
@@ -233,7 +241,7 @@ impl Run<'_> {
         &mut self,
         i: usize,
         quick: bool,
-    ) -> Result<Result<Chosen, NoPlace>, String> {
+    ) -> Result<Result<Chosen, NoPlace>, OrderFailure> {
         let avoid: Vec<Pose> = self
             .fell_from
             .iter()
@@ -269,7 +277,7 @@ impl Run<'_> {
         place: &Chosen,
         lift: f64,
         id: &str,
-    ) -> Result<(ImpulseJointHandle, Pose), String> {
+    ) -> Result<(ImpulseJointHandle, Pose), OrderFailure> {
         let tcp = motion::tcp_pose(&self.cell);
         let world_yaw = convert::yaw(self.cell.box_frame.rotation) + place.yaw;
         let (new_rel, closed) = grasp::hold_in(

@@ -66,7 +66,7 @@ impl Run<'_> {
 
     /// Takes placed object `j`, which sticks out of the box, out and packs it again (not at a
     /// place it was released at). No room for it now: it is left as it lies, as it was.
-    pub(super) fn put_in_again(&mut self, j: usize) -> Result<(), String> {
+    pub(super) fn put_in_again(&mut self, j: usize) -> Result<(), OrderFailure> {
         let Some(k) = self.placed.iter().position(|&x| x == j) else {
             return Ok(());
         };

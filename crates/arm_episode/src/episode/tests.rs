@@ -88,13 +88,24 @@ pub(crate) fn impossible_items() -> Vec<String> {
 #[test]
 fn an_impossible_order_fails_with_the_objects_left_out_and_everything_else_packed() {
     let out = run(&impossible_items(), 1);
-    let OrderOutcome::Failed(reason) = &out.outcome else {
-        panic!("21.5 l of bounding boxes cannot fit a 20.9 l box");
+    let OrderOutcome::Failed(OrderFailure::BoxFull(full)) = &out.outcome else {
+        panic!(
+            "21.5 l of bounding boxes cannot fit a 20.9 l box: {:?}",
+            out.outcome
+        );
     };
+    let reason = out.outcome_reason();
     assert!(reason.contains("box full"), "{reason}");
     let left: Vec<&ObjectOutcome> = out.objects.iter().filter(|o| !o.placed).collect();
     assert!(!left.is_empty());
     for o in &left {
+        assert!(
+            full.left_out
+                .iter()
+                .any(|(id, cause)| *id == o.object && cause.is_some()),
+            "{} not left out with its cause: {full:?}",
+            o.object
+        );
         assert!(
             reason.contains(&o.object),
             "{} not named in: {reason}",
@@ -108,6 +119,7 @@ fn an_impossible_order_fails_with_the_objects_left_out_and_everything_else_packe
         "outside: {:?}",
         out.outside_box()
     );
+    assert_eq!((full.packed, full.total), (packed.len(), 15));
     assert!(reason.contains(&format!("{} of 15 objects packed", packed.len())));
 }
 
@@ -143,9 +155,12 @@ fn an_order_is_done_only_when_every_object_is_in_the_box() {
     };
     assert_eq!(
         reason,
-        "1 of 2 objects in the box; outside: pear #1 (pushed out while bread #1 was packed)"
+        OrderFailure::OutsideTheBox(
+            "1 of 2 objects in the box; outside: pear #1 (pushed out while bread #1 was packed)"
+                .into()
+        )
     );
-    let failed = OrderOutcome::Failed("box full".into());
+    let failed = OrderOutcome::Failed(OrderFailure::Arm("cannot reach".into()));
     assert_eq!(honest(failed.clone(), &one_out), failed);
 }
 
@@ -234,7 +249,7 @@ fn unknown_and_unavailable_items_fail_without_panicking() {
         &mut NoObserver,
     );
     assert!(
-        matches!(&out.outcome, OrderOutcome::Failed(r) if r.contains("999 anvil")),
+        matches!(&out.outcome, OrderOutcome::Failed(OrderFailure::InvalidOrder(r)) if r.contains("999 anvil")),
         "{:?}",
         out.outcome
     );
@@ -242,14 +257,14 @@ fn unknown_and_unavailable_items_fail_without_panicking() {
     let mut ask = |_: &[String]| -> Result<Option<String>, String> { Ok(Some("013 apple".into())) };
     let out = run_order(&config, &catalog, "y", &items, &mut ask, &mut NoObserver);
     assert!(
-        matches!(&out.outcome, OrderOutcome::Failed(r) if r.contains("none is left")),
+        matches!(&out.outcome, OrderOutcome::Failed(OrderFailure::Planner(r)) if r.contains("none is left")),
         "{:?}",
         out.outcome
     );
     let mut fail = |_: &[String]| -> Result<Option<String>, String> { Err("planner down".into()) };
     let out = run_order(&config, &catalog, "z", &items, &mut fail, &mut NoObserver);
     assert!(
-        matches!(&out.outcome, OrderOutcome::Failed(r) if r.contains("planner down")),
+        matches!(&out.outcome, OrderOutcome::Failed(OrderFailure::Planner(r)) if r.contains("planner down")),
         "{:?}",
         out.outcome
     );
@@ -271,7 +286,7 @@ fn an_unreachable_place_fails_with_a_reason() {
         &mut NoObserver,
     );
     assert!(
-        matches!(&out.outcome, OrderOutcome::Failed(r) if r.contains("cannot reach")),
+        matches!(&out.outcome, OrderOutcome::Failed(OrderFailure::Arm(r)) if r.contains("cannot reach")),
         "{:?}",
         out.outcome
     );

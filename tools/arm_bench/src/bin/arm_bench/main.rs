@@ -27,6 +27,7 @@ use arm_episode::policy;
 use catalog::Catalog;
 use cell_world::cell::{Layout, RATE_HZ};
 use clap::Parser;
+use packing_msgs::msg::OrderStatus;
 use placement::MAX_ABOVE_RIM;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -483,17 +484,14 @@ fn say_policy(args: &Args, name: &str, stats: &Stats, catalog: &Catalog) {
         stats.wall_s
     );
     let mut reasons: Vec<(String, usize)> = Vec::new();
-    for r in &stats.reasons {
-        let key = if r.contains("box full") {
-            "box full".to_string()
-        } else if r.contains("cannot reach") {
-            "unreachable".to_string()
-        } else if r.contains("objects in the box; outside") {
-            "objects outside the box".to_string()
-        } else {
-            r.clone()
+    for (code, reason) in &stats.reasons {
+        let key = match *code {
+            OrderStatus::REASON_BOX_FULL => "box full",
+            OrderStatus::REASON_ARM_FAILED => "the arm failed",
+            OrderStatus::REASON_OUTSIDE_THE_BOX => "objects outside the box",
+            _ => reason,
         };
-        count(&mut reasons, key);
+        count(&mut reasons, key.to_string());
     }
     if !reasons.is_empty() {
         let text: Vec<String> = reasons.iter().map(|(k, n)| format!("{k}: {n}")).collect();
