@@ -133,9 +133,157 @@ pub mod check {
     }
 }
 
+/// A folder parameter as a path: a leading `~/` is the home folder (`$HOME`), as in a shell.
+pub fn expand_home(path: &str) -> std::path::PathBuf {
+    match (path.strip_prefix("~/"), std::env::var_os("HOME")) {
+        (Some(rest), Some(home)) => std::path::Path::new(&home).join(rest),
+        _ => path.into(),
+    }
+}
+
+/// What values a declared parameter takes.
+#[derive(Debug, Clone)]
+pub enum Kind {
+    /// Any text (a path, a name; may be empty).
+    Text,
+    /// A service or topic name: not empty, no whitespace.
+    Name,
+    Boolean,
+    Integer(std::ops::RangeInclusive<i64>),
+    Number(std::ops::RangeInclusive<f64>),
+    OneOf(&'static [&'static str]),
+}
+
+impl Kind {
+    /// Whether `value` is one this kind takes; `Err` says what a good value is.
+    pub fn check(&self, value: &ParamValue) -> Result<(), String> {
+        match self {
+            Kind::Text => check::text(value).map(drop),
+            Kind::Name => check::text(value).and_then(|t| {
+                match t.is_empty() || t.contains(char::is_whitespace) {
+                    true => Err("must be a service name".into()),
+                    false => Ok(()),
+                }
+            }),
+            Kind::Boolean => check::boolean(value).map(drop),
+            Kind::Integer(range) => check::integer(value, range.clone()).map(drop),
+            Kind::Number(range) => check::number(value, range.clone()).map(drop),
+            Kind::OneOf(choices) => check::one_of(value, choices).map(drop),
+        }
+    }
+}
+
+/// One parameter of a node, declared once: its name, default, the values it takes and what it
+/// does. A node's defaults, its validator and its README table all come from its list.
+#[derive(Debug, Clone)]
+pub struct Declared {
+    pub name: &'static str,
+    pub default: ParamValue,
+    pub kind: Kind,
+    /// What it does, for the README (markdown, one line).
+    pub doc: &'static str,
+}
+
+impl Declared {
+    pub fn new(name: &'static str, default: ParamValue, kind: Kind, doc: &'static str) -> Self {
+        Declared {
+            name,
+            default,
+            kind,
+            doc,
+        }
+    }
+}
+
+/// The defaults of `declared`, as `CellNode::start_validated` takes them.
+pub fn defaults(declared: &[Declared]) -> Vec<(&'static str, ParamValue)> {
+    declared
+        .iter()
+        .map(|d| (d.name, d.default.clone()))
+        .collect()
+}
+
+/// Checks `value` of parameter `name` of node `node` against its declaration.
+pub fn validate(
+    node: &str,
+    declared: &[Declared],
+    name: &str,
+    value: &ParamValue,
+) -> Result<(), String> {
+    match declared.iter().find(|d| d.name == name) {
+        Some(d) => d.kind.check(value),
+        None => Err(format!("is not a parameter of {node}")),
+    }
+}
+
+/// The README's table of `declared`: parameter, default, what it does.
+pub fn markdown_table(declared: &[Declared]) -> String {
+    let mut table = String::from("| parameter | default | |\n|---|---|---|\n");
+    for d in declared {
+        let default = match &d.default {
+            ParamValue::String(s) if s.is_empty() => "\"\"".to_string(),
+            ParamValue::String(s) => format!("`{s}`"),
+            ParamValue::Double(x) => format!("{x}"),
+            ParamValue::Integer(n) => format!("{n}"),
+            ParamValue::Boolean(b) => format!("{b}"),
+            other => format!("{other:?}"),
+        };
+        table.push_str(&format!("| `{}` | {default} | {} |\n", d.name, d.doc));
+    }
+    table
+}
+
+/// `Ok` when `readme` holds the table of `declared` as [`markdown_table`] writes it; else the
+/// table it should hold.
+pub fn readme_holds_table(readme: &str, declared: &[Declared]) -> Result<(), String> {
+    let table = markdown_table(declared);
+    match readme.contains(&table) {
+        true => Ok(()),
+        false => Err(format!("the README's parameter table is not:\n{table}")),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_declared_parameter_gives_its_default_its_check_and_its_row() {
+        let declared = [
+            Declared::new(
+                "pacing",
+                ParamValue::String("fast".into()),
+                Kind::OneOf(&["fast", "realtime"]),
+                "how time goes",
+            ),
+            Declared::new(
+                "rate_hz",
+                ParamValue::Double(240.0),
+                Kind::Number(30.0..=2000.0),
+                "physics rate",
+            ),
+        ];
+        assert_eq!(
+            defaults(&declared)[1],
+            ("rate_hz", ParamValue::Double(240.0))
+        );
+        assert!(validate("n", &declared, "rate_hz", &ParamValue::Double(10.0)).is_err());
+        assert!(validate(
+            "n",
+            &declared,
+            "pacing",
+            &ParamValue::String("realtime".into())
+        )
+        .is_ok());
+        assert_eq!(
+            validate("n", &declared, "colour", &ParamValue::Boolean(true)),
+            Err("is not a parameter of n".into())
+        );
+        assert_eq!(
+            markdown_table(&declared),
+            "| parameter | default | |\n|---|---|---|\n| `pacing` | `fast` | how time goes |\n| `rate_hz` | 240 | physics rate |\n"
+        );
+    }
 
     #[test]
     fn checks_say_what_a_good_value_is() {

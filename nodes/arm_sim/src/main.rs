@@ -12,7 +12,7 @@ use arm_episode::place::{PlaceObject, PlacerError};
 use arm_episode::{NextAnswer, NextObject, OrderFailure};
 use cell_runtime::call::{call_until_answered, CallError};
 use cell_runtime::logger::Logger;
-use cell_runtime::params::check;
+use cell_runtime::params::defaults;
 use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use cell_world::cell::RATE_HZ;
 use cell_world::scene::SceneTable;
@@ -36,44 +36,21 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 mod hardware;
+mod params;
 
 fn main() -> ExitCode {
     cell_runtime::exit_code("arm_sim", run())
 }
 
-fn default_state_dir() -> String {
-    let home = std::env::var("HOME").unwrap_or_else(|_| ".".into());
-    format!("{home}/.ros/packing_cell/arm_sim")
-}
-
 /// Checks parameter values, at start and when set through the parameter services: a bad one is
 /// refused with the reason, never replaced by a default.
 fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
-    match name {
-        "catalog" | "mesh_dir" | "scene" | "state_dir" | "urdf_dir" => check::text(value).map(drop),
-        "rate_hz" => check::number(value, 30.0..=2000.0).map(drop),
-        "joint_state_hz" => check::number(value, 1.0..=1000.0).map(drop),
-        "pacing" => check::one_of(value, &["fast", "realtime"]).map(drop),
-        "auto_execute" | "send_layout" | "executive" => check::boolean(value).map(drop),
-        "seed" => check::integer(value, 0..=i64::MAX).map(drop),
-        "service_mapping" => check::one_of(value, &["enhanced", "cyclone"]).map(drop),
-        "next_object_timeout" => check::number(value, 0.1..=3600.0).map(drop),
-        "max_above_rim" => check::number(value, 0.0..=0.5).map(drop),
-        "placer" => check::one_of(value, &["in_process", "service"]).map(drop),
-        "place_object_timeout" => check::number(value, 0.1..=3600.0).map(drop),
-        "place_object_service" => {
-            check::text(value).and_then(|t| match t.is_empty() || t.contains(char::is_whitespace) {
-                true => Err("must be a service name".into()),
-                false => Ok(()),
-            })
-        }
-        _ => Err("is not a parameter of arm_sim".into()),
-    }
+    cell_runtime::params::validate("arm_sim", &params::declared(), name, value)
 }
 
 fn run() -> anyhow::Result<()> {
     let stopping = cell_runtime::shutdown::shutdown_flag()?;
-    let mut cell = CellNode::start_validated("arm_sim", &defaults(), validate)?;
+    let mut cell = CellNode::start_validated("arm_sim", &defaults(&params::declared()), validate)?;
     let catalog = match cell.param_str("catalog").as_str() {
         "" => catalog::Catalog::builtin(),
         path => catalog::Catalog::load(path.as_ref())?,
@@ -82,7 +59,7 @@ fn run() -> anyhow::Result<()> {
     let scene = scene_table(&cell, &catalog);
     // Latched: a restarted executor hears the sequences it missed, and its log says which of
     // them it already finished.
-    let state_dir = std::path::PathBuf::from(cell.param_str("state_dir"));
+    let state_dir = cell_runtime::params::expand_home(&cell.param_str("state_dir"));
     let (mut executions, cut_off, skipped) = ExecutionLog::open(&state_dir)?;
     for line in &skipped {
         warn!(cell.logger, "state: skipped {line}");
@@ -160,31 +137,6 @@ fn serve_as_hardware(
     hardware::serve(cell, out, arm_hardware::SimArm::new(world), pacing)?;
     cell.logger.info("shutting down");
     Ok(())
-}
-
-/// The node's parameters and their defaults.
-fn defaults() -> Vec<(&'static str, ParamValue)> {
-    let text = |s: &str| ParamValue::String(s.into());
-    vec![
-        ("catalog", text("")),
-        ("mesh_dir", text("")),
-        ("rate_hz", ParamValue::Double(RATE_HZ)),
-        ("joint_state_hz", ParamValue::Double(OBSERVE_HZ)),
-        ("pacing", text("fast")),
-        ("auto_execute", ParamValue::Boolean(true)),
-        ("seed", ParamValue::Integer(0)),
-        ("service_mapping", text("enhanced")),
-        ("next_object_timeout", ParamValue::Double(10.0)),
-        ("scene", text("")),
-        ("max_above_rim", ParamValue::Double(MAX_ABOVE_RIM)),
-        ("state_dir", text(&default_state_dir())),
-        ("urdf_dir", text("")),
-        ("placer", text("in_process")),
-        ("place_object_timeout", ParamValue::Double(60.0)),
-        ("place_object_service", text(topics::PLACE_OBJECT.name)),
-        ("send_layout", ParamValue::Boolean(false)),
-        ("executive", ParamValue::Boolean(true)),
-    ]
 }
 
 /// What the parameters say, read once at start.

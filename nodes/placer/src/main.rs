@@ -2,11 +2,12 @@
 //! pool of placement workers ([`place_service::Workers`]); see the crate's README for the
 //! contract. Stateless: each answer depends on its request alone.
 
-use cell_runtime::params::check;
+use cell_runtime::params::defaults;
 use cell_runtime::{error, info, run_until_shutdown, warn, CellNode, ParamValue};
 use futures::StreamExt;
 use packing_msgs::srv::PlaceObjectResponse;
 use packing_msgs::topics;
+use params::DEADLINE_S;
 use place_service::{Latencies, PoolConfig, Workers};
 use placement::service::Placer;
 use placement::{PlaceParams, MAX_ABOVE_RIM};
@@ -14,10 +15,10 @@ use std::cell::RefCell;
 use std::process::ExitCode;
 use std::time::Duration;
 
-/// Time a request has when it says none (s).
-const DEADLINE_S: f64 = 30.0;
 /// An answer that took longer than this is logged.
 const SLOW: Duration = Duration::from_secs(1);
+
+mod params;
 
 fn main() -> ExitCode {
     cell_runtime::exit_code("placer", run())
@@ -25,15 +26,7 @@ fn main() -> ExitCode {
 
 /// Checks parameter values, at start and when set through the parameter services.
 fn validate(name: &str, value: &ParamValue) -> Result<(), String> {
-    match name {
-        "catalog" | "mesh_dir" | "urdf_dir" => check::text(value).map(drop),
-        "service_mapping" => check::one_of(value, &["enhanced", "cyclone"]).map(drop),
-        "max_above_rim" => check::number(value, 0.0..=0.5).map(drop),
-        "drop_tests" => check::integer(value, 0..=1000).map(drop),
-        "workers" => check::integer(value, 0..=64).map(drop),
-        "deadline" => check::number(value, 0.01..=3600.0).map(drop),
-        _ => Err("is not a parameter of placer".into()),
-    }
+    cell_runtime::params::validate("placer", &params::declared(), name, value)
 }
 
 fn text_param(cell: &CellNode, name: &str) -> Option<std::path::PathBuf> {
@@ -79,24 +72,8 @@ fn pool_of(cell: &CellNode) -> PoolConfig {
 }
 
 fn run() -> anyhow::Result<()> {
-    let text = |s: &str| ParamValue::String(s.into());
-    let mut cell = CellNode::start_validated(
-        "placer",
-        &[
-            ("catalog", text("")),
-            ("mesh_dir", text("")),
-            ("urdf_dir", text("")),
-            ("service_mapping", text("enhanced")),
-            ("max_above_rim", ParamValue::Double(MAX_ABOVE_RIM)),
-            (
-                "drop_tests",
-                ParamValue::Integer(PlaceParams::default().verify_budget as i64),
-            ),
-            ("workers", ParamValue::Integer(0)),
-            ("deadline", ParamValue::Double(DEADLINE_S)),
-        ],
-        validate,
-    )?;
+    let declared = params::declared();
+    let mut cell = CellNode::start_validated("placer", &defaults(&declared), validate)?;
     // Built here first, so a bad catalog or URDF stops the node at start with the reason.
     let placer = placer_of(&cell)?;
     let server = cell.serve(
