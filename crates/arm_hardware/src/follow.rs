@@ -1,8 +1,8 @@
 //! FollowJointTrajectory as the simulated arm's controller serves it: a goal is checked against
 //! the arm's joints and the URDF's limits, then followed at physics rate.
 
-use crate::trajectory::{self, Point, State, Trajectory};
 use cell_world::cell::ArmJoint;
+use joint_trajectory::{self as trajectory, Point, State, Trajectory};
 
 /// How far (rad or m) a first point at time 0 may be from where the joint is: MoveIt starts a
 /// trajectory where the arm stands; farther is a jump no arm makes.

@@ -1,8 +1,8 @@
 //! The packing cell's simulated arm as ros2_control hardware, without DDS.
 //!
 //! [`SimArm`] owns `cell_world`'s rapier world and serves what a real arm's controllers serve:
-//! a joint trajectory ([`trajectory`]: `trajectory_msgs/JointTrajectory`'s points, interpolated
-//! as joint_trajectory_controller does), checked against the URDF's joints and limits and
+//! a joint trajectory (`joint_trajectory`: `trajectory_msgs/JointTrajectory`'s points,
+//! interpolated as joint_trajectory_controller does), checked against the URDF's joints and limits and
 //! followed at physics rate ([`follow`]: FollowJointTrajectory's error codes as
 //! [`FollowError`]), stopped by a cancel or when what the gripper holds is pushed against
 //! something; and a parallel gripper ([`gripper`]: GripperCommand) whose fingers stop on the
@@ -11,9 +11,8 @@
 pub mod follow;
 pub mod gripper;
 pub mod sim_arm;
-pub mod trajectory;
 
 pub use follow::FollowError;
 pub use gripper::GripResult;
+pub use joint_trajectory::{Point, Trajectory};
 pub use sim_arm::{Ended, SimArm};
-pub use trajectory::{Point, Trajectory};

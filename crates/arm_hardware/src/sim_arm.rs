@@ -3,10 +3,10 @@
 
 use crate::follow::{FollowError, Following};
 use crate::gripper::{self, GripResult, Gripping};
-use crate::trajectory::Trajectory;
 use arm_motion::{grasp, motion};
 use cell_world::cell::{Cell, GRAVITY};
 use cell_world::loads::LoadMonitor;
+use joint_trajectory::Trajectory;
 use rapier3d::prelude::ImpulseJointHandle;
 
 /// Most force (N) beyond its own weight a held object may be pushed up with before the arm

@@ -8,6 +8,7 @@
 //! arm's base axis (transfers), so the wrist never sweeps over the base, with a smooth
 //! (zero-velocity ends) time law.
 
+use arm_kinematics::path::{self, wrap};
 use cell_world::cell::Cell;
 use cell_world::convert;
 pub use cell_world::reach::{
@@ -81,23 +82,8 @@ impl Sweep {
     }
 }
 
-/// Speed limits of the time law.
-#[derive(Debug, Clone, Copy)]
-pub struct Speeds {
-    /// Tool-centre-point speed (m/s), on average over a move.
-    pub linear: f64,
-    /// Tool rotation speed (rad/s), on average.
-    pub angular: f64,
-}
-
-impl Default for Speeds {
-    fn default() -> Self {
-        Speeds {
-            linear: 0.5,
-            angular: 1.5,
-        }
-    }
-}
+/// Speed limits of the time law: the executor's (`arm_kinematics`), the same moves.
+pub use arm_kinematics::Speeds;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PathKind {
@@ -123,31 +109,25 @@ impl Move {
         let (length, turn) = match kind {
             PathKind::Line => ((to.translation - from.translation).length() as f64, 0.0),
             PathKind::Arc { axis } => {
-                let (r0, a0, z0) = cylindrical(from.translation, axis);
-                let (r1, a1, z1) = cylindrical(to.translation, axis);
-                let da = wrap(a1 - a0);
-                let length =
-                    ((r1 - r0).powi(2) + (0.5 * (r0 + r1) * da).powi(2) + (z1 - z0).powi(2)).sqrt();
-                (length, da.abs())
+                let ends = (
+                    cylindrical(from.translation, axis),
+                    cylindrical(to.translation, axis),
+                );
+                path::arc_length(ends.0, ends.1)
             }
         };
-        // Near the base a short arc turns the base far: its turn is limited like the tool's.
-        let angle = (from.rotation.angle_between(to.rotation) as f64).max(turn);
-        let duration = (length / speeds.linear)
-            .max(angle / speeds.angular)
-            .max(0.15);
+        let angle = from.rotation.angle_between(to.rotation) as f64;
         Move {
             from,
             to,
             kind,
-            duration,
+            duration: path::duration(length, angle, turn, speeds),
         }
     }
 
     /// Pose at time `t` from the start (clamped to the ends).
     pub fn at(&self, t: f64) -> Pose {
-        let s = (t / self.duration).clamp(0.0, 1.0);
-        let s = s * s * (3.0 - 2.0 * s);
+        let s = path::time_law(t / self.duration);
         let rotation = self.from.rotation.slerp(self.to.rotation, s as Real);
         let translation = match self.kind {
             PathKind::Line => self.from.translation.lerp(self.to.translation, s as Real),
@@ -166,11 +146,6 @@ impl Move {
         };
         Pose::from_parts(translation, rotation)
     }
-}
-
-fn wrap(a: f64) -> f64 {
-    let tau = 2.0 * std::f64::consts::PI;
-    (a + std::f64::consts::PI).rem_euclid(tau) - std::f64::consts::PI
 }
 
 fn ik_options() -> InverseKinematicsOption {

@@ -1,6 +1,6 @@
 use super::*;
-use crate::trajectory::Point;
 use cell_world::cell::CellConfig;
+use joint_trajectory::Point;
 use rapier3d::math::{Pose, Real, Vector};
 
 fn arm_with(items: &[&str]) -> SimArm {

@@ -1,4 +1,4 @@
-//! Joint trajectories as `trajectory_msgs/JointTrajectory` carries them, and the positions and
+//! Joint trajectories as `trajectory_msgs/JointTrajectory` carries them, without DDS or physics, and the positions and
 //! velocities between their points as ros2_control's joint_trajectory_controller interpolates
 //! them: linear with positions only, cubic with velocities, quintic with accelerations too.
 

@@ -1,0 +1,127 @@
+//! The arm's chain from the URDF: its joints and limits, the TCP's pose, the IK.
+
+use crate::Pose;
+use k::InverseKinematicsSolver;
+
+/// Why the kinematics could not be built or solved.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum KinematicsError {
+    #[error("cannot read the URDF: {0}")]
+    Urdf(String),
+    #[error("the URDF has no link `{0}`")]
+    NoLink(&'static str),
+    #[error("{0} joint values for {1} joints")]
+    WrongLength(usize, usize),
+    #[error("the IK found no joints for the pose: {0}")]
+    NoSolution(String),
+}
+
+/// A movable joint of the arm (the fingers are the gripper's), with the URDF's limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Joint {
+    pub name: String,
+    pub lower: f64,
+    pub upper: f64,
+    /// Speed limit (rad/s).
+    pub max_velocity: f64,
+}
+
+/// The arm from its base to the tool-centre point, standing where the cell puts it.
+pub struct Kinematics {
+    chain: k::SerialChain<f64>,
+    joints: Vec<Joint>,
+    solver: k::JacobianIkSolver<f64>,
+}
+
+/// How near (m, rad) the IK must come to its target.
+const IK_DISTANCE: f64 = 1e-5;
+const IK_ANGLE: f64 = 1e-4;
+
+impl Kinematics {
+    /// The cell's own arm (`urdf/arm.urdf`, `urdf/cell.urdf`, built in).
+    pub fn builtin() -> Result<Kinematics, KinematicsError> {
+        let arm = include_str!("../../../urdf/arm.urdf");
+        let cell = include_str!("../../../urdf/cell.urdf");
+        Kinematics::from_urdf(arm, cell)
+    }
+
+    /// The arm of `arm_urdf`, its `base_link` at the `arm_mount` link of `cell_urdf`.
+    pub fn from_urdf(arm_urdf: &str, cell_urdf: &str) -> Result<Kinematics, KinematicsError> {
+        let read = |text: &str| {
+            urdf_rs::read_from_string(text).map_err(|e| KinematicsError::Urdf(e.to_string()))
+        };
+        let mount = link_pose(&read(cell_urdf)?, "arm_mount")?;
+        let arm: k::Chain<f64> = read(arm_urdf)?.into();
+        let tcp = arm.find_link("tcp").ok_or(KinematicsError::NoLink("tcp"))?;
+        let chain = k::SerialChain::from_end(tcp);
+        chain.set_origin(mount);
+        let joints = chain
+            .iter_joints()
+            .map(|j| {
+                let range = j.limits.unwrap_or(k::joint::Range::new(f64::MIN, f64::MAX));
+                Joint {
+                    name: j.name.clone(),
+                    lower: range.min,
+                    upper: range.max,
+                    max_velocity: f64::INFINITY,
+                }
+            })
+            .collect::<Vec<_>>();
+        let joints = with_speed_limits(joints, &read(arm_urdf)?);
+        Ok(Kinematics {
+            chain,
+            joints,
+            solver: k::JacobianIkSolver::new(IK_DISTANCE, IK_ANGLE, 0.5, 100),
+        })
+    }
+
+    /// The arm's movable joints, base first (as `/joint_states` and the controller name them).
+    pub fn joints(&self) -> &[Joint] {
+        &self.joints
+    }
+
+    pub fn joint_names(&self) -> Vec<String> {
+        self.joints.iter().map(|j| j.name.clone()).collect()
+    }
+
+    /// The TCP's pose in the world with the joints at `q`.
+    pub fn tcp(&self, q: &[f64]) -> Result<Pose, KinematicsError> {
+        self.set(q)?;
+        Ok(self.chain.end_transform())
+    }
+
+    /// Joint values that put the TCP at `target`, found from `seed` (where the arm is).
+    pub fn solve(&self, target: &Pose, seed: &[f64]) -> Result<Vec<f64>, KinematicsError> {
+        self.set(seed)?;
+        self.solver
+            .solve(&self.chain, target)
+            .map_err(|e| KinematicsError::NoSolution(e.to_string()))?;
+        Ok(self.chain.joint_positions())
+    }
+
+    fn set(&self, q: &[f64]) -> Result<(), KinematicsError> {
+        if q.len() != self.joints.len() {
+            return Err(KinematicsError::WrongLength(q.len(), self.joints.len()));
+        }
+        self.chain.set_joint_positions_unchecked(q);
+        Ok(())
+    }
+}
+
+/// The speed limit of each of `joints`, from the URDF's `<limit velocity=...>`.
+fn with_speed_limits(mut joints: Vec<Joint>, robot: &urdf_rs::Robot) -> Vec<Joint> {
+    for j in &mut joints {
+        if let Some(u) = robot.joints.iter().find(|u| u.name == j.name) {
+            j.max_velocity = u.limit.velocity;
+        }
+    }
+    joints
+}
+
+/// The world pose of `link` in `robot` (its root at the world origin).
+fn link_pose(robot: &urdf_rs::Robot, link: &'static str) -> Result<Pose, KinematicsError> {
+    let chain: k::Chain<f64> = robot.into();
+    chain.update_transforms();
+    let node = chain.find_link(link).ok_or(KinematicsError::NoLink(link))?;
+    node.world_transform().ok_or(KinematicsError::NoLink(link))
+}
