@@ -31,7 +31,12 @@ pub struct Kinematics {
     chain: k::SerialChain<f64>,
     joints: Vec<Joint>,
     solver: k::JacobianIkSolver<f64>,
+    mount: Pose,
 }
+
+/// The cell's own URDF files, built in.
+pub const BUILTIN_ARM_URDF: &str = include_str!("../../../urdf/arm.urdf");
+pub const BUILTIN_CELL_URDF: &str = include_str!("../../../urdf/cell.urdf");
 
 /// How near (m, rad) the IK must come to its target.
 const IK_DISTANCE: f64 = 1e-5;
@@ -40,9 +45,7 @@ const IK_ANGLE: f64 = 1e-4;
 impl Kinematics {
     /// The cell's own arm (`urdf/arm.urdf`, `urdf/cell.urdf`, built in).
     pub fn builtin() -> Result<Kinematics, KinematicsError> {
-        let arm = include_str!("../../../urdf/arm.urdf");
-        let cell = include_str!("../../../urdf/cell.urdf");
-        Kinematics::from_urdf(arm, cell)
+        Kinematics::from_urdf(BUILTIN_ARM_URDF, BUILTIN_CELL_URDF)
     }
 
     /// The arm of `arm_urdf`, its `base_link` at the `arm_mount` link of `cell_urdf`.
@@ -72,7 +75,13 @@ impl Kinematics {
             chain,
             joints,
             solver: k::JacobianIkSolver::new(IK_DISTANCE, IK_ANGLE, 0.5, 100),
+            mount,
         })
+    }
+
+    /// Where the arm's `base_link` stands in the world.
+    pub fn mount(&self) -> Pose {
+        self.mount
     }
 
     /// The arm's movable joints, base first (as `/joint_states` and the controller name them).
@@ -116,6 +125,14 @@ fn with_speed_limits(mut joints: Vec<Joint>, robot: &urdf_rs::Robot) -> Vec<Join
         }
     }
     joints
+}
+
+/// The world pose of link `link` of the cell's robot description `cell_urdf` (`box`: the centre
+/// of the box's inner floor; `arm_mount`: where the arm stands).
+pub fn cell_frame(cell_urdf: &str, link: &'static str) -> Result<Pose, KinematicsError> {
+    let robot =
+        urdf_rs::read_from_string(cell_urdf).map_err(|e| KinematicsError::Urdf(e.to_string()))?;
+    link_pose(&robot, link)
 }
 
 /// The world pose of `link` in `robot` (its root at the world origin).

@@ -12,7 +12,7 @@ pub mod kinematics;
 pub mod path;
 
 pub use k::nalgebra;
-pub use kinematics::{Joint, Kinematics, KinematicsError};
+pub use kinematics::{cell_frame, Joint, Kinematics, KinematicsError};
 pub use path::{Move, PathKind, Speeds};
 
 /// A pose in the world frame (REP 103: x forward, y left, z up, metres).

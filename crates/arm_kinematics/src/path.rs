@@ -92,7 +92,8 @@ impl Move {
 
     /// The joint trajectory that follows this move from joints `start` (where the TCP is at
     /// `from`): a point every `1 / rate_hz` s and at the end, each with velocities (zero at the
-    /// end), within every joint's position and speed limits.
+    /// end), within every joint's position and speed limits (the whole move slowed down where
+    /// a joint would be too fast).
     pub fn trajectory(
         &self,
         kinematics: &Kinematics,
@@ -107,6 +108,8 @@ impl Move {
             check_step(kinematics, &q[k - 1], &next)?;
             q.push(next);
         }
+        // Slowed down as a whole where a joint would be faster than its limit: the same way.
+        let dt = dt * speed_ratio(kinematics, &q, dt).max(1.0);
         let points = (1..=steps)
             .map(|k| Point {
                 velocities: velocity(&q, k, dt),
@@ -123,6 +126,16 @@ impl Move {
             points,
         })
     }
+}
+
+/// How much faster than its speed limit the fastest joint goes with samples `q` `dt` apart
+/// (with 2% to spare).
+fn speed_ratio(kinematics: &Kinematics, q: &[Vec<f64>], dt: f64) -> f64 {
+    let limits: Vec<f64> = kinematics.joints().iter().map(|j| j.max_velocity).collect();
+    (1..q.len())
+        .flat_map(|k| velocity(q, k, dt).into_iter().zip(limits.clone()))
+        .map(|(v, limit)| 1.02 * v.abs() / limit)
+        .fold(0.0, f64::max)
 }
 
 /// The joints' velocities at sample `k` of `q` (`dt` apart): central differences, zero at the

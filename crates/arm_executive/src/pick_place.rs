@@ -1,0 +1,204 @@
+//! Packing one object through the controllers, where the placer's answer says.
+
+use crate::controllers::{Controllers, Stopped};
+use arm_kinematics::nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
+use arm_kinematics::{Kinematics, KinematicsError, Move, PathKind, Pose, Speeds};
+use packing_msgs::geometry_msgs;
+use packing_msgs::srv::PlaceObjectResponse;
+
+/// Why an object could not be packed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PickPlaceError {
+    /// No joints reach a pose of the way, or a controller refused a trajectory.
+    #[error("cannot reach {what}: {why}")]
+    Unreachable { what: String, why: String },
+    /// The arm stopped on the way: what it holds pressed on something.
+    #[error("the arm stopped: {0}")]
+    Blocked(String),
+    /// The gripper closed on nothing.
+    #[error("the gripper closed on nothing at {0}")]
+    NotGrasped(String),
+    /// The answer has no approach (three TCP waypoints) to carry it in by.
+    #[error("the placer's answer has no approach")]
+    NoApproach,
+    /// A controller did not answer, or the node is stopping.
+    #[error("{0}")]
+    Lost(String),
+}
+
+/// Force (N) the gripper closes with.
+pub const GRIP_EFFORT: f64 = 20.0;
+/// How much wider (m) than the object each finger opens to go round it.
+const JAW_MARGIN: f64 = 0.015;
+/// Widest finger opening (m).
+const FINGER_MAX: f64 = 0.075;
+/// How far in towards the base (m from its axis) the arm turns round with what it carries.
+pub const TURN_RADIUS: f64 = 0.36;
+
+/// How the executive moves the arm.
+pub struct PickPlace<'a> {
+    pub kinematics: &'a Kinematics,
+    pub speeds: Speeds,
+    /// Points a second of the trajectories it sends.
+    pub rate_hz: f64,
+}
+
+impl PickPlace<'_> {
+    /// Packs the object lying at body pose `pose` (world) where `answer` (a placement in the
+    /// world frame, no regrasp) puts it: `what` names it in errors.
+    pub fn pack(
+        &self,
+        arm: &mut dyn Controllers,
+        pose: &Pose,
+        answer: &PlaceObjectResponse,
+        what: &str,
+    ) -> Result<(), PickPlaceError> {
+        let [turn, above, release] = match answer.approach.as_slice() {
+            [a, b, c] => [pose_of(a), pose_of(b), pose_of(c)],
+            _ => return Err(PickPlaceError::NoApproach),
+        };
+        let mut grasp = pose * pose_of(&answer.grasp);
+        let (mut turn, mut above, mut release) = (turn, above, release);
+        // Of the two ways the jaws close on it, the one the wrist turns less to; held so, it
+        // is let go so too.
+        let here = self.tcp(arm, what)?;
+        if yaw_between(&here, &grasp).abs() > std::f64::consts::FRAC_PI_2 {
+            for p in [&mut grasp, &mut turn, &mut above, &mut release] {
+                *p *= UnitQuaternion::from_euler_angles(0.0, 0.0, std::f64::consts::PI);
+            }
+        }
+        let open = (answer.finger_opening + JAW_MARGIN).min(FINGER_MAX);
+        let carry = above.translation.z.max(turn.translation.z);
+        self.grip(arm, open, what)?;
+        self.go(arm, raised(&here, carry), PathKind::Line, what)?;
+        self.go(arm, raised(&grasp, carry), self.arc(), what)?;
+        self.go(arm, grasp, PathKind::Line, what)?;
+        if !self.grip(arm, 0.0, what)?.stalled {
+            return Err(PickPlaceError::NotGrasped(what.to_string()));
+        }
+        self.go(arm, raised(&grasp, carry), PathKind::Line, what)?;
+        self.go(
+            arm,
+            self.drawn_in(&raised(&grasp, carry)),
+            PathKind::Line,
+            what,
+        )?;
+        self.go(arm, turn, self.arc(), what)?;
+        self.go(arm, above, PathKind::Line, what)?;
+        // Stopped on what is below (a pile that moved since the plan): let go there.
+        match self.go(arm, release, PathKind::Line, what) {
+            Ok(()) | Err(PickPlaceError::Blocked(_)) => {}
+            Err(e) => return Err(e),
+        }
+        self.grip(arm, open, what)?;
+        let here = self.tcp(arm, what)?;
+        self.go(
+            arm,
+            raised(&here, above.translation.z),
+            PathKind::Line,
+            what,
+        )?;
+        self.go(arm, turn, PathKind::Line, what)
+    }
+
+    /// Moves the TCP from where it is to `to` along `kind`.
+    fn go(
+        &self,
+        arm: &mut dyn Controllers,
+        to: Pose,
+        kind: PathKind,
+        what: &str,
+    ) -> Result<(), PickPlaceError> {
+        let q = self.joints(arm, what)?;
+        let from = self.kinematics.tcp(&q).map_err(|e| unreachable(what, e))?;
+        let mv = Move::new(from, to, kind, self.speeds);
+        let trajectory = mv
+            .trajectory(self.kinematics, &q, self.rate_hz)
+            .map_err(|e| unreachable(what, e))?;
+        arm.follow(trajectory).map_err(|e| match e {
+            Stopped::Lost(e) => PickPlaceError::Lost(e),
+            Stopped::Blocked(e) => PickPlaceError::Blocked(e),
+            Stopped::Refused(why) => PickPlaceError::Unreachable {
+                what: what.to_string(),
+                why,
+            },
+        })
+    }
+
+    fn grip(
+        &self,
+        arm: &mut dyn Controllers,
+        position: f64,
+        what: &str,
+    ) -> Result<crate::controllers::Gripped, PickPlaceError> {
+        arm.grip(position, GRIP_EFFORT).map_err(|e| match e {
+            Stopped::Lost(e) => PickPlaceError::Lost(e),
+            e => PickPlaceError::Unreachable {
+                what: format!("the gripper at {what}"),
+                why: e.to_string(),
+            },
+        })
+    }
+
+    /// The arm's joints as `/joint_states` last showed them.
+    fn joints(&self, arm: &mut dyn Controllers, what: &str) -> Result<Vec<f64>, PickPlaceError> {
+        let names = self.kinematics.joint_names();
+        arm.see()
+            .joint_values(&names)
+            .ok_or_else(|| PickPlaceError::Lost(format!("no joint states before {what}")))
+    }
+
+    fn tcp(&self, arm: &mut dyn Controllers, what: &str) -> Result<Pose, PickPlaceError> {
+        let q = self.joints(arm, what)?;
+        self.kinematics.tcp(&q).map_err(|e| unreachable(what, e))
+    }
+
+    /// An arc round the arm's base.
+    fn arc(&self) -> PathKind {
+        PathKind::Arc {
+            axis: self.kinematics.mount().translation.vector,
+        }
+    }
+
+    /// `p` drawn in towards the base to [`TURN_RADIUS`] on its bearing, at its height.
+    fn drawn_in(&self, p: &Pose) -> Pose {
+        let axis: Vector3<f64> = self.kinematics.mount().translation.vector;
+        let d = p.translation.vector - axis;
+        let r = (d.x * d.x + d.y * d.y).sqrt().max(1e-9);
+        let scale = TURN_RADIUS.min(r) / r;
+        let at = Vector3::new(axis.x + d.x * scale, axis.y + d.y * scale, p.translation.z);
+        Pose::from_parts(Translation3::from(at), p.rotation)
+    }
+}
+
+fn unreachable(what: &str, e: KinematicsError) -> PickPlaceError {
+    PickPlaceError::Unreachable {
+        what: what.to_string(),
+        why: e.to_string(),
+    }
+}
+
+/// How far (rad) the tool turns about the vertical from `a` to `b` (both pointing down).
+fn yaw_between(a: &Pose, b: &Pose) -> f64 {
+    let yaw = |p: &Pose| {
+        let x = p.rotation * Vector3::x();
+        x.y.atan2(x.x)
+    };
+    arm_kinematics::path::wrap(yaw(b) - yaw(a))
+}
+
+/// `p` at world height `z` (never lower than it is).
+fn raised(p: &Pose, z: f64) -> Pose {
+    let mut out = *p;
+    out.translation.z = z.max(p.translation.z);
+    out
+}
+
+/// A pose message as a pose.
+pub fn pose_of(p: &geometry_msgs::Pose) -> Pose {
+    let (t, q) = (&p.position, &p.orientation);
+    Pose::from_parts(
+        Translation3::new(t.x, t.y, t.z),
+        UnitQuaternion::from_quaternion(Quaternion::new(q.w, q.x, q.y, q.z)),
+    )
+}
