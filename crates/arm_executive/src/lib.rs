@@ -12,6 +12,7 @@
 //! object is in the box.
 
 pub mod controllers;
+pub mod order;
 pub mod pick_place;
 pub mod request;
 pub mod seen;

@@ -3,7 +3,6 @@
 
 use super::*;
 use crate::controllers::Gripped;
-use crate::request::{place_request, Item};
 use crate::seen::BoxSeen;
 use arm_hardware::{Ended, FollowError, SimArm};
 use arm_kinematics::nalgebra::{Quaternion, Translation3, UnitQuaternion};
@@ -72,12 +71,10 @@ impl Controllers for InProcess {
             .into_iter()
             .zip(self.sim.positions().iter().copied())
             .collect();
-        let frames = self
-            .sim
-            .cell
-            .frames()
-            .into_iter()
-            .map(|(id, p)| (id, pose(&p)))
+        // Named as /tf names them.
+        let frames = self.sim.cell.frames().into_iter();
+        let frames = frames
+            .map(|(id, p)| (packing_msgs::object_frame_id(&id), pose(&p)))
             .collect();
         Seen { joints, frames }
     }
@@ -89,6 +86,34 @@ fn pose(p: &cell_world::FramePose) -> Pose {
         Translation3::new(x, y, z),
         UnitQuaternion::from_quaternion(Quaternion::new(qw, qx, qy, qz)),
     )
+}
+
+/// A planner that plays `sequence` back.
+struct Scripted(Vec<String>);
+
+impl order::Planner for Scripted {
+    fn next_object(&mut self, placed: &[String]) -> Result<(Option<String>, Vec<String>), String> {
+        let mut left = self.0.clone();
+        for p in placed {
+            if let Some(k) = left.iter().position(|s| s == p) {
+                left.remove(k);
+            }
+        }
+        let next = (!left.is_empty()).then(|| left.remove(0));
+        Ok((next, left))
+    }
+}
+
+/// The placement library as the placer.
+struct Library(placement::service::Placer);
+
+impl order::Placer for Library {
+    fn place_object(
+        &mut self,
+        request: &packing_msgs::srv::PlaceObjectRequest,
+    ) -> Result<PlaceObjectResponse, String> {
+        Ok(place_service::respond(&self.0, request))
+    }
 }
 
 #[test]
@@ -104,12 +129,10 @@ fn the_executive_packs_an_order_through_the_controllers_seeing_only_joints_and_f
     .to_vec();
     let config = CellConfig::default();
     let cell = Cell::new(&config, &catalog, &items).expect("a cell");
-    let ids: Vec<String> = cell.objects.iter().map(|o| o.id.clone()).collect();
     let mut arm = InProcess {
         sim: SimArm::new(cell),
     };
-    let placer = placement::service::Placer::new(catalog.clone(), config, Default::default())
-        .expect("the placer");
+    let placer = placement::service::Placer::new(catalog.clone(), config, Default::default());
     let kinematics = Kinematics::builtin().expect("the URDF");
     let executive = PickPlace {
         kinematics: &kinematics,
@@ -117,51 +140,31 @@ fn the_executive_packs_an_order_through_the_controllers_seeing_only_joints_and_f
         rate_hz: 50.0,
     };
     let floor = cell_frame(arm_kinematics::kinematics::BUILTIN_CELL_URDF, "box").expect("a box");
-    let the_box = BoxSeen {
-        floor,
-        inner: catalog.box_spec.inner,
+    let mut packing = order::Packing {
+        executive: &executive,
+        planner: &mut Scripted(items.clone()),
+        placer: &mut Library(placer.expect("the placer")),
+        catalog: &catalog,
+        the_box: BoxSeen {
+            floor,
+            inner: catalog.box_spec.inner,
+        },
+        max_above_rim: 0.1,
     };
-    let item = |seen: &Seen, k: usize| Item {
-        name: items[k].clone(),
-        pose: seen.frame(&ids[k]).expect("every object on /tf"),
-    };
-    let mut packed = Vec::new();
-    for (k, id) in ids.iter().enumerate() {
-        let seen = arm.see();
-        let contents: Vec<Item> = packed.iter().map(|&j| item(&seen, j)).collect();
-        let to_come: Vec<Item> = (k + 1..items.len()).map(|j| item(&seen, j)).collect();
-        let request = place_request(&item(&seen, k), &contents, &to_come, -1.0);
-        let answer = place_service::respond(&placer, &request);
-        assert!(
-            answer.ok && answer.result == PlaceObjectResponse::PLACED,
-            "{answer:?}"
-        );
-        if answer.regrasp {
-            continue;
-        }
-        executive
-            .pack(&mut arm, &item(&seen, k).pose, &answer, id)
-            .unwrap_or_else(|e| panic!("{id}: {e}"));
-        arm.wait(1.0).expect("a wait");
-        packed.push(k);
-    }
-    assert!(
-        packed.len() >= 3,
-        "only {packed:?} packed without a regrasp"
-    );
-    let seen = arm.see();
-    for &k in &packed {
-        let spec = catalog.lookup(&items[k]).expect("in the catalog");
-        let at = seen.frame(&ids[k]).expect("on /tf");
-        assert!(
-            the_box.holds(spec, &at, 0.1),
-            "{} is not in the box as seen: {at:?}",
-            ids[k]
-        );
+    let order = order::OrderObjects::of(&items, &catalog).expect("catalog items");
+    let mut placed = Vec::new();
+    let end = packing.pack(&mut arm, &order, &mut placed);
+    // The sugar box's first place needs a regrasp (the cell has no station for one): it is
+    // passed over, and packed as it lies once the soup can is in.
+    assert_eq!(end, Ok(()));
+    assert_eq!(placed, [1, 0, 2, 3]);
+    let in_box = packing.in_box(&arm.see(), &order);
+    assert_eq!(in_box, [true; 4]);
+    for k in 0..4 {
         assert!(
             cell_world::box_fit::in_box(&arm.sim.cell, k, 0.1),
             "{} is not in the box",
-            ids[k]
+            order.frames[k]
         );
     }
 }

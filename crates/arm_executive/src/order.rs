@@ -1,0 +1,224 @@
+//! One order packed through the controllers: ask the planner what comes next, ask the placer
+//! where it goes, pack it; an object with no place now (or one that needs a regrasp) is passed
+//! over for the next of the planner's remaining order and tried again once something new is in
+//! the box.
+
+use crate::controllers::Controllers;
+use crate::pick_place::{PickPlace, PickPlaceError};
+use crate::request::{place_request, Item};
+use crate::seen::{BoxSeen, Seen};
+use catalog::Catalog;
+use packing_msgs::msg::OrderStatus;
+use packing_msgs::srv::{PlaceObjectRequest, PlaceObjectResponse};
+
+/// The planner: what to pack next given what is packed (catalog names, in order), and its
+/// remaining order; `None` when it says done.
+pub trait Planner {
+    fn next_object(&mut self, placed: &[String]) -> Result<(Option<String>, Vec<String>), String>;
+}
+
+/// The placer: `/place_object`.
+pub trait Placer {
+    fn place_object(&mut self, request: &PlaceObjectRequest)
+        -> Result<PlaceObjectResponse, String>;
+}
+
+/// Why an order failed, with its `OrderStatus` reason code.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OrderFailure {
+    #[error("no room left in the box for {} (box full); {packed} of {total} objects packed", left.join(", "))]
+    BoxFull {
+        left: Vec<String>,
+        packed: usize,
+        total: usize,
+    },
+    #[error("{0}")]
+    Arm(String),
+    #[error("{0}")]
+    Planner(String),
+    #[error("{0}")]
+    Placer(String),
+    #[error("{0}")]
+    Interrupted(String),
+}
+
+impl OrderFailure {
+    /// The `OrderStatus` reason code.
+    pub fn code(&self) -> u8 {
+        match self {
+            OrderFailure::BoxFull { .. } => OrderStatus::REASON_BOX_FULL,
+            OrderFailure::Arm(_) => OrderStatus::REASON_ARM_FAILED,
+            OrderFailure::Planner(_) => OrderStatus::REASON_PLANNER_FAILED,
+            OrderFailure::Placer(_) => OrderStatus::REASON_PLACER_FAILED,
+            OrderFailure::Interrupted(_) => OrderStatus::REASON_INTERRUPTED,
+        }
+    }
+}
+
+/// The objects of an order: catalog names and their frame ids on `/tf`.
+#[derive(Debug, Clone)]
+pub struct OrderObjects {
+    pub names: Vec<String>,
+    pub frames: Vec<String>,
+}
+
+impl OrderObjects {
+    /// The order's items (catalog names, repeated for copies) as the cell names their frames:
+    /// `<name> #k`, k counting copies from 1, written as a frame id.
+    pub fn of(items: &[String], catalog: &Catalog) -> Result<OrderObjects, String> {
+        let mut names: Vec<String> = Vec::new();
+        let mut frames = Vec::new();
+        for item in items {
+            let spec = catalog
+                .lookup(item)
+                .ok_or_else(|| format!("{item} is not in the catalog"))?;
+            let k = names.iter().filter(|n| **n == spec.name).count() + 1;
+            frames.push(packing_msgs::object_frame_id(&format!(
+                "{} #{k}",
+                spec.name
+            )));
+            names.push(spec.name.clone());
+        }
+        Ok(OrderObjects { names, frames })
+    }
+}
+
+/// What an order needs besides the arm: the planner, the placer, the catalog and the box.
+pub struct Packing<'a> {
+    pub executive: &'a PickPlace<'a>,
+    pub planner: &'a mut dyn Planner,
+    pub placer: &'a mut dyn Placer,
+    pub catalog: &'a Catalog,
+    pub the_box: BoxSeen,
+    pub max_above_rim: f64,
+}
+
+impl Packing<'_> {
+    /// Packs `order` to its end: the indices packed, in order, or why it failed with them.
+    pub fn pack(
+        &mut self,
+        arm: &mut dyn Controllers,
+        order: &OrderObjects,
+        placed: &mut Vec<usize>,
+    ) -> Result<(), OrderFailure> {
+        let n = order.names.len();
+        // How many were packed when each object last found no room.
+        let mut no_room: Vec<Option<usize>> = vec![None; n];
+        loop {
+            let names: Vec<String> = placed.iter().map(|&i| order.names[i].clone()).collect();
+            let (next, remaining) = self
+                .planner
+                .next_object(&names)
+                .map_err(OrderFailure::Planner)?;
+            let left: Vec<usize> = (0..n).filter(|i| !placed.contains(i)).collect();
+            if next.is_none() && left.is_empty() {
+                return Ok(());
+            }
+            let mut packed = false;
+            for i in turn_order(order, next.iter().chain(&remaining), &left) {
+                if no_room[i] == Some(placed.len()) {
+                    continue;
+                }
+                if self.try_pack(arm, order, placed, i)? {
+                    placed.push(i);
+                    packed = true;
+                    break;
+                }
+                no_room[i] = Some(placed.len());
+            }
+            if !packed {
+                return Err(OrderFailure::BoxFull {
+                    left: left.iter().map(|&i| order.frames[i].clone()).collect(),
+                    packed: placed.len(),
+                    total: n,
+                });
+            }
+        }
+    }
+
+    /// Tries object `i`: packed (true), or no place for it now without a regrasp (false).
+    fn try_pack(
+        &mut self,
+        arm: &mut dyn Controllers,
+        order: &OrderObjects,
+        placed: &[usize],
+        i: usize,
+    ) -> Result<bool, OrderFailure> {
+        let seen = arm.see();
+        let item = |j: usize| item_of(&seen, order, j);
+        let object = item(i)?;
+        let contents = placed
+            .iter()
+            .map(|&j| item(j))
+            .collect::<Result<Vec<_>, _>>()?;
+        let to_come = (0..order.names.len())
+            .filter(|j| *j != i && !placed.contains(j))
+            .map(item)
+            .collect::<Result<Vec<_>, _>>()?;
+        let request = place_request(&object, &contents, &to_come, self.max_above_rim);
+        let answer = self
+            .placer
+            .place_object(&request)
+            .map_err(OrderFailure::Placer)?;
+        if !answer.ok {
+            return Err(OrderFailure::Placer(format!(
+                "/place_object refused: {}",
+                answer.error
+            )));
+        }
+        if answer.result != PlaceObjectResponse::PLACED || answer.regrasp {
+            return Ok(false);
+        }
+        let what = &order.frames[i];
+        self.executive
+            .pack(arm, &object.pose, &answer, what)
+            .map_err(|e| match e {
+                PickPlaceError::Lost(e) => OrderFailure::Interrupted(e),
+                e => OrderFailure::Arm(e.to_string()),
+            })?;
+        arm.wait(0.5)
+            .map_err(|e| OrderFailure::Interrupted(e.to_string()))?;
+        Ok(true)
+    }
+
+    /// Whether each of `order` is in the box as seen now.
+    pub fn in_box(&self, seen: &Seen, order: &OrderObjects) -> Vec<bool> {
+        (0..order.names.len())
+            .map(|i| {
+                let spec = self.catalog.lookup(&order.names[i]);
+                let pose = seen.frame(&order.frames[i]);
+                matches!((spec, pose), (Some(s), Some(p)) if self.the_box.holds(s, &p, self.max_above_rim))
+            })
+            .collect()
+    }
+}
+
+/// The objects of `left` in the order to try them: the planner's next and its remaining order,
+/// then the others.
+fn turn_order<'a>(
+    order: &OrderObjects,
+    planned: impl Iterator<Item = &'a String>,
+    left: &[usize],
+) -> Vec<usize> {
+    let mut turn: Vec<usize> = Vec::new();
+    for name in planned {
+        let found = left
+            .iter()
+            .find(|&&i| order.names[i] == *name && !turn.contains(&i));
+        turn.extend(found);
+    }
+    let rest: Vec<usize> = left.iter().copied().filter(|i| !turn.contains(i)).collect();
+    turn.extend(rest);
+    turn
+}
+
+/// Object `j` of `order` where it is seen.
+fn item_of(seen: &Seen, order: &OrderObjects, j: usize) -> Result<Item, OrderFailure> {
+    let pose = seen
+        .frame(&order.frames[j])
+        .ok_or_else(|| OrderFailure::Interrupted(format!("{} is not on /tf", order.frames[j])))?;
+    Ok(Item {
+        name: order.names[j].clone(),
+        pose,
+    })
+}
