@@ -14,6 +14,7 @@
 pub mod controllers;
 pub mod order;
 pub mod pick_place;
+pub mod report;
 pub mod request;
 pub mod seen;
 

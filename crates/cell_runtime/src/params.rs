@@ -233,6 +233,20 @@ pub fn markdown_table(declared: &[Declared]) -> String {
     table
 }
 
+/// A test that the README beside the calling crate's `Cargo.toml` holds the table of the
+/// parameters `$declared` (an expression giving `Vec<Declared>`).
+#[macro_export]
+macro_rules! readme_holds_params {
+    ($declared:expr) => {
+        #[test]
+        fn the_readme_table_is_the_declaration() {
+            let readme = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"));
+            let held = $crate::params::readme_holds_table(readme, &$declared);
+            assert_eq!(held, Ok(()));
+        }
+    };
+}
+
 /// `Ok` when `readme` holds the table of `declared` as [`markdown_table`] writes it; else the
 /// table it should hold.
 pub fn readme_holds_table(readme: &str, declared: &[Declared]) -> Result<(), String> {

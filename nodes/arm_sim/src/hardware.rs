@@ -11,7 +11,8 @@ use crate::Outputs;
 use arm_episode::episode::Snapshot;
 use arm_hardware::{Ended, FollowError, GripResult, Point, SimArm, Trajectory};
 use cell_runtime::logger::Logger;
-use cell_runtime::{warn, CellNode};
+use cell_runtime::{info, warn, CellNode};
+use cell_world::cell::Cell;
 use futures::future::LocalBoxFuture;
 use futures::stream::FuturesUnordered;
 use futures::{FutureExt, StreamExt};
@@ -40,15 +41,19 @@ pub struct Pacing {
 }
 
 /// Serves the arm's two actions from `sim` until shutdown.
+/// `world` lays out the objects of each `/packing_sequence` on a fresh table (as someone sets an
+/// order's groceries out beside a real arm).
 pub fn serve(
     cell: &mut CellNode,
     out: &Outputs,
-    sim: SimArm,
+    world: impl Fn(&[String]) -> anyhow::Result<Cell>,
     pacing: Pacing,
 ) -> anyhow::Result<()> {
     let mapping = ros2_client::ServiceMapping::Enhanced;
     let arm = cell.action_server(topics::FOLLOW_JOINT_TRAJECTORY, mapping)?;
     let gripper = cell.action_server(topics::GRIPPER_COMMAND, mapping)?;
+    let sequences = cell.subscribe(topics::PACKING_SEQUENCE)?;
+    let sim = SimArm::new(world(&[])?);
     let log = &cell.logger;
     log.info("ready: the simulated hardware, serving arm_controller/follow_joint_trajectory and gripper_controller/gripper_cmd");
     let mut hw = Hardware {
@@ -66,9 +71,15 @@ pub fn serve(
     hw.joint_names = hw.sim.joint_names();
     let work = async {
         let mut endings: FuturesUnordered<Ending> = FuturesUnordered::new();
+        let sequences = sequences.async_stream().fuse();
+        futures::pin_mut!(sequences);
         hw.snapshot();
         loop {
             futures::select! {
+                s = sequences.select_next_some() => match s {
+                    Ok((s, _)) => hw.lay_out(&s.order_id, &s.objects, &world),
+                    Err(e) => warn!(log, "dropped a malformed /packing_sequence sample: {e:?}"),
+                },
                 g = arm.receive_new_goal().fuse() => match g {
                     Ok(g) => hw.arm_goal(g, &mut endings).await,
                     Err(e) => warn!(log, "dropped a malformed trajectory goal: {e:?}"),
@@ -212,9 +223,11 @@ impl<'a> Hardware<'a> {
             false if busy => self.sim.cell.steps + self.pacing.steps_per_snapshot,
             false => return,
         };
+        let mut any_ended = false;
         while self.sim.cell.steps < target {
             for ended in self.sim.step() {
                 self.ended(ended, endings);
+                any_ended = true;
             }
             if self
                 .sim
@@ -225,6 +238,37 @@ impl<'a> Hardware<'a> {
                 self.snapshot();
                 self.feedback().await;
             }
+            if any_ended && !self.pacing.real_time && !self.busy() {
+                break;
+            }
+        }
+        // Where a goal ended, before its result goes out: a client reads the joints there.
+        if any_ended {
+            self.snapshot();
+        }
+    }
+
+    fn busy(&self) -> bool {
+        self.arm_goal.is_some() || self.grip_goal.is_some()
+    }
+
+    /// A fresh table with `objects` laid out (not while a goal runs: the arm is in use).
+    fn lay_out(
+        &mut self,
+        order_id: &str,
+        objects: &[String],
+        world: &impl Fn(&[String]) -> anyhow::Result<Cell>,
+    ) {
+        if self.busy() {
+            return warn!(self.log, "not laying out {order_id}: a goal is running");
+        }
+        match world(objects) {
+            Ok(cell) => {
+                self.sim = SimArm::new(cell);
+                info!(self.log, "laid out {order_id}: {} objects", objects.len());
+                self.snapshot();
+            }
+            Err(e) => warn!(self.log, "cannot lay out {order_id}: {e:#}"),
         }
     }
 

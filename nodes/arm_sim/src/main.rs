@@ -119,7 +119,8 @@ fn run() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Only the simulated hardware: the arm's two actions over an empty table.
+/// Only the simulated hardware: the arm's two actions, each `/packing_sequence`'s objects laid
+/// out on a fresh table.
 fn serve_as_hardware(
     cell: &mut CellNode,
     out: &Outputs,
@@ -127,14 +128,14 @@ fn serve_as_hardware(
     catalog: &catalog::Catalog,
 ) -> anyhow::Result<()> {
     let config = &settings.config;
-    let world = cell_world::cell::Cell::new(&config.cell, catalog, &[])?;
     let pacing = hardware::Pacing {
         real_time: settings.real_time,
         steps_per_snapshot: ((1.0 / config.cell.dt) / config.observe_hz)
             .round()
             .max(1.0) as u64,
     };
-    hardware::serve(cell, out, arm_hardware::SimArm::new(world), pacing)?;
+    let world = |items: &[String]| Ok(cell_world::cell::Cell::new(&config.cell, catalog, items)?);
+    hardware::serve(cell, out, world, pacing)?;
     cell.logger.info("shutting down");
     Ok(())
 }

@@ -37,11 +37,4 @@ pub fn declared() -> Vec<Declared> {
 }
 
 #[cfg(test)]
-mod tests {
-    #[test]
-    fn the_readme_table_is_the_declaration() {
-        let readme = include_str!("../README.md");
-        let held = cell_runtime::params::readme_holds_table(readme, &super::declared());
-        assert_eq!(held, Ok(()));
-    }
-}
+cell_runtime::readme_holds_params!(declared());
