@@ -46,8 +46,10 @@ RUNS = {
     "arm_bench_dev_beam3": f"{ARM_BENCH_DEV} --policy beam3",
     "arm_bench_dev_planner": f"{ARM_BENCH_DEV} --policy planner",
     "arm_bench_dev_planner_layout": f"{ARM_BENCH_DEV} --policy planner --layout",
+    "arm_bench_dev_planner_drops10": f"{ARM_BENCH_DEV} --policy planner --drops 10",
     "arm_bench_dev_people_order": f"{ARM_BENCH_DEV} --policy people_order",
     "arm_bench_dev_people": f"{ARM_BENCH_DEV} --policy people",
+    "arm_bench_dev_cell": f"{ARM_BENCH_DEV} --cell --policy planner",
 }
 
 
@@ -91,7 +93,10 @@ def pm(pair, digits=3):
 
 
 def percent(share, whole=False):
-    """A share as a percentage with one decimal; `whole` drops a `.0` (shares of 50 orders)."""
+    """A share as a percentage with one decimal; `whole` drops a `.0` (shares of 50 orders);
+    `-` for a figure the run could not know (null)."""
+    if share is None:
+        return "-"
     text = f"{100 * share:.1f}"
     if whole and text.endswith(".0"):
         text = text[:-2]
@@ -196,16 +201,30 @@ DEV_ROWS = [
     ("arm_bench_dev_planner_layout", "planner",
      "planner told where the objects lie, arm_sim's `send_layout:=true` "
      "(`--policy planner --layout`)"),
+    ("arm_bench_dev_planner_drops10", "planner",
+     "planner with at most 10 drop tests a placement, not 20 (`--policy planner --drops 10`)"),
     ("arm_bench_dev_people_order", "people_order",
      "people's own order, packed by our placer (`--policy people_order`)"),
     ("arm_bench_dev_people", "people",
      "people's own placements replayed, no arm (`--policy people`)"),
+    ("arm_bench_dev_cell", "planner",
+     "**planner through the cell**: intake, planner, placer and arm_sim as `cell.sh` starts "
+     "them, over DDS (`--cell --policy planner`)"),
 ]
 
 
 def not_in_box(causes):
+    """The count and its causes; through the cell the causes are the placements' notes
+    (`frame F: note`), counted by note."""
     if not causes:
         return "0"
+    merged = {}
+    for cause, n in causes.items():
+        cause = re.sub(r"^frame \S+: ", "", cause)
+        cause = re.sub(r"its top ended [0-9.]+ cm above the rim \(more than [0-9.]+ cm\)",
+                       "its top ended over the limit", cause)
+        merged[cause] = merged.get(cause, 0) + n
+    causes = merged
     parts = sorted(causes.items(), key=lambda kv: (-kv[1], kv[0]))
     return f"{sum(causes.values())}: " + ", ".join(f"{k} {n}" for k, n in parts)
 
@@ -222,7 +241,7 @@ def arm_bench_dev():
             percent(p("in_box")),
             percent(p("below_rim")),
             percent(p("utility")),
-            f"{100 * p('top_over_rim_median'):+.1f} cm",
+            "-" if p("top_over_rim_median") is None else f"{100 * p('top_over_rim_median'):+.1f} cm",
             percent(p("completed"), whole=True),
             percent(p("fragile_over")),
             not_in_box(p("not_in_box")),
@@ -233,12 +252,31 @@ def arm_bench_dev():
     header = ["order policy", "in box", "below rim", "utility", "top", "completed",
               "fragile over", "not in the box, why (`--why`)", "wall s"]
     text = ("Written by `tools/figures.py` from `figures/arm_bench_dev_*.json`, each row one run "
-            f"of `{ARM_BENCH_DEV}` with the flags it names. Wall s with the other core busy "
-            "(other builds), so an upper bound.")
+            f"of `{ARM_BENCH_DEV}` with the flags it names. Through the cell, heights over the "
+            "rim are not in the messages (-) and fragile over counts the loads the placements "
+            "carry; it packs two cells at once. Wall s with the other core busy (other builds), "
+            "so an upper bound.")
     for run, _, _ in DEV_ROWS:
         if not RUNS[run].startswith(ARM_BENCH_DEV):
             raise FigureError(f"tools/figures.py: RUNS[{run!r}] is not an {ARM_BENCH_DEV} run")
     return table(header, rows) + "\n\n" + text
+
+
+def arm_bench_cell_place_object():
+    run = "arm_bench_dev_cell"
+    times = lambda k: field(load(run), run, "policies", "planner", "place_object", k)  # noqa: E731
+    answers, over = times("answers"), times("over_1s")
+    met = "met" if over <= 0.01 * answers else "not met"
+    row = ["the placer node answering arm_sim, the 50 development scenes with hulls "
+           "(`--cell --policy planner`)", str(times("orders")), str(answers),
+           f"{over} ({100 * over / answers:.2f}%)", str(times("deadline")),
+           f"{times('p50_ms_highest'):.0f} / {times('p99_ms_highest'):.0f} ms",
+           f"{times('max_ms') / 1000:.2f} s", f"p99 <= 1 s: {met} (1% or fewer over 1 s)"]
+    header = ["`/place_object` as the cell calls it", "orders", "answers", "over 1 s",
+              "`DEADLINE`", "the highest p50 / p99 of an order", "slowest", "target"]
+    note = ("The placer's own count (a request sent again while it is computed is one more "
+            "answer); two cells at once on the 2 cores, other builds beside them.")
+    return table(header, [row]) + "\n\n" + source([run], note)
 
 
 # Each table: the runs (files in figures/) it reads, and what renders it.
@@ -248,6 +286,7 @@ TABLES = {
     "eval_frontier": (["eval_frontier"], eval_frontier),
     "eval_unseen": (["eval_unseen"], eval_unseen),
     "arm_bench_dev": ([r for r, _, _ in DEV_ROWS], arm_bench_dev),
+    "arm_bench_cell_place_object": (["arm_bench_dev_cell"], arm_bench_cell_place_object),
 }
 
 
