@@ -6,7 +6,7 @@
 use crate::controllers::Controllers;
 use crate::pick_place::{PickPlace, PickPlaceError};
 use crate::request::{place_request, Item};
-use crate::seen::{BoxSeen, Seen};
+use crate::seen::{resting, BoxSeen, Seen};
 use catalog::Catalog;
 use packing_msgs::msg::OrderStatus;
 use packing_msgs::srv::{PlaceObjectRequest, PlaceObjectResponse};
@@ -146,14 +146,21 @@ impl Packing<'_> {
     ) -> Result<bool, OrderFailure> {
         let seen = arm.see();
         let item = |j: usize| item_of(&seen, order, j);
-        let object = item(i)?;
+        // On the table, each as it rests (what it shows, less the tilt of how it settled).
+        let on_table = |j: usize| {
+            item(j).map(|it| Item {
+                pose: resting(&it.pose),
+                ..it
+            })
+        };
+        let object = on_table(i)?;
         let contents = placed
             .iter()
             .map(|&j| item(j))
             .collect::<Result<Vec<_>, _>>()?;
         let to_come = (0..order.names.len())
             .filter(|j| *j != i && !placed.contains(j))
-            .map(item)
+            .map(on_table)
             .collect::<Result<Vec<_>, _>>()?;
         let request = place_request(&object, &contents, &to_come, self.max_above_rim);
         let answer = self
@@ -170,12 +177,13 @@ impl Packing<'_> {
             return Ok(false);
         }
         let what = &order.frames[i];
-        self.executive
-            .pack(arm, &object.pose, &answer, what)
-            .map_err(|e| match e {
-                PickPlaceError::Lost(e) => OrderFailure::Interrupted(e),
-                e => OrderFailure::Arm(e.to_string()),
-            })?;
+        match self.executive.pack(arm, &object.pose, &answer, what) {
+            Ok(()) => {}
+            // It moved away from the fingers: tried again later, as one with no room now.
+            Err(PickPlaceError::NotGrasped(_)) => return Ok(false),
+            Err(PickPlaceError::Lost(e)) => return Err(OrderFailure::Interrupted(e)),
+            Err(e) => return Err(OrderFailure::Arm(e.to_string())),
+        }
         arm.wait(0.5)
             .map_err(|e| OrderFailure::Interrupted(e.to_string()))?;
         Ok(true)

@@ -1,6 +1,7 @@
 //! Packing one object through the controllers, where the placer's answer says.
 
 use crate::controllers::{Controllers, Stopped};
+use crate::seen::resting;
 use arm_kinematics::nalgebra::{Quaternion, Translation3, UnitQuaternion, Vector3};
 use arm_kinematics::{Kinematics, KinematicsError, Move, PathKind, Pose, Speeds};
 use packing_msgs::geometry_msgs;
@@ -44,8 +45,9 @@ pub struct PickPlace<'a> {
 }
 
 impl PickPlace<'_> {
-    /// Packs the object lying at body pose `pose` (world) where `answer` (a placement in the
-    /// world frame, no regrasp) puts it: `what` names it in errors.
+    /// Packs the object lying at body pose `pose` (world, as it rests) where `answer` (a
+    /// placement in the world frame, no regrasp) puts it: `what` is its frame on `/tf`. A grasp
+    /// that closes on nothing ends with the gripper open, above where it was.
     pub fn pack(
         &self,
         arm: &mut dyn Controllers,
@@ -57,6 +59,7 @@ impl PickPlace<'_> {
             [a, b, c] => [pose_of(a), pose_of(b), pose_of(c)],
             _ => return Err(PickPlaceError::NoApproach),
         };
+        self.unwind(arm, what)?;
         let mut grasp = pose * pose_of(&answer.grasp);
         let (mut turn, mut above, mut release) = (turn, above, release);
         // Of the two ways the jaws close on it, the one the wrist turns less to; held so, it
@@ -72,8 +75,16 @@ impl PickPlace<'_> {
         self.grip(arm, open, what)?;
         self.go(arm, raised(&here, carry), PathKind::Line, what)?;
         self.go(arm, raised(&grasp, carry), self.arc(), what)?;
+        // Where it lies now (the arm passing by may have rolled it): the grasp follows it.
+        if let Some(now) = arm.see().frame(what) {
+            let moved = resting(&now) * pose.inverse();
+            grasp = moved * grasp;
+        }
+        self.go(arm, raised(&grasp, carry), PathKind::Line, what)?;
         self.go(arm, grasp, PathKind::Line, what)?;
         if !self.grip(arm, 0.0, what)?.stalled {
+            self.grip(arm, open, what)?;
+            self.go(arm, raised(&grasp, carry), PathKind::Line, what)?;
             return Err(PickPlaceError::NotGrasped(what.to_string()));
         }
         self.go(arm, raised(&grasp, carry), PathKind::Line, what)?;
@@ -99,6 +110,34 @@ impl PickPlace<'_> {
             what,
         )?;
         self.go(arm, turn, PathKind::Line, what)
+    }
+
+    /// Turns each joint wound more than half a turn past zero back by a whole turn, where its
+    /// limits allow: the same pose, and room to turn on (a wrist that followed one grasp after
+    /// another would reach its limit).
+    fn unwind(&self, arm: &mut dyn Controllers, what: &str) -> Result<(), PickPlaceError> {
+        let q = self.joints(arm, what)?;
+        let tau = 2.0 * std::f64::consts::PI;
+        let back: Vec<f64> = q
+            .iter()
+            .zip(self.kinematics.joints())
+            .map(|(&v, j)| match v {
+                v if v > tau / 2.0 && v - tau >= j.lower => v - tau,
+                v if v < -tau / 2.0 && v + tau <= j.upper => v + tau,
+                v => v,
+            })
+            .collect();
+        if back == q {
+            return Ok(());
+        }
+        let trajectory = arm_kinematics::path::joint_move(self.kinematics, &q, &back, self.rate_hz);
+        arm.follow(trajectory).map_err(|e| match e {
+            Stopped::Lost(e) => PickPlaceError::Lost(e),
+            e => PickPlaceError::Unreachable {
+                what: format!("the wrist unwound before {what}"),
+                why: e.to_string(),
+            },
+        })
     }
 
     /// Moves the TCP from where it is to `to` along `kind`.

@@ -2,7 +2,7 @@
 //! the executive judges from them with the catalog: where an object's bounding box is, and
 //! whether it is in the box.
 
-use arm_kinematics::nalgebra::{Point3, Vector3};
+use arm_kinematics::nalgebra::{Point3, Unit, UnitQuaternion, Vector3};
 use arm_kinematics::Pose;
 use catalog::ObjectSpec;
 
@@ -36,6 +36,26 @@ pub fn bounds(spec: &ObjectSpec, pose: &Pose) -> (Point3<f64>, Point3<f64>) {
     let extent = Vector3::from_fn(|i, _| (0..3).map(|j| (r[(i, j)] * half[j]).abs()).sum());
     let c = Point3::from(pose.translation.vector);
     (c - extent, c + extent)
+}
+
+/// The resting pose nearest `pose`: turned so that the body axis (+-x, +-y, +-z) nearest the
+/// vertical points straight up, its yaw kept. An object settles on the table a little tilted,
+/// or rolled; the placer knows it by the face it rests on.
+pub fn resting(pose: &Pose) -> Pose {
+    let up = Vector3::z();
+    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
+    let nearest = axes
+        .iter()
+        .flat_map(|a| [*a, -*a])
+        .map(|a| pose.rotation * a)
+        .max_by(|a, b| a.dot(&up).total_cmp(&b.dot(&up)))
+        .unwrap_or(up);
+    let level = UnitQuaternion::rotation_between_axis(
+        &Unit::new_normalize(nearest),
+        &Unit::new_unchecked(up),
+    )
+    .unwrap_or_else(UnitQuaternion::identity);
+    Pose::from_parts(pose.translation, level * pose.rotation)
 }
 
 /// The box as the robot description places it: the centre of its inner floor, and its inner

@@ -1,170 +1,88 @@
-//! The executive against the simulated hardware in-process, with the placement library as the
-//! placer: the same code the executor node runs over DDS.
+//! The executive's pure parts: what is seen, the order of tries, the final status.
 
 use super::*;
-use crate::controllers::Gripped;
+use crate::order::{OrderFailure, OrderObjects};
 use crate::seen::BoxSeen;
-use arm_hardware::{Ended, FollowError, SimArm};
-use arm_kinematics::nalgebra::{Quaternion, Translation3, UnitQuaternion};
-use arm_kinematics::{cell_frame, Kinematics, Pose, Speeds};
-use cell_world::cell::{Cell, CellConfig};
-use packing_msgs::srv::PlaceObjectResponse;
+use arm_kinematics::nalgebra::{Translation3, UnitQuaternion};
+use arm_kinematics::Pose;
+use packing_msgs::msg::OrderStatus;
 
-/// The simulated arm as its controllers: each call steps the world until it ends.
-struct InProcess {
-    sim: SimArm,
-}
-
-/// Longest a controller call may take (simulated s).
-const TIMEOUT: f64 = 60.0;
-
-impl InProcess {
-    fn until<T>(&mut self, mut ended: impl FnMut(Ended) -> Option<T>) -> Result<T, Stopped> {
-        for _ in 0..(TIMEOUT / self.sim.cell.dt) as usize {
-            if let Some(out) = self.sim.step().into_iter().find_map(&mut ended) {
-                return Ok(out);
-            }
-        }
-        Err(Stopped::Lost("no end within 60 s".into()))
-    }
-}
-
-impl Controllers for InProcess {
-    fn follow(&mut self, trajectory: joint_trajectory::Trajectory) -> Result<(), Stopped> {
-        self.sim
-            .follow(trajectory)
-            .map_err(|e| Stopped::Refused(e.to_string()))?;
-        let end = self.until(|e| match e {
-            Ended::Follow(r) => Some(r),
-            _ => None,
-        })?;
-        end.map_err(|e| match e {
-            FollowError::PathToleranceViolated(m) | FollowError::GoalToleranceViolated(m) => {
-                Stopped::Blocked(m)
-            }
-            other => Stopped::Refused(other.to_string()),
-        })
-    }
-
-    fn grip(&mut self, position: f64, max_effort: f64) -> Result<Gripped, Stopped> {
-        self.sim.grip(position, max_effort);
-        self.until(|e| match e {
-            Ended::Grip(r) => Some(Gripped {
-                position: r.position,
-                stalled: r.stalled,
-                reached_goal: r.reached_goal,
-            }),
-            _ => None,
-        })
-    }
-
-    fn wait(&mut self, seconds: f64) -> Result<(), Stopped> {
-        for _ in 0..(seconds / self.sim.cell.dt) as usize {
-            self.sim.step();
-        }
-        Ok(())
-    }
-
-    fn see(&mut self) -> Seen {
-        let names = self.sim.joint_names();
-        let joints = names
-            .into_iter()
-            .zip(self.sim.positions().iter().copied())
-            .collect();
-        // Named as /tf names them.
-        let frames = self.sim.cell.frames().into_iter();
-        let frames = frames
-            .map(|(id, p)| (packing_msgs::object_frame_id(&id), pose(&p)))
-            .collect();
-        Seen { joints, frames }
-    }
-}
-
-fn pose(p: &cell_world::FramePose) -> Pose {
-    let ([x, y, z], [qx, qy, qz, qw]) = (p.position, p.orientation);
+fn at(x: f64, y: f64, z: f64, roll: f64) -> Pose {
     Pose::from_parts(
         Translation3::new(x, y, z),
-        UnitQuaternion::from_quaternion(Quaternion::new(qw, qx, qy, qz)),
+        UnitQuaternion::from_euler_angles(roll, 0.0, 0.0),
     )
 }
 
-/// A planner that plays `sequence` back.
-struct Scripted(Vec<String>);
-
-impl order::Planner for Scripted {
-    fn next_object(&mut self, placed: &[String]) -> Result<(Option<String>, Vec<String>), String> {
-        let mut left = self.0.clone();
-        for p in placed {
-            if let Some(k) = left.iter().position(|s| s == p) {
-                left.remove(k);
-            }
-        }
-        let next = (!left.is_empty()).then(|| left.remove(0));
-        Ok((next, left))
-    }
-}
-
-/// The placement library as the placer.
-struct Library(placement::service::Placer);
-
-impl order::Placer for Library {
-    fn place_object(
-        &mut self,
-        request: &packing_msgs::srv::PlaceObjectRequest,
-    ) -> Result<PlaceObjectResponse, String> {
-        Ok(place_service::respond(&self.0, request))
-    }
+#[test]
+fn an_object_is_in_the_box_as_seen_when_its_bounds_are_inside_the_walls_and_under_the_limit() {
+    let catalog = catalog::Catalog::builtin();
+    let can = catalog.lookup("005 tomato soup can").expect("a can");
+    let the_box = BoxSeen {
+        floor: at(0.5, 0.0, 0.8, 0.0),
+        inner: [0.4, 0.3, 0.2],
+    };
+    let h = can.size[2] / 2.0;
+    assert!(the_box.holds(can, &at(0.5, 0.0, 0.8 + h, 0.0), 0.1));
+    assert!(
+        !the_box.holds(can, &at(0.5, 0.16, 0.8 + h, 0.0), 0.1),
+        "over a wall"
+    );
+    assert!(
+        !the_box.holds(can, &at(0.5, 0.0, 1.2, 0.0), 0.1),
+        "too high"
+    );
+    // Lying down it is as wide as it was tall.
+    let lying = at(
+        0.5,
+        0.15 - h,
+        0.8 + can.size[0] / 2.0,
+        std::f64::consts::FRAC_PI_2,
+    );
+    assert!(the_box.holds(can, &lying, 0.1));
 }
 
 #[test]
-fn the_executive_packs_an_order_through_the_controllers_seeing_only_joints_and_frames() {
+fn an_orders_objects_are_named_as_the_cell_names_their_frames() {
     let catalog = catalog::Catalog::builtin();
-    let items: Vec<String> = [
-        "004 sugar box",
-        "005 tomato soup can",
-        "013 apple",
-        "007 tuna fish can",
-    ]
-    .map(String::from)
-    .to_vec();
-    let config = CellConfig::default();
-    let cell = Cell::new(&config, &catalog, &items).expect("a cell");
-    let mut arm = InProcess {
-        sim: SimArm::new(cell),
+    let items = ["apple", "013 apple", "sugar box"].map(String::from);
+    let order = OrderObjects::of(&items, &catalog).expect("catalog items");
+    assert_eq!(order.names, ["013 apple", "013 apple", "004 sugar box"]);
+    assert_eq!(
+        order.frames,
+        ["013_apple_1", "013_apple_2", "004_sugar_box_1"]
+    );
+    assert!(OrderObjects::of(&["anvil".to_string()], &catalog).is_err());
+}
+
+#[test]
+fn an_order_ends_done_only_with_everything_in_the_box_as_seen() {
+    let catalog = catalog::Catalog::builtin();
+    let items = ["apple", "sugar box"].map(String::from);
+    let order = OrderObjects::of(&items, &catalog).expect("catalog items");
+    let done = report::final_status(&Ok(()), &[true, true], &order);
+    assert_eq!(
+        done,
+        (OrderStatus::DONE, String::new(), OrderStatus::REASON_NONE)
+    );
+    let (state, reason, code) = report::final_status(&Ok(()), &[true, false], &order);
+    assert_eq!(
+        (state, code),
+        (OrderStatus::FAILED, OrderStatus::REASON_OUTSIDE_THE_BOX)
+    );
+    assert_eq!(
+        reason,
+        "1 of 2 objects in the box; outside: 004_sugar_box_1"
+    );
+    let full = OrderFailure::BoxFull {
+        left: vec!["004_sugar_box_1".into()],
+        packed: 1,
+        total: 2,
     };
-    let placer = placement::service::Placer::new(catalog.clone(), config, Default::default());
-    let kinematics = Kinematics::builtin().expect("the URDF");
-    let executive = PickPlace {
-        kinematics: &kinematics,
-        speeds: Speeds::default(),
-        rate_hz: 50.0,
-    };
-    let floor = cell_frame(arm_kinematics::kinematics::BUILTIN_CELL_URDF, "box").expect("a box");
-    let mut packing = order::Packing {
-        executive: &executive,
-        planner: &mut Scripted(items.clone()),
-        placer: &mut Library(placer.expect("the placer")),
-        catalog: &catalog,
-        the_box: BoxSeen {
-            floor,
-            inner: catalog.box_spec.inner,
-        },
-        max_above_rim: 0.1,
-    };
-    let order = order::OrderObjects::of(&items, &catalog).expect("catalog items");
-    let mut placed = Vec::new();
-    let end = packing.pack(&mut arm, &order, &mut placed);
-    // The sugar box's first place needs a regrasp (the cell has no station for one): it is
-    // passed over, and packed as it lies once the soup can is in.
-    assert_eq!(end, Ok(()));
-    assert_eq!(placed, [1, 0, 2, 3]);
-    let in_box = packing.in_box(&arm.see(), &order);
-    assert_eq!(in_box, [true; 4]);
-    for k in 0..4 {
-        assert!(
-            cell_world::box_fit::in_box(&arm.sim.cell, k, 0.1),
-            "{} is not in the box",
-            order.frames[k]
-        );
-    }
+    let (state, reason, code) = report::final_status(&Err(full), &[true, false], &order);
+    assert_eq!(
+        (state, code),
+        (OrderStatus::FAILED, OrderStatus::REASON_BOX_FULL)
+    );
+    assert!(reason.contains("004_sugar_box_1 (box full)"), "{reason}");
 }

@@ -1,7 +1,7 @@
 //! The arm's chain from the URDF: its joints and limits, the TCP's pose, the IK.
 
 use crate::Pose;
-use k::InverseKinematicsSolver;
+use k::nalgebra::{DMatrix, DVector};
 
 /// Why the kinematics could not be built or solved.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -30,7 +30,6 @@ pub struct Joint {
 pub struct Kinematics {
     chain: k::SerialChain<f64>,
     joints: Vec<Joint>,
-    solver: k::JacobianIkSolver<f64>,
     mount: Pose,
 }
 
@@ -41,6 +40,10 @@ pub const BUILTIN_CELL_URDF: &str = include_str!("../../../urdf/cell.urdf");
 /// How near (m, rad) the IK must come to its target.
 const IK_DISTANCE: f64 = 1e-5;
 const IK_ANGLE: f64 = 1e-4;
+/// The damping of the IK's least squares.
+const IK_DAMPING: f64 = 0.05;
+/// Most Jacobian steps of one solve.
+const IK_STEPS: usize = 300;
 
 impl Kinematics {
     /// The cell's own arm (`urdf/arm.urdf`, `urdf/cell.urdf`, built in).
@@ -74,7 +77,6 @@ impl Kinematics {
         Ok(Kinematics {
             chain,
             joints,
-            solver: k::JacobianIkSolver::new(IK_DISTANCE, IK_ANGLE, 0.5, 100),
             mount,
         })
     }
@@ -100,12 +102,36 @@ impl Kinematics {
     }
 
     /// Joint values that put the TCP at `target`, found from `seed` (where the arm is).
+    /// Damped least squares (damping [`IK_DAMPING`], as the simulated arm's own IK), so a pose
+    /// near a singularity is still reached smoothly.
     pub fn solve(&self, target: &Pose, seed: &[f64]) -> Result<Vec<f64>, KinematicsError> {
-        self.set(seed)?;
-        self.solver
-            .solve(&self.chain, target)
-            .map_err(|e| KinematicsError::NoSolution(e.to_string()))?;
-        Ok(self.chain.joint_positions())
+        let mut q = seed.to_vec();
+        let mut off = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..IK_STEPS {
+            self.set(&q)?;
+            let now = self.chain.end_transform();
+            let dp = target.translation.vector - now.translation.vector;
+            let dr = (target.rotation * now.rotation.inverse()).scaled_axis();
+            off = (dp.norm(), dr.norm());
+            if off.0 < IK_DISTANCE && off.1 < IK_ANGLE {
+                return Ok(q);
+            }
+            let j = k::jacobian(&self.chain);
+            let error = DVector::from_column_slice(&[dp.x, dp.y, dp.z, dr.x, dr.y, dr.z]);
+            let damped = &j * j.transpose() + DMatrix::identity(6, 6) * (IK_DAMPING * IK_DAMPING);
+            let Some(inverse) = damped.try_inverse() else {
+                break;
+            };
+            let step = j.transpose() * inverse * error;
+            for (qi, d) in q.iter_mut().zip(step.iter()) {
+                *qi += d;
+            }
+        }
+        Err(KinematicsError::NoSolution(format!(
+            "{:.2} mm and {:.4} rad short of the pose",
+            off.0 * 1000.0,
+            off.1
+        )))
     }
 
     fn set(&self, q: &[f64]) -> Result<(), KinematicsError> {

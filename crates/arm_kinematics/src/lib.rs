@@ -3,8 +3,8 @@
 //!
 //! [`Kinematics`] reads `arm.urdf` (the arm, from `base_link` to the `tcp` link) and
 //! `cell.urdf` (where the arm stands: the `arm_mount` link) with the `k` crate, and answers the
-//! tool-centre point's pose for joint values and the joint values for a pose (damped Jacobian
-//! IK seeded from where the arm is). [`path`] turns a Cartesian move of the TCP into a joint
+//! tool-centre point's pose for joint values and the joint values for a pose (damped least
+//! squares IK seeded from where the arm is). [`path`] turns a Cartesian move of the TCP into a joint
 //! trajectory for a controller: points at a fixed rate, each with velocities, on a smooth time
 //! law, within the URDF's limits.
 

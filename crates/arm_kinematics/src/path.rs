@@ -138,6 +138,37 @@ fn speed_ratio(kinematics: &Kinematics, q: &[Vec<f64>], dt: f64) -> f64 {
         .fold(0.0, f64::max)
 }
 
+/// A move of the joints themselves from `from` to `to`, on the same smooth time law, each joint
+/// at most half its speed limit on average: a point every `1 / rate_hz` s with velocities.
+pub fn joint_move(kinematics: &Kinematics, from: &[f64], to: &[f64], rate_hz: f64) -> Trajectory {
+    let joints = kinematics.joints();
+    let duration = from
+        .iter()
+        .zip(to)
+        .zip(joints)
+        .map(|((a, b), j)| (b - a).abs() / (0.5 * j.max_velocity))
+        .fold(MIN_DURATION, f64::max);
+    let steps = (duration * rate_hz).ceil().max(1.0) as usize;
+    let dt = duration / steps as f64;
+    let q: Vec<Vec<f64>> = (0..=steps)
+        .map(|k| {
+            let s = time_law(k as f64 / steps as f64);
+            from.iter().zip(to).map(|(a, b)| a + (b - a) * s).collect()
+        })
+        .collect();
+    Trajectory {
+        joint_names: kinematics.joint_names(),
+        points: (1..=steps)
+            .map(|k| Point {
+                velocities: velocity(&q, k, dt),
+                positions: q[k].clone(),
+                accelerations: Vec::new(),
+                time: k as f64 * dt,
+            })
+            .collect(),
+    }
+}
+
 /// The joints' velocities at sample `k` of `q` (`dt` apart): central differences, zero at the
 /// last sample (the move ends at rest).
 fn velocity(q: &[Vec<f64>], k: usize, dt: f64) -> Vec<f64> {

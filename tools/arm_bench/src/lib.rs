@@ -5,6 +5,7 @@
 //! ([`orders`]), the speed benchmarks ([`speed`]) and the one stderr logger of the bench and its
 //! examples ([`stderr_log`]).
 
+pub mod executive;
 pub mod orders;
 pub mod replay;
 pub mod speed;

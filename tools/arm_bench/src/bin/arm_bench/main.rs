@@ -48,7 +48,9 @@ struct Args {
     /// Order policies to compare: random; heuristic (large first, fragile last); beam3 (the
     /// paper's, from the `sequence` crate's built-in model); planner (the planner's default,
     /// choice_medoid, from the same model); both planned by the planner node's own library and asked
-    /// after every placement as /next_object is;
+    /// after every placement as /next_object is; executor (the planner's order packed by the
+    /// executor node's library through the simulated hardware's controllers, seeing only joints
+    /// and frames);
     /// people_order (each BoxED scene's own order, packed by our placer, scenes only); people
     /// (each scene's own placements replayed in our box, no arm, scenes only).
     #[arg(
@@ -561,7 +563,7 @@ fn pack_one(
                 .map_err(|e| e.to_string()),
         );
     }
-    if name == "beam3" || name == "planner" {
+    if name == "beam3" || name == "planner" || name == "executor" {
         return Some(pack_planned(name, order, args, &mut cfg, catalog, model?));
     }
     let mut planner: Box<dyn arm_episode::NextObject> = match name {
@@ -609,6 +611,10 @@ fn pack_planned(
             .layout_for(&items, catalog)
             .map_err(|e| e.to_string())?;
     }
+    if name == "executor" {
+        let out = arm_bench::executive::pack(&order.id, &items, cfg, catalog, &planner)?;
+        return Ok((out, Vec::new()));
+    }
     let out = run_order(
         cfg,
         catalog,
@@ -653,14 +659,15 @@ fn packing_outcome(
     let model = args
         .policy
         .iter()
-        .any(|p| p == "beam3" || p == "planner")
+        .any(|p| p == "beam3" || p == "planner" || p == "executor")
         .then(sequence::Model::builtin);
     let mut figures = Vec::new();
-    const POLICIES: [&str; 6] = [
+    const POLICIES: [&str; 7] = [
         "random",
         "heuristic",
         "beam3",
         "planner",
+        "executor",
         "people_order",
         "people",
     ];
