@@ -6,7 +6,7 @@
 use crate::controllers::Controllers;
 use crate::pick_place::{PickPlace, PickPlaceError};
 use crate::request::{place_request, Item};
-use crate::seen::{resting, BoxSeen, Seen};
+use crate::seen::{bounds, resting, BoxSeen, Seen};
 use catalog::Catalog;
 use packing_msgs::msg::OrderStatus;
 use packing_msgs::srv::{PlaceObjectRequest, PlaceObjectResponse};
@@ -22,6 +22,9 @@ pub trait Placer {
     fn place_object(&mut self, request: &PlaceObjectRequest)
         -> Result<PlaceObjectResponse, String>;
 }
+
+/// How far (m) a carried object's bottom passes over the others' tops.
+pub const CLEARANCE: f64 = 0.02;
 
 /// Why an order failed, with its `OrderStatus` reason code.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -154,10 +157,16 @@ impl Packing<'_> {
             })
         };
         let object = on_table(i)?;
+        // What is in the box (within its walls, at any height): one knocked out is not.
+        let within = |it: &Item| {
+            let spec = self.catalog.lookup(&it.name);
+            spec.is_some_and(|s| self.the_box.holds(s, &it.pose, f64::INFINITY))
+        };
         let contents = placed
             .iter()
             .map(|&j| item(j))
             .collect::<Result<Vec<_>, _>>()?;
+        let contents: Vec<Item> = contents.into_iter().filter(within).collect();
         let to_come = (0..order.names.len())
             .filter(|j| *j != i && !placed.contains(j))
             .map(on_table)
@@ -177,16 +186,42 @@ impl Packing<'_> {
             return Ok(false);
         }
         let what = &order.frames[i];
-        match self.executive.pack(arm, &object.pose, &answer, what) {
+        let clear = self.clear_height(&seen, order, i, &object, &answer);
+        match self.executive.pack(arm, &object.pose, &answer, what, clear) {
             Ok(()) => {}
-            // It moved away from the fingers: tried again later, as one with no room now.
-            Err(PickPlaceError::NotGrasped(_)) => return Ok(false),
+            // It moved away from the fingers, or was let go on the way: tried again later, as
+            // one with no room now.
+            Err(PickPlaceError::NotGrasped(_) | PickPlaceError::Dropped(_)) => return Ok(false),
             Err(PickPlaceError::Lost(e)) => return Err(OrderFailure::Interrupted(e)),
             Err(e) => return Err(OrderFailure::Arm(e.to_string())),
         }
         arm.wait(0.5)
             .map_err(|e| OrderFailure::Interrupted(e.to_string()))?;
         Ok(true)
+    }
+
+    /// How high (world z) the TCP must carry object `i` so that it passes over every other
+    /// object as seen (their catalog bounds), with [`CLEARANCE`] to spare.
+    fn clear_height(
+        &self,
+        seen: &Seen,
+        order: &OrderObjects,
+        i: usize,
+        object: &Item,
+        answer: &PlaceObjectResponse,
+    ) -> f64 {
+        let top = |j: usize| {
+            let spec = self.catalog.lookup(&order.names[j])?;
+            Some(bounds(spec, &seen.frame(&order.frames[j])?).1.z)
+        };
+        let others = (0..order.names.len()).filter(|&j| j != i).filter_map(top);
+        let highest = others.fold(f64::NEG_INFINITY, f64::max);
+        let Some(spec) = self.catalog.lookup(&object.name) else {
+            return highest;
+        };
+        let bottom = bounds(spec, &object.pose).0.z;
+        let grasp = object.pose * crate::pick_place::pose_of(&answer.grasp);
+        highest + (grasp.translation.z - bottom) + CLEARANCE
     }
 
     /// Whether each of `order` is in the box as seen now.

@@ -16,6 +16,9 @@ pub enum PickPlaceError {
     /// The arm stopped on the way: what it holds pressed on something.
     #[error("the arm stopped: {0}")]
     Blocked(String),
+    /// What it held was pressed on something on the way and let go there.
+    #[error("let go on the way: {0}")]
+    Dropped(String),
     /// The gripper closed on nothing.
     #[error("the gripper closed on nothing at {0}")]
     NotGrasped(String),
@@ -46,14 +49,17 @@ pub struct PickPlace<'a> {
 
 impl PickPlace<'_> {
     /// Packs the object lying at body pose `pose` (world, as it rests) where `answer` (a
-    /// placement in the world frame, no regrasp) puts it: `what` is its frame on `/tf`. A grasp
-    /// that closes on nothing ends with the gripper open, above where it was.
+    /// placement in the world frame, no regrasp) puts it: `what` is its frame on `/tf`; the TCP
+    /// carries it at least as high as `clear` (world z) where it reaches that high. A grasp that closes on nothing ends
+    /// with the gripper open, above where it was; one pressed on something on the way is let go
+    /// there.
     pub fn pack(
         &self,
         arm: &mut dyn Controllers,
         pose: &Pose,
         answer: &PlaceObjectResponse,
         what: &str,
+        clear: f64,
     ) -> Result<(), PickPlaceError> {
         let [turn, above, release] = match answer.approach.as_slice() {
             [a, b, c] => [pose_of(a), pose_of(b), pose_of(c)],
@@ -71,7 +77,15 @@ impl PickPlace<'_> {
             }
         }
         let open = (answer.finger_opening + JAW_MARGIN).min(FINGER_MAX);
-        let carry = above.translation.z.max(turn.translation.z);
+        let low = above.translation.z.max(turn.translation.z);
+        // Over everything, where the arm reaches that high above the object.
+        let q = self.joints(arm, what)?;
+        let reaches = |z: f64| self.kinematics.solve(&raised(&grasp, z), &q).is_ok();
+        let carry = if clear > low && reaches(clear) {
+            clear
+        } else {
+            low
+        };
         self.grip(arm, open, what)?;
         self.go(arm, raised(&here, carry), PathKind::Line, what)?;
         self.go(arm, raised(&grasp, carry), self.arc(), what)?;
@@ -87,15 +101,19 @@ impl PickPlace<'_> {
             self.go(arm, raised(&grasp, carry), PathKind::Line, what)?;
             return Err(PickPlaceError::NotGrasped(what.to_string()));
         }
-        self.go(arm, raised(&grasp, carry), PathKind::Line, what)?;
-        self.go(
-            arm,
-            self.drawn_in(&raised(&grasp, carry)),
-            PathKind::Line,
-            what,
-        )?;
-        self.go(arm, turn, self.arc(), what)?;
-        self.go(arm, above, PathKind::Line, what)?;
+        // Pressed on something on the way (a neighbour it brushed): let go there.
+        let way = [
+            (raised(&grasp, carry), PathKind::Line),
+            (self.drawn_in(&raised(&grasp, carry)), PathKind::Line),
+            (turn, self.arc()),
+            (above, PathKind::Line),
+        ];
+        for (to, kind) in way {
+            if let Err(PickPlaceError::Blocked(why)) = self.go(arm, to, kind, what) {
+                self.grip(arm, open, what)?;
+                return Err(PickPlaceError::Dropped(why));
+            }
+        }
         // Stopped on what is below (a pile that moved since the plan): let go there.
         match self.go(arm, release, PathKind::Line, what) {
             Ok(()) | Err(PickPlaceError::Blocked(_)) => {}

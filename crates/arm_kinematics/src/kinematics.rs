@@ -102,7 +102,7 @@ impl Kinematics {
     }
 
     /// Joint values that put the TCP at `target`, found from `seed` (where the arm is).
-    /// Damped least squares (damping [`IK_DAMPING`], as the simulated arm's own IK), so a pose
+    /// Damped least squares (damping 0.05, as the simulated arm's own IK), so a pose
     /// near a singularity is still reached smoothly.
     pub fn solve(&self, target: &Pose, seed: &[f64]) -> Result<Vec<f64>, KinematicsError> {
         let mut q = seed.to_vec();
