@@ -50,6 +50,7 @@ RUNS = {
     "arm_bench_dev_people_order": f"{ARM_BENCH_DEV} --policy people_order",
     "arm_bench_dev_people": f"{ARM_BENCH_DEV} --policy people",
     "arm_bench_dev_cell": f"{ARM_BENCH_DEV} --cell --policy planner",
+    "arm_bench_dev_executor": f"{ARM_BENCH_DEV} --policy executor",
 }
 
 
@@ -210,6 +211,9 @@ DEV_ROWS = [
     ("arm_bench_dev_cell", "planner",
      "**planner through the cell**: intake, planner, placer and arm_sim as `cell.sh` starts "
      "them, over DDS (`--cell --policy planner`)"),
+    ("arm_bench_dev_executor", "executor",
+     "planner's order packed by the `executor`'s library through the simulated hardware's "
+     "controllers, seeing only joints and frames (`--policy executor`)"),
 ]
 
 
