@@ -107,6 +107,8 @@ impl Packing<'_> {
         let n = order.names.len();
         // How many were packed when each object last found no room.
         let mut no_room: Vec<Option<usize>> = vec![None; n];
+        // Why the arm could not get to each, when that was why it is left.
+        let mut unreachable: Vec<Option<String>> = vec![None; n];
         loop {
             let names: Vec<String> = placed.iter().map(|&i| order.names[i].clone()).collect();
             let (next, remaining) = self
@@ -122,12 +124,24 @@ impl Packing<'_> {
                 if no_room[i] == Some(placed.len()) {
                     continue;
                 }
-                if self.try_pack(arm, order, placed, i)? {
-                    placed.push(i);
-                    packed = true;
-                    break;
+                match self.try_pack(arm, order, placed, i) {
+                    Ok(true) => {
+                        placed.push(i);
+                        packed = true;
+                        break;
+                    }
+                    Ok(false) => unreachable[i] = None,
+                    Err(OrderFailure::Arm(why)) => unreachable[i] = Some(why),
+                    Err(e) => return Err(e),
                 }
                 no_room[i] = Some(placed.len());
+            }
+            if let Some(why) = left
+                .iter()
+                .find_map(|&i| unreachable[i].clone())
+                .filter(|_| !packed)
+            {
+                return Err(OrderFailure::Arm(why));
             }
             if !packed {
                 return Err(OrderFailure::BoxFull {

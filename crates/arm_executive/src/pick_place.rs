@@ -117,17 +117,24 @@ impl PickPlace<'_> {
         // Stopped on what is below (a pile that moved since the plan): let go there.
         match self.go(arm, release, PathKind::Line, what) {
             Ok(()) | Err(PickPlaceError::Blocked(_)) => {}
-            Err(e) => return Err(e),
+            Err(PickPlaceError::Lost(e)) => return Err(PickPlaceError::Lost(e)),
+            Err(e) => {
+                self.grip(arm, open, what)?;
+                return Err(PickPlaceError::Dropped(e.to_string()));
+            }
         }
         self.grip(arm, open, what)?;
+        // Back out, as far as the arm gets: the next move starts from where it is.
         let here = self.tcp(arm, what)?;
-        self.go(
-            arm,
-            raised(&here, above.translation.z),
-            PathKind::Line,
-            what,
-        )?;
-        self.go(arm, turn, PathKind::Line, what)
+        for (to, kind) in [
+            (raised(&here, above.translation.z), PathKind::Line),
+            (turn, PathKind::Line),
+        ] {
+            if let Err(PickPlaceError::Lost(e)) = self.go(arm, to, kind, what) {
+                return Err(PickPlaceError::Lost(e));
+            }
+        }
+        Ok(())
     }
 
     /// Turns each joint wound more than half a turn past zero back by a whole turn, where its
