@@ -205,9 +205,31 @@ impl builtin_interfaces::Time {
     }
 }
 
+impl builtin_interfaces::Duration {
+    /// `seconds` to the nearest nanosecond.
+    pub fn from_secs_f64(seconds: f64) -> Self {
+        let nanos = (seconds * 1e9).round() as i64;
+        Self {
+            sec: nanos.div_euclid(1_000_000_000) as i32,
+            nanosec: nanos.rem_euclid(1_000_000_000) as u32,
+        }
+    }
+
+    pub fn as_secs_f64(&self) -> f64 {
+        self.sec as f64 + self.nanosec as f64 * 1e-9
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_duration_goes_to_seconds_and_back() {
+        let d = builtin_interfaces::Duration::from_secs_f64(2.5);
+        assert_eq!((d.sec, d.nanosec), (2, 500_000_000));
+        assert_eq!(d.as_secs_f64(), 2.5);
+    }
 
     #[test]
     fn type_hashes_are_those_of_ros_2_jazzy() {

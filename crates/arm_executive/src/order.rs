@@ -9,12 +9,13 @@ use crate::request::{place_request, Item};
 use crate::seen::{bounds, resting, BoxSeen, Seen};
 use catalog::Catalog;
 use packing_msgs::msg::OrderStatus;
-use packing_msgs::srv::{PlaceObjectRequest, PlaceObjectResponse};
+use packing_msgs::srv::{
+    NextObjectRequest, NextObjectResponse, PlaceObjectRequest, PlaceObjectResponse,
+};
 
-/// The planner: what to pack next given what is packed (catalog names, in order), and its
-/// remaining order; `None` when it says done.
+/// The planner: `/next_object`.
 pub trait Planner {
-    fn next_object(&mut self, placed: &[String]) -> Result<(Option<String>, Vec<String>), String>;
+    fn next_object(&mut self, request: &NextObjectRequest) -> Result<NextObjectResponse, String>;
 }
 
 /// The placer: `/place_object`.
@@ -76,10 +77,7 @@ impl OrderObjects {
                 .lookup(item)
                 .ok_or_else(|| format!("{item} is not in the catalog"))?;
             let k = names.iter().filter(|n| **n == spec.name).count() + 1;
-            frames.push(packing_msgs::object_frame_id(&format!(
-                "{} #{k}",
-                spec.name
-            )));
+            frames.push(packing_msgs::object_frame_id(&spec.object_id(k)));
             names.push(spec.name.clone());
         }
         Ok(OrderObjects { names, frames })
@@ -88,6 +86,7 @@ impl OrderObjects {
 
 /// What an order needs besides the arm: the planner, the placer, the catalog and the box.
 pub struct Packing<'a> {
+    pub order_id: &'a str,
     pub executive: &'a PickPlace<'a>,
     pub planner: &'a mut dyn Planner,
     pub placer: &'a mut dyn Placer,
@@ -111,10 +110,7 @@ impl Packing<'_> {
         let mut unreachable: Vec<Option<String>> = vec![None; n];
         loop {
             let names: Vec<String> = placed.iter().map(|&i| order.names[i].clone()).collect();
-            let (next, remaining) = self
-                .planner
-                .next_object(&names)
-                .map_err(OrderFailure::Planner)?;
+            let (next, remaining) = self.next(&names)?;
             let left: Vec<usize> = (0..n).filter(|i| !placed.contains(i)).collect();
             if next.is_none() && left.is_empty() {
                 return Ok(());
@@ -150,6 +146,28 @@ impl Packing<'_> {
                     total: n,
                 });
             }
+        }
+    }
+
+    /// What the planner packs next after `placed` (catalog names, in order), and its remaining
+    /// order; `None` when it says done.
+    fn next(&mut self, placed: &[String]) -> Result<(Option<String>, Vec<String>), OrderFailure> {
+        let request = NextObjectRequest {
+            order_id: self.order_id.to_string(),
+            placed: placed.to_vec(),
+            layout: Default::default(),
+        };
+        let r = self
+            .planner
+            .next_object(&request)
+            .map_err(OrderFailure::Planner)?;
+        match (r.ok, r.done || r.object.is_empty()) {
+            (false, _) => Err(OrderFailure::Planner(format!(
+                "next_object failed: {}",
+                r.error
+            ))),
+            (true, true) => Ok((None, Vec::new())),
+            (true, false) => Ok((Some(r.object), r.remaining)),
         }
     }
 

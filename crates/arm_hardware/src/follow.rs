@@ -2,7 +2,7 @@
 //! the arm's joints and the URDF's limits, then followed at physics rate.
 
 use cell_world::cell::ArmJoint;
-use joint_trajectory::{self as trajectory, Point, State, Trajectory};
+use joint_trajectory::{self as trajectory, Limits, Point, State, Trajectory};
 
 /// How far (rad or m) a first point at time 0 may be from where the joint is: MoveIt starts a
 /// trajectory where the arm stands; farther is a jump no arm makes.
@@ -174,28 +174,17 @@ fn check_points(
         }
         last_time = p.time;
         for (slot, &i) in order.iter().enumerate() {
-            within_limits(&joints[i], p, slot).or_else(|why| bad(k, why))?;
+            let j = &joints[i];
+            let limits = Limits {
+                lower: j.lower,
+                upper: j.upper,
+                max_velocity: j.max_velocity,
+            };
+            let v = p.velocities.get(slot).copied();
+            limits
+                .check(&j.name, p.positions[slot], v)
+                .or_else(|why| bad(k, why))?;
         }
     }
     Ok(())
-}
-
-/// Joint `j`'s value (at `slot` of point `p`) and speed within its URDF limits.
-fn within_limits(j: &ArmJoint, p: &Point, slot: usize) -> Result<(), String> {
-    let q = p.positions[slot];
-    if q < j.lower - 1e-9 || q > j.upper + 1e-9 {
-        return Err(format!(
-            "{} at {q:.4} is past its limits [{:.4}, {:.4}]",
-            j.name, j.lower, j.upper
-        ));
-    }
-    match p.velocities.get(slot) {
-        Some(v) if v.abs() > j.max_velocity + 1e-9 => Err(format!(
-            "{} at {:.4}/s is faster than its limit {:.4}/s",
-            j.name,
-            v.abs(),
-            j.max_velocity
-        )),
-        _ => Ok(()),
-    }
 }

@@ -5,7 +5,7 @@
 use crate::kinematics::{Kinematics, KinematicsError};
 use crate::nalgebra::{Translation3, UnitQuaternion, Vector3};
 use crate::Pose;
-use joint_trajectory::{Point, Trajectory};
+use joint_trajectory::{Limits, Point, Trajectory};
 
 /// Speed limits of the time law.
 #[derive(Debug, Clone, Copy)]
@@ -198,12 +198,14 @@ fn check_step(kinematics: &Kinematics, from: &[f64], to: &[f64]) -> Result<(), K
 fn within_limits(kinematics: &Kinematics, p: &Point) -> Result<(), KinematicsError> {
     let joints = kinematics.joints().iter();
     for ((j, q), v) in joints.zip(&p.positions).zip(&p.velocities) {
-        if *q < j.lower || *q > j.upper || v.abs() > j.max_velocity {
-            return Err(KinematicsError::NoSolution(format!(
-                "{} at {q:.3} rad, {v:.3} rad/s is past its limits at {:.3} s",
-                j.name, p.time
-            )));
-        }
+        let limits = Limits {
+            lower: j.lower,
+            upper: j.upper,
+            max_velocity: j.max_velocity,
+        };
+        limits
+            .check(&j.name, *q, Some(*v))
+            .map_err(|why| KinematicsError::NoSolution(format!("{why} at {:.3} s", p.time)))?;
     }
     Ok(())
 }

@@ -58,6 +58,12 @@ pub struct ObjectSpec {
 }
 
 impl ObjectSpec {
+    /// The id of the `copy`-th (from 1) of this object in an order: `004 sugar box #2`. The
+    /// simulated cell names its objects so, and `/tf` their frames from it.
+    pub fn object_id(&self, copy: usize) -> String {
+        format!("{} #{copy}", self.name)
+    }
+
     pub fn volume(&self) -> f64 {
         self.size.iter().product()
     }

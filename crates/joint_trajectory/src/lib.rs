@@ -19,6 +19,37 @@ pub struct Trajectory {
     pub points: Vec<Point>,
 }
 
+/// A joint's limits, as the URDF's `<limit>` gives them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    pub lower: f64,
+    pub upper: f64,
+    /// Speed limit (rad/s or m/s).
+    pub max_velocity: f64,
+}
+
+impl Limits {
+    /// Whether joint `name` may be at `position` moving at `velocity` (when given); `Err` says
+    /// which limit it passes.
+    pub fn check(&self, name: &str, position: f64, velocity: Option<f64>) -> Result<(), String> {
+        let q = position;
+        if q < self.lower - 1e-9 || q > self.upper + 1e-9 {
+            return Err(format!(
+                "{name} at {q:.4} is past its limits [{:.4}, {:.4}]",
+                self.lower, self.upper
+            ));
+        }
+        match velocity {
+            Some(v) if v.abs() > self.max_velocity + 1e-9 => Err(format!(
+                "{name} at {:.4}/s is faster than its limit {:.4}/s",
+                v.abs(),
+                self.max_velocity
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
 /// One joint's state at a time: position and velocity.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct State {
@@ -167,6 +198,22 @@ mod tests {
         // The minimum-jerk profile: half way at mid time, at its top speed 15/8.
         assert!((ends.position - 0.5).abs() < 1e-12, "{ends:?}");
         assert!((ends.velocity - 1.875).abs() < 1e-12, "{ends:?}");
+    }
+
+    #[test]
+    fn a_joint_past_its_position_or_speed_limit_is_named() {
+        let limits = Limits {
+            lower: -1.0,
+            upper: 1.0,
+            max_velocity: 2.0,
+        };
+        assert_eq!(limits.check("elbow", 0.5, Some(-1.5)), Ok(()));
+        assert!(limits
+            .check("elbow", 1.2, None)
+            .is_err_and(|e| e.contains("elbow at 1.2")));
+        assert!(limits
+            .check("elbow", 0.0, Some(2.5))
+            .is_err_and(|e| e.contains("faster")));
     }
 
     #[test]

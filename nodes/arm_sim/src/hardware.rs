@@ -431,14 +431,10 @@ fn trajectory_of(goal: &ArmGoal) -> Trajectory {
                 positions: p.positions.clone(),
                 velocities: p.velocities.clone(),
                 accelerations: p.accelerations.clone(),
-                time: seconds(&p.time_from_start),
+                time: p.time_from_start.as_secs_f64(),
             })
             .collect(),
     }
-}
-
-fn seconds(d: &RosDuration) -> f64 {
-    d.sec as f64 + d.nanosec as f64 * 1e-9
 }
 
 fn point(values: impl Iterator<Item = (f64, f64)>, time: f64) -> JointTrajectoryPoint {
@@ -446,10 +442,7 @@ fn point(values: impl Iterator<Item = (f64, f64)>, time: f64) -> JointTrajectory
     JointTrajectoryPoint {
         positions,
         velocities,
-        time_from_start: RosDuration {
-            sec: time.floor() as i32,
-            nanosec: ((time - time.floor()) * 1e9) as u32,
-        },
+        time_from_start: RosDuration::from_secs_f64(time),
         ..Default::default()
     }
 }

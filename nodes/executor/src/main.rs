@@ -193,12 +193,10 @@ impl Run<'_> {
             speeds: Speeds::default(),
             rate_hz: self.settings.rate_hz,
         };
-        let mut planner = OverDdsPlanner {
-            run: self,
-            order_id: id,
-        };
+        let mut planner = OverDdsPlanner { run: self };
         let mut placer = OverDdsPlacer { run: self };
         let mut packing = Packing {
+            order_id: id,
             executive: &executive,
             planner: &mut planner,
             placer: &mut placer,
@@ -276,25 +274,13 @@ impl Run<'_> {
 /// The planner over DDS: `/next_object`.
 struct OverDdsPlanner<'a> {
     run: &'a Run<'a>,
-    order_id: &'a str,
 }
 
 impl Planner for OverDdsPlanner<'_> {
-    fn next_object(&mut self, placed: &[String]) -> Result<(Option<String>, Vec<String>), String> {
-        let request = NextObjectRequest {
-            order_id: self.order_id.to_string(),
-            placed: placed.to_vec(),
-            layout: Default::default(),
-        };
+    fn next_object(&mut self, request: &NextObjectRequest) -> Result<NextObjectResponse, String> {
         let timeout = self.run.settings.next_object_timeout;
-        let r = self
-            .run
-            .ask(&self.run.io.next_object, &request, timeout, "/next_object")?;
-        match (r.ok, r.done || r.object.is_empty()) {
-            (false, _) => Err(format!("next_object failed: {}", r.error)),
-            (true, true) => Ok((None, Vec::new())),
-            (true, false) => Ok((Some(r.object), r.remaining)),
-        }
+        self.run
+            .ask(&self.run.io.next_object, request, timeout, "/next_object")
     }
 }
 

@@ -192,10 +192,7 @@ fn point_msg(p: &joint_trajectory::Point) -> JointTrajectoryPoint {
         velocities: p.velocities.clone(),
         accelerations: p.accelerations.clone(),
         effort: Vec::new(),
-        time_from_start: RosDuration {
-            sec: p.time.floor() as i32,
-            nanosec: ((p.time - p.time.floor()) * 1e9) as u32,
-        },
+        time_from_start: RosDuration::from_secs_f64(p.time),
     }
 }
 

@@ -17,7 +17,9 @@ use arm_kinematics::nalgebra::{Quaternion, Translation3, UnitQuaternion};
 use arm_kinematics::{cell_frame, Kinematics, Pose, Speeds};
 use catalog::Catalog;
 use cell_world::cell::Cell;
-use packing_msgs::srv::{NextObjectRequest, PlaceObjectRequest, PlaceObjectResponse};
+use packing_msgs::srv::{
+    NextObjectRequest, NextObjectResponse, PlaceObjectRequest, PlaceObjectResponse,
+};
 
 /// The simulated arm as its controllers: each call steps the world until it ends.
 struct InProcess {
@@ -98,23 +100,11 @@ fn pose(p: &cell_world::FramePose) -> Pose {
 }
 
 /// The planner node's library, asked as `/next_object` is.
-struct Asked<'a> {
-    planner: &'a CellPlanner,
-    order_id: &'a str,
-}
+struct Asked<'a>(&'a CellPlanner);
 
 impl order::Planner for Asked<'_> {
-    fn next_object(&mut self, placed: &[String]) -> Result<(Option<String>, Vec<String>), String> {
-        let r = self.planner.next_object(&NextObjectRequest {
-            order_id: self.order_id.to_string(),
-            placed: placed.to_vec(),
-            layout: Default::default(),
-        });
-        match (r.ok, r.done || r.object.is_empty()) {
-            (false, _) => Err(format!("next_object failed: {}", r.error)),
-            (true, true) => Ok((None, Vec::new())),
-            (true, false) => Ok((Some(r.object), r.remaining)),
-        }
+    fn next_object(&mut self, request: &NextObjectRequest) -> Result<NextObjectResponse, String> {
+        Ok(self.0.next_object(request))
     }
 }
 
@@ -153,7 +143,8 @@ pub fn pack(
     let max = config.place.max_above_rim;
     let mut packing = Packing {
         executive: &executive,
-        planner: &mut Asked { planner, order_id },
+        order_id,
+        planner: &mut Asked(planner),
         placer: &mut Library(placer),
         catalog,
         the_box: BoxSeen {

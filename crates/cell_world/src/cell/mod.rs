@@ -213,7 +213,7 @@ impl Cell {
             .filter(|o| o.spec.name == spec.name)
             .count()
             + 1;
-        let id = format!("{} #{}", spec.name, k);
+        let id = spec.object_id(k);
         let object = make_object(&mut self.world, catalog, spec, id, hull);
         self.objects.push(object);
         self.objects.len() - 1
