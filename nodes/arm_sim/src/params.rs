@@ -31,7 +31,7 @@ pub fn declared() -> Vec<Declared> {
         Declared::new("placer", text("in_process"), Kind::OneOf(&["in_process", "service"]), "where placements come from: `service` calls `/place_object` (the placer node), `in_process` answers the same requests with the placement library in this node (same code, same answers, no DDS)"),
         Declared::new("place_object_timeout", ParamValue::Double(60.0), Kind::Number(0.1..=3600.0), "seconds to wait for the placer (longer than its 30 s deadline)"),
         Declared::new("place_object_service", text(topics::PLACE_OBJECT.name), Kind::Name, "the placer's service; relative names resolve in the node's namespace, `/place_object` is one placer shared by cells in namespaces"),
-        Declared::new("executive", ParamValue::Boolean(true), Kind::Boolean, "false: only the simulated hardware (below): the arm's two ros2_control actions over an empty table, no orders"),
+        Declared::new("executive", ParamValue::Boolean(true), Kind::Boolean, "false: only the simulated hardware (below): the arm's two ros2_control actions, each `/packing_sequence`'s objects laid out on a fresh table for an executor to pack"),
         Declared::new("scene", text(""), Kind::Text, "BoxED scene folder (e.g. `../shared/boxed/Dataset/p10_s1`): orders are laid out as on its table, mapped into reach (`cell_world` README, Table layouts); empty: the automatic layout. A missing or malformed folder is logged as an error and the automatic layout used; an order with an item the scene's table lacks (or more copies) fails with that reason"),
     ]
 }
